@@ -1,0 +1,66 @@
+//! Errors of the engine core.
+
+use mercury_contact::ContactError;
+use mercury_geometry::GeometryError;
+
+/// Boxed error returned by user hooks and output sinks.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// Errors raised by the engine core: invalid settings or input values.
+#[derive(Debug, thiserror::Error)]
+pub enum CoreError {
+    /// A value was out of its accepted range.
+    #[error("{field} = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// What was set (for example `particle 3 radius`).
+        field: String,
+        /// The offending value, as text.
+        value: String,
+        /// What is accepted.
+        expected: String,
+    },
+    /// A species index did not exist.
+    #[error("{what} refers to species {index}, but only {count} species exist")]
+    NoSuchSpecies {
+        /// Who referred to it.
+        what: String,
+        /// Index asked for.
+        index: usize,
+        /// Number of species.
+        count: usize,
+    },
+    /// A setting required to run was missing.
+    #[error("cannot run: {0}")]
+    Incomplete(String),
+    /// An invalid contact-law parameter.
+    #[error(transparent)]
+    Contact(#[from] ContactError),
+    /// Invalid wall geometry.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+}
+
+impl CoreError {
+    pub(crate) fn range(field: impl Into<String>, value: impl std::fmt::Display, expected: &str) -> Self {
+        Self::OutOfRange { field: field.into(), value: value.to_string(), expected: expected.into() }
+    }
+}
+
+/// Errors that end a run.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// The settings do not allow a run.
+    #[error(transparent)]
+    Settings(#[from] CoreError),
+    /// `setup_initial_conditions` failed.
+    #[error("setting up the initial conditions failed: {0}")]
+    Setup(BoxError),
+    /// The output sink failed (disk full, unwritable folder...).
+    #[error("writing output failed at t = {time}: {source}")]
+    Output {
+        /// Simulated time of the failure.
+        time: f64,
+        /// What went wrong.
+        source: BoxError,
+    },
+}

@@ -1,0 +1,38 @@
+//! # Brief overview
+//!
+//! The engine core of mercury: the [`Simulation`] (MercuryDPM's `DPMBase`) with its
+//! [`Particles`] (one contiguous array per quantity), walls, species, contacts, the velocity
+//! Verlet [`Integrator`] and the solve loop ([`Simulation::solve`]), which calls user
+//! [`Hooks`] and an [`Output`] sink.
+//!
+//! **Architecture invariant:** this crate performs no file I/O. Output goes through the
+//! [`Output`] trait, implemented by `mercury-io`; restart files are read there and turned into
+//! a `Simulation` with [`Simulation::restore_particle`] and friends.
+//!
+//! **Determinism:** every sum (forces on a particle, energies) runs in an order fixed by
+//! particle indices and contact order, never by timing; the random generator is a seeded PCG64
+//! owned by the simulation.
+
+#![deny(missing_docs)]
+
+mod contacts;
+mod error;
+mod forces;
+mod integrate;
+mod observe;
+mod particles;
+mod simulation;
+mod solve;
+
+pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
+pub use error::{BoxError, CoreError, SolveError};
+pub use integrate::Integrator;
+pub use observe::Energies;
+pub use particles::{Particle, ParticleState, Particles};
+pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
+pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, RunSummary};
+
+pub use glam::{DQuat, DVec3};
+pub use mercury_contact as contact;
+pub use mercury_geometry as geometry;
+pub use rand_pcg::Pcg64;

@@ -1,0 +1,593 @@
+//! The simulation: settings, species, walls, particles and contacts.
+
+use glam::DVec3;
+use mercury_contact::{Species, SpeciesTable};
+use mercury_geometry::Wall;
+use mercury_hgrid::{BroadPhase, BruteForce};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+
+use crate::contacts::{PairContact, WallContactRecord};
+use crate::error::CoreError;
+use crate::integrate::Integrator;
+use crate::particles::{Particle, ParticleState, Particles};
+
+/// Spatial dimension of a scene or of its particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dimension {
+    /// Motion in the x-y plane; particles are disks when the particle dimension is 2.
+    Two,
+    /// Three-dimensional.
+    #[default]
+    Three,
+}
+
+impl Dimension {
+    /// 2 or 3.
+    pub fn as_u8(self) -> u8 {
+        match self {
+            Self::Two => 2,
+            Self::Three => 3,
+        }
+    }
+
+    /// From 2 or 3.
+    pub fn from_u8(d: u8) -> Option<Self> {
+        match d {
+            2 => Some(Self::Two),
+            3 => Some(Self::Three),
+            _ => None,
+        }
+    }
+}
+
+/// Mass of a particle of density `rho` and radius `r`: `rho pi r^2` for disks, `rho 4/3 pi
+/// r^3` for spheres (MercuryDPM's `computeMass` per particle dimension).
+pub fn particle_mass(density: f64, radius: f64, dim: Dimension) -> f64 {
+    use std::f64::consts::PI;
+    match dim {
+        Dimension::Two => density * PI * radius * radius,
+        Dimension::Three => density * 4.0 / 3.0 * PI * radius * radius * radius,
+    }
+}
+
+/// Moment of inertia of a solid disk (`m r^2 / 2`) or sphere (`2 m r^2 / 5`).
+pub fn particle_inertia(mass: f64, radius: f64, dim: Dimension) -> f64 {
+    match dim {
+        Dimension::Two => 0.5 * mass * radius * radius,
+        Dimension::Three => 0.4 * mass * radius * radius,
+    }
+}
+
+/// A complete DEM simulation (MercuryDPM's `DPMBase`): domain, time control, gravity,
+/// species, walls, particles and their contacts. It performs no file I/O; output goes
+/// through an [`crate::Output`] sink passed to [`Simulation::solve`].
+#[derive(Debug)]
+pub struct Simulation {
+    pub(crate) name: String,
+    pub(crate) domain_min: DVec3,
+    pub(crate) domain_max: DVec3,
+    pub(crate) system_dim: Dimension,
+    pub(crate) particle_dim: Dimension,
+    pub(crate) gravity: DVec3,
+    pub(crate) dt: f64,
+    pub(crate) time: f64,
+    pub(crate) time_max: f64,
+    pub(crate) nsteps: u64,
+    pub(crate) species: SpeciesTable,
+    pub(crate) particles: Particles,
+    pub(crate) walls: Vec<Wall>,
+    pub(crate) wall_force: Vec<DVec3>,
+    pub(crate) pair_contacts: Vec<PairContact>,
+    pub(crate) wall_contacts: Vec<WallContactRecord>,
+    pub(crate) broad_phase: Box<dyn BroadPhase>,
+    pub(crate) integrator: Integrator,
+    pub(crate) rng: Pcg64,
+    pub(crate) restarted: bool,
+    pub(crate) initialized: bool,
+    pub(crate) restart_hook_pending: bool,
+    pub(crate) forces_valid: bool,
+    // Scratch buffers reused between steps.
+    pub(crate) candidates: Vec<[u32; 2]>,
+    pub(crate) contact_velocity: Vec<DVec3>,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Self::new("mercury")
+    }
+}
+
+impl Simulation {
+    /// An empty 3D simulation named `name`: no gravity, unit cube domain, no time step set.
+    pub fn new(name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            domain_min: DVec3::ZERO,
+            domain_max: DVec3::ONE,
+            system_dim: Dimension::Three,
+            particle_dim: Dimension::Three,
+            gravity: DVec3::ZERO,
+            dt: 0.0,
+            time: 0.0,
+            time_max: 0.0,
+            nsteps: 0,
+            species: SpeciesTable::new(),
+            particles: Particles::default(),
+            walls: Vec::new(),
+            wall_force: Vec::new(),
+            pair_contacts: Vec::new(),
+            wall_contacts: Vec::new(),
+            broad_phase: Box::new(BruteForce),
+            integrator: Integrator::default(),
+            rng: Pcg64::seed_from_u64(0),
+            restarted: false,
+            initialized: false,
+            restart_hook_pending: false,
+            forces_valid: false,
+            candidates: Vec::new(),
+            contact_velocity: Vec::new(),
+        }
+    }
+
+    // ----- settings -----
+
+    /// The run's name (output files are called `NAME.data`, ...).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Sets the run's name.
+    pub fn set_name(&mut self, name: impl Into<String>) {
+        self.name = name.into();
+    }
+
+    /// Sets the domain box. It bounds output and neighbour search; walls and boundaries, not
+    /// the box, confine particles.
+    pub fn set_domain(&mut self, min: DVec3, max: DVec3) -> Result<(), CoreError> {
+        for (axis, (lo, hi)) in ["x", "y", "z"].iter().zip(min.to_array().into_iter().zip(max.to_array())) {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(CoreError::range(
+                    format!("domain {axis} range"),
+                    format!("[{lo}, {hi}]"),
+                    "finite bounds with min <= max",
+                ));
+            }
+        }
+        self.domain_min = min;
+        self.domain_max = max;
+        Ok(())
+    }
+
+    /// Domain minimum corner.
+    pub fn domain_min(&self) -> DVec3 {
+        self.domain_min
+    }
+
+    /// Domain maximum corner.
+    pub fn domain_max(&self) -> DVec3 {
+        self.domain_max
+    }
+
+    /// Sets the system dimension. `Two` also sets the particle dimension to `Two` (disks),
+    /// as MercuryDPM's `Mercury2D`; call [`Self::set_particle_dimension`] afterwards to use
+    /// spheres in a 2D scene.
+    pub fn set_dimension(&mut self, dim: Dimension) {
+        self.system_dim = dim;
+        self.particle_dim = dim;
+    }
+
+    /// Sets the particle dimension (disk or sphere mass and inertia). Recomputes masses.
+    pub fn set_particle_dimension(&mut self, dim: Dimension) {
+        self.particle_dim = dim;
+        self.compute_all_masses();
+    }
+
+    /// System dimension.
+    pub fn dimension(&self) -> Dimension {
+        self.system_dim
+    }
+
+    /// Particle dimension.
+    pub fn particle_dimension(&self) -> Dimension {
+        self.particle_dim
+    }
+
+    /// Sets gravity (any vector; acceleration units).
+    pub fn set_gravity(&mut self, g: DVec3) -> Result<(), CoreError> {
+        if !mercury_geometry::is_finite_vec(g) {
+            return Err(CoreError::range("gravity", format!("{g}"), "a finite vector"));
+        }
+        self.gravity = g;
+        Ok(())
+    }
+
+    /// Gravity.
+    pub fn gravity(&self) -> DVec3 {
+        self.gravity
+    }
+
+    /// Sets the time step (> 0).
+    pub fn set_time_step(&mut self, dt: f64) -> Result<(), CoreError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CoreError::range("time step", dt, "a finite number > 0"));
+        }
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Time step.
+    pub fn time_step(&self) -> f64 {
+        self.dt
+    }
+
+    /// Sets the final time (>= 0): the loop runs while `t < tmax`.
+    pub fn set_time_max(&mut self, tmax: f64) -> Result<(), CoreError> {
+        if !(tmax.is_finite() && tmax >= 0.0) {
+            return Err(CoreError::range("tmax", tmax, "a finite number >= 0"));
+        }
+        self.time_max = tmax;
+        Ok(())
+    }
+
+    /// Final time.
+    pub fn time_max(&self) -> f64 {
+        self.time_max
+    }
+
+    /// Current simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.nsteps
+    }
+
+    /// Sets the integrator.
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.integrator = integrator;
+    }
+
+    /// The integrator.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// Replaces the broad phase (results do not depend on the choice: every strategy yields
+    /// the same candidate pairs in the same order).
+    pub fn set_broad_phase(&mut self, bp: Box<dyn BroadPhase>) {
+        self.broad_phase = bp;
+    }
+
+    /// The broad phase's name.
+    pub fn broad_phase_name(&self) -> &'static str {
+        self.broad_phase.name()
+    }
+
+    /// The seeded random number generator (PCG64). Every random choice of a scene should draw
+    /// from it so that runs are reproducible; its state is saved in restart files.
+    pub fn rng(&mut self) -> &mut Pcg64 {
+        &mut self.rng
+    }
+
+    /// Replaces the random number generator (for example to restore it).
+    pub fn set_rng(&mut self, rng: Pcg64) {
+        self.rng = rng;
+    }
+
+    /// Reseeds the random number generator.
+    pub fn seed_rng(&mut self, seed: u64) {
+        self.rng = Pcg64::seed_from_u64(seed);
+    }
+
+    /// Read-only view of the generator (for saving its state).
+    pub fn rng_state(&self) -> &Pcg64 {
+        &self.rng
+    }
+
+    // ----- species -----
+
+    /// Adds a species; returns its index.
+    pub fn add_species(&mut self, s: Species) -> usize {
+        let i = self.species.add(s);
+        self.compute_all_masses();
+        i
+    }
+
+    /// The species table.
+    pub fn species(&self) -> &SpeciesTable {
+        &self.species
+    }
+
+    /// Mutable species table. Call [`Self::compute_all_masses`] after changing densities.
+    pub fn species_mut(&mut self) -> &mut SpeciesTable {
+        &mut self.species
+    }
+
+    // ----- walls -----
+
+    /// Adds a wall; returns its index.
+    pub fn add_wall(&mut self, wall: Wall) -> Result<usize, CoreError> {
+        self.check_species("wall", wall.species)?;
+        self.walls.push(wall);
+        self.wall_force.push(DVec3::ZERO);
+        self.forces_valid = false;
+        Ok(self.walls.len() - 1)
+    }
+
+    /// The walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// Mutable walls (move or replace a wall between steps).
+    pub fn walls_mut(&mut self) -> &mut [Wall] {
+        &mut self.walls
+    }
+
+    /// Total force on each wall from the last force computation.
+    pub fn wall_forces(&self) -> &[DVec3] {
+        &self.wall_force
+    }
+
+    /// Removes every wall.
+    pub fn clear_walls(&mut self) {
+        self.walls.clear();
+        self.wall_force.clear();
+        self.wall_contacts.clear();
+    }
+
+    // ----- particles -----
+
+    fn check_species(&self, what: &str, index: usize) -> Result<(), CoreError> {
+        if index < self.species.len() {
+            Ok(())
+        } else {
+            Err(CoreError::NoSuchSpecies { what: what.into(), index, count: self.species.len() })
+        }
+    }
+
+    /// Adds a particle, computing its mass and inertia from its species; returns its index.
+    pub fn add_particle(&mut self, p: Particle) -> Result<usize, CoreError> {
+        let idx = self.particles.len();
+        let what = |f: &str| format!("particle {idx} {f}");
+        if !(p.radius.is_finite() && p.radius > 0.0) {
+            return Err(CoreError::range(what("radius"), p.radius, "a finite number > 0"));
+        }
+        for (name, v) in [("position", p.position), ("velocity", p.velocity), ("angular velocity", p.angular_velocity)] {
+            if !mercury_geometry::is_finite_vec(v) {
+                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+            }
+        }
+        if !p.xi.is_finite() {
+            return Err(CoreError::range(what("xi"), p.xi, "a finite number"));
+        }
+        let q = p.orientation;
+        if !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9) {
+            return Err(CoreError::range(what("orientation"), format!("{q}"), "a unit quaternion"));
+        }
+        self.check_species(&format!("particle {idx}"), p.species)?;
+        let (inv_mass, inv_inertia) = self.inverse_mass_and_inertia(p.species, p.radius, p.fixed);
+        let id = self.particles.next_id;
+        self.particles.push_state(ParticleState {
+            id,
+            species: p.species as u32,
+            position: p.position,
+            orientation: p.orientation,
+            velocity: p.velocity,
+            angular_velocity: p.angular_velocity,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            radius: p.radius,
+            inv_mass,
+            inv_inertia,
+            fixed: p.fixed,
+            xi: p.xi,
+        });
+        self.forces_valid = false;
+        Ok(idx)
+    }
+
+    /// Restores a particle with its full stored state (restart files). Values are validated;
+    /// the stored inverse mass and inertia are kept as given so that a restart is exact.
+    pub fn restore_particle(&mut self, s: ParticleState) -> Result<usize, CoreError> {
+        let idx = self.particles.len();
+        let what = |f: &str| format!("particle id {} {f}", s.id);
+        if !(s.radius.is_finite() && s.radius > 0.0) {
+            return Err(CoreError::range(what("radius"), s.radius, "a finite number > 0"));
+        }
+        for (name, v) in [
+            ("position", s.position),
+            ("velocity", s.velocity),
+            ("angular velocity", s.angular_velocity),
+            ("force", s.force),
+            ("torque", s.torque),
+        ] {
+            if !mercury_geometry::is_finite_vec(v) {
+                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+            }
+        }
+        for (name, v) in [("invMass", s.inv_mass), ("invInertia", s.inv_inertia)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CoreError::range(what(name), v, "a finite number >= 0"));
+            }
+        }
+        if !s.orientation.is_finite() || (s.orientation.length() - 1.0).abs() > 1e-6 {
+            return Err(CoreError::range(what("orientation"), format!("{}", s.orientation), "a unit quaternion"));
+        }
+        if self.particles.id.contains(&s.id) {
+            return Err(CoreError::range(what("id"), s.id, "an id not used by another particle"));
+        }
+        self.check_species(&format!("particle id {}", s.id), s.species as usize)?;
+        self.particles.push_state(s);
+        Ok(idx)
+    }
+
+    /// Removes particle `index` (the last particle takes its index). Contacts of the removed
+    /// particle are dropped.
+    pub fn remove_particle(&mut self, index: usize) -> Option<ParticleState> {
+        if index >= self.particles.len() {
+            return None;
+        }
+        let last = self.particles.len() - 1;
+        let s = self.particles.swap_remove(index);
+        let (index, last) = (index as u32, last as u32);
+        let remap = |k: u32| if k == last { index } else { k };
+        self.pair_contacts.retain(|c| c.i != index && c.j != index);
+        for c in &mut self.pair_contacts {
+            let (a, b) = (remap(c.i), remap(c.j));
+            if a <= b {
+                (c.i, c.j) = (a, b);
+            } else {
+                (c.i, c.j, c.tangential_force) = (b, a, -c.tangential_force);
+            }
+        }
+        self.pair_contacts.sort_by_key(|c| (c.i, c.j));
+        self.wall_contacts.retain(|c| c.particle != index);
+        for c in &mut self.wall_contacts {
+            c.particle = remap(c.particle);
+        }
+        self.wall_contacts.sort_by_key(|c| (c.particle, c.wall));
+        Some(s)
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Mutable particles (change positions or velocities between steps).
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.forces_valid = false;
+        &mut self.particles
+    }
+
+    fn inverse_mass_and_inertia(&self, species: usize, radius: f64, fixed: bool) -> (f64, f64) {
+        if fixed {
+            return (0.0, 0.0);
+        }
+        let rho = self.species.get(species).map_or(0.0, |s| s.density);
+        let m = particle_mass(rho, radius, self.particle_dim);
+        let i = particle_inertia(m, radius, self.particle_dim);
+        (1.0 / m, 1.0 / i)
+    }
+
+    /// Recomputes every particle's mass and inertia from its species, radius and the particle
+    /// dimension (MercuryDPM's `computeAllMasses`).
+    pub fn compute_all_masses(&mut self) {
+        for i in 0..self.particles.len() {
+            let (im, ii) = self.inverse_mass_and_inertia(
+                self.particles.species[i] as usize,
+                self.particles.radius[i],
+                self.particles.fixed[i],
+            );
+            self.particles.inv_mass[i] = im;
+            self.particles.inv_inertia[i] = ii;
+        }
+    }
+
+    // ----- contacts -----
+
+    /// Particle-particle contacts of the last force computation, sorted by `(i, j)`.
+    pub fn pair_contacts(&self) -> &[PairContact] {
+        &self.pair_contacts
+    }
+
+    /// Particle-wall contacts of the last force computation, sorted by (particle, wall).
+    pub fn wall_contacts(&self) -> &[WallContactRecord] {
+        &self.wall_contacts
+    }
+
+    // ----- restart support -----
+
+    /// Sets the clock (restart files).
+    pub fn restore_clock(&mut self, time: f64, nsteps: u64) -> Result<(), CoreError> {
+        if !time.is_finite() {
+            return Err(CoreError::range("time", time, "a finite number"));
+        }
+        self.time = time;
+        self.nsteps = nsteps;
+        Ok(())
+    }
+
+    /// Restores contacts and the total forces on walls (restart files), and marks the
+    /// simulation as restarted: `solve` then skips `setup_initial_conditions` and keeps the
+    /// stored forces instead of recomputing them, so a continued run is bit-identical to an
+    /// uninterrupted one.
+    pub fn restore_contacts(
+        &mut self,
+        mut pairs: Vec<PairContact>,
+        mut walls: Vec<WallContactRecord>,
+        wall_forces: Vec<DVec3>,
+    ) -> Result<(), CoreError> {
+        let n = self.particles.len() as u32;
+        for c in &pairs {
+            if !(c.i < c.j && c.j < n)
+                || !c.normal_force.is_finite()
+                || !mercury_geometry::is_finite_vec(c.tangential_force)
+            {
+                return Err(CoreError::range(
+                    "interaction particle indices",
+                    format!("({}, {})", c.i, c.j),
+                    "two existing particle indices i < j and a finite force",
+                ));
+            }
+        }
+        for c in &walls {
+            if !(c.particle < n && (c.wall as usize) < self.walls.len())
+                || !c.normal_force.is_finite()
+                || !mercury_geometry::is_finite_vec(c.tangential_force)
+            {
+                return Err(CoreError::range(
+                    "particle-wall interaction",
+                    format!("(particle {}, wall {})", c.particle, c.wall),
+                    "an existing particle and wall and a finite force",
+                ));
+            }
+        }
+        if wall_forces.len() != self.walls.len() {
+            return Err(CoreError::range("wall force count", wall_forces.len(), "one force per wall"));
+        }
+        pairs.sort_by_key(|c| (c.i, c.j));
+        walls.sort_by_key(|c| (c.particle, c.wall));
+        self.pair_contacts = pairs;
+        self.wall_contacts = walls;
+        self.wall_force = wall_forces;
+        self.restarted = true;
+        self.initialized = true;
+        self.restart_hook_pending = true;
+        self.forces_valid = true;
+        Ok(())
+    }
+
+    /// Whether the initial conditions exist (set up by a first `solve`, or read from a
+    /// restart file): a further `solve` then continues from the current state.
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// Whether this simulation continues a run read from a restart file.
+    pub fn is_restarted(&self) -> bool {
+        self.restarted
+    }
+
+    /// Checks that the simulation can run: a positive time step, species for every
+    /// particle and wall.
+    pub fn check_settings(&self) -> Result<(), CoreError> {
+        if !(self.dt > 0.0) {
+            return Err(CoreError::Incomplete("the time step is not set (set_time_step)".into()));
+        }
+        if (!self.particles.is_empty() || !self.walls.is_empty()) && self.species.is_empty() {
+            return Err(CoreError::Incomplete("particles or walls exist but no species".into()));
+        }
+        for (i, w) in self.walls.iter().enumerate() {
+            self.check_species(&format!("wall {i}"), w.species)?;
+        }
+        for (i, &s) in self.particles.species.iter().enumerate() {
+            self.check_species(&format!("particle {i}"), s as usize)?;
+        }
+        Ok(())
+    }
+}

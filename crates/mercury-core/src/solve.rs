@@ -1,0 +1,176 @@
+//! The solve loop and the two traits it calls: user [`Hooks`] and the [`Output`] sink.
+
+use crate::Simulation;
+use crate::error::{BoxError, SolveError};
+
+/// User hooks into the solve loop (MercuryDPM's virtual functions). Every method has a
+/// default that does nothing, so a driver implements only what it needs.
+///
+/// Moving a wall at t = 0.9, the seed's example, is a few lines:
+///
+/// ```
+/// use mercury_core::{Hooks, Simulation};
+/// use glam::DVec3;
+/// struct OpenBottom;
+/// impl Hooks for OpenBottom {
+///     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+///         let (t, dt) = (sim.time(), sim.time_step());
+///         if t < 0.9 && t + dt > 0.9 {
+///             let zmin = sim.domain_min().z;
+///             sim.walls_mut()[0].set_infinite(DVec3::NEG_Z, -zmin).unwrap();
+///         }
+///     }
+/// }
+/// ```
+pub trait Hooks {
+    /// Builds the scene: species, walls, particles. Called by the first `solve` only, and
+    /// not when continuing from a restart file.
+    fn setup_initial_conditions(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        let _ = sim;
+        Ok(())
+    }
+
+    /// Called instead of `setup_initial_conditions` when continuing from a restart file.
+    fn actions_on_restart(&mut self, sim: &mut Simulation) {
+        let _ = sim;
+    }
+
+    /// Called once before the time loop of every `solve`.
+    fn actions_before_time_loop(&mut self, sim: &mut Simulation) {
+        let _ = sim;
+    }
+
+    /// Called every step after the drift, before forces are computed.
+    fn actions_before_time_step(&mut self, sim: &mut Simulation) {
+        let _ = sim;
+    }
+
+    /// Called every step after forces are computed, before the final half kick.
+    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        let _ = sim;
+    }
+
+    /// Called at every output opportunity (start of each step and once at the end), after
+    /// the output sink: write custom output here.
+    fn custom_output(&mut self, sim: &Simulation) {
+        let _ = sim;
+    }
+
+    /// Return false to stop the run early.
+    fn continue_solve(&mut self, sim: &Simulation) -> bool {
+        let _ = sim;
+        true
+    }
+
+    /// Called once after the time loop.
+    fn actions_after_solve(&mut self, sim: &mut Simulation) {
+        let _ = sim;
+    }
+}
+
+/// Hooks that do nothing.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoHooks;
+impl Hooks for NoHooks {}
+
+/// When an output call happens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputEvent {
+    /// Start of a time step (before the first half kick): the state is that of time `t`.
+    Step,
+    /// After the last step: the final state; a sink should write everything it holds.
+    Final,
+}
+
+/// An output sink. The core calls it; it decides what to write and when (the file writers
+/// live in `mercury-io`; the core itself performs no I/O).
+pub trait Output {
+    /// Called at the start of every step and once after the loop.
+    fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError>;
+}
+
+/// An output sink that writes nothing.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoOutput;
+impl Output for NoOutput {
+    fn write(&mut self, _: &Simulation, _: OutputEvent) -> Result<(), BoxError> {
+        Ok(())
+    }
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// Steps taken in this call.
+    pub steps: u64,
+    /// Final simulated time.
+    pub time: f64,
+    /// Wall-clock seconds spent in the time loop.
+    pub wall_seconds: f64,
+    /// Particle-steps per wall-clock second.
+    pub particle_steps_per_second: f64,
+}
+
+impl Simulation {
+    /// Runs the simulation until `t >= tmax` (MercuryDPM's `solve`), in this order:
+    ///
+    /// 1. `setup_initial_conditions` on the first call (`actions_on_restart` instead for a
+    ///    run read from a restart file; nothing on later calls, which continue the run),
+    ///    settings check, `actions_before_time_loop`, first force computation (skipped when
+    ///    forces are current, e.g. after a restart: the stored forces are exact);
+    /// 2. each step: output (the state at time t), half kick and drift,
+    ///    `actions_before_time_step`, forces, `actions_after_time_step`, half kick,
+    ///    `t += dt`;
+    /// 3. final output, `actions_after_solve`.
+    pub fn solve(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output) -> Result<RunSummary, SolveError> {
+        if !self.initialized {
+            self.time = 0.0;
+            self.nsteps = 0;
+            hooks.setup_initial_conditions(self).map_err(SolveError::Setup)?;
+            self.compute_all_masses();
+            self.initialized = true;
+        } else if self.restart_hook_pending {
+            self.restart_hook_pending = false;
+            hooks.actions_on_restart(self);
+        }
+        self.check_settings()?;
+        hooks.actions_before_time_loop(self);
+        if !self.forces_valid {
+            self.compute_forces();
+        }
+        let start = std::time::Instant::now();
+        let first_step = self.nsteps;
+        while self.time < self.time_max && hooks.continue_solve(self) {
+            self.emit(hooks, output, OutputEvent::Step)?;
+            self.step(hooks);
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        self.emit(hooks, output, OutputEvent::Final)?;
+        hooks.actions_after_solve(self);
+        let steps = self.nsteps - first_step;
+        let ps = steps as f64 * self.particles.len() as f64;
+        Ok(RunSummary {
+            steps,
+            time: self.time,
+            wall_seconds,
+            particle_steps_per_second: if wall_seconds > 0.0 { ps / wall_seconds } else { f64::NAN },
+        })
+    }
+
+    fn emit(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output, event: OutputEvent) -> Result<(), SolveError> {
+        output.write(self, event).map_err(|source| SolveError::Output { time: self.time, source })?;
+        hooks.custom_output(self);
+        Ok(())
+    }
+
+    /// One time step without output.
+    fn step(&mut self, hooks: &mut dyn Hooks) {
+        self.integrate_before_force();
+        hooks.actions_before_time_step(self);
+        self.compute_forces();
+        hooks.actions_after_time_step(self);
+        self.integrate_after_force();
+        self.time += self.dt;
+        self.nsteps += 1;
+    }
+}

@@ -1,0 +1,44 @@
+//! Errors of the I/O crate: every one names the file, and where it applies the line and field.
+
+use std::path::PathBuf;
+
+/// An I/O or format error.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The operating system refused a read or write.
+    #[error("{action} {path}: {source}")]
+    Os {
+        /// What was attempted ("cannot write", "cannot read", ...).
+        action: &'static str,
+        /// The file or folder.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A file's content does not match its format.
+    #[error("{path}:{line}: {field}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The field (key) concerned.
+        field: String,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// The file parsed, but the values describe an invalid simulation.
+    #[error("{path}: {source}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What the engine rejected.
+        source: mercury_core::CoreError,
+    },
+}
+
+impl IoError {
+    pub(crate) fn os(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Os { action, path: path.into(), source }
+    }
+}

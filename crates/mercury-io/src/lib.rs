@@ -1,0 +1,36 @@
+//! # Brief overview
+//!
+//! MercuryDPM's file formats for mercury, and the file output sink.
+//!
+//! - [`FileOutput`]: implements the core's `Output` trait; writes `NAME.data`, `NAME.fstat`,
+//!   `NAME.ene`, `NAME.restart` into a folder, each with its own [`FileSpec`].
+//! - [`formats`]: the record writers (and [`DataRecord`] / [`EneRecord`] for reading back).
+//! - [`read_restart`]: turns a restart file back into a `Simulation` that continues the run
+//!   bit for bit.
+//! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
+//!   formatting.
+//!
+//! **Architecture invariant:** this is the only crate that defines file schemas. Errors name
+//! the file, the line and the field.
+
+#![deny(missing_docs)]
+
+mod error;
+pub mod formats;
+mod num;
+mod output;
+mod parse;
+mod read;
+mod restart;
+
+pub use error::IoError;
+pub use formats::{DataRecord, EneRecord};
+pub use num::{fmt_exact, fmt_g};
+pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
+pub use read::{parse_data, parse_ene, read_data, read_ene};
+pub use restart::{Restart, WRITER, parse_restart, read_restart, write_restart};
+
+/// Reads a whole text file, naming it in the error.
+pub fn read_text(path: &std::path::Path) -> Result<String, IoError> {
+    std::fs::read_to_string(path).map_err(|e| IoError::os("cannot read", path, e))
+}

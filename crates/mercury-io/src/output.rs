@@ -1,0 +1,268 @@
+//! The file output sink: writes `NAME.data`, `NAME.fstat`, `NAME.ene` and `NAME.restart`,
+//! each at its own interval.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use mercury_core::{BoxError, Output, OutputEvent, Simulation};
+
+use crate::IoError;
+use crate::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
+use crate::restart::write_restart;
+
+/// Whether a file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// Not written.
+    NoFile,
+    /// One file, a record appended at every save (the restart file is overwritten instead).
+    OneFile,
+}
+
+impl FileKind {
+    /// MercuryDPM's name (`NO_FILE`, `ONE_FILE`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NoFile => "NO_FILE",
+            Self::OneFile => "ONE_FILE",
+        }
+    }
+
+    /// Parses [`FileKind::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "NO_FILE" => Some(Self::NoFile),
+            "ONE_FILE" => Some(Self::OneFile),
+            _ => None,
+        }
+    }
+}
+
+/// When one file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileSpec {
+    /// Written or not.
+    pub kind: FileKind,
+    /// A record is written at the start of every step whose number is a multiple of this
+    /// (MercuryDPM's `saveCount`), and once at the end.
+    pub save_count: u64,
+    /// Step of the last record written (a step is never written twice, also across a
+    /// restart).
+    pub last_saved: Option<u64>,
+}
+
+impl FileSpec {
+    /// Written every `save_count` steps.
+    pub fn every(save_count: u64) -> Self {
+        Self { kind: FileKind::OneFile, save_count: save_count.max(1), last_saved: None }
+    }
+
+    /// Not written.
+    pub fn none() -> Self {
+        Self { kind: FileKind::NoFile, save_count: 1, last_saved: None }
+    }
+
+    fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
+        self.kind == FileKind::OneFile
+            && self.last_saved != Some(nsteps)
+            && (event == OutputEvent::Final || nsteps % self.save_count == 0)
+    }
+}
+
+/// Save settings of the four files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSettings {
+    /// `NAME.data`.
+    pub data: FileSpec,
+    /// `NAME.fstat`.
+    pub fstat: FileSpec,
+    /// `NAME.ene`.
+    pub ene: FileSpec,
+    /// `NAME.restart`.
+    pub restart: FileSpec,
+}
+
+impl Default for OutputSettings {
+    /// All four files every 500 steps.
+    fn default() -> Self {
+        Self::every(500)
+    }
+}
+
+impl OutputSettings {
+    /// All four files every `n` steps.
+    pub fn every(n: u64) -> Self {
+        Self { data: FileSpec::every(n), fstat: FileSpec::every(n), ene: FileSpec::every(n), restart: FileSpec::every(n) }
+    }
+}
+
+struct Appender {
+    path: PathBuf,
+    writer: Option<BufWriter<File>>,
+}
+
+impl Appender {
+    fn new(path: PathBuf) -> Self {
+        Self { path, writer: None }
+    }
+
+    /// Opens (truncating, or appending for a restarted run) on first use. Returns whether the
+    /// file was empty when opened.
+    fn open(&mut self, append: bool) -> Result<bool, IoError> {
+        if self.writer.is_some() {
+            return Ok(false);
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(&self.path)
+            .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
+        let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
+        self.writer = Some(BufWriter::with_capacity(1 << 16, file));
+        Ok(empty)
+    }
+
+    fn write(&mut self, text: &str) -> Result<(), IoError> {
+        let w = self.writer.as_mut().expect("opened before writing");
+        w.write_all(text.as_bytes()).map_err(|e| IoError::os("cannot write", &self.path, e))
+    }
+
+    fn flush(&mut self) -> Result<(), IoError> {
+        if let Some(w) = self.writer.as_mut() {
+            w.flush().map_err(|e| IoError::os("cannot write", &self.path, e))?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes MercuryDPM's output files into a folder. Implements the core's [`Output`] trait.
+///
+/// At each restart point the other files are flushed first and the restart file is written
+/// to `NAME.restart.tmp` and renamed, so the restart on disk is always complete and agrees
+/// with the other files up to that time.
+pub struct FileOutput {
+    dir: PathBuf,
+    name: String,
+    settings: OutputSettings,
+    data: Appender,
+    fstat: Appender,
+    ene: Appender,
+    buf: String,
+}
+
+impl std::fmt::Debug for FileOutput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FileOutput").field("dir", &self.dir).field("name", &self.name).field("settings", &self.settings).finish()
+    }
+}
+
+impl FileOutput {
+    /// Output into `dir` (created if missing) with file names `NAME.*`. Fails at once if the
+    /// folder cannot be created or written.
+    pub fn new(dir: impl Into<PathBuf>, name: &str, settings: OutputSettings) -> Result<Self, IoError> {
+        let dir = dir.into();
+        std::fs::create_dir_all(&dir).map_err(|e| IoError::os("cannot create output folder", &dir, e))?;
+        let probe = dir.join(format!(".{name}.write-test"));
+        std::fs::write(&probe, b"ok").map_err(|e| IoError::os("cannot write into output folder", &dir, e))?;
+        let _ = std::fs::remove_file(&probe);
+        let file = |ext: &str| dir.join(format!("{name}.{ext}"));
+        Ok(Self {
+            data: Appender::new(file("data")),
+            fstat: Appender::new(file("fstat")),
+            ene: Appender::new(file("ene")),
+            dir,
+            name: name.to_string(),
+            settings,
+            buf: String::new(),
+        })
+    }
+
+    /// The output folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Path of `NAME.ext` in the output folder.
+    pub fn path(&self, ext: &str) -> PathBuf {
+        self.dir.join(format!("{}.{ext}", self.name))
+    }
+
+    /// The save settings (with the last saved steps).
+    pub fn settings(&self) -> &OutputSettings {
+        &self.settings
+    }
+
+    /// Writes the restart file now, atomically.
+    pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
+        self.data.flush()?;
+        self.fstat.flush()?;
+        self.ene.flush()?;
+        let text = write_restart(sim, &self.settings);
+        let path = self.path("restart");
+        write_atomic(&path, text.as_bytes())
+    }
+
+    fn write_all(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), IoError> {
+        let n = sim.steps();
+        let append = sim.is_restarted();
+        if self.settings.fstat.due(n, event) {
+            self.fstat.open(append)?;
+            self.buf.clear();
+            write_fstat_record(&mut self.buf, sim);
+            self.fstat.write(&self.buf)?;
+            self.settings.fstat.last_saved = Some(n);
+        }
+        if self.settings.ene.due(n, event) {
+            let empty = self.ene.open(append)?;
+            self.buf.clear();
+            if empty {
+                write_ene_header(&mut self.buf);
+            }
+            write_ene_record(&mut self.buf, sim);
+            self.ene.write(&self.buf)?;
+            self.settings.ene.last_saved = Some(n);
+        }
+        if self.settings.data.due(n, event) {
+            self.data.open(append)?;
+            self.buf.clear();
+            write_data_record(&mut self.buf, sim);
+            self.data.write(&self.buf)?;
+            self.settings.data.last_saved = Some(n);
+        }
+        if self.settings.restart.due(n, event) {
+            self.settings.restart.last_saved = Some(n);
+            self.write_restart_now(sim)?;
+        }
+        if event == OutputEvent::Final {
+            self.data.flush()?;
+            self.fstat.flush()?;
+            self.ene.flush()?;
+        }
+        Ok(())
+    }
+}
+
+impl Output for FileOutput {
+    fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
+        self.write_all(sim, event).map_err(|e| Box::new(e) as BoxError)
+    }
+}
+
+/// Writes `bytes` to `path` via a temporary file in the same folder and a rename, so `path`
+/// is either the old complete file or the new complete file, never a partial one (if the
+/// process dies; the data is not forced to disk against power loss).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    {
+        let mut f = File::create(&tmp).map_err(|e| IoError::os("cannot write", &tmp, e))?;
+        f.write_all(bytes).map_err(|e| IoError::os("cannot write", &tmp, e))?;
+        // No fsync: the rename makes a crash of the process harmless, and an fsync per
+        // restart point (every 500 steps in the seed's scenes) would dominate small runs.
+    }
+    std::fs::rename(&tmp, path).map_err(|e| IoError::os("cannot rename temporary file onto", path, e))
+}

@@ -1,0 +1,422 @@
+//! `.restart` files: the complete state of a run, in MercuryDPM 1.0's key-value layout.
+//!
+//! Every number is written with the fewest digits that read back to the identical `f64`, so a
+//! run continued from a restart file is bit-identical to an uninterrupted one.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::DVec3;
+use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
+use mercury_core::geometry::{Wall, WallShape};
+use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
+
+use crate::num::fmt_exact as x;
+use crate::output::{FileKind, FileSpec, OutputSettings};
+use crate::parse::{Lines, Tokens};
+use crate::{IoError, read_text};
+
+/// Version tag written after `revision` on the first line.
+pub const WRITER: &str = concat!("mercury-", env!("CARGO_PKG_VERSION"));
+
+fn v3(v: DVec3) -> String {
+    format!("{} {} {}", x(v.x), x(v.y), x(v.z))
+}
+
+fn file_line(out: &mut String, key: &str, spec: &FileSpec) {
+    let _ = write!(out, "{key:<11} fileType {} saveCount {}", spec.kind.name(), spec.save_count);
+    if let Some(s) = spec.last_saved {
+        let _ = write!(out, " lastSavedTimeStep {s}");
+    }
+    out.push('\n');
+}
+
+fn normal_params(n: &NormalModel) -> (&'static str, String) {
+    match n {
+        NormalModel::LinearViscoelastic(l) => {
+            ("LinearViscoelastic", format!("stiffness {} dissipation {}", x(l.stiffness), x(l.dissipation)))
+        }
+    }
+}
+
+/// Serialises the complete state of `sim` and the output settings.
+pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "MercuryDPM 1.0 name {} revision {WRITER} repository mercury", sim.name());
+    file_line(&mut o, "dataFile", &settings.data);
+    file_line(&mut o, "fStatFile", &settings.fstat);
+    file_line(&mut o, "eneFile", &settings.ene);
+    file_line(&mut o, "restartFile", &settings.restart);
+    let (lo, hi) = (sim.domain_min(), sim.domain_max());
+    let _ = writeln!(
+        o,
+        "xMin {} xMax {} yMin {} yMax {} zMin {} zMax {}",
+        x(lo.x),
+        x(hi.x),
+        x(lo.y),
+        x(hi.y),
+        x(lo.z),
+        x(hi.z)
+    );
+    let _ = writeln!(
+        o,
+        "timeStep {} time {} ntimeSteps {} timeMax {}",
+        x(sim.time_step()),
+        x(sim.time()),
+        sim.steps(),
+        x(sim.time_max())
+    );
+    let rng = serde_json::to_string(sim.rng_state()).expect("PCG state serialises");
+    let _ = writeln!(
+        o,
+        "systemDimensions {} particleDimensions {} gravity {} integrator {} random pcg64 {rng}",
+        sim.dimension().as_u8(),
+        sim.particle_dimension().as_u8(),
+        v3(sim.gravity()),
+        sim.integrator().name()
+    );
+    let table = sim.species();
+    let _ = writeln!(o, "Species {}", table.len());
+    for (i, s) in table.iter().enumerate() {
+        let (name, params) = normal_params(&s.normal);
+        let _ = writeln!(o, "{name}Species id {i} density {} {params}", x(s.density));
+        for b in 0..i {
+            if table.is_overridden(i, b) {
+                let (name, params) = normal_params(&table.pair(i, b).normal);
+                let _ = writeln!(o, "{name}MixedSpecies idA {i} idB {b} {params}");
+            }
+        }
+    }
+    let _ = writeln!(o, "Walls {}", sim.walls().len());
+    for (i, w) in sim.walls().iter().enumerate() {
+        match &w.shape {
+            WallShape::Infinite(iw) => {
+                let _ = writeln!(
+                    o,
+                    "InfiniteWall id {i} indSpecies {} normal {} position {} velocity {} force {}",
+                    w.species,
+                    v3(iw.normal()),
+                    x(iw.position()),
+                    v3(w.velocity),
+                    v3(sim.wall_forces()[i])
+                );
+            }
+        }
+    }
+    let _ = writeln!(o, "Boundaries 0");
+    let p = sim.particles();
+    let _ = writeln!(o, "Particles {}", p.len());
+    for i in 0..p.len() {
+        let s = p.state(i);
+        let q = s.orientation;
+        let _ = writeln!(
+            o,
+            "BaseParticle id {} indSpecies {} position {} orientation {} {} {} {} velocity {} angularVelocity {} force {} torque {} radius {} invMass {} invInertia {} fixed {} xi {}",
+            s.id,
+            s.species,
+            v3(s.position),
+            x(q.w),
+            x(q.x),
+            x(q.y),
+            x(q.z),
+            v3(s.velocity),
+            v3(s.angular_velocity),
+            v3(s.force),
+            v3(s.torque),
+            x(s.radius),
+            x(s.inv_mass),
+            x(s.inv_inertia),
+            u8::from(s.fixed),
+            x(s.xi)
+        );
+    }
+    let ids = p.id();
+    let n_int = sim.pair_contacts().len() + sim.wall_contacts().len();
+    let _ = writeln!(o, "Interactions {n_int}");
+    for c in sim.pair_contacts() {
+        let _ = writeln!(
+            o,
+            "Interaction particleIds {} {} force {}",
+            ids[c.i as usize],
+            ids[c.j as usize],
+            v3(c.force)
+        );
+    }
+    for c in sim.wall_contacts() {
+        let _ = writeln!(
+            o,
+            "Interaction particleWallIds {} {} force {}",
+            ids[c.particle as usize],
+            c.wall,
+            v3(c.force)
+        );
+    }
+    o
+}
+
+/// A run read back from a restart file.
+#[derive(Debug)]
+pub struct Restart {
+    /// The simulation, marked as restarted.
+    pub sim: Simulation,
+    /// The output settings it was written with.
+    pub settings: OutputSettings,
+}
+
+fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
+    t.key(key)?;
+    t.key("fileType")?;
+    let kind_word = t.word("fileType")?;
+    let kind = FileKind::from_name(kind_word)
+        .ok_or_else(|| t.err("fileType", format!("expected NO_FILE or ONE_FILE, found '{kind_word}'")))?;
+    let save_count = t.kv_u64("saveCount")?;
+    if save_count == 0 {
+        return Err(t.err("saveCount", "expected an integer >= 1, found 0"));
+    }
+    let last_saved = if t.peek() == Some("lastSavedTimeStep") { Some(t.kv_u64("lastSavedTimeStep")?) } else { None };
+    t.expect_end()?;
+    Ok(FileSpec { kind, save_count, last_saved })
+}
+
+fn read_normal(t: &mut Tokens, name: &str) -> Result<NormalModel, IoError> {
+    match name {
+        "LinearViscoelastic" => {
+            let k = t.kv_f64("stiffness")?;
+            let g = t.kv_f64("dissipation")?;
+            let l = LinearViscoelastic::new(k, g).map_err(|e| t.err("stiffness/dissipation", e.to_string()))?;
+            Ok(NormalModel::LinearViscoelastic(l))
+        }
+        other => Err(t.err("species", format!("unknown contact law '{other}' (known: LinearViscoelastic)"))),
+    }
+}
+
+fn count(t: &mut Tokens, key: &str) -> Result<usize, IoError> {
+    let n = t.kv_u64(key)?;
+    t.expect_end()?;
+    usize::try_from(n).map_err(|_| t.err(key, "count too large"))
+}
+
+/// Parses restart text (`path` is used in error messages only).
+pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
+    let invalid = |source| IoError::Invalid { path: path.to_path_buf(), source };
+    let mut lines = Lines::new(path, text);
+    let mut t = lines.next_tokens("header")?;
+    t.key("MercuryDPM")?;
+    t.word("version")?;
+    let name = t.kv_word("name")?.to_string();
+    let mut sim = Simulation::new(name);
+
+    let mut settings = OutputSettings::default();
+    settings.data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile")?;
+    settings.fstat = read_file_line(&mut lines.next_tokens("fStatFile")?, "fStatFile")?;
+    settings.ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile")?;
+    settings.restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile")?;
+
+    let mut t = lines.next_tokens("domain")?;
+    let (x0, x1) = (t.kv_f64("xMin")?, t.kv_f64("xMax")?);
+    let (y0, y1) = (t.kv_f64("yMin")?, t.kv_f64("yMax")?);
+    let (z0, z1) = (t.kv_f64("zMin")?, t.kv_f64("zMax")?);
+    t.expect_end()?;
+    sim.set_domain(DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1)).map_err(|e| t.err("xMin..zMax", e.to_string()))?;
+
+    let mut t = lines.next_tokens("timeStep")?;
+    let dt = t.kv_f64("timeStep")?;
+    sim.set_time_step(dt).map_err(|e| t.err("timeStep", e.to_string()))?;
+    let time = t.kv_f64("time")?;
+    let nsteps = t.kv_u64("ntimeSteps")?;
+    let tmax = t.kv_f64("timeMax")?;
+    t.expect_end()?;
+    sim.set_time_max(tmax).map_err(|e| t.err("timeMax", e.to_string()))?;
+    sim.restore_clock(time, nsteps).map_err(|e| t.err("time", e.to_string()))?;
+
+    let mut t = lines.next_tokens("systemDimensions")?;
+    let dim = |t: &mut Tokens, key: &str| -> Result<Dimension, IoError> {
+        let d = t.kv_u64(key)?;
+        u8::try_from(d).ok().and_then(Dimension::from_u8).ok_or_else(|| t.err(key, format!("expected 2 or 3, found {d}")))
+    };
+    let sd = dim(&mut t, "systemDimensions")?;
+    let pd = dim(&mut t, "particleDimensions")?;
+    sim.set_dimension(sd);
+    sim.set_particle_dimension(pd);
+    let g = t.kv_vec3("gravity")?;
+    sim.set_gravity(g).map_err(|e| t.err("gravity", e.to_string()))?;
+    let iname = t.kv_word("integrator")?;
+    let integrator = Integrator::from_name(iname)
+        .ok_or_else(|| t.err("integrator", format!("unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep)")))?;
+    sim.set_integrator(integrator);
+    t.key("random")?;
+    t.key("pcg64")?;
+    let json = t.word("random")?;
+    let rng: Pcg64 = serde_json::from_str(json).map_err(|e| t.err("random", format!("invalid PCG64 state: {e}")))?;
+    sim.set_rng(rng);
+    t.expect_end()?;
+
+    let mut t = lines.next_tokens("Species")?;
+    let n_species = count(&mut t, "Species")?;
+    let mut mixed = Vec::new();
+    let mut seen = 0;
+    while seen < n_species {
+        let mut t = lines.next_tokens("species")?;
+        let head = t.word("species")?;
+        if let Some(law) = head.strip_suffix("MixedSpecies") {
+            let a = t.kv_u64("idA")? as usize;
+            let b = t.kv_u64("idB")? as usize;
+            let normal = read_normal(&mut t, law)?;
+            t.expect_end()?;
+            mixed.push((t.line(), a, b, normal));
+            continue;
+        }
+        let law = head.strip_suffix("Species").ok_or_else(|| t.err("species", format!("expected a species line, found '{head}'")))?;
+        let id = t.kv_u64("id")?;
+        if id as usize != seen {
+            return Err(t.err("id", format!("expected species id {seen}, found {id}")));
+        }
+        let density = t.kv_f64("density")?;
+        let normal = read_normal(&mut t, law)?;
+        t.expect_end()?;
+        let s = Species::new(density, normal).map_err(|e| t.err("density", e.to_string()))?;
+        sim.add_species(s);
+        seen += 1;
+    }
+    // Mixed lines written after the last species.
+    let mut t = lines.next_tokens("Walls")?;
+    while t.peek().is_some_and(|w| w.ends_with("MixedSpecies")) {
+        let head = t.word("species")?;
+        let law = head.strip_suffix("MixedSpecies").unwrap_or_default();
+        let a = t.kv_u64("idA")? as usize;
+        let b = t.kv_u64("idB")? as usize;
+        let normal = read_normal(&mut t, law)?;
+        t.expect_end()?;
+        mixed.push((t.line(), a, b, normal));
+        t = lines.next_tokens("Walls")?;
+    }
+    for (line, a, b, normal) in mixed {
+        sim.species_mut().set_mixed(a, b, PairLaw { normal }).map_err(|e| IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "idA/idB".into(),
+            message: e.to_string(),
+        })?;
+    }
+
+    let n_walls = count(&mut t, "Walls")?;
+    let mut wall_forces = Vec::with_capacity(n_walls);
+    for i in 0..n_walls {
+        let mut t = lines.next_tokens("wall")?;
+        t.key("InfiniteWall")?;
+        let id = t.kv_u64("id")?;
+        if id as usize != i {
+            return Err(t.err("id", format!("expected wall id {i}, found {id}")));
+        }
+        let species = t.kv_u64("indSpecies")? as usize;
+        let n = t.kv_vec3("normal")?;
+        let pos = t.kv_f64("position")?;
+        let vel = t.kv_vec3("velocity")?;
+        let force = t.kv_vec3("force")?;
+        t.expect_end()?;
+        let wall = Wall::infinite(n, pos)
+            .and_then(|w| w.with_velocity(vel))
+            .map_err(|e| t.err("normal", e.to_string()))?
+            .with_species(species);
+        sim.add_wall(wall).map_err(|e| t.err("indSpecies", e.to_string()))?;
+        wall_forces.push(force);
+    }
+
+    let mut t = lines.next_tokens("Boundaries")?;
+    let nb = count(&mut t, "Boundaries")?;
+    if nb != 0 {
+        return Err(t.err("Boundaries", format!("this version reads no boundaries, found {nb}")));
+    }
+
+    let mut t = lines.next_tokens("Particles")?;
+    let n_particles = count(&mut t, "Particles")?;
+    let mut index_of_id = std::collections::HashMap::with_capacity(n_particles);
+    for _ in 0..n_particles {
+        let mut t = lines.next_tokens("particle")?;
+        t.key("BaseParticle")?;
+        let id = t.kv_u64("id")?;
+        let species = t.kv_u64("indSpecies")?;
+        let position = t.kv_vec3("position")?;
+        let orientation = t.kv_quat("orientation")?;
+        let velocity = t.kv_vec3("velocity")?;
+        let angular_velocity = t.kv_vec3("angularVelocity")?;
+        let force = t.kv_vec3("force")?;
+        let torque = t.kv_vec3("torque")?;
+        let radius = t.kv_f64("radius")?;
+        let inv_mass = t.kv_f64("invMass")?;
+        let inv_inertia = t.kv_f64("invInertia")?;
+        let fixed = match t.kv_u64("fixed")? {
+            0 => false,
+            1 => true,
+            f => return Err(t.err("fixed", format!("expected 0 or 1, found {f}"))),
+        };
+        let xi = t.kv_f64("xi")?;
+        t.expect_end()?;
+        let species = u32::try_from(species).map_err(|_| t.err("indSpecies", "index too large"))?;
+        let state = ParticleState {
+            id,
+            species,
+            position,
+            orientation,
+            velocity,
+            angular_velocity,
+            force,
+            torque,
+            radius,
+            inv_mass,
+            inv_inertia,
+            fixed,
+            xi,
+        };
+        let idx = sim.restore_particle(state).map_err(|e| t.err("particle", e.to_string()))?;
+        index_of_id.insert(id, idx as u32);
+    }
+
+    let mut t = lines.next_tokens("Interactions")?;
+    let n_int = count(&mut t, "Interactions")?;
+    let mut pairs = Vec::new();
+    let mut walls = Vec::new();
+    for _ in 0..n_int {
+        let mut t = lines.next_tokens("interaction")?;
+        let head = t.word("interaction")?;
+        if !head.ends_with("Interaction") {
+            return Err(t.err("interaction", format!("expected an interaction line, found '{head}'")));
+        }
+        let lookup = |t: &Tokens, id: u64| {
+            index_of_id.get(&id).copied().ok_or_else(|| t.err("particleIds", format!("no particle has id {id}")))
+        };
+        match t.word("particleIds or particleWallIds")? {
+            "particleIds" => {
+                let a = t.u64("particleIds")?;
+                let b = t.u64("particleIds")?;
+                let force = t.kv_vec3("force")?;
+                t.expect_end()?;
+                let (ia, ib) = (lookup(&t, a)?, lookup(&t, b)?);
+                let (i, j, force) = if ia < ib { (ia, ib, force) } else { (ib, ia, -force) };
+                pairs.push(PairContact { i, j, force });
+            }
+            "particleWallIds" => {
+                let a = t.u64("particleWallIds")?;
+                let w = t.u64("particleWallIds")?;
+                let force = t.kv_vec3("force")?;
+                t.expect_end()?;
+                let particle = lookup(&t, a)?;
+                let wall = u32::try_from(w).map_err(|_| t.err("particleWallIds", "wall index too large"))?;
+                walls.push(WallContactRecord { particle, wall, force });
+            }
+            other => return Err(t.err("interaction", format!("expected particleIds or particleWallIds, found '{other}'"))),
+        }
+    }
+    if !lines.is_done() {
+        let t = lines.next_tokens("end")?;
+        return Err(t.err("end of file", "unexpected content after the interactions"));
+    }
+    sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
+    Ok(Restart { sim, settings })
+}
+
+/// Reads a restart file.
+pub fn read_restart(path: &Path) -> Result<Restart, IoError> {
+    let text = read_text(path)?;
+    parse_restart(path, &text)
+}

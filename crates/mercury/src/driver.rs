@@ -1,0 +1,126 @@
+//! Glue shared by driver binaries: common options and the run sequence.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use mercury_core::{BoxError, Hooks, Integrator, Simulation};
+use mercury_io::{FileOutput, OutputSettings, read_restart};
+
+/// Parses a finite number `>= 0` (for `--tmax`).
+pub fn non_negative_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(x) => Err(format!("expected a finite number >= 0, got {x}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+/// Parses a finite number `> 0`.
+pub fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(x) => Err(format!("expected a finite number > 0, got {x}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+/// Options every driver accepts. Flatten it into the driver's own `clap::Parser`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct DriverArgs {
+    /// Folder for the output files (created if missing) [default: out/NAME]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Final simulated time, overriding the scene's
+    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    pub tmax: Option<f64>,
+    /// Continue the run stored in this restart file (written by an earlier run)
+    #[arg(long, value_name = "FILE")]
+    pub restart: Option<PathBuf>,
+    /// Time integrator [default: the scene's, normally velocity-verlet]
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub integrator: Option<IntegratorArg>,
+    /// Print nothing but errors
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Integrator names on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IntegratorArg {
+    /// Velocity Verlet with predicted velocity in dissipative forces and contact boundaries
+    /// resolved within the step (mercury's default)
+    VelocityVerlet,
+    /// Velocity Verlet with half-step velocity in dissipative forces (MercuryDPM, LAMMPS)
+    VelocityVerletHalfStep,
+}
+
+impl From<IntegratorArg> for Integrator {
+    fn from(a: IntegratorArg) -> Self {
+        match a {
+            IntegratorArg::VelocityVerlet => Integrator::VelocityVerlet,
+            IntegratorArg::VelocityVerletHalfStep => Integrator::VelocityVerletHalfStep,
+        }
+    }
+}
+
+/// Runs a driver: builds the scene with `build` (or reads `--restart`), applies `--tmax`,
+/// writes output files into `--out` (default `out/NAME`) and prints a one-line summary.
+/// `build` returns the simulation and its output settings; `hooks` add the scene's
+/// behaviour (initial conditions, moving walls, ...). Errors are printed as one clear
+/// message; the exit code is then non-zero.
+pub fn run(
+    name: &str,
+    args: &DriverArgs,
+    build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
+    hooks: &mut dyn Hooks,
+) -> ExitCode {
+    match try_run(name, args, build, hooks) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn try_run(
+    name: &str,
+    args: &DriverArgs,
+    build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
+    hooks: &mut dyn Hooks,
+) -> Result<(), BoxError> {
+    let (mut sim, settings) = match &args.restart {
+        Some(path) => {
+            let r = read_restart(path)?;
+            (r.sim, r.settings)
+        }
+        None => build()?,
+    };
+    if let Some(t) = args.tmax {
+        sim.set_time_max(t)?;
+    }
+    if let Some(i) = args.integrator {
+        sim.set_integrator(i.into());
+    }
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
+    let file_name = sim.name().to_string();
+    let mut out = FileOutput::new(&dir, &file_name, settings)?;
+    if !args.quiet {
+        let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
+        eprintln!("{name}: {what}, running to t = {} with dt = {}", sim.time_max(), sim.time_step());
+    }
+    let summary = sim.solve(hooks, &mut out)?;
+    if !args.quiet {
+        eprintln!(
+            "{name}: {} steps, t = {}, {} particles, {:.2} s ({:.3e} particle-steps/s)",
+            summary.steps,
+            sim.time(),
+            sim.particles().len(),
+            summary.wall_seconds,
+            summary.particle_steps_per_second
+        );
+        let d = dir.display();
+        eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart");
+    }
+    Ok(())
+}

@@ -1,0 +1,56 @@
+//! # Brief overview
+//!
+//! `mercury` simulates granular materials with soft spheres (and 2D disks): the discrete
+//! particle method of MercuryDPM, in Rust. This crate is the facade: it re-exports the
+//! focused crates and adds the glue a driver needs.
+//!
+//! - [`core`]: [`Simulation`], [`Particle`], the solve loop and its [`Hooks`].
+//! - [`contact`]: species and contact laws ([`Species`], [`LinearViscoelastic`]).
+//! - [`geometry`]: vectors and walls ([`Wall`], [`InfiniteWall`]).
+//! - [`broad_phase`]: neighbour search.
+//! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]).
+//! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
+//!   simulation, runs it and writes its files.
+//!
+//! ```no_run
+//! use mercury::prelude::*;
+//!
+//! let mut sim = Simulation::new("bounce");
+//! sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
+//! sim.set_time_step(1e-5).unwrap();
+//! sim.set_time_max(1.0).unwrap();
+//! sim.add_species(Species::linear(2000.0, 1e4, 0.0).unwrap());
+//! sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
+//! sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.1), 0.005)).unwrap();
+//! let mut out = FileOutput::new("out/bounce", "bounce", OutputSettings::every(100)).unwrap();
+//! sim.solve(&mut NoHooks, &mut out).unwrap();
+//! ```
+
+#![deny(missing_docs)]
+
+pub mod driver;
+
+pub use mercury_contact as contact;
+pub use mercury_core as core;
+pub use mercury_geometry as geometry;
+pub use mercury_hgrid as broad_phase;
+pub use mercury_io as io;
+
+pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, SpeciesTable};
+pub use mercury_core::{
+    BoxError, CoreError, Dimension, Energies, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent, Particle,
+    Particles, RunSummary, Simulation, SolveError,
+};
+pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall, WallShape};
+pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, read_restart};
+
+/// Everything a driver usually needs, in one `use mercury::prelude::*;`.
+pub mod prelude {
+    pub use crate::driver::{self, DriverArgs};
+    pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
+    pub use mercury_core::{
+        BoxError, Dimension, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
+    };
+    pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
+    pub use mercury_io::{FileOutput, FileSpec, OutputSettings};
+}

@@ -1,0 +1,22 @@
+//! Developer automation for the mercury workspace.
+//!
+//! This crate backs the `cargo xtask` alias (see `.cargo/config.toml`). It is
+//! split into a library (this file and its modules) and a thin command-line
+//! front end in `main.rs`, so that every helper is unit-testable and reusable
+//! from [`cases`].
+//!
+//! * [`fpdiff`] — MercuryDPM-style tolerant comparison of text output against
+//!   gold files, plus exact byte comparison for determinism checks.
+//! * [`report`] — the [`report::Check`] result type and the summary
+//!   [`report::Report`] printed at the end of `cargo xtask fulltest`.
+//! * [`cargo_test`] — running `cargo test` / `cargo fmt` / `cargo clippy` with
+//!   streamed output and turning the results into checks.
+//! * [`util`] — workspace paths, running driver binaries, streaming commands.
+//! * [`cases`] — the physics/regression cases run by `fulltest` and `bless`.
+
+pub mod cargo_test;
+pub mod cases;
+pub mod fpdiff;
+pub mod physics;
+pub mod report;
+pub mod util;

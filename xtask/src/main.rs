@@ -1,0 +1,113 @@
+//! `cargo xtask` — developer automation for the mercury workspace.
+//!
+//! * `cargo xtask fulltest [--long] [--skip-lint]` runs `cargo fmt --check`,
+//!   clippy, the release test suite and the driver cases, prints a summary
+//!   table and exits with code 1 if anything failed.
+//! * `cargo xtask bless [CASE...]` regenerates gold files in `testdata/`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use xtask::cargo_test::{run_tests, run_tool};
+use xtask::report::{Check, Report};
+use xtask::{cases, util};
+
+/// Developer automation for the mercury workspace.
+#[derive(Debug, Parser)]
+#[command(name = "xtask", bin_name = "cargo xtask", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Run lints, the release test suite and all driver cases, then print a
+    /// summary (last line: `N passed, M failed`). Exits 1 on any failure.
+    Fulltest {
+        /// Also run the long-running cases.
+        #[arg(long)]
+        long: bool,
+        /// Skip `cargo fmt --check` and `cargo clippy`.
+        #[arg(long)]
+        skip_lint: bool,
+    },
+    /// Regenerate the gold files in testdata/ from fresh runs.
+    Bless {
+        /// Cases to bless (all cases if none given).
+        cases: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Err(err) = std::env::set_current_dir(util::workspace_root()) {
+        eprintln!("error: cannot enter the workspace root: {err}");
+        return ExitCode::FAILURE;
+    }
+    match cli.command {
+        Cmd::Fulltest { long, skip_lint } => fulltest(long, skip_lint),
+        Cmd::Bless { cases } => match cases::bless(&cases) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
+    let cargo = util::cargo();
+    let mut report = Report::new();
+
+    if !skip_lint {
+        banner("cargo fmt --all --check");
+        report.push(run_tool(
+            "lint",
+            "rustfmt",
+            &cargo,
+            &["fmt", "--all", "--check"],
+        ));
+        banner("cargo clippy");
+        report.push(run_tool(
+            "lint",
+            "clippy",
+            &cargo,
+            &[
+                "clippy",
+                "--workspace",
+                "--all-targets",
+                "--release",
+                "--",
+                "-D",
+                "warnings",
+            ],
+        ));
+    }
+
+    banner("cargo test --workspace --release");
+    report.extend(run_tests(
+        "cargo test",
+        &cargo,
+        &["test", "--workspace", "--release", "--no-fail-fast"],
+    ));
+
+    banner("driver cases");
+    if let Err(err) = cases::run_all(&mut report, long) {
+        report.push(Check::from_error("cases", "run_all", &err));
+    }
+
+    println!();
+    report.print();
+    if report.all_passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// Prints a section header so the streamed output is easy to navigate.
+fn banner(title: &str) {
+    println!("\n==> {title}");
+}

@@ -1,0 +1,294 @@
+//! Check results and the summary table printed by `cargo xtask fulltest`.
+//!
+//! The last line printed by [`Report::print`] (and of [`Report::render`]) is
+//! always exactly `N passed, M failed`; CI parses it.
+
+use std::fmt::Write as _;
+
+/// The outcome of one verification step.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Check {
+    /// Group the check belongs to, e.g. `"cargo test"` or `"free_fall"`.
+    pub group: String,
+    /// Name of the check within its group.
+    pub name: String,
+    /// What was measured, human readable, e.g. `"3.1e-15 rel"`.
+    pub measured: String,
+    /// The acceptance limit, human readable, e.g. `"1e-3 rel"`.
+    pub limit: String,
+    /// Whether the check passed.
+    pub passed: bool,
+    /// Optional extra information (printed for failed checks).
+    pub detail: Option<String>,
+}
+
+impl Check {
+    /// Creates a check with the given outcome and no detail.
+    pub fn new(
+        group: impl Into<String>,
+        name: impl Into<String>,
+        measured: impl Into<String>,
+        limit: impl Into<String>,
+        passed: bool,
+    ) -> Self {
+        Self {
+            group: group.into(),
+            name: name.into(),
+            measured: measured.into(),
+            limit: limit.into(),
+            passed,
+            detail: None,
+        }
+    }
+
+    /// Creates a passing check.
+    pub fn pass(
+        group: impl Into<String>,
+        name: impl Into<String>,
+        measured: impl Into<String>,
+        limit: impl Into<String>,
+    ) -> Self {
+        Self::new(group, name, measured, limit, true)
+    }
+
+    /// Creates a failing check.
+    pub fn fail(
+        group: impl Into<String>,
+        name: impl Into<String>,
+        measured: impl Into<String>,
+        limit: impl Into<String>,
+    ) -> Self {
+        Self::new(group, name, measured, limit, false)
+    }
+
+    /// Creates a failing check from an error (e.g. a case that could not be
+    /// run at all). The error chain becomes the detail.
+    pub fn from_error(
+        group: impl Into<String>,
+        name: impl Into<String>,
+        err: &anyhow::Error,
+    ) -> Self {
+        Self::fail(group, name, "error", "no error").with_detail(format!("{err:#}"))
+    }
+
+    /// Creates a check comparing `value <= limit` (a NaN value fails).
+    ///
+    /// Both numbers are shown in scientific notation followed by `unit`
+    /// (e.g. `"rel"`, `"m"`; may be empty).
+    pub fn at_most(
+        group: impl Into<String>,
+        name: impl Into<String>,
+        value: f64,
+        limit: f64,
+        unit: &str,
+    ) -> Self {
+        let suffix = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Self::new(
+            group,
+            name,
+            format!("{value:.2e}{suffix}"),
+            format!("<= {}{suffix}", short_sci(limit)),
+            value <= limit,
+        )
+    }
+
+    /// Attaches a detail text (builder style).
+    pub fn with_detail(mut self, detail: impl Into<String>) -> Self {
+        self.detail = Some(detail.into());
+        self
+    }
+}
+
+/// A collection of [`Check`]s, printed as an aligned summary table.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    checks: Vec<Check>,
+}
+
+impl Report {
+    /// Creates an empty report.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds one check.
+    pub fn push(&mut self, check: Check) {
+        self.checks.push(check);
+    }
+
+    /// Adds several checks.
+    pub fn extend(&mut self, checks: impl IntoIterator<Item = Check>) {
+        self.checks.extend(checks);
+    }
+
+    /// All checks in insertion order.
+    pub fn checks(&self) -> &[Check] {
+        &self.checks
+    }
+
+    /// Number of passed checks.
+    pub fn n_passed(&self) -> usize {
+        self.checks.iter().filter(|c| c.passed).count()
+    }
+
+    /// Number of failed checks.
+    pub fn n_failed(&self) -> usize {
+        self.checks.len() - self.n_passed()
+    }
+
+    /// `true` if no check failed (also for an empty report).
+    pub fn all_passed(&self) -> bool {
+        self.n_failed() == 0
+    }
+
+    /// Renders the full summary: details of failed checks, then the aligned
+    /// table, then the final line `N passed, M failed` (no trailing text
+    /// after it except a newline).
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+
+        let failed: Vec<&Check> = self.checks.iter().filter(|c| !c.passed).collect();
+        if !failed.is_empty() {
+            out.push_str("==================== failure details ====================\n");
+            for c in &failed {
+                let _ = writeln!(out, "--- [{}] {}: FAIL", c.group, c.name);
+                let _ = writeln!(out, "    measured: {}   limit: {}", c.measured, c.limit);
+                if let Some(detail) = &c.detail {
+                    for line in detail.lines() {
+                        let _ = writeln!(out, "    {line}");
+                    }
+                }
+                out.push('\n');
+            }
+        }
+
+        const HEADERS: [&str; 5] = ["group", "check", "measured", "limit", "result"];
+        let rows: Vec<[&str; 5]> = self
+            .checks
+            .iter()
+            .map(|c| {
+                [
+                    c.group.as_str(),
+                    c.name.as_str(),
+                    c.measured.as_str(),
+                    c.limit.as_str(),
+                    if c.passed { "PASS" } else { "FAIL" },
+                ]
+            })
+            .collect();
+        let mut widths = HEADERS.map(|h| h.chars().count());
+        for row in &rows {
+            for (w, cell) in widths.iter_mut().zip(row) {
+                *w = (*w).max(cell.chars().count());
+            }
+        }
+        let total_width = widths.iter().sum::<usize>() + 2 * (widths.len() - 1);
+
+        out.push_str("======================== summary ========================\n");
+        push_row(&mut out, &HEADERS, &widths);
+        let _ = writeln!(out, "{}", "-".repeat(total_width));
+        for row in &rows {
+            push_row(&mut out, row, &widths);
+        }
+        let _ = writeln!(out, "{}", "-".repeat(total_width));
+        let _ = writeln!(
+            out,
+            "{} passed, {} failed",
+            self.n_passed(),
+            self.n_failed()
+        );
+        out
+    }
+
+    /// Prints [`Report::render`] to stdout.
+    pub fn print(&self) {
+        print!("{}", self.render());
+    }
+}
+
+/// Appends one table row, left-aligned, columns separated by two spaces,
+/// without trailing whitespace.
+fn push_row(out: &mut String, cells: &[&str; 5], widths: &[usize; 5]) {
+    let mut line = String::new();
+    for (i, (cell, w)) in cells.iter().zip(widths).enumerate() {
+        if i > 0 {
+            line.push_str("  ");
+        }
+        let _ = write!(line, "{cell:<w$}");
+    }
+    out.push_str(line.trim_end());
+    out.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_and_last_line() {
+        let mut r = Report::new();
+        r.push(Check::pass(
+            "cargo test",
+            "all",
+            "3 passed, 0 failed",
+            "0 failed",
+        ));
+        r.push(Check::fail("free_fall", "height", "1e-2 rel", "1e-3 rel").with_detail("boom"));
+        r.push(Check::at_most("free_fall", "energy", 1e-16, 1e-12, "rel"));
+        assert_eq!(r.n_passed(), 2);
+        assert_eq!(r.n_failed(), 1);
+        assert!(!r.all_passed());
+        let text = r.render();
+        assert_eq!(text.lines().last(), Some("2 passed, 1 failed"));
+        assert!(text.ends_with("2 passed, 1 failed\n"));
+        // Detail appears before the table.
+        let detail_pos = text.find("boom").unwrap();
+        let table_pos = text.find("summary").unwrap();
+        assert!(detail_pos < table_pos);
+    }
+
+    #[test]
+    fn empty_report() {
+        let r = Report::new();
+        assert!(r.all_passed());
+        assert_eq!(r.render().lines().last(), Some("0 passed, 0 failed"));
+    }
+
+    #[test]
+    fn table_is_aligned() {
+        let mut r = Report::new();
+        r.push(Check::pass("a", "short", "1", "2"));
+        r.push(Check::fail("longer group", "x", "123456", "7"));
+        let text = r.render();
+        let rows: Vec<&str> = text
+            .lines()
+            .filter(|l| !l.starts_with("---") && (l.ends_with("PASS") || l.ends_with("FAIL")))
+            .collect();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].len(), rows[1].len());
+        assert_eq!(rows[0].find("short"), rows[1].find("x "));
+    }
+
+    #[test]
+    fn at_most_handles_nan() {
+        assert!(!Check::at_most("g", "n", f64::NAN, 1.0, "").passed);
+        assert!(Check::at_most("g", "n", 1.0, 1.0, "").passed);
+        assert!(!Check::at_most("g", "n", 1.1, 1.0, "").passed);
+    }
+}
+
+/// `limit` in scientific notation with at most three significant digits (`1e-8`, `1.67e-6`).
+fn short_sci(limit: f64) -> String {
+    let s = format!("{limit:.2e}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+            format!("{m}e{e}")
+        }
+        None => s,
+    }
+}
