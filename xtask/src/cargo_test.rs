@@ -96,10 +96,7 @@ pub fn parse_test_output(text: &str) -> TestSummary {
             summary.ignored += i;
             continue;
         }
-        if let Some(name) = line
-            .strip_prefix("---- ")
-            .and_then(|l| l.strip_suffix(" stdout ----"))
-        {
+        if let Some(name) = line.strip_prefix("---- ").and_then(|l| l.strip_suffix(" stdout ----")) {
             in_block = true;
             outputs.push((binary.clone(), name.to_owned(), Vec::new()));
             continue;
@@ -112,23 +109,13 @@ pub fn parse_test_output(text: &str) -> TestSummary {
             }
             continue;
         }
-        if let Some(name) = line
-            .strip_prefix("test ")
-            .and_then(|l| l.strip_suffix(" ... FAILED"))
-        {
-            summary.failed_tests.push(FailedTest {
-                binary: binary.clone(),
-                name: name.to_owned(),
-                output: None,
-            });
+        if let Some(name) = line.strip_prefix("test ").and_then(|l| l.strip_suffix(" ... FAILED")) {
+            summary.failed_tests.push(FailedTest { binary: binary.clone(), name: name.to_owned(), output: None });
         }
     }
 
     for test in &mut summary.failed_tests {
-        if let Some((_, _, lines)) = outputs
-            .iter()
-            .find(|(bin, name, _)| *bin == test.binary && *name == test.name)
-        {
+        if let Some((_, _, lines)) = outputs.iter().find(|(bin, name, _)| *bin == test.binary && *name == test.name) {
             let text = lines.join("\n");
             let text = text.trim();
             if !text.is_empty() {
@@ -150,11 +137,7 @@ fn binary_from_running_line(rest: &str) -> String {
     let file = path.rsplit(['/', '\\']).next().unwrap_or(path);
     let file = file.strip_suffix(".exe").unwrap_or(file);
     match file.rsplit_once('-') {
-        Some((stem, hash))
-            if !stem.is_empty()
-                && hash.len() == 16
-                && hash.chars().all(|c| c.is_ascii_hexdigit()) =>
-        {
+        Some((stem, hash)) if !stem.is_empty() && hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()) => {
             stem.to_owned()
         }
         _ => file.to_owned(),
@@ -188,17 +171,9 @@ fn parse_counts(rest: &str) -> (usize, usize, usize) {
 ///   nothing failed, the process succeeded and at least one result line was
 ///   seen. If the process failed although no test failed (e.g. a test binary
 ///   crashed), an extra failing `"exit status"` check is added.
-pub fn checks_from_output(
-    group: &str,
-    summary: &TestSummary,
-    success: bool,
-    status: &str,
-    output: &str,
-) -> Vec<Check> {
+pub fn checks_from_output(group: &str, summary: &TestSummary, success: bool, status: &str, output: &str) -> Vec<Check> {
     if !success && summary.result_lines == 0 {
-        return vec![
-            Check::fail(group, "build", status, "exit 0").with_detail(tail(output, TAIL_LINES)),
-        ];
+        return vec![Check::fail(group, "build", status, "exit 0").with_detail(tail(output, TAIL_LINES))];
     }
     let mut checks: Vec<Check> = summary
         .failed_tests
@@ -228,10 +203,7 @@ pub fn checks_from_output(
     checks.push(aggregate);
 
     if !success && summary.failed == 0 {
-        checks.push(
-            Check::fail(group, "exit status", status, "exit 0")
-                .with_detail(tail(output, TAIL_LINES)),
-        );
+        checks.push(Check::fail(group, "exit status", status, "exit 0").with_detail(tail(output, TAIL_LINES)));
     }
     checks
 }
@@ -247,13 +219,7 @@ pub fn run_tests<S: AsRef<OsStr>>(group: &str, cmd: &str, args: &[S]) -> Vec<Che
     match run_streaming(command) {
         Ok(cap) => {
             let summary = parse_test_output(&cap.output);
-            checks_from_output(
-                group,
-                &summary,
-                cap.status.success(),
-                &describe_status(&cap.status),
-                &cap.output,
-            )
+            checks_from_output(group, &summary, cap.status.success(), &describe_status(&cap.status), &cap.output)
         }
         Err(err) => vec![Check::from_error(group, "run", &err)],
     }
@@ -313,10 +279,7 @@ error: 2 targets failed:
         let out = s.failed_tests[0].output.as_deref().unwrap();
         assert!(out.contains("panicked at"), "{out}");
         assert!(!out.contains("failures:"));
-        assert_eq!(
-            s.failed_tests[1].full_name(),
-            "mercury_core (doc): crates/mercury-core/src/lib.rs - Foo (line 3)"
-        );
+        assert_eq!(s.failed_tests[1].full_name(), "mercury_core (doc): crates/mercury-core/src/lib.rs - Foo (line 3)");
         assert_eq!(s.failed_tests[1].output, None);
     }
 
@@ -349,13 +312,7 @@ error: 2 targets failed:
         assert_eq!(checks.len(), 1);
         assert_eq!(checks[0].name, "build");
         assert!(!checks[0].passed);
-        assert!(
-            checks[0]
-                .detail
-                .as_deref()
-                .unwrap()
-                .contains("could not compile")
-        );
+        assert!(checks[0].detail.as_deref().unwrap().contains("could not compile"));
     }
 
     #[test]
@@ -380,15 +337,10 @@ error: 2 targets failed:
     #[test]
     fn binary_names() {
         assert_eq!(
-            binary_from_running_line(
-                "unittests src/main.rs (target/release/deps/xtask-0a1b2c3d4e5f6789)"
-            ),
+            binary_from_running_line("unittests src/main.rs (target/release/deps/xtask-0a1b2c3d4e5f6789)"),
             "xtask"
         );
-        assert_eq!(
-            binary_from_running_line(r"tests\it.rs (target\release\deps\it-00ff00ff00ff00ff.exe)"),
-            "it"
-        );
+        assert_eq!(binary_from_running_line(r"tests\it.rs (target\release\deps\it-00ff00ff00ff00ff.exe)"), "it");
         assert_eq!(binary_from_running_line("something odd"), "something odd");
     }
 

@@ -101,7 +101,10 @@ pub fn bless(names: &[String]) -> anyhow::Result<()> {
         std::fs::create_dir_all(&gold)?;
         for entry in std::fs::read_dir(&dir)? {
             let path = entry?.path();
-            let keep = path.extension().and_then(|e| e.to_str()).is_some_and(|e| ["data", "fstat", "ene", "restart"].contains(&e));
+            let keep = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| ["data", "fstat", "ene", "restart"].contains(&e));
             if keep {
                 std::fs::copy(&path, gold.join(path.file_name().unwrap()))?;
             }
@@ -310,8 +313,20 @@ fn free_fall_mercurydpm(dir: &Path) -> anyhow::Result<Vec<Check>> {
             checks.push(Check::at_most(g, "default: final y vs exact solution", rel(y, ye), 1e-4, "rel"));
             checks.push(Check::at_most(g, "default: final v vs exact solution", rel(v, ve), 1e-4, "rel"));
         } else {
-            checks.push(Check::at_most(g, "half-step: final y vs MercuryDPM gold", rel(y, gold_restart.0), 1e-5, "rel"));
-            checks.push(Check::at_most(g, "half-step: final v vs MercuryDPM gold", rel(v, gold_restart.1), 1e-5, "rel"));
+            checks.push(Check::at_most(
+                g,
+                "half-step: final y vs MercuryDPM gold",
+                rel(y, gold_restart.0),
+                1e-5,
+                "rel",
+            ));
+            checks.push(Check::at_most(
+                g,
+                "half-step: final v vs MercuryDPM gold",
+                rel(v, gold_restart.1),
+                1e-5,
+                "rel",
+            ));
         }
     }
     Ok(checks)
@@ -350,8 +365,10 @@ fn free_fall_fixed_particle(dir: &Path) -> anyhow::Result<Vec<Check>> {
 /// between records, the peak overlap parabolically.
 fn measure_collision(path: &Path, radius: f64) -> anyhow::Result<(f64, f64, f64)> {
     let data = read_data(path)?;
-    let gap: Vec<(f64, f64, f64)> =
-        data.iter().map(|d| (d.time, d.rows[1][0] - d.rows[0][0] - 2.0 * radius, d.rows[1][3] - d.rows[0][3])).collect();
+    let gap: Vec<(f64, f64, f64)> = data
+        .iter()
+        .map(|d| (d.time, d.rows[1][0] - d.rows[0][0] - 2.0 * radius, d.rows[1][3] - d.rows[0][3]))
+        .collect();
     let (mut start, mut end) = (None, None);
     for w in gap.windows(2) {
         let ((t0, g0, _), (t1, g1, _)) = (w[0], w[1]);

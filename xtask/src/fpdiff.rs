@@ -41,11 +41,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Self {
-            rel_tol: 1e-3,
-            zero_tol: 1e-14,
-            skip_first_line: false,
-        }
+        Self { rel_tol: 1e-3, zero_tol: 1e-14, skip_first_line: false }
     }
 }
 
@@ -53,10 +49,7 @@ impl Options {
     /// Default options for comparing the given file: like MercuryDPM, the
     /// first line of `.restart` files is skipped.
     pub fn for_file(path: &Path) -> Self {
-        Self {
-            skip_first_line: path.extension().is_some_and(|e| e == "restart"),
-            ..Self::default()
-        }
+        Self { skip_first_line: path.extension().is_some_and(|e| e == "restart"), ..Self::default() }
     }
 
     /// Builder: sets [`Options::rel_tol`].
@@ -131,30 +124,14 @@ impl fmt::Display for Mismatch {
                 write!(f, "different number of lines: {left} vs {right}")
             }
             Mismatch::TokenCount { line, left, right } => {
-                write!(
-                    f,
-                    "line {line}: different number of tokens: {left} vs {right}"
-                )
+                write!(f, "line {line}: different number of tokens: {left} vs {right}")
             }
-            Mismatch::Text {
-                line,
-                column,
-                left,
-                right,
-            } => write!(
-                f,
-                "line {line}, token {column}: '{left}' vs '{right}' (text)"
-            ),
-            Mismatch::Numeric {
-                line,
-                column,
-                left,
-                right,
-                rel_diff,
-            } => write!(
-                f,
-                "line {line}, token {column}: {left} vs {right} (rel diff {rel_diff:.3e})"
-            ),
+            Mismatch::Text { line, column, left, right } => {
+                write!(f, "line {line}, token {column}: '{left}' vs '{right}' (text)")
+            }
+            Mismatch::Numeric { line, column, left, right, rel_diff } => {
+                write!(f, "line {line}, token {column}: {left} vs {right} (rel diff {rel_diff:.3e})")
+            }
         }
     }
 }
@@ -184,27 +161,14 @@ impl FpdiffReport {
     /// structural ones), limit is the relative tolerance, and on failure the
     /// detail lists the first mismatches.
     pub fn to_check(&self, group: impl Into<String>, name: impl Into<String>) -> Check {
-        let structural = self
-            .failures
-            .iter()
-            .any(|m| !matches!(m, Mismatch::Numeric { .. }));
+        let structural = self.failures.iter().any(|m| !matches!(m, Mismatch::Numeric { .. }));
         let measured = if structural {
             format!("{} mismatches", self.n_failures)
         } else {
             format!("{:.2e} rel", self.max_rel_diff)
         };
-        let check = Check::new(
-            group,
-            name,
-            measured,
-            format!("<= {:e} rel", self.options.rel_tol),
-            self.passed,
-        );
-        if self.passed {
-            check
-        } else {
-            check.with_detail(self.to_string())
-        }
+        let check = Check::new(group, name, measured, format!("<= {:e} rel", self.options.rel_tol), self.passed);
+        if self.passed { check } else { check.with_detail(self.to_string()) }
     }
 }
 
@@ -225,11 +189,7 @@ impl fmt::Display for FpdiffReport {
                 write!(f, "\n  {m}")?;
             }
             if self.n_failures > self.failures.len() {
-                write!(
-                    f,
-                    "\n  ... and {} more",
-                    self.n_failures - self.failures.len()
-                )?;
+                write!(f, "\n  ... and {} more", self.n_failures - self.failures.len())?;
             }
         }
         Ok(())
@@ -257,18 +217,12 @@ pub fn compare_str(left: &str, right: &str, options: &Options) -> FpdiffReport {
     let left_lines: Vec<&str> = left.lines().collect();
     let right_lines: Vec<&str> = right.lines().collect();
 
-    let mut col = Collector {
-        n_failures: 0,
-        failures: Vec::new(),
-    };
+    let mut col = Collector { n_failures: 0, failures: Vec::new() };
     let mut max_rel_diff = 0.0_f64;
     let mut lines_compared = 0;
 
     if left_lines.len() != right_lines.len() {
-        col.add(Mismatch::LineCount {
-            left: left_lines.len(),
-            right: right_lines.len(),
-        });
+        col.add(Mismatch::LineCount { left: left_lines.len(), right: right_lines.len() });
     }
 
     for (idx, (l, r)) in left_lines.iter().zip(&right_lines).enumerate().skip(skip) {
@@ -280,11 +234,7 @@ pub fn compare_str(left: &str, right: &str, options: &Options) -> FpdiffReport {
         let lt: Vec<&str> = l.split_whitespace().collect();
         let rt: Vec<&str> = r.split_whitespace().collect();
         if lt.len() != rt.len() {
-            col.add(Mismatch::TokenCount {
-                line,
-                left: lt.len(),
-                right: rt.len(),
-            });
+            col.add(Mismatch::TokenCount { line, left: lt.len(), right: rt.len() });
             continue;
         }
         for (cidx, (a, b)) in lt.iter().zip(&rt).enumerate() {
@@ -304,12 +254,9 @@ pub fn compare_str(left: &str, right: &str, options: &Options) -> FpdiffReport {
                         });
                     }
                 }
-                TokenOutcome::TextDiffers => col.add(Mismatch::Text {
-                    line,
-                    column,
-                    left: (*a).to_owned(),
-                    right: (*b).to_owned(),
-                }),
+                TokenOutcome::TextDiffers => {
+                    col.add(Mismatch::Text { line, column, left: (*a).to_owned(), right: (*b).to_owned() })
+                }
             }
         }
     }
@@ -345,10 +292,7 @@ fn compare_tokens(a: &str, b: &str, options: &Options) -> TokenOutcome {
         return TokenOutcome::Equal;
     }
     let rel_diff = relative_difference(x, y);
-    TokenOutcome::Numeric {
-        rel_diff,
-        ok: rel_diff <= options.rel_tol,
-    }
+    TokenOutcome::Numeric { rel_diff, ok: rel_diff <= options.rel_tol }
 }
 
 /// Relative difference `|a-b| / max(|a|,|b|)` as used by fpdiff.py
@@ -358,11 +302,7 @@ pub fn relative_difference(a: f64, b: f64) -> f64 {
         return f64::NAN;
     }
     let scale = a.abs().max(b.abs());
-    if scale == 0.0 {
-        0.0
-    } else {
-        (a - b).abs() / scale
-    }
+    if scale == 0.0 { 0.0 } else { (a - b).abs() / scale }
 }
 
 fn read_text(path: &Path) -> anyhow::Result<String> {
@@ -401,21 +341,12 @@ impl fmt::Display for ExactMismatch {
 
 /// Exact byte comparison; `None` if identical.
 pub fn compare_exact(left: &[u8], right: &[u8]) -> Option<ExactMismatch> {
-    let common = left
-        .iter()
-        .zip(right)
-        .position(|(a, b)| a != b)
-        .unwrap_or(left.len().min(right.len()));
+    let common = left.iter().zip(right).position(|(a, b)| a != b).unwrap_or(left.len().min(right.len()));
     if common == left.len() && common == right.len() {
         return None;
     }
     let line = 1 + left[..common].iter().filter(|&&c| c == b'\n').count();
-    Some(ExactMismatch {
-        offset: common,
-        line,
-        left_len: left.len(),
-        right_len: right.len(),
-    })
+    Some(ExactMismatch { offset: common, line, left_len: left.len(), right_len: right.len() })
 }
 
 /// Exact byte comparison of two files; `None` if identical.
@@ -445,11 +376,7 @@ pub fn compare_dirs(
     let checks = files
         .into_iter()
         .map(|rel| {
-            let name = rel
-                .components()
-                .map(|c| c.as_os_str().to_string_lossy())
-                .collect::<Vec<_>>()
-                .join("/");
+            let name = rel.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
             let gold = gold_dir.join(&rel);
             let new = out_dir.join(&rel);
             if !new.is_file() {
@@ -525,13 +452,7 @@ mod tests {
         assert!(!r.passed);
         assert_eq!(r.n_failures, 1);
         match &r.failures[0] {
-            Mismatch::Numeric {
-                line,
-                column,
-                left,
-                right,
-                rel_diff,
-            } => {
+            Mismatch::Numeric { line, column, left, right, rel_diff } => {
                 assert_eq!((*line, *column), (1, 2));
                 assert_eq!((left.as_str(), right.as_str()), ("1.0", "1.002"));
                 assert!((rel_diff - 0.002 / 1.002).abs() < 1e-12);
@@ -546,14 +467,7 @@ mod tests {
     fn text_must_match_exactly() {
         let r = cmp("abc 1\n", "abd 1\n");
         assert!(!r.passed);
-        assert!(matches!(
-            r.failures[0],
-            Mismatch::Text {
-                line: 1,
-                column: 1,
-                ..
-            }
-        ));
+        assert!(matches!(r.failures[0], Mismatch::Text { line: 1, column: 1, .. }));
         // Number vs text also fails.
         assert!(!cmp("1.0\n", "one\n").passed);
     }
@@ -575,14 +489,7 @@ mod tests {
     fn token_count_mismatch_fails() {
         let r = cmp("1 2\n", "1 2 3\n");
         assert!(!r.passed);
-        assert_eq!(
-            r.failures[0],
-            Mismatch::TokenCount {
-                line: 1,
-                left: 2,
-                right: 3
-            }
-        );
+        assert_eq!(r.failures[0], Mismatch::TokenCount { line: 1, left: 2, right: 3 });
     }
 
     #[test]
@@ -655,12 +562,8 @@ mod tests {
         std::fs::write(gold.join("c.ene"), "5\n").unwrap();
         let checks = compare_dirs("case", &gold, &out, |o| o).unwrap();
         std::fs::remove_dir_all(&base).unwrap();
-        let summary: Vec<(&str, bool)> =
-            checks.iter().map(|c| (c.name.as_str(), c.passed)).collect();
-        assert_eq!(
-            summary,
-            [("a.data", true), ("c.ene", false), ("sub/b.restart", true)]
-        );
+        let summary: Vec<(&str, bool)> = checks.iter().map(|c| (c.name.as_str(), c.passed)).collect();
+        assert_eq!(summary, [("a.data", true), ("c.ene", false), ("sub/b.restart", true)]);
         assert_eq!(checks[1].measured, "missing");
     }
 

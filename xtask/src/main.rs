@@ -63,35 +63,18 @@ fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
 
     if !skip_lint {
         banner("cargo fmt --all --check");
-        report.push(run_tool(
-            "lint",
-            "rustfmt",
-            &cargo,
-            &["fmt", "--all", "--check"],
-        ));
+        report.push(run_tool("lint", "rustfmt", &cargo, &["fmt", "--all", "--check"]));
         banner("cargo clippy");
         report.push(run_tool(
             "lint",
             "clippy",
             &cargo,
-            &[
-                "clippy",
-                "--workspace",
-                "--all-targets",
-                "--release",
-                "--",
-                "-D",
-                "warnings",
-            ],
+            &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"],
         ));
     }
 
     banner("cargo test --workspace --release");
-    report.extend(run_tests(
-        "cargo test",
-        &cargo,
-        &["test", "--workspace", "--release", "--no-fail-fast"],
-    ));
+    report.extend(run_tests("cargo test", &cargo, &["test", "--workspace", "--release", "--no-fail-fast"]));
 
     banner("driver cases");
     if let Err(err) = cases::run_all(&mut report, long) {
@@ -100,11 +83,7 @@ fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
 
     println!();
     report.print();
-    if report.all_passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    }
+    if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
 /// Prints a section header so the streamed output is easy to navigate.

@@ -63,11 +63,7 @@ impl Check {
 
     /// Creates a failing check from an error (e.g. a case that could not be
     /// run at all). The error chain becomes the detail.
-    pub fn from_error(
-        group: impl Into<String>,
-        name: impl Into<String>,
-        err: &anyhow::Error,
-    ) -> Self {
+    pub fn from_error(group: impl Into<String>, name: impl Into<String>, err: &anyhow::Error) -> Self {
         Self::fail(group, name, "error", "no error").with_detail(format!("{err:#}"))
     }
 
@@ -75,18 +71,8 @@ impl Check {
     ///
     /// Both numbers are shown in scientific notation followed by `unit`
     /// (e.g. `"rel"`, `"m"`; may be empty).
-    pub fn at_most(
-        group: impl Into<String>,
-        name: impl Into<String>,
-        value: f64,
-        limit: f64,
-        unit: &str,
-    ) -> Self {
-        let suffix = if unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {unit}")
-        };
+    pub fn at_most(group: impl Into<String>, name: impl Into<String>, value: f64, limit: f64, unit: &str) -> Self {
+        let suffix = if unit.is_empty() { String::new() } else { format!(" {unit}") };
         Self::new(
             group,
             name,
@@ -195,12 +181,7 @@ impl Report {
             push_row(&mut out, row, &widths);
         }
         let _ = writeln!(out, "{}", "-".repeat(total_width));
-        let _ = writeln!(
-            out,
-            "{} passed, {} failed",
-            self.n_passed(),
-            self.n_failed()
-        );
+        let _ = writeln!(out, "{} passed, {} failed", self.n_passed(), self.n_failed());
         out
     }
 
@@ -224,6 +205,18 @@ fn push_row(out: &mut String, cells: &[&str; 5], widths: &[usize; 5]) {
     out.push('\n');
 }
 
+/// `limit` in scientific notation with at most three significant digits (`1e-8`, `1.67e-6`).
+fn short_sci(limit: f64) -> String {
+    let s = format!("{limit:.2e}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+            format!("{m}e{e}")
+        }
+        None => s,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -231,12 +224,7 @@ mod tests {
     #[test]
     fn counts_and_last_line() {
         let mut r = Report::new();
-        r.push(Check::pass(
-            "cargo test",
-            "all",
-            "3 passed, 0 failed",
-            "0 failed",
-        ));
+        r.push(Check::pass("cargo test", "all", "3 passed, 0 failed", "0 failed"));
         r.push(Check::fail("free_fall", "height", "1e-2 rel", "1e-3 rel").with_detail("boom"));
         r.push(Check::at_most("free_fall", "energy", 1e-16, 1e-12, "rel"));
         assert_eq!(r.n_passed(), 2);
@@ -264,10 +252,8 @@ mod tests {
         r.push(Check::pass("a", "short", "1", "2"));
         r.push(Check::fail("longer group", "x", "123456", "7"));
         let text = r.render();
-        let rows: Vec<&str> = text
-            .lines()
-            .filter(|l| !l.starts_with("---") && (l.ends_with("PASS") || l.ends_with("FAIL")))
-            .collect();
+        let rows: Vec<&str> =
+            text.lines().filter(|l| !l.starts_with("---") && (l.ends_with("PASS") || l.ends_with("FAIL"))).collect();
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[0].len(), rows[1].len());
         assert_eq!(rows[0].find("short"), rows[1].find("x "));
@@ -278,17 +264,5 @@ mod tests {
         assert!(!Check::at_most("g", "n", f64::NAN, 1.0, "").passed);
         assert!(Check::at_most("g", "n", 1.0, 1.0, "").passed);
         assert!(!Check::at_most("g", "n", 1.1, 1.0, "").passed);
-    }
-}
-
-/// `limit` in scientific notation with at most three significant digits (`1e-8`, `1.67e-6`).
-fn short_sci(limit: f64) -> String {
-    let s = format!("{limit:.2e}");
-    match s.split_once('e') {
-        Some((m, e)) => {
-            let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
-            format!("{m}e{e}")
-        }
-        None => s,
     }
 }

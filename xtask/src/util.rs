@@ -14,10 +14,7 @@ pub const TAIL_LINES: usize = 40;
 
 /// The workspace root (the parent of the `xtask` directory).
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives inside the workspace root")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives inside the workspace root").to_path_buf()
 }
 
 /// The cargo target directory: `$CARGO_TARGET_DIR` if set (relative paths
@@ -47,9 +44,7 @@ pub fn cargo() -> String {
 
 /// Path of a release binary of the workspace: `<target>/release/<bin>`.
 pub fn release_binary(bin_name: &str) -> PathBuf {
-    target_dir()
-        .join("release")
-        .join(format!("{bin_name}{}", std::env::consts::EXE_SUFFIX))
+    target_dir().join("release").join(format!("{bin_name}{}", std::env::consts::EXE_SUFFIX))
 }
 
 /// Runs the already built release binary `bin_name` with `args` in `cwd`
@@ -58,17 +53,10 @@ pub fn release_binary(bin_name: &str) -> PathBuf {
 /// Errors if the binary does not exist (run [`build_release_bins`] first),
 /// cannot be started, or exits unsuccessfully; the error then contains the
 /// tail of its stderr/stdout.
-pub fn run_binary<S: AsRef<OsStr>>(
-    bin_name: &str,
-    args: &[S],
-    cwd: &Path,
-) -> anyhow::Result<Output> {
+pub fn run_binary<S: AsRef<OsStr>>(bin_name: &str, args: &[S], cwd: &Path) -> anyhow::Result<Output> {
     let bin = release_binary(bin_name);
     if !bin.is_file() {
-        bail!(
-            "binary {} not found; build it with `cargo build --release --workspace --bins`",
-            bin.display()
-        );
+        bail!("binary {} not found; build it with `cargo build --release --workspace --bins`", bin.display());
     }
     std::fs::create_dir_all(cwd).with_context(|| format!("creating {}", cwd.display()))?;
     let output = Command::new(&bin)
@@ -94,12 +82,7 @@ pub fn run_binary<S: AsRef<OsStr>>(
 /// (`cargo build --release --workspace --bins`), as a check in group
 /// `"build"`.
 pub fn build_release_bins() -> Check {
-    run_tool(
-        "build",
-        "release binaries",
-        &cargo(),
-        &["build", "--release", "--workspace", "--bins"],
-    )
+    run_tool("build", "release binaries", &cargo(), &["build", "--release", "--workspace", "--bins"])
 }
 
 /// Runs `cmd args...` in the workspace root (output streamed) and turns the
@@ -116,9 +99,7 @@ pub fn run_tool<S: AsRef<OsStr>>(group: &str, name: &str, cmd: &str, args: &[S])
         Ok(cap) if cap.status.success() => Check::pass(group, name, "exit 0", "exit 0"),
         Ok(cap) => Check::fail(group, name, describe_status(&cap.status), "exit 0")
             .with_detail(format!("$ {shown}\n{}", tail(&cap.output, TAIL_LINES))),
-        Err(err) => {
-            Check::fail(group, name, "not run", "exit 0").with_detail(format!("$ {shown}\n{err:#}"))
-        }
+        Err(err) => Check::fail(group, name, "not run", "exit 0").with_detail(format!("$ {shown}\n{err:#}")),
     }
 }
 
@@ -140,9 +121,7 @@ pub fn run_streaming(mut command: Command) -> anyhow::Result<Captured> {
     let (reader, writer) = std::io::pipe().context("creating pipe")?;
     let writer_err = writer.try_clone().context("cloning pipe")?;
     command.stdout(writer).stderr(writer_err);
-    let mut child = command
-        .spawn()
-        .with_context(|| format!("starting `{shown}`"))?;
+    let mut child = command.spawn().with_context(|| format!("starting `{shown}`"))?;
     // The Command holds the write ends of the pipe; drop it so that reading
     // reaches EOF once the child (and its descendants) close theirs.
     drop(command);
@@ -152,18 +131,14 @@ pub fn run_streaming(mut command: Command) -> anyhow::Result<Captured> {
     let mut buf = Vec::new();
     loop {
         buf.clear();
-        let n = reader
-            .read_until(b'\n', &mut buf)
-            .with_context(|| format!("reading output of `{shown}`"))?;
+        let n = reader.read_until(b'\n', &mut buf).with_context(|| format!("reading output of `{shown}`"))?;
         if n == 0 {
             break;
         }
         echo(&buf);
         output.push_str(&strip_ansi(&String::from_utf8_lossy(&buf)));
     }
-    let status = child
-        .wait()
-        .with_context(|| format!("waiting for `{shown}`"))?;
+    let status = child.wait().with_context(|| format!("waiting for `{shown}`"))?;
     Ok(Captured { status, output })
 }
 
@@ -255,10 +230,7 @@ mod tests {
 
     #[test]
     fn strips_escape_sequences() {
-        assert_eq!(
-            strip_ansi("\u{1b}[31m-fn x\n\u{1b}(B\u{1b}[m\u{1b}[32m+fn y\u{1b}(B\u{1b}[m"),
-            "-fn x\n+fn y"
-        );
+        assert_eq!(strip_ansi("\u{1b}[31m-fn x\n\u{1b}(B\u{1b}[m\u{1b}[32m+fn y\u{1b}(B\u{1b}[m"), "-fn x\n+fn y");
         assert_eq!(strip_ansi("plain ünïcode"), "plain ünïcode");
     }
 
@@ -294,8 +266,7 @@ mod tests {
 
     #[test]
     fn run_binary_missing() {
-        let err =
-            run_binary("definitely-not-a-mercury-binary", &["x"], Path::new(".")).unwrap_err();
+        let err = run_binary("definitely-not-a-mercury-binary", &["x"], Path::new(".")).unwrap_err();
         assert!(err.to_string().contains("not found"));
     }
 }

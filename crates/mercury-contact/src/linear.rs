@@ -71,10 +71,7 @@ impl LinearViscoelastic {
         if w2 > 0.0 {
             Ok(w2.sqrt())
         } else {
-            Err(ContactError::Overdamped {
-                dissipation: self.dissipation,
-                critical: 2.0 * (self.stiffness * m).sqrt(),
-            })
+            Err(ContactError::Overdamped { dissipation: self.dissipation, critical: 2.0 * (self.stiffness * m).sqrt() })
         }
     }
 
@@ -184,8 +181,7 @@ mod tests {
         let law = LinearViscoelastic::from_collision_time_and_restitution(1e-3, 0.8, 0.25).unwrap();
         assert!(rel(law.collision_time(0.25).unwrap(), 1e-3) < 1e-12);
         assert!(rel(law.restitution(0.25).unwrap(), 0.8) < 1e-12);
-        let mdpm =
-            LinearViscoelastic::from_collision_time_restitution_and_mass(1e-3, 0.8, 0.5).unwrap();
+        let mdpm = LinearViscoelastic::from_collision_time_restitution_and_mass(1e-3, 0.8, 0.5).unwrap();
         assert_eq!(law, mdpm);
     }
 
@@ -194,8 +190,7 @@ mod tests {
     #[test]
     fn chute_demo_parameters() {
         let m = 2000.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
-        let law = LinearViscoelastic::from_collision_time_restitution_and_mass(2.5e-3, 0.8, m)
-            .unwrap();
+        let law = LinearViscoelastic::from_collision_time_restitution_and_mass(2.5e-3, 0.8, m).unwrap();
         assert!(rel(law.stiffness, 6.648) < 1e-3, "{}", law.stiffness);
         assert!(rel(law.dissipation, 7.48e-4) < 1e-3, "{}", law.dissipation);
     }

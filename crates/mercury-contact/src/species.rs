@@ -58,10 +58,7 @@ impl Species {
     pub fn linear(density: f64, stiffness: f64, dissipation: f64) -> Result<Self, ContactError> {
         Ok(Self {
             density: positive("density", density)?,
-            normal: NormalModel::LinearViscoelastic(LinearViscoelastic::new(
-                stiffness,
-                dissipation,
-            )?),
+            normal: NormalModel::LinearViscoelastic(LinearViscoelastic::new(stiffness, dissipation)?),
         })
     }
 
@@ -165,11 +162,7 @@ impl SpeciesTable {
     }
 
     /// Mutable access to species `i`; mixed pairs that were not overridden are re-mixed.
-    pub fn update(
-        &mut self,
-        i: usize,
-        f: impl FnOnce(&mut Species),
-    ) -> Result<(), ContactError> {
+    pub fn update(&mut self, i: usize, f: impl FnOnce(&mut Species)) -> Result<(), ContactError> {
         self.check(i)?;
         f(&mut self.species[i]);
         let n = self.species.len();
@@ -218,8 +211,7 @@ mod tests {
         let mut t = SpeciesTable::new();
         t.add(Species::linear(1.0, 1.0, 0.0).unwrap());
         t.add(Species::linear(1.0, 3.0, 0.0).unwrap());
-        let law =
-            PairLaw { normal: NormalModel::LinearViscoelastic(LinearViscoelastic::new(7.0, 0.5).unwrap()) };
+        let law = PairLaw { normal: NormalModel::LinearViscoelastic(LinearViscoelastic::new(7.0, 0.5).unwrap()) };
         t.set_mixed(0, 1, law).unwrap();
         t.add(Species::linear(1.0, 5.0, 0.0).unwrap());
         assert_eq!(*t.pair(1, 0), law);

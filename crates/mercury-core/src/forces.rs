@@ -45,9 +45,9 @@ impl Simulation {
         self.contact_velocity.clear();
         let p = &self.particles;
         match self.integrator {
-            Integrator::VelocityVerlet => self.contact_velocity.extend(
-                (0..n).map(|i| p.velocity[i] + p.force[i] * (p.inv_mass[i] * half)),
-            ),
+            Integrator::VelocityVerlet => {
+                self.contact_velocity.extend((0..n).map(|i| p.velocity[i] + p.force[i] * (p.inv_mass[i] * half)))
+            }
             Integrator::VelocityVerletHalfStep => self.contact_velocity.extend_from_slice(&p.velocity),
         }
 

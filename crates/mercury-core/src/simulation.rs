@@ -356,7 +356,8 @@ impl Simulation {
         if !(p.radius.is_finite() && p.radius > 0.0) {
             return Err(CoreError::range(what("radius"), p.radius, "a finite number > 0"));
         }
-        for (name, v) in [("position", p.position), ("velocity", p.velocity), ("angular velocity", p.angular_velocity)] {
+        for (name, v) in [("position", p.position), ("velocity", p.velocity), ("angular velocity", p.angular_velocity)]
+        {
             if !mercury_geometry::is_finite_vec(v) {
                 return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
             }
@@ -524,10 +525,11 @@ impl Simulation {
     ) -> Result<(), CoreError> {
         let n = self.particles.len() as u32;
         for c in &pairs {
-            if !(c.i < c.j && c.j < n)
-                || !c.normal_force.is_finite()
-                || !mercury_geometry::is_finite_vec(c.tangential_force)
-            {
+            let valid = c.i < c.j
+                && c.j < n
+                && c.normal_force.is_finite()
+                && mercury_geometry::is_finite_vec(c.tangential_force);
+            if !valid {
                 return Err(CoreError::range(
                     "interaction particle indices",
                     format!("({}, {})", c.i, c.j),
@@ -536,10 +538,11 @@ impl Simulation {
             }
         }
         for c in &walls {
-            if !(c.particle < n && (c.wall as usize) < self.walls.len())
-                || !c.normal_force.is_finite()
-                || !mercury_geometry::is_finite_vec(c.tangential_force)
-            {
+            let valid = c.particle < n
+                && (c.wall as usize) < self.walls.len()
+                && c.normal_force.is_finite()
+                && mercury_geometry::is_finite_vec(c.tangential_force);
+            if !valid {
                 return Err(CoreError::range(
                     "particle-wall interaction",
                     format!("(particle {}, wall {})", c.particle, c.wall),
@@ -576,7 +579,7 @@ impl Simulation {
     /// Checks that the simulation can run: a positive time step, species for every
     /// particle and wall.
     pub fn check_settings(&self) -> Result<(), CoreError> {
-        if !(self.dt > 0.0) {
+        if self.dt.is_nan() || self.dt <= 0.0 {
             return Err(CoreError::Incomplete("the time step is not set (set_time_step)".into()));
         }
         if (!self.particles.is_empty() || !self.walls.is_empty()) && self.species.is_empty() {

@@ -35,10 +35,8 @@ fn collide(law: LinearViscoelastic, dt: f64, phase: f64, integrator: Integrator)
     sim.set_integrator(integrator);
     let gap0 = v0 * dt * (20.0 + phase);
     let x = r + 0.5 * gap0;
-    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0)))
-        .unwrap();
-    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0)))
-        .unwrap();
+    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0))).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0))).unwrap();
     let m_red = 0.5 / sim.particles().inv_mass()[0];
     let tc = law.collision_time(m_red).unwrap();
     sim.set_time_max(gap0 / v0 + 3.0 * tc).unwrap();
@@ -84,7 +82,9 @@ fn restitution_error_is_second_order() {
     let tc = law.collision_time(m_red).unwrap();
     let e = law.restitution(m_red).unwrap();
     let worst = |ratio: f64| {
-        (0..12).map(|k| (collide(law, tc / ratio, (k as f64 + 0.5) / 12.0, Integrator::VelocityVerlet).e / e - 1.0).abs()).fold(0.0, f64::max)
+        (0..12)
+            .map(|k| (collide(law, tc / ratio, (k as f64 + 0.5) / 12.0, Integrator::VelocityVerlet).e / e - 1.0).abs())
+            .fold(0.0, f64::max)
     };
     let (a, b) = (worst(40.3), worst(80.6));
     assert!(a / b > 3.0, "error ratio {:.2} ({a:.3e} at tc/40, {b:.3e} at tc/80)", a / b);

@@ -68,8 +68,8 @@ fn removing_a_particle_keeps_ids_and_contacts_consistent() {
     let c = sim.pair_contacts();
     assert_eq!(c.len(), 1);
     assert_eq!((c[0].i, c[0].j), (1, 2));
-    // The force on the lower index (old particle 3) points away from old particle 2 (+x).
-    assert!(c[0].force.x > 0.0);
+    // Old particle 3 (now index 1) sits at +x of old particle 2: still repulsive.
+    assert!(c[0].normal_force > 0.0);
     let next = sim.add_particle(Particle::new(DVec3::new(1.0, 0.0, 0.0), 0.001)).unwrap();
     assert_eq!(sim.particles().id()[next], 4, "ids are never reused");
 }
@@ -96,8 +96,7 @@ fn invalid_input_is_rejected_with_the_field_named() {
 fn energies_match_their_definitions() {
     let mut sim = sim_with_species();
     sim.set_gravity(DVec3::new(0.0, -9.8, 0.0)).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(0.0, 2.0, 0.0), 0.1).with_velocity(DVec3::new(3.0, 0.0, 0.0)))
-        .unwrap();
+    sim.add_particle(Particle::new(DVec3::new(0.0, 2.0, 0.0), 0.1).with_velocity(DVec3::new(3.0, 0.0, 0.0))).unwrap();
     sim.add_particle(Particle::new(DVec3::new(5.0, 1.0, 0.0), 0.1).fixed()).unwrap();
     let m = 1.0 / sim.particles().inv_mass()[0];
     let e = sim.energies();

@@ -109,11 +109,7 @@ pub struct Wall {
 impl Wall {
     /// An infinite wall `n . r = p` of species 0 at rest.
     pub fn infinite(normal: DVec3, position: f64) -> Result<Self, GeometryError> {
-        Ok(Self {
-            shape: WallShape::Infinite(InfiniteWall::new(normal, position)?),
-            species: 0,
-            velocity: DVec3::ZERO,
-        })
+        Ok(Self { shape: WallShape::Infinite(InfiniteWall::new(normal, position)?), species: 0, velocity: DVec3::ZERO })
     }
 
     /// Sets the wall's species index (builder style).
@@ -203,10 +199,7 @@ mod tests {
 
     #[test]
     fn moving_wall_translates_along_its_normal() {
-        let mut w = Wall::infinite(DVec3::NEG_Z, 0.0)
-            .unwrap()
-            .with_velocity(DVec3::new(1.0, 0.0, -2.0))
-            .unwrap();
+        let mut w = Wall::infinite(DVec3::NEG_Z, 0.0).unwrap().with_velocity(DVec3::new(1.0, 0.0, -2.0)).unwrap();
         w.advance(0.5);
         let WallShape::Infinite(iw) = &w.shape;
         // The plane -z = p moved to z = -1, so p = 1.

@@ -21,13 +21,7 @@ pub trait BroadPhase: Send + Sync + std::fmt::Debug {
 
     /// Appends to `pairs` (after clearing it) every pair `[i, j]`, `i < j`, that may have
     /// `|x_i - x_j| < r_i + r_j + margin`, sorted by `(i, j)`.
-    fn find_pairs(
-        &mut self,
-        positions: &[DVec3],
-        radii: &[f64],
-        margin: f64,
-        pairs: &mut Vec<[u32; 2]>,
-    );
+    fn find_pairs(&mut self, positions: &[DVec3], radii: &[f64], margin: f64, pairs: &mut Vec<[u32; 2]>);
 }
 
 /// The O(N^2) all-pairs search. Exact: it reports exactly the pairs within the cutoff.
@@ -39,13 +33,7 @@ impl BroadPhase for BruteForce {
         "brute force"
     }
 
-    fn find_pairs(
-        &mut self,
-        positions: &[DVec3],
-        radii: &[f64],
-        margin: f64,
-        pairs: &mut Vec<[u32; 2]>,
-    ) {
+    fn find_pairs(&mut self, positions: &[DVec3], radii: &[f64], margin: f64, pairs: &mut Vec<[u32; 2]>) {
         pairs.clear();
         let n = positions.len();
         for i in 0..n {

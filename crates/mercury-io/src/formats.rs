@@ -170,17 +170,37 @@ pub fn write_fstat_record(out: &mut String, sim: &Simulation) {
         );
     };
     for d in sim.contact_details() {
-        let fnorm = d.normal_force();
-        let ftv = d.tangential_force();
+        let fnorm = d.normal_force;
+        let ftv = d.tangential_force;
         let ft = ftv.length();
         let tdir = if ft > 0.0 { ftv / ft } else { DVec3::ZERO };
         match d.partner {
             Partner::Particle(j) => {
                 if !fixed[d.i as usize] {
-                    line(d.i as i64, j as i64, d.contact_point, d.overlap, d.tangential_overlap, fnorm, ft, d.normal, tdir);
+                    line(
+                        d.i as i64,
+                        j as i64,
+                        d.contact_point,
+                        d.overlap,
+                        d.tangential_overlap,
+                        fnorm,
+                        ft,
+                        d.normal,
+                        tdir,
+                    );
                 }
                 if !fixed[j as usize] {
-                    line(j as i64, d.i as i64, d.contact_point, d.overlap, d.tangential_overlap, fnorm, ft, -d.normal, -tdir);
+                    line(
+                        j as i64,
+                        d.i as i64,
+                        d.contact_point,
+                        d.overlap,
+                        d.tangential_overlap,
+                        fnorm,
+                        ft,
+                        -d.normal,
+                        -tdir,
+                    );
                 }
             }
             Partner::Wall(w) => {

@@ -66,7 +66,7 @@ impl FileSpec {
     fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
         self.kind == FileKind::OneFile
             && self.last_saved != Some(nsteps)
-            && (event == OutputEvent::Final || nsteps % self.save_count == 0)
+            && (event == OutputEvent::Final || nsteps.is_multiple_of(self.save_count))
     }
 }
 
@@ -93,7 +93,12 @@ impl Default for OutputSettings {
 impl OutputSettings {
     /// All four files every `n` steps.
     pub fn every(n: u64) -> Self {
-        Self { data: FileSpec::every(n), fstat: FileSpec::every(n), ene: FileSpec::every(n), restart: FileSpec::every(n) }
+        Self {
+            data: FileSpec::every(n),
+            fstat: FileSpec::every(n),
+            ene: FileSpec::every(n),
+            restart: FileSpec::every(n),
+        }
     }
 }
 
@@ -155,7 +160,11 @@ pub struct FileOutput {
 
 impl std::fmt::Debug for FileOutput {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FileOutput").field("dir", &self.dir).field("name", &self.name).field("settings", &self.settings).finish()
+        f.debug_struct("FileOutput")
+            .field("dir", &self.dir)
+            .field("name", &self.name)
+            .field("settings", &self.settings)
+            .finish()
     }
 }
 

@@ -136,19 +136,21 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
     for c in sim.pair_contacts() {
         let _ = writeln!(
             o,
-            "Interaction particleIds {} {} force {}",
+            "Interaction particleIds {} {} normalForce {} tangentialForce {}",
             ids[c.i as usize],
             ids[c.j as usize],
-            v3(c.force)
+            x(c.normal_force),
+            v3(c.tangential_force)
         );
     }
     for c in sim.wall_contacts() {
         let _ = writeln!(
             o,
-            "Interaction particleWallIds {} {} force {}",
+            "Interaction particleWallIds {} {} normalForce {} tangentialForce {}",
             ids[c.particle as usize],
             c.wall,
-            v3(c.force)
+            x(c.normal_force),
+            v3(c.tangential_force)
         );
     }
     o
@@ -206,11 +208,11 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let name = t.kv_word("name")?.to_string();
     let mut sim = Simulation::new(name);
 
-    let mut settings = OutputSettings::default();
-    settings.data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile")?;
-    settings.fstat = read_file_line(&mut lines.next_tokens("fStatFile")?, "fStatFile")?;
-    settings.ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile")?;
-    settings.restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile")?;
+    let data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile")?;
+    let fstat = read_file_line(&mut lines.next_tokens("fStatFile")?, "fStatFile")?;
+    let ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile")?;
+    let restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile")?;
+    let settings = OutputSettings { data, fstat, ene, restart };
 
     let mut t = lines.next_tokens("domain")?;
     let (x0, x1) = (t.kv_f64("xMin")?, t.kv_f64("xMax")?);
@@ -232,7 +234,10 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut t = lines.next_tokens("systemDimensions")?;
     let dim = |t: &mut Tokens, key: &str| -> Result<Dimension, IoError> {
         let d = t.kv_u64(key)?;
-        u8::try_from(d).ok().and_then(Dimension::from_u8).ok_or_else(|| t.err(key, format!("expected 2 or 3, found {d}")))
+        u8::try_from(d)
+            .ok()
+            .and_then(Dimension::from_u8)
+            .ok_or_else(|| t.err(key, format!("expected 2 or 3, found {d}")))
     };
     let sd = dim(&mut t, "systemDimensions")?;
     let pd = dim(&mut t, "particleDimensions")?;
@@ -241,8 +246,9 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let g = t.kv_vec3("gravity")?;
     sim.set_gravity(g).map_err(|e| t.err("gravity", e.to_string()))?;
     let iname = t.kv_word("integrator")?;
-    let integrator = Integrator::from_name(iname)
-        .ok_or_else(|| t.err("integrator", format!("unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep)")))?;
+    let integrator = Integrator::from_name(iname).ok_or_else(|| {
+        t.err("integrator", format!("unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep)"))
+    })?;
     sim.set_integrator(integrator);
     t.key("random")?;
     t.key("pcg64")?;
@@ -266,7 +272,9 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             mixed.push((t.line(), a, b, normal));
             continue;
         }
-        let law = head.strip_suffix("Species").ok_or_else(|| t.err("species", format!("expected a species line, found '{head}'")))?;
+        let law = head
+            .strip_suffix("Species")
+            .ok_or_else(|| t.err("species", format!("expected a species line, found '{head}'")))?;
         let id = t.kv_u64("id")?;
         if id as usize != seen {
             return Err(t.err("id", format!("expected species id {seen}, found {id}")));
@@ -389,22 +397,27 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             "particleIds" => {
                 let a = t.u64("particleIds")?;
                 let b = t.u64("particleIds")?;
-                let force = t.kv_vec3("force")?;
+                let normal_force = t.kv_f64("normalForce")?;
+                let tangential = t.kv_vec3("tangentialForce")?;
                 t.expect_end()?;
                 let (ia, ib) = (lookup(&t, a)?, lookup(&t, b)?);
-                let (i, j, force) = if ia < ib { (ia, ib, force) } else { (ib, ia, -force) };
-                pairs.push(PairContact { i, j, force });
+                // The tangential force is the one on the first particle of the pair.
+                let (i, j, tangential_force) = if ia < ib { (ia, ib, tangential) } else { (ib, ia, -tangential) };
+                pairs.push(PairContact { i, j, normal_force, tangential_force });
             }
             "particleWallIds" => {
                 let a = t.u64("particleWallIds")?;
                 let w = t.u64("particleWallIds")?;
-                let force = t.kv_vec3("force")?;
+                let normal_force = t.kv_f64("normalForce")?;
+                let tangential_force = t.kv_vec3("tangentialForce")?;
                 t.expect_end()?;
                 let particle = lookup(&t, a)?;
                 let wall = u32::try_from(w).map_err(|_| t.err("particleWallIds", "wall index too large"))?;
-                walls.push(WallContactRecord { particle, wall, force });
+                walls.push(WallContactRecord { particle, wall, normal_force, tangential_force });
             }
-            other => return Err(t.err("interaction", format!("expected particleIds or particleWallIds, found '{other}'"))),
+            other => {
+                return Err(t.err("interaction", format!("expected particleIds or particleWallIds, found '{other}'")));
+            }
         }
     }
     if !lines.is_done() {

@@ -63,8 +63,9 @@ fn continuing_from_a_restart_is_bit_identical() {
 #[test]
 fn ene_header_is_mercurydpm_s() {
     // First line of MercuryDPM's FreeFallSelfTest.ene gold file (testdata/mercurydpm).
-    let gold = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../testdata/mercurydpm/FreeFallSelfTest.ene"))
-        .unwrap();
+    let gold =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../testdata/mercurydpm/FreeFallSelfTest.ene"))
+            .unwrap();
     let mut ours = String::new();
     write_ene_header(&mut ours);
     assert_eq!(ours.trim_end(), gold.lines().next().unwrap().trim_end());
@@ -82,7 +83,8 @@ fn records_have_mercurydpm_s_columns() {
     assert_eq!(recs[0].rows.len(), 3);
     assert_eq!(recs[0].rows[1][13], 7.0, "info column = xi");
     // Euler yaw of the rotated particle.
-    assert!((recs[0].rows[1][9] - 0.3).abs() < 1e-9, "{:?}", recs[0].rows[1]);
+    // Euler yaw of the rotated particle: 0.3 + omega_z t = 0.3 + 2 * 2e-5.
+    assert!((recs[0].rows[1][9] - 0.30004).abs() < 1e-9, "{:?}", recs[0].rows[1]);
 
     sim.set_dimension(Dimension::Two);
     let mut s2 = String::new();
@@ -146,7 +148,7 @@ fn restart_errors_name_line_and_field() {
         (text.replace("timeStep 1e-6", "timeStep -1"), ":7: timeStep"),
         (text.replace("density 2500", "density 0"), ":10: density"),
         (text.replace("saveCount 500", "saveCount x"), ":2: saveCount"),
-        (text.replace("Particles 3", "Particles 4"), "unexpected end of file"),
+        (text.replace("Particles 3", "Particles 4"), "expected keyword 'BaseParticle', found 'Interactions'"),
         (text.replace("indSpecies 1 position", "indSpecies 9 position"), "species 9"),
         (text.replace("fileType ONE_FILE", "fileType MANY"), "expected NO_FILE or ONE_FILE"),
         (text.lines().take(5).collect::<Vec<_>>().join("\n"), "bad.restart:"),

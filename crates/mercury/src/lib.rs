@@ -48,9 +48,7 @@ pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, re
 pub mod prelude {
     pub use crate::driver::{self, DriverArgs};
     pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
-    pub use mercury_core::{
-        BoxError, Dimension, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
-    };
+    pub use mercury_core::{BoxError, Dimension, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass};
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
     pub use mercury_io::{FileOutput, FileSpec, OutputSettings};
 }
