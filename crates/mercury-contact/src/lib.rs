@@ -18,9 +18,11 @@
 
 #![deny(missing_docs)]
 
+mod interaction;
 mod linear;
 mod species;
 
+pub use interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
 pub use linear::LinearViscoelastic;
 pub use species::{NormalModel, PairLaw, Species, SpeciesTable, harmonic_mean};
 

@@ -1,5 +1,6 @@
 //! Species (materials), species pairs and mixing.
 
+use crate::interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
 use crate::{ContactError, LinearViscoelastic, positive};
 
 /// The normal contact law of a species or species pair.
@@ -73,6 +74,46 @@ impl Species {
 pub struct PairLaw {
     /// Normal contact law.
     pub normal: NormalModel,
+}
+
+impl PairLaw {
+    /// The forces of one contact, updating its history (a pure function of its arguments).
+    #[inline]
+    pub fn compute(&self, input: &ContactInput, history: &mut ContactHistory) -> ContactOutput {
+        let _ = history;
+        let (normal_force, elastic_energy) = match &self.normal {
+            NormalModel::LinearViscoelastic(l) => {
+                let f = if input.window {
+                    l.window_force(input.overlap, input.normal_velocity, input.dt)
+                } else if input.overlap > 0.0 {
+                    l.force(input.overlap, input.normal_velocity)
+                } else {
+                    0.0
+                };
+                (f, l.elastic_energy(input.overlap.max(0.0)))
+            }
+        };
+        ContactOutput { normal_force, elastic_energy, ..ContactOutput::default() }
+    }
+
+    /// Elastic energy of a contact at `overlap` with `history` (for output).
+    pub fn elastic_energy(&self, overlap: f64, history: &ContactHistory) -> f64 {
+        let _ = history;
+        match &self.normal {
+            NormalModel::LinearViscoelastic(l) => l.elastic_energy(overlap.max(0.0)),
+        }
+    }
+
+    /// How far apart (negative overlap) the law can still produce a force, besides the
+    /// window of the integrator: the range of adhesive laws. Zero for non-adhesive laws.
+    pub fn range(&self) -> f64 {
+        0.0
+    }
+
+    /// Which parts of the contact machinery the law uses.
+    pub fn features(&self) -> LawFeatures {
+        LawFeatures::default()
+    }
 }
 
 /// MercuryDPM's mixing rule `2/(1/a + 1/b)`, zero when either value is zero.
@@ -179,6 +220,16 @@ impl SpeciesTable {
     /// Iterates over the species in index order.
     pub fn iter(&self) -> impl Iterator<Item = &Species> {
         self.species.iter()
+    }
+
+    /// The union of the features of every pair law (what the scene needs).
+    pub fn features(&self) -> LawFeatures {
+        self.pairs.iter().fold(LawFeatures::default(), |f, p| f.union(p.features()))
+    }
+
+    /// The largest [`PairLaw::range`] of any pair.
+    pub fn max_range(&self) -> f64 {
+        self.pairs.iter().fold(0.0, |r, p| r.max(p.range()))
     }
 
     /// The law between species `a` and `b`. Panics on an out-of-range index (callers

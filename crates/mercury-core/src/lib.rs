@@ -30,7 +30,7 @@ pub use integrate::Integrator;
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
-pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, RunSummary};
+pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, Outputs, RunSummary};
 
 pub use glam::{DQuat, DVec3};
 pub use mercury_contact as contact;

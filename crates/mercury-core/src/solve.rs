@@ -98,6 +98,18 @@ impl Output for NoOutput {
     }
 }
 
+/// Several output sinks called in order (for example MercuryDPM's files and ParaView files).
+pub struct Outputs<'a>(pub Vec<&'a mut dyn Output>);
+
+impl Output for Outputs<'_> {
+    fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
+        for o in &mut self.0 {
+            o.write(sim, event)?;
+        }
+        Ok(())
+    }
+}
+
 /// What a finished run reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {

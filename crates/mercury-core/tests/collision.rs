@@ -70,6 +70,7 @@ fn restitution_and_contact_time_within_0_2_percent_at_tc_over_50() {
             worst.1 = worst.1.max((m.e / law.restitution(m_red).unwrap() - 1.0).abs());
         }
     }
+    eprintln!("worst over 64 collisions: contact time {:.3e}, restitution {:.3e}", worst.0, worst.1);
     assert!(worst.0 < 2e-3, "contact time error {:.3e}", worst.0);
     assert!(worst.1 < 2e-3, "restitution error {:.3e}", worst.1);
 }
@@ -87,6 +88,7 @@ fn restitution_error_is_second_order() {
             .fold(0.0, f64::max)
     };
     let (a, b) = (worst(40.3), worst(80.6));
+    eprintln!("worst restitution error: {a:.3e} at t_c/40.3, {b:.3e} at t_c/80.6");
     assert!(a / b > 3.0, "error ratio {:.2} ({a:.3e} at tc/40, {b:.3e} at tc/80)", a / b);
 }
 
@@ -101,5 +103,6 @@ fn half_step_scheme_is_less_accurate() {
         (0..12).map(|k| (collide(law, tc / 50.3, (k as f64 + 0.5) / 12.0, integ).e / e - 1.0).abs()).fold(0.0, f64::max)
     };
     let (ours, mdpm) = (worst(Integrator::VelocityVerlet), worst(Integrator::VelocityVerletHalfStep));
+    eprintln!("worst restitution error at t_c/50.3: mercury {ours:.3e}, half-step {mdpm:.3e}");
     assert!(mdpm > 4.0 * ours, "half-step {mdpm:.3e} vs default {ours:.3e}");
 }

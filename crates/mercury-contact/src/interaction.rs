@@ -1,0 +1,101 @@
+//! The interface between the engine core and the contact laws: what a law sees of one
+//! contact ([`ContactInput`]), what it remembers between steps ([`ContactHistory`]), and what
+//! it returns ([`ContactOutput`]).
+//!
+//! A law is a pure function `(input, history) -> (output, new history)`, see
+//! [`crate::PairLaw::compute`].
+
+use glam::DVec3;
+
+/// The kinematics of one contact, as the core measures it.
+///
+/// Frame: `normal` is the unit vector from partner `j` to particle `i` (for a wall, from the
+/// wall to the particle). Relative velocities are those of `i` with respect to `j` at the
+/// contact point, including rotation: with lever arms `a_i`, `a_j` (centre to contact
+/// point distances), `v_rel = v_i + w_i x (-a_i n) - v_j - w_j x (a_j n)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactInput {
+    /// Normal overlap `r_i + r_j - |x_i - x_j|` (may be slightly negative when the contact
+    /// boundary is resolved within the step, or within the range of an adhesive law).
+    pub overlap: f64,
+    /// Unit normal from `j` to `i`.
+    pub normal: DVec3,
+    /// Normal relative velocity `v_rel . n` (negative while approaching).
+    pub normal_velocity: f64,
+    /// Tangential relative velocity at the contact point, `v_rel - (v_rel . n) n`.
+    pub tangential_velocity: DVec3,
+    /// Relative angular velocity `w_i - w_j` (drives rolling and torsion).
+    pub angular_velocity: DVec3,
+    /// Effective radius `r_i r_j / (r_i + r_j)` (`r_i` against a wall).
+    pub radius: f64,
+    /// Effective mass `m_i m_j / (m_i + m_j)` (`m_i` against a wall or fixed particle).
+    pub mass: f64,
+    /// Time step.
+    pub dt: f64,
+    /// Resolve the contact boundary within the step (mercury's default integrator; see
+    /// [`crate::LinearViscoelastic::window_force`]). `false` reproduces MercuryDPM.
+    pub window: bool,
+}
+
+/// What a contact remembers between steps. Zero (the default) for a new contact; dropped
+/// when the contact ends (MercuryDPM deletes interactions not refreshed in a step).
+///
+/// Springs are stored as the displacement vectors of Luding (2008): the force of a spring
+/// is `-k * spring` (sliding) on `i`. Laws keep the sliding and rolling springs in the
+/// current tangent plane and the torsion spring along the current normal.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactHistory {
+    /// Tangential (sliding) spring, in the tangent plane.
+    pub sliding: DVec3,
+    /// Rolling spring, in the tangent plane.
+    pub rolling: DVec3,
+    /// Torsion spring, along the normal.
+    pub torsion: DVec3,
+    /// Largest overlap reached so far (plastic laws).
+    pub max_overlap: f64,
+    /// Whether the pair has been in contact (irreversible adhesion acts only after first
+    /// contact).
+    pub bonded: bool,
+}
+
+/// What a law returns for one contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactOutput {
+    /// Normal force on `i` along `n`, positive when repulsive (adhesion makes it negative).
+    pub normal_force: f64,
+    /// Tangential force on `i` (the core adds its lever-arm torques `-a_i n x F_t` on `i`
+    /// and `-a_j n x F_t` on `j`).
+    pub tangential_force: DVec3,
+    /// Pure torque on `i` from rolling and torsion resistance; `j` receives its negative.
+    pub torque: DVec3,
+    /// Elastic energy stored in the contact (normal, sliding, rolling and torsion springs).
+    pub elastic_energy: f64,
+}
+
+/// Which parts of the general contact machinery a pair law uses; the core uses this to
+/// skip what a scene does not need (history storage, rotation, torques).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LawFeatures {
+    /// Produces tangential force (needs contact-point velocities with rotation).
+    pub tangential: bool,
+    /// Produces rolling or torsion torques.
+    pub rolling_or_torsion: bool,
+    /// Stores history between steps.
+    pub history: bool,
+}
+
+impl LawFeatures {
+    /// The union of two feature sets.
+    pub fn union(self, o: Self) -> Self {
+        Self {
+            tangential: self.tangential || o.tangential,
+            rolling_or_torsion: self.rolling_or_torsion || o.rolling_or_torsion,
+            history: self.history || o.history,
+        }
+    }
+
+    /// Whether particles' rotation must be integrated.
+    pub fn needs_rotation(self) -> bool {
+        self.tangential || self.rolling_or_torsion
+    }
+}
