@@ -1,20 +1,26 @@
 //! Contacts (MercuryDPM's interactions) and what output needs to know about them.
 
 use glam::DVec3;
+use mercury_contact::ContactHistory;
 
-/// A particle-particle contact of the last force computation. `i < j` are particle indices.
-/// The force on `i` is `normal_force * n + tangential_force`, with `n` the unit vector from
-/// `j` to `i`; the force on `j` is its negative.
+/// A particle-particle contact of the last force computation. `i < j` are particle indices
+/// and `image` the periodic image of `j` it is with (`[0, 0, 0]` without periodicity). The
+/// force on `i` is `normal_force * n + tangential_force`, with `n` the unit vector from
+/// (the image of) `j` to `i`; the force on `j` is its negative.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairContact {
     /// Lower particle index.
     pub i: u32,
     /// Higher particle index.
     pub j: u32,
+    /// Periodic image of `j`: shifts in units of the cell lengths.
+    pub image: [i8; 3],
     /// Normal force, positive when repulsive.
     pub normal_force: f64,
     /// Tangential force on `i` (zero without friction).
     pub tangential_force: DVec3,
+    /// The contact's history (springs as seen from `i`).
+    pub history: ContactHistory,
 }
 
 /// A particle-wall contact of the last force computation. The force on the particle is
@@ -30,6 +36,8 @@ pub struct WallContactRecord {
     pub normal_force: f64,
     /// Tangential force on the particle (zero without friction).
     pub tangential_force: DVec3,
+    /// The contact's history.
+    pub history: ContactHistory,
 }
 
 /// Partner of a contact: another particle or a wall.

@@ -3,6 +3,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::Simulation;
+use crate::periodic::encode_image;
 
 /// The time integrator.
 ///
@@ -53,14 +54,53 @@ impl Simulation {
             let v = p.velocity[i] + p.force[i] * (p.inv_mass[i] * half);
             p.velocity[i] = v;
             p.position[i] += v * dt;
-            let w = p.angular_velocity[i] + p.torque[i] * (p.inv_inertia[i] * half);
-            if w != DVec3::ZERO {
+        }
+        if self.rotation_active {
+            for i in 0..p.position.len() {
+                let w = p.angular_velocity[i] + p.torque[i] * (p.inv_inertia[i] * half);
                 p.angular_velocity[i] = w;
-                p.orientation[i] = (DQuat::from_scaled_axis(w * dt) * p.orientation[i]).normalize();
+                if w != DVec3::ZERO {
+                    p.orientation[i] = (DQuat::from_scaled_axis(w * dt) * p.orientation[i]).normalize();
+                }
             }
         }
         for wall in &mut self.walls {
             wall.advance(dt);
+        }
+        self.apply_periodicity();
+    }
+
+    /// Advances the Lees-Edwards offset and wraps particles that left the periodic cell,
+    /// updating the image codes of their contacts.
+    fn apply_periodicity(&mut self) {
+        if !self.periodicity.any() {
+            return;
+        }
+        let lx = self.periodicity.lengths().x;
+        if let Some(le) = &mut self.periodicity.lees_edwards {
+            le.shift += le.velocity * self.dt;
+            if le.shift >= lx {
+                le.shift -= lx;
+                self.list.on_lees_edwards_wrap(1);
+            } else if le.shift < 0.0 {
+                le.shift += lx;
+                self.list.on_lees_edwards_wrap(-1);
+            }
+        }
+        let per = self.periodicity;
+        let p = &mut self.particles;
+        for i in 0..p.position.len() {
+            let x = p.position[i];
+            let outside = (0..3).any(|a| per.periodic[a] && (x[a] < per.min[a] || x[a] >= per.max[a]));
+            if !outside {
+                continue;
+            }
+            let w = per.wrap(&mut p.position[i], &mut p.velocity[i]);
+            if w != [0, 0, 0] {
+                // The particle moved by -shift(w) (with the Lees-Edwards offset of now).
+                let shift = per.shift(encode_image(w));
+                self.list.on_wrap(i, w, shift);
+            }
         }
     }
 
@@ -70,7 +110,9 @@ impl Simulation {
         let p = &mut self.particles;
         for i in 0..p.position.len() {
             p.velocity[i] += p.force[i] * (p.inv_mass[i] * half);
-            if p.torque[i] != DVec3::ZERO {
+        }
+        if self.rotation_active {
+            for i in 0..p.position.len() {
                 p.angular_velocity[i] += p.torque[i] * (p.inv_inertia[i] * half);
             }
         }

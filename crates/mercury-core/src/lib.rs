@@ -20,7 +20,9 @@ mod error;
 mod forces;
 mod integrate;
 mod observe;
+mod neighbors;
 mod particles;
+mod periodic;
 mod simulation;
 mod solve;
 
@@ -29,6 +31,7 @@ pub use error::{BoxError, CoreError, SolveError};
 pub use integrate::Integrator;
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
+pub use periodic::{LeesEdwards, Periodicity};
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, Outputs, RunSummary};
 

@@ -1,7 +1,6 @@
 //! Derived quantities: energies, centre of mass, contact details.
 
 use glam::DVec3;
-use mercury_contact::NormalModel;
 
 use crate::Simulation;
 use crate::contacts::{ContactDetail, Partner};
@@ -39,11 +38,6 @@ fn wall_normal_hint(wall: &mercury_geometry::Wall) -> DVec3 {
     }
 }
 
-fn elastic_energy(law: &NormalModel, overlap: f64) -> f64 {
-    match law {
-        NormalModel::LinearViscoelastic(l) => l.elastic_energy(overlap),
-    }
-}
 
 impl Simulation {
     /// Energies and centre of mass of the current state (sums in particle-index order).
@@ -73,32 +67,33 @@ impl Simulation {
         }
     }
 
-    /// Details of every contact of the last force computation: particle pairs in `(i, j)`
-    /// order, then particle-wall contacts in (particle, wall) order. Geometry is evaluated at
-    /// the current positions (the positions the forces were computed at, unless a hook moved
-    /// particles since).
+    /// Details of every contact of the last force computation: particle pairs in
+    /// `(i, j, image)` order, then particle-wall contacts in (particle, wall) order.
+    /// Geometry is evaluated at the current positions (the positions the forces were computed
+    /// at, unless a hook moved particles since).
     pub fn contact_details(&self) -> Vec<ContactDetail> {
         let p = &self.particles;
-        let mut out = Vec::with_capacity(self.pair_contacts.len() + self.wall_contacts.len());
-        for c in &self.pair_contacts {
-            let (i, j) = (c.i as usize, c.j as usize);
-            let d = p.position[i] - p.position[j];
+        let carried = self.carried_contacts();
+        let mut out = Vec::with_capacity(carried.len() + self.wall_states.len());
+        for c in &carried {
+            let (i, j, code) = (c.key.0 as usize, c.key.1 as usize, c.key.2);
+            let d = p.position[i] - (p.position[j] + self.periodicity.shift(code));
             let (normal, dist) = normal_and_distance(d, d.length_squared());
             let overlap = p.radius[i] + p.radius[j] - dist;
             let law = self.species.pair(p.species[i] as usize, p.species[j] as usize);
             out.push(ContactDetail {
-                i: c.i,
-                partner: Partner::Particle(c.j),
+                i: c.key.0,
+                partner: Partner::Particle(c.key.1),
                 contact_point: p.position[i] - normal * (p.radius[i] - 0.5 * overlap),
                 overlap,
-                tangential_overlap: 0.0,
+                tangential_overlap: c.history.sliding.length(),
                 normal,
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
-                elastic_energy: elastic_energy(&law.normal, overlap.max(0.0)),
+                elastic_energy: law.elastic_energy(overlap, &c.history),
             });
         }
-        for c in &self.wall_contacts {
+        for c in &self.wall_states {
             let i = c.particle as usize;
             let wall = &self.walls[c.wall as usize];
             // Recompute the geometry; a wall moved by a hook since may no longer touch.
@@ -112,11 +107,11 @@ impl Simulation {
                 partner: Partner::Wall(c.wall),
                 contact_point: p.position[i] - normal * (p.radius[i] - 0.5 * overlap),
                 overlap,
-                tangential_overlap: 0.0,
+                tangential_overlap: c.history.sliding.length(),
                 normal,
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
-                elastic_energy: elastic_energy(&law.normal, overlap.max(0.0)),
+                elastic_energy: law.elastic_energy(overlap, &c.history),
             });
         }
         out

@@ -10,7 +10,9 @@ use rand_pcg::Pcg64;
 use crate::contacts::{PairContact, WallContactRecord};
 use crate::error::CoreError;
 use crate::integrate::Integrator;
+use crate::neighbors::{BuildScratch, CarriedContact, PairList, WallState, reverse_history};
 use crate::particles::{Particle, ParticleState, Particles};
+use crate::periodic::{LeesEdwards, Periodicity, decode_image, encode_image, negate_image};
 
 /// Spatial dimension of a scene or of its particles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -78,8 +80,13 @@ pub struct Simulation {
     pub(crate) particles: Particles,
     pub(crate) walls: Vec<Wall>,
     pub(crate) wall_force: Vec<DVec3>,
-    pub(crate) pair_contacts: Vec<PairContact>,
-    pub(crate) wall_contacts: Vec<WallContactRecord>,
+    pub(crate) periodicity: Periodicity,
+    pub(crate) list: PairList,
+    pub(crate) build_scratch: BuildScratch,
+    pub(crate) list_builds: u64,
+    pub(crate) skin: Option<f64>,
+    pub(crate) wall_states: Vec<WallState>,
+    pub(crate) pending_contacts: Vec<CarriedContact>,
     pub(crate) broad_phase: Box<dyn BroadPhase>,
     pub(crate) integrator: Integrator,
     pub(crate) rng: Pcg64,
@@ -87,9 +94,11 @@ pub struct Simulation {
     pub(crate) initialized: bool,
     pub(crate) restart_hook_pending: bool,
     pub(crate) forces_valid: bool,
+    pub(crate) rotation_active: bool,
+    pub(crate) rotation_dirty: bool,
     // Scratch buffers reused between steps.
-    pub(crate) candidates: Vec<[u32; 2]>,
     pub(crate) contact_velocity: Vec<DVec3>,
+    pub(crate) contact_angular_velocity: Vec<DVec3>,
 }
 
 impl Default for Simulation {
@@ -116,8 +125,13 @@ impl Simulation {
             particles: Particles::default(),
             walls: Vec::new(),
             wall_force: Vec::new(),
-            pair_contacts: Vec::new(),
-            wall_contacts: Vec::new(),
+            periodicity: Periodicity::default(),
+            list: PairList::default(),
+            build_scratch: BuildScratch::default(),
+            list_builds: 0,
+            skin: None,
+            wall_states: Vec::new(),
+            pending_contacts: Vec::new(),
             broad_phase: Box::new(BruteForce),
             integrator: Integrator::default(),
             rng: Pcg64::seed_from_u64(0),
@@ -125,8 +139,10 @@ impl Simulation {
             initialized: false,
             restart_hook_pending: false,
             forces_valid: false,
-            candidates: Vec::new(),
+            rotation_active: false,
+            rotation_dirty: true,
             contact_velocity: Vec::new(),
+            contact_angular_velocity: Vec::new(),
         }
     }
 
@@ -255,6 +271,86 @@ impl Simulation {
         self.integrator
     }
 
+    /// Makes the domain box periodic along the given axes (the seed's `PeriodicBoundary`):
+    /// particles leaving through a periodic face re-enter through the opposite one, and
+    /// contacts act across it. Call after [`Self::set_domain`].
+    pub fn set_periodic(&mut self, axes: [bool; 3]) -> Result<(), CoreError> {
+        for (a, &on) in axes.iter().enumerate() {
+            if on && !(self.domain_max[a] > self.domain_min[a]) {
+                return Err(CoreError::range(
+                    format!("periodic axis {}", ["x", "y", "z"][a]),
+                    format!("[{}, {}]", self.domain_min[a], self.domain_max[a]),
+                    "a domain of positive length along a periodic axis",
+                ));
+            }
+        }
+        self.periodicity.periodic = axes;
+        self.periodicity.min = self.domain_min;
+        self.periodicity.max = self.domain_max;
+        if !(axes[0] && axes[1]) {
+            self.periodicity.lees_edwards = None;
+        }
+        self.list.valid = false;
+        self.forces_valid = false;
+        Ok(())
+    }
+
+    /// Lees-Edwards boundary (sheared periodic, for shear cells): x and y periodic, the
+    /// image above (y + Ly) moves in x with `velocity` (shear rate `velocity / Ly`).
+    /// Particles crossing the y faces are shifted in x and change x-velocity accordingly.
+    pub fn set_lees_edwards(&mut self, velocity: f64) -> Result<(), CoreError> {
+        if !velocity.is_finite() {
+            return Err(CoreError::range("Lees-Edwards velocity", velocity, "a finite number"));
+        }
+        let z = self.periodicity.periodic[2];
+        self.set_periodic([true, true, z])?;
+        self.periodicity.lees_edwards = Some(LeesEdwards { velocity, shift: 0.0 });
+        Ok(())
+    }
+
+    /// Restores the Lees-Edwards offset (restart files).
+    pub fn restore_lees_edwards_shift(&mut self, shift: f64) -> Result<(), CoreError> {
+        let lx = self.periodicity.lengths().x;
+        match &mut self.periodicity.lees_edwards {
+            Some(le) if shift.is_finite() && (0.0..lx).contains(&shift) => {
+                le.shift = shift;
+                self.list.valid = false;
+                Ok(())
+            }
+            _ => Err(CoreError::range("Lees-Edwards shift", shift, "a number in [0, Lx) with Lees-Edwards set")),
+        }
+    }
+
+    /// The periodic cell and Lees-Edwards state.
+    pub fn periodicity(&self) -> &Periodicity {
+        &self.periodicity
+    }
+
+    /// Sets the neighbour-list skin (extra distance beyond touching within which pairs are
+    /// listed). The list is rebuilt when a particle has moved half the skin; results do
+    /// not depend on the skin. Default: a tenth of the smallest particle diameter.
+    pub fn set_skin(&mut self, skin: f64) -> Result<(), CoreError> {
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(CoreError::range("skin", skin, "a finite number >= 0"));
+        }
+        self.skin = Some(skin);
+        self.list.valid = false;
+        Ok(())
+    }
+
+    /// The skin in use.
+    pub fn skin(&self) -> f64 {
+        self.skin.unwrap_or_else(|| {
+            let (rmin, _) = self.radius_range();
+            if rmin.is_finite() { 0.2 * rmin } else { 0.0 }
+        })
+    }
+
+    /// Number of neighbour-list builds so far.
+    pub fn neighbor_list_builds(&self) -> u64 {
+        self.list_builds
+    }
+
     /// Replaces the broad phase (results do not depend on the choice: every strategy yields
     /// the same candidate pairs in the same order).
     pub fn set_broad_phase(&mut self, bp: Box<dyn BroadPhase>) {
@@ -336,7 +432,7 @@ impl Simulation {
     pub fn clear_walls(&mut self) {
         self.walls.clear();
         self.wall_force.clear();
-        self.wall_contacts.clear();
+        self.wall_states.clear();
     }
 
     // ----- particles -----
@@ -388,6 +484,7 @@ impl Simulation {
             xi: p.xi,
         });
         self.forces_valid = false;
+        self.list.valid = false;
         Ok(idx)
     }
 
@@ -423,34 +520,44 @@ impl Simulation {
         }
         self.check_species(&format!("particle id {}", s.id), s.species as usize)?;
         self.particles.push_state(s);
+        self.list.valid = false;
         Ok(idx)
     }
 
     /// Removes particle `index` (the last particle takes its index). Contacts of the removed
-    /// particle are dropped.
+    /// particle are dropped; the others keep their history.
     pub fn remove_particle(&mut self, index: usize) -> Option<ParticleState> {
         if index >= self.particles.len() {
             return None;
         }
-        let last = self.particles.len() - 1;
+        let last = (self.particles.len() - 1) as u32;
+        let carried = self.carried_contacts();
         let s = self.particles.swap_remove(index);
-        let (index, last) = (index as u32, last as u32);
+        let index = index as u32;
         let remap = |k: u32| if k == last { index } else { k };
-        self.pair_contacts.retain(|c| c.i != index && c.j != index);
-        for c in &mut self.pair_contacts {
-            let (a, b) = (remap(c.i), remap(c.j));
-            if a <= b {
-                (c.i, c.j) = (a, b);
-            } else {
-                (c.i, c.j, c.tangential_force) = (b, a, -c.tangential_force);
-            }
-        }
-        self.pair_contacts.sort_by_key(|c| (c.i, c.j));
-        self.wall_contacts.retain(|c| c.particle != index);
-        for c in &mut self.wall_contacts {
+        let mut kept: Vec<CarriedContact> = carried
+            .into_iter()
+            .filter(|c| c.key.0 != index && c.key.1 != index)
+            .map(|mut c| {
+                let (a, b) = (remap(c.key.0), remap(c.key.1));
+                if a < b {
+                    c.key = (a, b, c.key.2);
+                } else {
+                    c.key = (b, a, negate_image(c.key.2));
+                    c.tangential_force = -c.tangential_force;
+                    c.history = reverse_history(&c.history);
+                }
+                c
+            })
+            .collect();
+        kept.sort_by_key(|c| c.key);
+        self.pending_contacts = kept;
+        self.list.valid = false;
+        self.wall_states.retain(|c| c.particle != index);
+        for c in &mut self.wall_states {
             c.particle = remap(c.particle);
         }
-        self.wall_contacts.sort_by_key(|c| (c.particle, c.wall));
+        self.wall_states.sort_by_key(|c| (c.particle, c.wall));
         Some(s)
     }
 
@@ -462,6 +569,7 @@ impl Simulation {
     /// Mutable particles (change positions or velocities between steps).
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.forces_valid = false;
+        self.rotation_dirty = true;
         &mut self.particles
     }
 
@@ -491,14 +599,33 @@ impl Simulation {
 
     // ----- contacts -----
 
-    /// Particle-particle contacts of the last force computation, sorted by `(i, j)`.
-    pub fn pair_contacts(&self) -> &[PairContact] {
-        &self.pair_contacts
+    /// Particle-particle contacts of the last force computation, sorted by `(i, j, image)`.
+    pub fn pair_contacts(&self) -> Vec<PairContact> {
+        self.carried_contacts()
+            .into_iter()
+            .map(|c| PairContact {
+                i: c.key.0,
+                j: c.key.1,
+                image: decode_image(c.key.2),
+                normal_force: c.normal_force,
+                tangential_force: c.tangential_force,
+                history: c.history,
+            })
+            .collect()
     }
 
     /// Particle-wall contacts of the last force computation, sorted by (particle, wall).
-    pub fn wall_contacts(&self) -> &[WallContactRecord] {
-        &self.wall_contacts
+    pub fn wall_contacts(&self) -> Vec<WallContactRecord> {
+        self.wall_states
+            .iter()
+            .map(|s| WallContactRecord {
+                particle: s.particle,
+                wall: s.wall,
+                normal_force: s.normal_force,
+                tangential_force: s.tangential_force,
+                history: s.history,
+            })
+            .collect()
     }
 
     // ----- restart support -----
@@ -519,45 +646,56 @@ impl Simulation {
     /// uninterrupted one.
     pub fn restore_contacts(
         &mut self,
-        mut pairs: Vec<PairContact>,
-        mut walls: Vec<WallContactRecord>,
+        pairs: Vec<PairContact>,
+        walls: Vec<WallContactRecord>,
         wall_forces: Vec<DVec3>,
     ) -> Result<(), CoreError> {
         let n = self.particles.len() as u32;
+        let finite = |f: f64, t: DVec3| f.is_finite() && mercury_geometry::is_finite_vec(t);
+        let mut carried = Vec::with_capacity(pairs.len());
         for c in &pairs {
-            let valid = c.i < c.j
-                && c.j < n
-                && c.normal_force.is_finite()
-                && mercury_geometry::is_finite_vec(c.tangential_force);
-            if !valid {
+            let image_ok = c.image.iter().all(|s| (-1..=1).contains(s));
+            if !(c.i < c.j && c.j < n && image_ok && finite(c.normal_force, c.tangential_force)) {
                 return Err(CoreError::range(
-                    "interaction particle indices",
-                    format!("({}, {})", c.i, c.j),
-                    "two existing particle indices i < j and a finite force",
+                    "interaction",
+                    format!("(particles {}, {}, image {:?})", c.i, c.j, c.image),
+                    "two existing particle indices i < j, an image in {-1, 0, 1}^3 and finite forces",
                 ));
             }
+            carried.push(CarriedContact {
+                key: (c.i, c.j, encode_image(c.image)),
+                normal_force: c.normal_force,
+                tangential_force: c.tangential_force,
+                history: c.history,
+            });
         }
+        let mut states = Vec::with_capacity(walls.len());
         for c in &walls {
-            let valid = c.particle < n
-                && (c.wall as usize) < self.walls.len()
-                && c.normal_force.is_finite()
-                && mercury_geometry::is_finite_vec(c.tangential_force);
+            let valid = c.particle < n && (c.wall as usize) < self.walls.len() && finite(c.normal_force, c.tangential_force);
             if !valid {
                 return Err(CoreError::range(
                     "particle-wall interaction",
                     format!("(particle {}, wall {})", c.particle, c.wall),
-                    "an existing particle and wall and a finite force",
+                    "an existing particle and wall and finite forces",
                 ));
             }
+            states.push(WallState {
+                particle: c.particle,
+                wall: c.wall,
+                normal_force: c.normal_force,
+                tangential_force: c.tangential_force,
+                history: c.history,
+            });
         }
         if wall_forces.len() != self.walls.len() {
             return Err(CoreError::range("wall force count", wall_forces.len(), "one force per wall"));
         }
-        pairs.sort_by_key(|c| (c.i, c.j));
-        walls.sort_by_key(|c| (c.particle, c.wall));
-        self.pair_contacts = pairs;
-        self.wall_contacts = walls;
+        carried.sort_by_key(|c| c.key);
+        states.sort_by_key(|c| (c.particle, c.wall));
+        self.pending_contacts = carried;
+        self.wall_states = states;
         self.wall_force = wall_forces;
+        self.list.valid = false;
         self.restarted = true;
         self.initialized = true;
         self.restart_hook_pending = true;

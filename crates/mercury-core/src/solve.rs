@@ -147,6 +147,8 @@ impl Simulation {
         }
         self.check_settings()?;
         hooks.actions_before_time_loop(self);
+        self.rotation_active = self.rotation_needed();
+        self.rotation_dirty = false;
         if !self.forces_valid {
             self.compute_forces();
         }
@@ -179,6 +181,10 @@ impl Simulation {
     fn step(&mut self, hooks: &mut dyn Hooks) {
         self.integrate_before_force();
         hooks.actions_before_time_step(self);
+        if self.rotation_dirty {
+            self.rotation_active = self.rotation_needed();
+            self.rotation_dirty = false;
+        }
         self.compute_forces();
         hooks.actions_after_time_step(self);
         self.integrate_after_force();

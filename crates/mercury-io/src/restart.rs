@@ -9,6 +9,7 @@ use std::path::Path;
 use glam::DVec3;
 use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
 use mercury_core::geometry::{Wall, WallShape};
+use mercury_core::contact::ContactHistory;
 use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
 
 use crate::num::fmt_exact as x;
@@ -75,6 +76,13 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
         v3(sim.gravity()),
         sim.integrator().name()
     );
+    let per = sim.periodicity();
+    let flag = |a: usize| u8::from(per.periodic[a]);
+    let _ = write!(o, "periodic {} {} {} skin {}", flag(0), flag(1), flag(2), x(sim.skin()));
+    if let Some(le) = &per.lees_edwards {
+        let _ = write!(o, " leesEdwardsVelocity {} leesEdwardsShift {}", x(le.velocity), x(le.shift));
+    }
+    o.push('\n');
     let table = sim.species();
     let _ = writeln!(o, "Species {}", table.len());
     for (i, s) in table.iter().enumerate() {
@@ -131,29 +139,59 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
         );
     }
     let ids = p.id();
-    let n_int = sim.pair_contacts().len() + sim.wall_contacts().len();
-    let _ = writeln!(o, "Interactions {n_int}");
-    for c in sim.pair_contacts() {
+    let (pairs, walls) = (sim.pair_contacts(), sim.wall_contacts());
+    let _ = writeln!(o, "Interactions {}", pairs.len() + walls.len());
+    for c in &pairs {
+        let s = c.image;
         let _ = writeln!(
             o,
-            "Interaction particleIds {} {} normalForce {} tangentialForce {}",
+            "Interaction particleIds {} {} image {} {} {} normalForce {} tangentialForce {} {}",
             ids[c.i as usize],
             ids[c.j as usize],
+            s[0],
+            s[1],
+            s[2],
             x(c.normal_force),
-            v3(c.tangential_force)
+            v3(c.tangential_force),
+            history_text(&c.history)
         );
     }
-    for c in sim.wall_contacts() {
+    for c in &walls {
         let _ = writeln!(
             o,
-            "Interaction particleWallIds {} {} normalForce {} tangentialForce {}",
+            "Interaction particleWallIds {} {} normalForce {} tangentialForce {} {}",
             ids[c.particle as usize],
             c.wall,
             x(c.normal_force),
-            v3(c.tangential_force)
+            v3(c.tangential_force),
+            history_text(&c.history)
         );
     }
     o
+}
+
+fn history_text(h: &ContactHistory) -> String {
+    format!(
+        "slidingSpring {} rollingSpring {} torsionSpring {} maxOverlap {} bonded {}",
+        v3(h.sliding),
+        v3(h.rolling),
+        v3(h.torsion),
+        x(h.max_overlap),
+        u8::from(h.bonded)
+    )
+}
+
+fn read_history(t: &mut Tokens) -> Result<ContactHistory, IoError> {
+    let sliding = t.kv_vec3("slidingSpring")?;
+    let rolling = t.kv_vec3("rollingSpring")?;
+    let torsion = t.kv_vec3("torsionSpring")?;
+    let max_overlap = t.kv_f64("maxOverlap")?;
+    let bonded = match t.kv_u64("bonded")? {
+        0 => false,
+        1 => true,
+        b => return Err(t.err("bonded", format!("expected 0 or 1, found {b}"))),
+    };
+    Ok(ContactHistory { sliding, rolling, torsion, max_overlap, bonded })
 }
 
 /// A run read back from a restart file.
@@ -255,6 +293,29 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let json = t.word("random")?;
     let rng: Pcg64 = serde_json::from_str(json).map_err(|e| t.err("random", format!("invalid PCG64 state: {e}")))?;
     sim.set_rng(rng);
+    t.expect_end()?;
+
+    let mut t = lines.next_tokens("periodic")?;
+    t.key("periodic")?;
+    let mut axes = [false; 3];
+    for a in &mut axes {
+        *a = match t.u64("periodic")? {
+            0 => false,
+            1 => true,
+            v => return Err(t.err("periodic", format!("expected 0 or 1, found {v}"))),
+        };
+    }
+    let skin = t.kv_f64("skin")?;
+    sim.set_skin(skin).map_err(|e| t.err("skin", e.to_string()))?;
+    if t.peek() == Some("leesEdwardsVelocity") {
+        let v = t.kv_f64("leesEdwardsVelocity")?;
+        let s = t.kv_f64("leesEdwardsShift")?;
+        sim.set_periodic(axes).map_err(|e| t.err("periodic", e.to_string()))?;
+        sim.set_lees_edwards(v).map_err(|e| t.err("leesEdwardsVelocity", e.to_string()))?;
+        sim.restore_lees_edwards_shift(s).map_err(|e| t.err("leesEdwardsShift", e.to_string()))?;
+    } else if axes.iter().any(|&a| a) {
+        sim.set_periodic(axes).map_err(|e| t.err("periodic", e.to_string()))?;
+    }
     t.expect_end()?;
 
     let mut t = lines.next_tokens("Species")?;
@@ -397,23 +458,37 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             "particleIds" => {
                 let a = t.u64("particleIds")?;
                 let b = t.u64("particleIds")?;
+                t.key("image")?;
+                let mut image = [0i8; 3];
+                for s in &mut image {
+                    let w = t.word("image")?;
+                    *s = match w {
+                        "-1" => -1,
+                        "0" => 0,
+                        "1" => 1,
+                        _ => return Err(t.err("image", format!("expected -1, 0 or 1, found '{w}'"))),
+                    };
+                }
                 let normal_force = t.kv_f64("normalForce")?;
-                let tangential = t.kv_vec3("tangentialForce")?;
+                let tangential_force = t.kv_vec3("tangentialForce")?;
+                let history = read_history(&mut t)?;
                 t.expect_end()?;
-                let (ia, ib) = (lookup(&t, a)?, lookup(&t, b)?);
-                // The tangential force is the one on the first particle of the pair.
-                let (i, j, tangential_force) = if ia < ib { (ia, ib, tangential) } else { (ib, ia, -tangential) };
-                pairs.push(PairContact { i, j, normal_force, tangential_force });
+                let (i, j) = (lookup(&t, a)?, lookup(&t, b)?);
+                if i >= j {
+                    return Err(t.err("particleIds", "expected the particle written first to be written first"));
+                }
+                pairs.push(PairContact { i, j, image, normal_force, tangential_force, history });
             }
             "particleWallIds" => {
                 let a = t.u64("particleWallIds")?;
                 let w = t.u64("particleWallIds")?;
                 let normal_force = t.kv_f64("normalForce")?;
                 let tangential_force = t.kv_vec3("tangentialForce")?;
+                let history = read_history(&mut t)?;
                 t.expect_end()?;
                 let particle = lookup(&t, a)?;
                 let wall = u32::try_from(w).map_err(|_| t.err("particleWallIds", "wall index too large"))?;
-                walls.push(WallContactRecord { particle, wall, normal_force, tangential_force });
+                walls.push(WallContactRecord { particle, wall, normal_force, tangential_force, history });
             }
             other => {
                 return Err(t.err("interaction", format!("expected particleIds or particleWallIds, found '{other}'")));

@@ -146,7 +146,7 @@ fn restart_errors_name_line_and_field() {
     let p = Path::new("bad.restart");
     let cases = [
         (text.replace("timeStep 1e-6", "timeStep -1"), ":7: timeStep"),
-        (text.replace("density 2500", "density 0"), ":10: density"),
+        (text.replace("density 2500", "density 0"), ":11: density"),
         (text.replace("saveCount 500", "saveCount x"), ":2: saveCount"),
         (text.replace("Particles 3", "Particles 4"), "expected keyword 'BaseParticle', found 'Interactions'"),
         (text.replace("indSpecies 1 position", "indSpecies 9 position"), "species 9"),
