@@ -14,6 +14,7 @@
 //! * [`util`] — workspace paths, running driver binaries, streaming commands.
 //! * [`cases`] — the physics/regression cases run by `fulltest` and `bless`.
 
+pub mod bench;
 pub mod cargo_test;
 pub mod cases;
 pub mod fpdiff;

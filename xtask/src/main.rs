@@ -21,6 +21,28 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
+enum BenchCmd {
+    /// The fcc scene of shared/peers/README.md (LAMMPS' and LIGGGHTS' benchmark).
+    Fcc {
+        /// Lattice cells per side (N = 4 cells^3).
+        #[arg(long, default_value_t = 16)]
+        cells: usize,
+        /// Reduced density (1.5027: 12 contacts per sphere; 1.2217: gas).
+        #[arg(long, default_value_t = 1.5027)]
+        rho: f64,
+        /// Timed steps.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Threads.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Normal force only (no tangential friction).
+        #[arg(long)]
+        frictionless: bool,
+    },
+}
+
+#[derive(Debug, Subcommand)]
 enum Cmd {
     /// Run lints, the release test suite and all driver cases, then print a
     /// summary (last line: `N passed, M failed`). Exits 1 on any failure.
@@ -31,6 +53,11 @@ enum Cmd {
         /// Skip `cargo fmt --check` and `cargo clippy`.
         #[arg(long)]
         skip_lint: bool,
+    },
+    /// Throughput benchmarks (particle-steps per second).
+    Bench {
+        #[command(subcommand)]
+        which: BenchCmd,
     },
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
@@ -47,6 +74,19 @@ fn main() -> ExitCode {
     }
     match cli.command {
         Cmd::Fulltest { long, skip_lint } => fulltest(long, skip_lint),
+        Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless } } => {
+            let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless };
+            match xtask::bench::fcc(&o) {
+                Ok(ps) => {
+                    println!("particle-steps/s: {ps:.4e}");
+                    ExitCode::SUCCESS
+                }
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Bless { cases } => match cases::bless(&cases) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {

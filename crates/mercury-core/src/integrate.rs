@@ -2,8 +2,18 @@
 
 use glam::{DQuat, DVec3};
 
+use rayon::prelude::*;
+
 use crate::Simulation;
+use crate::forces::PARTICLE_CHUNK;
 use crate::periodic::encode_image;
+
+/// Whether a per-particle pass over `n` particles is worth running on several threads.
+/// (Results never depend on it: every per-particle pass is element-wise.)
+#[inline]
+pub(crate) fn parallel(n: usize) -> bool {
+    n >= 2 * PARTICLE_CHUNK && rayon::current_num_threads() > 1
+}
 
 /// The time integrator.
 ///
@@ -50,18 +60,39 @@ impl Simulation {
         let dt = self.dt;
         let half = 0.5 * dt;
         let p = &mut self.particles;
-        for i in 0..p.position.len() {
-            let v = p.velocity[i] + p.force[i] * (p.inv_mass[i] * half);
-            p.velocity[i] = v;
-            p.position[i] += v * dt;
+        let drift = |(x, (v, (f, im))): (&mut DVec3, (&mut DVec3, (&DVec3, &f64)))| {
+            let vn = *v + *f * (*im * half);
+            *v = vn;
+            *x += vn * dt;
+        };
+        if parallel(p.len()) {
+            p.position
+                .par_iter_mut()
+                .zip(p.velocity.par_iter_mut().zip(p.force.par_iter().zip(p.inv_mass.par_iter())))
+                .with_min_len(PARTICLE_CHUNK)
+                .for_each(drift);
+        } else {
+            p.position.iter_mut().zip(p.velocity.iter_mut().zip(p.force.iter().zip(p.inv_mass.iter()))).for_each(drift);
         }
         if self.rotation_active {
-            for i in 0..p.position.len() {
-                let w = p.angular_velocity[i] + p.torque[i] * (p.inv_inertia[i] * half);
-                p.angular_velocity[i] = w;
-                if w != DVec3::ZERO {
-                    p.orientation[i] = (DQuat::from_scaled_axis(w * dt) * p.orientation[i]).normalize();
+            let spin = |(q, (w, (t, ii))): (&mut DQuat, (&mut DVec3, (&DVec3, &f64)))| {
+                let wn = *w + *t * (*ii * half);
+                *w = wn;
+                if wn != DVec3::ZERO {
+                    *q = (DQuat::from_scaled_axis(wn * dt) * *q).normalize();
                 }
+            };
+            if parallel(p.len()) {
+                p.orientation
+                    .par_iter_mut()
+                    .zip(p.angular_velocity.par_iter_mut().zip(p.torque.par_iter().zip(p.inv_inertia.par_iter())))
+                    .with_min_len(PARTICLE_CHUNK)
+                    .for_each(spin);
+            } else {
+                p.orientation
+                    .iter_mut()
+                    .zip(p.angular_velocity.iter_mut().zip(p.torque.iter().zip(p.inv_inertia.iter())))
+                    .for_each(spin);
             }
         }
         for wall in &mut self.walls {
@@ -108,12 +139,24 @@ impl Simulation {
     pub(crate) fn integrate_after_force(&mut self) {
         let half = 0.5 * self.dt;
         let p = &mut self.particles;
-        for i in 0..p.position.len() {
-            p.velocity[i] += p.force[i] * (p.inv_mass[i] * half);
-        }
-        if self.rotation_active {
-            for i in 0..p.position.len() {
-                p.angular_velocity[i] += p.torque[i] * (p.inv_inertia[i] * half);
+        let kick = |(v, (f, im)): (&mut DVec3, (&DVec3, &f64))| *v += *f * (*im * half);
+        if parallel(p.len()) {
+            p.velocity
+                .par_iter_mut()
+                .zip(p.force.par_iter().zip(p.inv_mass.par_iter()))
+                .with_min_len(PARTICLE_CHUNK)
+                .for_each(kick);
+            if self.rotation_active {
+                p.angular_velocity
+                    .par_iter_mut()
+                    .zip(p.torque.par_iter().zip(p.inv_inertia.par_iter()))
+                    .with_min_len(PARTICLE_CHUNK)
+                    .for_each(kick);
+            }
+        } else {
+            p.velocity.iter_mut().zip(p.force.iter().zip(p.inv_mass.iter())).for_each(kick);
+            if self.rotation_active {
+                p.angular_velocity.iter_mut().zip(p.torque.iter().zip(p.inv_inertia.iter())).for_each(kick);
             }
         }
     }

@@ -38,7 +38,6 @@ fn wall_normal_hint(wall: &mercury_geometry::Wall) -> DVec3 {
     }
 }
 
-
 impl Simulation {
     /// Energies and centre of mass of the current state (sums in particle-index order).
     pub fn energies(&self) -> Energies {

@@ -160,7 +160,8 @@ mod tests {
     #[test]
     fn lees_edwards_crossing_shifts_x_and_velocity() {
         let le = LeesEdwards { velocity: 2.0, shift: 0.3 };
-        let p = Periodicity { periodic: [true, true, false], min: DVec3::ZERO, max: DVec3::ONE, lees_edwards: Some(le) };
+        let p =
+            Periodicity { periodic: [true, true, false], min: DVec3::ZERO, max: DVec3::ONE, lees_edwards: Some(le) };
         let mut x = DVec3::new(0.1, 1.05, 0.0);
         let mut v = DVec3::new(1.0, 0.0, 0.0);
         let w = p.wrap(&mut x, &mut v);

@@ -276,7 +276,7 @@ impl Simulation {
     /// contacts act across it. Call after [`Self::set_domain`].
     pub fn set_periodic(&mut self, axes: [bool; 3]) -> Result<(), CoreError> {
         for (a, &on) in axes.iter().enumerate() {
-            if on && !(self.domain_max[a] > self.domain_min[a]) {
+            if on && self.domain_max[a] <= self.domain_min[a] {
                 return Err(CoreError::range(
                     format!("periodic axis {}", ["x", "y", "z"][a]),
                     format!("[{}, {}]", self.domain_min[a], self.domain_max[a]),
@@ -671,7 +671,8 @@ impl Simulation {
         }
         let mut states = Vec::with_capacity(walls.len());
         for c in &walls {
-            let valid = c.particle < n && (c.wall as usize) < self.walls.len() && finite(c.normal_force, c.tangential_force);
+            let valid =
+                c.particle < n && (c.wall as usize) < self.walls.len() && finite(c.normal_force, c.tangential_force);
             if !valid {
                 return Err(CoreError::range(
                     "particle-wall interaction",

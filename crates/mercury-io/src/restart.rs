@@ -7,9 +7,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::DVec3;
+use mercury_core::contact::ContactHistory;
 use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
 use mercury_core::geometry::{Wall, WallShape};
-use mercury_core::contact::ContactHistory;
 use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
 
 use crate::num::fmt_exact as x;

@@ -1,0 +1,41 @@
+//! Results are bit-identical for any thread count.
+
+use glam::DVec3;
+use mercury_contact::Species;
+use mercury_core::{NoHooks, NoOutput, Particle, Simulation};
+use rand::{RngExt, SeedableRng};
+
+/// A dense, dissipative, periodic random packing of 3000 polydisperse spheres.
+fn scene() -> Simulation {
+    let mut sim = Simulation::new("det");
+    let side = 16.0;
+    sim.set_domain(DVec3::ZERO, DVec3::splat(side)).unwrap();
+    sim.set_periodic([true, true, true]).unwrap();
+    sim.set_time_step(2e-4).unwrap();
+    sim.set_time_max(0.04).unwrap();
+    sim.add_species(Species::linear(1.0, 1e4, 2.0).unwrap());
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    for _ in 0..3000 {
+        let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+        let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        sim.add_particle(Particle::new(x, 0.4 + 0.3 * rng.random::<f64>()).with_velocity(v)).unwrap();
+    }
+    sim
+}
+
+fn run(threads: usize) -> Simulation {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut sim = scene();
+        sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+        sim
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_identical_states() {
+    let (a, b) = (run(1), run(2));
+    assert!(!a.pair_contacts().is_empty());
+    assert_eq!(a.particles(), b.particles(), "positions, velocities, forces bit for bit");
+    assert_eq!(a.pair_contacts(), b.pair_contacts());
+}

@@ -1,0 +1,106 @@
+//! `cargo xtask bench`: throughput benchmarks (particle-steps per second), not timed tests.
+
+use std::time::Instant;
+
+use mercury::core::{NoHooks, NoOutput};
+use mercury::prelude::*;
+use rand::{RngExt, SeedableRng};
+
+/// Options of the fcc benchmark (the scene of `shared/peers/README.md`).
+#[derive(Debug, Clone, Copy)]
+pub struct FccOptions {
+    /// Lattice cells per side: N = 4 cells^3 spheres.
+    pub cells: usize,
+    /// Reduced density: fcc cell side a = (4/rho)^(1/3).
+    pub rho: f64,
+    /// Steps timed.
+    pub steps: u64,
+    /// Threads (rayon pool size).
+    pub threads: usize,
+    /// Run without tangential friction (normal spring-dashpot only).
+    pub frictionless: bool,
+}
+
+/// Builds the peer benchmark scene: N = 4 n^3 spheres of diameter 1 and mass 1 (density
+/// 6/pi) on an fcc lattice in a periodic cube, no gravity, linear spring k_n = 2e5 with an
+/// absolute dashpot 15 (LAMMPS' mass-scaled 30 with m_eff = 1/2), tangential history
+/// spring k_t = 2/7 k_n with dashpot 7.5 and Coulomb mu = 0.5, Gaussian velocities of
+/// temperature 0.33 (per-component standard deviation 0.574) with zero total momentum,
+/// dt = 1e-4.
+pub fn fcc_scene(o: &FccOptions) -> anyhow::Result<Simulation> {
+    let a = (4.0 / o.rho).cbrt();
+    let side = a * o.cells as f64;
+    let mut sim = Simulation::new("fcc");
+    sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
+    sim.set_periodic([true, true, true])?;
+    sim.set_time_step(1e-4)?;
+    let density = 6.0 / std::f64::consts::PI;
+    let species = Species::linear(density, 2e5, 15.0)?;
+    let species = if o.frictionless { species } else { with_benchmark_friction(species)? };
+    sim.add_species(species);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(4928459);
+    let basis = [DVec3::ZERO, DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.5, 0.0, 0.5), DVec3::new(0.0, 0.5, 0.5)];
+    let mut gauss = || {
+        // Box-Muller.
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    };
+    let mut velocities = Vec::new();
+    let mut positions = Vec::new();
+    for ix in 0..o.cells {
+        for iy in 0..o.cells {
+            for iz in 0..o.cells {
+                for b in basis {
+                    positions.push((DVec3::new(ix as f64, iy as f64, iz as f64) + b) * a);
+                    velocities.push(DVec3::new(gauss(), gauss(), gauss()));
+                }
+            }
+        }
+    }
+    let n = velocities.len() as f64;
+    let mean = velocities.iter().fold(DVec3::ZERO, |s, v| s + *v) / n;
+    let ke: f64 = velocities.iter().map(|v| (*v - mean).length_squared()).sum::<f64>() * 0.5;
+    // LAMMPS' temperature: KE = (3N - 3)/2 T.
+    let scale = (0.33 * (3.0 * n - 3.0) / 2.0 / ke).sqrt();
+    for (x, v) in positions.into_iter().zip(velocities) {
+        sim.add_particle(Particle::new(x, 0.5).with_velocity((v - mean) * scale))?;
+    }
+    Ok(sim)
+}
+
+fn with_benchmark_friction(s: Species) -> anyhow::Result<Species> {
+    // Tangential history spring 2/7 k_n, dashpot 7.5, Coulomb mu = 0.5.
+    let _ = s;
+    anyhow::bail!("TEMPORARY: sliding friction lands with the contact-law library")
+}
+
+/// Runs the fcc benchmark; returns particle-steps per second.
+pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(o.threads).build()?;
+    pool.install(|| -> anyhow::Result<f64> {
+        let mut sim = fcc_scene(o)?;
+        let n = sim.particles().len();
+        // Warm up (first neighbour-list build, first forces) before timing.
+        sim.set_time_max(10.0 * sim.time_step())?;
+        sim.solve(&mut NoHooks, &mut NoOutput)?;
+        let t0 = sim.time();
+        sim.set_time_max(t0 + (o.steps as f64 - 0.5) * sim.time_step())?;
+        let start = Instant::now();
+        let summary = sim.solve(&mut NoHooks, &mut NoOutput)?;
+        let secs = start.elapsed().as_secs_f64();
+        let contacts = sim.pair_contacts().len() as f64 * 2.0 / n as f64;
+        let e = sim.energies();
+        println!(
+            "fcc: N = {n}, rho = {}, {} steps, {} thread(s), {:.2} contacts/sphere, KE = {:.6}, {:.3} s, {} list builds",
+            o.rho,
+            summary.steps,
+            o.threads,
+            contacts,
+            e.kinetic,
+            secs,
+            sim.neighbor_list_builds()
+        );
+        Ok(n as f64 * summary.steps as f64 / secs)
+    })
+}
