@@ -14,6 +14,123 @@
 
 use glam::DVec3;
 
+mod grid;
+mod hgrid;
+mod linked_cells;
+mod sort;
+
+pub use hgrid::{CrossLevel, HGrid, Levels};
+pub use linked_cells::LinkedCells;
+
+/// Below this many particles [`auto`] chooses [`BruteForce`].
+pub const BRUTE_FORCE_BELOW: usize = 48;
+
+/// Above this ratio of largest to smallest radius [`auto`] chooses [`HGrid`] rather than
+/// [`LinkedCells`].
+pub const HGRID_ABOVE_RATIO: f64 = 2.0;
+
+/// Picks a strategy from the radii: [`BruteForce`] for fewer than [`BRUTE_FORCE_BELOW`]
+/// particles, [`LinkedCells`] while `r_max / r_min <= HGRID_ABOVE_RATIO`, [`HGrid`] (levels
+/// from its cost model) for wider size distributions. All return identical pair lists, so the
+/// choice affects speed only.
+pub fn auto(radii: &[f64]) -> Box<dyn BroadPhase> {
+    if radii.len() < BRUTE_FORCE_BELOW {
+        return Box::new(BruteForce);
+    }
+    let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+    if hi <= HGRID_ABOVE_RATIO * lo { Box::new(LinkedCells::new()) } else { Box::new(HGrid::new()) }
+}
+
+/// Cells are at least this fraction of the mean particle spacing of their grid, so that a
+/// dilute grid keeps a dense cell index of at most ~`1 / SPACING_FRACTION^3` cells per
+/// particle instead of many empty cells.
+pub(crate) const SPACING_FRACTION: f64 = 0.6;
+
+/// Mean spacing of `n` particles spread over `extent` along the axes longer than `cut`
+/// (0 if none is).
+pub(crate) fn mean_spacing(extent: [f64; 3], n: usize, cut: f64) -> f64 {
+    let (mut vol, mut dims) = (1.0, 0);
+    for e in extent {
+        if e > cut {
+            vol *= e;
+            dims += 1;
+        }
+    }
+    if dims == 0 || n == 0 { 0.0 } else { (vol / n as f64).powf(1.0 / dims as f64) }
+}
+
+/// The extent of a packing along each axis, between its 1st and 99th percentile (scaled to
+/// the whole population), so that a few far-away particles do not count; cached and
+/// recomputed only when the number of particles or the bounding box changes appreciably.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RobustExtent {
+    for_n: usize,
+    for_box: DVec3,
+    extent: [f64; 3],
+    scratch: Vec<f64>,
+    valid: bool,
+}
+
+impl RobustExtent {
+    /// The robust extent of `positions` (with bounding box `ext`).
+    pub fn get(&mut self, positions: &[DVec3], ext: &Extent) -> [f64; 3] {
+        let n = positions.len();
+        let bbox = ext.hi - ext.lo;
+        let close = |x: f64, y: f64| x == y || (x > 0.0 && y > 0.0 && x / y < 1.5 && y / x < 1.5);
+        if self.valid && self.for_n == n && (0..3).all(|a| close(bbox[a], self.for_box[a])) {
+            return self.extent;
+        }
+        for a in 0..3 {
+            self.extent[a] = if n < 200 {
+                bbox[a]
+            } else {
+                self.scratch.clear();
+                self.scratch.extend(positions.iter().map(|p| p[a]));
+                let lo_k = n / 100;
+                let hi_k = n - 1 - n / 100;
+                let (_, &mut lo, _) = self.scratch.select_nth_unstable_by(lo_k, f64::total_cmp);
+                let (_, &mut hi, _) = self.scratch.select_nth_unstable_by(hi_k, f64::total_cmp);
+                ((hi - lo) * n as f64 / (hi_k - lo_k) as f64).min(bbox[a])
+            };
+        }
+        self.for_n = n;
+        self.for_box = bbox;
+        self.valid = true;
+        self.extent
+    }
+}
+
+/// Bounding box, radius range and coordinate magnitude of a particle set.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Extent {
+    pub lo: DVec3,
+    pub hi: DVec3,
+    pub r_min: f64,
+    pub r_max: f64,
+    pub r_sum: f64,
+    /// Largest coordinate magnitude.
+    pub scale: f64,
+}
+
+impl Extent {
+    pub fn of(positions: &[DVec3], radii: &[f64]) -> Self {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for p in positions {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let (mut r_min, mut r_max, mut r_sum) = (f64::INFINITY, 0.0f64, 0.0);
+        for &r in radii {
+            r_min = r_min.min(r);
+            r_max = r_max.max(r);
+            r_sum += r;
+        }
+        let scale = lo.abs().max(hi.abs()).max_element();
+        Self { lo, hi, r_min, r_max, r_sum, scale }
+    }
+}
+
 /// A broad-phase strategy.
 pub trait BroadPhase: Send + Sync + std::fmt::Debug {
     /// Short name, for logs.
