@@ -43,6 +43,11 @@ pub struct ContactInput {
 /// Springs are stored as the displacement vectors of Luding (2008): the force of a spring
 /// is `-k * spring` (sliding) on `i`. Laws keep the sliding and rolling springs in the
 /// current tangent plane and the torsion spring along the current normal.
+///
+/// Swapping the roles of `i` and `j` (normal `-n`, relative velocities and `w_i - w_j`
+/// negated) maps the history to [`ContactHistory::reversed`]: the sliding and torsion springs
+/// change sign, the rolling spring does **not** (the rolling velocity
+/// `-2R* n x (w_i - w_j)` is invariant under the swap, as in MercuryDPM's `reverseHistory`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactHistory {
     /// Tangential (sliding) spring, in the tangent plane.
@@ -56,6 +61,15 @@ pub struct ContactHistory {
     /// Whether the pair has been in contact (irreversible adhesion acts only after first
     /// contact).
     pub bonded: bool,
+}
+
+impl ContactHistory {
+    /// The history of the same contact seen from the other particle (`i` and `j` swapped):
+    /// sliding and torsion springs negated, rolling spring, maximum overlap and bond kept.
+    #[must_use]
+    pub fn reversed(&self) -> Self {
+        Self { sliding: -self.sliding, torsion: -self.torsion, ..*self }
+    }
 }
 
 /// What a law returns for one contact.

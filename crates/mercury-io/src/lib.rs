@@ -22,6 +22,7 @@ mod output;
 mod parse;
 mod read;
 mod restart;
+mod species_io;
 
 pub use error::IoError;
 pub use formats::{DataRecord, EneRecord};

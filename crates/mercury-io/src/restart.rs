@@ -7,14 +7,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::DVec3;
-use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
-use mercury_core::geometry::{Wall, WallShape};
 use mercury_core::contact::ContactHistory;
+use mercury_core::geometry::{Wall, WallShape};
 use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
 
 use crate::num::fmt_exact as x;
 use crate::output::{FileKind, FileSpec, OutputSettings};
 use crate::parse::{Lines, Tokens};
+use crate::species_io::{self, SpeciesLine};
 use crate::{IoError, read_text};
 
 /// Version tag written after `revision` on the first line.
@@ -30,14 +30,6 @@ fn file_line(out: &mut String, key: &str, spec: &FileSpec) {
         let _ = write!(out, " lastSavedTimeStep {s}");
     }
     out.push('\n');
-}
-
-fn normal_params(n: &NormalModel) -> (&'static str, String) {
-    match n {
-        NormalModel::LinearViscoelastic(l) => {
-            ("LinearViscoelastic", format!("stiffness {} dissipation {}", x(l.stiffness), x(l.dissipation)))
-        }
-    }
 }
 
 /// Serialises the complete state of `sim` and the output settings.
@@ -83,18 +75,7 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
         let _ = write!(o, " leesEdwardsVelocity {} leesEdwardsShift {}", x(le.velocity), x(le.shift));
     }
     o.push('\n');
-    let table = sim.species();
-    let _ = writeln!(o, "Species {}", table.len());
-    for (i, s) in table.iter().enumerate() {
-        let (name, params) = normal_params(&s.normal);
-        let _ = writeln!(o, "{name}Species id {i} density {} {params}", x(s.density));
-        for b in 0..i {
-            if table.is_overridden(i, b) {
-                let (name, params) = normal_params(&table.pair(i, b).normal);
-                let _ = writeln!(o, "{name}MixedSpecies idA {i} idB {b} {params}");
-            }
-        }
-    }
+    species_io::write_species(&mut o, sim.species());
     let _ = writeln!(o, "Walls {}", sim.walls().len());
     for (i, w) in sim.walls().iter().enumerate() {
         match &w.shape {
@@ -218,18 +199,6 @@ fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
     Ok(FileSpec { kind, save_count, last_saved })
 }
 
-fn read_normal(t: &mut Tokens, name: &str) -> Result<NormalModel, IoError> {
-    match name {
-        "LinearViscoelastic" => {
-            let k = t.kv_f64("stiffness")?;
-            let g = t.kv_f64("dissipation")?;
-            let l = LinearViscoelastic::new(k, g).map_err(|e| t.err("stiffness/dissipation", e.to_string()))?;
-            Ok(NormalModel::LinearViscoelastic(l))
-        }
-        other => Err(t.err("species", format!("unknown contact law '{other}' (known: LinearViscoelastic)"))),
-    }
-}
-
 fn count(t: &mut Tokens, key: &str) -> Result<usize, IoError> {
     let n = t.kv_u64(key)?;
     t.expect_end()?;
@@ -324,43 +293,30 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut seen = 0;
     while seen < n_species {
         let mut t = lines.next_tokens("species")?;
-        let head = t.word("species")?;
-        if let Some(law) = head.strip_suffix("MixedSpecies") {
-            let a = t.kv_u64("idA")? as usize;
-            let b = t.kv_u64("idB")? as usize;
-            let normal = read_normal(&mut t, law)?;
-            t.expect_end()?;
-            mixed.push((t.line(), a, b, normal));
-            continue;
+        match species_io::parse_species_line(&mut t)? {
+            SpeciesLine::Mixed(a, b, law) => mixed.push((t.line(), a, b, law)),
+            SpeciesLine::Species(id, s) => {
+                if id != seen {
+                    return Err(t.err("id", format!("expected species id {seen}, found {id}")));
+                }
+                sim.add_species(s);
+                seen += 1;
+            }
         }
-        let law = head
-            .strip_suffix("Species")
-            .ok_or_else(|| t.err("species", format!("expected a species line, found '{head}'")))?;
-        let id = t.kv_u64("id")?;
-        if id as usize != seen {
-            return Err(t.err("id", format!("expected species id {seen}, found {id}")));
-        }
-        let density = t.kv_f64("density")?;
-        let normal = read_normal(&mut t, law)?;
-        t.expect_end()?;
-        let s = Species::new(density, normal).map_err(|e| t.err("density", e.to_string()))?;
-        sim.add_species(s);
-        seen += 1;
     }
     // Mixed lines written after the last species.
     let mut t = lines.next_tokens("Walls")?;
-    while t.peek().is_some_and(|w| w.ends_with("MixedSpecies")) {
-        let head = t.word("species")?;
-        let law = head.strip_suffix("MixedSpecies").unwrap_or_default();
-        let a = t.kv_u64("idA")? as usize;
-        let b = t.kv_u64("idB")? as usize;
-        let normal = read_normal(&mut t, law)?;
-        t.expect_end()?;
-        mixed.push((t.line(), a, b, normal));
+    while t.peek().is_some_and(species_io::is_species_word) {
+        match species_io::parse_species_line(&mut t)? {
+            SpeciesLine::Mixed(a, b, law) => mixed.push((t.line(), a, b, law)),
+            SpeciesLine::Species(..) => {
+                return Err(t.err("species", format!("more than the {n_species} species announced")));
+            }
+        }
         t = lines.next_tokens("Walls")?;
     }
-    for (line, a, b, normal) in mixed {
-        sim.species_mut().set_mixed(a, b, PairLaw { normal }).map_err(|e| IoError::Format {
+    for (line, a, b, law) in mixed {
+        sim.species_mut().set_mixed(a, b, law).map_err(|e| IoError::Format {
             path: path.to_path_buf(),
             line,
             field: "idA/idB".into(),

@@ -20,7 +20,7 @@ fn scene() -> Simulation {
     sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
     sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
     let law = LinearViscoelastic::new(2e3, 0.005).unwrap();
-    sim.species_mut().set_mixed(0, 1, PairLaw { normal: NormalModel::LinearViscoelastic(law) }).unwrap();
+    sim.species_mut().set_mixed(0, 1, PairLaw::new(NormalModel::LinearViscoelastic(law))).unwrap();
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap().with_species(1)).unwrap();
     sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
         .unwrap();

@@ -1,0 +1,320 @@
+//! Adhesion: MercuryDPM's linear reversible and irreversible laws and a linear JKR law.
+
+use std::f64::consts::PI;
+
+use crate::interaction::ContactHistory;
+use crate::{ContactError, harmonic_mean, positive};
+
+/// Linear short-range adhesion (MercuryDPM's `ReversibleAdhesiveSpecies` and
+/// `IrreversibleAdhesiveSpecies`), added to the normal force:
+///
+/// - in contact (`delta >= 0`): `f_a = -f_max`;
+/// - within reach (`-f_max/k_a < delta < 0`): `f_a = -(k_a delta + f_max)`, which falls
+///   linearly from `-f_max` at touching to zero at `delta = -f_max/k_a`;
+/// - beyond: zero.
+///
+/// `max_force` f_max (N, MercuryDPM's `adhesionForceMax`), `stiffness` k_a (N/m,
+/// `adhesionStiffness`). The reversible law acts whenever the pair is within reach; the
+/// irreversible one only after the pair has touched once (`ContactHistory::bonded`), so a pair
+/// that approaches from far feels nothing until contact, and separating it costs the bond
+/// energy `f_max^2 / (2 k_a)`.
+///
+/// Elastic energy (the potential, zero when separated): `-(k_a/2)(delta + f_max/k_a)^2` within
+/// reach and `-f_max delta - f_max^2/(2 k_a)` in contact (MercuryDPM's
+/// `IrreversibleAdhesiveInteraction::getElasticEnergy`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearAdhesion {
+    /// Largest adhesive force f_max (force).
+    pub max_force: f64,
+    /// Adhesive stiffness k_a (force / length).
+    pub stiffness: f64,
+}
+
+impl LinearAdhesion {
+    /// Adhesion with `f_max > 0`, `k_a > 0`.
+    pub fn new(max_force: f64, stiffness: f64) -> Result<Self, ContactError> {
+        Ok(Self {
+            max_force: positive("adhesionForceMax", max_force)?,
+            stiffness: positive("adhesionStiffness", stiffness)?,
+        })
+    }
+
+    /// Reach beyond touching, `f_max / k_a` (length).
+    #[inline]
+    pub fn reach(&self) -> f64 {
+        self.max_force / self.stiffness
+    }
+
+    /// Adhesive force (negative = attractive) at `overlap`.
+    #[inline]
+    pub fn force(&self, overlap: f64) -> f64 {
+        linear_tail(self.max_force, self.stiffness, overlap)
+    }
+
+    /// Potential energy at `overlap` (zero when separated).
+    #[inline]
+    pub fn elastic_energy(&self, overlap: f64) -> f64 {
+        linear_potential(self.max_force, self.stiffness, overlap)
+    }
+
+    fn mix(&self, o: &Self) -> Self {
+        Self {
+            max_force: harmonic_mean(self.max_force, o.max_force),
+            stiffness: harmonic_mean(self.stiffness, o.stiffness),
+        }
+    }
+}
+
+#[inline]
+fn linear_tail(fa: f64, ka: f64, overlap: f64) -> f64 {
+    if overlap >= 0.0 { -fa } else { (-(ka * overlap + fa)).min(0.0) }
+}
+
+#[inline]
+fn linear_potential(fa: f64, ka: f64, overlap: f64) -> f64 {
+    let reach = fa / ka;
+    if overlap >= 0.0 {
+        -fa * overlap - 0.5 * fa * reach
+    } else if overlap > -reach {
+        -0.5 * ka * (overlap + reach).powi(2)
+    } else {
+        0.0
+    }
+}
+
+/// Linear JKR adhesion (MercuryDPM's `JKRAdhesiveSpecies`, "simplified linear JKR"): the law of
+/// [`LinearAdhesion`] (reversible) with the pull-off force of Johnson, Kendall and Roberts,
+///
+/// `f_max = (3/2) pi w R*`,
+///
+/// so that the largest tensile force the pair can sustain is exactly the JKR pull-off force
+/// (with an elastic normal law the repulsive part vanishes at touching, where the total force
+/// is `-f_max`). The tail stiffness is `k_a = f_max / delta_c`, so the reach `delta_c` is a
+/// material parameter independent of the particle size (MercuryDPM instead keeps `k_a` fixed,
+/// so its reach grows with R*; a fixed reach is what lets [`crate::PairLaw::range`] bound the
+/// interaction distance without knowing the radii).
+///
+/// - `surface_energy` w (J/m^2 = N/m, MercuryDPM's `surfaceEnergy`): the work of adhesion;
+/// - `reach` delta_c (m): the separation at which the attraction vanishes.
+///
+/// Energy as for [`LinearAdhesion`]: the bond energy is `f_max delta_c / 2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JkrAdhesion {
+    /// Work of adhesion w (energy / area).
+    pub surface_energy: f64,
+    /// Reach delta_c (length).
+    pub reach: f64,
+}
+
+impl JkrAdhesion {
+    /// JKR adhesion with `w > 0` and reach `delta_c > 0`.
+    pub fn new(surface_energy: f64, reach: f64) -> Result<Self, ContactError> {
+        Ok(Self {
+            surface_energy: positive("surfaceEnergy", surface_energy)?,
+            reach: positive("adhesionReach", reach)?,
+        })
+    }
+
+    /// Pull-off force `(3/2) pi w R*`.
+    #[inline]
+    pub fn pull_off_force(&self, radius: f64) -> f64 {
+        1.5 * PI * self.surface_energy * radius
+    }
+
+    /// Adhesive force at `overlap` for effective radius `R*`.
+    #[inline]
+    pub fn force(&self, overlap: f64, radius: f64) -> f64 {
+        let fa = self.pull_off_force(radius);
+        linear_tail(fa, fa / self.reach, overlap)
+    }
+
+    /// Potential energy at `overlap` (zero when separated).
+    #[inline]
+    pub fn elastic_energy(&self, overlap: f64, radius: f64) -> f64 {
+        let fa = self.pull_off_force(radius);
+        linear_potential(fa, fa / self.reach, overlap)
+    }
+
+    fn mix(&self, o: &Self) -> Self {
+        Self {
+            surface_energy: harmonic_mean(self.surface_energy, o.surface_energy),
+            reach: harmonic_mean(self.reach, o.reach),
+        }
+    }
+}
+
+/// The adhesive part of a species or pair.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AdhesionModel {
+    /// No adhesion.
+    #[default]
+    None,
+    /// [`LinearAdhesion`], acting whenever within reach (MercuryDPM's `ReversibleAdhesive`).
+    Reversible(LinearAdhesion),
+    /// [`LinearAdhesion`], the tail acting only after first contact (`IrreversibleAdhesive`).
+    Irreversible(LinearAdhesion),
+    /// [`JkrAdhesion`] (`JKRAdhesive`), reversible.
+    Jkr(JkrAdhesion),
+}
+
+impl AdhesionModel {
+    /// MercuryDPM's name of the kind ("", "ReversibleAdhesive", "IrreversibleAdhesive",
+    /// "JKRAdhesive").
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::None => "",
+            Self::Reversible(_) => "ReversibleAdhesive",
+            Self::Irreversible(_) => "IrreversibleAdhesive",
+            Self::Jkr(_) => "JKRAdhesive",
+        }
+    }
+
+    /// How far beyond touching (as a positive distance) the law attracts.
+    pub fn range(&self) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Reversible(a) | Self::Irreversible(a) => a.reach(),
+            Self::Jkr(j) => j.reach,
+        }
+    }
+
+    /// Whether the law keeps state between steps (the irreversible bond).
+    pub fn has_history(&self) -> bool {
+        matches!(self, Self::Irreversible(_))
+    }
+
+    /// Mixes two adhesion laws of the same kind (harmonic means); with no adhesion on either
+    /// side there is none; different kinds: `Err((kind_a, kind_b))`.
+    pub fn mix(&self, o: &Self) -> Result<Self, (&'static str, &'static str)> {
+        Ok(match (self, o) {
+            (Self::None, _) | (_, Self::None) => Self::None,
+            (Self::Reversible(a), Self::Reversible(b)) => Self::Reversible(a.mix(b)),
+            (Self::Irreversible(a), Self::Irreversible(b)) => Self::Irreversible(a.mix(b)),
+            (Self::Jkr(a), Self::Jkr(b)) => Self::Jkr(a.mix(b)),
+            (a, b) => return Err((a.kind(), b.kind())),
+        })
+    }
+
+    /// Adhesive force and energy of one contact sample, updating the bond. `window` is
+    /// `Some(a)` (`a = |v_n| dt`) when the integrator resolves the contact boundary within
+    /// the step: an unbonded irreversible pair then feels `-f_max` for the fraction of the
+    /// window it is in contact, `(delta + a/2)/a`.
+    #[inline]
+    pub(crate) fn apply(
+        &self,
+        overlap: f64,
+        radius: f64,
+        window: Option<f64>,
+        history: &mut ContactHistory,
+    ) -> (f64, f64) {
+        match self {
+            Self::None => (0.0, 0.0),
+            Self::Reversible(a) => (a.force(overlap), a.elastic_energy(overlap)),
+            Self::Jkr(j) => (j.force(overlap, radius), j.elastic_energy(overlap, radius)),
+            Self::Irreversible(a) => {
+                if overlap >= 0.0 {
+                    history.bonded = true;
+                }
+                if history.bonded {
+                    (a.force(overlap), a.elastic_energy(overlap))
+                } else {
+                    match window {
+                        Some(w) if w > 0.0 && overlap + 0.5 * w > 0.0 => (-a.max_force * (overlap / w + 0.5), 0.0),
+                        _ => (0.0, 0.0),
+                    }
+                }
+            }
+        }
+    }
+
+    /// Potential energy at `overlap` with `history` (zero for an unbonded irreversible pair).
+    #[inline]
+    pub fn elastic_energy(&self, overlap: f64, radius: f64, history: &ContactHistory) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Reversible(a) => a.elastic_energy(overlap),
+            Self::Irreversible(a) => {
+                if history.bonded {
+                    a.elastic_energy(overlap)
+                } else {
+                    0.0
+                }
+            }
+            Self::Jkr(j) => j.elastic_energy(overlap, radius),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reversible_force_and_potential() {
+        let a = LinearAdhesion::new(2.0, 100.0).unwrap();
+        assert_eq!(a.reach(), 0.02);
+        assert_eq!(a.force(0.01), -2.0);
+        assert_eq!(a.force(0.0), -2.0);
+        assert!((a.force(-0.01) + 1.0).abs() < 1e-15);
+        assert_eq!(a.force(-0.03), 0.0);
+        // Potential: continuous, derivative = force, bond energy f^2/(2k) = 0.02.
+        assert!((a.elastic_energy(0.0) + 0.02).abs() < 1e-15);
+        assert_eq!(a.elastic_energy(-0.02), 0.0);
+        let h = 1e-7;
+        for d in [-0.015, -0.005, 0.003] {
+            let num = (a.elastic_energy(d + h) - a.elastic_energy(d - h)) / (2.0 * h);
+            assert!((num - a.force(d)).abs() < 1e-6, "{d}: {num} vs {}", a.force(d));
+        }
+    }
+
+    #[test]
+    fn jkr_pull_off_force_is_exact() {
+        let j = JkrAdhesion::new(0.05, 1e-6).unwrap();
+        let r = 2e-3;
+        let fpo = 1.5 * PI * 0.05 * r;
+        assert_eq!(j.pull_off_force(r), fpo);
+        assert_eq!(j.force(0.0, r), -fpo);
+        assert_eq!(j.force(-1e-6, r), 0.0);
+        // The largest tensile force over the whole law is the pull-off force.
+        let worst = (0..=2000).map(|k| j.force(-1.5e-6 + k as f64 * 1e-9, r)).fold(0.0f64, f64::min);
+        assert_eq!(worst, -fpo);
+        assert_eq!(AdhesionModel::Jkr(j).range(), 1e-6);
+    }
+
+    #[test]
+    fn irreversible_needs_a_first_contact() {
+        let m = AdhesionModel::Irreversible(LinearAdhesion::new(1.0, 10.0).unwrap());
+        let mut h = ContactHistory::default();
+        assert_eq!(m.apply(-0.05, 1.0, None, &mut h), (0.0, 0.0));
+        assert!(!h.bonded);
+        let (f, _) = m.apply(0.0, 1.0, None, &mut h);
+        assert_eq!(f, -1.0);
+        assert!(h.bonded);
+        let (f, e) = m.apply(-0.05, 1.0, None, &mut h);
+        assert!((f + 0.5).abs() < 1e-15);
+        assert!(e < 0.0);
+        // Window band before the first contact: the in-contact fraction of -f_max.
+        let mut h = ContactHistory::default();
+        let (f, _) = m.apply(-0.25e-3, 1.0, Some(1e-3), &mut h);
+        assert!((f + 0.25).abs() < 1e-12);
+        assert!(!h.bonded);
+    }
+
+    #[test]
+    fn mixing() {
+        let a = AdhesionModel::Reversible(LinearAdhesion::new(1.0, 10.0).unwrap());
+        let b = AdhesionModel::Reversible(LinearAdhesion::new(3.0, 30.0).unwrap());
+        assert_eq!(a.mix(&b).unwrap(), AdhesionModel::Reversible(LinearAdhesion { max_force: 1.5, stiffness: 15.0 }));
+        assert_eq!(a.mix(&AdhesionModel::None).unwrap(), AdhesionModel::None);
+        let c = AdhesionModel::Irreversible(LinearAdhesion::new(1.0, 10.0).unwrap());
+        assert_eq!(a.mix(&c), Err(("ReversibleAdhesive", "IrreversibleAdhesive")));
+    }
+
+    #[test]
+    fn invalid_parameters_are_rejected() {
+        assert!(LinearAdhesion::new(0.0, 1.0).is_err());
+        assert!(LinearAdhesion::new(1.0, 0.0).is_err());
+        assert!(JkrAdhesion::new(-1.0, 1.0).is_err());
+        assert!(JkrAdhesion::new(1.0, f64::NAN).is_err());
+    }
+}
