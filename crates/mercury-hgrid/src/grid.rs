@@ -63,16 +63,14 @@ pub(crate) fn floor_i64(u: f64) -> i64 {
 /// `ida`) and appends the pairs within the cutoff, unordered (`[ida, idb]`: the pair sorter
 /// orders them); room must have been reserved.
 #[inline(always)]
-fn scan(a: &Body, ida: u32, bodies: &[Body], ids: &[u32], margin: f64, out: &mut Emitter) {
-    let len = bodies.len();
-    let ids = &ids[..len];
+fn scan(a: &Body, ida: u32, bodies: &[Body], ids: &[u32], lo: usize, hi: usize, margin: f64, out: &mut Emitter) {
+    let (bodies, ids) = (&bodies[lo..hi], &ids[lo..hi]);
     let n0 = out.n;
-    let buf = &mut out.buf[n0..n0 + len];
+    let buf = &mut out.buf[n0..n0 + bodies.len()];
     let mut k = 0;
-    for t in 0..len {
-        let b = &bodies[t];
+    for (b, &idb) in bodies.iter().zip(ids) {
         // `k <= t < len`: the index is in range (the check is cheap and predictable).
-        buf[k] = [ida, ids[t]];
+        buf[k] = [ida, idb];
         k += within(a, b, margin) as usize;
     }
     out.n = n0 + k;
@@ -445,9 +443,9 @@ impl Grid {
             let bi = self.bodies[i];
             let idi = self.ids[i];
             out.reserve(total);
-            scan(&bi, idi, &self.bodies[i + 1..home_end], &self.ids[i + 1..home_end], margin, out);
+            scan(&bi, idi, &self.bodies, &self.ids, i + 1, home_end, margin, out);
             for &(lo, hi) in rows {
-                scan(&bi, idi, &self.bodies[lo..hi], &self.ids[lo..hi], margin, out);
+                scan(&bi, idi, &self.bodies, &self.ids, lo, hi, margin, out);
             }
         }
     }
@@ -527,7 +525,7 @@ impl Grid {
     /// the particles of this grid, scanning every cell within `reach` of its centre
     /// (`reach >= r_q + r_max + margin`, padded). `scale` bounds the coordinates' magnitude.
     #[inline]
-    pub fn query(&self, q: &Body, qid: u32, reach: f64, margin: f64, out: &mut Emitter) {
+    pub fn query(&self, q: &Body, qid: u32, reach: f64, margin: f64, scale: f64, out: &mut Emitter) {
         let p = [q.x, q.y, q.z];
         let mut c0 = [0i64; 3];
         let mut c1 = [0i64; 3];
@@ -538,11 +536,27 @@ impl Grid {
             c0[a] = self.clamp_cell(self.coord_f(p[a] - reach, a), a);
             c1[a] = self.clamp_cell(self.coord_f(p[a] + reach, a), a);
         }
+        // Rows whose (y, z) square is farther than `reach` are skipped (with a slack for the
+        // rounding of cell boundaries; the distance test decides in the end).
+        let slack = 1e-9 * self.h + 64.0 * EPS * scale;
+        // The last cell along an axis also holds anything clamped into it.
+        let gap = |a: usize, c: i64| -> f64 {
+            let lo = self.origin[a] + c as f64 * self.h;
+            let hi = if c == self.dims[a] - 1 { f64::INFINITY } else { lo + self.h };
+            ((lo - p[a]).max(p[a] - hi) - slack).max(0.0)
+        };
+        let r2 = reach * reach;
         for z in c0[2]..=c1[2] {
+            let gz = gap(2, z);
+            let gz2 = gz * gz;
             for y in c0[1]..=c1[1] {
+                let gy = gap(1, y);
+                if gy * gy + gz2 > r2 {
+                    continue;
+                }
                 let (lo, hi) = self.row_range(c0[0], c1[0], y, z);
                 out.reserve(hi - lo);
-                scan(q, qid, &self.bodies[lo..hi], &self.ids[lo..hi], margin, out);
+                scan(q, qid, &self.bodies, &self.ids, lo, hi, margin, out);
             }
         }
     }

@@ -308,7 +308,7 @@ impl BroadPhase for HGrid {
                 let r_t = gt.r_max + margin;
                 for (b, &id) in gq.bodies.iter().zip(&gq.ids) {
                     let reach = pad(b.r + r_t, scale);
-                    gt.query(b, id, reach, margin, &mut self.emit);
+                    gt.query(b, id, reach, margin, scale, &mut self.emit);
                 }
             }
         }
