@@ -7,6 +7,8 @@
 //! - [`formats`]: the record writers (and [`DataRecord`] / [`EneRecord`] for reading back).
 //! - [`read_restart`]: turns a restart file back into a `Simulation` that continues the run
 //!   bit for bit.
+//! - [`VtkOutput`] ([`vtk`]): ParaView files (`NAME_N.vtu` per saved step, `NAME.pvd`),
+//!   and [`vtk::write_data_series`] to convert a `.data` file.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //!
@@ -23,6 +25,7 @@ mod parse;
 mod read;
 mod restart;
 mod species_io;
+pub mod vtk;
 
 pub use error::IoError;
 pub use formats::{DataRecord, EneRecord};
@@ -30,6 +33,7 @@ pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
 pub use restart::{Restart, WRITER, parse_restart, read_restart, write_restart};
+pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error.
 pub fn read_text(path: &std::path::Path) -> Result<String, IoError> {

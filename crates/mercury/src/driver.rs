@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use mercury_core::{BoxError, Hooks, Integrator, Simulation};
-use mercury_io::{FileOutput, OutputSettings, read_restart};
+use mercury_core::{BoxError, Hooks, Integrator, Outputs, Simulation};
+use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
@@ -42,6 +42,40 @@ pub struct DriverArgs {
     /// Print nothing but errors
     #[arg(long, short)]
     pub quiet: bool,
+    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
+    #[arg(long)]
+    pub vtk: bool,
+    /// Encoding of the ParaView files' arrays
+    #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
+    pub vtk_format: VtkFormatArg,
+}
+
+/// ParaView array encodings on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VtkFormatArg {
+    /// Text
+    #[default]
+    Ascii,
+    /// Base64-encoded binary (exact, smaller for full-precision numbers)
+    Binary,
+}
+
+impl From<VtkFormatArg> for VtkFormat {
+    fn from(a: VtkFormatArg) -> Self {
+        match a {
+            VtkFormatArg::Ascii => VtkFormat::Ascii,
+            VtkFormatArg::Binary => VtkFormat::Binary,
+        }
+    }
+}
+
+impl std::fmt::Display for VtkFormatArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Ascii => "ascii",
+            Self::Binary => "binary",
+        })
+    }
 }
 
 /// Integrator names on the command line.
@@ -104,12 +138,21 @@ fn try_run(
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
     let file_name = sim.name().to_string();
+    let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut out = FileOutput::new(&dir, &file_name, settings)?;
+    let mut vtk = if args.vtk {
+        Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(args.vtk_format.into()))
+    } else {
+        None
+    };
     if !args.quiet {
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         eprintln!("{name}: {what}, running to t = {} with dt = {}", sim.time_max(), sim.time_step());
     }
-    let summary = sim.solve(hooks, &mut out)?;
+    let summary = match vtk.as_mut() {
+        Some(vtk) => sim.solve(hooks, &mut Outputs(vec![&mut out, vtk]))?,
+        None => sim.solve(hooks, &mut out)?,
+    };
     if !args.quiet {
         eprintln!(
             "{name}: {} steps, t = {}, {} particles, {:.2} s ({:.3e} particle-steps/s)",
@@ -120,7 +163,8 @@ fn try_run(
             summary.particle_steps_per_second
         );
         let d = dir.display();
-        eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart");
+        let pvd = if vtk.is_some() { format!(" and {file_name}.pvd (ParaView)") } else { String::new() };
+        eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart{pvd}");
     }
     Ok(())
 }

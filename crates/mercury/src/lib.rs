@@ -8,7 +8,8 @@
 //! - [`contact`]: species and contact laws ([`Species`], [`LinearViscoelastic`]).
 //! - [`geometry`]: vectors and walls ([`Wall`], [`InfiniteWall`]).
 //! - [`broad_phase`]: neighbour search.
-//! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]).
+//! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
+//!   ([`VtkOutput`]).
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //!
@@ -42,7 +43,7 @@ pub use mercury_core::{
     Particles, RunSummary, Simulation, SolveError,
 };
 pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall, WallShape};
-pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, read_restart};
+pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, VtkFormat, VtkOutput, read_restart};
 
 /// Everything a driver usually needs, in one `use mercury::prelude::*;`.
 pub mod prelude {
@@ -50,5 +51,5 @@ pub mod prelude {
     pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
     pub use mercury_core::{BoxError, Dimension, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass};
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
-    pub use mercury_io::{FileOutput, FileSpec, OutputSettings};
+    pub use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput};
 }

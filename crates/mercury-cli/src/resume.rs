@@ -1,0 +1,81 @@
+//! `mercury resume FILE.restart`: continue a run from its restart file.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mercury::core::Outputs;
+use mercury::driver::{VtkFormatArg, non_negative_f64};
+use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
+use mercury::{NoHooks, Output};
+
+use crate::expect_extension;
+use crate::progress::Progress;
+
+/// Options of `mercury resume`.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct ResumeArgs {
+    /// The restart file (NAME.restart) of an earlier run
+    pub restart: PathBuf,
+    /// Final simulated time [default: the one stored in the restart file]
+    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    pub tmax: Option<f64>,
+    /// Folder for the output files; the run's files there are continued [default: the
+    /// restart file's folder]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
+    #[arg(long)]
+    pub vtk: bool,
+    /// Encoding of the ParaView files' arrays
+    #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
+    pub vtk_format: VtkFormatArg,
+    /// Print nothing but errors (no progress bar)
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `mercury resume FILE.restart [--tmax T] [--out DIR] [--vtk] [--quiet]`.
+pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<()> {
+    let path = &args.restart;
+    expect_extension(path, "restart", "a restart file")?;
+    let restart = read_restart(path)?;
+    let (mut sim, settings) = (restart.sim, restart.settings);
+    if let Some(t) = args.tmax {
+        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+    }
+    let dir = args.out.clone().unwrap_or_else(|| path.parent().unwrap_or(Path::new(".")).to_path_buf());
+    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let name = sim.name().to_string();
+    let vtk_spec = FileSpec::every(settings.data.save_count);
+    let mut files = FileOutput::new(&dir, &name, settings)?;
+    let mut vtk =
+        if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
+    if !args.quiet {
+        eprintln!(
+            "{name}: continuing from t = {} (step {}) to t = {} with dt = {}, {} particles",
+            sim.time(),
+            sim.steps(),
+            sim.time_max(),
+            sim.time_step(),
+            sim.particles().len()
+        );
+    }
+    let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
+    if let Some(v) = vtk.as_mut() {
+        outputs.push(v);
+    }
+    let mut sinks = Outputs(outputs);
+    let summary = {
+        let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
+        sim.solve(&mut NoHooks, &mut progress)?
+    };
+    if !args.quiet {
+        eprintln!(
+            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
+            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
+        );
+        let pvd = if vtk.is_some() { format!(" and {name}.pvd") } else { String::new() };
+        eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
+    }
+    Ok(())
+}

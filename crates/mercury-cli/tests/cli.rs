@@ -1,0 +1,287 @@
+//! The `mercury` binary, run as a user runs it, on files written by small simulations.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use mercury::io::fmt_g;
+use mercury::prelude::*;
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-tests").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A small 3D scene: a floor, two species, four spheres (two touching, one fixed).
+fn scene(tmax: f64) -> Simulation {
+    let mut sim = Simulation::new("pile");
+    sim.set_domain(DVec3::new(-0.01, -0.01, 0.0), DVec3::new(0.01, 0.01, 0.02)).unwrap();
+    sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
+    sim.set_time_step(1e-5).unwrap();
+    sim.set_time_max(tmax).unwrap();
+    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
+    sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
+        .unwrap();
+    let mut p = Particle::new(DVec3::new(0.00199, 0.0, 0.001), 0.001).with_species(1);
+    p.angular_velocity = DVec3::new(0.0, 0.0, 2.0);
+    sim.add_particle(p).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(-0.00199, 0.0, 0.001), 0.001).fixed()).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(0.005, 0.005, 0.01), 0.0015)).unwrap();
+    sim
+}
+
+/// Runs `scene(tmax)` writing its four files (every step) into `dir`.
+fn write_run(dir: &Path, tmax: f64) -> Simulation {
+    let mut sim = scene(tmax);
+    let mut out = FileOutput::new(dir, "pile", OutputSettings::every(1)).unwrap();
+    sim.solve(&mut NoHooks, &mut out).unwrap();
+    sim
+}
+
+fn mercury(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mercury"));
+    for a in args {
+        cmd.arg(a);
+    }
+    cmd.output().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[track_caller]
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status, stdout(o), stderr(o));
+    stdout(o)
+}
+
+/// A failure: exit code 1, nothing on stdout, one line `error: ...` containing `needle`.
+#[track_caller]
+fn fails_with(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stdout: {}\nstderr: {err}", stdout(o));
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(needle), "'{needle}' not in: {err}");
+    assert!(stdout(o).is_empty());
+}
+
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes(b.try_into().unwrap());
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}
+
+#[test]
+fn plot_draws_png_and_svg() {
+    let dir = fresh_dir("plot");
+    write_run(&dir, 2e-4);
+    let ene = dir.join("pile.ene");
+    let out = ok(&mercury(&[&"plot", &ene]));
+    let png = dir.join("pile.png");
+    assert!(out.contains("pile.png") && out.contains("records"), "{out}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(png_size(&bytes), (1000, 600));
+    assert!(bytes.len() > 10_000, "a drawn picture, not a blank one: {} bytes", bytes.len());
+
+    let svg = dir.join("plots/energy.svg");
+    ok(&mercury(&[&"plot", &ene, &"--out", &svg]));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"), "{}", &text[..60.min(text.len())]);
+    for label in ["pile: energies", "time", "energy", "gravitational", "kinetic", "rotational", "elastic", "total"] {
+        assert!(text.contains(&format!(">\n{label}\n</text>")), "{label} missing from the SVG");
+    }
+    assert!(text.matches("<polyline").count() >= 5, "five curves");
+}
+
+#[test]
+fn plot_errors_name_the_file() {
+    let dir = fresh_dir("plot-errors");
+    write_run(&dir, 5e-5);
+    let missing = dir.join("nothing.ene");
+    fails_with(&mercury(&[&"plot", &missing]), "nothing.ene");
+    fails_with(&mercury(&[&"plot", &dir.join("pile.data")]), "expected an energy file (.ene), found a .data file");
+    let bad = dir.join("bad.ene");
+    std::fs::write(&bad, "time gravitEnergy\n0 1 2 3\n").unwrap();
+    fails_with(&mercury(&[&"plot", &bad]), "bad.ene:2:");
+    let empty = dir.join("empty.ene");
+    std::fs::write(&empty, "time gravitEnergy traKineticEnergy\n").unwrap();
+    fails_with(&mercury(&[&"plot", &empty]), "no energy records");
+    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &dir.join("e.pdf")]), ".svg or .png");
+    let blocked = dir.join("pile.ene").join("x.png");
+    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &blocked]), "x.png");
+}
+
+#[test]
+fn info_summarises_every_kind_of_file() {
+    let dir = fresh_dir("info");
+    let sim = write_run(&dir, 2e-4);
+    let records = sim.steps() + 1;
+
+    let out = ok(&mercury(&[&"info", &dir.join("pile.data")]));
+    assert!(out.contains(&format!("records: {records}")), "{out}");
+    assert!(out.contains("particles: 4") && out.contains("dimension: 3D"), "{out}");
+    assert!(out.contains(&format!("time: 0 .. {}", fmt_g(sim.time(), 6))), "{out}");
+
+    let out = ok(&mercury(&[&"info", &dir.join("pile.ene")]));
+    assert!(out.contains(&format!("records: {records}")) && out.contains("initial (t = 0)"), "{out}");
+    assert!(out.contains("final (t = ") && out.contains("total energy change"), "{out}");
+
+    let out = ok(&mercury(&[&"info", &dir.join("pile.fstat")]));
+    assert!(out.contains(&format!("records: {records}")), "{out}");
+    // Particles 0-1 and 0-2 touch, and 0, 1, 2 lie on the floor.
+    let max = out.lines().find_map(|l| l.trim().strip_prefix("max contacts: ")).unwrap();
+    let max: usize = max.split_whitespace().next().unwrap().parse().unwrap();
+    assert!(max >= 3, "{out}");
+
+    let out = ok(&mercury(&[&"info", &dir.join("pile.restart")]));
+    for line in ["name: pile", "particles: 4", "species: 2", "walls: 1 (infinite)", "dimension: 3D"] {
+        assert!(out.contains(line), "{line} missing: {out}");
+    }
+    assert!(out.contains(&format!("step {}", sim.steps())), "{out}");
+
+    ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk"]));
+    let out = ok(&mercury(&[&"info", &dir.join("vtk/pile.pvd")]));
+    assert!(out.contains(&format!("data sets: {records}")) && out.contains("points per data set: 4"), "{out}");
+    let out = ok(&mercury(&[&"info", &dir.join("vtk/pile_0.vtu")]));
+    assert!(out.contains("points: 4") && out.contains("cells: 4") && out.contains("time: 0"), "{out}");
+    assert!(out.contains("point arrays: Radius, Velocity, AngularVelocity, ID, Xi"), "{out}");
+}
+
+#[test]
+fn info_errors_name_the_file() {
+    let dir = fresh_dir("info-errors");
+    write_run(&dir, 5e-5);
+    fails_with(&mercury(&[&"info", &dir.join("nothing.data")]), "nothing.data: no such file");
+    let txt = dir.join("notes.txt");
+    std::fs::write(&txt, "hello").unwrap();
+    fails_with(&mercury(&[&"info", &txt]), "notes.txt: unknown kind of file '.txt'");
+    let bad = dir.join("bad.data");
+    std::fs::write(&bad, "2 0 0 0 0 1 1 1\n1 2 3\n").unwrap();
+    fails_with(&mercury(&[&"info", &bad]), "bad.data:2: particle line");
+    let bad = dir.join("bad.fstat");
+    std::fs::write(&bad, "# 0 1\n# 0 0 0 1 1 1\n# 0 0 0 0 0 0\n0 1 2 3\n").unwrap();
+    fails_with(&mercury(&[&"info", &bad]), "bad.fstat:4: contact line: expected 16 columns");
+    let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
+    let bad = dir.join("bad.restart");
+    std::fs::write(&bad, text.replace("timeStep", "timeStap")).unwrap();
+    fails_with(&mercury(&[&"info", &bad]), "bad.restart:7: timeStep");
+    let bad = dir.join("bad.vtu");
+    std::fs::write(&bad, "<VTKFile type=\"UnstructuredGrid\">\n<UnstructuredGrid>").unwrap();
+    fails_with(&mercury(&[&"info", &bad]), "bad.vtu:2:");
+    // A collection listing a file that is not there.
+    ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk", &"--out", &dir]));
+    std::fs::remove_file(dir.join("pile_1.vtu")).unwrap();
+    fails_with(&mercury(&[&"info", &dir.join("pile.pvd")]), "pile.pvd lists pile_1.vtu");
+}
+
+#[test]
+fn convert_writes_a_series_per_record() {
+    let dir = fresh_dir("convert");
+    let sim = write_run(&dir, 1e-4);
+    let records = sim.steps() as usize + 1;
+    let out = ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk"]));
+    assert!(out.contains(&format!("{records} records")), "{out}");
+    let vtk = dir.join("vtk");
+    let vtus =
+        std::fs::read_dir(&vtk).unwrap().filter(|e| e.as_ref().unwrap().path().extension() == Some("vtu".as_ref()));
+    assert_eq!(vtus.count(), records);
+    let first = std::fs::read_to_string(vtk.join("pile_0.vtu")).unwrap();
+    assert!(first.contains("format=\"ascii\"") && !first.contains("format=\"binary\""));
+    let pvd = std::fs::read_to_string(vtk.join("pile.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), records);
+
+    let bin = dir.join("binary");
+    ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk", &"--binary", &"--out", &bin]));
+    let first = std::fs::read_to_string(bin.join("pile_0.vtu")).unwrap();
+    assert!(first.contains("Name=\"Radius\" format=\"binary\""), "{first}");
+    assert!(bin.join(format!("pile_{}.vtu", records - 1)).exists());
+}
+
+#[test]
+fn convert_errors_name_the_file() {
+    let dir = fresh_dir("convert-errors");
+    write_run(&dir, 5e-5);
+    fails_with(&mercury(&[&"convert", &dir.join("nothing.data"), &"--to", &"vtk"]), "nothing.data");
+    fails_with(&mercury(&[&"convert", &dir.join("pile.ene"), &"--to", &"vtk"]), "expected a data file (.data)");
+    let bad = dir.join("bad.data");
+    std::fs::write(&bad, "1 0 0 0 0 1 1 1\n1 2 3 4 5 6 7 8 9 10 11 12 13 x\n").unwrap();
+    fails_with(&mercury(&[&"convert", &bad, &"--to", &"vtk"]), "bad.data:2: column 14: expected a number, found 'x'");
+    // An unknown target is a usage error (clap's exit code 2).
+    let o = mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("invalid value 'csv'"), "{}", stderr(&o));
+}
+
+#[test]
+fn resume_continues_a_run_bit_for_bit() {
+    // Interrupted at t = 1e-4 and resumed to 2e-4, against one run to 2e-4.
+    let a = fresh_dir("resume-a");
+    let b = fresh_dir("resume-b");
+    write_run(&a, 1e-4);
+    let whole = write_run(&b, 2e-4);
+    let o = mercury(&[&"resume", &a.join("pile.restart"), &"--tmax", &"2e-4"]);
+    ok(&o);
+    let err = stderr(&o);
+    assert!(err.contains("pile: continuing from t = ") && err.contains("steps, t = "), "{err}");
+    assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
+    for ext in ["restart", "data", "ene", "fstat"] {
+        let (x, y) = (a.join(format!("pile.{ext}")), b.join(format!("pile.{ext}")));
+        assert!(
+            std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap(),
+            "{} differs from {}",
+            x.display(),
+            y.display()
+        );
+    }
+    let out = ok(&mercury(&[&"info", &a.join("pile.restart")]));
+    assert!(out.contains(&format!("step {}", whole.steps())), "{out}");
+}
+
+#[test]
+fn resume_into_another_folder_with_paraview_output_and_quiet() {
+    let dir = fresh_dir("resume-vtk");
+    write_run(&dir, 5e-5);
+    let out = dir.join("more");
+    let o = mercury(&[&"resume", &dir.join("pile.restart"), &"--tmax", &"1e-4", &"--out", &out, &"--vtk", &"--quiet"]);
+    ok(&o);
+    assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+    let ene = std::fs::read_to_string(out.join("pile.ene")).unwrap();
+    assert!(ene.starts_with("            time"), "a fresh .ene starts with its header");
+    let info = ok(&mercury(&[&"info", &out.join("pile.pvd")]));
+    assert!(info.contains("points per data set: 4"), "{info}");
+    assert!(out.join("pile_walls.pvd").exists());
+}
+
+#[test]
+fn resume_errors_name_the_file() {
+    let dir = fresh_dir("resume-errors");
+    write_run(&dir, 5e-5);
+    fails_with(&mercury(&[&"resume", &dir.join("nothing.restart")]), "nothing.restart");
+    fails_with(&mercury(&[&"resume", &dir.join("pile.data")]), "expected a restart file (.restart)");
+    let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
+    let cut = dir.join("cut.restart");
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    fails_with(&mercury(&[&"resume", &cut]), "cut.restart:");
+    let o = mercury(&[&"resume", &dir.join("pile.restart"), &"--tmax=-1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--tmax"), "{}", stderr(&o));
+}
+
+#[test]
+fn the_help_lists_the_subcommands() {
+    let out = ok(&mercury(&[&"--help"]));
+    for cmd in ["plot", "info", "convert", "resume"] {
+        assert!(out.contains(cmd), "{cmd} missing: {out}");
+    }
+}
