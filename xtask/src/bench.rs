@@ -19,6 +19,8 @@ pub struct FccOptions {
     pub threads: usize,
     /// Run without tangential friction (normal spring-dashpot only).
     pub frictionless: bool,
+    /// Use the scalar reference kernels (for profiling comparisons).
+    pub reference_kernels: bool,
 }
 
 /// Builds the peer benchmark scene: N = 4 n^3 spheres of diameter 1 and mass 1 (density
@@ -71,8 +73,7 @@ pub fn fcc_scene(o: &FccOptions) -> anyhow::Result<Simulation> {
 
 fn with_benchmark_friction(s: Species) -> anyhow::Result<Species> {
     // Tangential history spring 2/7 k_n, dashpot 7.5, Coulomb mu = 0.5.
-    let _ = s;
-    anyhow::bail!("TEMPORARY: sliding friction lands with the contact-law library")
+    Ok(s.with_sliding_friction(57142.857, 7.5, 0.5)?)
 }
 
 /// Runs the fcc benchmark; returns particle-steps per second.
@@ -80,6 +81,7 @@ pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(o.threads).build()?;
     pool.install(|| -> anyhow::Result<f64> {
         let mut sim = fcc_scene(o)?;
+        sim.set_reference_kernels(o.reference_kernels);
         let n = sim.particles().len();
         // Warm up (first neighbour-list build, first forces) before timing.
         sim.set_time_max(10.0 * sim.time_step())?;

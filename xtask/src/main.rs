@@ -39,6 +39,9 @@ enum BenchCmd {
         /// Normal force only (no tangential friction).
         #[arg(long)]
         frictionless: bool,
+        /// Use the scalar reference kernels (for profiling comparisons).
+        #[arg(long, hide = true)]
+        reference_kernels: bool,
     },
 }
 
@@ -74,8 +77,8 @@ fn main() -> ExitCode {
     }
     match cli.command {
         Cmd::Fulltest { long, skip_lint } => fulltest(long, skip_lint),
-        Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless } } => {
-            let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless };
+        Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless, reference_kernels } } => {
+            let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless, reference_kernels };
             match xtask::bench::fcc(&o) {
                 Ok(ps) => {
                     println!("particle-steps/s: {ps:.4e}");

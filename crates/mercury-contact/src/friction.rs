@@ -102,7 +102,8 @@ impl SlidingFriction {
         Ok(self)
     }
 
-    fn active(&self) -> bool {
+    /// Whether the law can produce a force (`mu_s > 0`).
+    pub fn active(&self) -> bool {
         self.friction_coefficient_static > 0.0
     }
 
@@ -306,9 +307,10 @@ pub struct FrictionModel {
     pub torsion: Option<TorsionFriction>,
 }
 
-/// Carries a tangent-plane spring into the plane normal to `n`, keeping its length.
+/// Carries a tangent-plane spring into the plane normal to `n`, keeping its length (Luding
+/// 2008): project out the normal component and rescale to the old length.
 #[inline]
-pub(crate) fn rotate_into_plane(spring: DVec3, n: DVec3) -> DVec3 {
+pub fn rotate_into_plane(spring: DVec3, n: DVec3) -> DVec3 {
     let len2 = spring.length_squared();
     if len2 == 0.0 {
         return spring;
@@ -325,9 +327,13 @@ fn align_with_normal(spring: DVec3, n: DVec3) -> DVec3 {
     if s == 0.0 { DVec3::ZERO } else { n * (spring.length() * s.signum()) }
 }
 
-/// Integrates a spring and applies the Coulomb cap (see the module documentation).
+/// Integrates a spring (`spring += rate dt` when `k > 0`) and applies the Coulomb cap (see
+/// the module documentation): the trial force `-k spring - gamma rate` is returned when its
+/// length is at most `mu_s |f_n|`; otherwise it is scaled to `mu_d |f_n|` and the spring is
+/// reset so that it produces exactly that force.
 #[inline]
-fn coulomb(spring: &mut DVec3, rate: DVec3, k: f64, gamma: f64, mu_s: f64, mu_d: f64, fn_abs: f64, dt: f64) -> DVec3 {
+#[allow(clippy::too_many_arguments)]
+pub fn coulomb(spring: &mut DVec3, rate: DVec3, k: f64, gamma: f64, mu_s: f64, mu_d: f64, fn_abs: f64, dt: f64) -> DVec3 {
     if k > 0.0 {
         *spring += rate * dt;
     }

@@ -43,7 +43,8 @@ mod species;
 
 pub use adhesion::{AdhesionModel, JkrAdhesion, LinearAdhesion};
 pub use friction::{
-    FrictionModel, MindlinFriction, RollingFriction, SlidingFriction, TangentialModel, TorsionFriction,
+    FrictionModel, MindlinFriction, RollingFriction, SlidingFriction, TangentialModel, TorsionFriction, coulomb,
+    rotate_into_plane,
 };
 pub use hertz::{
     HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, mercurydpm_hertz_dissipation,

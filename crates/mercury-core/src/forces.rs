@@ -5,13 +5,17 @@
 //! lower index first), then its wall contacts in wall order.
 
 use glam::DVec3;
-use mercury_contact::{ContactHistory, ContactInput, LawFeatures, SpeciesTable};
+use mercury_contact::{ContactHistory, ContactInput, LawFeatures};
 use rayon::prelude::*;
 
 use crate::Simulation;
 use crate::integrate::Integrator;
 use crate::neighbors::{CarriedContact, WallState};
-use crate::periodic::Periodicity;
+use crate::block::{BlockLaws, run_blocked_chunk, run_blocked_serial};
+use crate::pairs::{
+    KernelKind, PairCtx, gather_slots, general_kernel, linear_kernel, linear_sliding_kernel, pieces, run_parallel,
+    run_serial,
+};
 
 /// Unit vector from `b` to `a` and the distance, with a fixed fallback direction when the
 /// centres coincide.
@@ -96,11 +100,7 @@ impl Simulation {
             p.force.iter_mut().zip(p.inv_mass.iter().zip(p.fixed.iter())).for_each(body);
             p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
         }
-        if rayon::current_num_threads() > 1 && n >= 2 * PARTICLE_CHUNK {
-            self.pair_forces_parallel(&ks);
-        } else {
-            self.pair_forces_serial(&ks);
-        }
+        self.pair_forces(&ks);
         self.wall_contact_forces(&ks);
         self.forces_valid = true;
     }
@@ -109,6 +109,16 @@ impl Simulation {
     /// was at least `margin` beyond touching at the last build and has closed in by at most
     /// twice the largest displacement since.
     pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures) {
+        let kind = KernelKind::classify(&self.species);
+        let parts = kind.history_parts(&self.species);
+        if kind != self.kernel_kind {
+            // The laws changed (e.g. a hook switched friction on): the stored history parts
+            // may differ, so rebuild, carrying every contact over.
+            self.kernel_kind = kind;
+            if self.list.valid && (self.list.history.is_empty() != (parts == Default::default())) {
+                self.list.valid = false;
+            }
+        }
         let n = self.particles.len();
         let list = &self.list;
         let stale = !list.valid
@@ -123,6 +133,7 @@ impl Simulation {
             std::mem::take(&mut self.pending_contacts)
         };
         carried.sort_by_key(|c| c.key);
+        self.choose_broad_phase();
         let margin = self.skin() + 2.0 * reach;
         self.list.build(
             &self.particles.position,
@@ -132,79 +143,17 @@ impl Simulation {
             self.broad_phase.as_mut(),
             &mut self.build_scratch,
             &carried,
-            features.history,
+            parts,
             features.tangential,
         );
         self.list_builds += 1;
     }
 
-    /// Pair contacts, one thread, forces added as they are computed.
-    fn pair_forces_serial(&mut self, ks: &KernelSettings) {
-        let p = &mut self.particles;
-        let l = &mut self.list;
-        let ctx = PairCtx {
-            pos: &p.position,
-            radius: &p.radius,
-            inv_mass: &p.inv_mass,
-            species: &p.species,
-            fixed: &p.fixed,
-            vc: &self.contact_velocity,
-            wc: &self.contact_angular_velocity,
-            per: &self.periodicity,
-            table: &self.species,
-            ks: *ks,
-        };
-        let keep_hist = !l.history.is_empty();
-        let keep_tan = !l.tangential_force.is_empty();
-        let (force, torque) = (&mut p.force, &mut p.torque);
-        for k in 0..l.i.len() {
-            let (i, j) = (l.i[k] as usize, l.j[k] as usize);
-            let hist = if keep_hist { l.history[k] } else { ContactHistory::default() };
-            match pair_kernel(&ctx, i, j, l.image[k], hist) {
-                Some(r) => {
-                    l.active[k] = true;
-                    l.normal_force[k] = r.normal_force;
-                    if keep_tan {
-                        l.tangential_force[k] = r.tangential_force;
-                    }
-                    if keep_hist {
-                        l.history[k] = r.history;
-                    }
-                    force[i] += r.force;
-                    force[j] -= r.force;
-                    if ks.rotation {
-                        torque[i] += r.torque_i;
-                        torque[j] += r.torque_j;
-                    }
-                }
-                None => {
-                    if l.active[k] {
-                        l.active[k] = false;
-                        if keep_hist {
-                            l.history[k] = ContactHistory::default();
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Pair contacts on several threads: each entry's result goes to its own slot, then
-    /// every particle sums its slots in the same order as [`Self::pair_forces_serial`]
-    /// adds them (lower partners first, ascending entry), so results are bit-identical to
-    /// one thread.
-    fn pair_forces_parallel(&mut self, ks: &KernelSettings) {
-        let p = &mut self.particles;
-        let l = &mut self.list;
-        let m = l.i.len();
-        let keep_hist = !l.history.is_empty();
-        let keep_tan = !l.tangential_force.is_empty();
-        l.slot_force.resize(m, DVec3::ZERO);
-        if ks.rotation {
-            l.slot_torque_i.resize(m, DVec3::ZERO);
-            l.slot_torque_j.resize(m, DVec3::ZERO);
-        }
+    /// The particle-particle pass with the kernel the scene qualifies for.
+    fn pair_forces(&mut self, ks: &KernelSettings) {
+        let kind = std::mem::replace(&mut self.kernel_kind, KernelKind::General);
         {
+            let p = &mut self.particles;
             let ctx = PairCtx {
                 pos: &p.position,
                 radius: &p.radius,
@@ -215,81 +164,46 @@ impl Simulation {
                 wc: &self.contact_angular_velocity,
                 per: &self.periodicity,
                 table: &self.species,
+                n_species: self.species.len(),
                 ks: *ks,
             };
-            let (li, lj, limage) = (&l.i, &l.j, &l.image);
-            let chunks = EntryChunks::split(
-                &mut l.active,
-                &mut l.normal_force,
-                &mut l.tangential_force,
-                &mut l.history,
-                &mut l.slot_force,
-                &mut l.slot_torque_i,
-                &mut l.slot_torque_j,
-                PAIR_CHUNK,
-            );
-            chunks.into_par_iter().for_each(|c| {
-                for e in 0..c.active.len() {
-                    let k = c.start + e;
-                    let (i, j) = (li[k] as usize, lj[k] as usize);
-                    let hist = if keep_hist { c.history[e] } else { ContactHistory::default() };
-                    match pair_kernel(&ctx, i, j, limage[k], hist) {
-                        Some(r) => {
-                            c.active[e] = true;
-                            c.normal_force[e] = r.normal_force;
-                            if keep_tan {
-                                c.tangential_force[e] = r.tangential_force;
-                            }
-                            if keep_hist {
-                                c.history[e] = r.history;
-                            }
-                            c.slot_force[e] = r.force;
-                            if ks.rotation {
-                                c.slot_torque_i[e] = r.torque_i;
-                                c.slot_torque_j[e] = r.torque_j;
-                            }
-                        }
-                        None => {
-                            if c.active[e] {
-                                c.active[e] = false;
-                                if keep_hist {
-                                    c.history[e] = ContactHistory::default();
-                                }
-                            }
-                        }
+            let list = &mut self.list;
+            let par = rayon::current_num_threads() > 1 && p.position.len() >= 2 * PARTICLE_CHUNK;
+            macro_rules! run {
+                ($kernel:expr) => {
+                    if par {
+                        run_parallel(list, &mut p.force, &mut p.torque, &ctx, $kernel)
+                    } else {
+                        run_serial(list, &mut p.force, &mut p.torque, &ctx, $kernel)
                     }
+                };
+            }
+            macro_rules! blocked {
+                ($s:literal, $normal:expr, $sliding:expr) => {{
+                    let laws = BlockLaws { normal: $normal, sliding: $sliding };
+                    match (ks.rotation, ks.window) {
+                        (false, false) => run_blocked::<$s, false, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
+                        (false, true) => run_blocked::<$s, false, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
+                        (true, false) => run_blocked::<$s, true, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
+                        (true, true) => run_blocked::<$s, true, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
+                    }
+                }};
+            }
+            match (&kind, self.reference_kernels) {
+                (KernelKind::General, _) => run!(general_kernel),
+                (KernelKind::Linear(laws), true) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel(c, laws, i, j, code, h))
                 }
-            });
+                (KernelKind::LinearSliding(normal, sliding), true) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel(
+                        c, normal, sliding, i, j, code, h
+                    ))
+                }
+                (KernelKind::Linear(laws), false) => blocked!(false, laws, &[]),
+                (KernelKind::LinearSliding(normal, sliding), false) => blocked!(true, normal, sliding),
+            }
         }
-        // Gather, in the order of the serial scatter: entries where the particle is `j`
-        // (all with a lower `i`, ascending entry), then entries where it is `i`.
-        let (active, slot_f, slot_ti, slot_tj) = (&l.active, &l.slot_force, &l.slot_torque_i, &l.slot_torque_j);
-        let (row_start, col_start, col_idx) = (&l.row_start, &l.col_start, &l.col_idx);
-        let rotation = ks.rotation;
-        p.force.par_chunks_mut(PARTICLE_CHUNK).zip(p.torque.par_chunks_mut(PARTICLE_CHUNK)).enumerate().for_each(
-            |(c, (fs, ts))| {
-                for (e, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
-                    let o = c * PARTICLE_CHUNK + e;
-                    for &k in &col_idx[col_start[o] as usize..col_start[o + 1] as usize] {
-                        let k = k as usize;
-                        if active[k] {
-                            *f -= slot_f[k];
-                            if rotation {
-                                *t += slot_tj[k];
-                            }
-                        }
-                    }
-                    for k in row_start[o] as usize..row_start[o + 1] as usize {
-                        if active[k] {
-                            *f += slot_f[k];
-                            if rotation {
-                                *t += slot_ti[k];
-                            }
-                        }
-                    }
-                }
-            },
-        );
+        self.kernel_kind = kind;
     }
 
     /// Particle-wall contacts (after all pair contacts, per particle in wall order).
@@ -378,155 +292,8 @@ impl Simulation {
     }
 }
 
-/// Entries per parallel task in the pair pass (fixed: results never depend on it).
-const PAIR_CHUNK: usize = 4096;
 /// Particles per parallel task.
 pub(crate) const PARTICLE_CHUNK: usize = 1024;
-
-/// What the pair kernel reads.
-struct PairCtx<'a> {
-    pos: &'a [DVec3],
-    radius: &'a [f64],
-    inv_mass: &'a [f64],
-    species: &'a [u32],
-    fixed: &'a [bool],
-    vc: &'a [DVec3],
-    wc: &'a [DVec3],
-    per: &'a Periodicity,
-    table: &'a SpeciesTable,
-    ks: KernelSettings,
-}
-
-/// What one pair contributes.
-struct PairResult {
-    normal_force: f64,
-    tangential_force: DVec3,
-    history: ContactHistory,
-    /// Force on `i` (`j` gets its negative).
-    force: DVec3,
-    torque_i: DVec3,
-    torque_j: DVec3,
-}
-
-/// One pair: `None` when it exerts no force (and does not overlap).
-#[inline(always)]
-fn pair_kernel(c: &PairCtx, i: usize, j: usize, code: u8, mut hist: ContactHistory) -> Option<PairResult> {
-    if c.fixed[i] && c.fixed[j] {
-        return None;
-    }
-    let d = c.pos[i] - (c.pos[j] + c.per.shift(code));
-    let dist2 = d.length_squared();
-    let rsum = c.radius[i] + c.radius[j];
-    let cut = rsum + c.ks.reach;
-    if dist2 >= cut * cut {
-        return None;
-    }
-    let (normal, dist) = normal_and_distance(d, dist2);
-    let overlap = rsum - dist;
-    let law = c.table.pair(c.species[i] as usize, c.species[j] as usize);
-    let mut v_rel = c.vc[i] - c.vc[j] - c.per.velocity_shift(code);
-    let (a_i, a_j) = (c.radius[i] - 0.5 * overlap, c.radius[j] - 0.5 * overlap);
-    let w_rel = if c.ks.rotation {
-        v_rel -= (c.wc[i] * a_i + c.wc[j] * a_j).cross(normal);
-        c.wc[i] - c.wc[j]
-    } else {
-        DVec3::ZERO
-    };
-    let v_n = v_rel.dot(normal);
-    let input = ContactInput {
-        overlap,
-        normal,
-        normal_velocity: v_n,
-        tangential_velocity: v_rel - normal * v_n,
-        angular_velocity: w_rel,
-        radius: effective_radius(c.radius[i], c.radius[j]),
-        mass: 1.0 / (c.inv_mass[i] + c.inv_mass[j]),
-        dt: c.ks.dt,
-        window: c.ks.window,
-    };
-    let out = law.compute(&input, &mut hist);
-    if out.normal_force == 0.0 && out.tangential_force == DVec3::ZERO && out.torque == DVec3::ZERO && overlap <= 0.0 {
-        return None;
-    }
-    let force = normal * out.normal_force + out.tangential_force;
-    let (torque_i, torque_j) = if c.ks.rotation {
-        let nxt = normal.cross(out.tangential_force);
-        (out.torque - nxt * a_i, -out.torque - nxt * a_j)
-    } else {
-        (DVec3::ZERO, DVec3::ZERO)
-    };
-    Some(PairResult {
-        normal_force: out.normal_force,
-        tangential_force: out.tangential_force,
-        history: hist,
-        force,
-        torque_i,
-        torque_j,
-    })
-}
-
-/// Mutable per-entry state of one parallel task.
-struct EntryChunk<'a> {
-    start: usize,
-    active: &'a mut [bool],
-    normal_force: &'a mut [f64],
-    tangential_force: &'a mut [DVec3],
-    history: &'a mut [ContactHistory],
-    slot_force: &'a mut [DVec3],
-    slot_torque_i: &'a mut [DVec3],
-    slot_torque_j: &'a mut [DVec3],
-}
-
-/// Splits `s` into pieces of `chunk` (an empty slice gives empty pieces: arrays a scene does
-/// not need stay empty).
-fn pieces<T>(mut s: &mut [T], n_chunks: usize, chunk: usize) -> Vec<&mut [T]> {
-    let mut out = Vec::with_capacity(n_chunks);
-    for _ in 0..n_chunks {
-        let take = chunk.min(s.len());
-        let (a, b) = s.split_at_mut(take);
-        out.push(a);
-        s = b;
-    }
-    out
-}
-
-struct EntryChunks;
-
-impl EntryChunks {
-    #[allow(clippy::too_many_arguments)]
-    fn split<'a>(
-        active: &'a mut [bool],
-        normal_force: &'a mut [f64],
-        tangential_force: &'a mut [DVec3],
-        history: &'a mut [ContactHistory],
-        slot_force: &'a mut [DVec3],
-        slot_torque_i: &'a mut [DVec3],
-        slot_torque_j: &'a mut [DVec3],
-        chunk: usize,
-    ) -> Vec<EntryChunk<'a>> {
-        let m = active.len();
-        let n_chunks = m.div_ceil(chunk);
-        let mut a = pieces(active, n_chunks, chunk).into_iter();
-        let mut nf = pieces(normal_force, n_chunks, chunk).into_iter();
-        let mut tf = pieces(tangential_force, n_chunks, chunk).into_iter();
-        let mut h = pieces(history, n_chunks, chunk).into_iter();
-        let mut sf = pieces(slot_force, n_chunks, chunk).into_iter();
-        let mut ti = pieces(slot_torque_i, n_chunks, chunk).into_iter();
-        let mut tj = pieces(slot_torque_j, n_chunks, chunk).into_iter();
-        (0..n_chunks)
-            .map(|c| EntryChunk {
-                start: c * chunk,
-                active: a.next().unwrap_or_default(),
-                normal_force: nf.next().unwrap_or_default(),
-                tangential_force: tf.next().unwrap_or_default(),
-                history: h.next().unwrap_or_default(),
-                slot_force: sf.next().unwrap_or_default(),
-                slot_torque_i: ti.next().unwrap_or_default(),
-                slot_torque_j: tj.next().unwrap_or_default(),
-            })
-            .collect()
-    }
-}
 
 /// `out = v + (F * inv_m) * half` (the predicted velocity), or `out = v`.
 fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: f64, predicted: bool) {
@@ -544,4 +311,50 @@ fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: 
     } else {
         out.iter_mut().zip(v.iter().zip(f.iter().zip(inv_m.iter()))).for_each(one);
     }
+}
+
+/// Runs the blocked linear kernel on one or several threads.
+fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+    list: &mut crate::neighbors::PairList,
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    c: &PairCtx,
+    laws: &BlockLaws,
+    parallel: bool,
+) {
+    if !parallel {
+        run_blocked_serial::<SLIDING, ROTATION, WINDOW>(list, force, torque, c, laws);
+        return;
+    }
+    let m = list.i.len();
+    list.slot_force.resize(m, DVec3::ZERO);
+    if ROTATION {
+        list.slot_torque_i.resize(m, DVec3::ZERO);
+        list.slot_torque_j.resize(m, DVec3::ZERO);
+    }
+    {
+        let n_chunks = m.div_ceil(crate::pairs::PAIR_CHUNK);
+        let ijc = (&list.i[..], &list.j[..], &list.image[..]);
+        let chunks: Vec<_> = pieces(&mut list.active, n_chunks)
+            .into_iter()
+            .zip(pieces(&mut list.normal_force, n_chunks))
+            .zip(pieces(&mut list.tangential_force, n_chunks))
+            .zip(pieces(&mut list.history.sliding, n_chunks))
+            .zip(pieces(&mut list.slot_force, n_chunks))
+            .zip(pieces(&mut list.slot_torque_i, n_chunks))
+            .zip(pieces(&mut list.slot_torque_j, n_chunks))
+            .enumerate()
+            .collect();
+        chunks.into_par_iter().for_each(|(ci, ((((((a, nf), tf), sp), sf), ti), tj))| {
+            run_blocked_chunk::<SLIDING, ROTATION, WINDOW>(
+                c,
+                laws,
+                ci * crate::pairs::PAIR_CHUNK,
+                ijc,
+                (a, nf, tf, sp),
+                (sf, ti, tj),
+            );
+        });
+    }
+    gather_slots(list, force, torque, ROTATION);
 }

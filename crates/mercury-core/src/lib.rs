@@ -15,11 +15,13 @@
 
 #![deny(missing_docs)]
 
+mod block;
 mod contacts;
 mod error;
 mod forces;
 mod integrate;
 mod neighbors;
+mod pairs;
 mod observe;
 mod particles;
 mod periodic;

@@ -33,7 +33,7 @@ pub(crate) struct PairList {
     pub active: Vec<bool>,
     pub normal_force: Vec<f64>,
     pub tangential_force: Vec<DVec3>,
-    pub history: Vec<ContactHistory>,
+    pub history: HistoryStore,
     /// Per-entry force and torques (only filled by the parallel kernel).
     pub slot_force: Vec<DVec3>,
     pub slot_torque_i: Vec<DVec3>,
@@ -67,7 +67,7 @@ impl PairList {
                 key: (self.i[k], self.j[k], self.image[k]),
                 normal_force: self.normal_force[k],
                 tangential_force: self.tangential_force.get(k).copied().unwrap_or(DVec3::ZERO),
-                history: self.history.get(k).copied().unwrap_or_default(),
+                history: self.history.load(k),
             })
             .collect();
         out.sort_by_key(|c| c.key);
@@ -87,7 +87,7 @@ impl PairList {
         broad_phase: &mut dyn BroadPhase,
         scratch: &mut BuildScratch,
         carried: &[CarriedContact],
-        keep_history: bool,
+        history: HistoryParts,
         keep_tangential: bool,
     ) {
         let n = pos.len();
@@ -173,13 +173,10 @@ impl PairList {
         self.normal_force.clear();
         self.normal_force.resize(m, 0.0);
         self.tangential_force.clear();
-        self.history.clear();
         if keep_tangential {
             self.tangential_force.resize(m, DVec3::ZERO);
         }
-        if keep_history {
-            self.history.resize(m, ContactHistory::default());
-        }
+        self.history.reset(m, history);
         // Carry state over (both sorted by key).
         let mut c = 0;
         for (k, key) in keys.iter().enumerate() {
@@ -192,9 +189,7 @@ impl PairList {
                 if keep_tangential {
                     self.tangential_force[k] = carried[c].tangential_force;
                 }
-                if keep_history {
-                    self.history[k] = carried[c].history;
-                }
+                self.history.store(k, &carried[c].history);
             }
         }
         self.ref_pos.clear();
@@ -270,4 +265,70 @@ pub(crate) struct WallState {
     pub normal_force: f64,
     pub tangential_force: DVec3,
     pub history: ContactHistory,
+}
+
+/// Which parts of [`ContactHistory`] a scene's laws use (the others are not stored).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct HistoryParts {
+    pub sliding: bool,
+    pub rest: bool,
+}
+
+/// Contact history in flat arrays, one per part, aligned with the pair list; parts no law
+/// uses stay empty.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct HistoryStore {
+    pub sliding: Vec<DVec3>,
+    pub rolling: Vec<DVec3>,
+    pub torsion: Vec<DVec3>,
+    pub max_overlap: Vec<f64>,
+    pub bonded: Vec<bool>,
+}
+
+impl HistoryStore {
+    pub fn reset(&mut self, m: usize, parts: HistoryParts) {
+        fn set<T: Clone + Default>(v: &mut Vec<T>, m: usize, on: bool) {
+            v.clear();
+            if on {
+                v.resize(m, T::default());
+            }
+        }
+        set(&mut self.sliding, m, parts.sliding || parts.rest);
+        set(&mut self.rolling, m, parts.rest);
+        set(&mut self.torsion, m, parts.rest);
+        set(&mut self.max_overlap, m, parts.rest);
+        set(&mut self.bonded, m, parts.rest);
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.sliding.is_empty()
+    }
+
+    #[inline(always)]
+    pub fn load(&self, k: usize) -> ContactHistory {
+        let mut h = ContactHistory::default();
+        if let Some(s) = self.sliding.get(k) {
+            h.sliding = *s;
+        }
+        if !self.rolling.is_empty() {
+            h.rolling = self.rolling[k];
+            h.torsion = self.torsion[k];
+            h.max_overlap = self.max_overlap[k];
+            h.bonded = self.bonded[k];
+        }
+        h
+    }
+
+    #[inline(always)]
+    pub fn store(&mut self, k: usize, h: &ContactHistory) {
+        if let Some(s) = self.sliding.get_mut(k) {
+            *s = h.sliding;
+        }
+        if !self.rolling.is_empty() {
+            self.rolling[k] = h.rolling;
+            self.torsion[k] = h.torsion;
+            self.max_overlap[k] = h.max_overlap;
+            self.bonded[k] = h.bonded;
+        }
+    }
 }

@@ -82,12 +82,17 @@ pub struct Simulation {
     pub(crate) wall_force: Vec<DVec3>,
     pub(crate) periodicity: Periodicity,
     pub(crate) list: PairList,
+    pub(crate) kernel_kind: crate::pairs::KernelKind,
+    pub(crate) reference_kernels: bool,
     pub(crate) build_scratch: BuildScratch,
     pub(crate) list_builds: u64,
     pub(crate) skin: Option<f64>,
     pub(crate) wall_states: Vec<WallState>,
     pub(crate) pending_contacts: Vec<CarriedContact>,
     pub(crate) broad_phase: Box<dyn BroadPhase>,
+    /// `Some(class)` while the broad phase is chosen automatically: the class
+    /// (small system, polydisperse) it was chosen for.
+    pub(crate) broad_phase_auto: Option<(bool, bool)>,
     pub(crate) integrator: Integrator,
     pub(crate) rng: Pcg64,
     pub(crate) restarted: bool,
@@ -127,12 +132,15 @@ impl Simulation {
             wall_force: Vec::new(),
             periodicity: Periodicity::default(),
             list: PairList::default(),
+            kernel_kind: crate::pairs::KernelKind::General,
+            reference_kernels: false,
             build_scratch: BuildScratch::default(),
             list_builds: 0,
             skin: None,
             wall_states: Vec::new(),
             pending_contacts: Vec::new(),
             broad_phase: Box::new(BruteForce),
+            broad_phase_auto: Some((true, false)),
             integrator: Integrator::default(),
             rng: Pcg64::seed_from_u64(0),
             restarted: false,
@@ -346,6 +354,13 @@ impl Simulation {
         })
     }
 
+    /// Uses the scalar reference kernels instead of the blocked (vectorised) ones. The
+    /// results are identical; this exists to test exactly that.
+    #[doc(hidden)]
+    pub fn set_reference_kernels(&mut self, on: bool) {
+        self.reference_kernels = on;
+    }
+
     /// Number of neighbour-list builds so far.
     pub fn neighbor_list_builds(&self) -> u64 {
         self.list_builds
@@ -355,6 +370,28 @@ impl Simulation {
     /// the same candidate pairs in the same order).
     pub fn set_broad_phase(&mut self, bp: Box<dyn BroadPhase>) {
         self.broad_phase = bp;
+        self.broad_phase_auto = None;
+    }
+
+    /// Lets mercury choose the broad phase from the particles (the default): brute force for
+    /// a handful, linked cells for (nearly) monodisperse, the hierarchical grid for
+    /// polydisperse packings; re-chosen when the population changes class.
+    pub fn set_broad_phase_auto(&mut self) {
+        self.broad_phase_auto = Some((true, false));
+        self.broad_phase = Box::new(BruteForce);
+    }
+
+    /// Chooses the broad phase again if it is automatic and the population changed class.
+    pub(crate) fn choose_broad_phase(&mut self) {
+        let Some(current) = self.broad_phase_auto else { return };
+        let r = &self.particles.radius;
+        let small = r.len() < mercury_hgrid::BRUTE_FORCE_BELOW;
+        let (lo, hi) = r.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        let poly = !small && hi > mercury_hgrid::HGRID_ABOVE_RATIO * lo;
+        if (small, poly) != current || self.broad_phase.name() == "brute force" && !small {
+            self.broad_phase = mercury_hgrid::auto(r);
+            self.broad_phase_auto = Some((small, poly));
+        }
     }
 
     /// The broad phase's name.

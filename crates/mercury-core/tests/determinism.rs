@@ -7,13 +7,20 @@ use rand::{RngExt, SeedableRng};
 
 /// A dense, dissipative, periodic random packing of 3000 polydisperse spheres.
 fn scene() -> Simulation {
+    scene_with(false)
+}
+
+/// The same packing, optionally with Cundall-Strack sliding friction (and so rotation).
+fn scene_with(friction: bool) -> Simulation {
     let mut sim = Simulation::new("det");
     let side = 16.0;
     sim.set_domain(DVec3::ZERO, DVec3::splat(side)).unwrap();
     sim.set_periodic([true, true, true]).unwrap();
     sim.set_time_step(2e-4).unwrap();
     sim.set_time_max(0.04).unwrap();
-    sim.add_species(Species::linear(1.0, 1e4, 2.0).unwrap());
+    let species = Species::linear(1.0, 1e4, 2.0).unwrap();
+    let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
+    sim.add_species(species);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
     for _ in 0..3000 {
         let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
@@ -38,4 +45,33 @@ fn one_and_two_threads_give_identical_states() {
     assert!(!a.pair_contacts().is_empty());
     assert_eq!(a.particles(), b.particles(), "positions, velocities, forces bit for bit");
     assert_eq!(a.pair_contacts(), b.pair_contacts());
+}
+
+fn run_kernels(threads: usize, friction: bool, reference: bool) -> Simulation {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut sim = scene_with(friction);
+        sim.set_reference_kernels(reference);
+        sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+        sim
+    })
+}
+
+/// The blocked (vectorised) kernels compute exactly what the scalar reference kernels
+/// compute, on one and on two threads, with and without friction.
+#[test]
+fn blocked_kernels_equal_the_reference_kernels() {
+    for friction in [false, true] {
+        let reference = run_kernels(1, friction, true);
+        assert!(!reference.pair_contacts().is_empty());
+        if friction {
+            assert!(reference.pair_contacts().iter().any(|c| c.history.sliding != glam::DVec3::ZERO));
+            assert!(reference.particles().angular_velocity().iter().any(|w| *w != glam::DVec3::ZERO));
+        }
+        for threads in [1, 2] {
+            let blocked = run_kernels(threads, friction, false);
+            assert_eq!(reference.particles(), blocked.particles(), "friction {friction}, {threads} thread(s)");
+            assert_eq!(reference.pair_contacts(), blocked.pair_contacts());
+        }
+    }
 }
