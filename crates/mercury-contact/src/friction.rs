@@ -9,7 +9,10 @@
 //! integrated `spring += rate dt`. The trial force `f0 = -k spring - gamma rate` is used
 //! while `|f0| <= mu_s |f_n|` (sticking); otherwise the force is `mu_d |f_n| f0/|f0|` and the
 //! spring is truncated to `-(f + gamma rate)/k`, so that it reproduces exactly that force
-//! (Luding 2008). `|f_n|` is the magnitude of the normal law's force, before adhesion
+//! (Luding 2008) -- except when the dashpot alone exceeds the cap (typically at the onset of a
+//! fast sliding contact, where `|f_n|` is still tiny): Luding's spring would then point against
+//! the friction force and, once the dashpot force drops, push the contact along its slip; the
+//! spring is emptied instead (a deviation from MercuryDPM, which keeps the reversed spring). `|f_n|` is the magnitude of the normal law's force, before adhesion
 //! (MercuryDPM's `getAbsoluteNormalForce`); without normal force there is no friction and the
 //! springs are left as they are.
 //!
@@ -339,7 +342,11 @@ fn coulomb(spring: &mut DVec3, rate: DVec3, k: f64, gamma: f64, mu_s: f64, mu_d:
     }
     let f = f0 * (mu_d * fn_abs / f2.sqrt());
     if k > 0.0 {
-        *spring = -(f + gamma * rate) / k;
+        // Luding's truncation: the spring holds the part of the force the dashpot does not.
+        // When the dashpot alone exceeds the cap that part would point against the friction
+        // force (a spring pushing along the slip); the spring is emptied instead.
+        let elastic = f + gamma * rate;
+        *spring = if elastic.dot(f) >= 0.0 { -elastic / k } else { DVec3::ZERO };
     }
     f
 }

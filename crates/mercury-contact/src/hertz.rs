@@ -29,14 +29,24 @@ use crate::{ContactError, non_negative, positive, restitution_in_range};
 /// equation with a graded RK4 (the unit test `restitution_mapping_is_exact`) shows that this
 /// mapping reproduces the requested restitution to better than 1e-10 for every e in
 /// [0.05, 0.999]: it is exact, not an approximation. As for [`crate::LinearViscoelastic`],
-/// the force is not clipped at zero: near the end of a dissipative collision it is briefly
-/// tensile (but it vanishes at `delta = 0`, since both terms do).
+/// the force is by default not clipped at zero (MercuryDPM): near the end of a dissipative
+/// collision it is tensile (it vanishes at `delta = 0`, since both terms do).
+///
+/// **Without tension** ([`Self::from_restitution_without_tension`], `no_tension`): the force
+/// is `max(f_n, 0)`, so the contact only pushes (Thornton, Cummins and Cleary 2013). Then the
+/// normal impulse is carried by compressive force only, which the rigid-body theory of oblique
+/// impacts assumes (friction impulse `mu (1 + e) m* v`); MercuryDPM's tensile dashpot adds a
+/// tensile phase during which friction `mu |f_n|` still acts (about 7 % of the normal impulse
+/// at e = 0.5). The clipped model is scale free too; its mapping e -> d has no closed form and
+/// is computed by bisection on the dimensionless collision (about 5 ms, accuracy 1e-10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzViscoelastic {
     /// Effective elastic modulus E* (force / area).
     pub elastic_modulus: f64,
     /// Dimensionless dissipation parameter d.
     pub dissipation: f64,
+    /// Clip the normal force at zero (no tensile force).
+    pub no_tension: bool,
 }
 
 /// Closed-form (elastic) and numerically exact (damped) properties of one head-on Hertz
@@ -53,20 +63,22 @@ pub struct HertzCollision {
     pub max_force: f64,
 }
 
-/// Dimensionless collision of `x'' = -x^(3/2) - d x^(1/4) x'`, `x(0) = 0`, `x'(0) = 1`:
-/// (contact time, restitution, max overlap, max force).
-pub(crate) fn dimensionless_collision(d: f64) -> (f64, f64, f64, f64) {
-    fn acc(x: f64, v: f64, d: f64) -> f64 {
+/// Dimensionless collision of `x'' = -x^(3/2) - d x^(1/4) x'` (with `clip`: the force
+/// `x^(3/2) + d x^(1/4) x'` clipped at zero), `x(0) = 0`, `x'(0) = 1`: (contact time,
+/// restitution, max overlap, max force).
+pub(crate) fn dimensionless_collision(d: f64, clip: bool) -> (f64, f64, f64, f64) {
+    let acc = |x: f64, v: f64, d: f64| {
         let x = x.max(0.0);
-        -(x * x.sqrt()) - d * x.sqrt().sqrt() * v
-    }
-    fn rk4(x: f64, v: f64, h: f64, d: f64) -> (f64, f64) {
+        let f = x * x.sqrt() + d * x.sqrt().sqrt() * v;
+        if clip { -f.max(0.0) } else { -f }
+    };
+    let rk4 = |x: f64, v: f64, h: f64, d: f64| {
         let (k1x, k1v) = (v, acc(x, v, d));
         let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v, d));
         let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v, d));
         let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v, d));
         (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v))
-    }
+    };
     // Series start past the x^(1/4) singularity: x = t - (16/45) d t^(9/4), x' = 1 - (4/5) d t^(5/4).
     let t0: f64 = 1e-6;
     let (mut t, mut x, mut v) = (t0, t0 - d * 16.0 / 45.0 * t0.powf(2.25), 1.0 - d * 0.8 * t0.powf(1.25));
@@ -142,6 +154,37 @@ fn bisect(len: f64, above: impl Fn(f64) -> bool) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// The dissipation parameter of the Hertz law without tension (`no_tension`) that gives
+/// restitution `e` in (0, 1] (bisection on the dimensionless collision, accuracy 1e-10).
+pub fn hertz_dissipation_without_tension(restitution: f64) -> Result<f64, ContactError> {
+    let e = restitution_in_range(restitution)?;
+    if e == 1.0 {
+        return Ok(0.0);
+    }
+    let e_of = |d: f64| dimensionless_collision(d, true).1;
+    let (mut lo, mut hi) = (0.0, 4.0);
+    while e_of(hi) > e {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e3 {
+            return Err(ContactError::OutOfRange {
+                name: "restitution",
+                value: e,
+                expected: "a number in (0, 1] reachable by the Hertz dashpot (e > 1e-6)",
+            });
+        }
+    }
+    while hi - lo > 1e-12 * hi {
+        let mid = 0.5 * (lo + hi);
+        if e_of(mid) > e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
 /// MercuryDPM's mapping from restitution to the Hertz dissipation parameter,
 /// `d = sqrt(5 ln^2 e / (ln^2 e + pi^2))` (exact for [`HertzViscoelastic`], see there).
 pub fn mercurydpm_hertz_dissipation(restitution: f64) -> Result<f64, ContactError> {
@@ -157,7 +200,42 @@ impl HertzViscoelastic {
         Ok(Self {
             elastic_modulus: positive("elasticModulus", elastic_modulus)?,
             dissipation: non_negative("dissipation", dissipation)?,
+            no_tension: false,
         })
+    }
+
+    /// The law without tensile force (`f_n = max(0, ...)`, see the type's documentation) with
+    /// effective modulus `E*` and restitution `e` in (0, 1].
+    pub fn from_restitution_without_tension(elastic_modulus: f64, restitution: f64) -> Result<Self, ContactError> {
+        Ok(Self { no_tension: true, ..Self::new(elastic_modulus, hertz_dissipation_without_tension(restitution)?)? })
+    }
+
+    /// The same law with (`true`) or without the tensile part of the force; the dissipation
+    /// parameter is kept (so the restitution changes).
+    #[must_use]
+    pub fn with_no_tension(mut self, no_tension: bool) -> Self {
+        self.no_tension = no_tension;
+        self
+    }
+
+    /// Restitution coefficient (independent of mass, radius and impact speed): closed form
+    /// `exp(-pi z / sqrt(1 - z^2))`, `z = d / sqrt 5`, with tension; from the dimensionless
+    /// collision without.
+    pub fn restitution(&self) -> Result<f64, ContactError> {
+        if self.no_tension {
+            let (tau, e, _, _) = dimensionless_collision(self.dissipation, true);
+            return if tau.is_finite() {
+                Ok(e)
+            } else {
+                Err(ContactError::Overdamped { dissipation: self.dissipation, critical: f64::NAN })
+            };
+        }
+        let z = self.dissipation / 5f64.sqrt();
+        if z < 1.0 {
+            Ok((-PI * z / (1.0 - z * z).sqrt()).exp())
+        } else {
+            Err(ContactError::Overdamped { dissipation: self.dissipation, critical: 5f64.sqrt() })
+        }
     }
 
     /// The law with effective modulus `E*` and restitution `e` in (0, 1], independent of
@@ -186,11 +264,13 @@ impl HertzViscoelastic {
         4.0 / 3.0 * self.elastic_modulus * (radius * overlap.max(0.0)).sqrt()
     }
 
-    /// Normal force at overlap `delta > 0`: `k delta - d sqrt(m* k) v_n`.
+    /// Normal force at overlap `delta > 0`: `k delta - d sqrt(m* k) v_n` (at least zero
+    /// without tension).
     #[inline]
     pub fn force(&self, overlap: f64, v_n: f64, radius: f64, mass: f64) -> f64 {
         let k = self.stiffness(overlap, radius);
-        k * overlap - self.dissipation * (mass * k).sqrt() * v_n
+        let f = k * overlap - self.dissipation * (mass * k).sqrt() * v_n;
+        if self.no_tension { f.max(0.0) } else { f }
     }
 
     /// Elastic energy `U = (8/15) E* sqrt(R*) delta^(5/2)` (zero for `delta <= 0`).
@@ -226,7 +306,10 @@ impl HertzViscoelastic {
         }
         let k = self.hertz_constant(radius);
         let su = u.sqrt();
-        (0.4 * k * u * u * su - 0.8 * self.dissipation * (mass * k).sqrt() * u * su.sqrt() * v_n) / a
+        let f = (0.4 * k * u * u * su - 0.8 * self.dissipation * (mass * k).sqrt() * u * su.sqrt() * v_n) / a;
+        // Without tension the clipped force is zero near separation, so the boundary band of
+        // a separating contact contributes nothing.
+        if self.no_tension { f.max(0.0) } else { f }
     }
 
     /// The collision at normal approach speed `v > 0` of a pair with effective mass `m*` and
@@ -241,7 +324,7 @@ impl HertzViscoelastic {
         let k = self.hertz_constant(r);
         let t_scale = (m / k).powf(0.4) * v.powf(-0.2);
         let d_scale = v * t_scale;
-        let (tau, e, xmax, fmax) = dimensionless_collision(self.dissipation);
+        let (tau, e, xmax, fmax) = dimensionless_collision(self.dissipation, self.no_tension);
         if !tau.is_finite() {
             return Err(ContactError::Overdamped { dissipation: self.dissipation, critical: f64::NAN });
         }
@@ -331,7 +414,7 @@ mod tests {
     fn restitution_mapping_is_exact() {
         for e in [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9, 0.98, 0.999] {
             let d = mercurydpm_hertz_dissipation(e).unwrap();
-            let (_, e_out, _, _) = dimensionless_collision(d);
+            let (_, e_out, _, _) = dimensionless_collision(d, false);
             assert!((e_out - e).abs() < 1e-10, "e = {e}: d = {d} gives {e_out}");
         }
         assert_eq!(mercurydpm_hertz_dissipation(1.0).unwrap(), 0.0);
@@ -343,7 +426,7 @@ mod tests {
     /// peak force x_max^(3/2), contact time 2.94328 x_max.
     #[test]
     fn elastic_dimensionless_solution() {
-        let (tau, e, xmax, fmax) = dimensionless_collision(0.0);
+        let (tau, e, xmax, fmax) = dimensionless_collision(0.0, false);
         let x0 = 1.25f64.powf(0.4);
         assert!(rel(xmax, x0) < 1e-9, "{xmax}");
         assert!(rel(fmax, x0.powf(1.5)) < 1e-8, "{fmax}");
@@ -395,6 +478,26 @@ mod tests {
         assert!(rel(f, 0.4 * elastic.hertz_constant(r) * a.powf(1.5)) < 1e-9);
         // No motion: sharp boundary.
         assert_eq!(law.window_force(-1e-9, 0.0, dt, r, m), 0.0);
+    }
+
+    #[test]
+    fn no_tension_mapping_and_clipping() {
+        for e in [0.1, 0.5, 0.9, 0.98] {
+            let law = HertzViscoelastic::from_restitution_without_tension(1e9, e).unwrap();
+            assert!(law.no_tension);
+            let c = law.collision(1.0, 0.01, 1.0).unwrap();
+            assert!((c.restitution - e).abs() < 1e-9, "{e}: {}", c.restitution);
+            assert!((law.restitution().unwrap() - e).abs() < 1e-9);
+            // More dissipation is needed than with tension (no tensile phase).
+            assert!(law.dissipation > mercurydpm_hertz_dissipation(e).unwrap());
+        }
+        let law = HertzViscoelastic::from_restitution_without_tension(1e9, 0.5).unwrap();
+        // Separating fast at small overlap: the dashpot would pull; clipped to zero.
+        assert_eq!(law.force(1e-9, 10.0, 0.01, 1.0), 0.0);
+        assert!(law.with_no_tension(false).force(1e-9, 10.0, 0.01, 1.0) < 0.0);
+        assert_eq!(law.window_force(-1e-9, 10.0, 1e-9, 0.01, 1.0), 0.0);
+        assert_eq!(hertz_dissipation_without_tension(1.0).unwrap(), 0.0);
+        assert!(hertz_dissipation_without_tension(0.0).is_err());
     }
 
     #[test]

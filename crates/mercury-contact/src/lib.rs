@@ -46,8 +46,8 @@ pub use friction::{
     FrictionModel, MindlinFriction, RollingFriction, SlidingFriction, TangentialModel, TorsionFriction,
 };
 pub use hertz::{
-    HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, mercurydpm_hertz_dissipation,
-    rayleigh_time_step,
+    HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, hertz_dissipation_without_tension,
+    mercurydpm_hertz_dissipation, rayleigh_time_step,
 };
 pub use interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
 pub use linear::LinearViscoelastic;

@@ -66,11 +66,15 @@ impl NormalModel {
                     dissipation: h(a.dissipation, b.dissipation),
                 })
             }
-            (Self::HertzianViscoelastic(a), Self::HertzianViscoelastic(b)) => {
+            (Self::HertzianViscoelastic(a), Self::HertzianViscoelastic(b)) if a.no_tension == b.no_tension => {
                 Self::HertzianViscoelastic(HertzViscoelastic {
                     elastic_modulus: h(a.elastic_modulus, b.elastic_modulus),
                     dissipation: h(a.dissipation, b.dissipation),
+                    no_tension: a.no_tension,
                 })
+            }
+            (Self::HertzianViscoelastic(_), Self::HertzianViscoelastic(_)) => {
+                return Err(("HertzianViscoelastic (with tension)", "HertzianViscoelastic (no tension)"));
             }
             (Self::LinearPlasticViscoelastic(a), Self::LinearPlasticViscoelastic(b))
                 if a.constant_unloading_stiffness == b.constant_unloading_stiffness =>
@@ -147,19 +151,13 @@ impl NormalModel {
     }
 
     /// Restitution coefficient for a pair of reduced mass `m` (linear law; Hertz, whose
-    /// restitution depends only on its dissipation parameter:
-    /// `e = exp(-pi z / sqrt(1 - z^2))`, `z = d / sqrt 5`).
+    /// restitution depends only on its dissipation parameter, [`HertzViscoelastic::restitution`]).
     pub fn restitution(&self, reduced_mass: f64) -> Result<f64, ContactError> {
         match self {
             Self::LinearViscoelastic(l) => l.restitution(reduced_mass),
             Self::HertzianViscoelastic(l) => {
                 positive("reduced mass", reduced_mass)?;
-                let z = l.dissipation / 5f64.sqrt();
-                if z < 1.0 {
-                    Ok((-std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp())
-                } else {
-                    Err(ContactError::Overdamped { dissipation: l.dissipation, critical: 5f64.sqrt() })
-                }
+                l.restitution()
             }
             Self::LinearPlasticViscoelastic(_) => Err(velocity_dependent("restitution", "LinearPlasticViscoelastic")),
         }

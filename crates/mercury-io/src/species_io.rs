@@ -15,7 +15,7 @@
 //! the same parameters and no density. Parts of each law:
 //!
 //! - normal: `LinearViscoelastic` (`stiffness dissipation`), `HertzianViscoelastic`
-//!   (`elasticModulus dissipation`), `LinearPlasticViscoelastic` (`loadingStiffness
+//!   (`elasticModulus dissipation [noTension 1]`, the flag a mercury extension), `LinearPlasticViscoelastic` (`loadingStiffness
 //!   maxUnloadingStiffness [doConstantUnloadingStiffness 1] cohesionStiffness maxPenetration
 //!   dissipation`);
 //! - friction: none, `SlidingFriction` (`slidingStiffness slidingDissipation
@@ -57,7 +57,10 @@ fn normal_text(out: &mut String, n: &NormalModel) {
     match n {
         NormalModel::LinearViscoelastic(l) => kv(out, &[("stiffness", l.stiffness), ("dissipation", l.dissipation)]),
         NormalModel::HertzianViscoelastic(h) => {
-            kv(out, &[("elasticModulus", h.elastic_modulus), ("dissipation", h.dissipation)])
+            kv(out, &[("elasticModulus", h.elastic_modulus), ("dissipation", h.dissipation)]);
+            if h.no_tension {
+                out.push_str(" noTension 1");
+            }
         }
         NormalModel::LinearPlasticViscoelastic(p) => {
             kv(out, &[("loadingStiffness", p.loading_stiffness), ("maxUnloadingStiffness", p.max_unloading_stiffness)]);
@@ -232,6 +235,18 @@ fn invalid(t: &Tokens, e: ContactError) -> IoError {
     t.err(&field, e.to_string())
 }
 
+/// An optional `key 0|1` (absent: false).
+fn optional_flag(t: &mut Tokens, key: &str) -> Result<bool, IoError> {
+    if t.peek() != Some(key) {
+        return Ok(false);
+    }
+    match t.kv_u64(key)? {
+        0 => Ok(false),
+        1 => Ok(true),
+        b => Err(t.err(key, format!("expected 0 or 1, found {b}"))),
+    }
+}
+
 fn read_normal(t: &mut Tokens, kind: &str) -> Result<NormalModel, IoError> {
     Ok(match kind {
         "LinearViscoelastic" => {
@@ -242,20 +257,13 @@ fn read_normal(t: &mut Tokens, kind: &str) -> Result<NormalModel, IoError> {
         "HertzianViscoelastic" => {
             let e = t.kv_f64("elasticModulus")?;
             let d = t.kv_f64("dissipation")?;
-            HertzViscoelastic::new(e, d).map_err(|e| invalid(t, e))?.into()
+            let no_tension = optional_flag(t, "noTension")?;
+            HertzViscoelastic::new(e, d).map_err(|e| invalid(t, e))?.with_no_tension(no_tension).into()
         }
         _ => {
             let k1 = t.kv_f64("loadingStiffness")?;
             let k2 = t.kv_f64("maxUnloadingStiffness")?;
-            let constant = if t.peek() == Some("doConstantUnloadingStiffness") {
-                match t.kv_u64("doConstantUnloadingStiffness")? {
-                    0 => false,
-                    1 => true,
-                    b => return Err(t.err("doConstantUnloadingStiffness", format!("expected 0 or 1, found {b}"))),
-                }
-            } else {
-                false
-            };
+            let constant = optional_flag(t, "doConstantUnloadingStiffness")?;
             let kc = t.kv_f64("cohesionStiffness")?;
             let phi = t.kv_f64("maxPenetration")?;
             let g = t.kv_f64("dissipation")?;
@@ -388,6 +396,8 @@ mod tests {
         let normals: Vec<Species> = vec![
             Species::linear(2000.0, 1e5, 0.63).unwrap(),
             Species::hertz(2700.0, 7.0e10, 0.33, 0.5).unwrap(),
+            Species::new(2700.0, HertzViscoelastic::from_restitution_without_tension(3e10, 0.7).unwrap().into())
+                .unwrap(),
             Species::linear_plastic(1.0 / 3.0, 1e3, 5e3, 500.0, 0.05, 1e-3).unwrap(),
             Species::walton_braun(2500.0, 1e3, 4e3, 0.0, 1.0, 0.0).unwrap(),
         ];
@@ -434,7 +444,7 @@ mod tests {
     #[test]
     fn every_composition_round_trips() {
         let all = all_species();
-        assert_eq!(all.len(), 4 * 16 * 4);
+        assert_eq!(all.len(), 5 * 16 * 4);
         for (i, s) in all.iter().enumerate() {
             let line = species_line(i, s);
             let SpeciesLine::Species(id, back) = parse(&line) else { panic!("species line expected: {line}") };
