@@ -1,6 +1,6 @@
 //! Broad-phase scaling benchmark: time per particle per build for linked cells and the HGrid,
 //! for N from 1e3 to 1e6 and radii uniform in `[r, k r]`, k = 1, 3, 10, at solid fraction
-//! ~0.5 (random positions relaxed to small overlaps), single-threaded.
+//! ~0.5 (random positions relaxed to small overlaps).
 //!
 //! ```text
 //! cargo run --release -p mercury-hgrid --example scaling -- [--n 1000,10000,100000,1000000]
@@ -11,6 +11,9 @@
 //! `--skin` is the margin as a fraction of the smallest diameter. `--order sorted` renumbers
 //! the particles along a space-filling order first (as an engine that sorts its particles
 //! would present them); `random` keeps them in random order (the worst case for locality).
+//!
+//! Run with `RAYON_NUM_THREADS=1` for single-threaded numbers (above 16384 particles the
+//! search is otherwise split over the rayon pool).
 
 use std::time::Instant;
 
@@ -123,11 +126,12 @@ fn sort_spatially(pos: &mut Vec<DVec3>, radii: &mut Vec<f64>, side: f64) {
 fn main() {
     let args = parse();
     println!(
-        "phi {} (nominal), skin {} x d_min, relax {}, order {}, single thread; ns per particle per build (min of reps)",
+        "phi {} (nominal), skin {} x d_min, relax {}, order {}, {} rayon thread(s) (RAYON_NUM_THREADS); ns per particle per build (min of reps)",
         args.phi,
         args.skin,
         args.relax,
-        if args.sorted { "sorted" } else { "random" }
+        if args.sorted { "sorted" } else { "random" },
+        rayon::current_num_threads()
     );
     println!("| N | k | pairs/particle | strategy | ns/particle | levels | cells |");
     println!("|---|---|---|---|---|---|---|");

@@ -413,11 +413,29 @@ impl Grid {
     /// Emits every pair within the grid (both particles in it) that passes the contact test,
     /// using a half stencil of `reach` cells (the cell edge must be at least
     /// `pad(2 r_max + margin) / reach`).
+    #[cfg(test)]
     pub fn self_pairs(&self, margin: f64, reach: i64, out: &mut Emitter) {
+        let units = self.work_units();
+        self.self_pairs_part(0, units, margin, reach, out);
+    }
+
+    /// Number of work units of the self search: rows of cells (dense) or particles (hashed).
+    pub fn work_units(&self) -> usize {
+        if self.dense { (self.dims[1] * self.dims[2]) as usize } else { self.len() }
+    }
+
+    /// Particles before work unit `u` (monotone in `u`).
+    pub fn particles_before(&self, u: usize) -> usize {
+        if self.dense { self.cell_start[u * self.dims[0] as usize] as usize } else { u }
+    }
+
+    /// The part of [`Grid::self_pairs`] whose home cells lie in work units `u0..u1` (parts
+    /// for a partition of `0..work_units()` emit every pair exactly once together).
+    pub fn self_pairs_part(&self, u0: usize, u1: usize, margin: f64, reach: i64, out: &mut Emitter) {
         if self.dense {
-            self.self_pairs_dense(margin, reach, out);
+            self.self_pairs_dense(u0, u1, margin, reach, out);
         } else {
-            self.self_pairs_hashed(margin, reach, out);
+            self.self_pairs_hashed(u0, u1, margin, reach, out);
         }
     }
 
@@ -450,14 +468,15 @@ impl Grid {
         }
     }
 
-    fn self_pairs_dense(&self, margin: f64, s: i64, out: &mut Emitter) {
+    fn self_pairs_dense(&self, r0: usize, r1: usize, margin: f64, s: i64, out: &mut Emitter) {
         let [nx, ny, nz] = self.dims;
         let cs = &self.cell_start;
-        let mut bases: Vec<usize> = Vec::with_capacity(16);
-        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(16);
-        for z in 0..nz {
-            for y in 0..ny {
-                let home = ((z * ny + y) * nx) as usize;
+        let mut bases: Vec<usize> = Vec::with_capacity(64);
+        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(64);
+        {
+            for row in r0..r1 {
+                let (y, z) = ((row as i64) % ny, (row as i64) / ny);
+                let home = row * nx as usize;
                 // Skip empty rows quickly.
                 if cs[home] == cs[home + nx as usize] {
                     continue;
@@ -491,11 +510,15 @@ impl Grid {
         }
     }
 
-    fn self_pairs_hashed(&self, margin: f64, s: i64, out: &mut Emitter) {
+    fn self_pairs_hashed(&self, a0: usize, a1: usize, margin: f64, s: i64, out: &mut Emitter) {
         let n = self.len();
-        let mut a = 0;
-        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(16);
-        while a < n {
+        // Home cells are those starting in a0..a1.
+        let mut a = a0;
+        while a > 0 && a < n && self.keys[a] == self.keys[a - 1] {
+            a += 1;
+        }
+        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(64);
+        while a < a1 {
             let key = self.keys[a];
             let [cx, cy, cz] = self.decode(key);
             let mut cell_end = a + 1;

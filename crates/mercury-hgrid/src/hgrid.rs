@@ -1,48 +1,9 @@
-//! The hierarchical grid of Ogarko & Luding (2012) as MercuryDPM implements it, with the
-//! levels chosen by a cost model.
-//!
-//! **Levels.** Level `l` holds the particles with `rho_{l-1} < r <= rho_l` (split radii
-//! `rho_0 < rho_1 < ... < rho_{K-1} = r_max`); its cell edge is `2 r_max(l) + margin`
-//! (padded), where `r_max(l)` is the largest radius actually in the level. That is
-//! MercuryDPM's rule (a particle goes to the lowest level whose cell exceeds its diameter)
-//! with the skin added to the cell.
-//!
-//! **Search.** Within a level: the 13-cell half stencil plus the own cell (as linked
-//! cells). Across levels, each pair of particles on different levels is found once, from
-//! one side, by a box query: the querying particle scans the cells of the other level that
-//! intersect `x +- (r + r_max(other) + margin)`.
-//! * [`CrossLevel::TopDown`] (MercuryDPM's default): each particle queries every *finer*
-//!   level (many small cells, few candidates).
-//! * [`CrossLevel::BottomUp`]: each particle queries every *coarser* level (at most 3 cells
-//!   per axis, but the candidates are the larger cells' contents).
-//!
-//! **Cost model** (used by [`Levels::Auto`] and [`CrossLevel::Auto`]). In the spirit of
-//! MercuryDPM's `HGridOptimiser` (expected cell look-ups weighted against expected distance
-//! checks), the modelled time of one build is
-//!
-//! ```text
-//! T = sum_l N_l [ C_PART + C_ROW * rows_half(l) + C_PAIR * (P_l(3 h_l) - 1) / 2 ]
-//!   + sum over ordered level pairs (q queries t) sum_{i in q}
-//!         [ C_ROW * ky * kz + C_PAIR * P_t(w_x, w_y, w_z) ]
-//!   + C_CELL * (dense cells of every level)
-//! ```
-//!
-//! where `N_l` is the number of particles of level `l`, `h_l` its cell, `P_l(w)` the expected
-//! number of its particles in a box of sides `w` (`N_l * prod_a min(1, w_a / E_a)`, with `E_a`
-//! the extent of the packing along axis `a`, taken between the 1st and 99th percentiles so
-//! that a few far-away particles do not dilute it), `k_a = min(cells_a, 1 + 2 R / h_t)` the
-//! cells a query of reach `R = r_i + r_max(t) + margin` spans, and `w_a = k_a h_t`. The
-//! constants are calibrated from the `scaling` example on this project's machine. The radii
-//! enter through a 64-bin logarithmic histogram; the split radii are bin edges chosen by
-//! coordinate descent from the geometric (MercuryDPM `EXPONENTIAL`) spacing, for every
-//! number of levels up to `max_levels`, and the cheapest configuration (and cross-level
-//! direction) wins. The selection is cached and redone only when the number of particles,
-//! the radius range, the margin or the extent of the packing changes appreciably.
+//! The hierarchical grid (see [`HGrid`]).
 
 use glam::DVec3;
 
-use crate::grid::{Emitter, Grid, pad};
-use crate::sort::PairSorter;
+use crate::grid::{Grid, pad};
+use crate::par::Executor;
 use crate::{BroadPhase, Extent, RobustExtent, SPACING_FRACTION, mean_spacing};
 
 /// Which side of a cross-level pair searches for the other.
@@ -88,7 +49,55 @@ mod cost {
 
 const BINS: usize = 64;
 
-/// The multilevel hierarchical grid (HGrid).
+/// The multilevel hierarchical grid of Ogarko & Luding (2012) as MercuryDPM implements it,
+/// with the levels chosen by a cost model.
+///
+/// **Levels.** Level `l` holds the particles with `rho_{l-1} < r <= rho_l` (split radii
+/// `rho_0 < ... < rho_{K-1} = r_max`): MercuryDPM's rule, a particle goes to the lowest
+/// level whose cell exceeds its diameter. The cell of a level is `2 r_max(l) + margin`
+/// (padded by a few ulps), `r_max(l)` being the largest radius actually in it, or 0.6 times
+/// the mean spacing of the level's particles if that is larger (a sparse level, e.g. the few
+/// small particles of a bimodal mix, then keeps a small dense cell index instead of millions
+/// of empty cells). Each level is a flat grid like [`LinkedCells`](crate::LinkedCells)'
+/// (counting sort into CSR over its own bounding box, or a hashed cell index when far-apart
+/// particles would need more than 16 cells per particle).
+///
+/// **Search.** Within a level: the 13-cell half stencil plus the own cell. Across levels,
+/// each pair of particles on different levels is found once, from one side, by a box query:
+/// the querying particle scans the rows of cells of the other level that intersect
+/// `x +- (r + r_max(other) + margin)`, skipping rows whose `(y, z)` square lies beyond that
+/// reach.
+/// * [`CrossLevel::TopDown`] (MercuryDPM's default): each particle queries every *finer*
+///   level (more, smaller cells; few candidates).
+/// * [`CrossLevel::BottomUp`]: each particle queries every *coarser* level (at most 3 cells
+///   per axis, but the candidates are the coarse cells' contents).
+/// * [`CrossLevel::Auto`] (default): whichever the cost model predicts cheaper; in the
+///   benchmarks it is TopDown for uniform size distributions.
+///
+/// **Cost model** (used by [`Levels::Auto`] and [`CrossLevel::Auto`]). In the spirit of
+/// MercuryDPM's `HGridOptimiser` (expected cell look-ups weighted against expected distance
+/// checks, there with a fixed ratio 0.2), the modelled time of one build is
+///
+/// ```text
+/// T = sum_l N_l [ C_PART + C_ROW * rows_half(l) + C_PAIR * (P_l(3 h_l) - 1) / 2 ]
+///   + sum over (q, t) with q querying t, sum_{i in q} [ C_ROW * k_y k_z + C_PAIR * P_t(k h_t) ]
+///   + C_CELL * (cells of the dense indices)
+/// ```
+///
+/// where `N_l` is the number of particles of level `l`, `h_l` its cell, `P_l(w)` the expected
+/// number of its particles in a box of sides `w` (`N_l * prod_a min(1, w_a / E_a)`, `E_a` the
+/// extent of the packing along axis `a` between its 1st and 99th percentiles, so that a few
+/// far-away particles do not dilute it and flat (2D) packings count as 2D), and
+/// `k_a = min(cells_a, 1 + 2 R / h_t)` the cells that a query of reach
+/// `R = r_i + r_max(t) + margin` spans. Costs in ns, estimated from instruction counts and
+/// timings of the `scaling` example on the project machine: `C_PAIR = 1.3` per distance
+/// check, `C_ROW = 2.5` per row look-up (plus 6 per cell when hashed), `C_CELL = 0.8` per
+/// dense cell. The radii enter through a 64-bin logarithmic histogram; for every number of
+/// levels up to `max_levels` the split radii (bin edges) start geometric, MercuryDPM's
+/// `EXPONENTIAL` spacing, and are refined by coordinate descent; the cheapest configuration
+/// wins (a single level when the sizes are narrow, so it degrades to linked cells). The
+/// selection is cached and redone only when the number of particles, the radius range, the
+/// margin or the extent of the packing changes appreciably.
 #[derive(Debug, Clone)]
 pub struct HGrid {
     cross: CrossLevel,
@@ -101,8 +110,7 @@ pub struct HGrid {
     level_of: Vec<u8>,
     members: Vec<u32>,
     level_start: Vec<usize>,
-    emit: Emitter,
-    sorter: PairSorter,
+    exec: Executor,
     robust: RobustExtent,
 }
 
@@ -157,8 +165,7 @@ impl HGrid {
             level_of: Vec::new(),
             members: Vec::new(),
             level_start: Vec::new(),
-            emit: Emitter::default(),
-            sorter: PairSorter::default(),
+            exec: Executor::default(),
             robust: RobustExtent::default(),
         }
     }
@@ -286,14 +293,13 @@ impl BroadPhase for HGrid {
             let h = pad(cut.max(f64::MIN_POSITIVE), scale).max(SPACING_FRACTION * mean_spacing(extent, m.len(), cut));
             self.grids[l].build(positions, radii, m, h);
         }
-        self.emit.reset();
-        let grids = &self.grids[..k];
-        for g in grids {
-            g.self_pairs(margin, 1, &mut self.emit);
+        self.exec.begin(n);
+        for (l, g) in self.grids[..k].iter().enumerate() {
+            self.exec.plan_self(l, g, 1);
         }
         for q in 0..k {
-            let gq = &grids[q];
-            if gq.len() == 0 {
+            let nq = self.grids[q].len();
+            if nq == 0 {
                 continue;
             }
             let targets = match self.method {
@@ -301,18 +307,12 @@ impl BroadPhase for HGrid {
                 _ => 0..q,
             };
             for t in targets {
-                let gt = &grids[t];
-                if gt.len() == 0 {
-                    continue;
-                }
-                let r_t = gt.r_max + margin;
-                for (b, &id) in gq.bodies.iter().zip(&gq.ids) {
-                    let reach = pad(b.r + r_t, scale);
-                    gt.query(b, id, reach, margin, scale, &mut self.emit);
+                if self.grids[t].len() > 0 {
+                    self.exec.plan_query(q, t, nq);
                 }
             }
         }
-        self.sorter.sort_into(n, self.emit.pairs(), pairs);
+        self.exec.finish(&self.grids[..k], n, margin, scale, pairs);
     }
 }
 

@@ -1,14 +1,30 @@
 //! # Brief overview
 //!
 //! Broad-phase contact detection: given sphere centres and radii, list every pair that may be
-//! in contact. The [`BroadPhase`] trait is the interface the engine core calls;
-//! [`BruteForce`] is the O(N^2) reference every other strategy is tested against.
+//! in contact. The [`BroadPhase`] trait is the interface the engine core calls. Strategies:
 //!
-//! **Contract.** `find_pairs` appends every pair `(i, j)` with `i < j` and
-//! `|x_i - x_j| < r_i + r_j + margin`; it may add pairs that are farther apart (candidates),
-//! never miss one, and yields them sorted by `(i, j)` so that every strategy (and every thread
-//! count) produces the same list. The broad phase knows nothing of contact laws, species or
-//! walls.
+//! * [`BruteForce`]: the O(N^2) reference every other strategy is tested against;
+//! * [`LinkedCells`]: one uniform grid, cell = largest cutoff, half stencil;
+//! * [`HGrid`]: the multilevel hierarchical grid of Ogarko & Luding (2012), levels chosen
+//!   from the size distribution by a cost model (see the [`HGrid`] docs);
+//! * [`auto`] picks one from the radii.
+//!
+//! **Contract.** `find_pairs` clears `pairs` and appends exactly the pairs `[i, j]`, `i < j`,
+//! with `|x_i - x_j| < r_i + r_j + margin`, evaluated in f64 exactly as [`BruteForce`] does
+//! (`distance_squared < (r_i + r_j + margin)^2`), sorted by `(i, j)`. Every strategy therefore
+//! returns the identical list (property-tested), whatever the positions: there is no domain;
+//! the grids cover the bounding box of the particles, with a hashed cell index instead of a
+//! dense one when the box would need more than 16 cells per particle (a few far-away
+//! particles), so memory stays `O(N)`. Radii and the margin must be finite and non-negative;
+//! positions finite. Periodic images are the caller's business (ghost copies appended to the
+//! arrays). The broad phase knows nothing of contact laws, species or walls.
+//!
+//! **Layout.** Each grid keeps its particles counting-sorted (or radix-sorted) by cell in flat
+//! arrays (`[x, y, z, r]` records of 32 bytes plus the original index), a CSR cell index
+//! (`cell_start`), and scans a row of cells as one contiguous range. Pairs are emitted
+//! branch-free into a reusable buffer and put into `(i, j)` order by a counting sort on `i`.
+//! All buffers live in the strategy and are reused between calls: a rebuild allocates nothing
+//! once the sizes have settled.
 
 #![deny(missing_docs)]
 
@@ -17,6 +33,7 @@ use glam::DVec3;
 mod grid;
 mod hgrid;
 mod linked_cells;
+mod par;
 mod sort;
 
 pub use hgrid::{CrossLevel, HGrid, Levels};

@@ -3,8 +3,8 @@
 
 use glam::DVec3;
 
-use crate::grid::{Emitter, Grid, pad};
-use crate::sort::PairSorter;
+use crate::grid::{Grid, pad};
+use crate::par::Executor;
 use crate::{BroadPhase, Extent, RobustExtent, SPACING_FRACTION, mean_spacing};
 
 /// Linked-cell search on one uniform grid.
@@ -26,8 +26,7 @@ pub struct LinkedCells {
     reach: i64,
     grid: Grid,
     members: Vec<u32>,
-    emit: Emitter,
-    sorter: PairSorter,
+    exec: Executor,
     robust: RobustExtent,
 }
 
@@ -50,8 +49,7 @@ impl LinkedCells {
             reach: reach.clamp(1, 4) as i64,
             grid: Grid::default(),
             members: Vec::new(),
-            emit: Emitter::default(),
-            sorter: PairSorter::default(),
+            exec: Executor::default(),
             robust: RobustExtent::default(),
         }
     }
@@ -90,8 +88,8 @@ impl BroadPhase for LinkedCells {
         self.members.clear();
         self.members.extend(0..n as u32);
         self.grid.build(positions, radii, &self.members, h);
-        self.emit.reset();
-        self.grid.self_pairs(margin, reach, &mut self.emit);
-        self.sorter.sort_into(n, self.emit.pairs(), pairs);
+        self.exec.begin(n);
+        self.exec.plan_self(0, &self.grid, reach);
+        self.exec.finish(std::slice::from_ref(&self.grid), n, margin, ext.scale + cut, pairs);
     }
 }

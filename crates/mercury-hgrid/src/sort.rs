@@ -1,6 +1,8 @@
 //! Puts emitted pairs into `(i, j)` order: a counting sort by `i` (counts, prefix sum,
 //! scatter), then an insertion sort of each `i`'s few partners. `O(pairs + n)`.
 
+use crate::grid::Emitter;
+
 /// Reusable buffers for sorting pairs.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PairSorter {
@@ -10,15 +12,16 @@ pub(crate) struct PairSorter {
 impl PairSorter {
     /// Writes `emitted` (each unordered pair once, as `[i, j]` or `[j, i]`, `i != j`, both
     /// `< n`) into `out` as `[min, max]`, sorted.
-    pub fn sort_into(&mut self, n: usize, emitted: &[[u32; 2]], out: &mut Vec<[u32; 2]>) {
+    pub fn sort_into(&mut self, n: usize, parts: &[Emitter], out: &mut Vec<[u32; 2]>) {
         out.clear();
-        if emitted.is_empty() {
+        let total: usize = parts.iter().map(|p| p.pairs().len()).sum();
+        if total == 0 {
             return;
         }
         let start = &mut self.start;
         start.clear();
         start.resize(n + 1, 0);
-        for p in emitted {
+        for p in parts.iter().flat_map(|e| e.pairs()) {
             start[p[0].min(p[1]) as usize] += 1;
         }
         // Inclusive prefix sum: start[i] = end of row i.
@@ -28,9 +31,9 @@ impl PairSorter {
             *c = acc;
         }
         start[n] = acc;
-        out.resize(emitted.len(), [0, 0]);
+        out.resize(total, [0, 0]);
         // Reverse scatter leaves start[i] = beginning of row i.
-        for p in emitted.iter().rev() {
+        for p in parts.iter().rev().flat_map(|e| e.pairs().iter().rev()) {
             let (i, j) = (p[0].min(p[1]), p[0].max(p[1]));
             let s = &mut start[i as usize];
             *s -= 1;
@@ -64,9 +67,11 @@ mod tests {
 
     #[test]
     fn sorts_by_i_then_j() {
-        let emitted = vec![[3, 4], [5, 0], [0, 2], [1, 3], [0, 1], [3, 5]];
+        let emitted = [[3, 4], [5, 0], [0, 2], [1, 3], [0, 1], [3, 5]];
         let mut out = Vec::new();
-        PairSorter::default().sort_into(6, &emitted, &mut out);
+        let (a, b) = emitted.split_at(2);
+        let parts = [a, b].map(|p| Emitter { buf: p.to_vec(), n: p.len() });
+        PairSorter::default().sort_into(6, &parts, &mut out);
         let mut expect: Vec<[u32; 2]> = emitted.iter().map(|p| [p[0].min(p[1]), p[0].max(p[1])]).collect();
         expect.sort();
         assert_eq!(out, expect);

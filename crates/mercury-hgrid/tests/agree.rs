@@ -211,3 +211,30 @@ fn auto_picks_by_size_distribution() {
     assert_eq!(mercury_hgrid::auto(&poly).name(), "hierarchical grid");
     let _ = HGrid::with_config(Levels::Geometric(3), CrossLevel::TopDown);
 }
+
+/// Above the parallel threshold the search is split into tasks on the rayon pool: the list
+/// is the same with 1 and 2 threads, and equals brute force (dense and hashed indices).
+#[test]
+fn parallel_search_is_identical_for_any_thread_count() {
+    let pool = |t: usize| rayon::ThreadPoolBuilder::new().num_threads(t).build().expect("pool");
+    for (seed, psd, ratio, far) in
+        [(1, Psd::Uniform, 1.0, 0), (2, Psd::Uniform, 10.0, 0), (3, Psd::LogUniform, 30.0, 5)]
+    {
+        let s = scene(seed, 30_000, psd, ratio, 0.4, far, 1e4, false);
+        let margin = 0.2;
+        let mut expect = Vec::new();
+        BruteForce.find_pairs(&s.positions, &s.radii, margin, &mut expect);
+        for threads in [1, 2] {
+            pool(threads).install(|| {
+                let mut got = Vec::new();
+                let mut lc = LinkedCells::new();
+                lc.find_pairs(&s.positions, &s.radii, margin, &mut got);
+                assert_eq!(got, expect, "linked cells, {threads} threads");
+                for mut hg in [HGrid::new(), HGrid::with_config(Levels::Geometric(3), CrossLevel::BottomUp)] {
+                    hg.find_pairs(&s.positions, &s.radii, margin, &mut got);
+                    assert_eq!(got, expect, "hgrid, {threads} threads");
+                }
+            });
+        }
+    }
+}
