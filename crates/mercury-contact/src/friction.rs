@@ -482,10 +482,10 @@ impl FrictionModel {
                     energy += 0.5 * s.stiffness * history.sliding.length_squared();
                 }
             }
-            TangentialModel::Mindlin(m) => {
+            TangentialModel::Mindlin(m) if m.active() => {
+                history.sliding = rotate_into_plane(history.sliding, n);
                 let k = m.stiffness(inp.overlap, inp.radius);
-                if m.active() && k > 0.0 {
-                    history.sliding = rotate_into_plane(history.sliding, n);
+                if k > 0.0 {
                     let gamma = m.dissipation * (inp.mass * k).sqrt();
                     out.tangential_force = coulomb(
                         &mut history.sliding,
@@ -500,6 +500,7 @@ impl FrictionModel {
                     energy += 0.5 * k * history.sliding.length_squared();
                 }
             }
+            TangentialModel::Mindlin(_) => {}
         }
         let lever = 2.0 * inp.radius;
         if let Some(r) = self.rolling.as_ref().filter(|r| r.active()) {

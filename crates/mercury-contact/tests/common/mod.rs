@@ -125,6 +125,7 @@ impl Contact {
     /// MercuryDPM's scheme instead: half-step velocities, sharp contact boundary.
     pub fn mercurydpm_scheme(mut self) -> Self {
         self.window = false;
+        self.history = ContactHistory::default();
         self.samples.clear();
         self.forces();
         self
@@ -132,8 +133,16 @@ impl Contact {
 
     pub fn with_gravity(mut self, g: DVec3) -> Self {
         self.gravity = g;
+        self.history = ContactHistory::default();
+        self.samples.clear();
         self.forces();
         self
+    }
+
+    /// Gravitational potential energy (gravity uniform, zero at the origin).
+    pub fn potential_energy(&self) -> f64 {
+        let p = |b: &Body| if b.mass.is_finite() { -b.mass * self.gravity.dot(b.x) } else { 0.0 };
+        p(&self.a) + if let Partner::Sphere(b) = &self.b { p(b) } else { 0.0 }
     }
 
     /// Geometry: (overlap, normal from partner to body 0).
