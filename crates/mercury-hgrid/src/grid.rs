@@ -35,6 +35,31 @@ pub(crate) const DENSE_CELLS_PER_PARTICLE: u64 = 16;
 /// Cells always allowed in a dense index, however few particles.
 const DENSE_CELLS_SLACK: u64 = 4096;
 
+/// Rows of a half stencil of reach `s` other than the home row: `s + s (2 s + 1)`, at most
+/// 40 for the largest reach (4).
+const MAX_ROWS: usize = 40;
+
+/// A small stack list of row ranges (no allocation per call).
+struct RowList {
+    items: [(usize, usize); MAX_ROWS],
+    len: usize,
+}
+
+impl RowList {
+    fn new() -> Self {
+        Self { items: [(0, 0); MAX_ROWS], len: 0 }
+    }
+    #[inline(always)]
+    fn push(&mut self, r: (usize, usize)) {
+        self.items[self.len] = r;
+        self.len += 1;
+    }
+    #[inline(always)]
+    fn as_slice(&self) -> &[(usize, usize)] {
+        &self.items[..self.len]
+    }
+}
+
 /// Unit roundoff of f64.
 const EPS: f64 = f64::EPSILON * 0.5;
 
@@ -471,8 +496,8 @@ impl Grid {
     fn self_pairs_dense(&self, r0: usize, r1: usize, margin: f64, s: i64, out: &mut Emitter) {
         let [nx, ny, nz] = self.dims;
         let cs = &self.cell_start;
-        let mut bases: Vec<usize> = Vec::with_capacity(64);
-        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(64);
+        let mut bases = RowList::new();
+        let mut rows = RowList::new();
         {
             for row in r0..r1 {
                 let (y, z) = ((row as i64) % ny, (row as i64) / ny);
@@ -481,11 +506,11 @@ impl Grid {
                 if cs[home] == cs[home + nx as usize] {
                     continue;
                 }
-                bases.clear();
+                bases.len = 0;
                 for (dy, dz) in Self::half_stencil_rows(s) {
                     let (yy, zz) = (y + dy, z + dz);
                     if yy >= 0 && yy < ny && zz < nz {
-                        bases.push(((zz * ny + yy) * nx) as usize);
+                        bases.push((((zz * ny + yy) * nx) as usize, 0));
                     }
                 }
                 for x in 0..nx {
@@ -497,14 +522,14 @@ impl Grid {
                     let x0 = (x - s).max(0) as usize;
                     let x1 = (x + s).min(nx - 1) as usize;
                     let home_end = cs[home + x1 + 1] as usize;
-                    rows.clear();
-                    for &b in &bases {
+                    rows.len = 0;
+                    for &(b, _) in bases.as_slice() {
                         let (lo, hi) = (cs[b + x0] as usize, cs[b + x1 + 1] as usize);
                         if lo < hi {
                             rows.push((lo, hi));
                         }
                     }
-                    self.cell_pairs(a0, a1, home_end, &rows, margin, out);
+                    self.cell_pairs(a0, a1, home_end, rows.as_slice(), margin, out);
                 }
             }
         }
@@ -517,7 +542,7 @@ impl Grid {
         while a > 0 && a < n && self.keys[a] == self.keys[a - 1] {
             a += 1;
         }
-        let mut rows: Vec<(usize, usize)> = Vec::with_capacity(64);
+        let mut rows = RowList::new();
         while a < a1 {
             let key = self.keys[a];
             let [cx, cy, cz] = self.decode(key);
@@ -527,7 +552,7 @@ impl Grid {
             }
             let x0 = (cx - s).max(0);
             let x1 = (cx + s).min(self.dims[0] - 1);
-            rows.clear();
+            rows.len = 0;
             for (dy, dz) in Self::half_stencil_rows(s) {
                 let (y, z) = (cy + dy, cz + dz);
                 if y >= 0 && y < self.dims[1] && z < self.dims[2] {
@@ -539,7 +564,7 @@ impl Grid {
             }
             // Home row: the home cell after each particle, then cells cx+1..=cx+s.
             let home_end = if cx < x1 { self.row_range(cx + 1, x1, cy, cz).1.max(cell_end) } else { cell_end };
-            self.cell_pairs(a, cell_end, home_end, &rows, margin, out);
+            self.cell_pairs(a, cell_end, home_end, rows.as_slice(), margin, out);
             a = cell_end;
         }
     }

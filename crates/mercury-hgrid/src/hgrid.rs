@@ -126,13 +126,16 @@ struct SelectionKey {
 }
 
 impl SelectionKey {
+    /// The selection only tunes speed (any split radii give the exact pair list), so it is
+    /// kept while the inputs stay within a few per cent: a growing or shrinking system does
+    /// not pay for a new selection at every call.
     fn still_valid_for(&self, other: &SelectionKey) -> bool {
-        let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * a.abs().max(b.abs());
-        self.n == other.n
-            && self.r_min == other.r_min
-            && self.r_max == other.r_max
-            && close(self.r_sum, other.r_sum, 1e-3)
-            && self.margin == other.margin
+        let close = |a: f64, b: f64, tol: f64| a == b || (a - b).abs() <= tol * a.abs().max(b.abs());
+        close(self.n as f64, other.n as f64, 0.05)
+            && close(self.r_min, other.r_min, 0.01)
+            && close(self.r_max, other.r_max, 0.01)
+            && close(self.r_sum / self.n.max(1) as f64, other.r_sum / other.n.max(1) as f64, 0.01)
+            && close(self.margin, other.margin, 0.05)
             && (0..3).all(|a| {
                 let (x, y) = (self.extent[a], other.extent[a]);
                 (x == y) || (x > 0.0 && y > 0.0 && x / y < 1.5 && y / x < 1.5)

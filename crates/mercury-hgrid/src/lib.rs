@@ -78,7 +78,8 @@ pub(crate) fn mean_spacing(extent: [f64; 3], n: usize, cut: f64) -> f64 {
 
 /// The extent of a packing along each axis, between its 1st and 99th percentile (scaled to
 /// the whole population), so that a few far-away particles do not count; cached and
-/// recomputed only when the number of particles or the bounding box changes appreciably.
+/// recomputed when the number of particles (by 5 %) or the bounding box (by 1.5x) changes,
+/// and every 16 calls. It only tunes cell sizes, never correctness.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct RobustExtent {
     for_n: usize,
@@ -86,7 +87,12 @@ pub(crate) struct RobustExtent {
     extent: [f64; 3],
     scratch: Vec<f64>,
     valid: bool,
+    calls: u32,
 }
+
+/// The robust extent is recomputed at least every this many calls (the packing may
+/// compact or spread inside an unchanged bounding box).
+const ROBUST_EXTENT_REFRESH: u32 = 16;
 
 impl RobustExtent {
     /// The robust extent of `positions` (with bounding box `ext`).
@@ -94,9 +100,13 @@ impl RobustExtent {
         let n = positions.len();
         let bbox = ext.hi - ext.lo;
         let close = |x: f64, y: f64| x == y || (x > 0.0 && y > 0.0 && x / y < 1.5 && y / x < 1.5);
-        if self.valid && self.for_n == n && (0..3).all(|a| close(bbox[a], self.for_box[a])) {
+        let same_n = self.for_n.abs_diff(n) * 20 <= self.for_n;
+        self.calls += 1;
+        if self.valid && same_n && self.calls < ROBUST_EXTENT_REFRESH && (0..3).all(|a| close(bbox[a], self.for_box[a]))
+        {
             return self.extent;
         }
+        self.calls = 0;
         for a in 0..3 {
             self.extent[a] = if n < 200 {
                 bbox[a]

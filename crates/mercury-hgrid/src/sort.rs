@@ -21,8 +21,10 @@ impl PairSorter {
         let start = &mut self.start;
         start.clear();
         start.resize(n + 1, 0);
-        for p in parts.iter().flat_map(|e| e.pairs()) {
-            start[p[0].min(p[1]) as usize] += 1;
+        for e in parts {
+            for p in e.pairs() {
+                start[p[0].min(p[1]) as usize] += 1;
+            }
         }
         // Inclusive prefix sum: start[i] = end of row i.
         let mut acc = 0u32;
@@ -33,11 +35,13 @@ impl PairSorter {
         start[n] = acc;
         out.resize(total, [0, 0]);
         // Reverse scatter leaves start[i] = beginning of row i.
-        for p in parts.iter().rev().flat_map(|e| e.pairs().iter().rev()) {
-            let (i, j) = (p[0].min(p[1]), p[0].max(p[1]));
-            let s = &mut start[i as usize];
-            *s -= 1;
-            out[*s as usize] = [i, j];
+        for e in parts.iter().rev() {
+            for p in e.pairs().iter().rev() {
+                let (i, j) = (p[0].min(p[1]), p[0].max(p[1]));
+                let s = &mut start[i as usize];
+                *s -= 1;
+                out[*s as usize] = [i, j];
+            }
         }
         for i in 0..n {
             let (a, b) = (start[i] as usize, start[i + 1] as usize);

@@ -238,3 +238,23 @@ fn parallel_search_is_identical_for_any_thread_count() {
         }
     }
 }
+
+/// The cached level selection is kept for small changes (a particle added, the largest
+/// radius grown by 0.5 %, everything moved a little): the list stays exact.
+#[test]
+fn cached_selection_stays_exact_under_small_changes() {
+    let mut s = scene(11, 3000, Psd::LogUniform, 10.0, 0.4, 0, 1.0, false);
+    let mut hg = HGrid::new();
+    let (mut got, mut expect) = (Vec::new(), Vec::new());
+    for step in 0..6 {
+        hg.find_pairs(&s.positions, &s.radii, 0.1, &mut got);
+        BruteForce.find_pairs(&s.positions, &s.radii, 0.1, &mut expect);
+        assert_eq!(got, expect, "step {step}");
+        let r_max = s.radii.iter().copied().fold(0.0, f64::max);
+        s.positions.push(s.positions[step] + DVec3::splat(0.3));
+        s.radii.push(r_max * 1.005);
+        for (k, p) in s.positions.iter_mut().enumerate() {
+            *p += DVec3::new((k as f64).sin(), (k as f64).cos(), 0.5) * 0.05;
+        }
+    }
+}
