@@ -82,7 +82,8 @@ pub struct ContactOutput {
     pub tangential_force: DVec3,
     /// Pure torque on `i` from rolling and torsion resistance; `j` receives its negative.
     pub torque: DVec3,
-    /// Elastic energy stored in the contact (normal, sliding, rolling and torsion springs).
+    /// Elastic energy stored in the contact after the step: normal spring, sliding, rolling
+    /// and torsion springs, and the adhesive potential (negative while bonded).
     pub elastic_energy: f64,
 }
 
