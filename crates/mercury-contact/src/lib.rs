@@ -47,8 +47,8 @@ pub use friction::{
     rotate_into_plane,
 };
 pub use hertz::{
-    HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, mercurydpm_hertz_dissipation,
-    rayleigh_time_step,
+    HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, hertz_dissipation_without_tension,
+    mercurydpm_hertz_dissipation, rayleigh_time_step,
 };
 pub use interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
 pub use linear::LinearViscoelastic;

@@ -1,14 +1,30 @@
 //! # Brief overview
 //!
 //! Broad-phase contact detection: given sphere centres and radii, list every pair that may be
-//! in contact. The [`BroadPhase`] trait is the interface the engine core calls;
-//! [`BruteForce`] is the O(N^2) reference every other strategy is tested against.
+//! in contact. The [`BroadPhase`] trait is the interface the engine core calls. Strategies:
 //!
-//! **Contract.** `find_pairs` appends every pair `(i, j)` with `i < j` and
-//! `|x_i - x_j| < r_i + r_j + margin`; it may add pairs that are farther apart (candidates),
-//! never miss one, and yields them sorted by `(i, j)` so that every strategy (and every thread
-//! count) produces the same list. The broad phase knows nothing of contact laws, species or
-//! walls.
+//! * [`BruteForce`]: the O(N^2) reference every other strategy is tested against;
+//! * [`LinkedCells`]: one uniform grid, cell = largest cutoff, half stencil;
+//! * [`HGrid`]: the multilevel hierarchical grid of Ogarko & Luding (2012), levels chosen
+//!   from the size distribution by a cost model (see the [`HGrid`] docs);
+//! * [`auto`] picks one from the radii.
+//!
+//! **Contract.** `find_pairs` clears `pairs` and appends exactly the pairs `[i, j]`, `i < j`,
+//! with `|x_i - x_j| < r_i + r_j + margin`, evaluated in f64 exactly as [`BruteForce`] does
+//! (`distance_squared < (r_i + r_j + margin)^2`), sorted by `(i, j)`. Every strategy therefore
+//! returns the identical list (property-tested), whatever the positions: there is no domain;
+//! the grids cover the bounding box of the particles, with a hashed cell index instead of a
+//! dense one when the box would need more than 16 cells per particle (a few far-away
+//! particles), so memory stays `O(N)`. Radii and the margin must be finite and non-negative;
+//! positions finite. Periodic images are the caller's business (ghost copies appended to the
+//! arrays). The broad phase knows nothing of contact laws, species or walls.
+//!
+//! **Layout.** Each grid keeps its particles counting-sorted (or radix-sorted) by cell in flat
+//! arrays (`[x, y, z, r]` records of 32 bytes plus the original index), a CSR cell index
+//! (`cell_start`), and scans a row of cells as one contiguous range. Pairs are emitted
+//! branch-free into a reusable buffer and put into `(i, j)` order by a counting sort on `i`.
+//! All buffers live in the strategy and are reused between calls: a rebuild allocates nothing
+//! once the sizes have settled.
 
 #![deny(missing_docs)]
 
@@ -17,6 +33,7 @@ use glam::DVec3;
 mod grid;
 mod hgrid;
 mod linked_cells;
+mod par;
 mod sort;
 
 pub use hgrid::{CrossLevel, HGrid, Levels};
@@ -61,7 +78,8 @@ pub(crate) fn mean_spacing(extent: [f64; 3], n: usize, cut: f64) -> f64 {
 
 /// The extent of a packing along each axis, between its 1st and 99th percentile (scaled to
 /// the whole population), so that a few far-away particles do not count; cached and
-/// recomputed only when the number of particles or the bounding box changes appreciably.
+/// recomputed when the number of particles (by 5 %) or the bounding box (by 1.5x) changes,
+/// and every 16 calls. It only tunes cell sizes, never correctness.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct RobustExtent {
     for_n: usize,
@@ -69,7 +87,12 @@ pub(crate) struct RobustExtent {
     extent: [f64; 3],
     scratch: Vec<f64>,
     valid: bool,
+    calls: u32,
 }
+
+/// The robust extent is recomputed at least every this many calls (the packing may
+/// compact or spread inside an unchanged bounding box).
+const ROBUST_EXTENT_REFRESH: u32 = 16;
 
 impl RobustExtent {
     /// The robust extent of `positions` (with bounding box `ext`).
@@ -77,9 +100,13 @@ impl RobustExtent {
         let n = positions.len();
         let bbox = ext.hi - ext.lo;
         let close = |x: f64, y: f64| x == y || (x > 0.0 && y > 0.0 && x / y < 1.5 && y / x < 1.5);
-        if self.valid && self.for_n == n && (0..3).all(|a| close(bbox[a], self.for_box[a])) {
+        let same_n = self.for_n.abs_diff(n) * 20 <= self.for_n;
+        self.calls += 1;
+        if self.valid && same_n && self.calls < ROBUST_EXTENT_REFRESH && (0..3).all(|a| close(bbox[a], self.for_box[a]))
+        {
             return self.extent;
         }
+        self.calls = 0;
         for a in 0..3 {
             self.extent[a] = if n < 200 {
                 bbox[a]
