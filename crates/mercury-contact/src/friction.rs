@@ -336,7 +336,16 @@ fn align_with_normal(spring: DVec3, n: DVec3) -> DVec3 {
 /// reset so that it produces exactly that force.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn coulomb(spring: &mut DVec3, rate: DVec3, k: f64, gamma: f64, mu_s: f64, mu_d: f64, fn_abs: f64, dt: f64) -> DVec3 {
+pub fn coulomb(
+    spring: &mut DVec3,
+    rate: DVec3,
+    k: f64,
+    gamma: f64,
+    mu_s: f64,
+    mu_d: f64,
+    fn_abs: f64,
+    dt: f64,
+) -> DVec3 {
     if k > 0.0 {
         *spring += rate * dt;
     }

@@ -135,6 +135,7 @@ proptest! {
             law.friction.torsion.map_or(0.0, |t| t.friction_coefficient_static),
         );
         for (inp, _) in steps {
+            let before = h;
             let out = law.compute(&inp, &mut h);
             let fnn = out.normal_force.abs();
             let tol = 1.0 + 1e-12;
@@ -147,10 +148,15 @@ proptest! {
             prop_assert!(spin.length() <= mu_o * lever * fnn * tol + 1e-18 * fnn);
             prop_assert!(out.tangential_force.dot(n).abs() <= 1e-12 * out.tangential_force.length().max(1e-300));
             if out.normal_force != 0.0 {
-                // Friction acted: the springs were carried into the current frame.
-                prop_assert!(h.sliding.dot(n).abs() <= 1e-12 * h.sliding.length());
-                prop_assert!(h.rolling.dot(n).abs() <= 1e-12 * h.rolling.length());
-                prop_assert!(h.torsion.cross(n).length() <= 1e-12 * h.torsion.length());
+                // Friction acted: the springs were carried into the current frame. Rounding is
+                // relative to the operands of the last update (old spring plus increment), not
+                // to the result, which can be much smaller when the two nearly cancel.
+                let w = inp.angular_velocity.length() * lever * inp.dt;
+                let scale = |old: DVec3, new: DVec3, rate: f64| old.length() + new.length() + rate;
+                let vt = inp.tangential_velocity.length() * inp.dt;
+                prop_assert!(h.sliding.dot(n).abs() <= 1e-12 * scale(before.sliding, h.sliding, vt));
+                prop_assert!(h.rolling.dot(n).abs() <= 1e-12 * scale(before.rolling, h.rolling, w));
+                prop_assert!(h.torsion.cross(n).length() <= 1e-12 * scale(before.torsion, h.torsion, w));
             }
             let e = law.elastic_energy_at(inp.overlap, inp.radius, &h);
             prop_assert!((out.elastic_energy - e).abs() <= 1e-12 * e.abs().max(1e-300), "{} vs {e}", out.elastic_energy);

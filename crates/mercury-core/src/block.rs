@@ -189,11 +189,7 @@ impl Block {
 
     /// Computes every lane (see the module documentation).
     #[inline(never)]
-    pub fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
-        &mut self,
-        reach: f64,
-        dt: f64,
-    ) {
+    pub fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(&mut self, reach: f64, dt: f64) {
         for e in 0..BLOCK {
             let d = DVec3::new(self.dx[e], self.dy[e], self.dz[e]);
             let dist2 = d.length_squared();
@@ -256,7 +252,10 @@ impl Block {
                 let cap = mus * fn_abs;
                 let stick = f2 <= cap * cap;
                 let slid = f0 * (mud * fn_abs / f2.sqrt());
-                let slid_spring = -(slid + gt * v_t) / kt;
+                // Luding's truncation; the spring is emptied when the dashpot alone exceeds the
+                // cap (mercury_contact::coulomb).
+                let elastic = slid + gt * v_t;
+                let slid_spring = if elastic.dot(slid) >= 0.0 { -elastic / kt } else { DVec3::ZERO };
                 let (force_t, spring) = if stick { (f0, spring) } else { (slid, slid_spring) };
                 let touching = fn_abs != 0.0;
                 ft = if touching { force_t } else { DVec3::ZERO };

@@ -9,9 +9,9 @@ use mercury_contact::{ContactHistory, ContactInput, LawFeatures};
 use rayon::prelude::*;
 
 use crate::Simulation;
+use crate::block::{BlockLaws, run_blocked_chunk, run_blocked_serial};
 use crate::integrate::Integrator;
 use crate::neighbors::{CarriedContact, WallState};
-use crate::block::{BlockLaws, run_blocked_chunk, run_blocked_serial};
 use crate::pairs::{
     KernelKind, PairCtx, gather_slots, general_kernel, linear_kernel, linear_sliding_kernel, pieces, run_parallel,
     run_serial,
@@ -182,10 +182,18 @@ impl Simulation {
                 ($s:literal, $normal:expr, $sliding:expr) => {{
                     let laws = BlockLaws { normal: $normal, sliding: $sliding };
                     match (ks.rotation, ks.window) {
-                        (false, false) => run_blocked::<$s, false, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
-                        (false, true) => run_blocked::<$s, false, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
-                        (true, false) => run_blocked::<$s, true, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
-                        (true, true) => run_blocked::<$s, true, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par),
+                        (false, false) => {
+                            run_blocked::<$s, false, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        }
+                        (false, true) => {
+                            run_blocked::<$s, false, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        }
+                        (true, false) => {
+                            run_blocked::<$s, true, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        }
+                        (true, true) => {
+                            run_blocked::<$s, true, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        }
                     }
                 }};
             }

@@ -49,9 +49,9 @@ pub(crate) struct CarriedContact {
     pub history: ContactHistory,
 }
 
-/// The history of the same contact seen from the other particle: springs change sign.
+/// The history of the same contact seen from the other particle.
 pub(crate) fn reverse_history(h: &ContactHistory) -> ContactHistory {
-    ContactHistory { sliding: -h.sliding, rolling: -h.rolling, torsion: -h.torsion, ..*h }
+    h.reversed()
 }
 
 impl PairList {

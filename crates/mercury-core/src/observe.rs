@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use crate::Simulation;
 use crate::contacts::{ContactDetail, Partner};
-use crate::forces::normal_and_distance;
+use crate::forces::{effective_radius, normal_and_distance};
 
 /// The energies and centre of mass MercuryDPM writes to `.ene`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +80,7 @@ impl Simulation {
             let (normal, dist) = normal_and_distance(d, d.length_squared());
             let overlap = p.radius[i] + p.radius[j] - dist;
             let law = self.species.pair(p.species[i] as usize, p.species[j] as usize);
+            let r_eff = effective_radius(p.radius[i], p.radius[j]);
             out.push(ContactDetail {
                 i: c.key.0,
                 partner: Partner::Particle(c.key.1),
@@ -89,7 +90,7 @@ impl Simulation {
                 normal,
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
-                elastic_energy: law.elastic_energy(overlap, &c.history),
+                elastic_energy: law.elastic_energy_at(overlap, r_eff, &c.history),
             });
         }
         for c in &self.wall_states {
@@ -110,7 +111,7 @@ impl Simulation {
                 normal,
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
-                elastic_energy: law.elastic_energy(overlap, &c.history),
+                elastic_energy: law.elastic_energy_at(overlap, p.radius[i], &c.history),
             });
         }
         out

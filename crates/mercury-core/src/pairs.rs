@@ -222,7 +222,13 @@ fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
 }
 
 #[inline(always)]
-fn finish(k: &Kinematics, normal_force: f64, tangential_force: DVec3, torque: DVec3, rotation: bool) -> Option<PairResult> {
+fn finish(
+    k: &Kinematics,
+    normal_force: f64,
+    tangential_force: DVec3,
+    torque: DVec3,
+    rotation: bool,
+) -> Option<PairResult> {
     if normal_force == 0.0 && tangential_force == DVec3::ZERO && torque == DVec3::ZERO && k.overlap <= 0.0 {
         return None;
     }
@@ -238,7 +244,13 @@ fn finish(k: &Kinematics, normal_force: f64, tangential_force: DVec3, torque: DV
 
 /// Any laws: `PairLaw::compute`.
 #[inline(always)]
-pub(crate) fn general_kernel(c: &PairCtx, i: usize, j: usize, code: u8, hist: &mut ContactHistory) -> Option<PairResult> {
+pub(crate) fn general_kernel(
+    c: &PairCtx,
+    i: usize,
+    j: usize,
+    code: u8,
+    hist: &mut ContactHistory,
+) -> Option<PairResult> {
     let k = kinematics(c, i, j, code)?;
     let law = c.table.pair(c.species[i] as usize, c.species[j] as usize);
     let w_rel = if c.ks.rotation { c.wc[i] - c.wc[j] } else { DVec3::ZERO };

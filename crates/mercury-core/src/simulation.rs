@@ -761,6 +761,7 @@ impl Simulation {
         if (!self.particles.is_empty() || !self.walls.is_empty()) && self.species.is_empty() {
             return Err(CoreError::Incomplete("particles or walls exist but no species".into()));
         }
+        self.species.check()?;
         for (i, w) in self.walls.iter().enumerate() {
             self.check_species(&format!("wall {i}"), w.species)?;
         }
