@@ -135,17 +135,17 @@ impl Block {
         let one_species = c.n_species == 1;
         for (e, k) in entries.enumerate() {
             let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k]);
-            let d = c.pos[i] - (c.pos[j] + c.per.shift(code));
+            let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
             self.dx[e] = d.x;
             self.dy[e] = d.y;
             self.dz[e] = d.z;
             self.ri[e] = c.radius[i];
             self.rj[e] = c.radius[j];
-            let v = c.vc[i] - c.vc[j] - c.per.velocity_shift(code);
+            let v = c.vc[i] - c.vc[j] - c.images.velocity[code as usize];
             self.vx[e] = v.x;
             self.vy[e] = v.y;
             self.vz[e] = v.z;
-            self.valid[e] = !(c.fixed[i] && c.fixed[j]);
+            self.valid[e] = !(c.any_fixed && c.fixed[i] && c.fixed[j]);
             if ROTATION {
                 let (wi, wj) = (c.wc[i], c.wc[j]);
                 self.wix[e] = wi.x;

@@ -162,9 +162,10 @@ impl Simulation {
                 fixed: &p.fixed,
                 vc: &self.contact_velocity,
                 wc: &self.contact_angular_velocity,
-                per: &self.periodicity,
+                images: crate::periodic::ImageTable::new(&self.periodicity),
                 table: &self.species,
                 n_species: self.species.len(),
+                any_fixed: self.any_fixed,
                 ks: *ks,
             };
             let list = &mut self.list;

@@ -79,7 +79,7 @@ impl Simulation {
                 let wn = *w + *t * (*ii * half);
                 *w = wn;
                 if wn != DVec3::ZERO {
-                    *q = (DQuat::from_scaled_axis(wn * dt) * *q).normalize();
+                    *q = (rotation(wn * dt) * *q).normalize();
                 }
             };
             if parallel(p.len()) {
@@ -158,6 +158,38 @@ impl Simulation {
             if self.rotation_active {
                 p.angular_velocity.iter_mut().zip(p.torque.iter().zip(p.inv_inertia.iter())).for_each(kick);
             }
+        }
+    }
+}
+
+/// The unit quaternion of a rotation by the vector `theta` (angle `|theta|` about its
+/// direction): `(sin(h) theta/|theta|, cos(h))` with `h = |theta|/2`. For the small angles of
+/// a time step the series of `sin(h)/h` and `cos(h)` are exact to rounding (the first
+/// omitted terms are below 1e-16 for h < 0.01) and avoid calling sin and cos.
+#[inline]
+pub(crate) fn rotation(theta: DVec3) -> DQuat {
+    let h2 = 0.25 * theta.length_squared();
+    if h2 < 1e-4 {
+        let sinc = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0));
+        let cos = 1.0 - h2 / 2.0 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0));
+        let v = theta * (0.5 * sinc);
+        DQuat::from_xyzw(v.x, v.y, v.z, cos)
+    } else {
+        DQuat::from_scaled_axis(theta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_angle_rotation_matches_the_exact_one() {
+        for &a in &[1e-12, 1e-8, 1e-5, 1e-3, 0.019, 0.021, 0.5] {
+            let theta = DVec3::new(0.3, -0.5, 0.8).normalize() * a;
+            let q = rotation(theta);
+            let exact = DQuat::from_scaled_axis(theta);
+            assert!((q.x - exact.x).abs() < 1e-17 && (q.w - exact.w).abs() < 2e-16, "angle {a}: {q} vs {exact}");
         }
     }
 }

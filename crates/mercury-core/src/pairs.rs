@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::forces::{KernelSettings, PARTICLE_CHUNK, effective_radius, normal_and_distance};
 use crate::neighbors::{HistoryParts, PairList};
-use crate::periodic::Periodicity;
+use crate::periodic::ImageTable;
 
 /// Entries per parallel task (fixed: results never depend on it).
 pub(crate) const PAIR_CHUNK: usize = 4096;
@@ -88,9 +88,11 @@ pub(crate) struct PairCtx<'a> {
     pub fixed: &'a [bool],
     pub vc: &'a [DVec3],
     pub wc: &'a [DVec3],
-    pub per: &'a Periodicity,
+    pub images: ImageTable,
     pub table: &'a SpeciesTable,
     pub n_species: usize,
+    /// Whether any particle is fixed (pairs of two fixed particles are skipped).
+    pub any_fixed: bool,
     pub ks: KernelSettings,
 }
 
@@ -200,10 +202,10 @@ struct Kinematics {
 
 #[inline(always)]
 fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
-    if c.fixed[i] && c.fixed[j] {
+    if c.any_fixed && c.fixed[i] && c.fixed[j] {
         return None;
     }
-    let d = c.pos[i] - (c.pos[j] + c.per.shift(code));
+    let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
     let dist2 = d.length_squared();
     let rsum = c.radius[i] + c.radius[j];
     let cut = rsum + c.ks.reach;
@@ -212,7 +214,7 @@ fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
     }
     let (normal, dist) = normal_and_distance(d, dist2);
     let overlap = rsum - dist;
-    let mut v_rel = c.vc[i] - c.vc[j] - c.per.velocity_shift(code);
+    let mut v_rel = c.vc[i] - c.vc[j] - c.images.velocity[code as usize];
     let (a_i, a_j) = (c.radius[i] - 0.5 * overlap, c.radius[j] - 0.5 * overlap);
     if c.ks.rotation {
         v_rel -= (c.wc[i] * a_i + c.wc[j] * a_j).cross(normal);

@@ -173,3 +173,23 @@ mod tests {
         assert!((back - DVec3::new(0.1, 1.05, 0.0)).length() < 1e-12, "{back}");
     }
 }
+
+/// The position and velocity shift of every image code, computed once per force
+/// computation (the same values [`Periodicity::shift`] and [`Periodicity::velocity_shift`]
+/// return).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ImageTable {
+    pub shift: [DVec3; 27],
+    pub velocity: [DVec3; 27],
+}
+
+impl ImageTable {
+    pub fn new(p: &Periodicity) -> Self {
+        let mut t = Self { shift: [DVec3::ZERO; 27], velocity: [DVec3::ZERO; 27] };
+        for c in 0..27u8 {
+            t.shift[c as usize] = p.shift(c);
+            t.velocity[c as usize] = p.velocity_shift(c);
+        }
+        t
+    }
+}

@@ -100,6 +100,8 @@ pub struct Simulation {
     pub(crate) restart_hook_pending: bool,
     pub(crate) forces_valid: bool,
     pub(crate) rotation_active: bool,
+    /// Whether any particle is fixed (refreshed with the rotation flag).
+    pub(crate) any_fixed: bool,
     pub(crate) rotation_dirty: bool,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
@@ -148,6 +150,7 @@ impl Simulation {
             restart_hook_pending: false,
             forces_valid: false,
             rotation_active: false,
+            any_fixed: true,
             rotation_dirty: true,
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),

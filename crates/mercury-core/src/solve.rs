@@ -148,6 +148,7 @@ impl Simulation {
         self.check_settings()?;
         hooks.actions_before_time_loop(self);
         self.rotation_active = self.rotation_needed();
+        self.any_fixed = self.particles.fixed.iter().any(|&f| f);
         self.rotation_dirty = false;
         if !self.forces_valid {
             self.compute_forces();
@@ -183,6 +184,7 @@ impl Simulation {
         hooks.actions_before_time_step(self);
         if self.rotation_dirty {
             self.rotation_active = self.rotation_needed();
+            self.any_fixed = self.particles.fixed.iter().any(|&f| f);
             self.rotation_dirty = false;
         }
         self.compute_forces();
