@@ -63,6 +63,7 @@ fn parse() -> Args {
 
 fn strategy(name: &str) -> Box<dyn BroadPhase> {
     match name {
+        "bf" => Box::new(mercury_hgrid::BruteForce),
         "lc" => Box::new(LinkedCells::new()),
         "lc2" => Box::new(LinkedCells::with_reach(2)),
         "hg" => Box::new(HGrid::new()),

@@ -263,8 +263,8 @@ impl Grid {
         [x as i64, (yz % ny) as i64, (yz / ny) as i64]
     }
 
-    /// Rebuilds the grid over `members` (original indices, increasing) with cell edge `h`.
-    /// `scale` bounds the magnitude of all coordinates (for padding).
+    /// Rebuilds the grid over `members` (original indices, increasing) with cell edge `h`
+    /// (already padded by the caller).
     pub fn build(&mut self, positions: &[DVec3], radii: &[f64], members: &[u32], h: f64) {
         let n = members.len();
         self.ids.clear();
@@ -571,7 +571,8 @@ impl Grid {
 
     /// Emits the pairs between the particle `q` (original index `qid`, not in this grid) and
     /// the particles of this grid, scanning every cell within `reach` of its centre
-    /// (`reach >= r_q + r_max + margin`, padded). `scale` bounds the coordinates' magnitude.
+    /// (`reach >= r_q + r_max + margin`, padded). `scale` bounds the coordinates' magnitude
+    /// (for the slack on cell boundaries).
     #[inline]
     pub fn query(&self, q: &Body, qid: u32, reach: f64, margin: f64, scale: f64, out: &mut Emitter) {
         let p = [q.x, q.y, q.z];

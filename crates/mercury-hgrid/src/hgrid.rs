@@ -20,16 +20,17 @@ pub enum CrossLevel {
 /// How the levels are chosen.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Levels {
-    /// By the cost model, with at most this many levels (at least 1).
+    /// By the cost model, with at most this many levels (clamped to `1..=MAX_LEVELS`).
     Auto {
         /// Upper bound on the number of levels.
         max_levels: usize,
     },
-    /// This many levels with split radii geometric between `r_min` and `r_max`
+    /// This many levels (clamped to `1..=MAX_LEVELS`) with split radii geometric between
+    /// `r_min` and `r_max`
     /// (MercuryDPM's `EXPONENTIAL` distribution: `rho_l = r_min (r_max / r_min)^((l+1)/K)`).
     Geometric(usize),
     /// Explicit split radii (level `l` holds `rho_{l-1} < r <= rho_l`); `r_max` closes the
-    /// last level, splits at or above it are ignored.
+    /// last level, splits at or above it are ignored, at most `MAX_LEVELS - 1` are used.
     Splits(Vec<f64>),
 }
 
@@ -48,6 +49,9 @@ mod cost {
 }
 
 const BINS: usize = 64;
+
+/// Most levels any rule may ask for (more are clamped).
+pub const MAX_LEVELS: usize = 32;
 
 /// The multilevel hierarchical grid of Ogarko & Luding (2012) as MercuryDPM implements it,
 /// with the levels chosen by a cost model.
@@ -215,14 +219,17 @@ impl HGrid {
         let extent = self.robust.get(positions, ext);
         let model = needs_model.then(|| Model::new(radii, margin, ext, extent));
         let (splits, method) = match (&self.levels_rule, model) {
-            (Levels::Auto { max_levels }, Some(model)) => model.optimise((*max_levels).max(1), self.cross),
+            (Levels::Auto { max_levels }, Some(model)) => {
+                model.optimise((*max_levels).clamp(1, MAX_LEVELS), self.cross)
+            }
             (rule, model) => {
                 let splits = match rule {
-                    Levels::Geometric(k) => geometric((*k).max(1)),
+                    Levels::Geometric(k) => geometric((*k).clamp(1, MAX_LEVELS)),
                     Levels::Splits(s) => {
                         let mut v: Vec<f64> = s.iter().copied().filter(|&x| x < r_max && x.is_finite()).collect();
                         v.sort_by(f64::total_cmp);
                         v.dedup();
+                        v.truncate(MAX_LEVELS - 1);
                         v.push(r_max);
                         v
                     }

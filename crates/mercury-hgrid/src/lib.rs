@@ -36,7 +36,7 @@ mod linked_cells;
 mod par;
 mod sort;
 
-pub use hgrid::{CrossLevel, HGrid, Levels};
+pub use hgrid::{CrossLevel, HGrid, Levels, MAX_LEVELS};
 pub use linked_cells::LinkedCells;
 
 /// Below this many particles [`auto`] chooses [`BruteForce`].

@@ -115,6 +115,20 @@ fn all_at_one_point() {
 }
 
 #[test]
+fn zero_radii_and_point_particles() {
+    let s = scene(5, 400, Psd::Uniform, 1.0, 0.3, 2, 100.0, false);
+    let zero = Scene { positions: s.positions.clone(), radii: vec![0.0; 400] };
+    assert_eq!(check_all(&zero, 0.0), 0, "zero cutoff: no pair");
+    check_all(&zero, 0.7);
+    let mut mixed = zero.clone();
+    for r in mixed.radii.iter_mut().step_by(3) {
+        *r = 2.0;
+    }
+    check_all(&mixed, 0.0);
+    check_all(&mixed, 0.3);
+}
+
+#[test]
 fn huge_coordinate_spreads() {
     let mut positions = Vec::new();
     let mut radii = Vec::new();
