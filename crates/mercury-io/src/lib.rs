@@ -26,6 +26,7 @@ mod read;
 mod restart;
 mod species_io;
 pub mod vtk;
+mod wall_io;
 
 pub use error::IoError;
 pub use formats::{DataRecord, EneRecord};

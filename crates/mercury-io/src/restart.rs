@@ -8,13 +8,13 @@ use std::path::Path;
 
 use glam::DVec3;
 use mercury_core::contact::ContactHistory;
-use mercury_core::geometry::{Wall, WallShape};
 use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
 
 use crate::num::fmt_exact as x;
 use crate::output::{FileKind, FileSpec, OutputSettings};
 use crate::parse::{Lines, Tokens};
 use crate::species_io::{self, SpeciesLine};
+use crate::wall_io;
 use crate::{IoError, read_text};
 
 /// Version tag written after `revision` on the first line.
@@ -78,19 +78,7 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
     species_io::write_species(&mut o, sim.species());
     let _ = writeln!(o, "Walls {}", sim.walls().len());
     for (i, w) in sim.walls().iter().enumerate() {
-        match &w.shape {
-            WallShape::Infinite(iw) => {
-                let _ = writeln!(
-                    o,
-                    "InfiniteWall id {i} indSpecies {} normal {} position {} velocity {} force {}",
-                    w.species,
-                    v3(iw.normal()),
-                    x(iw.position()),
-                    v3(w.velocity),
-                    v3(sim.wall_forces()[i])
-                );
-            }
-        }
+        wall_io::write_wall(&mut o, i, w, sim.wall_forces()[i], sim.time());
     }
     let _ = writeln!(o, "Boundaries 0");
     let p = sim.particles();
@@ -328,21 +316,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut wall_forces = Vec::with_capacity(n_walls);
     for i in 0..n_walls {
         let mut t = lines.next_tokens("wall")?;
-        t.key("InfiniteWall")?;
-        let id = t.kv_u64("id")?;
-        if id as usize != i {
-            return Err(t.err("id", format!("expected wall id {i}, found {id}")));
-        }
-        let species = t.kv_u64("indSpecies")? as usize;
-        let n = t.kv_vec3("normal")?;
-        let pos = t.kv_f64("position")?;
-        let vel = t.kv_vec3("velocity")?;
-        let force = t.kv_vec3("force")?;
-        t.expect_end()?;
-        let wall = Wall::infinite(n, pos)
-            .and_then(|w| w.with_velocity(vel))
-            .map_err(|e| t.err("normal", e.to_string()))?
-            .with_species(species);
+        let (wall, force) = wall_io::parse_wall(&mut t, i, time)?;
         sim.add_wall(wall).map_err(|e| t.err("indSpecies", e.to_string()))?;
         wall_forces.push(force);
     }
