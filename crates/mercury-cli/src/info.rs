@@ -97,6 +97,8 @@ fn restart_info(path: &Path) -> anyhow::Result<Vec<String>> {
         .iter()
         .map(|w| match w.shape {
             WallShape::Infinite(_) => "infinite",
+            WallShape::Intersection(_) => "intersection",
+            WallShape::Axisymmetric(_) => "axisymmetric",
         })
         .collect();
     let n_int = sim.pair_contacts().len() + sim.wall_contacts().len();

@@ -35,6 +35,8 @@ impl Energies {
 fn wall_normal_hint(wall: &mercury_geometry::Wall) -> DVec3 {
     match &wall.shape {
         mercury_geometry::WallShape::Infinite(w) => w.normal(),
+        // Other shapes have no single normal (contact_within answers for active walls).
+        _ => DVec3::ZERO,
     }
 }
 

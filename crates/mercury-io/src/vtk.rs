@@ -402,6 +402,11 @@ pub fn wall_mesh(mesh: &mut WallMesh, index: usize, wall: &Wall, lo: DVec3, hi: 
                 mesh.push(index, cell_type, &vertices);
             }
         }
+        WallShape::Intersection(_) | WallShape::Axisymmetric(_) => {
+            for poly in wall.surface_polygons(lo, hi) {
+                mesh.push(index, if poly.len() == 2 { VTK_LINE } else { VTK_POLYGON }, &poly);
+            }
+        }
     }
 }
 
