@@ -51,7 +51,24 @@ impl Simulation {
     fn kernel_settings(&self) -> KernelSettings {
         let window = self.integrator == Integrator::VelocityVerlet;
         let vmax = self.contact_velocity.iter().fold(0.0f64, |m, v| m.max(v.length_squared())).sqrt();
-        let wall_vmax = self.walls.iter().fold(0.0f64, |m, w| m.max(w.velocity.length()));
+        // The wall's material velocity is affine in position: over the (padded) domain box its
+        // largest magnitude is at a corner. Particles outside the box see a looser bound only
+        // through the skin.
+        let rmax = self.particles.radius.iter().fold(0.0f64, |m, &r| m.max(r));
+        let (lo, hi) = (self.domain_min - DVec3::splat(rmax), self.domain_max + DVec3::splat(rmax));
+        let wall_vmax = self.walls.iter().fold(0.0f64, |m, w| {
+            if w.angular_velocity() == DVec3::ZERO {
+                return m.max(w.velocity.length());
+            }
+            (0..8).fold(m, |m, c| {
+                let corner = DVec3::new(
+                    if c & 1 == 0 { lo.x } else { hi.x },
+                    if c & 2 == 0 { lo.y } else { hi.y },
+                    if c & 4 == 0 { lo.z } else { hi.z },
+                );
+                m.max(w.velocity_at(corner).length())
+            })
+        });
         // |v_n| dt / 2 <= (|v_i| + |v_j|) dt / 2 <= max(vmax, wall speed) dt.
         let window_reach = if window { vmax.max(wall_vmax) * self.dt } else { 0.0 };
         KernelSettings {
@@ -238,7 +255,8 @@ impl Simulation {
                 let overlap = p.radius[i] - c.distance;
                 let normal = -c.normal;
                 let a_i = p.radius[i] - 0.5 * overlap;
-                let mut v_rel = vc[i] - wall.velocity;
+                let contact_point = p.position[i] + c.normal * (p.radius[i] - 0.5 * overlap);
+                let mut v_rel = vc[i] - wall.velocity_at(contact_point);
                 let w_rel = if ks.rotation {
                     v_rel -= (wc[i] * a_i).cross(normal);
                     wc[i]

@@ -31,15 +31,6 @@ impl Energies {
     }
 }
 
-/// The outward normal of a wall, for reporting a contact whose geometry is gone.
-fn wall_normal_hint(wall: &mercury_geometry::Wall) -> DVec3 {
-    match &wall.shape {
-        mercury_geometry::WallShape::Infinite(w) => w.normal(),
-        // Other shapes have no single normal (contact_within answers for active walls).
-        _ => DVec3::ZERO,
-    }
-}
-
 impl Simulation {
     /// Energies and centre of mass of the current state (sums in particle-index order).
     pub fn energies(&self) -> Energies {
@@ -99,9 +90,10 @@ impl Simulation {
             let i = c.particle as usize;
             let wall = &self.walls[c.wall as usize];
             // Recompute the geometry; a wall moved by a hook since may no longer touch.
-            let (overlap, normal) = match wall.contact_within(p.position[i], p.radius[i], f64::INFINITY) {
+            // The shape's query answers at any distance (also for a wall switched off since).
+            let (overlap, normal) = match wall.shape.contact(p.position[i], f64::INFINITY) {
                 Some(wc) => (p.radius[i] - wc.distance, -wc.normal),
-                None => (0.0, -wall_normal_hint(wall)),
+                None => (0.0, DVec3::ZERO),
             };
             let law = self.species.pair(p.species[i] as usize, wall.species);
             out.push(ContactDetail {

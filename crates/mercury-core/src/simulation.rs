@@ -447,6 +447,8 @@ impl Simulation {
     /// Adds a wall; returns its index.
     pub fn add_wall(&mut self, wall: Wall) -> Result<usize, CoreError> {
         self.check_species("wall", wall.species)?;
+        // A wall added during a run starts its prescribed motion clock now.
+        let wall = if self.initialized && wall.time() == 0.0 { wall.with_time(self.time)? } else { wall };
         self.walls.push(wall);
         self.wall_force.push(DVec3::ZERO);
         self.forces_valid = false;
