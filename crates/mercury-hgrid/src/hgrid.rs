@@ -34,18 +34,32 @@ pub enum Levels {
     Splits(Vec<f64>),
 }
 
-/// Cost-model constants, in nanoseconds on this project's 2-core AMD EPYC machine.
-mod cost {
-    /// Per particle and build: binning, sorting, gathering, output sort.
-    pub const PART: f64 = 25.0;
-    /// Per row look-up of a stencil or box query (dense index).
-    pub const ROW: f64 = 2.5;
-    /// Extra per cell of a row look-up in a hashed index.
-    pub const HASH: f64 = 6.0;
-    /// Per candidate distance check.
-    pub const PAIR: f64 = 1.3;
-    /// Per cell of a dense index (clearing, prefix sum).
-    pub const CELL: f64 = 0.8;
+/// Number of cost terms.
+const TERMS: usize = 6;
+
+/// Modelled counts of one build: particles binned, cross-level queries, row look-ups
+/// (dense), candidate distance checks, dense cells, hashed cell look-ups.
+type Terms = [f64; TERMS];
+
+/// Cost per term of [`Terms`], in ns, at 2e3, 2e4 and 2e5 particles: least-squares fits
+/// (3-8 % mean error) to one-thread timings of the `calibrate` example on the project
+/// machine (x86-64-v3 build). A distance check costs 1 ns while the particles fit in cache
+/// and 5.5 ns when they do not, which is why one level (linked cells) wins up to ~2e4
+/// particles even at size ratio 30 and several levels win beyond. Interpolated linearly in
+/// `log10 N`, clamped outside.
+const COST_TABLE: [(f64, [f64; TERMS]); 3] = [
+    (3.3, [31.7, 9.0, 16.2, 1.02, 4.0, 6.0]),
+    (4.3, [43.1, 12.7, 13.1, 1.59, 4.0, 9.0]),
+    (5.3, [165.0, 57.0, 11.3, 5.47, 1.0, 30.0]),
+];
+
+/// The cost per term for `n` particles (see [`COST_TABLE`]).
+fn costs_for(n: f64) -> [f64; TERMS] {
+    let x = n.max(1.0).log10().clamp(COST_TABLE[0].0, COST_TABLE[2].0);
+    let (lo, hi) =
+        if x <= COST_TABLE[1].0 { (&COST_TABLE[0], &COST_TABLE[1]) } else { (&COST_TABLE[1], &COST_TABLE[2]) };
+    let f = (x - lo.0) / (hi.0 - lo.0);
+    std::array::from_fn(|i| lo.1[i] + f * (hi.1[i] - lo.1[i]))
 }
 
 const BINS: usize = 64;
@@ -75,33 +89,35 @@ pub const MAX_LEVELS: usize = 32;
 ///   level (more, smaller cells; few candidates).
 /// * [`CrossLevel::BottomUp`]: each particle queries every *coarser* level (at most 3 cells
 ///   per axis, but the candidates are the coarse cells' contents).
-/// * [`CrossLevel::Auto`] (default): whichever the cost model predicts cheaper; in the
-///   benchmarks it is TopDown for uniform size distributions.
+/// * [`CrossLevel::Auto`] (default): whichever the cost model predicts cheaper.
 ///
 /// **Cost model** (used by [`Levels::Auto`] and [`CrossLevel::Auto`]). In the spirit of
 /// MercuryDPM's `HGridOptimiser` (expected cell look-ups weighted against expected distance
 /// checks, there with a fixed ratio 0.2), the modelled time of one build is
 ///
 /// ```text
-/// T = sum_l N_l [ C_PART + C_ROW * rows_half(l) + C_PAIR * (P_l(3 h_l) - 1) / 2 ]
-///   + sum over (q, t) with q querying t, sum_{i in q} [ C_ROW * k_y k_z + C_PAIR * P_t(k h_t) ]
-///   + C_CELL * (cells of the dense indices)
+/// T = C_part N + C_query Q + C_row R + C_pair P + C_cell D + C_hash H
+/// P = sum_l N_l (P_l(3 h_l) - 1) / 2  +  sum over (q, t) with q querying t, sum_{i in q} P_t(k h_t)
+/// R = sum_l N_l rows_half(l)           +  sum over (q, t), sum_{i in q} k_y k_z
 /// ```
 ///
-/// where `N_l` is the number of particles of level `l`, `h_l` its cell, `P_l(w)` the expected
-/// number of its particles in a box of sides `w` (`N_l * prod_a min(1, w_a / E_a)`, `E_a` the
-/// extent of the packing along axis `a` between its 1st and 99th percentiles, so that a few
-/// far-away particles do not dilute it and flat (2D) packings count as 2D), and
-/// `k_a = min(cells_a, 1 + 2 R / h_t)` the cells that a query of reach
-/// `R = r_i + r_max(t) + margin` spans. Costs in ns, estimated from instruction counts and
-/// timings of the `scaling` example on the project machine: `C_PAIR = 1.3` per distance
-/// check, `C_ROW = 2.5` per row look-up (plus 6 per cell when hashed), `C_CELL = 0.8` per
-/// dense cell. The radii enter through a 64-bin logarithmic histogram; for every number of
-/// levels up to `max_levels` the split radii (bin edges) start geometric, MercuryDPM's
-/// `EXPONENTIAL` spacing, and are refined by coordinate descent; the cheapest configuration
-/// wins (a single level when the sizes are narrow, so it degrades to linked cells). The
-/// selection is cached and redone only when the number of particles, the radius range, the
-/// margin or the extent of the packing changes appreciably.
+/// with `Q` the number of cross-level queries (one per particle and target level), `D` the
+/// cells of the dense indices and `H` the hashed cell look-ups; `N_l` is the number of
+/// particles of level `l`, `h_l` its cell, `P_l(w)` the expected number of its particles in
+/// a box of sides `w` (`N_l * prod_a min(1, w_a / E_a)`, `E_a` the extent of the packing
+/// along axis `a` between its 1st and 99th percentiles, so that a few far-away particles do
+/// not dilute it and flat (2D) packings count as 2D), and `k_a = min(cells_a, 1 + 2 R / h_t)`
+/// the cells that a query of reach `r_i + r_max(t) + margin` spans. The constants (ns)
+/// depend on `N` through the caches and were fitted to one-thread timings of the
+/// `calibrate` example (3-8 % mean error): a distance check costs 1.0 ns at 2e3 particles,
+/// 1.6 at 2e4 and 5.5 at 2e5, a row look-up 11-16, a query 9-57. Hence one level (linked
+/// cells) is chosen up to ~2e4 particles even for size ratios of 30 (uniform in radius),
+/// and several levels beyond. The radii enter through a 64-bin logarithmic histogram; for
+/// every number of levels up to `max_levels` the split radii (bin edges) start geometric,
+/// MercuryDPM's `EXPONENTIAL` spacing, and are refined by coordinate descent; the cheapest
+/// configuration wins. The selection is cached and redone only when the number of
+/// particles, the radius range, the margin or the extent of the packing changes by more
+/// than a few per cent.
 #[derive(Debug, Clone)]
 pub struct HGrid {
     cross: CrossLevel,
@@ -185,6 +201,16 @@ impl HGrid {
     /// Cross-level direction of the last call (never `Auto`).
     pub fn cross_level(&self) -> CrossLevel {
         self.method
+    }
+
+    /// The cost model's terms for the configuration of the last call (particles, queries,
+    /// row look-ups, distance checks, dense cells, hashed look-ups), for calibration.
+    #[doc(hidden)]
+    pub fn model_terms(&mut self, positions: &[DVec3], radii: &[f64], margin: f64) -> [f64; 6] {
+        let ext = Extent::of(positions, radii);
+        let extent = self.robust.get(positions, &ext);
+        let m = Model::new(radii, margin, &ext, extent);
+        m.terms(&m.edges_for(&self.splits), self.method)
     }
 
     /// Cell edge of every non-empty level of the last call, finest first.
@@ -337,6 +363,8 @@ struct Model {
     margin: f64,
     /// Extent of the packing per axis (robust).
     extent: [f64; 3],
+    /// Cost per term at this number of particles.
+    costs: [f64; TERMS],
 }
 
 /// Level boundaries as bin indices: level `l` holds bins `e[l-1]..e[l]` (`e[-1] = 0`,
@@ -379,7 +407,7 @@ impl Model {
                 max_r[b] = edge[b + 1];
             }
         }
-        Self { count, mean_r, max_r, edge, margin, extent }
+        Self { count, mean_r, max_r, edge, margin, extent, costs: costs_for(radii.len() as f64) }
     }
 
     /// Bin boundaries of the given split radii.
@@ -410,6 +438,12 @@ impl Model {
     }
 
     fn cost(&self, e: &Edges, method: CrossLevel) -> f64 {
+        let t = self.terms(e, method);
+        self.costs.iter().zip(&t).map(|(c, x)| c * x).sum()
+    }
+
+    /// The modelled counts of one build (see [`Terms`]).
+    fn terms(&self, e: &Edges, method: CrossLevel) -> Terms {
         let k = e.len();
         let mut n_l = vec![0.0; k];
         let mut h_l = vec![0.0; k];
@@ -428,7 +462,7 @@ impl Model {
             h_l[l] = cut.max(SPACING_FRACTION * mean_spacing(self.extent, n_l[l] as usize, cut));
             lo = e[l];
         }
-        let mut total = 0.0;
+        let mut t = [0.0; TERMS];
         for l in 0..k {
             if n_l[l] == 0.0 {
                 continue;
@@ -437,13 +471,17 @@ impl Model {
             let cells = self.cells_axis(h);
             let ncell: f64 = cells.iter().product();
             let dense = ncell <= 16.0 * n_l[l] + 4096.0;
-            total += if dense { cost::CELL * ncell } else { cost::HASH * n_l[l] };
+            t[0] += n_l[l];
             let rows_yz = cells[1].min(3.0) * cells[2].min(3.0);
             let rows_half = (rows_yz + 1.0) * 0.5;
             let w = [0, 1, 2].map(|a| cells[a].min(3.0) * h);
-            let cand = (n_l[l] * self.fraction(w) - 1.0).max(0.0) * 0.5;
-            let hash_extra = if dense { 0.0 } else { cost::HASH * rows_half * cells[0].min(3.0) };
-            total += n_l[l] * (cost::PART + cost::ROW * rows_half + hash_extra + cost::PAIR * cand);
+            t[3] += n_l[l] * (n_l[l] * self.fraction(w) - 1.0).max(0.0) * 0.5;
+            if dense {
+                t[4] += ncell;
+                t[2] += n_l[l] * rows_half;
+            } else {
+                t[5] += n_l[l] * (1.0 + rows_half * cells[0].min(3.0));
+            }
         }
         // Cross-level queries.
         let mut lo_q = 0;
@@ -453,14 +491,14 @@ impl Model {
                 CrossLevel::BottomUp => q + 1..k,
                 _ => 0..q,
             };
-            for t in targets {
-                if n_l[t] == 0.0 {
+            for tl in targets {
+                if n_l[tl] == 0.0 {
                     continue;
                 }
-                let ht = h_l[t];
+                let ht = h_l[tl];
                 let cells = self.cells_axis(ht);
-                let dense = cells.iter().product::<f64>() <= 16.0 * n_l[t] + 4096.0;
-                let r_t = r_max_l[t];
+                let dense = cells.iter().product::<f64>() <= 16.0 * n_l[tl] + 4096.0;
+                let r_t = r_max_l[tl];
                 for b in lo_q..hi_q {
                     if self.count[b] == 0.0 {
                         continue;
@@ -469,13 +507,18 @@ impl Model {
                     let kk = [0, 1, 2].map(|a| cells[a].min(1.0 + 2.0 * reach / ht));
                     let w = kk.map(|c| c * ht);
                     let rows = kk[1] * kk[2];
-                    let look = if dense { cost::ROW * rows } else { cost::HASH * rows * kk[0] };
-                    total += self.count[b] * (look + cost::PAIR * n_l[t] * self.fraction(w));
+                    t[1] += self.count[b];
+                    if dense {
+                        t[2] += self.count[b] * rows;
+                    } else {
+                        t[5] += self.count[b] * rows * kk[0];
+                    }
+                    t[3] += self.count[b] * n_l[tl] * self.fraction(w);
                 }
             }
             lo_q = hi_q;
         }
-        total
+        t
     }
 
     fn best_method(&self, e: &Edges) -> (f64, CrossLevel) {

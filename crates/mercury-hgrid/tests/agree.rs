@@ -193,9 +193,14 @@ fn level_selection_follows_the_size_distribution() {
     let mono = scene(3, 5000, Psd::Uniform, 1.0, 0.5, 0, 1.0, false);
     hg.find_pairs(&mono.positions, &mono.radii, 0.1, &mut pairs);
     assert_eq!(hg.split_radii().len(), 1, "monodisperse: one level");
+    // Small systems stay in cache: one level (linked cells) is cheapest even when wide.
     let wide = scene(3, 5000, Psd::Bimodal, 20.0, 0.5, 0, 1.0, false);
     hg.find_pairs(&wide.positions, &wide.radii, 0.1, &mut pairs);
-    assert!(hg.split_radii().len() >= 2, "bimodal 1:20: several levels, got {:?}", hg.split_radii());
+    assert_eq!(hg.split_radii().len(), 1, "bimodal 1:20, 5000 particles: {:?}", hg.split_radii());
+    // Large ones do not: several levels.
+    let wide = scene(3, 200_000, Psd::Bimodal, 20.0, 0.5, 0, 1.0, false);
+    hg.find_pairs(&wide.positions, &wide.radii, 0.1, &mut pairs);
+    assert!(hg.split_radii().len() >= 2, "bimodal 1:20, 2e5 particles: {:?}", hg.split_radii());
     let sizes = hg.cell_sizes();
     assert!(sizes.windows(2).all(|w| w[0] < w[1]), "cells grow with level: {sizes:?}");
 }
