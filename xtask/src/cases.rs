@@ -14,7 +14,7 @@ use anyhow::{Context, bail};
 use mercury::io::{read_data, read_ene, read_restart};
 
 use crate::fpdiff::{self, Options};
-use crate::physics::{bouncing_ball, linear_collision};
+use crate::physics::{bouncing_ball, enskog_collision_frequency, fit_line, haff_rate, linear_collision};
 use crate::report::{Check, Report};
 use crate::util::{build_release_bins, fulltest_dir, release_binary, run_binary, testdata_dir};
 
@@ -42,12 +42,27 @@ pub fn cases() -> Vec<Case> {
         Case { name: "restart_free_fall", gold: false, long: false, run: restart_free_fall },
         Case { name: "restart_collision", gold: false, long: false, run: restart_collision },
         Case { name: "cli_errors", gold: false, long: false, run: cli_errors },
+        Case { name: "free_cooling", gold: false, long: false, run: free_cooling },
     ]
 }
 
 /// Runs all driver cases, adding their checks to `report`; `long` also enables the long
 /// cases.
 pub fn run_all(report: &mut Report, long: bool) -> anyhow::Result<()> {
+    run_filtered(report, |c| !c.long || long)
+}
+
+/// Runs the named cases only.
+pub fn run_selected(report: &mut Report, names: &[String]) -> anyhow::Result<()> {
+    let all = cases();
+    if let Some(bad) = names.iter().find(|n| !all.iter().any(|c| &c.name == n)) {
+        let known: Vec<&str> = all.iter().map(|c| c.name).collect();
+        bail!("no case named '{bad}' (cases: {})", known.join(", "));
+    }
+    run_filtered(report, |c| names.iter().any(|n| n == c.name))
+}
+
+fn run_filtered(report: &mut Report, keep: impl Fn(&Case) -> bool) -> anyhow::Result<()> {
     let build = build_release_bins();
     let built = build.passed;
     report.push(build);
@@ -55,7 +70,7 @@ pub fn run_all(report: &mut Report, long: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     for case in cases() {
-        if case.long && !long {
+        if !keep(&case) {
             continue;
         }
         let dir = fresh_dir(case.name)?;
@@ -502,5 +517,73 @@ fn cli_errors(dir: &Path) -> anyhow::Result<Vec<Check>> {
         expect_error("free_fall", dir, &["--restart", "bad_number.restart"], "timeStep")?,
         expect_error("elastic_collision", dir, &["--restitution", "1.5"], "(0, 1]")?,
         expect_error("free_fall", dir, &["--out", "/proc/forbidden"], "/proc/forbidden")?,
+    ])
+}
+
+// ----- free cooling -----
+
+/// MercuryDPM's 2D free-cooling demo (2000 disks, solid fraction 0.245, elastic until t = 20,
+/// then dissipative) against Haff's law with the Enskog collision frequency.
+///
+/// The demo's own restitution (e = 0.61) makes the homogeneous cooling state unstable within
+/// a fraction of tau (clusters and vortices form and slow the cooling, seed-dependently by up
+/// to 15 %); the check uses e = 0.9 and the first tau/2 after the switch, three seeds. The
+/// collision frequency of the elastic phase equals Enskog's to 0.01 % (measured separately);
+/// in the cooling state mercury measures 1/tau 2-4 % below Enskog-Haff (velocity
+/// correlations beyond molecular chaos). The limit is 5 % on 1/tau.
+fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "free_cooling";
+    let e = 0.9;
+    let (n, r, rho, side) = (2000.0, 2e-4, 1e4, 0.032);
+    let m = rho * std::f64::consts::PI * r * r;
+    let nu = n * std::f64::consts::PI * r * r / (side * side);
+    let seeds = [0, 1, 2];
+    // Run the seeds side by side (each driver is one thread).
+    let handles: Vec<_> = seeds
+        .iter()
+        .map(|&s| {
+            let d = dir.join(format!("seed{s}"));
+            std::thread::spawn(move || -> anyhow::Result<PathBuf> {
+                let seed = s.to_string();
+                run(
+                    "free_cooling",
+                    &d,
+                    &["--restitution", "0.9", "--tmax", "24.3", "--save-count", "500", "--seed", &seed],
+                )?;
+                Ok(d.join("free_cooling_2d.ene"))
+            })
+        })
+        .collect();
+    let mut ratios = Vec::new();
+    let mut worst_rise: f64 = 0.0;
+    for h in handles {
+        let path = h.join().map_err(|_| anyhow::anyhow!("free_cooling thread panicked"))??;
+        let ene = read_ene(&path)?;
+        let after: Vec<_> = ene.iter().filter(|r| r.time >= 20.0).collect();
+        let e0 = after.first().context("no record after the switch")?.kinetic;
+        let t0 = after[0].time;
+        let tau = 1.0 / haff_rate(2, e, enskog_collision_frequency(2, nu, 2.0 * r, m, e0 / n));
+        let points: Vec<(f64, f64)> = after
+            .iter()
+            .filter(|r| r.time - t0 <= 0.5 * tau)
+            .map(|r| (r.time - t0, 1.0 / (r.kinetic + r.elastic).sqrt()))
+            .collect();
+        // 1/sqrt(E) = (1 + t/tau) / sqrt(E0): fitted intercept and slope (robust to the
+        // fluctuation of any single record).
+        let (a, b) = fit_line(&points);
+        let e0_fit = 1.0 / (a * a);
+        let theory = haff_rate(2, e, enskog_collision_frequency(2, nu, 2.0 * r, m, e0_fit / n));
+        ratios.push((b / a) / theory);
+        for w in after.windows(2) {
+            let (e1, e2) = (w[0].kinetic + w[0].elastic, w[1].kinetic + w[1].elastic);
+            worst_rise = worst_rise.max((e2 - e1) / e1);
+        }
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let detail = format!("per seed: {}", ratios.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "));
+    Ok(vec![
+        Check::at_most(g, "Haff 1/tau vs Enskog (e = 0.9, 3 seeds, first tau/2)", (mean - 1.0).abs(), 0.05, "rel")
+            .with_detail(detail),
+        Check::at_most(g, "energy decays monotonically after the switch", worst_rise.max(0.0), 0.0, "rel rise"),
     ])
 }

@@ -56,6 +56,9 @@ enum Cmd {
         /// Skip `cargo fmt --check` and `cargo clippy`.
         #[arg(long)]
         skip_lint: bool,
+        /// Run only these driver cases (no lints, no cargo test): for development.
+        #[arg(long, value_name = "CASE", num_args = 1..)]
+        only: Vec<String>,
     },
     /// Throughput benchmarks (particle-steps per second).
     Bench {
@@ -76,7 +79,7 @@ fn main() -> ExitCode {
         return ExitCode::FAILURE;
     }
     match cli.command {
-        Cmd::Fulltest { long, skip_lint } => fulltest(long, skip_lint),
+        Cmd::Fulltest { long, skip_lint, only } => fulltest(long, skip_lint, &only),
         Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless, reference_kernels } } => {
             let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless, reference_kernels };
             match xtask::bench::fcc(&o) {
@@ -100,9 +103,18 @@ fn main() -> ExitCode {
     }
 }
 
-fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
+fn fulltest(long: bool, skip_lint: bool, only: &[String]) -> ExitCode {
     let cargo = util::cargo();
     let mut report = Report::new();
+
+    if !only.is_empty() {
+        if let Err(err) = cases::run_selected(&mut report, only) {
+            report.push(Check::from_error("cases", "run_selected", &err));
+        }
+        println!();
+        report.print();
+        return if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE };
+    }
 
     if !skip_lint {
         banner("cargo fmt --all --check");

@@ -68,3 +68,33 @@ mod tests {
         }
     }
 }
+
+/// Enskog collision frequency (collisions per particle per unit time) of a hard-sphere
+/// (`dim = 3`) or hard-disk (`dim = 2`) gas of diameter `sigma`, mass `m`, solid fraction
+/// `nu` and granular temperature `temperature` (`m <v_x^2>`): `(24/sigma) nu g(nu)
+/// sqrt(T/(pi m))` with Carnahan-Starling's `g = (1 - nu/2)/(1 - nu)^3` in 3D,
+/// `(8/sigma) nu g(nu) sqrt(T/(pi m))` with Henderson's `g = (1 - 7 nu/16)/(1 - nu)^2` in 2D.
+pub fn enskog_collision_frequency(dim: u8, nu: f64, sigma: f64, m: f64, temperature: f64) -> f64 {
+    let speed = (temperature / (std::f64::consts::PI * m)).sqrt();
+    match dim {
+        2 => 8.0 / sigma * nu * (1.0 - 7.0 * nu / 16.0) / (1.0 - nu).powi(2) * speed,
+        _ => 24.0 / sigma * nu * (1.0 - 0.5 * nu) / (1.0 - nu).powi(3) * speed,
+    }
+}
+
+/// Haff's law for smooth inelastic particles: `E(t) = E0 / (1 + t/tau)^2` with
+/// `1/tau = (1 - e^2) omega_E(T0) / (2 dim)` (Luding et al. 1998; Brito & Ernst 1998 write
+/// the same as `E ~ exp(-2 eps n_c)` with `eps = (1 - e^2)/(2d)` and `n_c` collisions per
+/// particle). Returns `1/tau`.
+pub fn haff_rate(dim: u8, restitution: f64, collision_frequency: f64) -> f64 {
+    (1.0 - restitution * restitution) * collision_frequency / (2.0 * dim as f64)
+}
+
+/// Least-squares line `y = a + b x`; returns `(a, b)`.
+pub fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (sxx, sxy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x * x, b + x * y));
+    let b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    ((sy - b * sx) / n, b)
+}

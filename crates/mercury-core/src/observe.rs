@@ -50,7 +50,7 @@ impl Simulation {
         }
         let elastic = self.contact_details().iter().fold(0.0, |acc, c| acc + c.elastic_energy);
         Energies {
-            gravitational: -self.gravity.dot(mx),
+            gravitational: 0.0 - self.gravity.dot(mx),
             kinetic: kin,
             rotational: rot,
             elastic,

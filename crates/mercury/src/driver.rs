@@ -39,6 +39,9 @@ pub struct DriverArgs {
     /// Time integrator [default: the scene's, normally velocity-verlet]
     #[arg(long, value_enum, value_name = "NAME")]
     pub integrator: Option<IntegratorArg>,
+    /// Save every N steps (all files), overriding the scene's intervals
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub save_count: Option<u64>,
     /// Print nothing but errors
     #[arg(long, short)]
     pub quiet: bool,
@@ -123,7 +126,7 @@ fn try_run(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> Result<(), BoxError> {
-    let (mut sim, settings) = match &args.restart {
+    let (mut sim, mut settings) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
             (r.sim, r.settings)
@@ -135,6 +138,11 @@ fn try_run(
     }
     if let Some(i) = args.integrator {
         sim.set_integrator(i.into());
+    }
+    if let Some(n) = args.save_count {
+        for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
+            f.save_count = n;
+        }
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
     let file_name = sim.name().to_string();
