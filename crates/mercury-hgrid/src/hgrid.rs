@@ -64,6 +64,10 @@ fn costs_for(n: f64) -> [f64; TERMS] {
 
 const BINS: usize = 64;
 
+/// A configuration with more levels is taken only if the model predicts it at least this
+/// much cheaper (relative) than the best with fewer.
+const LEVEL_GAIN: f64 = 0.08;
+
 /// Most levels any rule may ask for (more are clamped).
 pub const MAX_LEVELS: usize = 32;
 
@@ -566,7 +570,9 @@ impl Model {
                     break;
                 }
             }
-            if c < best {
+            // Another level must pay for itself clearly: near-ties between configurations
+            // are within the model's error (3-8 %), and fewer levels are more robust to it.
+            if c < best * (1.0 - LEVEL_GAIN) {
                 best = c;
                 best_m = m;
                 best_e = e;

@@ -39,8 +39,9 @@ mod sort;
 pub use hgrid::{CrossLevel, HGrid, Levels, MAX_LEVELS};
 pub use linked_cells::LinkedCells;
 
-/// Below this many particles [`auto`] chooses [`BruteForce`].
-pub const BRUTE_FORCE_BELOW: usize = 48;
+/// Below this many particles [`auto`] chooses [`BruteForce`] (measured crossover with
+/// linked cells: ~90 particles).
+pub const BRUTE_FORCE_BELOW: usize = 80;
 
 /// Above this ratio of largest to smallest radius [`auto`] chooses [`HGrid`] rather than
 /// [`LinkedCells`].

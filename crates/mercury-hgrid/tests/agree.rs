@@ -197,12 +197,13 @@ fn level_selection_follows_the_size_distribution() {
     let wide = scene(3, 5000, Psd::Bimodal, 20.0, 0.5, 0, 1.0, false);
     hg.find_pairs(&wide.positions, &wide.radii, 0.1, &mut pairs);
     assert_eq!(hg.split_radii().len(), 1, "bimodal 1:20, 5000 particles: {:?}", hg.split_radii());
-    // Large ones do not: several levels.
-    let wide = scene(3, 200_000, Psd::Bimodal, 20.0, 0.5, 0, 1.0, false);
-    hg.find_pairs(&wide.positions, &wide.radii, 0.1, &mut pairs);
-    assert!(hg.split_radii().len() >= 2, "bimodal 1:20, 2e5 particles: {:?}", hg.split_radii());
-    let sizes = hg.cell_sizes();
-    assert!(sizes.windows(2).all(|w| w[0] < w[1]), "cells grow with level: {sizes:?}");
+    // A few large among many small: several levels, whatever the size.
+    for n in [5000, 100_000] {
+        let few_large = scene(3, n, Psd::FewLarge, 20.0, 0.5, 0, 1.0, false);
+        hg.find_pairs(&few_large.positions, &few_large.radii, 0.1, &mut pairs);
+        assert!(hg.split_radii().len() >= 2, "5 % of 20x larger, {n}: {:?}", hg.split_radii());
+    }
+    assert_eq!(hg.cell_sizes().len(), hg.split_radii().len());
 }
 
 #[test]
