@@ -9,16 +9,19 @@
 //! replaced by selects whose unused side is discarded.
 
 use glam::DVec3;
-use mercury_contact::{LinearViscoelastic, SlidingFriction};
+use mercury_contact::{LinearViscoelastic, SlidingFriction, coulomb, rotate_into_plane};
 
 use crate::pairs::PairCtx;
 
 /// Pairs per block.
 pub(crate) const BLOCK: usize = 32;
 
-/// Inputs and outputs of one block, one array entry per lane.
+/// Inputs and outputs of one block, one array entry per lane. Only pairs within reach are
+/// gathered, so every lane is a contact candidate that needs the full computation.
 pub(crate) struct Block {
     pub n: usize,
+    /// The list entry of each lane.
+    entry: [usize; BLOCK],
     // Inputs.
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
@@ -34,33 +37,33 @@ pub(crate) struct Block {
     wjx: [f64; BLOCK],
     wjy: [f64; BLOCK],
     wjz: [f64; BLOCK],
-    valid: [bool; BLOCK],
-    // Law parameters per lane (used when the table has several species).
+    // Law parameters per lane (constant when the table has one species).
     k: [f64; BLOCK],
     g: [f64; BLOCK],
     kt: [f64; BLOCK],
     gt: [f64; BLOCK],
     mus: [f64; BLOCK],
     mud: [f64; BLOCK],
-    // History in, history out.
-    pub sx: [f64; BLOCK],
-    pub sy: [f64; BLOCK],
-    pub sz: [f64; BLOCK],
+    // History in (kept for the scalar pass), history out.
+    spring_in: [DVec3; BLOCK],
+    sx: [f64; BLOCK],
+    sy: [f64; BLOCK],
+    sz: [f64; BLOCK],
     // Outputs.
-    pub active: [bool; BLOCK],
-    pub fnorm: [f64; BLOCK],
-    pub ftx: [f64; BLOCK],
-    pub fty: [f64; BLOCK],
-    pub ftz: [f64; BLOCK],
-    pub fx: [f64; BLOCK],
-    pub fy: [f64; BLOCK],
-    pub fz: [f64; BLOCK],
-    pub tix: [f64; BLOCK],
-    pub tiy: [f64; BLOCK],
-    pub tiz: [f64; BLOCK],
-    pub tjx: [f64; BLOCK],
-    pub tjy: [f64; BLOCK],
-    pub tjz: [f64; BLOCK],
+    active: [bool; BLOCK],
+    fnorm: [f64; BLOCK],
+    ftx: [f64; BLOCK],
+    fty: [f64; BLOCK],
+    ftz: [f64; BLOCK],
+    fx: [f64; BLOCK],
+    fy: [f64; BLOCK],
+    fz: [f64; BLOCK],
+    tix: [f64; BLOCK],
+    tiy: [f64; BLOCK],
+    tiz: [f64; BLOCK],
+    tjx: [f64; BLOCK],
+    tjy: [f64; BLOCK],
+    tjz: [f64; BLOCK],
 }
 
 impl Default for Block {
@@ -68,6 +71,7 @@ impl Default for Block {
         let z = [0.0; BLOCK];
         Self {
             n: 0,
+            entry: [0; BLOCK],
             dx: z,
             dy: z,
             dz: z,
@@ -82,13 +86,13 @@ impl Default for Block {
             wjx: z,
             wjy: z,
             wjz: z,
-            valid: [false; BLOCK],
             k: z,
             g: z,
             kt: z,
             gt: z,
             mus: z,
             mud: z,
+            spring_in: [DVec3::ZERO; BLOCK],
             sx: z,
             sy: z,
             sz: z,
@@ -116,26 +120,63 @@ pub(crate) struct BlockLaws<'a> {
     pub sliding: &'a [SlidingFriction],
 }
 
-impl Block {
-    /// Gathers entries `entries` (indices into the list arrays `li`, `lj`, `limage`) with
-    /// their sliding springs `spring[k - offset]`.
+/// The per-entry state a run reads and writes (whole list, or one parallel task's piece
+/// starting at entry `offset`).
+pub(crate) struct EntryState<'a> {
+    pub offset: usize,
+    pub active: &'a mut [bool],
+    pub normal_force: &'a mut [f64],
+    pub tangential_force: &'a mut [DVec3],
+    pub spring: &'a mut [DVec3],
+}
+
+impl EntryState<'_> {
+    /// Entry `k` (absolute index) is out of reach: inactive, history dropped, as the scalar
+    /// loops do for `None`.
     #[inline(always)]
-    pub fn gather<const SLIDING: bool, const ROTATION: bool>(
+    fn deactivate<const SLIDING: bool>(&mut self, k: usize) {
+        let k = k - self.offset;
+        if self.active[k] {
+            self.active[k] = false;
+            if SLIDING {
+                self.spring[k] = DVec3::ZERO;
+            }
+        }
+    }
+}
+
+impl Block {
+    /// Fills the block with the next in-reach entries from `*cursor` (below `end`); the
+    /// entries passed over are out of reach (the caller deactivates them, see
+    /// [`Self::finish_range`]). The reach test is the scalar kernels' (`kinematics`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn gather<const SLIDING: bool, const ROTATION: bool>(
         &mut self,
         c: &PairCtx,
         laws: &BlockLaws,
-        entries: std::ops::Range<usize>,
-        li: &[u32],
-        lj: &[u32],
-        limage: &[u8],
-        spring: &[DVec3],
-        offset: usize,
+        cursor: &mut usize,
+        end: usize,
+        lists: (&[u32], &[u32], &[u8]),
+        state: &EntryState,
     ) {
-        self.n = entries.len();
+        let (li, lj, limage) = lists;
         let one_species = c.n_species == 1;
-        for (e, k) in entries.enumerate() {
+        let mut e = 0;
+        while e < BLOCK && *cursor < end {
+            let k = *cursor;
+            *cursor += 1;
             let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k]);
+            if c.any_fixed && c.fixed[i] && c.fixed[j] {
+                continue;
+            }
             let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
+            let dist2 = d.length_squared();
+            let cut = c.radius[i] + c.radius[j] + c.ks.reach;
+            if dist2 >= cut * cut {
+                continue;
+            }
+            self.entry[e] = k;
             self.dx[e] = d.x;
             self.dy[e] = d.y;
             self.dz[e] = d.z;
@@ -145,7 +186,6 @@ impl Block {
             self.vx[e] = v.x;
             self.vy[e] = v.y;
             self.vz[e] = v.z;
-            self.valid[e] = !(c.any_fixed && c.fixed[i] && c.fixed[j]);
             if ROTATION {
                 let (wi, wj) = (c.wc[i], c.wc[j]);
                 self.wix[e] = wi.x;
@@ -156,29 +196,30 @@ impl Block {
                 self.wjz[e] = wj.z;
             }
             if SLIDING {
-                let s = spring[k - offset];
+                let s = state.spring[k - state.offset];
+                self.spring_in[e] = s;
                 self.sx[e] = s.x;
                 self.sy[e] = s.y;
                 self.sz[e] = s.z;
             }
             if !one_species {
                 let p = c.species[i] as usize * c.n_species + c.species[j] as usize;
-                let (n, s) = (&laws.normal[p], laws.sliding.get(p));
-                self.k[e] = n.stiffness;
-                self.g[e] = n.dissipation;
-                if let Some(s) = s {
+                self.k[e] = laws.normal[p].stiffness;
+                self.g[e] = laws.normal[p].dissipation;
+                if let Some(s) = laws.sliding.get(p) {
                     self.kt[e] = s.stiffness;
                     self.gt[e] = s.dissipation;
                     self.mus[e] = s.friction_coefficient_static;
                     self.mud[e] = s.friction_coefficient;
                 }
             }
+            e += 1;
         }
+        self.n = e;
         if one_species {
-            let (n, s) = (&laws.normal[0], laws.sliding.first());
-            self.k = [n.stiffness; BLOCK];
-            self.g = [n.dissipation; BLOCK];
-            if let Some(s) = s {
+            self.k = [laws.normal[0].stiffness; BLOCK];
+            self.g = [laws.normal[0].dissipation; BLOCK];
+            if let Some(s) = laws.sliding.first() {
                 self.kt = [s.stiffness; BLOCK];
                 self.gt = [s.dissipation; BLOCK];
                 self.mus = [s.friction_coefficient_static; BLOCK];
@@ -187,212 +228,258 @@ impl Block {
         }
     }
 
-    /// Computes every lane (see the module documentation).
+    /// Computes every lane (see the module documentation): a vector pass that takes the
+    /// branch almost every contact is on (in contact for the whole step, and sticking), then
+    /// a scalar pass that recomputes, with the complete formula, the lanes that are not.
     #[inline(never)]
-    pub fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(&mut self, reach: f64, dt: f64) {
+    fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(&mut self, dt: f64) {
+        let mut slow = [false; BLOCK];
         for e in 0..BLOCK {
-            let d = DVec3::new(self.dx[e], self.dy[e], self.dz[e]);
-            let dist2 = d.length_squared();
-            let rsum = self.ri[e] + self.rj[e];
-            let cut = rsum + reach;
-            let in_reach = self.valid[e] && dist2 < cut * cut;
-            // normal_and_distance
-            let dist = dist2.sqrt();
-            let positive = dist > 0.0;
-            let inv = 1.0 / dist;
-            let normal = if positive { d * inv } else { DVec3::X };
-            let dist = if positive { dist } else { 0.0 };
-            let overlap = rsum - dist;
-            let mut v_rel = DVec3::new(self.vx[e], self.vy[e], self.vz[e]);
-            let (a_i, a_j) = (self.ri[e] - 0.5 * overlap, self.rj[e] - 0.5 * overlap);
-            if ROTATION {
-                let wi = DVec3::new(self.wix[e], self.wiy[e], self.wiz[e]);
-                let wj = DVec3::new(self.wjx[e], self.wjy[e], self.wjz[e]);
-                v_rel -= (wi * a_i + wj * a_j).cross(normal);
-            }
-            let v_n = v_rel.dot(normal);
-            // LinearViscoelastic::force / window_force
-            let (k, g) = (self.k[e], self.g[e]);
-            let full = k * overlap - g * v_n;
-            let f = if WINDOW {
-                let a = v_n.abs() * dt;
-                let half = 0.5 * a;
-                let u = overlap + half;
-                let w = u / a;
-                let part = 0.5 * k * u * w - w * g * v_n;
-                if overlap >= half {
-                    full
-                } else if u <= 0.0 {
-                    0.0
-                } else {
-                    part
-                }
-            } else if overlap > 0.0 {
-                full
-            } else {
-                0.0
-            };
+            let g = self.geometry::<ROTATION>(e);
+            // LinearViscoelastic::force (window_force inside the band is the slow path).
+            let (k, gam) = (self.k[e], self.g[e]);
+            let f = k * g.overlap - gam * g.v_n;
+            let plain = if WINDOW { g.overlap >= 0.5 * (g.v_n.abs() * dt) } else { g.overlap > 0.0 };
             let mut ft = DVec3::ZERO;
+            let mut fast = plain;
             if SLIDING {
                 let fn_abs = f.abs();
                 let spring0 = DVec3::new(self.sx[e], self.sy[e], self.sz[e]);
-                // rotate_into_plane
-                let len2 = spring0.length_squared();
-                let p = spring0 - normal * spring0.dot(normal);
-                let p2 = p.length_squared();
-                let rotated = p * (len2 / p2).sqrt();
-                let rotated = if p2 == 0.0 { DVec3::ZERO } else { rotated };
-                let rotated = if len2 == 0.0 { spring0 } else { rotated };
-                // coulomb (k_t > 0 for this kernel)
-                let (kt, gt, mus, mud) = (self.kt[e], self.gt[e], self.mus[e], self.mud[e]);
-                let v_t = v_rel - normal * v_n;
+                let rotated = rotate_into_plane_lane(spring0, g.normal);
+                let (kt, gt, mus) = (self.kt[e], self.gt[e], self.mus[e]);
+                let v_t = g.v_rel - g.normal * g.v_n;
                 let spring = rotated + v_t * dt;
                 let f0 = -kt * spring - gt * v_t;
                 let f2 = f0.length_squared();
                 let cap = mus * fn_abs;
-                let stick = f2 <= cap * cap;
-                let slid = f0 * (mud * fn_abs / f2.sqrt());
-                // Luding's truncation; the spring is emptied when the dashpot alone exceeds the
-                // cap (mercury_contact::coulomb).
-                let elastic = slid + gt * v_t;
-                let slid_spring = if elastic.dot(slid) >= 0.0 { -elastic / kt } else { DVec3::ZERO };
-                let (force_t, spring) = if stick { (f0, spring) } else { (slid, slid_spring) };
-                let touching = fn_abs != 0.0;
-                ft = if touching { force_t } else { DVec3::ZERO };
-                let spring = if touching { spring } else { spring0 };
-                let active = in_reach && !(f == 0.0 && ft == DVec3::ZERO && overlap <= 0.0);
-                let spring = if active { spring } else { DVec3::ZERO };
+                // Sticking (and touching): the trial force stands, the spring is kept.
+                fast = fast && f2 <= cap * cap && fn_abs != 0.0;
+                ft = f0;
                 self.sx[e] = spring.x;
                 self.sy[e] = spring.y;
                 self.sz[e] = spring.z;
             }
-            let active = in_reach && !(f == 0.0 && ft == DVec3::ZERO && overlap <= 0.0);
-            self.active[e] = active;
-            self.fnorm[e] = f;
-            self.ftx[e] = ft.x;
-            self.fty[e] = ft.y;
-            self.ftz[e] = ft.z;
-            let force = normal * f + ft;
-            self.fx[e] = force.x;
-            self.fy[e] = force.y;
-            self.fz[e] = force.z;
-            if ROTATION {
-                let nxt = normal.cross(ft);
-                let ti = DVec3::ZERO - nxt * a_i;
-                let tj = -DVec3::ZERO - nxt * a_j;
-                self.tix[e] = ti.x;
-                self.tiy[e] = ti.y;
-                self.tiz[e] = ti.z;
-                self.tjx[e] = tj.x;
-                self.tjy[e] = tj.y;
-                self.tjz[e] = tj.z;
-            }
+            slow[e] = !fast;
+            self.write_lane::<ROTATION>(e, &g, f, ft);
         }
-    }
-}
-
-/// Where one block's per-entry results go.
-struct EntryOut<'a> {
-    active: &'a mut [bool],
-    normal_force: &'a mut [f64],
-    tangential_force: &'a mut [DVec3],
-    spring: &'a mut [DVec3],
-}
-
-impl Block {
-    /// Stores lane results into entries `start..start + n` of `out` (indices relative to
-    /// `out`).
-    #[inline(always)]
-    fn store<const SLIDING: bool>(&self, out: &mut EntryOut, start: usize) {
         for e in 0..self.n {
-            let k = start + e;
-            out.active[k] = self.active[e];
-            if self.active[e] {
-                out.normal_force[k] = self.fnorm[e];
-            }
-            if SLIDING {
-                if self.active[e] {
-                    out.tangential_force[k] = DVec3::new(self.ftx[e], self.fty[e], self.ftz[e]);
-                }
-                out.spring[k] = DVec3::new(self.sx[e], self.sy[e], self.sz[e]);
+            if slow[e] {
+                self.compute_lane_complete::<SLIDING, ROTATION, WINDOW>(e, dt);
             }
         }
     }
+
+    /// Geometry and relative motion of lane `e` (as `pairs::kinematics`).
+    #[inline(always)]
+    fn geometry<const ROTATION: bool>(&self, e: usize) -> LaneGeometry {
+        let d = DVec3::new(self.dx[e], self.dy[e], self.dz[e]);
+        let dist2 = d.length_squared();
+        let rsum = self.ri[e] + self.rj[e];
+        // normal_and_distance
+        let dist = dist2.sqrt();
+        let positive = dist > 0.0;
+        let inv = 1.0 / dist;
+        let normal = if positive { d * inv } else { DVec3::X };
+        let dist = if positive { dist } else { 0.0 };
+        let overlap = rsum - dist;
+        let mut v_rel = DVec3::new(self.vx[e], self.vy[e], self.vz[e]);
+        let (a_i, a_j) = (self.ri[e] - 0.5 * overlap, self.rj[e] - 0.5 * overlap);
+        if ROTATION {
+            let wi = DVec3::new(self.wix[e], self.wiy[e], self.wiz[e]);
+            let wj = DVec3::new(self.wjx[e], self.wjy[e], self.wjz[e]);
+            v_rel -= (wi * a_i + wj * a_j).cross(normal);
+        }
+        let v_n = v_rel.dot(normal);
+        LaneGeometry { normal, overlap, a_i, a_j, v_rel, v_n }
+    }
+
+    /// Writes lane `e`'s force, torques and activity (as `pairs::finish`).
+    #[inline(always)]
+    fn write_lane<const ROTATION: bool>(&mut self, e: usize, g: &LaneGeometry, f: f64, ft: DVec3) {
+        self.active[e] = !(f == 0.0 && ft == DVec3::ZERO && g.overlap <= 0.0);
+        self.fnorm[e] = f;
+        self.ftx[e] = ft.x;
+        self.fty[e] = ft.y;
+        self.ftz[e] = ft.z;
+        let force = g.normal * f + ft;
+        self.fx[e] = force.x;
+        self.fy[e] = force.y;
+        self.fz[e] = force.z;
+        if ROTATION {
+            let nxt = g.normal.cross(ft);
+            let ti = DVec3::ZERO - nxt * g.a_i;
+            let tj = -DVec3::ZERO - nxt * g.a_j;
+            self.tix[e] = ti.x;
+            self.tiy[e] = ti.y;
+            self.tiz[e] = ti.z;
+            self.tjx[e] = tj.x;
+            self.tjy[e] = tj.y;
+            self.tjz[e] = tj.z;
+        }
+    }
+
+    /// Lane `e` with the complete formulas of `pairs::linear_kernel` /
+    /// `pairs::linear_sliding_kernel` (window band, sliding, zero normal force). The input
+    /// spring is the one the gather stored (the vector pass left its trial spring in the lane:
+    /// recomputed from `spring_in`).
+    #[inline(never)]
+    fn compute_lane_complete<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+        &mut self,
+        e: usize,
+        dt: f64,
+    ) {
+        let g = self.geometry::<ROTATION>(e);
+        let l = LinearViscoelastic { stiffness: self.k[e], dissipation: self.g[e] };
+        let f = if WINDOW {
+            l.window_force(g.overlap, g.v_n, dt)
+        } else if g.overlap > 0.0 {
+            l.force(g.overlap, g.v_n)
+        } else {
+            0.0
+        };
+        let mut ft = DVec3::ZERO;
+        if SLIDING {
+            let fn_abs = f.abs();
+            let mut spring = self.spring_in[e];
+            if fn_abs != 0.0 {
+                let v_t = g.v_rel - g.normal * g.v_n;
+                spring = rotate_into_plane(spring, g.normal);
+                ft = coulomb(&mut spring, v_t, self.kt[e], self.gt[e], self.mus[e], self.mud[e], fn_abs, dt);
+            }
+            let active = !(f == 0.0 && ft == DVec3::ZERO && g.overlap <= 0.0);
+            let spring = if active { spring } else { DVec3::ZERO };
+            self.sx[e] = spring.x;
+            self.sy[e] = spring.y;
+            self.sz[e] = spring.z;
+        }
+        self.write_lane::<ROTATION>(e, &g, f, ft);
+    }
+
+    /// Stores the lanes into their entries and deactivates the entries of `range` the
+    /// gather passed over.
+    #[inline(always)]
+    fn finish_range<const SLIDING: bool>(&self, state: &mut EntryState, range: std::ops::Range<usize>) {
+        let mut lane = 0;
+        for k in range {
+            if lane < self.n && self.entry[lane] == k {
+                let (e, r) = (lane, k - state.offset);
+                state.active[r] = self.active[e];
+                if self.active[e] {
+                    state.normal_force[r] = self.fnorm[e];
+                }
+                if SLIDING {
+                    if self.active[e] {
+                        state.tangential_force[r] = DVec3::new(self.ftx[e], self.fty[e], self.ftz[e]);
+                    }
+                    state.spring[r] = DVec3::new(self.sx[e], self.sy[e], self.sz[e]);
+                }
+                lane += 1;
+            } else {
+                state.deactivate::<SLIDING>(k);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn lane_force(&self, e: usize) -> DVec3 {
+        DVec3::new(self.fx[e], self.fy[e], self.fz[e])
+    }
+
+    #[inline(always)]
+    fn lane_torques(&self, e: usize) -> (DVec3, DVec3) {
+        (DVec3::new(self.tix[e], self.tiy[e], self.tiz[e]), DVec3::new(self.tjx[e], self.tjy[e], self.tjz[e]))
+    }
 }
 
-/// The blocked kernel over the whole list on one thread, adding forces in list order.
+/// The blocked kernel over entries `state.offset..state.offset + len` of the list. With
+/// `force`/`torque` (one thread) the forces are added to the particles in list order; with
+/// `slots` (a parallel task) each active entry's force and torques go to its slot.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn run_blocked_serial<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
-    list: &mut crate::neighbors::PairList,
-    force: &mut [DVec3],
-    torque: &mut [DVec3],
+pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
     c: &PairCtx,
     laws: &BlockLaws,
+    lists: (&[u32], &[u32], &[u8]),
+    mut state: EntryState,
+    mut direct: Option<(&mut [DVec3], &mut [DVec3])>,
+    mut slots: Option<(&mut [DVec3], &mut [DVec3], &mut [DVec3])>,
 ) {
-    let m = list.i.len();
+    let (li, lj, _) = lists;
+    let start = state.offset;
+    let end = start + state.active.len();
     let mut b = Box::<Block>::default();
-    let (li, lj, limage) = (&list.i, &list.j, &list.image);
-    let mut out = EntryOut {
-        active: &mut list.active,
-        normal_force: &mut list.normal_force,
-        tangential_force: &mut list.tangential_force,
-        spring: &mut list.history.sliding,
-    };
-    let mut start = 0;
-    while start < m {
-        let end = (start + BLOCK).min(m);
-        b.gather::<SLIDING, ROTATION>(c, laws, start..end, li, lj, limage, out.spring, 0);
-        b.compute::<SLIDING, ROTATION, WINDOW>(c.ks.reach, c.ks.dt);
+    let mut cursor = start;
+    // One thread: the force and torque on the row's particle `i` are summed in registers
+    // along the row (the same additions in the same order as adding to memory; `j > i`
+    // never writes to it meanwhile).
+    let mut row: Option<(usize, DVec3, DVec3)> = None;
+    while cursor < end {
+        let from = cursor;
+        b.gather::<SLIDING, ROTATION>(c, laws, &mut cursor, end, lists, &state);
+        if b.n > 0 {
+            b.compute::<SLIDING, ROTATION, WINDOW>(c.ks.dt);
+        }
         for e in 0..b.n {
-            if b.active[e] {
-                let k = start + e;
+            if !b.active[e] {
+                continue;
+            }
+            let k = b.entry[e];
+            if let Some((force, torque)) = direct.as_mut() {
                 let (i, j) = (li[k] as usize, lj[k] as usize);
-                let f = DVec3::new(b.fx[e], b.fy[e], b.fz[e]);
-                force[i] += f;
+                let f = b.lane_force(e);
+                let (fi, ti_acc) = match &mut row {
+                    Some((r, fi, ti)) if *r == i => (fi, ti),
+                    _ => {
+                        if let Some((r, fi, ti)) = row {
+                            force[r] = fi;
+                            torque[r] = ti;
+                        }
+                        row = Some((i, force[i], torque[i]));
+                        let Some((_, fi, ti)) = &mut row else { unreachable!() };
+                        (fi, ti)
+                    }
+                };
+                *fi += f;
                 force[j] -= f;
                 if ROTATION {
-                    torque[i] += DVec3::new(b.tix[e], b.tiy[e], b.tiz[e]);
-                    torque[j] += DVec3::new(b.tjx[e], b.tjy[e], b.tjz[e]);
+                    let (ti, tj) = b.lane_torques(e);
+                    *ti_acc += ti;
+                    torque[j] += tj;
+                }
+            }
+            if let Some((sf, ti, tj)) = slots.as_mut() {
+                let r = k - start;
+                sf[r] = b.lane_force(e);
+                if ROTATION {
+                    (ti[r], tj[r]) = b.lane_torques(e);
                 }
             }
         }
-        b.store::<SLIDING>(&mut out, start);
-        start = end;
+        b.finish_range::<SLIDING>(&mut state, from..cursor);
+    }
+    if let (Some((r, fi, ti)), Some((force, torque))) = (row, direct.as_mut()) {
+        force[r] = fi;
+        torque[r] = ti;
     }
 }
 
-/// The blocked kernel on the rayon pool: each task computes blocks of its chunk into the
-/// slots; the gather (in `pairs`) sums them in the serial order.
-pub(crate) fn run_blocked_chunk<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
-    c: &PairCtx,
-    laws: &BlockLaws,
-    chunk_start: usize,
-    list_ijc: (&[u32], &[u32], &[u8]),
-    out: (&mut [bool], &mut [f64], &mut [DVec3], &mut [DVec3]),
-    slots: (&mut [DVec3], &mut [DVec3], &mut [DVec3]),
-) {
-    let (li, lj, limage) = list_ijc;
-    let (active, normal_force, tangential_force, spring) = out;
-    let (sf, ti, tj) = slots;
-    let n = active.len();
-    let mut b = Box::<Block>::default();
-    let mut out = EntryOut { active, normal_force, tangential_force, spring };
-    let mut s = 0;
-    while s < n {
-        let e_end = (s + BLOCK).min(n);
-        let (g0, g1) = (chunk_start + s, chunk_start + e_end);
-        b.gather::<SLIDING, ROTATION>(c, laws, g0..g1, li, lj, limage, out.spring, chunk_start);
-        b.compute::<SLIDING, ROTATION, WINDOW>(c.ks.reach, c.ks.dt);
-        for e in 0..b.n {
-            if b.active[e] {
-                sf[s + e] = DVec3::new(b.fx[e], b.fy[e], b.fz[e]);
-                if ROTATION {
-                    ti[s + e] = DVec3::new(b.tix[e], b.tiy[e], b.tiz[e]);
-                    tj[s + e] = DVec3::new(b.tjx[e], b.tjy[e], b.tjz[e]);
-                }
-            }
-        }
-        b.store::<SLIDING>(&mut out, s);
-        s = e_end;
-    }
+/// Geometry and relative motion of one lane.
+struct LaneGeometry {
+    normal: DVec3,
+    overlap: f64,
+    a_i: f64,
+    a_j: f64,
+    v_rel: DVec3,
+    v_n: f64,
+}
+
+/// `mercury_contact::rotate_into_plane` with selects instead of early returns (the same
+/// operations and results).
+#[inline(always)]
+fn rotate_into_plane_lane(spring: DVec3, n: DVec3) -> DVec3 {
+    let len2 = spring.length_squared();
+    let p = spring - n * spring.dot(n);
+    let p2 = p.length_squared();
+    let rotated = p * (len2 / p2).sqrt();
+    let rotated = if p2 == 0.0 { DVec3::ZERO } else { rotated };
+    if len2 == 0.0 { spring } else { rotated }
 }

@@ -9,7 +9,7 @@ use mercury_contact::{ContactHistory, ContactInput, LawFeatures};
 use rayon::prelude::*;
 
 use crate::Simulation;
-use crate::block::{BlockLaws, run_blocked_chunk, run_blocked_serial};
+use crate::block::{BlockLaws, EntryState};
 use crate::integrate::Integrator;
 use crate::neighbors::{CarriedContact, WallState};
 use crate::pairs::{
@@ -349,8 +349,16 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
     laws: &BlockLaws,
     parallel: bool,
 ) {
+    let lists = (&list.i[..], &list.j[..], &list.image[..]);
     if !parallel {
-        run_blocked_serial::<SLIDING, ROTATION, WINDOW>(list, force, torque, c, laws);
+        let state = EntryState {
+            offset: 0,
+            active: &mut list.active,
+            normal_force: &mut list.normal_force,
+            tangential_force: &mut list.tangential_force,
+            spring: &mut list.history.sliding,
+        };
+        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, Some((force, torque)), None);
         return;
     }
     let m = list.i.len();
@@ -361,7 +369,6 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
     }
     {
         let n_chunks = m.div_ceil(crate::pairs::PAIR_CHUNK);
-        let ijc = (&list.i[..], &list.j[..], &list.image[..]);
         let chunks: Vec<_> = pieces(&mut list.active, n_chunks)
             .into_iter()
             .zip(pieces(&mut list.normal_force, n_chunks))
@@ -372,15 +379,15 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
             .zip(pieces(&mut list.slot_torque_j, n_chunks))
             .enumerate()
             .collect();
-        chunks.into_par_iter().for_each(|(ci, ((((((a, nf), tf), sp), sf), ti), tj))| {
-            run_blocked_chunk::<SLIDING, ROTATION, WINDOW>(
-                c,
-                laws,
-                ci * crate::pairs::PAIR_CHUNK,
-                ijc,
-                (a, nf, tf, sp),
-                (sf, ti, tj),
-            );
+        chunks.into_par_iter().for_each(|(ci, ((((((active, nf), tf), spring), sf), ti), tj))| {
+            let state = EntryState {
+                offset: ci * crate::pairs::PAIR_CHUNK,
+                active,
+                normal_force: nf,
+                tangential_force: tf,
+                spring,
+            };
+            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, None, Some((sf, ti, tj)));
         });
     }
     gather_slots(list, force, torque, ROTATION);
