@@ -43,32 +43,6 @@ pub fn linear_collision(k: f64, gamma: f64, m: f64, v0: f64) -> (f64, f64, f64) 
     (tc, e, dmax)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn silbert_units_example() {
-        // Numbers computed independently in contact-verification.md section 2.1.
-        let (tc, e, dmax) = linear_collision(2e5, 25.0, 0.5, 1.0);
-        assert!((tc / 4.97118e-3 - 1.0).abs() < 1e-5);
-        assert!((e / 0.883133 - 1.0).abs() < 1e-5);
-        assert!((dmax / 1.48820e-3 - 1.0).abs() < 1e-5);
-    }
-
-    #[test]
-    fn bouncing_ball_conserves_energy() {
-        let (y0, yc, k, m, g) = (0.05, 0.0005, 1e4, 1.5e-3, 9.8);
-        for i in 0..1000 {
-            let t = i as f64 * 1e-3;
-            let (y, v) = bouncing_ball(y0, yc, k, m, g, t);
-            let d = (yc - y).max(0.0);
-            let e = m * g * y + 0.5 * m * v * v + 0.5 * k * d * d;
-            assert!((e / (m * g * y0) - 1.0).abs() < 1e-12, "t = {t}");
-        }
-    }
-}
-
 /// Enskog collision frequency (collisions per particle per unit time) of a hard-sphere
 /// (`dim = 3`) or hard-disk (`dim = 2`) gas of diameter `sigma`, mass `m`, solid fraction
 /// `nu` and granular temperature `temperature` (`m <v_x^2>`): `(24/sigma) nu g(nu)
@@ -97,4 +71,30 @@ pub fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
     let (sxx, sxy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x * x, b + x * y));
     let b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
     ((sy - b * sx) / n, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn silbert_units_example() {
+        // Numbers computed independently in contact-verification.md section 2.1.
+        let (tc, e, dmax) = linear_collision(2e5, 25.0, 0.5, 1.0);
+        assert!((tc / 4.97118e-3 - 1.0).abs() < 1e-5);
+        assert!((e / 0.883133 - 1.0).abs() < 1e-5);
+        assert!((dmax / 1.48820e-3 - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn bouncing_ball_conserves_energy() {
+        let (y0, yc, k, m, g) = (0.05, 0.0005, 1e4, 1.5e-3, 9.8);
+        for i in 0..1000 {
+            let t = i as f64 * 1e-3;
+            let (y, v) = bouncing_ball(y0, yc, k, m, g, t);
+            let d = (yc - y).max(0.0);
+            let e = m * g * y + 0.5 * m * v * v + 0.5 * k * d * d;
+            assert!((e / (m * g * y0) - 1.0).abs() < 1e-12, "t = {t}");
+        }
+    }
 }
