@@ -48,9 +48,8 @@ impl Simulation {
         self.species.features().needs_rotation() || self.particles.angular_velocity.iter().any(|w| *w != DVec3::ZERO)
     }
 
-    fn kernel_settings(&self) -> KernelSettings {
+    fn kernel_settings(&self, vmax: f64) -> KernelSettings {
         let window = self.integrator == Integrator::VelocityVerlet;
-        let vmax = self.contact_velocity.iter().fold(0.0f64, |m, v| m.max(v.length_squared())).sqrt();
         // The wall's material velocity is affine in position: over the (padded) domain box its
         // largest magnitude is at a corner. Particles outside the box see a looser bound only
         // through the skin.
@@ -84,39 +83,51 @@ impl Simulation {
     pub(crate) fn compute_forces(&mut self) {
         let n = self.particles.len();
         let half = 0.5 * self.dt;
-        // Velocities seen by dissipative forces.
-        let p = &self.particles;
-        let predicted = self.integrator == Integrator::VelocityVerlet;
-        predict(&mut self.contact_velocity, &p.velocity, &p.force, &p.inv_mass, half, predicted);
-        if self.rotation_active {
-            predict(
-                &mut self.contact_angular_velocity,
-                &p.angular_velocity,
-                &p.torque,
-                &p.inv_inertia,
-                half,
-                predicted,
-            );
-        } else {
-            self.contact_angular_velocity.clear();
-        }
-        let ks = self.kernel_settings();
-        self.ensure_neighbor_list(ks.reach, ks.features);
-
-        let p = &mut self.particles;
-        let g = self.gravity;
-        let body = |(f, (im, fixed)): (&mut DVec3, (&f64, &bool))| *f = if *fixed { DVec3::ZERO } else { g / *im };
-        if crate::integrate::parallel(n) {
-            p.force
-                .par_iter_mut()
-                .zip(p.inv_mass.par_iter().zip(p.fixed.par_iter()))
-                .with_min_len(PARTICLE_CHUNK)
-                .for_each(body);
-            p.torque.par_iter_mut().with_min_len(PARTICLE_CHUNK).for_each(|t| *t = DVec3::ZERO);
-        } else {
-            p.force.iter_mut().zip(p.inv_mass.iter().zip(p.fixed.iter())).for_each(body);
-            p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
-        }
+        let prepared = match self.prepared.take() {
+            // The drift pass already predicted contact velocities and set body forces.
+            Some(p) if self.contact_velocity.len() == n => p,
+            _ => {
+                // Velocities seen by dissipative forces.
+                let p = &self.particles;
+                let predicted = self.integrator == Integrator::VelocityVerlet;
+                predict(&mut self.contact_velocity, &p.velocity, &p.force, &p.inv_mass, half, predicted);
+                if self.rotation_active {
+                    predict(
+                        &mut self.contact_angular_velocity,
+                        &p.angular_velocity,
+                        &p.torque,
+                        &p.inv_inertia,
+                        half,
+                        predicted,
+                    );
+                } else {
+                    self.contact_angular_velocity.clear();
+                }
+                let p = &mut self.particles;
+                let g = self.gravity;
+                let body =
+                    |(f, (im, fixed)): (&mut DVec3, (&f64, &bool))| *f = if *fixed { DVec3::ZERO } else { g / *im };
+                if crate::integrate::parallel(n) {
+                    p.force
+                        .par_iter_mut()
+                        .zip(p.inv_mass.par_iter().zip(p.fixed.par_iter()))
+                        .with_min_len(PARTICLE_CHUNK)
+                        .for_each(body);
+                    p.torque.par_iter_mut().with_min_len(PARTICLE_CHUNK).for_each(|t| *t = DVec3::ZERO);
+                } else {
+                    p.force.iter_mut().zip(p.inv_mass.iter().zip(p.fixed.iter())).for_each(body);
+                    p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
+                }
+                let list = &self.list;
+                let fresh = list.valid && list.ref_pos.len() == n;
+                crate::integrate::Prepared {
+                    max_displacement: if fresh { list.max_displacement(&self.particles.position) } else { f64::NAN },
+                    vmax: self.contact_velocity.iter().fold(0.0f64, |m, v| m.max(v.length_squared())).sqrt(),
+                }
+            }
+        };
+        let ks = self.kernel_settings(prepared.vmax);
+        self.ensure_neighbor_list(ks.reach, ks.features, prepared.max_displacement);
         self.pair_forces(&ks);
         self.wall_contact_forces(&ks);
         self.forces_valid = true;
@@ -125,7 +136,7 @@ impl Simulation {
     /// Rebuilds the neighbour list when it might miss a contact: a pair outside the list
     /// was at least `margin` beyond touching at the last build and has closed in by at most
     /// twice the largest displacement since.
-    pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures) {
+    pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures, max_displacement: f64) {
         let kind = KernelKind::classify(&self.species);
         let parts = kind.history_parts(&self.species);
         if kind != self.kernel_kind {
@@ -138,9 +149,9 @@ impl Simulation {
         }
         let n = self.particles.len();
         let list = &self.list;
-        let stale = !list.valid
-            || list.ref_pos.len() != n
-            || 2.0 * list.max_displacement(&self.particles.position) + reach > list.margin;
+        // NaN (no fresh list) compares false: stale.
+        let fits = 2.0 * max_displacement + reach <= list.margin;
+        let stale = !list.valid || list.ref_pos.len() != n || !fits;
         if !stale {
             return;
         }

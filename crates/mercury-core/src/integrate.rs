@@ -6,7 +6,19 @@ use rayon::prelude::*;
 
 use crate::Simulation;
 use crate::forces::PARTICLE_CHUNK;
-use crate::periodic::encode_image;
+use crate::periodic::{Periodicity, encode_image};
+
+/// Splits `v` into `n_chunks` pieces of `chunk` elements (the last may be shorter).
+fn split_pieces<T>(v: &mut [T], n_chunks: usize, chunk: usize) -> Vec<&mut [T]> {
+    let mut out = Vec::with_capacity(n_chunks);
+    let mut rest = v;
+    for _ in 0..n_chunks {
+        let (a, b) = rest.split_at_mut(chunk.min(rest.len()));
+        out.push(a);
+        rest = b;
+    }
+    out
+}
 
 /// Whether a per-particle pass over `n` particles is worth running on several threads.
 /// (Results never depend on it: every per-particle pass is element-wise.)
@@ -53,63 +65,108 @@ impl Integrator {
     }
 }
 
-impl Simulation {
-    /// First half of a velocity Verlet step: half kick, then drift. Walls with a prescribed
-    /// velocity move.
-    pub(crate) fn integrate_before_force(&mut self) {
-        let dt = self.dt;
-        let half = 0.5 * dt;
-        let p = &mut self.particles;
-        let drift = |(x, (v, (f, im))): (&mut DVec3, (&mut DVec3, (&DVec3, &f64)))| {
-            let vn = *v + *f * (*im * half);
-            *v = vn;
-            *x += vn * dt;
-        };
-        if parallel(p.len()) {
-            p.position
-                .par_iter_mut()
-                .zip(p.velocity.par_iter_mut().zip(p.force.par_iter().zip(p.inv_mass.par_iter())))
-                .with_min_len(PARTICLE_CHUNK)
-                .for_each(drift);
-        } else {
-            p.position.iter_mut().zip(p.velocity.iter_mut().zip(p.force.iter().zip(p.inv_mass.iter()))).for_each(drift);
-        }
-        if self.rotation_active {
-            let spin = |(q, (w, (t, ii))): (&mut DQuat, (&mut DVec3, (&DVec3, &f64)))| {
-                let wn = *w + *t * (*ii * half);
-                *w = wn;
-                if wn != DVec3::ZERO {
-                    *q = (rotation(wn * dt) * *q).normalize();
+/// What the fused drift pass measured, for the force computation that follows.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Prepared {
+    /// Largest displacement since the last neighbour-list build (NaN if the list is stale).
+    pub max_displacement: f64,
+    /// Largest predicted contact speed.
+    pub vmax: f64,
+}
+
+/// The per-particle arrays one drift task works on.
+struct DriftChunk<'a> {
+    start: usize,
+    position: &'a mut [DVec3],
+    velocity: &'a mut [DVec3],
+    force: &'a mut [DVec3],
+    orientation: &'a mut [DQuat],
+    angular_velocity: &'a mut [DVec3],
+    torque: &'a mut [DVec3],
+    contact_velocity: &'a mut [DVec3],
+    contact_angular_velocity: &'a mut [DVec3],
+}
+
+/// What a drift task needs to read.
+struct DriftCtx<'a> {
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    fixed: &'a [bool],
+    ref_pos: &'a [DVec3],
+    gravity: DVec3,
+    dt: f64,
+    rotation: bool,
+    predicted: bool,
+    periodicity: &'a Periodicity,
+}
+
+/// Result of one drift task: maxima and the particles it wrapped.
+struct DriftOut {
+    max_disp2: f64,
+    vmax2: f64,
+    wrapped: Vec<(usize, [i8; 3])>,
+}
+
+/// Half kick, drift, periodic wrap, predicted contact velocities, body forces (the old
+/// force is used up), largest displacement and speed: one pass over the particles.
+fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
+    let half = 0.5 * c.dt;
+    let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
+    let periodic = c.periodicity.any();
+    for e in 0..ch.position.len() {
+        let i = ch.start + e;
+        let im = c.inv_mass[i];
+        let kick = ch.force[e] * (im * half);
+        let mut v = ch.velocity[e] + kick;
+        let mut x = ch.position[e] + v * c.dt;
+        let mut shift = DVec3::ZERO;
+        if periodic {
+            let per = c.periodicity;
+            let outside = (0..3).any(|a| per.periodic[a] && (x[a] < per.min[a] || x[a] >= per.max[a]));
+            if outside {
+                let w = per.wrap(&mut x, &mut v);
+                if w != [0, 0, 0] {
+                    shift = per.shift(encode_image(w));
+                    wrapped.push((i, w));
                 }
-            };
-            if parallel(p.len()) {
-                p.orientation
-                    .par_iter_mut()
-                    .zip(p.angular_velocity.par_iter_mut().zip(p.torque.par_iter().zip(p.inv_inertia.par_iter())))
-                    .with_min_len(PARTICLE_CHUNK)
-                    .for_each(spin);
-            } else {
-                p.orientation
-                    .iter_mut()
-                    .zip(p.angular_velocity.iter_mut().zip(p.torque.iter().zip(p.inv_inertia.iter())))
-                    .for_each(spin);
             }
         }
+        ch.velocity[e] = v;
+        ch.position[e] = x;
+        let vc = if c.predicted { v + kick } else { v };
+        ch.contact_velocity[e] = vc;
+        vmax2 = vmax2.max(vc.length_squared());
+        ch.force[e] = if c.fixed[i] { DVec3::ZERO } else { c.gravity / im };
+        if let Some(r) = c.ref_pos.get(i) {
+            max_disp2 = max_disp2.max(x.distance_squared(*r - shift));
+        }
+        if c.rotation {
+            let ii = c.inv_inertia[i];
+            let spin = ch.torque[e] * (ii * half);
+            let w = ch.angular_velocity[e] + spin;
+            ch.angular_velocity[e] = w;
+            if w != DVec3::ZERO {
+                ch.orientation[e] = (rotation(w * c.dt) * ch.orientation[e]).normalize();
+            }
+            ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
+            ch.torque[e] = DVec3::ZERO;
+        }
+    }
+    DriftOut { max_disp2, vmax2, wrapped }
+}
+
+impl Simulation {
+    /// First half of a velocity Verlet step: half kick, then drift, fused with everything
+    /// the force computation needs from the particles (see [`drift_chunk`]). Walls with a
+    /// prescribed motion move.
+    pub(crate) fn integrate_before_force(&mut self) {
+        let dt = self.dt;
         for wall in &mut self.walls {
             wall.advance(dt);
         }
-        self.apply_periodicity();
-    }
-
-    /// Advances the Lees-Edwards offset and wraps particles that left the periodic cell,
-    /// updating the image codes of their contacts.
-    fn apply_periodicity(&mut self) {
-        if !self.periodicity.any() {
-            return;
-        }
         let lx = self.periodicity.lengths().x;
         if let Some(le) = &mut self.periodicity.lees_edwards {
-            le.shift += le.velocity * self.dt;
+            le.shift += le.velocity * dt;
             if le.shift >= lx {
                 le.shift -= lx;
                 self.list.on_lees_edwards_wrap(1);
@@ -118,21 +175,74 @@ impl Simulation {
                 self.list.on_lees_edwards_wrap(-1);
             }
         }
-        let per = self.periodicity;
+        let n = self.particles.len();
+        let rotation = self.rotation_active;
+        self.contact_velocity.resize(n, DVec3::ZERO);
+        if rotation {
+            self.contact_angular_velocity.resize(n, DVec3::ZERO);
+        } else {
+            self.contact_angular_velocity.clear();
+        }
+        let list_fresh = self.list.valid && self.list.ref_pos.len() == n;
         let p = &mut self.particles;
-        for i in 0..p.position.len() {
-            let x = p.position[i];
-            let outside = (0..3).any(|a| per.periodic[a] && (x[a] < per.min[a] || x[a] >= per.max[a]));
-            if !outside {
-                continue;
-            }
-            let w = per.wrap(&mut p.position[i], &mut p.velocity[i]);
-            if w != [0, 0, 0] {
-                // The particle moved by -shift(w) (with the Lees-Edwards offset of now).
-                let shift = per.shift(encode_image(w));
+        let ctx = DriftCtx {
+            inv_mass: &p.inv_mass,
+            inv_inertia: &p.inv_inertia,
+            fixed: &p.fixed,
+            ref_pos: if list_fresh { &self.list.ref_pos } else { &[] },
+            gravity: self.gravity,
+            dt,
+            rotation,
+            predicted: self.integrator == Integrator::VelocityVerlet,
+            periodicity: &self.periodicity,
+        };
+        let chunk = if parallel(n) { PARTICLE_CHUNK } else { n.max(1) };
+        let n_chunks = n.div_ceil(chunk);
+        let cw: &mut [DVec3] = &mut self.contact_angular_velocity;
+        let chunks: Vec<DriftChunk> = split_pieces(&mut p.position, n_chunks, chunk)
+            .into_iter()
+            .zip(split_pieces(&mut p.velocity, n_chunks, chunk))
+            .zip(split_pieces(&mut p.force, n_chunks, chunk))
+            .zip(split_pieces(&mut p.orientation, n_chunks, chunk))
+            .zip(split_pieces(&mut p.angular_velocity, n_chunks, chunk))
+            .zip(split_pieces(&mut p.torque, n_chunks, chunk))
+            .zip(split_pieces(&mut self.contact_velocity, n_chunks, chunk))
+            .zip(split_pieces(cw, n_chunks, chunk))
+            .enumerate()
+            .map(|(c, (((((((position, velocity), force), orientation), angular_velocity), torque), cv), cw))| {
+                DriftChunk {
+                    start: c * chunk,
+                    position,
+                    velocity,
+                    force,
+                    orientation,
+                    angular_velocity,
+                    torque,
+                    contact_velocity: cv,
+                    contact_angular_velocity: cw,
+                }
+            })
+            .collect();
+        let outs: Vec<DriftOut> = if n_chunks > 1 {
+            chunks.into_par_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
+        } else {
+            chunks.into_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
+        };
+        let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
+        for o in &outs {
+            max_disp2 = max_disp2.max(o.max_disp2);
+            vmax2 = vmax2.max(o.vmax2);
+        }
+        for o in outs {
+            for (i, w) in o.wrapped {
+                let shift = self.periodicity.shift(encode_image(w));
                 self.list.on_wrap(i, w, shift);
             }
         }
+        self.prepared = Some(Prepared {
+            max_displacement: if list_fresh { max_disp2.sqrt() } else { f64::NAN },
+            vmax: vmax2.sqrt(),
+        });
     }
 
     /// Second half kick.

@@ -100,6 +100,9 @@ pub struct Simulation {
     pub(crate) restart_hook_pending: bool,
     pub(crate) forces_valid: bool,
     pub(crate) rotation_active: bool,
+    /// Set by the fused drift pass, consumed by the next force computation; cleared when a
+    /// hook may have changed particles.
+    pub(crate) prepared: Option<crate::integrate::Prepared>,
     /// Whether any particle is fixed (refreshed with the rotation flag).
     pub(crate) any_fixed: bool,
     pub(crate) rotation_dirty: bool,
@@ -150,6 +153,7 @@ impl Simulation {
             restart_hook_pending: false,
             forces_valid: false,
             rotation_active: false,
+            prepared: None,
             any_fixed: true,
             rotation_dirty: true,
             contact_velocity: Vec::new(),
@@ -222,6 +226,7 @@ impl Simulation {
 
     /// Sets gravity (any vector; acceleration units).
     pub fn set_gravity(&mut self, g: DVec3) -> Result<(), CoreError> {
+        self.prepared = None;
         if !mercury_geometry::is_finite_vec(g) {
             return Err(CoreError::range("gravity", format!("{g}"), "a finite vector"));
         }
@@ -236,6 +241,7 @@ impl Simulation {
 
     /// Sets the time step (> 0).
     pub fn set_time_step(&mut self, dt: f64) -> Result<(), CoreError> {
+        self.prepared = None;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CoreError::range("time step", dt, "a finite number > 0"));
         }
@@ -274,6 +280,7 @@ impl Simulation {
 
     /// Sets the integrator.
     pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.prepared = None;
         self.integrator = integrator;
     }
 
@@ -286,6 +293,7 @@ impl Simulation {
     /// particles leaving through a periodic face re-enter through the opposite one, and
     /// contacts act across it. Call after [`Self::set_domain`].
     pub fn set_periodic(&mut self, axes: [bool; 3]) -> Result<(), CoreError> {
+        self.prepared = None;
         for (a, &on) in axes.iter().enumerate() {
             if on && self.domain_max[a] <= self.domain_min[a] {
                 return Err(CoreError::range(
@@ -489,6 +497,7 @@ impl Simulation {
 
     /// Adds a particle, computing its mass and inertia from its species; returns its index.
     pub fn add_particle(&mut self, p: Particle) -> Result<usize, CoreError> {
+        self.prepared = None;
         let idx = self.particles.len();
         let what = |f: &str| format!("particle {idx} {f}");
         if !(p.radius.is_finite() && p.radius > 0.0) {
@@ -533,6 +542,7 @@ impl Simulation {
     /// Restores a particle with its full stored state (restart files). Values are validated;
     /// the stored inverse mass and inertia are kept as given so that a restart is exact.
     pub fn restore_particle(&mut self, s: ParticleState) -> Result<usize, CoreError> {
+        self.prepared = None;
         let idx = self.particles.len();
         let what = |f: &str| format!("particle id {} {f}", s.id);
         if !(s.radius.is_finite() && s.radius > 0.0) {
@@ -569,6 +579,7 @@ impl Simulation {
     /// Removes particle `index` (the last particle takes its index). Contacts of the removed
     /// particle are dropped; the others keep their history.
     pub fn remove_particle(&mut self, index: usize) -> Option<ParticleState> {
+        self.prepared = None;
         if index >= self.particles.len() {
             return None;
         }
@@ -612,6 +623,7 @@ impl Simulation {
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.forces_valid = false;
         self.rotation_dirty = true;
+        self.prepared = None;
         &mut self.particles
     }
 
@@ -628,6 +640,7 @@ impl Simulation {
     /// Recomputes every particle's mass and inertia from its species, radius and the particle
     /// dimension (MercuryDPM's `computeAllMasses`).
     pub fn compute_all_masses(&mut self) {
+        self.prepared = None;
         for i in 0..self.particles.len() {
             let (im, ii) = self.inverse_mass_and_inertia(
                 self.particles.species[i] as usize,

@@ -183,9 +183,14 @@ impl Simulation {
         self.integrate_before_force();
         hooks.actions_before_time_step(self);
         if self.rotation_dirty {
+            let was = self.rotation_active;
             self.rotation_active = self.rotation_needed();
             self.any_fixed = self.particles.fixed.iter().any(|&f| f);
             self.rotation_dirty = false;
+            if was != self.rotation_active {
+                // The drift pass prepared for the other rotation setting.
+                self.prepared = None;
+            }
         }
         self.compute_forces();
         hooks.actions_after_time_step(self);
