@@ -25,12 +25,16 @@ fn inputs() -> Vec<ContactInput> {
             let n = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
             let v = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 0.2;
             let v_n = v.dot(n);
+            let overlap = 1e-5 * (next() - 0.05);
+            let w = DVec3::new(next(), next(), next()) * 10.0;
             ContactInput {
-                overlap: 1e-5 * (next() - 0.05),
+                overlap,
                 normal: n,
                 normal_velocity: v_n,
                 tangential_velocity: v - n * v_n,
-                angular_velocity: DVec3::new(next(), next(), next()) * 10.0,
+                angular_velocity: w,
+                spring_velocity: v - n * v_n,
+                spring_angular_velocity: w,
                 radius: 5e-4,
                 mass: 5e-6,
                 dt: 1e-6,

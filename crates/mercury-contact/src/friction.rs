@@ -6,7 +6,12 @@
 //! is `-k * spring`. Each step a spring is first carried into the current contact frame
 //! (sliding and rolling: the normal component projected out and the vector rescaled to its
 //! old length; torsion: turned onto the current normal, keeping length and sense), then
-//! integrated `spring += rate dt`. The trial force `f0 = -k spring - gamma rate` is used
+//! integrated `spring += rate_s dt` with the displacement rate `rate_s` over the step (from
+//! [`ContactInput::spring_velocity`] and [`ContactInput::spring_angular_velocity`], velocity
+//! Verlet's half-step velocities), so that the spring is the relative displacement and an
+//! elastic spring conserves energy. The dashpot sees `rate`, from the velocities the integrator
+//! gives dissipative forces ([`ContactInput::tangential_velocity`],
+//! [`ContactInput::angular_velocity`]). The trial force `f0 = -k spring - gamma rate` is used
 //! while `|f0| <= mu_s |f_n|` (sticking); otherwise the force is `mu_d |f_n| f0/|f0|` and the
 //! spring is truncated to `-(f + gamma rate)/k`, so that it reproduces exactly that force
 //! (Luding 2008) -- except when the dashpot alone exceeds the cap (typically at the onset of a
@@ -64,8 +69,9 @@ fn spring_or_dashpot(k_name: &'static str, k: f64, g_name: &'static str, g: f64)
 /// Cundall-Strack sliding friction (MercuryDPM's `SlidingFrictionSpecies`): a tangential
 /// spring-dashpot `f_t0 = -k_t xi - gamma_t v_t` capped by Coulomb's `mu_s |f_n|` (static) and
 /// `mu_d |f_n|` (sliding), with the spring `xi` truncated on sliding (see the module
-/// documentation). `xi` is integrated from the tangential relative velocity at the contact
-/// point, `xi += v_t dt`, after being rotated into the current tangent plane.
+/// documentation). `xi` is integrated from the tangential relative displacement rate at the
+/// contact point, `xi += v_t,s dt` ([`ContactInput::spring_velocity`]), after being rotated
+/// into the current tangent plane.
 ///
 /// - `stiffness` k_t (N/m, MercuryDPM's `slidingStiffness`); zero gives the purely viscous
 ///   model `f_t = -gamma_t v_t` capped at `mu |f_n|` (no history);
@@ -330,14 +336,17 @@ fn align_with_normal(spring: DVec3, n: DVec3) -> DVec3 {
     if s == 0.0 { DVec3::ZERO } else { n * (spring.length() * s.signum()) }
 }
 
-/// Integrates a spring (`spring += rate dt` when `k > 0`) and applies the Coulomb cap (see
-/// the module documentation): the trial force `-k spring - gamma rate` is returned when its
+/// Integrates a spring (`spring += spring_rate dt` when `k > 0`: `spring_rate` is the
+/// displacement rate over the step, [`ContactInput::spring_velocity`]) and applies the Coulomb
+/// cap (see the module documentation): the trial force `-k spring - gamma rate` (`rate`: the
+/// velocity the dashpot sees, [`ContactInput::tangential_velocity`]) is returned when its
 /// length is at most `mu_s |f_n|`; otherwise it is scaled to `mu_d |f_n|` and the spring is
 /// reset so that it produces exactly that force.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn coulomb(
     spring: &mut DVec3,
+    spring_rate: DVec3,
     rate: DVec3,
     k: f64,
     gamma: f64,
@@ -347,7 +356,7 @@ pub fn coulomb(
     dt: f64,
 ) -> DVec3 {
     if k > 0.0 {
-        *spring += rate * dt;
+        *spring += spring_rate * dt;
     }
     let f0 = -k * *spring - gamma * rate;
     let f2 = f0.length_squared();
@@ -486,6 +495,7 @@ impl FrictionModel {
                     }
                     out.tangential_force = coulomb(
                         &mut history.sliding,
+                        inp.spring_velocity,
                         inp.tangential_velocity,
                         s.stiffness,
                         s.dissipation,
@@ -504,6 +514,7 @@ impl FrictionModel {
                     let gamma = m.dissipation * (inp.mass * k).sqrt();
                     out.tangential_force = coulomb(
                         &mut history.sliding,
+                        inp.spring_velocity,
                         inp.tangential_velocity,
                         k,
                         gamma,
@@ -520,11 +531,13 @@ impl FrictionModel {
         let lever = 2.0 * inp.radius;
         if let Some(r) = self.rolling.as_ref().filter(|r| r.active()) {
             let rate = -lever * n.cross(inp.angular_velocity);
+            let spring_rate = -lever * n.cross(inp.spring_angular_velocity);
             if r.stiffness > 0.0 {
                 history.rolling = rotate_into_plane(history.rolling, n);
             }
             let f = coulomb(
                 &mut history.rolling,
+                spring_rate,
                 rate,
                 r.stiffness,
                 r.dissipation,
@@ -538,11 +551,13 @@ impl FrictionModel {
         }
         if let Some(t) = self.torsion.as_ref().filter(|t| t.active()) {
             let rate = n * (lever * inp.angular_velocity.dot(n));
+            let spring_rate = n * (lever * inp.spring_angular_velocity.dot(n));
             if t.stiffness > 0.0 {
                 history.torsion = align_with_normal(history.torsion, n);
             }
             let f = coulomb(
                 &mut history.torsion,
+                spring_rate,
                 rate,
                 t.stiffness,
                 t.dissipation,
@@ -569,6 +584,8 @@ mod tests {
             normal_velocity: 0.0,
             tangential_velocity: v_t,
             angular_velocity: w,
+            spring_velocity: v_t,
+            spring_angular_velocity: w,
             radius: 0.5e-3,
             mass: 1e-6,
             dt: 1e-5,

@@ -26,6 +26,18 @@ pub struct ContactInput {
     pub tangential_velocity: DVec3,
     /// Relative angular velocity `w_i - w_j` (drives rolling and torsion).
     pub angular_velocity: DVec3,
+    /// Tangential relative velocity at the contact point that **advances the springs**: the
+    /// contact points' relative displacement over the step divided by `dt` (velocity Verlet's
+    /// half-step velocity `v(t + dt/2)`), in the frame of `tangential_velocity`. The dashpots
+    /// see `tangential_velocity` (mercury's default integrator: the predicted end-of-step
+    /// velocity); a spring advanced with that instead would not be the tangential displacement
+    /// and would be damped numerically at the damping ratio `omega dt / 4`. Under MercuryDPM's
+    /// scheme both are the half-step velocity; for a law evaluated on its own, set it equal to
+    /// `tangential_velocity`.
+    pub spring_velocity: DVec3,
+    /// Relative angular velocity that advances the rolling and torsion springs (the half-step
+    /// `w_i - w_j`, see `spring_velocity`).
+    pub spring_angular_velocity: DVec3,
     /// Effective radius `r_i r_j / (r_i + r_j)` (`r_i` against a wall).
     pub radius: f64,
     /// Effective mass `m_i m_j / (m_i + m_j)` (`m_i` against a wall or fixed particle).

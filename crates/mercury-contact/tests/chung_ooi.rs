@@ -274,6 +274,14 @@ fn oblique_contact(m: Material, r: f64, law: PairLaw, v: DVec3, w: DVec3) -> (Ob
     (Oblique { v_t: c.a.v.x, omega: -c.a.w.y, v_ct: vc.x, v_cn: vc.z }, fa / f)
 }
 
+/// Theta >= 40 deg (gross sliding) against the closed forms every 5 deg; theta <= 35 deg
+/// against the digitised curves, simulated at the digitised abscissae: below 10 deg omega'
+/// rises by 38 rad/s per degree, so interpolating the reference onto other angles would compare
+/// the digitisation of the abscissa. The 5 deg point of omega' is soft: the exact impulse
+/// identity `omega' = 2.5 (1 - e_t) v sin(theta) / R` ties it to the digitised e_t, and the two
+/// digitised curves agree to 0.6 % at 10-20 deg but not at 5 deg (e_t(5.17 deg) implies
+/// 18.2 rad/s, the omega' curve 27 rad/s there), so 6 % of its 19 rad/s is below the
+/// reference's own consistency.
 #[test]
 fn test4_oblique_impact() {
     let (r, speed, mu, e) = (0.0025, 3.9, 0.092, 0.98);
@@ -283,46 +291,49 @@ fn test4_oblique_impact() {
     let rebound = curve("co_t4_rebound_angle_vs_angle.dat", "Al. oxide");
     for (m, et_ref) in [(AL_OXIDE, &et_oxide), (AL_ALLOY, &et_alloy)] {
         let law = wall_law(m, e, mu);
-        let (mut w_et, mut w_om, mut w_th) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut d_et, mut d_om, mut d_th) = (0.0f64, 0.0f64, 0.0f64);
-        for i in 1..=17 {
-            let theta = 5.0 * i as f64;
-            let th = theta.to_radians();
+        // (e_t, omega' in Chung & Ooi's sign, rebound angle in degrees) at `theta` degrees.
+        let impact = |theta: f64| {
+            let th = f64::to_radians(theta);
             let v = DVec3::new(speed * th.sin(), 0.0, -speed * th.cos());
             let o = oblique(m, r, law, v, DVec3::ZERO);
-            let e_t = o.v_t / v.x;
-            let theta_r = (o.v_ct / o.v_cn).atan().to_degrees();
+            let out = (o.v_t / v.x, o.omega, (o.v_ct / o.v_cn).atan().to_degrees());
             println!(
-                "|   T4 {} {theta:>4} deg: e_t {e_t:.4} omega' {:.1} rad/s rebound {theta_r:.2} deg |",
-                m.name, o.omega
+                "|   T4 {} {theta:>6.2} deg: e_t {:.4} omega' {:.1} rad/s rebound {:.2} deg |",
+                m.name, out.0, out.1, out.2
             );
-            if theta >= 40.0 {
-                let et_cf = 1.0 - mu * (1.0 + e) / th.tan();
-                let om_cf = 2.5 * mu * (1.0 + e) * speed * th.cos() / r;
-                let thr_cf = ((th.tan() - 3.5 * mu * (1.0 + e)) / e).atan().to_degrees();
-                w_et = w_et.max((e_t - et_cf).abs());
-                w_om = w_om.max(rel(o.omega.abs(), om_cf));
-                w_th = w_th.max((theta_r - thr_cf).abs());
-            } else {
-                if let Some(x) = interpolate(et_ref, theta) {
-                    d_et = d_et.max((e_t - x).abs());
-                }
-                if m.name == "Al oxide" {
-                    if let Some(x) = interpolate(&om_oxide, theta) {
-                        d_om = d_om.max(rel(o.omega.abs(), x.abs()));
-                    }
-                    if let Some(x) = interpolate(&rebound, theta) {
-                        d_th = d_th.max((theta_r - x).abs());
-                    }
-                }
-            }
+            out
+        };
+        let (mut w_et, mut w_om, mut w_th) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 8..=17 {
+            let theta = 5.0 * i as f64;
+            let th = theta.to_radians();
+            let (e_t, omega, theta_r) = impact(theta);
+            let et_cf = 1.0 - mu * (1.0 + e) / th.tan();
+            let om_cf = 2.5 * mu * (1.0 + e) * speed * th.cos() / r;
+            let thr_cf = ((th.tan() - 3.5 * mu * (1.0 + e)) / e).atan().to_degrees();
+            w_et = w_et.max((e_t - et_cf).abs());
+            w_om = w_om.max(rel(omega.abs(), om_cf));
+            w_th = w_th.max((theta_r - thr_cf).abs());
         }
+        let stick = |c: &[(f64, f64)]| c.iter().copied().filter(|p| p.0 <= 35.5).collect::<Vec<_>>();
+        let d_et = stick(et_ref).into_iter().map(|(t, x)| (impact(t).0 - x).abs()).fold(0.0, f64::max);
         report(&format!("T4 {} theta >= 40: max |e_t - closed form|", m.name), 0.0, w_et, w_et, 0.01);
         report(&format!("T4 {} theta >= 40: max rel |omega'| error", m.name), 0.0, w_om, w_om, 0.02);
         report(&format!("T4 {} theta >= 40: max |rebound angle error| (deg)", m.name), 0.0, w_th, w_th, 1.0);
         report(&format!("T4 {} theta <= 35: max |e_t - digitised|", m.name), 0.0, d_et, d_et, 0.04);
         if m.name == "Al oxide" {
-            report("T4 Al oxide theta <= 35: max rel |omega' - digitised|", 0.0, d_om, d_om, 0.06);
+            let (mut d_om, mut d_om5) = (0.0f64, 0.0f64);
+            for (t, x) in stick(&om_oxide) {
+                let err = rel(impact(t).1.abs(), x.abs());
+                if t < 7.5 {
+                    d_om5 = d_om5.max(err);
+                } else {
+                    d_om = d_om.max(err);
+                }
+            }
+            let d_th = stick(&rebound).into_iter().map(|(t, x)| (impact(t).2 - x).abs()).fold(0.0, f64::max);
+            report("T4 Al oxide 10 <= theta <= 35: max rel |omega' - digitised|", 0.0, d_om, d_om, 0.06);
+            soft_report("T4 Al oxide theta = 5: rel |omega' - digitised| (reference inconsistent there)", d_om5, 0.06);
             report("T4 Al oxide theta <= 35: max |rebound - digitised| (deg)", 0.0, d_th, d_th, 2.5);
         }
     }

@@ -192,14 +192,18 @@ fn torsion_friction_stops_a_spinning_sphere() {
 
 /// A sphere at rest on a plane, given a small tangential kick that the static friction holds:
 /// the tangential spring oscillates without dissipation, and kinetic + gravitational + elastic
-/// energy (normal and tangential springs) is conserved within velocity Verlet's bounded error.
+/// energy (normal and tangential springs) is conserved within velocity Verlet's bounded error,
+/// `(w dt)^2/4` of the largest spring energy (+5 %); a spring advanced with the predicted
+/// instead of the half-step velocity would lose `pi w dt` of its energy per period (0.55 %).
 /// At its peak the spring holds the kick energy of the contact point's effective mass
-/// `m / (1 + m r^2 / I) = 2m/7`, i.e. 2/7 of the kick energy.
+/// `m_eff = (1/m + a^2/I)^-1` (2m/7 for a = r; the lever is a = r - delta/2), within 1e-4 (the
+/// sampled peak and Verlet's amplitude error are below 1e-5).
 #[test]
 fn tangential_spring_energy_is_part_of_the_elastic_energy() {
     let (r, k) = (5e-3, 1e5);
     let m = sphere_mass(r);
-    let law = Species::linear(RHO, k, 0.0).unwrap().with_sliding_friction(2.0 / 7.0 * k, 0.0, 0.8).unwrap().pair_law();
+    let kt = 2.0 / 7.0 * k;
+    let law = Species::linear(RHO, k, 0.0).unwrap().with_sliding_friction(kt, 0.0, 0.8).unwrap().pair_law();
     let dt = 2e-7;
     let mut c = resting_sphere(law, r, k, DVec3::new(1e-4, 0.0, 0.0), DVec3::ZERO, dt);
     let energy = |c: &Contact, h: &ContactHistory| {
@@ -211,16 +215,20 @@ fn tangential_spring_energy_is_part_of_the_elastic_energy() {
     for _ in 0..20_000 {
         c.step();
         drift = drift.max((energy(&c, &c.history) - e0).abs());
-        tangential = tangential.max(0.5 * 2.0 / 7.0 * k * c.history.sliding.length_squared());
+        tangential = tangential.max(0.5 * kt * c.history.sliding.length_squared());
     }
     let kick = 0.5 * m * 1e-8;
-    report("sticking spring: max |E - E0| / kick energy", 0.0, drift / kick, drift / kick, 1e-2);
+    let a = r - 0.5 * m * G / k;
+    let m_eff = 1.0 / (1.0 / m + a * a / c.a.inertia);
+    let w_dt = (kt / m_eff).sqrt() * dt;
+    let bound = 1.05 * w_dt * w_dt / 4.0 * (m_eff / m);
+    report("sticking spring: max |E - E0| / kick energy", 0.0, drift / kick, drift / kick, bound);
     report(
         "sticking spring: peak tangential spring energy / kick energy",
-        2.0 / 7.0,
+        m_eff / m,
         tangential / kick,
-        rel(tangential / kick, 2.0 / 7.0),
-        1e-2,
+        rel(tangential / kick, m_eff / m),
+        1e-4,
     );
 }
 
@@ -274,6 +282,8 @@ fn jkr_pull_off_force() {
             normal_velocity: 0.0,
             tangential_velocity: DVec3::ZERO,
             angular_velocity: DVec3::ZERO,
+            spring_velocity: DVec3::ZERO,
+            spring_angular_velocity: DVec3::ZERO,
             radius: r,
             mass: 1e-5,
             dt: 1e-7,

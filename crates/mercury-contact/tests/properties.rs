@@ -75,6 +75,8 @@ fn input_and_history() -> impl Strategy<Value = (ContactInput, ContactHistory)> 
                 normal_velocity: v_n,
                 tangential_velocity: tangential,
                 angular_velocity: w * 100.0,
+                spring_velocity: tangential,
+                spring_angular_velocity: w * 100.0,
                 radius,
                 mass,
                 dt,
@@ -106,6 +108,8 @@ proptest! {
             normal: -inp.normal,
             tangential_velocity: -inp.tangential_velocity,
             angular_velocity: -inp.angular_velocity,
+            spring_velocity: -inp.spring_velocity,
+            spring_angular_velocity: -inp.spring_angular_velocity,
             ..inp
         };
         let mut h2 = hist.reversed();

@@ -34,6 +34,16 @@ pub(crate) struct Block {
     wjx: [f64; BLOCK],
     wjy: [f64; BLOCK],
     wjz: [f64; BLOCK],
+    // Half-step relative velocity and spins (advance the sliding spring).
+    hx: [f64; BLOCK],
+    hy: [f64; BLOCK],
+    hz: [f64; BLOCK],
+    hix: [f64; BLOCK],
+    hiy: [f64; BLOCK],
+    hiz: [f64; BLOCK],
+    hjx: [f64; BLOCK],
+    hjy: [f64; BLOCK],
+    hjz: [f64; BLOCK],
     valid: [bool; BLOCK],
     // Law parameters per lane (used when the table has several species).
     k: [f64; BLOCK],
@@ -82,6 +92,15 @@ impl Default for Block {
             wjx: z,
             wjy: z,
             wjz: z,
+            hx: z,
+            hy: z,
+            hz: z,
+            hix: z,
+            hiy: z,
+            hiz: z,
+            hjx: z,
+            hjy: z,
+            hjz: z,
             valid: [false; BLOCK],
             k: z,
             g: z,
@@ -160,6 +179,19 @@ impl Block {
                 self.sx[e] = s.x;
                 self.sy[e] = s.y;
                 self.sz[e] = s.z;
+                let h = c.vh[i] - c.vh[j] - c.per.velocity_shift(code);
+                self.hx[e] = h.x;
+                self.hy[e] = h.y;
+                self.hz[e] = h.z;
+                if ROTATION {
+                    let (hi, hj) = (c.wh[i], c.wh[j]);
+                    self.hix[e] = hi.x;
+                    self.hiy[e] = hi.y;
+                    self.hiz[e] = hi.z;
+                    self.hjx[e] = hj.x;
+                    self.hjy[e] = hj.y;
+                    self.hjz[e] = hj.z;
+                }
             }
             if !one_species {
                 let p = c.species[i] as usize * c.n_species + c.species[j] as usize;
@@ -246,7 +278,15 @@ impl Block {
                 // coulomb (k_t > 0 for this kernel)
                 let (kt, gt, mus, mud) = (self.kt[e], self.gt[e], self.mus[e], self.mud[e]);
                 let v_t = v_rel - normal * v_n;
-                let spring = rotated + v_t * dt;
+                // pairs::spring_velocity: the half-step velocities advance the spring.
+                let mut v_s = DVec3::new(self.hx[e], self.hy[e], self.hz[e]);
+                if ROTATION {
+                    let hi = DVec3::new(self.hix[e], self.hiy[e], self.hiz[e]);
+                    let hj = DVec3::new(self.hjx[e], self.hjy[e], self.hjz[e]);
+                    v_s -= (hi * a_i + hj * a_j).cross(normal);
+                }
+                let v_ts = v_s - normal * v_s.dot(normal);
+                let spring = rotated + v_ts * dt;
                 let f0 = -kt * spring - gt * v_t;
                 let f2 = f0.length_squared();
                 let cap = mus * fn_abs;

@@ -162,6 +162,8 @@ impl Simulation {
                 fixed: &p.fixed,
                 vc: &self.contact_velocity,
                 wc: &self.contact_angular_velocity,
+                vh: &p.velocity,
+                wh: &p.angular_velocity,
                 per: &self.periodicity,
                 table: &self.species,
                 n_species: self.species.len(),
@@ -238,11 +240,14 @@ impl Simulation {
                 let normal = -c.normal;
                 let a_i = p.radius[i] - 0.5 * overlap;
                 let mut v_rel = vc[i] - wall.velocity;
-                let w_rel = if ks.rotation {
+                // Half-step velocities advance the springs (see ContactInput::spring_velocity).
+                let mut v_spring = p.velocity[i] - wall.velocity;
+                let (w_rel, w_spring) = if ks.rotation {
                     v_rel -= (wc[i] * a_i).cross(normal);
-                    wc[i]
+                    v_spring -= (p.angular_velocity[i] * a_i).cross(normal);
+                    (wc[i], p.angular_velocity[i])
                 } else {
-                    DVec3::ZERO
+                    (DVec3::ZERO, DVec3::ZERO)
                 };
                 let v_n = v_rel.dot(normal);
                 let input = ContactInput {
@@ -251,6 +256,8 @@ impl Simulation {
                     normal_velocity: v_n,
                     tangential_velocity: v_rel - normal * v_n,
                     angular_velocity: w_rel,
+                    spring_velocity: v_spring - normal * v_spring.dot(normal),
+                    spring_angular_velocity: w_spring,
                     radius: p.radius[i],
                     mass: 1.0 / p.inv_mass[i],
                     dt: ks.dt,

@@ -86,8 +86,14 @@ pub(crate) struct PairCtx<'a> {
     pub inv_mass: &'a [f64],
     pub species: &'a [u32],
     pub fixed: &'a [bool],
+    /// Velocities seen by dissipative forces (the predicted end-of-step velocities under the
+    /// default integrator).
     pub vc: &'a [DVec3],
     pub wc: &'a [DVec3],
+    /// Half-step velocities `v(t + dt/2)` (the particles' velocities during the force
+    /// computation): they advance the springs, whose increment must be the displacement.
+    pub vh: &'a [DVec3],
+    pub wh: &'a [DVec3],
     pub per: &'a Periodicity,
     pub table: &'a SpeciesTable,
     pub n_species: usize,
@@ -221,6 +227,18 @@ fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
     Some(Kinematics { normal, overlap, a_i, a_j, v_rel, v_n })
 }
 
+/// The tangential relative velocity at the contact point from the half-step velocities: the
+/// rate at which the contact points slide past each other over the step, which advances the
+/// springs (the same operations as [`kinematics`] on `vh`, `wh`).
+#[inline(always)]
+fn spring_velocity(c: &PairCtx, i: usize, j: usize, code: u8, k: &Kinematics) -> DVec3 {
+    let mut v = c.vh[i] - c.vh[j] - c.per.velocity_shift(code);
+    if c.ks.rotation {
+        v -= (c.wh[i] * k.a_i + c.wh[j] * k.a_j).cross(k.normal);
+    }
+    v - k.normal * v.dot(k.normal)
+}
+
 #[inline(always)]
 fn finish(
     k: &Kinematics,
@@ -254,12 +272,17 @@ pub(crate) fn general_kernel(
     let k = kinematics(c, i, j, code)?;
     let law = c.table.pair(c.species[i] as usize, c.species[j] as usize);
     let w_rel = if c.ks.rotation { c.wc[i] - c.wc[j] } else { DVec3::ZERO };
+    let w_spring = if c.ks.rotation { c.wh[i] - c.wh[j] } else { DVec3::ZERO };
+    // Only friction laws read it (a frictionless scene has no tangential or spin features).
+    let v_spring = if c.ks.features.needs_rotation() { spring_velocity(c, i, j, code, &k) } else { DVec3::ZERO };
     let input = ContactInput {
         overlap: k.overlap,
         normal: k.normal,
         normal_velocity: k.v_n,
         tangential_velocity: k.v_rel - k.normal * k.v_n,
         angular_velocity: w_rel,
+        spring_velocity: v_spring,
+        spring_angular_velocity: w_spring,
         radius: effective_radius(c.radius[i], c.radius[j]),
         mass: 1.0 / (c.inv_mass[i] + c.inv_mass[j]),
         dt: c.ks.dt,
@@ -318,6 +341,7 @@ pub(crate) fn linear_sliding_kernel(
         *spring = rotate_into_plane(*spring, k.normal);
         ft = coulomb(
             spring,
+            spring_velocity(c, i, j, code, &k),
             v_t,
             s.stiffness,
             s.dissipation,

@@ -7,7 +7,8 @@
 //! rotation, effective radius and mass, the lever-arm torques `-a n x F_t` on both bodies and
 //! the pure torque `+-tau`, a history reset when the law returns nothing at non-positive
 //! overlap. In the default scheme (`window = true`) dissipative forces see the predicted
-//! end-of-step velocity `v + dt F/m` (`w + dt T/I`) and the law resolves the contact boundary
+//! end-of-step velocity `v + dt F/m` (`w + dt T/I`), springs advance with the half-step
+//! velocities (the displacement over the step), and the law resolves the contact boundary
 //! within the step, as `Integrator::VelocityVerlet`; `window = false` is MercuryDPM's scheme.
 
 #![allow(dead_code)]
@@ -183,19 +184,25 @@ impl Contact {
             }
         };
         let (va, wa) = pred(&self.a, self.window);
-        let (v_rel, w_rel, radius, mass, a_j) = match &self.b {
+        // The half-step velocities advance the springs (as the engine does).
+        let (ha, hwa) = (self.a.v, self.a.w);
+        let (v_rel, w_rel, v_spring, w_spring, radius, mass, a_j) = match &self.b {
             Partner::Sphere(b) => {
                 let (vb, wb) = pred(b, self.window);
                 let a_j = b.radius - 0.5 * overlap;
                 (
                     va - vb - (wa * a_i + wb * a_j).cross(n),
                     wa - wb,
+                    ha - b.v - (hwa * a_i + b.w * a_j).cross(n),
+                    hwa - b.w,
                     self.a.radius * b.radius / (self.a.radius + b.radius),
                     reduced_mass(self.a.mass, b.mass),
                     a_j,
                 )
             }
-            Partner::Wall => (va - (wa * a_i).cross(n), wa, self.a.radius, self.a.mass, 0.0),
+            Partner::Wall => {
+                (va - (wa * a_i).cross(n), wa, ha - (hwa * a_i).cross(n), hwa, self.a.radius, self.a.mass, 0.0)
+            }
         };
         let v_n = v_rel.dot(n);
         let input = ContactInput {
@@ -204,6 +211,8 @@ impl Contact {
             normal_velocity: v_n,
             tangential_velocity: v_rel - n * v_n,
             angular_velocity: w_rel,
+            spring_velocity: v_spring - n * v_spring.dot(n),
+            spring_angular_velocity: w_spring,
             radius,
             mass,
             dt: self.dt,
