@@ -30,9 +30,10 @@ pub struct Case {
     pub run: fn(&Path) -> anyhow::Result<Vec<Check>>,
 }
 
-/// All cases, in the order they run.
+/// All cases, in the order they run: the driver cases, then the contact-law verification
+/// through the engine ([`crate::contact_cases`]).
 pub fn cases() -> Vec<Case> {
-    vec![
+    let mut all = vec![
         Case { name: "free_fall", gold: true, long: false, run: free_fall },
         Case { name: "free_fall_half_step", gold: false, long: false, run: free_fall_half_step },
         Case { name: "free_fall_mercurydpm", gold: false, long: false, run: free_fall_mercurydpm },
@@ -42,24 +43,36 @@ pub fn cases() -> Vec<Case> {
         Case { name: "restart_free_fall", gold: false, long: false, run: restart_free_fall },
         Case { name: "restart_collision", gold: false, long: false, run: restart_collision },
         Case { name: "cli_errors", gold: false, long: false, run: cli_errors },
-    ]
+    ];
+    all.extend(crate::contact_cases::cases());
+    all
 }
 
 /// Runs all driver cases, adding their checks to `report`; `long` also enables the long
 /// cases.
 pub fn run_all(report: &mut Report, long: bool) -> anyhow::Result<()> {
+    run_selected(report, long, &[])
+}
+
+/// Runs the cases whose name contains one of `filters` (all cases if `filters` is empty),
+/// printing each case's wall time; `long` also enables the long cases.
+pub fn run_selected(report: &mut Report, long: bool, filters: &[String]) -> anyhow::Result<()> {
     let build = build_release_bins();
     let built = build.passed;
     report.push(build);
     if !built {
         return Ok(());
     }
+    let start = std::time::Instant::now();
     for case in cases() {
-        if case.long && !long {
+        if case.long && !long || !(filters.is_empty() || filters.iter().any(|f| case.name.contains(f.as_str()))) {
             continue;
         }
         let dir = fresh_dir(case.name)?;
-        match (case.run)(&dir) {
+        let t0 = std::time::Instant::now();
+        let result = (case.run)(&dir);
+        println!("case {:<28} {:>7.2} s", case.name, t0.elapsed().as_secs_f64());
+        match result {
             Ok(checks) => report.extend(checks),
             Err(e) => report.push(Check::from_error(case.name, "run", &e)),
         }
@@ -76,6 +89,7 @@ pub fn run_all(report: &mut Report, long: bool) -> anyhow::Result<()> {
             }
         }
     }
+    println!("cases: {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
 }
 

@@ -13,10 +13,13 @@
 //!   streamed output and turning the results into checks.
 //! * [`util`] — workspace paths, running driver binaries, streaming commands.
 //! * [`cases`] — the physics/regression cases run by `fulltest` and `bless`.
+//! * [`contact_cases`] — the contact-law verification (Chung & Ooi tests 1-8, one check per
+//!   law) through the engine, with closed forms from [`physics`].
 
 pub mod bench;
 pub mod cargo_test;
 pub mod cases;
+pub mod contact_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;

@@ -3,6 +3,8 @@
 //! * `cargo xtask fulltest [--long] [--skip-lint]` runs `cargo fmt --check`,
 //!   clippy, the release test suite and the driver cases, prints a summary
 //!   table and exits with code 1 if anything failed.
+//! * `cargo xtask cases [FILTER...]` runs only the matching cases (no lints, no test
+//!   suite), printing each case's wall time and the summary.
 //! * `cargo xtask bless [CASE...]` regenerates gold files in `testdata/`.
 
 use std::process::ExitCode;
@@ -57,6 +59,15 @@ enum Cmd {
         #[arg(long)]
         skip_lint: bool,
     },
+    /// Run only the cases whose name contains one of the filters (all cases without a
+    /// filter), without lints and the test suite; prints the summary.
+    Cases {
+        /// Substrings of case names.
+        filters: Vec<String>,
+        /// Also run the long-running cases.
+        #[arg(long)]
+        long: bool,
+    },
     /// Throughput benchmarks (particle-steps per second).
     Bench {
         #[command(subcommand)]
@@ -77,6 +88,14 @@ fn main() -> ExitCode {
     }
     match cli.command {
         Cmd::Fulltest { long, skip_lint } => fulltest(long, skip_lint),
+        Cmd::Cases { filters, long } => {
+            let mut report = Report::new();
+            if let Err(err) = cases::run_selected(&mut report, long, &filters) {
+                report.push(Check::from_error("cases", "run_selected", &err));
+            }
+            report.print();
+            if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+        }
         Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless, reference_kernels } } => {
             let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless, reference_kernels };
             match xtask::bench::fcc(&o) {

@@ -16,8 +16,14 @@ pub struct Check {
     pub measured: String,
     /// The acceptance limit, human readable, e.g. `"1e-3 rel"`.
     pub limit: String,
-    /// Whether the check passed.
+    /// Whether the check passed (a soft check always passes).
     pub passed: bool,
+    /// A soft check: reported against its limit but never failing (for reference data that
+    /// the implemented model is not expected to reproduce, see [`Check::soft`]). Shown as
+    /// `soft` (within the limit) or `SOFT>` (outside) in the result column.
+    pub soft: bool,
+    /// For a soft check: whether the value was within the limit.
+    pub within: bool,
     /// Optional extra information (printed for failed checks).
     pub detail: Option<String>,
 }
@@ -37,6 +43,8 @@ impl Check {
             measured: measured.into(),
             limit: limit.into(),
             passed,
+            soft: false,
+            within: passed,
             detail: None,
         }
     }
@@ -80,6 +88,28 @@ impl Check {
             format!("<= {}{suffix}", short_sci(limit)),
             value <= limit,
         )
+    }
+
+    /// Creates a soft check of `value <= limit`: it never fails, the result column shows
+    /// whether the value is within the limit (`soft`) or not (`SOFT>`). For comparisons with
+    /// reference data the implemented model is known not to reproduce (say why in the
+    /// detail), so that the numbers stay visible without failing the suite.
+    pub fn soft(group: impl Into<String>, name: impl Into<String>, value: f64, limit: f64, unit: &str) -> Self {
+        let mut c = Self::at_most(group, name, value, limit, unit);
+        c.within = c.passed;
+        c.passed = true;
+        c.soft = true;
+        c
+    }
+
+    /// The text of the result column: `PASS`, `FAIL`, `soft` or `SOFT>`.
+    pub fn verdict(&self) -> &'static str {
+        match (self.soft, self.within, self.passed) {
+            (true, true, _) => "soft",
+            (true, false, _) => "SOFT>",
+            (false, _, true) => "PASS",
+            (false, _, false) => "FAIL",
+        }
     }
 
     /// Attaches a detail text (builder style).
@@ -156,15 +186,7 @@ impl Report {
         let rows: Vec<[&str; 5]> = self
             .checks
             .iter()
-            .map(|c| {
-                [
-                    c.group.as_str(),
-                    c.name.as_str(),
-                    c.measured.as_str(),
-                    c.limit.as_str(),
-                    if c.passed { "PASS" } else { "FAIL" },
-                ]
-            })
+            .map(|c| [c.group.as_str(), c.name.as_str(), c.measured.as_str(), c.limit.as_str(), c.verdict()])
             .collect();
         let mut widths = HEADERS.map(|h| h.chars().count());
         for row in &rows {
@@ -181,6 +203,17 @@ impl Report {
             push_row(&mut out, row, &widths);
         }
         let _ = writeln!(out, "{}", "-".repeat(total_width));
+        let soft: Vec<&Check> = self.checks.iter().filter(|c| c.soft).collect();
+        if !soft.is_empty() {
+            let outside = soft.iter().filter(|c| !c.within).count();
+            let _ = writeln!(
+                out,
+                "{} soft checks (reported, never failing; counted as passed): {} within their limit, {} outside (SOFT>)",
+                soft.len(),
+                soft.len() - outside,
+                outside
+            );
+        }
         let _ = writeln!(out, "{} passed, {} failed", self.n_passed(), self.n_failed());
         out
     }
@@ -257,6 +290,23 @@ mod tests {
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[0].len(), rows[1].len());
         assert_eq!(rows[0].find("short"), rows[1].find("x "));
+    }
+
+    #[test]
+    fn soft_checks_never_fail_and_say_so() {
+        let mut r = Report::new();
+        r.push(Check::soft("t5", "stick regime", 1.5, 0.3, ""));
+        r.push(Check::soft("t5", "other", 0.1, 0.3, ""));
+        r.push(Check::at_most("t5", "hard", 0.1, 0.3, ""));
+        assert_eq!((r.n_passed(), r.n_failed()), (3, 0));
+        assert_eq!(r.checks()[0].verdict(), "SOFT>");
+        assert_eq!(r.checks()[1].verdict(), "soft");
+        assert_eq!(r.checks()[2].verdict(), "PASS");
+        let text = r.render();
+        assert!(text.contains("2 soft checks"), "{text}");
+        assert_eq!(text.lines().last(), Some("3 passed, 0 failed"));
+        // Soft checks outside their limit are not listed among the failures.
+        assert!(!text.contains("failure details"));
     }
 
     #[test]
