@@ -37,6 +37,16 @@ pub(crate) struct Block {
     wjx: [f64; BLOCK],
     wjy: [f64; BLOCK],
     wjz: [f64; BLOCK],
+    // Half-step relative velocity and spins (advance the sliding spring).
+    hx: [f64; BLOCK],
+    hy: [f64; BLOCK],
+    hz: [f64; BLOCK],
+    hix: [f64; BLOCK],
+    hiy: [f64; BLOCK],
+    hiz: [f64; BLOCK],
+    hjx: [f64; BLOCK],
+    hjy: [f64; BLOCK],
+    hjz: [f64; BLOCK],
     // Law parameters per lane (constant when the table has one species).
     k: [f64; BLOCK],
     g: [f64; BLOCK],
@@ -86,6 +96,15 @@ impl Default for Block {
             wjx: z,
             wjy: z,
             wjz: z,
+            hx: z,
+            hy: z,
+            hz: z,
+            hix: z,
+            hiy: z,
+            hiz: z,
+            hjx: z,
+            hjy: z,
+            hjz: z,
             k: z,
             g: z,
             kt: z,
@@ -201,6 +220,19 @@ impl Block {
                 self.sx[e] = s.x;
                 self.sy[e] = s.y;
                 self.sz[e] = s.z;
+                let h = c.vh[i] - c.vh[j] - c.images.velocity[code as usize];
+                self.hx[e] = h.x;
+                self.hy[e] = h.y;
+                self.hz[e] = h.z;
+                if ROTATION {
+                    let (hi, hj) = (c.wh[i], c.wh[j]);
+                    self.hix[e] = hi.x;
+                    self.hiy[e] = hi.y;
+                    self.hiz[e] = hi.z;
+                    self.hjx[e] = hj.x;
+                    self.hjy[e] = hj.y;
+                    self.hjz[e] = hj.z;
+                }
             }
             if !one_species {
                 let p = c.species[i] as usize * c.n_species + c.species[j] as usize;
@@ -248,7 +280,7 @@ impl Block {
                 let rotated = rotate_into_plane_lane(spring0, g.normal);
                 let (kt, gt, mus) = (self.kt[e], self.gt[e], self.mus[e]);
                 let v_t = g.v_rel - g.normal * g.v_n;
-                let spring = rotated + v_t * dt;
+                let spring = rotated + self.spring_velocity::<ROTATION>(e, &g) * dt;
                 let f0 = -kt * spring - gt * v_t;
                 let f2 = f0.length_squared();
                 let cap = mus * fn_abs;
@@ -291,6 +323,19 @@ impl Block {
         }
         let v_n = v_rel.dot(normal);
         LaneGeometry { normal, overlap, a_i, a_j, v_rel, v_n }
+    }
+
+    /// Tangential relative velocity of lane `e` from the half-step velocities (as
+    /// `pairs::spring_velocity`): it advances the spring.
+    #[inline(always)]
+    fn spring_velocity<const ROTATION: bool>(&self, e: usize, g: &LaneGeometry) -> DVec3 {
+        let mut v = DVec3::new(self.hx[e], self.hy[e], self.hz[e]);
+        if ROTATION {
+            let hi = DVec3::new(self.hix[e], self.hiy[e], self.hiz[e]);
+            let hj = DVec3::new(self.hjx[e], self.hjy[e], self.hjz[e]);
+            v -= (hi * g.a_i + hj * g.a_j).cross(g.normal);
+        }
+        v - g.normal * v.dot(g.normal)
     }
 
     /// Writes lane `e`'s force, torques and activity (as `pairs::finish`).
@@ -344,7 +389,8 @@ impl Block {
             if fn_abs != 0.0 {
                 let v_t = g.v_rel - g.normal * g.v_n;
                 spring = rotate_into_plane(spring, g.normal);
-                ft = coulomb(&mut spring, v_t, self.kt[e], self.gt[e], self.mus[e], self.mud[e], fn_abs, dt);
+                let v_s = self.spring_velocity::<ROTATION>(e, &g);
+                ft = coulomb(&mut spring, v_s, v_t, self.kt[e], self.gt[e], self.mus[e], self.mud[e], fn_abs, dt);
             }
             let active = !(f == 0.0 && ft == DVec3::ZERO && g.overlap <= 0.0);
             let spring = if active { spring } else { DVec3::ZERO };
