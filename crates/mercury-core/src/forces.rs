@@ -84,10 +84,10 @@ impl Simulation {
         let n = self.particles.len();
         let half = 0.5 * self.dt;
         let prepared = match self.prepared.take() {
-            // The drift pass already predicted contact velocities and set body forces.
+            // The drift pass already predicted the contact velocities.
             Some(p) if self.contact_velocity.len() == n => p,
             _ => {
-                // Velocities seen by dissipative forces.
+                // Velocities seen by dissipative forces (from the old forces, still intact).
                 let p = &self.particles;
                 let predicted = self.integrator == Integrator::VelocityVerlet;
                 predict(&mut self.contact_velocity, &p.velocity, &p.force, &p.inv_mass, half, predicted);
@@ -103,29 +103,33 @@ impl Simulation {
                 } else {
                     self.contact_angular_velocity.clear();
                 }
-                let p = &mut self.particles;
-                let g = self.gravity;
-                let body =
-                    |(f, (im, fixed)): (&mut DVec3, (&f64, &bool))| *f = if *fixed { DVec3::ZERO } else { g / *im };
-                if crate::integrate::parallel(n) {
-                    p.force
-                        .par_iter_mut()
-                        .zip(p.inv_mass.par_iter().zip(p.fixed.par_iter()))
-                        .with_min_len(PARTICLE_CHUNK)
-                        .for_each(body);
-                    p.torque.par_iter_mut().with_min_len(PARTICLE_CHUNK).for_each(|t| *t = DVec3::ZERO);
-                } else {
-                    p.force.iter_mut().zip(p.inv_mass.iter().zip(p.fixed.iter())).for_each(body);
-                    p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
-                }
                 let list = &self.list;
                 let fresh = list.valid && list.ref_pos.len() == n;
                 crate::integrate::Prepared {
-                    max_displacement: if fresh { list.max_displacement(&self.particles.position) } else { f64::NAN },
+                    max_displacement: if fresh { list.max_displacement(&p.position) } else { f64::NAN },
                     vmax: self.contact_velocity.iter().fold(0.0f64, |m, v| m.max(v.length_squared())).sqrt(),
                 }
             }
         };
+        // Body forces (the old forces are used up now).
+        let p = &mut self.particles;
+        let g = self.gravity;
+        let body = |(f, (im, fixed)): (&mut DVec3, (&f64, &bool))| *f = if *fixed { DVec3::ZERO } else { g / *im };
+        if crate::integrate::parallel(n) {
+            p.force
+                .par_iter_mut()
+                .zip(p.inv_mass.par_iter().zip(p.fixed.par_iter()))
+                .with_min_len(PARTICLE_CHUNK)
+                .for_each(body);
+            if self.rotation_active {
+                p.torque.par_iter_mut().with_min_len(PARTICLE_CHUNK).for_each(|t| *t = DVec3::ZERO);
+            }
+        } else {
+            p.force.iter_mut().zip(p.inv_mass.iter().zip(p.fixed.iter())).for_each(body);
+            if self.rotation_active {
+                p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
+            }
+        }
         let ks = self.kernel_settings(prepared.vmax);
         self.ensure_neighbor_list(ks.reach, ks.features, prepared.max_displacement);
         self.pair_forces(&ks);

@@ -8,6 +8,19 @@ use crate::Simulation;
 use crate::forces::PARTICLE_CHUNK;
 use crate::periodic::{Periodicity, encode_image};
 
+/// Splits `v` into `n_chunks` read-only pieces of `chunk` elements (an empty slice gives
+/// empty pieces).
+fn split_chunks<T>(v: &[T], n_chunks: usize, chunk: usize) -> Vec<&[T]> {
+    let mut out = Vec::with_capacity(n_chunks);
+    let mut rest = v;
+    for _ in 0..n_chunks {
+        let (a, b) = rest.split_at(chunk.min(rest.len()));
+        out.push(a);
+        rest = b;
+    }
+    out
+}
+
 /// Splits `v` into `n_chunks` pieces of `chunk` elements (the last may be shorter).
 fn split_pieces<T>(v: &mut [T], n_chunks: usize, chunk: usize) -> Vec<&mut [T]> {
     let mut out = Vec::with_capacity(n_chunks);
@@ -79,10 +92,10 @@ struct DriftChunk<'a> {
     start: usize,
     position: &'a mut [DVec3],
     velocity: &'a mut [DVec3],
-    force: &'a mut [DVec3],
+    force: &'a [DVec3],
     orientation: &'a mut [DQuat],
     angular_velocity: &'a mut [DVec3],
-    torque: &'a mut [DVec3],
+    torque: &'a [DVec3],
     contact_velocity: &'a mut [DVec3],
     contact_angular_velocity: &'a mut [DVec3],
 }
@@ -91,9 +104,7 @@ struct DriftChunk<'a> {
 struct DriftCtx<'a> {
     inv_mass: &'a [f64],
     inv_inertia: &'a [f64],
-    fixed: &'a [bool],
     ref_pos: &'a [DVec3],
-    gravity: DVec3,
     dt: f64,
     rotation: bool,
     predicted: bool,
@@ -107,8 +118,9 @@ struct DriftOut {
     wrapped: Vec<(usize, [i8; 3])>,
 }
 
-/// Half kick, drift, periodic wrap, predicted contact velocities, body forces (the old
-/// force is used up), largest displacement and speed: one pass over the particles.
+/// Half kick, drift, periodic wrap, predicted contact velocities, largest displacement and
+/// speed: one pass over the particles. The old forces stay (a hook may still invalidate
+/// the prediction, which is then recomputed from them).
 fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     let half = 0.5 * c.dt;
     let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
@@ -136,7 +148,6 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
         let vc = if c.predicted { v + kick } else { v };
         ch.contact_velocity[e] = vc;
         vmax2 = vmax2.max(vc.length_squared());
-        ch.force[e] = if c.fixed[i] { DVec3::ZERO } else { c.gravity / im };
         if let Some(r) = c.ref_pos.get(i) {
             max_disp2 = max_disp2.max(x.distance_squared(*r - shift));
         }
@@ -149,7 +160,6 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
                 ch.orientation[e] = (rotation(w * c.dt) * ch.orientation[e]).normalize();
             }
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
-            ch.torque[e] = DVec3::ZERO;
         }
     }
     DriftOut { max_disp2, vmax2, wrapped }
@@ -188,9 +198,7 @@ impl Simulation {
         let ctx = DriftCtx {
             inv_mass: &p.inv_mass,
             inv_inertia: &p.inv_inertia,
-            fixed: &p.fixed,
             ref_pos: if list_fresh { &self.list.ref_pos } else { &[] },
-            gravity: self.gravity,
             dt,
             rotation,
             predicted: self.integrator == Integrator::VelocityVerlet,
@@ -202,10 +210,10 @@ impl Simulation {
         let chunks: Vec<DriftChunk> = split_pieces(&mut p.position, n_chunks, chunk)
             .into_iter()
             .zip(split_pieces(&mut p.velocity, n_chunks, chunk))
-            .zip(split_pieces(&mut p.force, n_chunks, chunk))
+            .zip(split_chunks(&p.force, n_chunks, chunk))
             .zip(split_pieces(&mut p.orientation, n_chunks, chunk))
             .zip(split_pieces(&mut p.angular_velocity, n_chunks, chunk))
-            .zip(split_pieces(&mut p.torque, n_chunks, chunk))
+            .zip(split_chunks(&p.torque, n_chunks, chunk))
             .zip(split_pieces(&mut self.contact_velocity, n_chunks, chunk))
             .zip(split_pieces(cw, n_chunks, chunk))
             .enumerate()

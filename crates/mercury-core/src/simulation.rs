@@ -226,7 +226,6 @@ impl Simulation {
 
     /// Sets gravity (any vector; acceleration units).
     pub fn set_gravity(&mut self, g: DVec3) -> Result<(), CoreError> {
-        self.prepared = None;
         if !mercury_geometry::is_finite_vec(g) {
             return Err(CoreError::range("gravity", format!("{g}"), "a finite vector"));
         }
@@ -241,7 +240,6 @@ impl Simulation {
 
     /// Sets the time step (> 0).
     pub fn set_time_step(&mut self, dt: f64) -> Result<(), CoreError> {
-        self.prepared = None;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CoreError::range("time step", dt, "a finite number > 0"));
         }
