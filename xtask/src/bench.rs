@@ -106,3 +106,109 @@ pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
         Ok(n as f64 * summary.steps as f64 / secs)
     })
 }
+
+/// Options of the scaling benchmark.
+#[derive(Debug, Clone)]
+pub struct ScalingOptions {
+    /// Particle counts.
+    pub sizes: Vec<usize>,
+    /// Size ratios r_max / r_min (radii uniform in [r_max / ratio, r_max]).
+    pub ratios: Vec<f64>,
+    /// Timed steps per run.
+    pub steps: u64,
+    /// Threads.
+    pub threads: usize,
+}
+
+/// One row of the scaling benchmark.
+#[derive(Debug, Clone)]
+pub struct ScalingRow {
+    /// Particles.
+    pub n: usize,
+    /// Size ratio.
+    pub ratio: f64,
+    /// Broad phase used.
+    pub broad_phase: &'static str,
+    /// Wall-clock nanoseconds per particle-step.
+    pub ns_per_particle_step: f64,
+    /// Contacts per particle at the end.
+    pub contacts_per_particle: f64,
+    /// Neighbour-list builds during the timed steps.
+    pub builds: u64,
+}
+
+/// A periodic granular gas-to-liquid packing for the scaling benchmark: `n` spheres with
+/// radii uniform in `[1/ratio, 1]`, on a simple cubic lattice of spacing 2.1 (no initial
+/// overlap, solid fraction about 0.45 for ratio 1), random velocities of order 1, linear
+/// spring-dashpot with sliding friction, t_c/dt about 50 for the largest spheres.
+pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulation> {
+    let side_n = (n as f64).cbrt().ceil() as usize;
+    let a = 2.1;
+    let side = a * side_n as f64;
+    let mut sim = Simulation::new("scaling");
+    sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
+    sim.set_periodic([true, true, true])?;
+    sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(3e3, 2.0, 0.5)?);
+    let m = 4.0 / 3.0 * std::f64::consts::PI;
+    let tc = std::f64::consts::PI / (1e4 / (0.5 * m)).sqrt();
+    sim.set_time_step(tc / 50.0)?;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut placed = 0;
+    'fill: for ix in 0..side_n {
+        for iy in 0..side_n {
+            for iz in 0..side_n {
+                if placed == n {
+                    break 'fill;
+                }
+                let r = 1.0 / ratio + (1.0 - 1.0 / ratio) * rng.random::<f64>();
+                let x = (DVec3::new(ix as f64, iy as f64, iz as f64) + 0.5) * a;
+                let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+                sim.add_particle(Particle::new(x, r).with_velocity(v))?;
+                placed += 1;
+            }
+        }
+    }
+    Ok(sim)
+}
+
+/// Runs the scaling benchmark with linked cells and with the hierarchical grid.
+pub fn scaling(o: &ScalingOptions) -> anyhow::Result<Vec<ScalingRow>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(o.threads).build()?;
+    pool.install(|| {
+        let mut rows = Vec::new();
+        for &n in &o.sizes {
+            for &ratio in &o.ratios {
+                for bp in ["linked cells", "hgrid"] {
+                    let mut sim = scaling_scene(n, ratio, 1)?;
+                    let strategy: Box<dyn mercury::broad_phase::BroadPhase> = match bp {
+                        "hgrid" => Box::new(mercury::broad_phase::HGrid::new()),
+                        _ => Box::new(mercury::broad_phase::LinkedCells::new()),
+                    };
+                    sim.set_broad_phase(strategy);
+                    // Let the lattice melt into a collisional liquid first.
+                    sim.set_time_max(200.0 * sim.time_step())?;
+                    sim.solve(&mut NoHooks, &mut NoOutput)?;
+                    let builds0 = sim.neighbor_list_builds();
+                    sim.set_time_max(sim.time() + (o.steps as f64 - 0.5) * sim.time_step())?;
+                    let start = Instant::now();
+                    let s = sim.solve(&mut NoHooks, &mut NoOutput)?;
+                    let secs = start.elapsed().as_secs_f64();
+                    let row = ScalingRow {
+                        n,
+                        ratio,
+                        broad_phase: if bp == "hgrid" { "hgrid" } else { "linked cells" },
+                        ns_per_particle_step: secs * 1e9 / (n as f64 * s.steps as f64),
+                        contacts_per_particle: 2.0 * sim.pair_contacts().len() as f64 / n as f64,
+                        builds: sim.neighbor_list_builds() - builds0,
+                    };
+                    println!(
+                        "N = {:>8}  ratio 1:{:<3}  {:<12}  {:>8.1} ns/particle-step  {:.2} contacts/particle  {} builds",
+                        row.n, row.ratio, row.broad_phase, row.ns_per_particle_step, row.contacts_per_particle, row.builds
+                    );
+                    rows.push(row);
+                }
+            }
+        }
+        Ok(rows)
+    })
+}

@@ -3,7 +3,7 @@
 //! each scene built with the `mercury` API and run by [`Simulation::solve`] (velocity Verlet,
 //! neighbour list, walls, rotation), measured with a `Hooks::custom_output` recorder or from
 //! the final state, and compared with closed forms (`crate::physics`) and the digitised curves
-//! in `../shared/validation_data/`.
+//! in `testdata/chung_ooi/` (copied from the project's shared reference data).
 //!
 //! **Set-up of the Chung & Ooi tests.** Hertz without tensile force (the rigid-body theory of
 //! the oblique tests assumes compressive normal force; contact-verification.md 1.3) with the
@@ -74,9 +74,9 @@ pub fn cases() -> Vec<Case> {
 
 // ===== reference data =====
 
-/// `../shared/validation_data` relative to the workspace root.
+/// `testdata/chung_ooi` in the workspace.
 pub fn validation_dir() -> PathBuf {
-    workspace_root().join("..").join("shared").join("validation_data")
+    workspace_root().join("testdata").join("chung_ooi")
 }
 
 /// Reads the block of a digitised file whose `#Name` line contains `block` (the first block
@@ -86,7 +86,7 @@ fn curve(file: &str, block: &str) -> anyhow::Result<Vec<(f64, f64)>> {
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
             "reading the digitised Chung & Ooi curve {} (the reference data of contact-verification.md \
-             section 6 must be at ../shared/validation_data relative to the workspace root)",
+             section 6 are kept in testdata/chung_ooi)",
             path.display()
         )
     })?;
@@ -1476,7 +1476,7 @@ mod tests {
     fn missing_reference_data_names_the_place_it_must_be() {
         let e = curve("no_such_file.dat", "").unwrap_err();
         let msg = format!("{e:#}");
-        assert!(msg.contains("no_such_file.dat") && msg.contains("../shared/validation_data"), "{msg}");
+        assert!(msg.contains("no_such_file.dat") && msg.contains("testdata/chung_ooi"), "{msg}");
     }
 
     #[test]

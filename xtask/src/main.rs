@@ -45,6 +45,21 @@ enum BenchCmd {
         #[arg(long, hide = true)]
         reference_kernels: bool,
     },
+    /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
+    Scaling {
+        /// Particle counts.
+        #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000,1000000")]
+        sizes: Vec<usize>,
+        /// Size ratios r_max/r_min.
+        #[arg(long, value_delimiter = ',', default_value = "1,3,10")]
+        ratios: Vec<f64>,
+        /// Timed steps per run.
+        #[arg(long, default_value_t = 50)]
+        steps: u64,
+        /// Threads.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -101,6 +116,20 @@ fn main() -> ExitCode {
             match xtask::bench::fcc(&o) {
                 Ok(ps) => {
                     println!("particle-steps/s: {ps:.4e}");
+                    ExitCode::SUCCESS
+                }
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Bench { which: BenchCmd::Scaling { sizes, ratios, steps, threads } } => {
+            let o = xtask::bench::ScalingOptions { sizes, ratios, steps, threads };
+            match xtask::bench::scaling(&o) {
+                Ok(rows) => {
+                    let mean = rows.iter().map(|r| r.ns_per_particle_step).sum::<f64>() / rows.len().max(1) as f64;
+                    println!("particle-steps/s: {:.4e}", 1e9 / mean);
                     ExitCode::SUCCESS
                 }
                 Err(err) => {
