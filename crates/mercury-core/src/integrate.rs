@@ -157,7 +157,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             let w = ch.angular_velocity[e] + spin;
             ch.angular_velocity[e] = w;
             if w != DVec3::ZERO {
-                ch.orientation[e] = (rotation(w * c.dt) * ch.orientation[e]).normalize();
+                ch.orientation[e] = renormalize(rotation(w * c.dt) * ch.orientation[e]);
             }
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
         }
@@ -285,11 +285,22 @@ impl Simulation {
 /// a time step the series of `sin(h)/h` and `cos(h)` are exact to rounding (the first
 /// omitted terms are below 1e-16 for h < 0.01) and avoid calling sin and cos.
 #[inline]
+/// Brings a quaternion that is unit to within rounding back to unit length with one Newton
+/// step for `1/|q|` (`q (3 - |q|^2) / 2`): the error `|q|^2 - 1 = e` becomes `O(e^2)`, so
+/// a product of unit quaternions stays unit to rounding, without the square root and
+/// division of `normalize` (whose latency was a third of the drift pass).
+#[inline]
+pub(crate) fn renormalize(q: DQuat) -> DQuat {
+    q * (0.5 * (3.0 - q.length_squared()))
+}
+
 pub(crate) fn rotation(theta: DVec3) -> DQuat {
     let h2 = 0.25 * theta.length_squared();
     if h2 < 1e-4 {
-        let sinc = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0));
-        let cos = 1.0 - h2 / 2.0 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0));
+        // Multiplications by the rounded reciprocals: a division costs a dozen cycles of
+        // latency; the series stays exact to rounding (the test below).
+        let sinc = 1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0)));
+        let cos = 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0)));
         let v = theta * (0.5 * sinc);
         DQuat::from_xyzw(v.x, v.y, v.z, cos)
     } else {
@@ -309,5 +320,23 @@ mod tests {
             let exact = DQuat::from_scaled_axis(theta);
             assert!((q.x - exact.x).abs() < 1e-17 && (q.w - exact.w).abs() < 2e-16, "angle {a}: {q} vs {exact}");
         }
+    }
+
+    #[test]
+    fn renormalized_products_stay_unit_and_match_normalize() {
+        // A million steps of a tumbling particle: the Newton renormalisation keeps |q| = 1
+        // to rounding and agrees with the exact normalisation.
+        let (mut q, mut exact) = (DQuat::IDENTITY, DQuat::IDENTITY);
+        for k in 0..1_000_000u32 {
+            let t = k as f64 * 1e-3;
+            let theta = DVec3::new(t.sin(), (1.3 * t).cos(), 0.7) * 1e-3;
+            q = renormalize(rotation(theta) * q);
+            exact = (rotation(theta) * exact).normalize();
+        }
+        assert!((q.length() - 1.0).abs() < 1e-14, "|q| = {}", q.length());
+        assert!((q - exact).length() < 1e-12, "{q} vs {exact}");
+        // One step halves the digits of error: 1e-6 off unit becomes about 1e-12.
+        let off = DQuat::from_xyzw(0.0, 0.0, 0.0, 1.0 + 1e-6);
+        assert!((renormalize(off).length() - 1.0).abs() < 2e-12);
     }
 }
