@@ -129,44 +129,92 @@ pub struct ScalingRow {
     pub ratio: f64,
     /// Broad phase used.
     pub broad_phase: &'static str,
-    /// Wall-clock nanoseconds per particle-step.
+    /// Wall-clock nanoseconds per particle-step with the default skin (the list rebuilt
+    /// only when a particle has moved half the skin).
     pub ns_per_particle_step: f64,
+    /// Wall-clock nanoseconds per particle-step with skin 0: the broad phase runs at every
+    /// step, so this is dominated by its cost.
+    pub ns_per_particle_step_rebuild: f64,
     /// Contacts per particle at the end.
     pub contacts_per_particle: f64,
-    /// Neighbour-list builds during the timed steps.
+    /// Neighbour-list builds during the timed steps (default skin).
     pub builds: u64,
 }
 
-/// A periodic granular gas-to-liquid packing for the scaling benchmark: `n` spheres with
-/// radii uniform in `[1/ratio, 1]`, on a simple cubic lattice of spacing 2.1 (no initial
-/// overlap, solid fraction about 0.45 for ratio 1), random velocities of order 1, linear
-/// spring-dashpot with sliding friction, t_c/dt about 50 for the largest spheres.
+/// Solid fraction of the scaling scene, the same for every size ratio.
+pub const SCALING_SOLID_FRACTION: f64 = 0.3;
+
+/// A periodic granular gas for the scaling benchmark: `n` spheres with radii uniform in
+/// `[1/ratio, 1]` at solid fraction [`SCALING_SOLID_FRACTION`] whatever the ratio, placed
+/// by random sequential addition (largest first, no overlap), then numbered in cell order
+/// (as an engine that sorts its particles would hold them); random velocities of order 1,
+/// linear spring-dashpot with sliding friction, dt = t_c / 50 of the smallest pair.
 pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulation> {
-    let side_n = (n as f64).cbrt().ceil() as usize;
-    let a = 2.1;
-    let side = a * side_n as f64;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let rmin = 1.0 / ratio;
+    let mut radii: Vec<f64> = (0..n).map(|_| rmin + (1.0 - rmin) * rng.random::<f64>()).collect();
+    radii.sort_by(|a, b| b.total_cmp(a));
+    let volume: f64 = radii.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum();
+    let side = (volume / SCALING_SOLID_FRACTION).cbrt();
+    // Random sequential addition on a hash grid of cell 2 r_max (periodic).
+    let cells = ((side / 2.0).floor() as usize).max(1);
+    let h = side / cells as f64;
+    let cell_of = |x: DVec3| -> [usize; 3] {
+        let c = |v: f64| ((v / h) as usize).min(cells - 1);
+        [c(x.x), c(x.y), c(x.z)]
+    };
+    let mut grid: Vec<Vec<usize>> = vec![Vec::new(); cells * cells * cells];
+    let mut pos: Vec<DVec3> = Vec::with_capacity(n);
+    for (k, &r) in radii.iter().enumerate() {
+        let mut tries = 0;
+        let x = loop {
+            tries += 1;
+            if tries > 100_000 {
+                anyhow::bail!(
+                    "scaling scene: no room for particle {k} of radius {r} at solid fraction {SCALING_SOLID_FRACTION}"
+                );
+            }
+            let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+            let c = cell_of(x);
+            let mut free = true;
+            'search: for dx in [cells - 1, 0, 1] {
+                for dy in [cells - 1, 0, 1] {
+                    for dz in [cells - 1, 0, 1] {
+                        let (i, j, l) = ((c[0] + dx) % cells, (c[1] + dy) % cells, (c[2] + dz) % cells);
+                        for &o in &grid[(i * cells + j) * cells + l] {
+                            let mut d = x - pos[o];
+                            d -= (d / side).round() * side;
+                            if d.length_squared() < (r + radii[o]).powi(2) {
+                                free = false;
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+            if free {
+                break x;
+            }
+        };
+        let c = cell_of(x);
+        grid[(c[0] * cells + c[1]) * cells + c[2]].push(k);
+        pos.push(x);
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&k| {
+        let c = cell_of(pos[k]);
+        (c[2], c[1], c[0])
+    });
     let mut sim = Simulation::new("scaling");
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true, true, true])?;
     sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(3e3, 2.0, 0.5)?);
-    let m = 4.0 / 3.0 * std::f64::consts::PI;
-    let tc = std::f64::consts::PI / (1e4 / (0.5 * m)).sqrt();
+    let m_small = 4.0 / 3.0 * std::f64::consts::PI * rmin.powi(3);
+    let tc = std::f64::consts::PI / (1e4 / (0.5 * m_small)).sqrt();
     sim.set_time_step(tc / 50.0)?;
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let mut placed = 0;
-    'fill: for ix in 0..side_n {
-        for iy in 0..side_n {
-            for iz in 0..side_n {
-                if placed == n {
-                    break 'fill;
-                }
-                let r = 1.0 / ratio + (1.0 - 1.0 / ratio) * rng.random::<f64>();
-                let x = (DVec3::new(ix as f64, iy as f64, iz as f64) + 0.5) * a;
-                let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
-                sim.add_particle(Particle::new(x, r).with_velocity(v))?;
-                placed += 1;
-            }
-        }
+    for k in order {
+        let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        sim.add_particle(Particle::new(pos[k], radii[k]).with_velocity(v))?;
     }
     Ok(sim)
 }
@@ -179,31 +227,41 @@ pub fn scaling(o: &ScalingOptions) -> anyhow::Result<Vec<ScalingRow>> {
         for &n in &o.sizes {
             for &ratio in &o.ratios {
                 for bp in ["linked cells", "hgrid"] {
-                    let mut sim = scaling_scene(n, ratio, 1)?;
-                    let strategy: Box<dyn mercury::broad_phase::BroadPhase> = match bp {
-                        "hgrid" => Box::new(mercury::broad_phase::HGrid::new()),
-                        _ => Box::new(mercury::broad_phase::LinkedCells::new()),
+                    let run = |skin: Option<f64>| -> anyhow::Result<(f64, u64, f64)> {
+                        let mut sim = scaling_scene(n, ratio, 1)?;
+                        let strategy: Box<dyn mercury::broad_phase::BroadPhase> = match bp {
+                            "hgrid" => Box::new(mercury::broad_phase::HGrid::new()),
+                            _ => Box::new(mercury::broad_phase::LinkedCells::new()),
+                        };
+                        sim.set_broad_phase(strategy);
+                        if let Some(s) = skin {
+                            sim.set_skin(s)?;
+                        }
+                        // A few steps first: lists, history and caches warm.
+                        sim.set_time_max(20.0 * sim.time_step())?;
+                        sim.solve(&mut NoHooks, &mut NoOutput)?;
+                        let builds0 = sim.neighbor_list_builds();
+                        sim.set_time_max(sim.time() + (o.steps as f64 - 0.5) * sim.time_step())?;
+                        let start = Instant::now();
+                        let s = sim.solve(&mut NoHooks, &mut NoOutput)?;
+                        let secs = start.elapsed().as_secs_f64();
+                        let contacts = 2.0 * sim.pair_contacts().len() as f64 / n as f64;
+                        Ok((secs * 1e9 / (n as f64 * s.steps as f64), sim.neighbor_list_builds() - builds0, contacts))
                     };
-                    sim.set_broad_phase(strategy);
-                    // Let the lattice melt into a collisional liquid first.
-                    sim.set_time_max(200.0 * sim.time_step())?;
-                    sim.solve(&mut NoHooks, &mut NoOutput)?;
-                    let builds0 = sim.neighbor_list_builds();
-                    sim.set_time_max(sim.time() + (o.steps as f64 - 0.5) * sim.time_step())?;
-                    let start = Instant::now();
-                    let s = sim.solve(&mut NoHooks, &mut NoOutput)?;
-                    let secs = start.elapsed().as_secs_f64();
+                    let (ns, builds, contacts) = run(None)?;
+                    let (ns_rebuild, _, _) = run(Some(0.0))?;
                     let row = ScalingRow {
                         n,
                         ratio,
                         broad_phase: if bp == "hgrid" { "hgrid" } else { "linked cells" },
-                        ns_per_particle_step: secs * 1e9 / (n as f64 * s.steps as f64),
-                        contacts_per_particle: 2.0 * sim.pair_contacts().len() as f64 / n as f64,
-                        builds: sim.neighbor_list_builds() - builds0,
+                        ns_per_particle_step: ns,
+                        ns_per_particle_step_rebuild: ns_rebuild,
+                        contacts_per_particle: contacts,
+                        builds,
                     };
                     println!(
-                        "N = {:>8}  ratio 1:{:<3}  {:<12}  {:>8.1} ns/particle-step  {:.2} contacts/particle  {} builds",
-                        row.n, row.ratio, row.broad_phase, row.ns_per_particle_step, row.contacts_per_particle, row.builds
+                        "N = {:>8}  ratio 1:{:<3}  {:<12}  {:>7.1} ns/particle-step  {:>7.1} ns with a build every step  {:.2} contacts/particle  {} builds",
+                        row.n, row.ratio, row.broad_phase, row.ns_per_particle_step, row.ns_per_particle_step_rebuild, row.contacts_per_particle, row.builds
                     );
                     rows.push(row);
                 }

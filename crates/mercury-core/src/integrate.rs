@@ -280,20 +280,20 @@ impl Simulation {
     }
 }
 
-/// The unit quaternion of a rotation by the vector `theta` (angle `|theta|` about its
-/// direction): `(sin(h) theta/|theta|, cos(h))` with `h = |theta|/2`. For the small angles of
-/// a time step the series of `sin(h)/h` and `cos(h)` are exact to rounding (the first
-/// omitted terms are below 1e-16 for h < 0.01) and avoid calling sin and cos.
-#[inline]
 /// Brings a quaternion that is unit to within rounding back to unit length with one Newton
 /// step for `1/|q|` (`q (3 - |q|^2) / 2`): the error `|q|^2 - 1 = e` becomes `O(e^2)`, so
 /// a product of unit quaternions stays unit to rounding, without the square root and
-/// division of `normalize` (whose latency was a third of the drift pass).
+/// division of `normalize` (whose latency stalled the drift pass).
 #[inline]
 pub(crate) fn renormalize(q: DQuat) -> DQuat {
     q * (0.5 * (3.0 - q.length_squared()))
 }
 
+/// The unit quaternion of a rotation by the vector `theta` (angle `|theta|` about its
+/// direction): `(sin(h) theta/|theta|, cos(h))` with `h = |theta|/2`. For the small angles of
+/// a time step the series of `sin(h)/h` and `cos(h)` are exact to rounding (the first
+/// omitted terms are below 1e-16 for h < 0.01) and avoid calling sin and cos.
+#[inline]
 pub(crate) fn rotation(theta: DVec3) -> DQuat {
     let h2 = 0.25 * theta.length_squared();
     if h2 < 1e-4 {
