@@ -44,6 +44,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "restart_collision", gold: false, long: false, run: restart_collision },
         Case { name: "cli_errors", gold: false, long: false, run: cli_errors },
         Case { name: "free_cooling", gold: false, long: false, run: free_cooling },
+        Case { name: "threads_identical_files", gold: false, long: false, run: threads_identical_files },
     ];
     all.extend(crate::contact_cases::cases());
     all
@@ -585,5 +586,63 @@ fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
         Check::at_most(g, "Haff 1/tau vs Enskog (e = 0.9, 3 seeds, first tau/2)", (mean - 1.0).abs(), 0.05, "rel")
             .with_detail(detail),
         Check::at_most(g, "energy decays monotonically after the switch", worst_rise.max(0.0), 0.0, "rel rise"),
+    ])
+}
+
+// ----- determinism across thread counts -----
+
+/// The 3D free-cooling demo with 4096 spheres (above the size where the pair pass, the
+/// particle passes and the broad phase split over the rayon pool), dissipative from the
+/// start, run with 1 and with 2 threads: every output file must be byte-identical (the
+/// engine's fixed summation order; the independent check is the collision count, which
+/// must be non-zero so the comparison covers contacts).
+fn threads_identical_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "threads_identical_files";
+    let mut outputs = Vec::new();
+    for threads in [1, 2] {
+        let d = dir.join(format!("threads{threads}"));
+        std::fs::create_dir_all(&d)?;
+        let bin = crate::util::release_binary("free_cooling");
+        let out = Command::new(&bin)
+            .args([
+                "--quiet",
+                "--out",
+                ".",
+                "--dim",
+                "3",
+                "--particles",
+                "6000",
+                "--switch-time",
+                "0",
+                "--tmax",
+                "0.25",
+            ])
+            .args(["--save-count", "50"])
+            .env("RAYON_NUM_THREADS", threads.to_string())
+            .current_dir(&d)
+            .output()
+            .with_context(|| format!("starting {}", bin.display()))?;
+        if !out.status.success() {
+            bail!("free_cooling with {threads} thread(s) failed: {}", String::from_utf8_lossy(&out.stderr));
+        }
+        outputs.push(d);
+    }
+    let mut names: Vec<_> = std::fs::read_dir(&outputs[0])?.filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    names.sort();
+    let mut differing = Vec::new();
+    for name in &names {
+        let a = std::fs::read(outputs[0].join(name))?;
+        let b = std::fs::read(outputs[1].join(name)).unwrap_or_default();
+        if a != b {
+            differing.push(name.to_string_lossy().into_owned());
+        }
+    }
+    let ene = read_ene(&outputs[0].join("free_cooling_3d.ene"))?;
+    let (first, last) = (ene.first().context("empty .ene")?, ene.last().context("empty .ene")?);
+    let lost = 1.0 - (last.kinetic + last.elastic) / (first.kinetic + first.elastic);
+    Ok(vec![
+        Check::at_most(g, "files differing between 1 and 2 threads", differing.len() as f64, 0.0, "files")
+            .with_detail(format!("{} files compared; differing: {:?}", names.len(), differing)),
+        Check::at_least(g, "energy dissipated in the run (contacts happened)", lost, 1e-3, "rel"),
     ])
 }

@@ -90,6 +90,18 @@ impl Check {
         )
     }
 
+    /// Creates a check comparing `value >= limit` (a NaN value fails).
+    pub fn at_least(group: impl Into<String>, name: impl Into<String>, value: f64, limit: f64, unit: &str) -> Self {
+        let suffix = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+        Self::new(
+            group,
+            name,
+            format!("{value:.2e}{suffix}"),
+            format!(">= {}{suffix}", short_sci(limit)),
+            value >= limit,
+        )
+    }
+
     /// Creates a soft check of `value <= limit`: it never fails, the result column shows
     /// whether the value is within the limit (`soft`) or not (`SOFT>`). For comparisons with
     /// reference data the implemented model is known not to reproduce (say why in the

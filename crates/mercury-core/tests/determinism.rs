@@ -75,3 +75,30 @@ fn blocked_kernels_equal_the_reference_kernels() {
         }
     }
 }
+
+/// The Verlet skin is exact: no contact is missed and none is added, whatever the skin.
+/// Skin 0 rebuilds the candidate list at every step (the broad phase alone decides); the
+/// default and a large skin reuse it over many steps. The states after the run (with
+/// friction: tangential history carried through list rebuilds) are bit-identical, and the
+/// runs did rebuild a different number of times.
+#[test]
+fn results_do_not_depend_on_the_skin() {
+    let run_skin = |skin: Option<f64>| {
+        let mut sim = scene_with(true);
+        if let Some(s) = skin {
+            sim.set_skin(s).unwrap();
+        }
+        sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+        sim
+    };
+    let every_step = run_skin(Some(0.0));
+    let default = run_skin(None);
+    let large = run_skin(Some(0.5));
+    assert!(!every_step.pair_contacts().is_empty());
+    assert!(every_step.neighbor_list_builds() > default.neighbor_list_builds());
+    assert!(default.neighbor_list_builds() > large.neighbor_list_builds());
+    for other in [&default, &large] {
+        assert_eq!(every_step.particles(), other.particles(), "positions, velocities, forces bit for bit");
+        assert_eq!(every_step.pair_contacts(), other.pair_contacts());
+    }
+}
