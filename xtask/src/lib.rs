@@ -15,11 +15,14 @@
 //! * [`cases`] — the physics/regression cases run by `fulltest` and `bless`.
 //! * [`contact_cases`] — the contact-law verification (Chung & Ooi tests 1-8, one check per
 //!   law) through the engine, with closed forms from [`physics`].
+//! * [`fault_cases`] — fault injection: the kill test, signals, a full disk, escaping
+//!   particles.
 
 pub mod bench;
 pub mod cargo_test;
 pub mod cases;
 pub mod contact_cases;
+pub mod fault_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;

@@ -106,11 +106,11 @@ fn convert(data: &Path, out: Option<PathBuf>, binary: bool) -> anyhow::Result<()
     Ok(())
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+fn run(cli: Cli) -> anyhow::Result<Option<u8>> {
     match cli.command {
-        Command::Plot { ene, out } => plot::plot_command(&ene, out),
-        Command::Info { file } => info::info_command(&file),
-        Command::Convert { data, to: Target::Vtk, out, binary } => convert(&data, out, binary),
+        Command::Plot { ene, out } => plot::plot_command(&ene, out).map(|()| None),
+        Command::Info { file } => info::info_command(&file).map(|()| None),
+        Command::Convert { data, to: Target::Vtk, out, binary } => convert(&data, out, binary).map(|()| None),
         Command::Resume(args) => resume::resume_command(&args),
     }
 }
@@ -118,7 +118,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(None) => ExitCode::SUCCESS,
+        Ok(Some(code)) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::core::Outputs;
 use mercury::driver::{VtkFormatArg, non_negative_f64};
+use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
 use mercury::{NoHooks, Output};
 
@@ -34,12 +35,14 @@ pub(crate) struct ResumeArgs {
     pub quiet: bool,
 }
 
-/// `mercury resume FILE.restart [--tmax T] [--out DIR] [--vtk] [--quiet]`.
-pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<()> {
+/// `mercury resume FILE.restart [--tmax T] [--out DIR] [--vtk] [--quiet]`. Returns the exit
+/// code of a run that stopped early (a signal or a fault, after writing a restart file and
+/// printing how to resume).
+pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let path = &args.restart;
     expect_extension(path, "restart", "a restart file")?;
     let restart = read_restart(path)?;
-    let (mut sim, settings) = (restart.sim, restart.settings);
+    let (mut sim, settings, lengths) = (restart.sim, restart.settings, restart.file_lengths);
     if let Some(t) = args.tmax {
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
     }
@@ -47,7 +50,7 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<()> {
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     let name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?;
+    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
     let mut vtk =
         if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
     if !args.quiet {
@@ -60,15 +63,40 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<()> {
             sim.particles().len()
         );
     }
-    let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
-    if let Some(v) = vtk.as_mut() {
-        outputs.push(v);
-    }
-    let mut sinks = Outputs(outputs);
-    let summary = {
+    let interrupt = Interrupt::install()?;
+    let result = {
+        let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
+        if let Some(v) = vtk.as_mut() {
+            outputs.push(v);
+        }
+        let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
-        sim.solve(&mut NoHooks, &mut progress)?
+        let mut hooks = NoHooks;
+        let mut guarded = StopOnSignal { hooks: &mut hooks, interrupt: &interrupt };
+        sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
+    let restart_path = files.path("restart");
+    let resume = || vec![faults::mercury_resume_command(&restart_path, &dir, args.vtk)];
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) if faults::is_before_run(&e) => return Err(e.into()),
+        Err(e) => {
+            let restart = faults::after_fault(&sim, &mut files);
+            eprint!("{}", faults::fault_message(&name, &e, &restart, &resume()));
+            return Ok(Some(faults::EXIT_FAULT));
+        }
+    };
+    if let Some(sig) = interrupt.signal_name() {
+        files.write_restart_now(&sim)?;
+        eprintln!(
+            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
+            sim.time(),
+            sim.steps(),
+            restart_path.display(),
+            resume().join("\n    ")
+        );
+        return Ok(Some(interrupt.exit_code()));
+    }
     if !args.quiet {
         eprintln!(
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
@@ -77,5 +105,5 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<()> {
         let pvd = if vtk.is_some() { format!(" and {name}.pvd") } else { String::new() };
         eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
     }
-    Ok(())
+    Ok(None)
 }

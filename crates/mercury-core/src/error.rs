@@ -63,4 +63,24 @@ pub enum SolveError {
         /// What went wrong.
         source: BoxError,
     },
+    /// A particle left the domain along an axis with no wall or boundary to hold it
+    /// ([`crate::EscapePolicy::Error`]).
+    #[error(
+        "particle id {id} (index {index}) left the domain at t = {time}: position ({}, {}, {}) is outside [{}, {}] x [{}, {}] x [{}, {}] (no wall or boundary holds it; set the escape policy to delete to let particles leave)",
+        .position.x, .position.y, .position.z, .min.x, .max.x, .min.y, .max.y, .min.z, .max.z
+    )]
+    Escape {
+        /// Simulated time at the end of the step in which it left.
+        time: f64,
+        /// The particle's id.
+        id: u64,
+        /// Its index.
+        index: usize,
+        /// Its position.
+        position: glam::DVec3,
+        /// Domain minimum corner.
+        min: glam::DVec3,
+        /// Domain maximum corner.
+        max: glam::DVec3,
+    },
 }

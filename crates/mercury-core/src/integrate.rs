@@ -115,6 +115,8 @@ struct DriftCtx<'a> {
 struct DriftOut {
     max_disp2: f64,
     vmax2: f64,
+    lo: DVec3,
+    hi: DVec3,
     wrapped: Vec<(usize, [i8; 3])>,
 }
 
@@ -124,6 +126,7 @@ struct DriftOut {
 fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     let half = 0.5 * c.dt;
     let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
     let periodic = c.periodicity.any();
     for e in 0..ch.position.len() {
         let i = ch.start + e;
@@ -145,6 +148,11 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
         }
         ch.velocity[e] = v;
         ch.position[e] = x;
+        if im != 0.0 {
+            // Fixed particles (no inverse mass) never escape.
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
         let vc = if c.predicted { v + kick } else { v };
         ch.contact_velocity[e] = vc;
         vmax2 = vmax2.max(vc.length_squared());
@@ -162,7 +170,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
         }
     }
-    DriftOut { max_disp2, vmax2, wrapped }
+    DriftOut { max_disp2, vmax2, lo, hi, wrapped }
 }
 
 impl Simulation {
@@ -237,10 +245,14 @@ impl Simulation {
             chunks.into_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
         };
         let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for o in &outs {
             max_disp2 = max_disp2.max(o.max_disp2);
             vmax2 = vmax2.max(o.vmax2);
+            lo = lo.min(o.lo);
+            hi = hi.max(o.hi);
         }
+        self.drift_extent = Some((lo, hi));
         for o in outs {
             for (i, w) in o.wrapped {
                 let shift = self.periodicity.shift(encode_image(w));

@@ -18,6 +18,7 @@
 mod block;
 mod contacts;
 mod error;
+mod escape;
 mod forces;
 mod integrate;
 mod neighbors;
@@ -30,6 +31,7 @@ mod solve;
 
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
+pub use escape::EscapePolicy;
 pub use integrate::Integrator;
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};

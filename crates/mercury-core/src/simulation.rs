@@ -109,6 +109,14 @@ pub struct Simulation {
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
+    /// What happens to particles leaving the domain.
+    pub(crate) escape_policy: crate::EscapePolicy,
+    /// Particles deleted by the escape policy.
+    pub(crate) escaped: u64,
+    /// Component-wise extent of the positions after the last drift.
+    pub(crate) drift_extent: Option<(DVec3, DVec3)>,
+    /// Whether `set_domain` was called (the default unit cube confines nothing).
+    pub(crate) domain_set: bool,
 }
 
 impl Default for Simulation {
@@ -158,6 +166,10 @@ impl Simulation {
             rotation_dirty: true,
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
+            escape_policy: crate::EscapePolicy::default(),
+            escaped: 0,
+            drift_extent: None,
+            domain_set: false,
         }
     }
 
@@ -187,6 +199,7 @@ impl Simulation {
         }
         self.domain_min = min;
         self.domain_max = max;
+        self.domain_set = true;
         Ok(())
     }
 

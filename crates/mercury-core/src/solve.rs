@@ -147,6 +147,7 @@ impl Simulation {
         }
         self.check_settings()?;
         hooks.actions_before_time_loop(self);
+        self.check_inside_domain()?;
         self.rotation_active = self.rotation_needed();
         self.any_fixed = self.particles.fixed.iter().any(|&f| f);
         self.rotation_dirty = false;
@@ -158,6 +159,7 @@ impl Simulation {
         while self.time < self.time_max && hooks.continue_solve(self) {
             self.emit(hooks, output, OutputEvent::Step)?;
             self.step(hooks);
+            self.handle_escapes()?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
         self.emit(hooks, output, OutputEvent::Final)?;

@@ -27,6 +27,18 @@ pub enum IoError {
         /// What was expected and what was found.
         message: String,
     },
+    /// A resumed run found an output file shorter than when its restart file was written.
+    #[error(
+        "{path} has {found} bytes, fewer than the {expected} it had when the restart file was written: it is not this run's file (move it away, or resume with --out into another folder)"
+    )]
+    Resume {
+        /// The file.
+        path: PathBuf,
+        /// Its length now.
+        found: u64,
+        /// Its length at the restart point.
+        expected: u64,
+    },
     /// The file parsed, but the values describe an invalid simulation.
     #[error("{path}: {source}")]
     Invalid {

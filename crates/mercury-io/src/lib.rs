@@ -33,7 +33,9 @@ pub use formats::{DataRecord, EneRecord};
 pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
-pub use restart::{Restart, WRITER, parse_restart, read_restart, write_restart};
+pub use restart::{
+    FileLengths, Restart, WRITER, parse_restart, read_restart, write_restart, write_restart_with_lengths,
+};
 pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error.

@@ -9,7 +9,7 @@ use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 
 use crate::IoError;
 use crate::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
-use crate::restart::write_restart;
+use crate::restart::{FileLengths, write_restart_with_lengths};
 
 /// Whether a file is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,18 +105,22 @@ impl OutputSettings {
 struct Appender {
     path: PathBuf,
     writer: Option<BufWriter<File>>,
+    /// Length of the file including what is buffered.
+    len: u64,
+    /// For a resumed run: the file's length at the restart point (the file is cut back to it).
+    resume_len: Option<u64>,
 }
 
 impl Appender {
     fn new(path: PathBuf) -> Self {
-        Self { path, writer: None }
+        Self { path, writer: None, len: 0, resume_len: None }
     }
 
-    /// Opens (truncating, or appending for a restarted run) on first use. Returns whether the
-    /// file was empty when opened.
-    fn open(&mut self, append: bool) -> Result<bool, IoError> {
+    /// Opens (truncating, or appending for a restarted run) on first use. A resumed run's file
+    /// is cut back to its length at the restart point.
+    fn open(&mut self, append: bool) -> Result<(), IoError> {
         if self.writer.is_some() {
-            return Ok(false);
+            return Ok(());
         }
         let file = OpenOptions::new()
             .create(true)
@@ -125,14 +129,28 @@ impl Appender {
             .truncate(!append)
             .open(&self.path)
             .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
-        let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
+        let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", &self.path, e))?.len();
+        if let (true, Some(expected)) = (append, self.resume_len) {
+            if len > expected {
+                file.set_len(expected)
+                    .map_err(|e| IoError::os("cannot cut back to the restart point", &self.path, e))?;
+                len = expected;
+            } else if len < expected && len > 0 {
+                return Err(IoError::Resume { path: self.path.clone(), found: len, expected });
+            }
+        }
+        self.len = len;
         self.writer = Some(BufWriter::with_capacity(1 << 16, file));
-        Ok(empty)
+        Ok(())
     }
 
     fn write(&mut self, text: &str) -> Result<(), IoError> {
-        let w = self.writer.as_mut().expect("opened before writing");
-        w.write_all(text.as_bytes()).map_err(|e| IoError::os("cannot write", &self.path, e))
+        let Some(w) = self.writer.as_mut() else {
+            return Err(IoError::os("cannot write", &self.path, std::io::Error::other("file not open")));
+        };
+        w.write_all(text.as_bytes()).map_err(|e| IoError::os("cannot write", &self.path, e))?;
+        self.len += text.len() as u64;
+        Ok(())
     }
 
     fn flush(&mut self) -> Result<(), IoError> {
@@ -204,14 +222,73 @@ impl FileOutput {
         &self.settings
     }
 
-    /// Writes the restart file now, atomically.
-    pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
+    /// For a run continued from a restart file: the lengths of the `.data`, `.fstat` and
+    /// `.ene` files at the restart point ([`crate::Restart::file_lengths`]). Files longer
+    /// than that (records written after the restart point by a run that was then stopped)
+    /// are cut back when first opened, so the continued files equal an uninterrupted run's;
+    /// a shorter, non-empty file is an error ([`IoError::Resume`]), reported here, before
+    /// the run.
+    pub fn with_resume_lengths(mut self, lengths: Option<FileLengths>) -> Result<Self, IoError> {
+        if let Some(l) = lengths {
+            for (spec, f, len) in [
+                (&self.settings.data, &mut self.data, l.data),
+                (&self.settings.fstat, &mut self.fstat, l.fstat),
+                (&self.settings.ene, &mut self.ene, l.ene),
+            ] {
+                f.resume_len = Some(len);
+                let found = std::fs::metadata(&f.path).map(|m| m.len()).unwrap_or(0);
+                if spec.kind == FileKind::OneFile && found > 0 && found < len {
+                    return Err(IoError::Resume { path: f.path.clone(), found, expected: len });
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// Flushes the `.data`, `.fstat` and `.ene` files.
+    pub fn flush_all(&mut self) -> Result<(), IoError> {
         self.data.flush()?;
         self.fstat.flush()?;
-        self.ene.flush()?;
-        let text = write_restart(sim, &self.settings);
+        self.ene.flush()
+    }
+
+    /// Opens the files that are written, flushes them and returns their lengths.
+    fn flushed_lengths(&mut self, append: bool) -> Result<FileLengths, IoError> {
+        for (spec, f) in [
+            (&self.settings.data, &mut self.data),
+            (&self.settings.fstat, &mut self.fstat),
+            (&self.settings.ene, &mut self.ene),
+        ] {
+            if spec.kind == FileKind::OneFile {
+                f.open(append)?;
+            }
+            f.flush()?;
+        }
+        Ok(FileLengths { data: self.data.len, fstat: self.fstat.len, ene: self.ene.len })
+    }
+
+    /// Writes the restart file now, atomically, after flushing the other files (whose lengths
+    /// it records).
+    pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
+        let lengths = self.flushed_lengths(sim.is_restarted())?;
+        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
         let path = self.path("restart");
         write_atomic(&path, text.as_bytes())
+    }
+
+    /// Writes the restart file of the current state only if it reads back as a valid
+    /// simulation (finite numbers, particles inside the domain, ...): after a fault, a state
+    /// that would not read back is not written, and the last restart on disk, the last good
+    /// state, stays. Returns the reason when the state was not written. The other files are
+    /// flushed either way.
+    pub fn write_restart_if_valid(&mut self, sim: &Simulation) -> Result<Result<(), IoError>, IoError> {
+        let lengths = self.flushed_lengths(sim.is_restarted())?;
+        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
+        let path = self.path("restart");
+        if let Err(e) = crate::restart::parse_restart(&path, &text) {
+            return Ok(Err(e));
+        }
+        write_atomic(&path, text.as_bytes()).map(Ok)
     }
 
     fn write_all(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), IoError> {
@@ -225,9 +302,9 @@ impl FileOutput {
             self.settings.fstat.last_saved = Some(n);
         }
         if self.settings.ene.due(n, event) {
-            let empty = self.ene.open(append)?;
+            self.ene.open(append)?;
             self.buf.clear();
-            if empty {
+            if self.ene.len == 0 {
                 write_ene_header(&mut self.buf);
             }
             write_ene_record(&mut self.buf, sim);
@@ -267,11 +344,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    {
-        let mut f = File::create(&tmp).map_err(|e| IoError::os("cannot write", &tmp, e))?;
-        f.write_all(bytes).map_err(|e| IoError::os("cannot write", &tmp, e))?;
+    let written = File::create(&tmp).and_then(|mut f| {
+        f.write_all(bytes)?;
         // No fsync: the rename makes a crash of the process harmless, and an fsync per
         // restart point (every 500 steps in the seed's scenes) would dominate small runs.
+        // Closing reports late write errors (a full NFS or FUSE disk) through flush.
+        f.flush()
+    });
+    if let Err(e) = written {
+        // Never leave a half-written temporary file behind (disk full, say).
+        let _ = std::fs::remove_file(&tmp);
+        return Err(IoError::os("cannot write", &tmp, e));
     }
-    std::fs::rename(&tmp, path).map_err(|e| IoError::os("cannot rename temporary file onto", path, e))
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        IoError::os("cannot rename temporary file onto", path, e)
+    })
 }

@@ -34,7 +34,12 @@ pub fn parse_data(path: &Path, text: &str) -> Result<Vec<DataRecord>, IoError> {
         } else {
             (t.vec3("min")?, t.vec3("max")?)
         };
-        let mut rows = Vec::with_capacity(n);
+        if !(lo.cmple(hi).all()) {
+            return Err(t.err("min/max", format!("expected the domain's minimum <= maximum, found {lo} and {hi}")));
+        }
+        // The capacity is capped: the count comes from the file.
+        let mut rows = Vec::with_capacity(n.min(1 << 16));
+        let radius_col = if two_d { 4 } else { 6 };
         for k in 0..n {
             let mut t = lines.next_tokens("particle line")?;
             if t.len() != cols {
@@ -43,6 +48,12 @@ pub fn parse_data(path: &Path, text: &str) -> Result<Vec<DataRecord>, IoError> {
             let mut row = Vec::with_capacity(cols);
             for c in 0..cols {
                 row.push(t.f64(&format!("column {}", c + 1))?);
+            }
+            if row[radius_col] <= 0.0 {
+                return Err(t.err(
+                    &format!("column {} (radius)", radius_col + 1),
+                    format!("particle {k}: expected a radius > 0, found {}", row[radius_col]),
+                ));
             }
             rows.push(row);
         }

@@ -8,7 +8,9 @@ use std::path::Path;
 
 use glam::DVec3;
 use mercury_core::contact::ContactHistory;
-use mercury_core::{Dimension, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord};
+use mercury_core::{
+    Dimension, EscapePolicy, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord,
+};
 
 use crate::num::fmt_exact as x;
 use crate::output::{FileKind, FileSpec, OutputSettings};
@@ -32,10 +34,34 @@ fn file_line(out: &mut String, key: &str, spec: &FileSpec) {
     out.push('\n');
 }
 
+/// Lengths in bytes of the `.data`, `.fstat` and `.ene` files when a restart file was written
+/// (after flushing them), stored on the restart file's first line as `fileLengths D F E`. A
+/// resumed run cuts the files back to these lengths, so records written after the restart
+/// point by a run that was then killed do not appear twice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FileLengths {
+    /// `NAME.data`.
+    pub data: u64,
+    /// `NAME.fstat`.
+    pub fstat: u64,
+    /// `NAME.ene`.
+    pub ene: u64,
+}
+
 /// Serialises the complete state of `sim` and the output settings.
 pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
+    write_restart_with_lengths(sim, settings, None)
+}
+
+/// Serialises the complete state of `sim`, the output settings and (if given) the lengths of
+/// the other output files at this point.
+pub fn write_restart_with_lengths(sim: &Simulation, settings: &OutputSettings, lengths: Option<FileLengths>) -> String {
     let mut o = String::new();
-    let _ = writeln!(o, "MercuryDPM 1.0 name {} revision {WRITER} repository mercury", sim.name());
+    let _ = write!(o, "MercuryDPM 1.0 name {} revision {WRITER} repository mercury", sim.name());
+    if let Some(l) = lengths {
+        let _ = write!(o, " fileLengths {} {} {}", l.data, l.fstat, l.ene);
+    }
+    o.push('\n');
     file_line(&mut o, "dataFile", &settings.data);
     file_line(&mut o, "fStatFile", &settings.fstat);
     file_line(&mut o, "eneFile", &settings.ene);
@@ -73,6 +99,9 @@ pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
     let _ = write!(o, "periodic {} {} {} skin {}", flag(0), flag(1), flag(2), x(sim.skin()));
     if let Some(le) = &per.lees_edwards {
         let _ = write!(o, " leesEdwardsVelocity {} leesEdwardsShift {}", x(le.velocity), x(le.shift));
+    }
+    if sim.escape_policy() != EscapePolicy::Error {
+        let _ = write!(o, " escape {}", sim.escape_policy().name());
     }
     o.push('\n');
     species_io::write_species(&mut o, sim.species());
@@ -170,6 +199,9 @@ pub struct Restart {
     pub sim: Simulation,
     /// The output settings it was written with.
     pub settings: OutputSettings,
+    /// The lengths of the other output files when it was written (absent in MercuryDPM's
+    /// restart files and older mercury ones).
+    pub file_lengths: Option<FileLengths>,
 }
 
 fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
@@ -201,6 +233,15 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     t.key("MercuryDPM")?;
     t.word("version")?;
     let name = t.kv_word("name")?.to_string();
+    let mut file_lengths = None;
+    while let Some(w) = t.peek() {
+        t.word("header")?;
+        if w == "fileLengths" {
+            let l =
+                FileLengths { data: t.u64("fileLengths")?, fstat: t.u64("fileLengths")?, ene: t.u64("fileLengths")? };
+            file_lengths = Some(l);
+        }
+    }
     let mut sim = Simulation::new(name);
 
     let data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile")?;
@@ -273,6 +314,12 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     } else if axes.iter().any(|&a| a) {
         sim.set_periodic(axes).map_err(|e| t.err("periodic", e.to_string()))?;
     }
+    if t.peek() == Some("escape") {
+        let w = t.kv_word("escape")?;
+        let policy = EscapePolicy::from_name(w)
+            .ok_or_else(|| t.err("escape", format!("expected error, delete or ignore, found '{w}'")))?;
+        sim.set_escape_policy(policy);
+    }
     t.expect_end()?;
 
     let mut t = lines.next_tokens("Species")?;
@@ -313,7 +360,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     }
 
     let n_walls = count(&mut t, "Walls")?;
-    let mut wall_forces = Vec::with_capacity(n_walls);
+    let mut wall_forces = Vec::with_capacity(n_walls.min(1 << 12));
     for i in 0..n_walls {
         let mut t = lines.next_tokens("wall")?;
         let (wall, force) = wall_io::parse_wall(&mut t, i, time)?;
@@ -329,7 +376,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
 
     let mut t = lines.next_tokens("Particles")?;
     let n_particles = count(&mut t, "Particles")?;
-    let mut index_of_id = std::collections::HashMap::with_capacity(n_particles);
+    let mut index_of_id = std::collections::HashMap::with_capacity(n_particles.min(1 << 16));
     for _ in 0..n_particles {
         let mut t = lines.next_tokens("particle")?;
         t.key("BaseParticle")?;
@@ -367,6 +414,16 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             fixed,
             xi,
         };
+        if !fixed && sim.escape_policy() == EscapePolicy::Error && sim.is_outside_domain(position) {
+            let (lo, hi) = (sim.domain_min(), sim.domain_max());
+            return Err(t.err(
+                "position",
+                format!(
+                    "particle id {id} at ({}, {}, {}) is outside the domain [{}, {}] x [{}, {}] x [{}, {}] (escape policy error): expected a position inside it",
+                    position.x, position.y, position.z, lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
+                ),
+            ));
+        }
         let idx = sim.restore_particle(state).map_err(|e| t.err("particle", e.to_string()))?;
         index_of_id.insert(id, idx as u32);
     }
@@ -430,7 +487,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         return Err(t.err("end of file", "unexpected content after the interactions"));
     }
     sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
-    Ok(Restart { sim, settings })
+    Ok(Restart { sim, settings, file_lengths })
 }
 
 /// Reads a restart file.

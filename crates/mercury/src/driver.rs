@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use mercury_core::{BoxError, Hooks, Integrator, Outputs, Simulation};
+use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
+
+use crate::faults;
 use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
@@ -51,6 +53,31 @@ pub struct DriverArgs {
     /// Encoding of the ParaView files' arrays
     #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
     pub vtk_format: VtkFormatArg,
+    /// What happens to a particle leaving the domain with no wall to hold it [default: the
+    /// scene's, normally error]
+    #[arg(long, value_enum, value_name = "POLICY")]
+    pub escape: Option<EscapeArg>,
+}
+
+/// Escape policies on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EscapeArg {
+    /// Stop the run with an error naming the particle (and write a restart file)
+    Error,
+    /// Delete the particle
+    Delete,
+    /// Let it go (the domain only bounds output)
+    Ignore,
+}
+
+impl From<EscapeArg> for EscapePolicy {
+    fn from(a: EscapeArg) -> Self {
+        match a {
+            EscapeArg::Error => EscapePolicy::Error,
+            EscapeArg::Delete => EscapePolicy::Delete,
+            EscapeArg::Ignore => EscapePolicy::Ignore,
+        }
+    }
 }
 
 /// ParaView array encodings on the command line.
@@ -104,7 +131,10 @@ impl From<IntegratorArg> for Integrator {
 /// writes output files into `--out` (default `out/NAME`) and prints a one-line summary.
 /// `build` returns the simulation and its output settings; `hooks` add the scene's
 /// behaviour (initial conditions, moving walls, ...). Errors are printed as one clear
-/// message; the exit code is then non-zero.
+/// message; the exit code is then non-zero: [`faults::EXIT_ERROR`] for bad input,
+/// [`faults::EXIT_FAULT`] for a fault during the run (with a restart file and the command
+/// that resumes), [`faults::EXIT_SIGINT`] / [`faults::EXIT_SIGTERM`] after a signal (the
+/// step in progress is finished and a restart written; see [`crate::faults`]).
 pub fn run(
     name: &str,
     args: &DriverArgs,
@@ -112,10 +142,10 @@ pub fn run(
     hooks: &mut dyn Hooks,
 ) -> ExitCode {
     match try_run(name, args, build, hooks) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(faults::EXIT_ERROR)
         }
     }
 }
@@ -125,19 +155,25 @@ fn try_run(
     args: &DriverArgs,
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
-) -> Result<(), BoxError> {
-    let (mut sim, mut settings) = match &args.restart {
+) -> Result<ExitCode, BoxError> {
+    let (mut sim, mut settings, lengths) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
-            (r.sim, r.settings)
+            (r.sim, r.settings, r.file_lengths)
         }
-        None => build()?,
+        None => {
+            let (sim, settings) = build()?;
+            (sim, settings, None)
+        }
     };
     if let Some(t) = args.tmax {
         sim.set_time_max(t)?;
     }
     if let Some(i) = args.integrator {
         sim.set_integrator(i.into());
+    }
+    if let Some(e) = args.escape {
+        sim.set_escape_policy(e.into());
     }
     if let Some(n) = args.save_count {
         for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
@@ -147,20 +183,57 @@ fn try_run(
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut out = FileOutput::new(&dir, &file_name, settings)?;
+    let mut out = FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?;
     let mut vtk = if args.vtk {
         Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(args.vtk_format.into()))
     } else {
         None
     };
+    let interrupt = faults::Interrupt::install()?;
     if !args.quiet {
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         eprintln!("{name}: {what}, running to t = {} with dt = {}", sim.time_max(), sim.time_step());
     }
-    let summary = match vtk.as_mut() {
-        Some(vtk) => sim.solve(hooks, &mut Outputs(vec![&mut out, vtk]))?,
-        None => sim.solve(hooks, &mut out)?,
+    let result = {
+        let mut guarded = faults::StopOnSignal { hooks, interrupt: &interrupt };
+        match vtk.as_mut() {
+            Some(vtk) => {
+                let mut both = Outputs(vec![&mut out, vtk]);
+                sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut both, interrupt: &interrupt })
+            }
+            None => sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt }),
+        }
     };
+    let restart_path = out.path("restart");
+    let resume = || {
+        vec![
+            faults::driver_resume_command(name, &restart_path),
+            format!(
+                "{}   (without this driver's hooks)",
+                faults::mercury_resume_command(&restart_path, &dir, args.vtk)
+            ),
+        ]
+    };
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) if faults::is_before_run(&e) => return Err(e.into()),
+        Err(e) => {
+            let restart = faults::after_fault(&sim, &mut out);
+            eprint!("{}", faults::fault_message(name, &e, &restart, &resume()));
+            return Ok(ExitCode::from(faults::EXIT_FAULT));
+        }
+    };
+    if let Some(sig) = interrupt.signal_name() {
+        out.write_restart_now(&sim)?;
+        eprintln!(
+            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
+            sim.time(),
+            sim.steps(),
+            restart_path.display(),
+            resume().join("\n    ")
+        );
+        return Ok(ExitCode::from(interrupt.exit_code()));
+    }
     if !args.quiet {
         eprintln!(
             "{name}: {} steps, t = {}, {} particles, {:.2} s ({:.3e} particle-steps/s)",
@@ -174,5 +247,5 @@ fn try_run(
         let pvd = if vtk.is_some() { format!(" and {file_name}.pvd (ParaView)") } else { String::new() };
         eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart{pvd}");
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }

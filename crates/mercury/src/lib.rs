@@ -30,6 +30,7 @@
 #![deny(missing_docs)]
 
 pub mod driver;
+pub mod faults;
 
 pub use mercury_contact as contact;
 pub use mercury_core as core;
@@ -39,8 +40,8 @@ pub use mercury_io as io;
 
 pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, SpeciesTable};
 pub use mercury_core::{
-    BoxError, CoreError, Dimension, Energies, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent, Particle,
-    Particles, RunSummary, Simulation, SolveError,
+    BoxError, CoreError, Dimension, Energies, EscapePolicy, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent,
+    Particle, Particles, RunSummary, Simulation, SolveError,
 };
 pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall, WallShape};
 pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, VtkFormat, VtkOutput, read_restart};
@@ -49,7 +50,9 @@ pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, Vt
 pub mod prelude {
     pub use crate::driver::{self, DriverArgs};
     pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
-    pub use mercury_core::{BoxError, Dimension, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass};
+    pub use mercury_core::{
+        BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
+    };
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
     pub use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput};
 }

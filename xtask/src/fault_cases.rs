@@ -1,0 +1,761 @@
+//! Fault injection through the drivers: SIGKILL at random moments and resume (the kill
+//! test), SIGINT and SIGTERM, a full disk (`/dev/full`), unwritable output folders, and a
+//! particle leaving the domain. The reference of every check is an uninterrupted run of the
+//! same scene (bit for bit) or the documented exit code and message.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use rand::{RngExt, SeedableRng};
+
+use crate::cases::Case;
+use crate::fpdiff::compare_files_exact;
+use crate::report::Check;
+use crate::util::{release_binary, run_binary};
+
+/// The fault cases.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case { name: "fault_kill", gold: false, long: false, run: kill_short },
+        Case { name: "fault_kill_long", gold: false, long: true, run: kill_long },
+        Case { name: "fault_signals", gold: false, long: false, run: signals },
+        Case { name: "fault_disk", gold: false, long: false, run: disk },
+        Case { name: "fault_escape", gold: false, long: false, run: escape },
+        Case { name: "bad_inputs", gold: false, long: false, run: bad_inputs },
+    ]
+}
+
+/// The kill-test scene: a periodic 2D granular gas of 300 inelastic disks (collisions
+/// through the periodic images from the first step), every file every 50 steps.
+const NAME: &str = "free_cooling_2d";
+fn scene(tmax: &str) -> Vec<String> {
+    [
+        "--particles",
+        "300",
+        "--restitution",
+        "0.8",
+        "--switch-time",
+        "0",
+        "--save-count",
+        "50",
+        "--tmax",
+        tmax,
+        "--out",
+        ".",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn spawn(bin: &str, args: &[String], dir: &Path) -> anyhow::Result<Child> {
+    std::fs::create_dir_all(dir)?;
+    Command::new(release_binary(bin))
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {bin}"))
+}
+
+/// The files compared bit for bit.
+const FILES: [&str; 3] = ["restart", "data", "ene"];
+
+fn compare_runs(group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
+    let mut checks = Vec::new();
+    for ext in FILES {
+        let (fa, fb) = (a.join(format!("{NAME}.{ext}")), b.join(format!("{NAME}.{ext}")));
+        let mismatch = compare_files_exact(&fa, &fb)?;
+        let same = mismatch.is_none();
+        let size = std::fs::metadata(&fb).map(|m| m.len()).unwrap_or(0);
+        checks.push(Check::new(
+            group,
+            format!("{what}: .{ext} = uninterrupted run's"),
+            match &mismatch {
+                None => format!("identical ({size} bytes)"),
+                Some(m) => format!("differs: {m:?}"),
+            },
+            "identical bytes",
+            same,
+        ));
+    }
+    Ok(checks)
+}
+
+/// Runs the scene to `tmax` in `dir`, killing it with SIGKILL `kills` times at random
+/// moments (seeded) within the uninterrupted run's wall time, resuming each time from the
+/// last restart file (from scratch when none was written yet); the last attempt runs to the
+/// end.
+fn kill_run(dir: &Path, tmax: &str, kills: usize, wall: Duration, seed: u64) -> anyhow::Result<(usize, usize, String)> {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let restart = dir.join(format!("{NAME}.restart"));
+    let (mut killed, mut resumed, mut attempts) = (0, 0, 0);
+    let mut moments = Vec::new();
+    loop {
+        let mut args = scene(tmax);
+        if restart.is_file() {
+            args.push("--restart".into());
+            args.push(format!("{NAME}.restart"));
+            resumed += 1;
+        }
+        let mut child = spawn("free_cooling", &args, dir)?;
+        attempts += 1;
+        if killed < kills && attempts <= 3 * kills {
+            // Each kill lands within the first 0.3/kills .. 0.9/kills of the run's wall time,
+            // so the killed runs together cover less than the whole run.
+            let k = kills as f64;
+            let at = wall.mul_f64(rng.random_range(0.3 / k..0.9 / k));
+            let t0 = Instant::now();
+            while t0.elapsed() < at {
+                if child.try_wait()?.is_some() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            if child.try_wait()?.is_none() {
+                child.kill()?; // SIGKILL
+                killed += 1;
+                moments.push(format!("{:.0} ms", at.as_secs_f64() * 1e3));
+            }
+            let status = child.wait()?;
+            if status.success() {
+                break; // finished before the kill: the run is complete
+            }
+        } else {
+            let out = child.wait_with_output()?;
+            if !out.status.success() {
+                bail!("final resumed run failed: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            break;
+        }
+    }
+    Ok((killed, resumed, moments.join(", ")))
+}
+
+fn kill_case(dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
+    let g = if kills > 5 { "fault_kill_long" } else { "fault_kill" };
+    let reference = dir.join("uninterrupted");
+    let t0 = Instant::now();
+    run_binary("free_cooling", &scene(tmax), &reference)?;
+    let wall = t0.elapsed();
+    let killed_dir = dir.join("killed");
+    let (killed, resumed, moments) = kill_run(&killed_dir, tmax, kills, wall, seed)?;
+    let mut checks = vec![Check::new(
+        g,
+        format!("SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s)", wall.as_secs_f64()),
+        format!("{killed} killed at {moments}, {resumed} resumed"),
+        format!("{kills} killed"),
+        killed == kills,
+    )];
+    checks.extend(compare_runs(g, "killed and resumed", &killed_dir, &reference)?);
+    let leftovers: Vec<String> = std::fs::read_dir(&killed_dir)?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    checks.push(Check::new(
+        g,
+        "no temporary file left",
+        if leftovers.is_empty() { "none".into() } else { leftovers.join(" ") },
+        "none",
+        leftovers.is_empty(),
+    ));
+    Ok(checks)
+}
+
+fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    kill_case(dir, 3, "1.5", 8)
+}
+
+fn kill_long(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    kill_case(dir, 12, "4", 88)
+}
+
+/// Sends `signal` (INT or TERM) to a child through `kill(1)` (std has SIGKILL only).
+fn send_signal(child: &Child, signal: &str) -> anyhow::Result<()> {
+    let st = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status()?;
+    if !st.success() {
+        bail!("kill -{signal} failed");
+    }
+    Ok(())
+}
+
+/// SIGINT (resumed by the driver) and SIGTERM (resumed by `mercury resume`): exit code,
+/// message, restart file, and a continued run identical to an uninterrupted one.
+fn signals(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "fault_signals";
+    let tmax = "1.5";
+    let reference = dir.join("uninterrupted");
+    let t0 = Instant::now();
+    run_binary("free_cooling", &scene(tmax), &reference)?;
+    let wall = t0.elapsed();
+    let mut checks = Vec::new();
+    for (sig, code, resume_with) in [("INT", 130, "driver"), ("TERM", 143, "mercury resume")] {
+        let d = dir.join(format!("sig{sig}"));
+        let child = spawn("free_cooling", &scene(tmax), &d)?;
+        std::thread::sleep(wall.mul_f64(0.4).max(Duration::from_millis(150)));
+        send_signal(&child, sig)?;
+        let out = child.wait_with_output()?;
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        let restart = d.join(format!("{NAME}.restart"));
+        let hint = format!("--restart {}", Path::new(".").join(format!("{NAME}.restart")).display());
+        let ok = out.status.code() == Some(code)
+            && stderr.contains(&format!("stopped by SIG{sig}"))
+            && stderr.contains(&hint)
+            && stderr.contains("mercury resume")
+            && restart.is_file();
+        let first = stderr.lines().next().unwrap_or("").to_string();
+        checks.push(
+            Check::new(
+                g,
+                format!("SIG{sig}: exit code, message, restart file"),
+                format!("exit {:?}: {}", out.status.code(), first.chars().take(90).collect::<String>()),
+                format!("exit {code}, 'stopped by SIG{sig}', '{hint}', 'mercury resume', restart exists"),
+                ok,
+            )
+            .with_detail(stderr),
+        );
+        if resume_with == "driver" {
+            let mut args = scene(tmax);
+            args.extend(["--restart".to_string(), format!("{NAME}.restart")]);
+            run_binary("free_cooling", &args, &d)?;
+        } else {
+            run_binary("mercury", &["resume", &format!("{NAME}.restart"), "--quiet"], &d)?;
+        }
+        checks.extend(compare_runs(g, &format!("SIG{sig}, resumed by {resume_with}"), &d, &reference)?);
+    }
+    Ok(checks)
+}
+
+fn expect_exit(
+    g: &str,
+    what: &str,
+    bin: &str,
+    args: &[&str],
+    dir: &Path,
+    code: i32,
+    fragments: &[&str],
+) -> anyhow::Result<(Check, String)> {
+    std::fs::create_dir_all(dir)?;
+    let out = Command::new(release_binary(bin)).args(args).current_dir(dir).output()?;
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let missing: Vec<&&str> = fragments.iter().filter(|f| !stderr.contains(**f)).collect();
+    let ok = out.status.code() == Some(code) && missing.is_empty() && !stderr.contains("panicked");
+    let first = stderr.lines().find(|l| l.starts_with("error")).unwrap_or("").to_string();
+    Ok((
+        Check::new(
+            g,
+            what,
+            format!("exit {:?}: {}", out.status.code(), first.chars().take(100).collect::<String>()),
+            format!("exit {code}, message with {fragments:?}"),
+            ok,
+        )
+        .with_detail(stderr.clone()),
+        stderr,
+    ))
+}
+
+#[cfg(unix)]
+fn symlink(target: &Path, link: &Path) -> std::io::Result<()> {
+    std::os::unix::fs::symlink(target, link)
+}
+
+/// A full disk (`/dev/full` in place of an output file) and output folders that cannot be
+/// created or written.
+fn disk(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "fault_disk";
+    let mut checks = Vec::new();
+    let full = Path::new("/dev/full");
+    if !full.exists() {
+        bail!("/dev/full is missing on this system");
+    }
+    // 1. The .data file on a full disk: the first flush fails.
+    let d = dir.join("data_full");
+    std::fs::create_dir_all(&d)?;
+    symlink(full, &d.join("free_fall.data"))?;
+    let (c, _) = expect_exit(
+        g,
+        "free_fall.data on a full disk",
+        "free_fall",
+        &["--out", ".", "--tmax", "0.01"],
+        &d,
+        3,
+        &["free_fall.data", "No space left on device"],
+    )?;
+    checks.push(c);
+    let tmp = d.join("free_fall.restart.tmp");
+    checks.push(Check::new(
+        g,
+        "data_full: no temporary restart left",
+        format!("{}", tmp.exists()),
+        "false",
+        !tmp.exists(),
+    ));
+    // 2. The restart's temporary file on a full disk: the write fails, the temporary file is
+    // removed, and the fault handler writes the restart once the disk has room again.
+    let d = dir.join("restart_full");
+    std::fs::create_dir_all(&d)?;
+    symlink(full, &d.join("free_fall.restart.tmp"))?;
+    let (c, _) = expect_exit(
+        g,
+        "free_fall.restart.tmp on a full disk",
+        "free_fall",
+        &["--out", ".", "--tmax", "0.01"],
+        &d,
+        3,
+        &["free_fall.restart.tmp", "No space left on device", "--restart"],
+    )?;
+    checks.push(c);
+    let tmp = d.join("free_fall.restart.tmp");
+    let tmp_left = tmp.symlink_metadata().is_ok();
+    checks.push(Check::new(g, "restart_full: temporary file removed", format!("{tmp_left}"), "false", !tmp_left));
+    let readable = mercury::io::read_restart(&d.join("free_fall.restart")).map(|r| r.sim.time());
+    checks.push(Check::new(
+        g,
+        "restart_full: the restart written after the fault reads back",
+        format!("{readable:?}"),
+        "Ok(t = 0)",
+        matches!(readable, Ok(t) if t == 0.0),
+    ));
+    // 3. The .ene file on a full disk while resuming.
+    let d = dir.join("resume_full");
+    run_binary("free_fall", &["--out", ".", "--tmax", "0.01", "--quiet"], &d)?;
+    std::fs::remove_file(d.join("free_fall.ene"))?;
+    symlink(full, &d.join("free_fall.ene"))?;
+    let (c, _) = expect_exit(
+        g,
+        "mercury resume with free_fall.ene on a full disk",
+        "mercury",
+        &["resume", "free_fall.restart", "--tmax", "0.02", "--quiet"],
+        &d,
+        3,
+        &["free_fall.ene", "No space left on device", "mercury resume"],
+    )?;
+    checks.push(c);
+    // 4. Output folders that cannot be used (as root, permissions do not stop writes: a
+    // file in the way and /proc do).
+    let d = dir.join("unwritable");
+    std::fs::create_dir_all(&d)?;
+    std::fs::write(d.join("a_file"), "not a folder")?;
+    checks.push(
+        expect_exit(
+            g,
+            "--out names a file",
+            "free_fall",
+            &["--out", "a_file/run", "--tmax", "0.01"],
+            &d,
+            1,
+            &["cannot create output folder", "a_file/run"],
+        )?
+        .0,
+    );
+    checks.push(
+        expect_exit(
+            g,
+            "--out in /proc",
+            "free_fall",
+            &["--out", "/proc/mercury_out", "--tmax", "0.01"],
+            &d,
+            1,
+            &["cannot create output folder", "/proc/mercury_out"],
+        )?
+        .0,
+    );
+    checks.push(
+        expect_exit(
+            g,
+            "mercury resume --out in /sys",
+            "mercury",
+            &["resume", "../resume_full/free_fall.restart", "--out", "/sys/mercury_out"],
+            &d,
+            1,
+            &["/sys/mercury_out"],
+        )?
+        .0,
+    );
+    Ok(checks)
+}
+
+/// Two spheres separating after their collision leave the domain (no walls): stopped with
+/// the particle, its position and the domain named, or deleted with `--escape delete`.
+fn escape(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "fault_escape";
+    let mut checks = Vec::new();
+    let d = dir.join("error");
+    let (c, stderr) = expect_exit(
+        g,
+        "elastic_collision past the domain: stopped",
+        "elastic_collision",
+        &["--out", ".", "--tmax", "0.02", "--save-count", "1000"],
+        &d,
+        3,
+        &["left the domain", "particle id", "outside [-0.002, 0.002]", "last good state", "--restart"],
+    )?;
+    checks.push(c);
+    // The restart left is the last restart point, with both particles inside the domain.
+    let r = mercury::io::read_restart(&d.join("elastic_collision.restart"));
+    let ok = r.as_ref().is_ok_and(|r| r.sim.particles().len() == 2);
+    checks.push(
+        Check::new(
+            g,
+            "restart after the escape: the last good state, reads back",
+            match &r {
+                Ok(r) => format!("t = {}, {} particles", r.sim.time(), r.sim.particles().len()),
+                Err(e) => format!("{e}"),
+            },
+            "readable, 2 particles",
+            ok,
+        )
+        .with_detail(stderr),
+    );
+    let d = dir.join("delete");
+    run_binary(
+        "elastic_collision",
+        &["--out", ".", "--tmax", "0.02", "--save-count", "1000", "--escape", "delete", "--quiet"],
+        &d,
+    )?;
+    let data = mercury::io::read_data(&d.join("elastic_collision.data"))?;
+    let last = data.last().map(|r| r.rows.len());
+    checks.push(Check::new(
+        g,
+        "--escape delete: particles removed, run completes",
+        format!("{} records, last has {last:?} particles", data.len()),
+        "last record 0 particles",
+        last == Some(0),
+    ));
+    Ok(checks)
+}
+
+// ----- bad input -----
+
+/// One bad input: a file written from a good one (or none) and a command line, with a
+/// fragment the error message must contain.
+struct Bad {
+    what: String,
+    file: Option<(String, String)>,
+    bin: &'static str,
+    args: Vec<String>,
+    expect: &'static str,
+}
+
+fn bad(what: &str, bin: &'static str, args: &[&str], expect: &'static str) -> anyhow::Result<Bad> {
+    Ok(Bad { what: what.into(), file: None, bin, args: args.iter().map(|s| s.to_string()).collect(), expect })
+}
+
+/// A mutated copy of a good file, read by `bin args` (`{}` in `args` is the file's name).
+fn bad_file(
+    what: &str,
+    good: &str,
+    from: &str,
+    to: &str,
+    name: &str,
+    bin: &'static str,
+    args: &[&str],
+    expect: &'static str,
+) -> anyhow::Result<Bad> {
+    if !from.is_empty() && !good.contains(from) {
+        bail!("bad input '{what}': '{from}' is not in the good file");
+    }
+    let text = if from.is_empty() { to.to_string() } else { good.replacen(from, to, 1) };
+    Ok(Bad {
+        what: what.into(),
+        file: Some((name.to_string(), text)),
+        bin,
+        args: args.iter().map(|a| a.replace("{}", name)).collect(),
+        expect,
+    })
+}
+
+fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyhow::Result<Vec<Bad>> {
+    let r = good_restart;
+    let first_lines = |n: usize| -> String { r.lines().take(n).map(|l| format!("{l}\n")).collect() };
+    let particle_line = r.lines().find(|l| l.starts_with("BaseParticle")).unwrap_or("").to_string();
+    let rs = |what: &str, from: &str, to: &str, expect: &'static str| -> anyhow::Result<Bad> {
+        let name = format!("{}.restart", what.replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
+        bad_file(what, r, from, to, &name, "free_fall", &["--restart", "{}", "--out", "out_bad", "--quiet"], expect)
+    };
+    let data = |what: &str, from: &str, to: &str, expect: &'static str| -> anyhow::Result<Bad> {
+        let name = format!("{}.data", what.replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
+        bad_file(
+            what,
+            good_data,
+            from,
+            to,
+            &name,
+            "mercury",
+            &["convert", "{}", "--to", "vtk", "--out", "vtk_bad"],
+            expect,
+        )
+    };
+    let ene = |what: &str, from: &str, to: &str, expect: &'static str| -> anyhow::Result<Bad> {
+        let name = format!("{}.ene", what.replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
+        bad_file(what, good_ene, from, to, &name, "mercury", &["info", "{}"], expect)
+    };
+    let data_first = good_data.lines().nth(1).unwrap_or("").to_string();
+    let mut v = vec![
+        // Restart files.
+        bad_file(
+            "restart: empty file",
+            r,
+            "",
+            "",
+            "empty.restart",
+            "free_fall",
+            &["--restart", "{}"],
+            "unexpected end of file",
+        )?,
+        bad_file(
+            "restart: truncated after 9 lines",
+            r,
+            "",
+            &first_lines(9),
+            "trunc.restart",
+            "free_fall",
+            &["--restart", "{}"],
+            "unexpected end of file",
+        )?,
+        rs("restart: header keyword", "MercuryDPM 1.0", "Mercury 1.0", "expected keyword 'MercuryDPM'")?,
+        rs("restart: fileType unknown", "fileType ONE_FILE", "fileType TWO_FILES", "expected NO_FILE or ONE_FILE")?,
+        rs("restart: saveCount 0", "saveCount 500", "saveCount 0", "saveCount: expected an integer >= 1")?,
+        rs("restart: saveCount negative", "saveCount 500", "saveCount -5", "expected a non-negative integer")?,
+        rs("restart: domain min > max", "xMax 0.01", "xMax -1", "domain x range")?,
+        rs("restart: domain NaN", "yMax 0.1", "yMax NaN", "expected a finite number, found 'NaN'")?,
+        rs("restart: time step not a number", "timeStep 1e-6", "timeStep 1e-6x", "timeStep: expected a number")?,
+        rs("restart: time step negative", "timeStep 1e-6", "timeStep -1e-6", "timeStep")?,
+        rs("restart: time step zero", "timeStep 1e-6", "timeStep 0", "timeStep")?,
+        rs("restart: time step infinite", "timeStep 1e-6", "timeStep inf", "expected a finite number")?,
+        rs("restart: timeMax negative", "timeMax 0.001", "timeMax -1", "timeMax")?,
+        rs(
+            "restart: ntimeSteps fraction",
+            "ntimeSteps 1000",
+            "ntimeSteps 10.5",
+            "ntimeSteps: expected a non-negative integer",
+        )?,
+        rs("restart: dimension 4", "systemDimensions 2", "systemDimensions 4", "expected 2 or 3, found 4")?,
+        rs("restart: gravity NaN", "gravity 0 -9.8 0", "gravity 0 nan 0", "gravity")?,
+        rs(
+            "restart: unknown integrator",
+            "integrator VelocityVerlet",
+            "integrator Leapfrog",
+            "unknown integrator 'Leapfrog'",
+        )?,
+        rs(
+            "restart: bad random state",
+            "random pcg64 {\"state\":",
+            "random pcg64 {\"state\":x",
+            "invalid PCG64 state",
+        )?,
+        rs("restart: periodic flag 5", "periodic 0 0 0", "periodic 0 0 5", "expected 0 or 1, found 5")?,
+        rs("restart: skin negative", "skin 0.0001", "skin -1", "skin")?,
+        rs(
+            "restart: escape policy unknown",
+            "skin 0.0001",
+            "skin 0.0001 escape maybe",
+            "expected error, delete or ignore",
+        )?,
+        rs("restart: species count too high", "Species 1", "Species 2", "expected a species line, found 'Walls'")?,
+        rs("restart: density negative", "density 2000", "density -2000", "density")?,
+        rs("restart: stiffness negative", "stiffness 10000", "stiffness -1", "stiffness")?,
+        rs("restart: dissipation negative", "dissipation 0", "dissipation -5", "dissipation")?,
+        rs("restart: unknown species kind", "LinearViscoelasticSpecies", "GooSpecies", "GooSpecies")?,
+        rs("restart: wall normal zero", "normal -1 0 0", "normal 0 0 0", "normal")?,
+        rs(
+            "restart: wall species missing",
+            "InfiniteWall id 0 indSpecies 0",
+            "InfiniteWall id 0 indSpecies 5",
+            "species 5",
+        )?,
+        rs("restart: wall count too high", "Walls 4", "Walls 5", "wall")?,
+        rs("restart: boundaries", "Boundaries 0", "Boundaries 1", "reads no boundaries")?,
+        rs(
+            "restart: particle count too high",
+            "Particles 1",
+            "Particles 2",
+            "expected keyword 'BaseParticle', found 'Interactions'",
+        )?,
+        rs(
+            "restart: particle species missing",
+            "BaseParticle id 0 indSpecies 0",
+            "BaseParticle id 0 indSpecies 7",
+            "species 7",
+        )?,
+        rs(
+            "restart: radius negative",
+            "radius 0.0005",
+            "radius -0.0005",
+            "radius = -0.0005 is out of range: expected a finite number > 0",
+        )?,
+        rs("restart: radius zero", "radius 0.0005", "radius 0", "expected a finite number > 0")?,
+        rs("restart: radius NaN", "radius 0.0005", "radius NaN", "radius: expected a finite number, found 'NaN'")?,
+        rs("restart: position outside the domain", "position 0.005 ", "position 0.5 ", "outside the domain")?,
+        rs("restart: wall velocity infinite", "velocity 0 ", "velocity inf ", "velocity: expected a finite number")?,
+        rs("restart: wall velocity huge", "velocity 0 ", "velocity 1e999 ", "velocity: expected a finite number")?,
+        rs(
+            "restart: particle angular velocity NaN",
+            "angularVelocity 0 0 0",
+            "angularVelocity 0 NaN 0",
+            "angularVelocity: expected a finite number",
+        )?,
+        rs(
+            "restart: particle id negative",
+            "BaseParticle id 0",
+            "BaseParticle id -1",
+            "id: expected a non-negative integer",
+        )?,
+        rs("restart: orientation not unit", "orientation 1 0 0 0", "orientation 2 0 0 0", "unit quaternion")?,
+        rs("restart: invMass negative", "invMass 6", "invMass -6", "invMass")?,
+        rs("restart: fixed 2", "fixed 0", "fixed 2", "fixed: expected 0 or 1, found 2")?,
+        rs("restart: extra token", "xi 0\n", "xi 0 extra\n", "unexpected extra token 'extra'")?,
+        rs(
+            "restart: duplicate particle",
+            &format!("Particles 1\n{particle_line}"),
+            &format!("Particles 2\n{particle_line}\n{particle_line}"),
+            "an id not used by another particle",
+        )?,
+        rs(
+            "restart: interaction with a missing particle",
+            "Interactions 0",
+            "Interactions 1\nInteraction particleIds 0 5 image 0 0 0 normalForce 0 tangentialForce 0 0 0 slidingSpring 0 0 0 rollingSpring 0 0 0 torsionSpring 0 0 0 maxOverlap 0 bonded 0",
+            "no particle has id 5",
+        )?,
+        rs(
+            "restart: content after the end",
+            "Interactions 0",
+            "Interactions 0\nBaseParticle",
+            "unexpected content after the interactions",
+        )?,
+        rs(
+            "restart: file lengths not numbers",
+            "repository mercury",
+            "repository mercury fileLengths a b c",
+            "fileLengths: expected a non-negative integer",
+        )?,
+        bad("restart: missing file", "free_fall", &["--restart", "missing.restart"], "cannot read missing.restart")?,
+        bad("restart: a folder", "free_fall", &["--restart", "."], "cannot read")?,
+        bad("mercury resume: not a .restart", "mercury", &["resume", "x.data"], "expected a restart file (.restart)")?,
+        // .data and .ene files read back.
+        data(
+            "data: header with 5 values",
+            "1 0 0 0 0.01 0.1\n",
+            "1 0 0 0 0.01\n",
+            "expected 6 (2D) or 8 (3D) values, found 5",
+        )?,
+        data("data: fewer particle lines than announced", "1 0 0 0 0.01 0.1\n", "2 0 0 0 0.01 0.1\n", "particle line")?,
+        data("data: huge particle count", "1 0 0 0 0.01 0.1\n", "99999999999999999 0 0 0 0.01 0.1\n", "particle line")?,
+        data("data: 7 columns", &data_first, "0.005 0.05 0 0 0.0005 0 -0", "expected 8 columns, found 7")?,
+        data(
+            "data: NaN position",
+            &data_first,
+            &data_first.replacen("0.005", "NaN", 1),
+            "column 1: expected a finite number",
+        )?,
+        data("data: negative radius", &data_first, &data_first.replacen("0.0005", "-0.0005", 1), "radius")?,
+        data("data: time not a number", "1 0 0 0 0.01 0.1\n", "1 zero 0 0 0.01 0.1\n", "time: expected a number")?,
+        ene("ene: 7 columns", "               0  0.0007696902001", "0.0007696902001", "expected 8 columns, found 7")?,
+        ene("ene: energy not a number", "0.0007696902001", "x0.0007696902001", "gravitEnergy")?,
+        bad("info: unknown extension", "mercury", &["info", "notes.txt"], "notes.txt")?,
+        bad("info: missing file", "mercury", &["info", "nothing.data"], "nothing.data")?,
+        // Command-line options.
+        bad("--tmax not a number", "free_fall", &["--tmax", "abc"], "expected a number, got 'abc'")?,
+        bad("--tmax negative", "free_fall", &["--tmax=-1"], "expected a finite number >= 0")?,
+        bad("--tmax infinite", "free_fall", &["--tmax", "inf"], "expected a finite number >= 0")?,
+        bad("--save-count 0", "free_fall", &["--save-count", "0"], "0 is not in 1..")?,
+        bad("--integrator unknown", "free_fall", &["--integrator", "euler"], "invalid value 'euler'")?,
+        bad("--escape unknown", "free_fall", &["--escape", "sometimes"], "invalid value 'sometimes'")?,
+        bad("unknown option", "free_fall", &["--no-such-option"], "unexpected argument")?,
+        bad("--restitution above 1", "elastic_collision", &["--restitution", "1.5"], "(0, 1]")?,
+        bad("--restitution 0", "elastic_collision", &["--restitution", "0"], "(0, 1]")?,
+        bad(
+            "--collision-time negative",
+            "elastic_collision",
+            &["--collision-time=-1"],
+            "expected a finite number > 0",
+        )?,
+        bad(
+            "--steps-per-collision NaN",
+            "elastic_collision",
+            &["--steps-per-collision", "NaN"],
+            "expected a finite number > 0",
+        )?,
+        bad("--dim 4", "free_cooling", &["--dim", "4"], "4 is not in 2..=3")?,
+        bad("--particles 1", "free_cooling", &["--particles", "1"], "1 is not in 2..")?,
+        bad("--switch-time negative", "free_cooling", &["--switch-time=-1"], "expected a finite number >= 0")?,
+        bad(
+            "mercury resume --tmax NaN",
+            "mercury",
+            &["resume", "good.restart", "--tmax", "NaN"],
+            "expected a finite number >= 0",
+        )?,
+    ];
+    // A file that lost records since its restart was written.
+    v.push(bad_file(
+        "resume: .data shorter than at the restart point",
+        r,
+        "",
+        r,
+        "short/free_fall.restart",
+        "free_fall",
+        &["--restart", "{}", "--out", "short", "--tmax", "0.002", "--quiet"],
+        "fewer than the",
+    )?);
+    Ok(v)
+}
+
+/// The bad inputs: each must exit non-zero with a message containing the expected fragment,
+/// and never panic. Writes `bad_inputs.md` (input, expected fragment, observed message).
+fn bad_inputs(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "bad_inputs";
+    run_binary("free_fall", &["--tmax", "0.001", "--out", ".", "--quiet"], dir)?;
+    let restart = std::fs::read_to_string(dir.join("free_fall.restart"))?;
+    let data = std::fs::read_to_string(dir.join("free_fall.data"))?;
+    let ene = std::fs::read_to_string(dir.join("free_fall.ene"))?;
+    std::fs::copy(dir.join("free_fall.restart"), dir.join("good.restart"))?;
+    std::fs::write(dir.join("notes.txt"), "not a mercury file")?;
+    std::fs::create_dir_all(dir.join("short"))?;
+    std::fs::write(dir.join("short/free_fall.data"), &data[..data.len() / 2])?;
+    let list = bad_inputs_list(&restart, &data, &ene)?;
+    let mut checks = Vec::new();
+    let mut md = String::from(
+        "| # | bad input | command | expected in message | observed (exit code: first line) |\n|---|---|---|---|---|\n",
+    );
+    let mut passed = 0;
+    for (k, b) in list.iter().enumerate() {
+        if let Some((name, text)) = &b.file {
+            std::fs::write(dir.join(name), text)?;
+        }
+        let out = Command::new(release_binary(b.bin)).args(&b.args).current_dir(dir).output()?;
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        let ok = !out.status.success() && stderr.contains(b.expect) && !stderr.contains("panicked");
+        passed += usize::from(ok);
+        let line = stderr.lines().find(|l| !l.trim().is_empty()).unwrap_or("").trim().to_string();
+        let observed = format!("exit {}: {}", out.status.code().map_or("signal".into(), |c| c.to_string()), line);
+        md.push_str(&format!(
+            "| {} | {} | `{} {}` | `{}` | {} |\n",
+            k + 1,
+            b.what,
+            b.bin,
+            b.args.join(" "),
+            b.expect,
+            observed.replace('|', "\\|")
+        ));
+        if !ok {
+            checks.push(
+                Check::new(g, b.what.clone(), observed, format!("non-zero exit, message with '{}'", b.expect), false)
+                    .with_detail(stderr),
+            );
+        }
+    }
+    std::fs::write(dir.join("bad_inputs.md"), &md)?;
+    checks.push(Check::new(
+        g,
+        "bad inputs rejected with the expected message, no panic",
+        format!("{passed} of {} (table: {})", list.len(), dir.join("bad_inputs.md").display()),
+        format!("{} of {}", list.len(), list.len()),
+        passed == list.len(),
+    ));
+    Ok(checks)
+}
