@@ -47,6 +47,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "threads_identical_files", gold: false, long: false, run: threads_identical_files },
     ];
     all.extend(crate::contact_cases::cases());
+    all.extend(crate::fault_cases::cases());
     all
 }
 
