@@ -15,6 +15,7 @@
 //! * [`cases`] — the physics/regression cases run by `fulltest` and `bless`.
 //! * [`contact_cases`] — the contact-law verification (Chung & Ooi tests 1-8, one check per
 //!   law) through the engine, with closed forms from [`physics`].
+//! * [`scene_cases`] — every `examples/*.toml` scene file against its driver (`mercury run`).
 
 pub mod bench;
 pub mod cargo_test;
@@ -23,4 +24,5 @@ pub mod contact_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;
+pub mod scene_cases;
 pub mod util;

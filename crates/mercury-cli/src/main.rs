@@ -8,6 +8,10 @@
 //! - `mercury resume FILE.restart [--tmax T] [--out DIR]`: continue a run, with a progress
 //!   bar on stderr.
 //!
+//! - `mercury run SCENE.toml [--out DIR] [--tmax T] [--quiet]`: run a scene file, with a
+//!   progress bar on stderr.
+//! - `mercury check SCENE.toml`: validate a scene file and print what will be simulated.
+//!
 //! Every error is one line `error: ...` naming the file, with exit code 1.
 
 mod fstat;
@@ -15,6 +19,7 @@ mod info;
 mod plot;
 mod progress;
 mod resume;
+mod scene;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,6 +39,13 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run a scene file (TOML): build the simulation, run it, write its files
+    Run(scene::RunArgs),
+    /// Validate a scene file and print what will be simulated
+    Check {
+        /// The scene file
+        scene: PathBuf,
+    },
     /// Plot the energies of a run (NAME.ene) against time, as SVG or PNG
     Plot {
         /// The energy file
@@ -108,6 +120,8 @@ fn convert(data: &Path, out: Option<PathBuf>, binary: bool) -> anyhow::Result<()
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Run(args) => scene::run_command(&args),
+        Command::Check { scene } => scene::check_command(&scene),
         Command::Plot { ene, out } => plot::plot_command(&ene, out),
         Command::Info { file } => info::info_command(&file),
         Command::Convert { data, to: Target::Vtk, out, binary } => convert(&data, out, binary),

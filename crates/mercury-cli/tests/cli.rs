@@ -281,7 +281,7 @@ fn resume_errors_name_the_file() {
 #[test]
 fn the_help_lists_the_subcommands() {
     let out = ok(&mercury(&[&"--help"]));
-    for cmd in ["plot", "info", "convert", "resume"] {
+    for cmd in ["plot", "info", "convert", "resume", "run", "check"] {
         assert!(out.contains(cmd), "{cmd} missing: {out}");
     }
 }

@@ -17,6 +17,7 @@
 
 mod block;
 mod contacts;
+mod describe;
 mod error;
 mod forces;
 mod integrate;

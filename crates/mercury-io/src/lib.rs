@@ -9,6 +9,7 @@
 //!   bit for bit.
 //! - [`VtkOutput`] ([`vtk`]): ParaView files (`NAME_N.vtu` per saved step, `NAME.pvd`),
 //!   and [`vtk::write_data_series`] to convert a `.data` file.
+//! - [`read_scene`] ([`scene`]): TOML scene files, validated and built into a `Simulation`.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //!
@@ -24,6 +25,7 @@ mod output;
 mod parse;
 mod read;
 mod restart;
+pub mod scene;
 mod species_io;
 pub mod vtk;
 mod wall_io;
@@ -34,6 +36,7 @@ pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
 pub use restart::{Restart, WRITER, parse_restart, read_restart, write_restart};
+pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
 pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error.

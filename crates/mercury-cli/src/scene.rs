@@ -1,0 +1,282 @@
+//! `mercury run SCENE.toml` and `mercury check SCENE.toml`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mercury::contact::reduced_mass;
+use mercury::core::Outputs;
+use mercury::driver::non_negative_f64;
+use mercury::io::scene::BuiltScene;
+use mercury::io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_scene};
+use mercury::{Dimension, Output, Simulation};
+
+use crate::expect_extension;
+use crate::progress::Progress;
+
+/// Options of `mercury run`.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct RunArgs {
+    /// The scene file (TOML, see the README's "Scene files")
+    pub scene: PathBuf,
+    /// Folder for the output files (created if missing) [default: out/NAME]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Final simulated time, overriding the scene's `tmax`
+    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    pub tmax: Option<f64>,
+    /// Save every N steps (all files), overriding the scene's intervals
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub save_count: Option<u64>,
+    /// Also write ParaView files (NAME_N.vtu, NAME.pvd), whatever the scene's `[output]` says
+    #[arg(long)]
+    pub vtk: bool,
+    /// Print nothing but errors (no progress bar)
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn load(path: &Path) -> anyhow::Result<BuiltScene> {
+    expect_extension(path, "toml", "a scene file")?;
+    let scene = read_scene(path)?;
+    Ok(scene.build()?)
+}
+
+/// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--quiet]`.
+pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<()> {
+    let BuiltScene { mut sim, mut settings, vtk, mut hooks, .. } = load(&args.scene)?;
+    if let Some(t) = args.tmax {
+        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+    }
+    if let Some(n) = args.save_count {
+        for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
+            f.save_count = n;
+        }
+    }
+    let name = sim.name().to_string();
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let vtk_spec = FileSpec::every(settings.data.save_count);
+    let mut files = FileOutput::new(&dir, &name, settings)?;
+    let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
+    let mut vtk_out = match vtk {
+        Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
+        None => None,
+    };
+    if !args.quiet {
+        eprintln!(
+            "{name}: {} particles, {} walls, running to t = {} with dt = {}",
+            sim.particles().len(),
+            sim.walls().len(),
+            sim.time_max(),
+            sim.time_step()
+        );
+    }
+    let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
+    if let Some(v) = vtk_out.as_mut() {
+        outputs.push(v);
+    }
+    let mut sinks = Outputs(outputs);
+    let summary = {
+        let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
+        sim.solve(&mut hooks, &mut progress)?
+    };
+    if !args.quiet {
+        eprintln!(
+            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
+            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
+        );
+        let pvd = if vtk_out.is_some() { format!(" and {name}.pvd (ParaView)") } else { String::new() };
+        eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
+    }
+    Ok(())
+}
+
+/// `mercury check SCENE.toml`: validates the scene and prints what will be simulated.
+pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
+    let built = load(path)?;
+    print!("{}", describe(path, &built));
+    Ok(())
+}
+
+/// A number in plain notation when that is short, otherwise in scientific notation.
+fn num(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 8 { plain } else { format!("{x:e}") }
+}
+
+fn fmt_vec(v: mercury::DVec3, dim: Dimension) -> String {
+    match dim {
+        Dimension::Two => format!("({}, {})", v.x, v.y),
+        Dimension::Three => format!("({}, {}, {})", v.x, v.y, v.z),
+    }
+}
+
+/// Smallest free particle of each species: (mass, radius); a species with only fixed
+/// particles has infinite mass.
+fn smallest_by_species(sim: &Simulation) -> Vec<Option<(f64, f64)>> {
+    let p = sim.particles();
+    let mut out: Vec<Option<(f64, f64)>> = vec![None; sim.species().len()];
+    for i in 0..p.len() {
+        let s = p.species()[i] as usize;
+        let (m, r) = if p.fixed()[i] { (f64::INFINITY, p.radius()[i]) } else { (p.mass(i), p.radius()[i]) };
+        out[s] = Some(match out[s] {
+            Some((m0, r0)) if m0 <= m => (m0, r0),
+            _ => (m, r),
+        });
+    }
+    out
+}
+
+/// A characteristic impact speed for laws whose collision depends on it (Hertz, plastic):
+/// the largest initial particle speed, or the speed of a fall across the domain along gravity.
+fn impact_speed(sim: &Simulation) -> f64 {
+    let vmax = sim.particles().velocity().iter().map(|v| v.length()).fold(0.0, f64::max);
+    let g = sim.gravity();
+    let extent = (sim.domain_max() - sim.domain_min()).abs();
+    let fall =
+        if g.length() > 0.0 { (2.0 * g.length() * (extent * g.abs() / g.length()).length()).sqrt() } else { 0.0 };
+    (2.0 * vmax).max(fall)
+}
+
+fn describe(path: &Path, b: &BuiltScene) -> String {
+    let sim = &b.sim;
+    let dim = sim.dimension();
+    let mut s = String::new();
+    let _ = writeln!(s, "{}: valid scene \"{}\"", path.display(), sim.name());
+    let (lo, hi) = (sim.domain_min(), sim.domain_max());
+    let shape = match (dim, sim.particle_dimension()) {
+        (Dimension::Two, Dimension::Two) => "2D, disks",
+        (Dimension::Two, Dimension::Three) => "2D, spheres",
+        (Dimension::Three, _) => "3D, spheres",
+    };
+    let periodic: Vec<&str> =
+        ["x", "y", "z"].iter().zip(sim.periodicity().periodic).filter(|(_, p)| *p).map(|(a, _)| *a).collect();
+    let _ = writeln!(
+        s,
+        "  {shape}; domain {} .. {}; periodic: {}",
+        fmt_vec(lo, dim),
+        fmt_vec(hi, dim),
+        if periodic.is_empty() { "none".to_string() } else { periodic.join(", ") }
+    );
+    let dt = sim.time_step();
+    let steps = (sim.time_max() / dt).ceil();
+    let _ = writeln!(
+        s,
+        "  gravity {}; dt = {}; tmax = {} ({steps} steps); integrator {}",
+        fmt_vec(sim.gravity(), dim),
+        num(dt),
+        num(sim.time_max()),
+        sim.integrator().name()
+    );
+    let p = sim.particles();
+    let n_fixed = p.fixed().iter().filter(|&&f| f).count();
+    let (rmin, rmax) = p.radius().iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    if p.is_empty() {
+        let _ = writeln!(s, "  particles: 0");
+    } else {
+        let _ = writeln!(s, "  particles: {} ({} fixed), radius {rmin} .. {rmax}", p.len(), n_fixed);
+    }
+    let _ = writeln!(s, "  walls: {}", sim.walls().len());
+    let name = |i: usize| b.species_names.get(i).map_or("?", String::as_str);
+    for (i, w) in sim.walls().iter().enumerate() {
+        let _ = writeln!(s, "    wall {i}: {}, species \"{}\"", w.shape.name(), name(w.species));
+    }
+    let _ = writeln!(s, "  species: {}", sim.species().len());
+    for (i, sp) in sim.species().iter().enumerate() {
+        let count = p.species().iter().filter(|&&x| x as usize == i).count();
+        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.kind(), sp.density);
+    }
+    // Pairs that can touch: particle species with each other and with wall species.
+    let smallest = smallest_by_species(sim);
+    let used: Vec<usize> = (0..smallest.len()).filter(|&i| smallest[i].is_some()).collect();
+    let mut wall_species: Vec<usize> = sim.walls().iter().map(|w| w.species).collect();
+    wall_species.sort_unstable();
+    wall_species.dedup();
+    let v = impact_speed(sim);
+    let mut pairs: Vec<(String, usize, usize, f64, f64)> = Vec::new();
+    for (k, &a) in used.iter().enumerate() {
+        let (ma, ra) = smallest[a].unwrap_or((f64::INFINITY, 0.0));
+        for &bb in &used[k..] {
+            let (mb, rb) = smallest[bb].unwrap_or((f64::INFINITY, 0.0));
+            if ma.is_infinite() && mb.is_infinite() {
+                continue;
+            }
+            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb)));
+        }
+        for &w in &wall_species {
+            if ma.is_finite() {
+                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra));
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  contacts (species pairs, for the smallest free particles; impact speed {v:.3e} where it matters):"
+    );
+    let mut tc_min = f64::INFINITY;
+    let mut crit_min = f64::INFINITY;
+    for (label, a, bb, m, r) in &pairs {
+        let law = sim.species().pair(*a, *bb);
+        let tc = if v > 0.0 { law.collision_time_at(*m, *r, v) } else { law.collision_time(*m) };
+        let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
+        let crit = if v > 0.0 { law.critical_time_step_at(*m, *r, v) } else { law.critical_time_step(*m) };
+        let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
+            Ok(x) => format!("{x:.4e}"),
+            Err(e) => format!("n/a ({e})"),
+        };
+        let ratio = tc.as_ref().map_or(String::from("n/a"), |tc| format!("{:.1}", tc / dt));
+        let _ = writeln!(
+            s,
+            "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
+            law.kind(),
+            show(&tc),
+            e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| format!("{e:.6}")),
+            show(&crit)
+        );
+        if let Ok(tc) = tc {
+            tc_min = tc_min.min(tc);
+        }
+        if let Ok(c) = crit {
+            crit_min = crit_min.min(c);
+        }
+    }
+    if tc_min.is_finite() {
+        let verdict = if tc_min / dt < 10.0 {
+            "WARNING: fewer than 10 steps per collision"
+        } else if tc_min / dt < 50.0 {
+            "below MercuryDPM's recommended 50"
+        } else {
+            "ok (MercuryDPM recommends >= 50)"
+        };
+        let _ = writeln!(s, "  time step: shortest t_c / dt = {:.1}: {verdict}", tc_min / dt);
+    }
+    if crit_min.is_finite() {
+        let verdict = if dt >= crit_min { "UNSTABLE: dt exceeds the limit" } else { "stable" };
+        let _ = writeln!(s, "  time step: dt / stability limit = {:.3e}: {verdict}", dt / crit_min);
+    }
+    let _ = writeln!(
+        s,
+        "  kernel: {}; broad phase: {}; rotation integrated: {}",
+        sim.kernel_name(),
+        sim.planned_broad_phase(),
+        if sim.integrates_rotation() { "yes" } else { "no" }
+    );
+    for c in b.hooks.describe() {
+        let _ = writeln!(s, "  species change: {c}");
+    }
+    let _ = writeln!(s, "  output: {}", describe_output(&b.settings, b.vtk.is_some()));
+    s
+}
+
+fn describe_output(o: &OutputSettings, vtk: bool) -> String {
+    let mut parts = Vec::new();
+    for (name, f) in [("data", &o.data), ("fstat", &o.fstat), ("ene", &o.ene), ("restart", &o.restart)] {
+        if f.kind == mercury::FileKind::OneFile {
+            parts.push(format!(".{name} every {} steps", f.save_count));
+        }
+    }
+    if vtk {
+        parts.push(format!(".vtu/.pvd every {} steps", o.data.save_count));
+    }
+    if parts.is_empty() { "no files".into() } else { parts.join(", ") }
+}

@@ -1,0 +1,318 @@
+//! `mercury run` and `mercury check` on scene files, as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use mercury::prelude::*;
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scene-cli-tests").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn mercury(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mercury"));
+    for a in args {
+        cmd.arg(a);
+    }
+    cmd.output().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[track_caller]
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status, stdout(o), stderr(o));
+    stdout(o)
+}
+
+/// A failure: exit code 1, nothing on stdout, one line `error: ...` containing every needle.
+#[track_caller]
+fn fails_with(o: &Output, needles: &[&str]) -> String {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stdout: {}\nstderr: {err}", stdout(o));
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "'{n}' not in: {err}");
+    }
+    assert!(stdout(o).is_empty());
+    err
+}
+
+/// A small 3D scene: two species, a floor, three spheres (one fixed), in TOML.
+const PILE: &str = r#"
+name = "pile"
+dimension = 3
+gravity = [0, 0, -9.81]
+time_step = 1e-5
+tmax = 2e-4
+
+[domain]
+min = [-0.01, -0.01, 0]
+max = [0.01, 0.01, 0.02]
+
+[[species]]
+name = "sand"
+density = 2500
+normal = { law = "linear", stiffness = 1e3, dissipation = 0.01 }
+
+[[species]]
+name = "light"
+density = 1000
+normal = { law = "linear", stiffness = 3e3 }
+
+[[wall]]
+kind = "infinite"
+normal = [0, 0, -1]
+position = 0
+
+[[particle]]
+position = [0, 0, 0.00099]
+radius = 0.001
+velocity = [0.1, 0, -0.2]
+
+[[particle]]
+position = [0.00199, 0, 0.001]
+radius = 0.001
+species = "light"
+angular_velocity = [0, 0, 2]
+
+[[particle]]
+position = [-0.00199, 0, 0.001]
+radius = 0.001
+fixed = true
+
+[output]
+save_count = 1
+"#;
+
+/// The same scene built in Rust.
+fn pile_in_rust() -> Simulation {
+    let mut sim = Simulation::new("pile");
+    sim.set_domain(DVec3::new(-0.01, -0.01, 0.0), DVec3::new(0.01, 0.01, 0.02)).unwrap();
+    sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
+    sim.set_time_step(1e-5).unwrap();
+    sim.set_time_max(2e-4).unwrap();
+    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
+    sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
+        .unwrap();
+    let p = Particle::new(DVec3::new(0.00199, 0.0, 0.001), 0.001)
+        .with_species(1)
+        .with_angular_velocity(DVec3::new(0.0, 0.0, 2.0));
+    sim.add_particle(p).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(-0.00199, 0.0, 0.001), 0.001).fixed()).unwrap();
+    sim
+}
+
+#[test]
+fn run_writes_what_the_same_scene_built_in_rust_writes() {
+    let dir = fresh_dir("run-pile");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let o = mercury(&[&"run", &scene, &"--out", &dir.join("toml")]);
+    ok(&o);
+    let err = stderr(&o);
+    assert!(err.contains("pile: 3 particles, 1 walls, running to t = 0.0002"), "{err}");
+    assert!(err.contains("steps, t = ") && err.contains("particle-steps/s"), "{err}");
+    assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
+    let rust = dir.join("rust");
+    let mut sim = pile_in_rust();
+    let mut out = FileOutput::new(&rust, "pile", OutputSettings::every(1)).unwrap();
+    sim.solve(&mut NoHooks, &mut out).unwrap();
+    drop(out);
+    for ext in ["data", "fstat", "ene", "restart"] {
+        let (a, b) = (dir.join("toml").join(format!("pile.{ext}")), rust.join(format!("pile.{ext}")));
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "{} differs from {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn run_quiet_tmax_and_paraview_output() {
+    let dir = fresh_dir("run-quiet");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE.replace("save_count = 1", "save_count = 5\nvtk = true")).unwrap();
+    let o = mercury(&[&"run", &scene, &"--out", &dir, &"--quiet", &"--tmax", &"1e-4"]);
+    ok(&o);
+    assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+    let info = ok(&mercury(&[&"info", &dir.join("pile.restart")]));
+    assert!(info.contains("step 10"), "--tmax 1e-4 at dt 1e-5 is 10 steps: {info}");
+    let info = ok(&mercury(&[&"info", &dir.join("pile.pvd")]));
+    assert!(info.contains("points per data set: 3"), "{info}");
+    // Records at steps 0, 5 and 10.
+    assert!(dir.join("pile_2.vtu").exists() && !dir.join("pile_3.vtu").exists());
+}
+
+#[test]
+fn check_prints_what_will_be_simulated() {
+    let dir = fresh_dir("check");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let out = ok(&mercury(&[&"check", &scene]));
+    assert!(out.contains("valid scene \"pile\""), "{out}");
+    assert!(out.contains("particles: 3 (1 fixed)"), "{out}");
+    assert!(out.contains("walls: 1"), "{out}");
+    assert!(out.contains("kernel: linear (blocked, vectorised)"), "{out}");
+    assert!(out.contains("broad phase: brute force"), "{out}");
+    // Pair sand-sand (two free sand spheres of radius 1 mm: reduced mass m/2), against the
+    // closed form of the linear spring-dashpot.
+    let m = 0.5 * 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
+    let (k, g) = (1e3, 0.01);
+    let w = (k / m - (g / (2.0 * m)).powi(2)).sqrt();
+    let tc = std::f64::consts::PI / w;
+    let e = (-g / (2.0 * m) * tc).exp();
+    let line = out.lines().find(|l| l.contains("sand-sand:")).unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains(&format!("t_c = {tc:.4e}")), "{tc:.4e}: {line}");
+    assert!(line.contains(&format!("e = {e:.6}")), "{e:.6}: {line}");
+    assert!(line.contains(&format!("t_c/dt = {:.1}", tc / 1e-5)), "{line}");
+    // Species 1 is elastic.
+    let line = out.lines().find(|l| l.contains("light-light:")).unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains("e = 1.000000"), "{line}");
+    assert!(out.contains("sand-wall(sand):"), "{out}");
+    assert!(out.contains("output: .data every 1 steps"), "{out}");
+}
+
+#[test]
+fn every_example_checks() {
+    for name in ["free_fall", "free_fall_fixed_particle", "elastic_collision", "free_cooling"] {
+        let path = examples().join(format!("{name}.toml"));
+        let out = ok(&mercury(&[&"check", &path]));
+        assert!(out.contains("valid scene"), "{name}: {out}");
+    }
+    let out = ok(&mercury(&[&"check", &examples().join("free_cooling.toml")]));
+    assert!(out.contains("particles: 2000 (0 fixed)"), "{out}");
+    assert!(out.contains("periodic: x, y"), "{out}");
+    let out = ok(&mercury(&[&"check", &examples().join("elastic_collision.toml")]));
+    // t_c = 2e-5 by construction, dt = t_c / 50.
+    assert!(out.contains("t_c = 2.0000e-5") && out.contains("t_c/dt = 50.0"), "{out}");
+}
+
+/// Writes `PILE` with `from` replaced by `to` and runs `mercury check` on it.
+fn check_edited(dir: &Path, from: &str, to: &str) -> Output {
+    assert!(PILE.contains(from), "{from}");
+    let path = dir.join("edited.toml");
+    std::fs::write(&path, PILE.replacen(from, to, 1)).unwrap();
+    mercury(&[&"check", &path])
+}
+
+/// 1-based line of the first occurrence of `needle` in `PILE` after the edit.
+fn line_in(text: &str, needle: &str) -> usize {
+    text[..text.find(needle).unwrap()].matches('\n').count() + 1
+}
+
+#[test]
+fn scene_errors_name_the_line_the_field_and_the_accepted_values() {
+    let dir = fresh_dir("errors");
+    // An unknown key: the line, the table and the keys it accepts.
+    let text = PILE.replacen("density = 2500", "densty = 2500", 1);
+    let l = line_in(&text, "densty");
+    fails_with(
+        &check_edited(&dir, "density = 2500", "densty = 2500"),
+        &[&format!("edited.toml:{l}:"), "species[0].densty", "unknown field `densty`", "`density`", "`normal`"],
+    );
+    // An unknown law: the accepted names.
+    let l = line_in(PILE, "law = \"linear\", stiffness = 1e3");
+    fails_with(
+        &check_edited(&dir, "law = \"linear\", stiffness = 1e3", "law = \"lineer\", stiffness = 1e3"),
+        &[
+            &format!(":{l}:"),
+            "species[0].normal.law",
+            "unknown variant `lineer`",
+            "`linear`",
+            "`hertz`",
+            "`walton-braun`",
+        ],
+    );
+    // A value out of range.
+    let l = line_in(PILE, "stiffness = 3e3");
+    fails_with(
+        &check_edited(&dir, "stiffness = 3e3", "stiffness = -3e3"),
+        &[&format!(":{l}:"), "species[1].normal.stiffness", "expected a finite number > 0, got -3000"],
+    );
+    // A wrong type.
+    let l = line_in(PILE, "density = 1000");
+    fails_with(
+        &check_edited(&dir, "density = 1000", "density = \"heavy\""),
+        &[&format!(":{l}:"), "species[1].density", "invalid type: string \"heavy\", expected f64"],
+    );
+    // A parameter the law does not take: what it does take.
+    fails_with(
+        &check_edited(&dir, "stiffness = 3e3 }", "stiffness = 3e3, youngs_modulus = 1e9 }"),
+        &["species[1].normal.youngs_modulus", "does not apply to law \"linear\"", "`stiffness` and `dissipation`"],
+    );
+    // Restitution out of (0, 1].
+    fails_with(
+        &check_edited(&dir, "stiffness = 3e3 }", "collision_time = 1e-3, restitution = 1.5, radius = 1e-3 }"),
+        &["species[1].normal.restitution", "expected a number in (0, 1], got 1.5"],
+    );
+    // Not finite.
+    fails_with(
+        &check_edited(&dir, "time_step = 1e-5", "time_step = nan"),
+        &["time_step", "expected a finite number > 0, got NaN"],
+    );
+    // A zero wall normal.
+    let l = line_in(PILE, "normal = [0, 0, -1]");
+    fails_with(
+        &check_edited(&dir, "normal = [0, 0, -1]", "normal = [0, 0, 0]"),
+        &[&format!(":{l}:"), "wall[0].normal", "non-zero vector"],
+    );
+    // A particle outside the domain.
+    let l = line_in(PILE, "position = [0.00199, 0, 0.001]");
+    fails_with(
+        &check_edited(&dir, "position = [0.00199, 0, 0.001]", "position = [0.02, 0, 0.001]"),
+        &[&format!(":{l}:"), "particle[1].position", "outside the domain: x must lie in [-0.01, 0.01]"],
+    );
+    // A species that does not exist: the defined ones.
+    fails_with(
+        &check_edited(&dir, "species = \"light\"", "species = \"heavy\""),
+        &["particle[1].species", "species \"heavy\" does not exist; defined: \"light\", \"sand\""],
+    );
+    // A vector of the wrong length.
+    fails_with(
+        &check_edited(&dir, "gravity = [0, 0, -9.81]", "gravity = [0]"),
+        &["gravity", "expected 2 or 3 numbers"],
+    );
+    // A missing key.
+    fails_with(&check_edited(&dir, "tmax = 2e-4\n", "\n"), &["missing field `tmax`"]);
+    // TOML syntax.
+    let l = line_in(PILE, "tmax = 2e-4");
+    fails_with(&check_edited(&dir, "tmax = 2e-4", "tmax = = 2e-4"), &[&format!(":{l}:"), "tmax"]);
+    // The same errors from `mercury run`, which then writes nothing.
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, PILE.replacen("dimension = 3", "dimension = 4", 1)).unwrap();
+    let out = dir.join("nothing");
+    fails_with(&mercury(&[&"run", &path, &"--out", &out]), &["bad.toml:3:", "dimension", "expected 2 or 3, got 4"]);
+    assert!(!out.exists(), "no output folder for a bad scene");
+}
+
+#[test]
+fn missing_and_misnamed_files() {
+    let dir = fresh_dir("missing");
+    fails_with(&mercury(&[&"check", &dir.join("nothing.toml")]), &["cannot read", "nothing.toml"]);
+    fails_with(&mercury(&[&"run", &dir.join("nothing.toml")]), &["cannot read", "nothing.toml"]);
+    std::fs::write(dir.join("scene.txt"), PILE).unwrap();
+    fails_with(&mercury(&[&"check", &dir.join("scene.txt")]), &["expected a scene file (.toml)"]);
+    let o = mercury(&[&"run", &dir.join("scene.toml"), &"--tmax=-1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--tmax"), "{}", stderr(&o));
+}

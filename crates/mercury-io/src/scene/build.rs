@@ -1,0 +1,1153 @@
+//! Scene file -> `Simulation`: validation and construction.
+//!
+//! Every error is an [`IoError::Format`] naming the file, the line, the field
+//! (`species[1].normal.restitution`) and what is accepted.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec2, DVec3};
+use mercury_core::contact::{LinearViscoelastic, NormalModel, Species, reduced_mass};
+use mercury_core::geometry::{
+    AxisymmetricIntersectionOfWalls, GeometryError, InfiniteWall, IntersectionOfWalls, Profile, Wall, WallMotion,
+    WallShape,
+};
+use mercury_core::{Dimension, Hooks, Integrator, Particle, Pcg64, Simulation, particle_mass};
+use rand::{RngExt, SeedableRng};
+
+use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
+use super::schema::*;
+use crate::{FileSpec, IoError, OutputSettings, VtkFormat};
+
+/// A parsed scene file: its content, where it came from, and its text (for error lines).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The parsed content.
+    pub file: SceneFile,
+    path: PathBuf,
+    text: String,
+}
+
+/// A scene turned into a simulation, ready to `solve`.
+#[derive(Debug)]
+pub struct BuiltScene {
+    /// The simulation with its species, walls and particles.
+    pub sim: Simulation,
+    /// Which files are written, how often.
+    pub settings: OutputSettings,
+    /// ParaView output (at the `.data` interval), if asked for.
+    pub vtk: Option<VtkFormat>,
+    /// The scene's actions during the run (species changes).
+    pub hooks: SceneHooks,
+    /// The species' names, by index.
+    pub species_names: Vec<String>,
+}
+
+/// Reads and parses a scene file (see [`parse_scene`]).
+pub fn read_scene(path: &Path) -> Result<Scene, IoError> {
+    let text = crate::read_text(path)?;
+    parse_scene(&text, path)
+}
+
+/// Parses scene text; `path` names the file in errors. Unknown keys, wrong types and
+/// unknown names are errors naming the line, the field and the accepted keys or values.
+pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, IoError> {
+    match toml::from_str::<SceneFile>(text) {
+        Ok(file) => Ok(Scene { file, path: path.to_path_buf(), text: text.to_string() }),
+        Err(e) => {
+            let (line, field) = match e.span() {
+                Some(s) => (line_of(text, s.start), path_at(text, s.start, s.end)),
+                None => (1, FieldPath::root()),
+            };
+            let message = e.message().trim().replace('\n', " ");
+            Err(IoError::Format { path: path.to_path_buf(), line, field: field.to_string(), message })
+        }
+    }
+}
+
+/// A change of a species' linear law at a given time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Change {
+    time: f64,
+    species: usize,
+    stiffness: Option<f64>,
+    dissipation: Option<f64>,
+}
+
+/// The scene's actions during a run: before each step, every `[[species_change]]` that is
+/// due (time >= its time) sets its parameters of the species' linear law.
+#[derive(Debug, Clone, Default)]
+pub struct SceneHooks {
+    changes: Vec<Change>,
+}
+
+impl SceneHooks {
+    /// One line per species change: `t >= 20: species 0: dissipation 0.25`.
+    pub fn describe(&self) -> Vec<String> {
+        self.changes
+            .iter()
+            .map(|c| {
+                let mut parts = Vec::new();
+                if let Some(k) = c.stiffness {
+                    parts.push(format!("stiffness {k}"));
+                }
+                if let Some(g) = c.dissipation {
+                    parts.push(format!("dissipation {g}"));
+                }
+                format!("t >= {}: species {}: {}", c.time, c.species, parts.join(", "))
+            })
+            .collect()
+    }
+}
+
+impl Hooks for SceneHooks {
+    fn actions_before_time_step(&mut self, sim: &mut Simulation) {
+        for c in &self.changes {
+            if sim.time() < c.time {
+                continue;
+            }
+            let Some(NormalModel::LinearViscoelastic(l)) = sim.species().get(c.species).map(|s| s.normal) else {
+                continue;
+            };
+            let new = LinearViscoelastic {
+                stiffness: c.stiffness.unwrap_or(l.stiffness),
+                dissipation: c.dissipation.unwrap_or(l.dissipation),
+            };
+            if new != l {
+                // The values were validated when the scene was built.
+                let _ = sim.species_mut().update(c.species, |s| s.normal = NormalModel::LinearViscoelastic(new));
+            }
+        }
+    }
+}
+
+/// Error construction for one file.
+struct Ctx<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+type R<T> = Result<T, IoError>;
+
+impl Ctx<'_> {
+    fn err(&self, field: &FieldPath, message: impl Into<String>) -> IoError {
+        IoError::Format {
+            path: self.path.to_path_buf(),
+            line: line_of_path(self.text, field),
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, f: &FieldPath, x: f64) -> R<f64> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(f, format!("expected a finite number > 0, got {x}")))
+        }
+    }
+
+    fn non_negative(&self, f: &FieldPath, x: f64) -> R<f64> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(f, format!("expected a finite number >= 0, got {x}")))
+        }
+    }
+
+    fn finite(&self, f: &FieldPath, x: f64) -> R<f64> {
+        if x.is_finite() { Ok(x) } else { Err(self.err(f, format!("expected a finite number, got {x}"))) }
+    }
+
+    fn restitution(&self, f: &FieldPath, e: f64) -> R<f64> {
+        if e > 0.0 && e <= 1.0 { Ok(e) } else { Err(self.err(f, format!("expected a number in (0, 1], got {e}"))) }
+    }
+
+    fn vector(&self, f: &FieldPath, v: Vector) -> R<DVec3> {
+        if v.0.is_finite() {
+            Ok(v.0)
+        } else {
+            Err(self.err(f, format!("expected finite components, got [{}, {}, {}]", v.0.x, v.0.y, v.0.z)))
+        }
+    }
+
+    fn nonzero(&self, f: &FieldPath, v: Vector) -> R<DVec3> {
+        let v = self.vector(f, v)?;
+        if v == DVec3::ZERO { Err(self.err(f, "expected a non-zero vector, got [0, 0, 0]")) } else { Ok(v) }
+    }
+
+    fn save_count(&self, f: &FieldPath, n: u64) -> R<u64> {
+        if n >= 1 { Ok(n) } else { Err(self.err(f, "expected a whole number >= 1, got 0")) }
+    }
+
+    /// Refuses parameters that `law` does not take; `takes` describes what it does take.
+    fn only(&self, base: &FieldPath, given: &[(&str, bool)], allowed: &[&str], what: &str, takes: &str) -> R<()> {
+        for (name, set) in given {
+            if *set && !allowed.contains(name) {
+                return Err(self.err(&base.key(name), format!("does not apply to {what}, which takes {takes}")));
+            }
+        }
+        Ok(())
+    }
+
+    fn required(&self, base: &FieldPath, name: &str, v: Option<f64>, what: &str, takes: &str) -> R<f64> {
+        v.ok_or_else(|| self.err(base, format!("{what} needs `{name}` (it takes {takes})")))
+    }
+
+    fn geometry(&self, base: &FieldPath, keys: &[&str], e: GeometryError) -> IoError {
+        let field = match &e {
+            GeometryError::NotFinite { field, .. }
+            | GeometryError::ZeroVector { field, .. }
+            | GeometryError::Invalid { field, .. } => field.clone(),
+        };
+        let key = field.split('[').next().unwrap_or("");
+        let f = if keys.contains(&key) { base.key(key) } else { base.clone() };
+        self.err(&f, e.to_string())
+    }
+}
+
+impl Scene {
+    /// The file this scene was read from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The line of a field (for messages about it).
+    pub fn line_of(&self, field: &FieldPath) -> Option<usize> {
+        span_of(&self.text, field).map(|s| line_of(&self.text, s.start))
+    }
+
+    /// Validates the scene and builds the simulation.
+    pub fn build(&self) -> Result<BuiltScene, IoError> {
+        Builder { cx: Ctx { path: &self.path, text: &self.text }, f: &self.file, names: HashMap::new() }.build()
+    }
+}
+
+/// The law tables of a species or a pair.
+#[derive(Clone, Copy)]
+struct Laws<'a> {
+    normal: &'a NormalDef,
+    friction: &'a Option<FrictionDef>,
+    rolling: &'a Option<SpinDef>,
+    torsion: &'a Option<SpinDef>,
+    adhesion: &'a Option<AdhesionDef>,
+}
+
+struct Builder<'a> {
+    cx: Ctx<'a>,
+    f: &'a SceneFile,
+    names: HashMap<&'a str, usize>,
+}
+
+const LINEAR_TAKES: &str = "`stiffness` and `dissipation` (default 0), or `collision_time`, `restitution` and `radius` \
+                            or `reduced_mass`";
+const HERTZ_TAKES: &str = "`youngs_modulus`, `poisson_ratio` and `restitution`";
+const PLASTIC_TAKES: &str = "`loading_stiffness`, `unloading_stiffness`, `cohesion_stiffness` (default 0), \
+                             `max_penetration` and `dissipation` (default 0)";
+
+impl<'a> Builder<'a> {
+    fn root(&self) -> FieldPath {
+        FieldPath::root()
+    }
+
+    fn dim(&self, f: &FieldPath, d: u8) -> R<Dimension> {
+        Dimension::from_u8(d).ok_or_else(|| self.cx.err(f, format!("expected 2 or 3, got {d}")))
+    }
+
+    fn build(mut self) -> R<BuiltScene> {
+        let f = self.f;
+        let root = self.root();
+        let cx = &self.cx;
+        let name_ok = !f.name.is_empty() && f.name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+        if !name_ok {
+            return Err(cx.err(
+                &root.key("name"),
+                format!("expected a non-empty file name of letters, digits, '_', '-' and '.', got '{}'", f.name),
+            ));
+        }
+        let mut sim = Simulation::new(f.name.clone());
+        let dim = self.dim(&root.key("dimension"), f.dimension)?;
+        sim.set_dimension(dim);
+        if let Some(pd) = f.particle_dimension {
+            sim.set_particle_dimension(self.dim(&root.key("particle_dimension"), pd)?);
+        }
+        self.domain(&mut sim)?;
+        let cx = &self.cx;
+        if let Some(g) = f.gravity {
+            let g = cx.vector(&root.key("gravity"), g)?;
+            sim.set_gravity(g).map_err(|e| cx.err(&root.key("gravity"), e.to_string()))?;
+        }
+        let dt = cx.positive(&root.key("time_step"), f.time_step)?;
+        sim.set_time_step(dt).map_err(|e| cx.err(&root.key("time_step"), e.to_string()))?;
+        let tmax = cx.non_negative(&root.key("tmax"), f.tmax)?;
+        sim.set_time_max(tmax).map_err(|e| cx.err(&root.key("tmax"), e.to_string()))?;
+        sim.set_integrator(match f.integrator.unwrap_or(IntegratorName::VelocityVerlet) {
+            IntegratorName::VelocityVerlet => Integrator::VelocityVerlet,
+            IntegratorName::VelocityVerletHalfStep => Integrator::VelocityVerletHalfStep,
+        });
+        if let Some(s) = f.seed {
+            sim.seed_rng(s);
+        }
+        let pdim = sim.particle_dimension();
+        for (i, s) in f.species.iter().enumerate() {
+            let p = root.key("species").index(i);
+            if self.names.insert(s.name.as_str(), i).is_some() {
+                return Err(self.cx.err(&p.key("name"), format!("species \"{}\" is defined twice", s.name)));
+            }
+            let density = self.cx.positive(&p.key("density"), s.density)?;
+            let calibrate = |r: f64| {
+                let m = particle_mass(density, r, pdim);
+                reduced_mass(m, m)
+            };
+            let laws = Laws {
+                normal: &s.normal,
+                friction: &s.friction,
+                rolling: &s.rolling,
+                torsion: &s.torsion,
+                adhesion: &s.adhesion,
+            };
+            let species = self.species(&p, density, laws, &calibrate)?;
+            sim.add_species(species);
+        }
+        for (i, d) in f.pair.iter().enumerate() {
+            let p = root.key("pair").index(i);
+            let a = self.species_index(&p.key("species"), Some(&d.species[0]))?;
+            let b = self.species_index(&p.key("species"), Some(&d.species[1]))?;
+            let (da, db) = (f.species[a].density, f.species[b].density);
+            let calibrate = |r: f64| reduced_mass(particle_mass(da, r, pdim), particle_mass(db, r, pdim));
+            let laws = Laws {
+                normal: &d.normal,
+                friction: &d.friction,
+                rolling: &d.rolling,
+                torsion: &d.torsion,
+                adhesion: &d.adhesion,
+            };
+            let law = self.species(&p, 1.0, laws, &calibrate)?.pair_law();
+            sim.species_mut().set_mixed(a, b, law).map_err(|e| self.cx.err(&p, e.to_string()))?;
+        }
+        if let Err(e) = sim.species().check() {
+            let message = match e {
+                mercury_core::contact::ContactError::Unmixable { a, b, part, law_a, law_b } => {
+                    let name = |i: usize| f.species.get(i).map_or("?", |s| s.name.as_str());
+                    format!(
+                        "species \"{}\" and \"{}\" have {part} laws of different kinds ({law_a} vs {law_b}): add a \
+                         [[pair]] table with species = [\"{}\", \"{}\"] and their law",
+                        name(a),
+                        name(b),
+                        name(a),
+                        name(b)
+                    )
+                }
+                e => e.to_string(),
+            };
+            return Err(self.cx.err(&root.key("species"), message));
+        }
+        for (i, w) in f.wall.iter().enumerate() {
+            let p = root.key("wall").index(i);
+            let wall = self.wall(&p, w)?;
+            sim.add_wall(wall).map_err(|e| self.cx.err(&p, e.to_string()))?;
+        }
+        for (i, d) in f.particle.iter().enumerate() {
+            let p = root.key("particle").index(i);
+            let particle = self.particle(&p, d)?;
+            self.inside(&sim, &p.key("position"), particle.position)?;
+            sim.add_particle(particle).map_err(|e| self.cx.err(&p, e.to_string()))?;
+        }
+        for (i, d) in f.lattice.iter().enumerate() {
+            self.lattice(&mut sim, &root.key("lattice").index(i), d)?;
+        }
+        for (i, d) in f.random_fill.iter().enumerate() {
+            self.random_fill(&mut sim, &root.key("random_fill").index(i), d)?;
+        }
+        let mut changes = Vec::new();
+        for (i, c) in f.species_change.iter().enumerate() {
+            changes.push(self.change(&root.key("species_change").index(i), c, &sim)?);
+        }
+        changes.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let (settings, vtk) = self.output()?;
+        let species_names = f.species.iter().map(|s| s.name.clone()).collect();
+        Ok(BuiltScene { sim, settings, vtk, hooks: SceneHooks { changes }, species_names })
+    }
+
+    fn domain(&self, sim: &mut Simulation) -> R<()> {
+        let (cx, d) = (&self.cx, &self.f.domain);
+        let p = self.root().key("domain");
+        let min = cx.vector(&p.key("min"), d.min)?;
+        let max = cx.vector(&p.key("max"), d.max)?;
+        for a in 0..3 {
+            let flat_ok = a == 2 && sim.dimension() == Dimension::Two;
+            if max[a] < min[a] || (max[a] == min[a] && !flat_ok) {
+                return Err(cx.err(
+                    &p.key("max"),
+                    format!(
+                        "{} range [{}, {}]: expected max > min{}",
+                        ["x", "y", "z"][a],
+                        min[a],
+                        max[a],
+                        if a == 2 { " (in 3D; 2D scenes may have max = min in z)" } else { "" }
+                    ),
+                ));
+            }
+        }
+        sim.set_domain(min, max).map_err(|e| cx.err(&p, e.to_string()))?;
+        if let Some(axes) = &d.periodic {
+            let mut on = [false; 3];
+            for a in axes {
+                on[match a {
+                    Axis::X => 0,
+                    Axis::Y => 1,
+                    Axis::Z => 2,
+                }] = true;
+            }
+            if on[2] && sim.dimension() == Dimension::Two {
+                return Err(cx.err(&p.key("periodic"), "a 2D scene can be periodic in \"x\" and \"y\" only"));
+            }
+            sim.set_periodic(on).map_err(|e| cx.err(&p.key("periodic"), e.to_string()))?;
+        }
+        if let Some(v) = d.lees_edwards_velocity {
+            let f = p.key("lees_edwards_velocity");
+            cx.finite(&f, v)?;
+            sim.set_lees_edwards(v).map_err(|e| cx.err(&f, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// The laws of a species (or, with density 1, of a pair); `calibrate` gives the reduced
+    /// mass of a calibration pair of particles of the given radius.
+    fn species(&self, p: &FieldPath, density: f64, s: Laws<'_>, calibrate: &dyn Fn(f64) -> f64) -> R<Species> {
+        let cx = &self.cx;
+        let n = s.normal;
+        let np = p.key("normal");
+        let given = [
+            ("stiffness", n.stiffness.is_some()),
+            ("dissipation", n.dissipation.is_some()),
+            ("collision_time", n.collision_time.is_some()),
+            ("restitution", n.restitution.is_some()),
+            ("radius", n.radius.is_some()),
+            ("reduced_mass", n.reduced_mass.is_some()),
+            ("youngs_modulus", n.youngs_modulus.is_some()),
+            ("poisson_ratio", n.poisson_ratio.is_some()),
+            ("loading_stiffness", n.loading_stiffness.is_some()),
+            ("unloading_stiffness", n.unloading_stiffness.is_some()),
+            ("cohesion_stiffness", n.cohesion_stiffness.is_some()),
+            ("max_penetration", n.max_penetration.is_some()),
+        ];
+        let contact = |e: mercury_core::contact::ContactError| cx.err(&np, e.to_string());
+        let mindlin_from_material = matches!(
+            s.friction,
+            Some(FrictionDef { law: FrictionLaw::Mindlin, shear_modulus: None, dissipation: None, .. })
+        );
+        let mut species = match n.law {
+            NormalLaw::Linear => {
+                let what = "law \"linear\"";
+                if n.collision_time.is_some() {
+                    cx.only(
+                        &np,
+                        &given,
+                        &["collision_time", "restitution", "radius", "reduced_mass"],
+                        "law \"linear\" with `collision_time`",
+                        LINEAR_TAKES,
+                    )?;
+                    let tc = cx.positive(&np.key("collision_time"), n.collision_time.unwrap_or(f64::NAN))?;
+                    let e = cx.required(&np, "restitution", n.restitution, what, LINEAR_TAKES)?;
+                    let e = cx.restitution(&np.key("restitution"), e)?;
+                    let m = match (n.radius, n.reduced_mass) {
+                        (Some(r), None) => calibrate(cx.positive(&np.key("radius"), r)?),
+                        (None, Some(m)) => cx.positive(&np.key("reduced_mass"), m)?,
+                        _ => {
+                            return Err(cx.err(
+                                &np,
+                                "law \"linear\" with `collision_time` needs exactly one of `radius` (two equal \
+                                 particles of this species) and `reduced_mass`",
+                            ));
+                        }
+                    };
+                    let law = LinearViscoelastic::from_collision_time_and_restitution(tc, e, m).map_err(contact)?;
+                    Species::new(density, law.into()).map_err(contact)?
+                } else {
+                    cx.only(&np, &given, &["stiffness", "dissipation"], what, LINEAR_TAKES)?;
+                    let k = cx.required(&np, "stiffness", n.stiffness, what, LINEAR_TAKES)?;
+                    let k = cx.positive(&np.key("stiffness"), k)?;
+                    let g = cx.non_negative(&np.key("dissipation"), n.dissipation.unwrap_or(0.0))?;
+                    Species::linear(density, k, g).map_err(contact)?
+                }
+            }
+            NormalLaw::Hertz => {
+                let what = "law \"hertz\"";
+                cx.only(&np, &given, &["youngs_modulus", "poisson_ratio", "restitution"], what, HERTZ_TAKES)?;
+                let ym = cx.required(&np, "youngs_modulus", n.youngs_modulus, what, HERTZ_TAKES)?;
+                let ym = cx.positive(&np.key("youngs_modulus"), ym)?;
+                let nu = cx.required(&np, "poisson_ratio", n.poisson_ratio, what, HERTZ_TAKES)?;
+                let nu = cx.finite(&np.key("poisson_ratio"), nu)?;
+                let e = cx.required(&np, "restitution", n.restitution, what, HERTZ_TAKES)?;
+                let e = cx.restitution(&np.key("restitution"), e)?;
+                if mindlin_from_material {
+                    let fr = s.friction.as_ref().map_or(0.0, |f| f.coefficient);
+                    let fp = p.key("friction");
+                    let mu = cx.non_negative(&fp.key("coefficient"), fr)?;
+                    Species::hertz_mindlin(density, ym, nu, e, mu).map_err(|e| cx.err(&fp, e.to_string()))?
+                } else {
+                    Species::hertz(density, ym, nu, e).map_err(contact)?
+                }
+            }
+            NormalLaw::LinearPlastic | NormalLaw::WaltonBraun => {
+                let what =
+                    if n.law == NormalLaw::LinearPlastic { "law \"linear-plastic\"" } else { "law \"walton-braun\"" };
+                let allowed = [
+                    "loading_stiffness",
+                    "unloading_stiffness",
+                    "cohesion_stiffness",
+                    "max_penetration",
+                    "dissipation",
+                ];
+                cx.only(&np, &given, &allowed, what, PLASTIC_TAKES)?;
+                let k1 = cx.required(&np, "loading_stiffness", n.loading_stiffness, what, PLASTIC_TAKES)?;
+                let k1 = cx.positive(&np.key("loading_stiffness"), k1)?;
+                let k2 = cx.required(&np, "unloading_stiffness", n.unloading_stiffness, what, PLASTIC_TAKES)?;
+                let k2 = cx.positive(&np.key("unloading_stiffness"), k2)?;
+                let kc = cx.non_negative(&np.key("cohesion_stiffness"), n.cohesion_stiffness.unwrap_or(0.0))?;
+                let phi = cx.required(&np, "max_penetration", n.max_penetration, what, PLASTIC_TAKES)?;
+                let phi = cx.positive(&np.key("max_penetration"), phi)?;
+                let g = cx.non_negative(&np.key("dissipation"), n.dissipation.unwrap_or(0.0))?;
+                if n.law == NormalLaw::LinearPlastic {
+                    Species::linear_plastic(density, k1, k2, kc, phi, g).map_err(contact)?
+                } else {
+                    Species::walton_braun(density, k1, k2, kc, phi, g).map_err(contact)?
+                }
+            }
+        };
+        if let Some(fr) = s.friction {
+            let fp = p.key("friction");
+            let err = |e: mercury_core::contact::ContactError| cx.err(&fp, e.to_string());
+            let given = [
+                ("stiffness", fr.stiffness.is_some()),
+                ("dissipation", fr.dissipation.is_some()),
+                ("shear_modulus", fr.shear_modulus.is_some()),
+            ];
+            let mu = cx.non_negative(&fp.key("coefficient"), fr.coefficient)?;
+            match fr.law {
+                FrictionLaw::Sliding => {
+                    let takes = "`stiffness`, `dissipation` (each default 0, not both 0), `coefficient`, \
+                                 `static_coefficient`";
+                    cx.only(&fp, &given, &["stiffness", "dissipation"], "law \"sliding\"", takes)?;
+                    let k = cx.non_negative(&fp.key("stiffness"), fr.stiffness.unwrap_or(0.0))?;
+                    let g = cx.non_negative(&fp.key("dissipation"), fr.dissipation.unwrap_or(0.0))?;
+                    species = species.with_sliding_friction(k, g, mu).map_err(err)?;
+                }
+                FrictionLaw::Viscous => {
+                    let takes = "`dissipation`, `coefficient`, `static_coefficient`";
+                    cx.only(&fp, &given, &["dissipation"], "law \"viscous\"", takes)?;
+                    let g = cx.required(&fp, "dissipation", fr.dissipation, "law \"viscous\"", takes)?;
+                    let g = cx.positive(&fp.key("dissipation"), g)?;
+                    species = species.with_viscous_friction(g, mu).map_err(err)?;
+                }
+                FrictionLaw::Mindlin => {
+                    let takes = "`coefficient` (with a \"hertz\" normal law: G* and the dashpot from its material), \
+                                 or `shear_modulus`, `dissipation` and `coefficient`";
+                    cx.only(&fp, &given, &["shear_modulus", "dissipation"], "law \"mindlin\"", takes)?;
+                    match (fr.shear_modulus, fr.dissipation) {
+                        (None, None) if n.law == NormalLaw::Hertz => {}
+                        (Some(gs), Some(d)) => {
+                            let gs = cx.positive(&fp.key("shear_modulus"), gs)?;
+                            let d = cx.non_negative(&fp.key("dissipation"), d)?;
+                            species = species.with_mindlin_friction(gs, d, mu).map_err(err)?;
+                        }
+                        _ => return Err(cx.err(&fp, format!("law \"mindlin\" takes {takes}"))),
+                    }
+                }
+            }
+            if let Some(ms) = fr.static_coefficient {
+                let ms = cx.non_negative(&fp.key("static_coefficient"), ms)?;
+                species = species.with_static_friction(ms).map_err(err)?;
+            }
+        }
+        for (key, spin) in [("rolling", s.rolling), ("torsion", s.torsion)] {
+            let Some(sp) = spin else { continue };
+            let sp_path = p.key(key);
+            let k = cx.non_negative(&sp_path.key("stiffness"), sp.stiffness.unwrap_or(0.0))?;
+            let g = cx.non_negative(&sp_path.key("dissipation"), sp.dissipation.unwrap_or(0.0))?;
+            let mu = cx.non_negative(&sp_path.key("coefficient"), sp.coefficient)?;
+            let r = if key == "rolling" {
+                species.with_rolling_friction(k, g, mu)
+            } else {
+                species.with_torsion_friction(k, g, mu)
+            };
+            species = r.map_err(|e| cx.err(&sp_path, e.to_string()))?;
+        }
+        if let Some(a) = s.adhesion {
+            let ap = p.key("adhesion");
+            let err = |e: mercury_core::contact::ContactError| cx.err(&ap, e.to_string());
+            let given = [
+                ("max_force", a.max_force.is_some()),
+                ("stiffness", a.stiffness.is_some()),
+                ("surface_energy", a.surface_energy.is_some()),
+                ("reach", a.reach.is_some()),
+            ];
+            match a.law {
+                AdhesionLaw::Reversible | AdhesionLaw::Irreversible => {
+                    let takes = "`max_force` and `stiffness`";
+                    let what = "a linear adhesion law";
+                    cx.only(&ap, &given, &["max_force", "stiffness"], what, takes)?;
+                    let f = cx.required(&ap, "max_force", a.max_force, what, takes)?;
+                    let f = cx.positive(&ap.key("max_force"), f)?;
+                    let k = cx.required(&ap, "stiffness", a.stiffness, what, takes)?;
+                    let k = cx.positive(&ap.key("stiffness"), k)?;
+                    species = if a.law == AdhesionLaw::Reversible {
+                        species.with_reversible_adhesion(f, k)
+                    } else {
+                        species.with_irreversible_adhesion(f, k)
+                    }
+                    .map_err(err)?;
+                }
+                AdhesionLaw::Jkr => {
+                    let takes = "`surface_energy` and `reach`";
+                    cx.only(&ap, &given, &["surface_energy", "reach"], "law \"jkr\"", takes)?;
+                    let w = cx.required(&ap, "surface_energy", a.surface_energy, "law \"jkr\"", takes)?;
+                    let w = cx.positive(&ap.key("surface_energy"), w)?;
+                    let d = cx.required(&ap, "reach", a.reach, "law \"jkr\"", takes)?;
+                    let d = cx.positive(&ap.key("reach"), d)?;
+                    species = species.with_jkr_adhesion(w, d).map_err(err)?;
+                }
+            }
+        }
+        Ok(species)
+    }
+
+    fn species_index(&self, f: &FieldPath, name: Option<&str>) -> R<usize> {
+        let mut defined: Vec<&str> = self.f.species.iter().map(|s| s.name.as_str()).collect();
+        match name {
+            None if defined.is_empty() => Err(self.cx.err(f, "no species is defined: add a [[species]] table")),
+            None => Ok(0),
+            Some(n) => self.names.get(n).copied().ok_or_else(|| {
+                defined.sort_unstable();
+                let list = if defined.is_empty() {
+                    "none (add a [[species]] table)".to_string()
+                } else {
+                    defined.iter().map(|d| format!("\"{d}\"")).collect::<Vec<_>>().join(", ")
+                };
+                self.cx.err(f, format!("species \"{n}\" does not exist; defined: {list}"))
+            }),
+        }
+    }
+
+    fn wall(&self, p: &FieldPath, w: &WallDef) -> R<Wall> {
+        let cx = &self.cx;
+        let given = [
+            ("normal", w.normal.is_some()),
+            ("position", w.position.is_some()),
+            ("point", w.point.is_some()),
+            ("min", w.min.is_some()),
+            ("max", w.max.is_some()),
+            ("planes", w.planes.is_some()),
+            ("points", w.points.is_some()),
+            ("axis", w.axis.is_some()),
+            ("origin", w.origin.is_some()),
+            ("radius", w.radius.is_some()),
+            ("height", w.height.is_some()),
+            ("outlet", w.outlet.is_some()),
+            ("rim", w.rim.is_some()),
+            ("profile", w.profile.is_some()),
+            ("closed", w.closed.is_some()),
+        ];
+        let keys: Vec<&str> = given.iter().map(|g| g.0).collect();
+        let geo = |e: GeometryError| cx.geometry(p, &keys, e);
+        let (kind, allowed, takes): (&str, &[&str], &str) = match w.kind {
+            WallKind::Infinite => {
+                ("kind \"infinite\"", &["normal", "position", "point"], "`normal` and `position` or `point`")
+            }
+            WallKind::Polyhedron => ("kind \"polyhedron\"", &["planes"], "`planes = [{ normal, point }, ...]`"),
+            WallKind::Cuboid => ("kind \"cuboid\"", &["min", "max"], "`min` and `max`"),
+            WallKind::Prism => ("kind \"prism\"", &["points", "axis"], "`points` and optionally `axis`"),
+            WallKind::OpenPrism => ("kind \"open-prism\"", &["points", "axis"], "`points` and optionally `axis`"),
+            WallKind::Cylinder => ("kind \"cylinder\"", &["origin", "axis", "radius"], "`origin`, `axis` and `radius`"),
+            WallKind::Rod => ("kind \"rod\"", &["origin", "axis", "radius"], "`origin`, `axis` and `radius`"),
+            WallKind::Cone => {
+                ("kind \"cone\"", &["origin", "axis", "radius", "height"], "`origin`, `axis`, `radius` and `height`")
+            }
+            WallKind::Funnel => {
+                ("kind \"funnel\"", &["origin", "axis", "outlet", "rim"], "`origin`, `axis`, `outlet` and `rim`")
+            }
+            WallKind::Axisymmetric => (
+                "kind \"axisymmetric\"",
+                &["origin", "axis", "profile", "closed"],
+                "`origin`, `axis`, `profile = [[r, z], ...]` and optionally `closed`",
+            ),
+        };
+        cx.only(p, &given, allowed, kind, takes)?;
+        let need_v = |name: &str, v: Option<Vector>| -> R<DVec3> {
+            let v = v.ok_or_else(|| cx.err(p, format!("{kind} needs `{name}` (it takes {takes})")))?;
+            cx.vector(&p.key(name), v)
+        };
+        let need_dir = |name: &str, v: Option<Vector>| -> R<DVec3> {
+            let v = v.ok_or_else(|| cx.err(p, format!("{kind} needs `{name}` (it takes {takes})")))?;
+            cx.nonzero(&p.key(name), v)
+        };
+        let need_f = |name: &str, v: Option<f64>| -> R<f64> {
+            let v = cx.required(p, name, v, kind, takes)?;
+            cx.finite(&p.key(name), v)
+        };
+        let rz = |name: &str, v: Option<[f64; 2]>| -> R<DVec2> {
+            let v = v.ok_or_else(|| cx.err(p, format!("{kind} needs `{name}` (it takes {takes})")))?;
+            let v = DVec2::from(v);
+            if v.is_finite() { Ok(v) } else { Err(cx.err(&p.key(name), "expected finite [r, z]")) }
+        };
+        let points = |name: &str| -> R<Vec<DVec3>> {
+            let pts =
+                w.points.as_ref().ok_or_else(|| cx.err(p, format!("{kind} needs `{name}` (it takes {takes})")))?;
+            pts.iter().enumerate().map(|(i, v)| cx.vector(&p.key(name).index(i), *v)).collect()
+        };
+        let shape: WallShape = match w.kind {
+            WallKind::Infinite => {
+                let n = need_dir("normal", w.normal)?;
+                match (w.position, w.point) {
+                    (Some(pos), None) => InfiniteWall::new(n, cx.finite(&p.key("position"), pos)?).map_err(geo)?.into(),
+                    (None, Some(pt)) => {
+                        InfiniteWall::through_point(n, cx.vector(&p.key("point"), pt)?).map_err(geo)?.into()
+                    }
+                    _ => return Err(cx.err(p, "kind \"infinite\" needs exactly one of `position` and `point`")),
+                }
+            }
+            WallKind::Polyhedron => {
+                let planes =
+                    w.planes.as_ref().ok_or_else(|| cx.err(p, format!("{kind} needs `planes` (it takes {takes})")))?;
+                let mut list = Vec::with_capacity(planes.len());
+                for (i, pl) in planes.iter().enumerate() {
+                    let pp = p.key("planes").index(i);
+                    let n = cx.nonzero(&pp.key("normal"), pl.normal)?;
+                    let pt = cx.vector(&pp.key("point"), pl.point)?;
+                    list.push(InfiniteWall::through_point(n, pt).map_err(|e| cx.err(&pp, e.to_string()))?);
+                }
+                IntersectionOfWalls::from_planes(list).map_err(|e| cx.err(&p.key("planes"), e.to_string()))?.into()
+            }
+            WallKind::Cuboid => {
+                IntersectionOfWalls::cuboid(need_v("min", w.min)?, need_v("max", w.max)?).map_err(geo)?.into()
+            }
+            WallKind::Prism | WallKind::OpenPrism => {
+                let pts = points("points")?;
+                let closed = w.kind == WallKind::Prism;
+                let shape = match w.axis {
+                    Some(a) => {
+                        let a = cx.nonzero(&p.key("axis"), a)?;
+                        if closed {
+                            IntersectionOfWalls::prism_with_axis(&pts, a)
+                        } else {
+                            IntersectionOfWalls::open_prism_with_axis(&pts, a)
+                        }
+                    }
+                    None if closed => IntersectionOfWalls::prism(&pts),
+                    None => IntersectionOfWalls::open_prism(&pts),
+                };
+                shape.map_err(geo)?.into()
+            }
+            WallKind::Cylinder | WallKind::Rod | WallKind::Cone => {
+                let o = need_v("origin", w.origin)?;
+                let a = need_dir("axis", w.axis)?;
+                let r = cx.positive(&p.key("radius"), cx.required(p, "radius", w.radius, kind, takes)?)?;
+                match w.kind {
+                    WallKind::Cylinder => AxisymmetricIntersectionOfWalls::outer_cylinder(o, a, r),
+                    WallKind::Rod => AxisymmetricIntersectionOfWalls::inner_cylinder(o, a, r),
+                    _ => AxisymmetricIntersectionOfWalls::cone(o, a, r, need_f("height", w.height)?),
+                }
+                .map_err(geo)?
+                .into()
+            }
+            WallKind::Funnel => {
+                let o = need_v("origin", w.origin)?;
+                let a = need_dir("axis", w.axis)?;
+                AxisymmetricIntersectionOfWalls::funnel(o, a, rz("outlet", w.outlet)?, rz("rim", w.rim)?)
+                    .map_err(geo)?
+                    .into()
+            }
+            WallKind::Axisymmetric => {
+                let o = need_v("origin", w.origin)?;
+                let a = need_dir("axis", w.axis)?;
+                let prof = w
+                    .profile
+                    .as_ref()
+                    .ok_or_else(|| cx.err(p, format!("{kind} needs `profile` (it takes {takes})")))?;
+                let mut pts = Vec::with_capacity(prof.len());
+                for (i, q) in prof.iter().enumerate() {
+                    let q = DVec2::from(*q);
+                    if !q.is_finite() {
+                        return Err(cx.err(&p.key("profile").index(i), "expected finite [r, z]"));
+                    }
+                    pts.push(q);
+                }
+                let profile = if w.closed.unwrap_or(false) { Profile::prism(&pts) } else { Profile::open_prism(&pts) };
+                let profile = profile.map_err(|e| cx.err(&p.key("profile"), e.to_string()))?;
+                AxisymmetricIntersectionOfWalls::new(o, a, profile).map_err(geo)?.into()
+            }
+        };
+        let mut wall = Wall::new(shape).map_err(geo)?;
+        wall = wall.with_species(self.species_index(&p.key("species"), w.species.as_deref())?);
+        let motion_keys = ["velocity", "motion", "angular_velocity", "pivot", "active_from", "active_until"];
+        let mgeo = |e: GeometryError| cx.geometry(p, &motion_keys, e);
+        if let Some(v) = w.velocity {
+            wall = wall.with_velocity(cx.vector(&p.key("velocity"), v)?).map_err(mgeo)?;
+        }
+        if let Some(m) = &w.motion {
+            let mp = p.key("motion");
+            let mkeys = ["velocity", "start", "end", "amplitude", "angular_frequency", "phase"];
+            let given = [
+                ("velocity", m.velocity.is_some()),
+                ("start", m.start.is_some()),
+                ("end", m.end.is_some()),
+                ("amplitude", m.amplitude.is_some()),
+                ("angular_frequency", m.angular_frequency.is_some()),
+                ("phase", m.phase.is_some()),
+            ];
+            let motion = match m.kind {
+                MotionKind::Linear => {
+                    let takes = "`velocity`, and optionally `start` (default 0) and `end`";
+                    cx.only(&mp, &given, &["velocity", "start", "end"], "kind \"linear\"", takes)?;
+                    let v = m
+                        .velocity
+                        .ok_or_else(|| cx.err(&mp, format!("kind \"linear\" needs `velocity` (it takes {takes})")))?;
+                    WallMotion::Linear {
+                        velocity: cx.vector(&mp.key("velocity"), v)?,
+                        start: cx.finite(&mp.key("start"), m.start.unwrap_or(0.0))?,
+                        end: m.end.map(|e| cx.finite(&mp.key("end"), e)).transpose()?,
+                    }
+                }
+                MotionKind::Oscillation => {
+                    let takes = "`amplitude`, `angular_frequency` and optionally `phase` (default 0)";
+                    let what = "kind \"oscillation\"";
+                    cx.only(&mp, &given, &["amplitude", "angular_frequency", "phase"], what, takes)?;
+                    let a = m
+                        .amplitude
+                        .ok_or_else(|| cx.err(&mp, format!("{what} needs `amplitude` (it takes {takes})")))?;
+                    let w = cx.required(&mp, "angular_frequency", m.angular_frequency, what, takes)?;
+                    WallMotion::Oscillation {
+                        amplitude: cx.vector(&mp.key("amplitude"), a)?,
+                        angular_frequency: cx.finite(&mp.key("angular_frequency"), w)?,
+                        phase: cx.finite(&mp.key("phase"), m.phase.unwrap_or(0.0))?,
+                    }
+                }
+            };
+            wall = wall.with_motion(motion).map_err(|e| cx.geometry(&mp, &mkeys, e))?;
+        }
+        if w.pivot.is_some() && w.angular_velocity.is_none() {
+            return Err(cx.err(&p.key("pivot"), "a `pivot` needs an `angular_velocity`"));
+        }
+        if let Some(om) = w.angular_velocity {
+            let om = cx.vector(&p.key("angular_velocity"), om)?;
+            let pivot = match w.pivot {
+                Some(pv) => cx.vector(&p.key("pivot"), pv)?,
+                None => DVec3::ZERO,
+            };
+            wall = wall.with_angular_velocity(om, pivot).map_err(mgeo)?;
+        }
+        if w.active_from.is_some() || w.active_until.is_some() {
+            wall = wall.with_active_window(w.active_from, w.active_until).map_err(mgeo)?;
+        }
+        Ok(wall)
+    }
+
+    fn inside(&self, sim: &Simulation, f: &FieldPath, x: DVec3) -> R<()> {
+        let (lo, hi) = (sim.domain_min(), sim.domain_max());
+        let axes = if sim.dimension() == Dimension::Two { 2 } else { 3 };
+        for a in 0..axes {
+            if !(x[a] >= lo[a] && x[a] <= hi[a]) {
+                return Err(self.cx.err(
+                    f,
+                    format!(
+                        "position [{}, {}, {}] is outside the domain: {} must lie in [{}, {}]",
+                        x.x,
+                        x.y,
+                        x.z,
+                        ["x", "y", "z"][a],
+                        lo[a],
+                        hi[a]
+                    ),
+                ));
+            }
+        }
+        if axes == 2 && x.z != 0.0 {
+            return Err(self.cx.err(f, format!("a 2D scene needs z = 0, got {}", x.z)));
+        }
+        Ok(())
+    }
+
+    fn particle(&self, p: &FieldPath, d: &ParticleDef) -> R<Particle> {
+        let cx = &self.cx;
+        let x = cx.vector(&p.key("position"), d.position)?;
+        let r = cx.positive(&p.key("radius"), d.radius)?;
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let mut q = Particle::new(x, r).with_species(s);
+        if let Some(v) = d.velocity {
+            q = q.with_velocity(cx.vector(&p.key("velocity"), v)?);
+        }
+        if let Some(w) = d.angular_velocity {
+            q = q.with_angular_velocity(cx.vector(&p.key("angular_velocity"), w)?);
+        }
+        if d.fixed == Some(true) {
+            q = q.fixed();
+        }
+        if let Some(xi) = d.xi {
+            q = q.with_xi(cx.finite(&p.key("xi"), xi)?);
+        }
+        Ok(q)
+    }
+
+    fn region(&self, sim: &Simulation, p: &FieldPath, min: Vector, max: Vector) -> R<(DVec3, DVec3)> {
+        let cx = &self.cx;
+        let lo = cx.vector(&p.key("min"), min)?;
+        let hi = cx.vector(&p.key("max"), max)?;
+        for a in 0..3 {
+            if hi[a] < lo[a] {
+                return Err(cx.err(
+                    &p.key("max"),
+                    format!("{} range [{}, {}]: expected max >= min", ["x", "y", "z"][a], lo[a], hi[a]),
+                ));
+            }
+        }
+        self.inside(sim, &p.key("min"), lo)?;
+        self.inside(sim, &p.key("max"), hi)?;
+        Ok((lo, hi))
+    }
+
+    fn lattice(&self, sim: &mut Simulation, p: &FieldPath, d: &LatticeDef) -> R<()> {
+        let cx = &self.cx;
+        let (lo, hi) = self.region(sim, p, d.min, d.max)?;
+        let r = cx.positive(&p.key("radius"), d.radius)?;
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let counts = match d.counts.as_slice() {
+            [x, y] => [*x, *y, 1],
+            [x, y, z] => [*x, *y, *z],
+            _ => {
+                return Err(cx.err(
+                    &p.key("counts"),
+                    format!("expected [nx, ny] or [nx, ny, nz], got {} numbers", d.counts.len()),
+                ));
+            }
+        };
+        if counts.contains(&0) {
+            return Err(cx.err(&p.key("counts"), "expected whole numbers >= 1"));
+        }
+        if sim.dimension() == Dimension::Two && counts[2] != 1 {
+            return Err(cx.err(&p.key("counts"), "a 2D scene takes [nx, ny] (or nz = 1)"));
+        }
+        let total = counts.iter().try_fold(1u64, |a, &c| a.checked_mul(c));
+        let limit = d.limit.unwrap_or(u64::MAX).min(total.unwrap_or(u64::MAX));
+        if limit > 50_000_000 {
+            return Err(cx.err(&p.key("counts"), format!("{limit} particles: expected at most 5e7 (use `limit`)")));
+        }
+        if d.velocity.is_some() && d.random_velocity.is_some() {
+            return Err(cx.err(&p.key("random_velocity"), "`velocity` and `random_velocity` exclude each other"));
+        }
+        if d.seed.is_some() && d.random_velocity.is_none() {
+            return Err(cx.err(&p.key("seed"), "a `seed` needs `random_velocity`"));
+        }
+        let v0 = match d.velocity {
+            Some(v) => cx.vector(&p.key("velocity"), v)?,
+            None => DVec3::ZERO,
+        };
+        let amp = d.random_velocity.map(|a| cx.non_negative(&p.key("random_velocity"), a)).transpose()?;
+        let mut rng = Pcg64::seed_from_u64(d.seed.unwrap_or(0));
+        let three = sim.dimension() == Dimension::Three;
+        let spacing = |a: usize| (hi[a] - lo[a]) / (counts[a] + 1) as f64;
+        let (sx, sy, sz) = (spacing(0), spacing(1), spacing(2));
+        let first = sim.particles().len();
+        let mut placed = 0u64;
+        'fill: for ix in 0..counts[0] {
+            for iy in 0..counts[1] {
+                for iz in 0..counts[2] {
+                    if placed == limit {
+                        break 'fill;
+                    }
+                    let x = DVec3::new(
+                        lo.x + sx * (ix + 1) as f64,
+                        lo.y + sy * (iy + 1) as f64,
+                        if three { lo.z + sz * (iz + 1) as f64 } else { 0.0 },
+                    );
+                    let v = match amp {
+                        Some(a) => {
+                            let mut u = || a * (2.0 * rng.random::<f64>() - 1.0);
+                            if three { DVec3::new(u(), u(), u()) } else { DVec3::new(u(), u(), 0.0) }
+                        }
+                        None => v0,
+                    };
+                    let q = Particle::new(x, r).with_species(s).with_velocity(v);
+                    sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
+                    placed += 1;
+                }
+            }
+        }
+        if d.subtract_mean_velocity == Some(true) && placed > 0 {
+            let vs = &mut sim.particles_mut().velocity_mut()[first..];
+            let mean = vs.iter().fold(DVec3::ZERO, |acc, v| acc + *v) / vs.len() as f64;
+            for v in vs {
+                *v -= mean;
+            }
+        }
+        Ok(())
+    }
+
+    fn random_fill(&self, sim: &mut Simulation, p: &FieldPath, d: &RandomFillDef) -> R<()> {
+        let cx = &self.cx;
+        let (lo, hi) = self.region(sim, p, d.min, d.max)?;
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let (rmin, rmax) = match (d.radius, d.radius_min, d.radius_max) {
+            (Some(r), None, None) => {
+                let r = cx.positive(&p.key("radius"), r)?;
+                (r, r)
+            }
+            (None, Some(a), Some(b)) => {
+                let a = cx.positive(&p.key("radius_min"), a)?;
+                let b = cx.positive(&p.key("radius_max"), b)?;
+                if b < a {
+                    return Err(
+                        cx.err(&p.key("radius_max"), format!("expected radius_max >= radius_min ({a}), got {b}"))
+                    );
+                }
+                (a, b)
+            }
+            _ => return Err(cx.err(p, "random_fill needs either `radius` or both `radius_min` and `radius_max`")),
+        };
+        let v = match d.velocity {
+            Some(v) => cx.vector(&p.key("velocity"), v)?,
+            None => DVec3::ZERO,
+        };
+        let attempts = d.max_attempts.unwrap_or(1000);
+        if attempts == 0 {
+            return Err(cx.err(&p.key("max_attempts"), "expected a whole number >= 1, got 0"));
+        }
+        let three = sim.dimension() == Dimension::Three;
+        let axes = if three { 3 } else { 2 };
+        for a in 0..axes {
+            if hi[a] - lo[a] < 2.0 * rmax {
+                return Err(cx.err(
+                    &p.key("max"),
+                    format!(
+                        "the region is {} wide in {}: too narrow for particles of radius {rmax}",
+                        hi[a] - lo[a],
+                        ["x", "y", "z"][a]
+                    ),
+                ));
+            }
+        }
+        // Everything placed so far, in a grid of cells 2 r_max wide.
+        let existing = sim.particles();
+        let mut all: Vec<(DVec3, f64)> =
+            existing.position().iter().zip(existing.radius()).map(|(x, r)| (*x, *r)).collect();
+        let r_big = all.iter().map(|a| a.1).fold(rmax, f64::max);
+        let h = 2.0 * r_big;
+        let origin = sim.domain_min();
+        let cell = |x: DVec3| -> [i64; 3] {
+            let c = (x - origin) / h;
+            [c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64]
+        };
+        let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for (i, (x, _)) in all.iter().enumerate() {
+            grid.entry(cell(*x)).or_default().push(i);
+        }
+        let per = sim.periodicity().periodic;
+        let len = sim.domain_max() - sim.domain_min();
+        let walls = sim.walls().to_vec();
+        let mut rng = Pcg64::seed_from_u64(d.seed.unwrap_or(0));
+        let count = d.count;
+        for k in 0..count {
+            let mut placed = None;
+            for _ in 0..attempts {
+                let r = if rmax > rmin { rmin + (rmax - rmin) * rng.random::<f64>() } else { rmin };
+                let mut x = DVec3::ZERO;
+                for a in 0..axes {
+                    x[a] = lo[a] + r + (hi[a] - lo[a] - 2.0 * r) * rng.random::<f64>();
+                }
+                if walls.iter().any(|w| w.shape.distance(x) < r) {
+                    continue;
+                }
+                // Periodic images of the candidate near a periodic face.
+                let mut images = vec![x];
+                for a in 0..axes {
+                    if per[a] {
+                        let n = images.len();
+                        for m in 0..n {
+                            for sgn in [-1.0, 1.0] {
+                                let mut y = images[m];
+                                y[a] += sgn * len[a];
+                                images.push(y);
+                            }
+                        }
+                    }
+                }
+                let overlaps = images.iter().any(|y| {
+                    let c = cell(*y);
+                    let dz = if three { -1..=1 } else { 0..=0 };
+                    (-1..=1).any(|dx| {
+                        (-1..=1).any(|dy| {
+                            dz.clone().any(|dzz| {
+                                grid.get(&[c[0] + dx, c[1] + dy, c[2] + dzz])
+                                    .is_some_and(|list| list.iter().any(|&j| (all[j].0 - *y).length() < all[j].1 + r))
+                            })
+                        })
+                    })
+                });
+                if !overlaps {
+                    placed = Some((x, r));
+                    break;
+                }
+            }
+            let Some((x, r)) = placed else {
+                return Err(cx.err(
+                    p,
+                    format!(
+                        "placed {k} of {count} particles: no free position found in {attempts} attempts; enlarge \
+                         the region, lower `count` or raise `max_attempts`"
+                    ),
+                ));
+            };
+            grid.entry(cell(x)).or_default().push(all.len());
+            all.push((x, r));
+            let q = Particle::new(x, r).with_species(s).with_velocity(v);
+            sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    fn change(&self, p: &FieldPath, c: &SpeciesChangeDef, sim: &Simulation) -> R<Change> {
+        let cx = &self.cx;
+        let time = cx.finite(&p.key("time"), c.time)?;
+        let species = self.species_index(&p.key("species"), Some(&c.species))?;
+        if !matches!(sim.species().get(species).map(|s| s.normal), Some(NormalModel::LinearViscoelastic(_))) {
+            return Err(cx.err(&p.key("species"), "a species_change applies to a species with law \"linear\" only"));
+        }
+        if c.stiffness.is_none() && c.dissipation.is_none() {
+            return Err(cx.err(p, "a species_change needs `stiffness` or `dissipation` (or both)"));
+        }
+        let stiffness = c.stiffness.map(|k| cx.positive(&p.key("stiffness"), k)).transpose()?;
+        let dissipation = c.dissipation.map(|g| cx.non_negative(&p.key("dissipation"), g)).transpose()?;
+        Ok(Change { time, species, stiffness, dissipation })
+    }
+
+    fn output(&self) -> R<(OutputSettings, Option<VtkFormat>)> {
+        let cx = &self.cx;
+        let o = &self.f.output;
+        let p = self.root().key("output");
+        let every = cx.save_count(&p.key("save_count"), o.save_count.unwrap_or(500))?;
+        let files =
+            o.files.clone().unwrap_or_else(|| vec![FileName::Data, FileName::Fstat, FileName::Ene, FileName::Restart]);
+        let spec = |file: FileName, key: &str, n: Option<u64>| -> R<FileSpec> {
+            let n = match n {
+                Some(n) => cx.save_count(&p.key(key), n)?,
+                None => every,
+            };
+            Ok(if files.contains(&file) { FileSpec::every(n) } else { FileSpec::none() })
+        };
+        let settings = OutputSettings {
+            data: spec(FileName::Data, "data_save_count", o.data_save_count)?,
+            fstat: spec(FileName::Fstat, "fstat_save_count", o.fstat_save_count)?,
+            ene: spec(FileName::Ene, "ene_save_count", o.ene_save_count)?,
+            restart: spec(FileName::Restart, "restart_save_count", o.restart_save_count)?,
+        };
+        let vtk = match (o.vtk.unwrap_or(false), o.vtk_format) {
+            (true, f) => Some(match f.unwrap_or(VtkFormatName::Ascii) {
+                VtkFormatName::Ascii => VtkFormat::Ascii,
+                VtkFormatName::Binary => VtkFormat::Binary,
+            }),
+            (false, Some(_)) => return Err(cx.err(&p.key("vtk_format"), "`vtk_format` needs `vtk = true`")),
+            (false, None) => None,
+        };
+        Ok((settings, vtk))
+    }
+}

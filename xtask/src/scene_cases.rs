@@ -1,0 +1,196 @@
+//! Scene files against the drivers: each `examples/*.toml` run with `mercury run` must write
+//! the same files as its driver (bit for bit, or fpdiff at zero tolerance where a driver
+//! writes `-0` for a wall at `-xmin`), and the free-fall scene file follows the exact
+//! bouncing-ball solution.
+//!
+//! The runs are shortened with `--tmax` (both sides alike) to stay cheap.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mercury::io::{read_data, read_ene, read_restart};
+
+use crate::cases::Case;
+use crate::fpdiff::{self, Options};
+use crate::physics::bouncing_ball;
+use crate::report::Check;
+use crate::util::{run_binary, workspace_root};
+
+/// The scene-file cases.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case { name: "scene_free_fall", gold: false, long: false, run: scene_free_fall },
+        Case { name: "scene_free_fall_fixed_particle", gold: false, long: false, run: scene_free_fall_fixed_particle },
+        Case { name: "scene_elastic_collision", gold: false, long: false, run: scene_elastic_collision },
+        Case { name: "scene_free_cooling", gold: false, long: false, run: scene_free_cooling },
+    ]
+}
+
+fn example(name: &str) -> PathBuf {
+    workspace_root().join("examples").join(format!("{name}.toml"))
+}
+
+/// Runs `driver args` into `dir/driver` and `mercury run scene args` into `dir/scene`.
+fn run_both(dir: &Path, driver: &str, driver_args: &[&str], scene: &Path, scene_args: &[&str]) -> anyhow::Result<()> {
+    let mut a = vec!["--quiet", "--out", "."];
+    a.extend_from_slice(driver_args);
+    run_binary(driver, &a, &dir.join("driver"))?;
+    let scene = scene.to_str().context("scene path is not UTF-8")?;
+    let mut b = vec!["run", scene, "--quiet", "--out", "."];
+    b.extend_from_slice(scene_args);
+    run_binary("mercury", &b, &dir.join("scene"))?;
+    Ok(())
+}
+
+/// One check per file: the scene run's file is byte-identical to the driver's, or differs only
+/// in how equal numbers are written (fpdiff at zero tolerance: `-0` and `0`).
+fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Result<Vec<Check>> {
+    let mut checks = Vec::new();
+    for ext in exts {
+        let file = format!("{stem}.{ext}");
+        let (a, b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        let check = match fpdiff::compare_files_exact(&a, &b)? {
+            None => {
+                let lines = std::fs::read_to_string(&a)?.lines().count();
+                Check::pass(
+                    group,
+                    format!("driver = scene file: {file}"),
+                    format!("identical, {lines} lines"),
+                    "bit-identical",
+                )
+            }
+            Some(m) => {
+                // The text differs: the numbers must still be equal (fpdiff at zero tolerance),
+                // as for a wall position written -0 by a driver that computes -xmin and 0 by
+                // the scene file.
+                let rep = fpdiff::compare_files(&a, &b, &Options::default().rel_tol(0.0).zero_tol(0.0))?;
+                Check::new(
+                    group,
+                    format!("driver = scene file: {file}"),
+                    format!(
+                        "text differs from line {}; fpdiff: {} lines, max rel diff {:.1e}",
+                        m.line, rep.lines_compared, rep.max_rel_diff
+                    ),
+                    "bit-identical, or fpdiff at tolerance 0",
+                    rep.passed,
+                )
+                .with_detail(rep.to_string())
+            }
+        };
+        checks.push(check);
+    }
+    Ok(checks)
+}
+
+const ALL: [&str; 4] = ["data", "fstat", "ene", "restart"];
+
+/// The seed's free fall to t = 0.2 (first bounce at t = 0.1005): driver and scene file agree,
+/// and the scene file's run follows the exact solution.
+fn scene_free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_free_fall";
+    run_both(dir, "free_fall", &["--tmax", "0.2"], &example("free_fall"), &["--tmax", "0.2"])?;
+    let mut checks = identical(g, dir, "free_fall", &ALL)?;
+    // Independent reference: the exact bouncing ball (y0 = 0.05, r = 5e-4, k = 1e4,
+    // m = rho pi r^2, g = 9.8). Before contact velocity Verlet is exact for a constant force:
+    // only rounding separates y from y0 - g t^2/2.
+    let (y0, r, k, gr, dt) = (0.05, 5e-4, 1e4, 9.8, 1e-6);
+    let m = 2000.0 * std::f64::consts::PI * r * r;
+    let t_contact = (2.0 * (y0 - r) / gr).sqrt();
+    let data = read_data(&dir.join("scene").join("free_fall.data"))?;
+    let mut worst: f64 = 0.0;
+    let mut n = 0;
+    for rec in data.iter().filter(|d| d.time < t_contact) {
+        let t = (rec.time / dt).round() * dt;
+        worst = worst.max((rec.rows[0][1] - (y0 - 0.5 * gr * t * t)).abs() / y0);
+        n += 1;
+    }
+    checks.push(
+        Check::at_most(g, "scene run: y(t) = y0 - g t^2/2 before contact", worst, 1e-11, "of y0")
+            .with_detail(format!("{n} records")),
+    );
+    let restart = read_restart(&dir.join("scene").join("free_fall.restart"))?;
+    let (t, p) = (restart.sim.time(), restart.sim.particles());
+    let (y, v) = (p.position()[0].y, p.velocity()[0].y);
+    let (ye, ve) = bouncing_ball(y0, r, k, m, gr, t);
+    checks.push(Check::at_most(
+        g,
+        "scene run: final y vs exact solution (1 bounce)",
+        ((y - ye) / ye).abs(),
+        5e-8,
+        "rel",
+    ));
+    checks.push(Check::at_most(
+        g,
+        "scene run: final v vs exact solution (1 bounce)",
+        ((v - ve) / ve).abs(),
+        5e-6,
+        "rel",
+    ));
+    Ok(checks)
+}
+
+fn scene_free_fall_fixed_particle(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let args = ["--tmax", "0.2"];
+    run_both(dir, "free_fall_fixed_particle", &args, &example("free_fall_fixed_particle"), &args)?;
+    identical("scene_free_fall_fixed_particle", dir, "free_fall_fixed_particle", &ALL)
+}
+
+/// The whole collision, elastic and (with the restitution changed in a copy of the scene
+/// file, as a user would) at e = 0.8.
+fn scene_elastic_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_elastic_collision";
+    run_both(dir, "elastic_collision", &[], &example("elastic_collision"), &[])?;
+    let mut checks = identical(g, dir, "elastic_collision", &ALL)?;
+    let text = std::fs::read_to_string(example("elastic_collision"))?;
+    let changed = text.replace("restitution = 1.0", "restitution = 0.8");
+    anyhow::ensure!(changed != text, "examples/elastic_collision.toml has no 'restitution = 1.0'");
+    let sub = dir.join("e0.8");
+    std::fs::create_dir_all(&sub)?;
+    let scene = sub.join("elastic_collision_e08.toml");
+    std::fs::write(&scene, changed)?;
+    run_both(&sub, "elastic_collision", &["--restitution", "0.8"], &scene, &[])?;
+    checks.extend(identical(g, &sub, "elastic_collision", &ALL)?.into_iter().map(|mut c| {
+        c.name = format!("e = 0.8: {}", c.name);
+        c
+    }));
+    Ok(checks)
+}
+
+/// The 2D free-cooling demo for 5000 steps, as shipped (elastic) and with the dashpot switched
+/// on at t = 0.1 instead of 20 (driver `--switch-time 0.1`, scene file edited).
+fn scene_free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_free_cooling";
+    let exts = ["data", "ene", "restart"];
+    let tmax = ["--tmax", "0.25", "--save-count", "500"];
+    run_both(dir, "free_cooling", &tmax, &example("free_cooling"), &tmax)?;
+    let mut checks = identical(g, dir, "free_cooling_2d", &exts)?;
+    let text = std::fs::read_to_string(example("free_cooling"))?;
+    let changed = text.replace("time = 20.0", "time = 0.1");
+    anyhow::ensure!(changed != text, "examples/free_cooling.toml has no 'time = 20.0'");
+    let sub = dir.join("switch0.1");
+    std::fs::create_dir_all(&sub)?;
+    let scene = sub.join("free_cooling_switch.toml");
+    std::fs::write(&scene, changed)?;
+    let driver_args = ["--tmax", "0.25", "--save-count", "500", "--switch-time", "0.1"];
+    run_both(&sub, "free_cooling", &driver_args, &scene, &tmax)?;
+    checks.extend(identical(g, &sub, "free_cooling_2d", &exts)?.into_iter().map(|mut c| {
+        c.name = format!("switch at 0.1: {}", c.name);
+        c
+    }));
+    // The switch acted: the elastic gas keeps its energy (to Verlet's bounded error), the
+    // switched one loses some.
+    let last = |d: &Path| -> anyhow::Result<f64> {
+        let ene = read_ene(&d.join("scene").join("free_cooling_2d.ene"))?;
+        let (a, b) = (ene.first().context("empty .ene")?, ene.last().context("empty .ene")?);
+        Ok((b.kinetic + b.elastic) / (a.kinetic + a.elastic))
+    };
+    let (kept, cooled) = (last(dir)?, last(&sub)?);
+    checks.push(Check::new(
+        g,
+        "dashpot switched on: energy falls, elastic gas keeps it",
+        format!("E/E0 = {cooled:.6} (switched), {kept:.6} (elastic)"),
+        "switched < 0.999 < elastic",
+        cooled < 0.999 && kept > 0.999,
+    ));
+    Ok(checks)
+}
