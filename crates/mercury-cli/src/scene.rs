@@ -38,8 +38,9 @@ pub(crate) struct RunArgs {
 
 fn load(path: &Path) -> anyhow::Result<BuiltScene> {
     expect_extension(path, "toml", "a scene file")?;
-    let scene = read_scene(path)?;
-    Ok(scene.build()?)
+    // The messages are complete: no error chain (it would repeat the OS error).
+    let scene = read_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    scene.build().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--quiet]`.
@@ -96,6 +97,18 @@ pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
     let built = load(path)?;
     print!("{}", describe(path, &built));
     Ok(())
+}
+
+/// `VelocityVerletHalfStep` -> `velocity-verlet-half-step` (the scene file's spelling).
+fn kebab(name: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if c.is_ascii_uppercase() && i > 0 {
+            out.push('-');
+        }
+        out.push(c.to_ascii_lowercase());
+    }
+    out
 }
 
 /// A number in plain notation when that is short, otherwise in scientific notation.
@@ -166,7 +179,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         fmt_vec(sim.gravity(), dim),
         num(dt),
         num(sim.time_max()),
-        sim.integrator().name()
+        kebab(sim.integrator().name())
     );
     let p = sim.particles();
     let n_fixed = p.fixed().iter().filter(|&&f| f).count();
