@@ -1046,6 +1046,9 @@ impl<'a> Builder<'a> {
         let walls = sim.walls().to_vec();
         let mut rng = Pcg64::seed_from_u64(d.seed.unwrap_or(0));
         let count = d.count;
+        if count > 50_000_000 {
+            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {count}")));
+        }
         for k in 0..count {
             let mut placed = None;
             for _ in 0..attempts {
