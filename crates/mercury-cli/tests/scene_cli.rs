@@ -194,11 +194,16 @@ fn check_prints_what_will_be_simulated() {
 
 #[test]
 fn every_example_checks() {
-    for name in ["free_fall", "free_fall_fixed_particle", "elastic_collision", "free_cooling"] {
-        let path = examples().join(format!("{name}.toml"));
-        let out = ok(&mercury(&[&"check", &path]));
-        assert!(out.contains("valid scene"), "{name}: {out}");
+    let mut n = 0;
+    for entry in std::fs::read_dir(examples()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = ok(&mercury(&[&"check", &path]));
+            assert!(out.contains("valid scene"), "{}: {out}", path.display());
+            n += 1;
+        }
     }
+    assert!(n >= 4, "the four drivers' scenes at least: {n}");
     let out = ok(&mercury(&[&"check", &examples().join("free_cooling.toml")]));
     assert!(out.contains("particles: 2000 (0 fixed)"), "{out}");
     assert!(out.contains("periodic: x, y"), "{out}");
