@@ -48,6 +48,7 @@ pub fn cases() -> Vec<Case> {
     ];
     all.extend(crate::contact_cases::cases());
     all.extend(crate::fault_cases::cases());
+    all.extend(crate::scene_cases::cases());
     all
 }
 

@@ -17,6 +17,7 @@
 //!   law) through the engine, with closed forms from [`physics`].
 //! * [`fault_cases`] — fault injection: the kill test, signals, a full disk, escaping
 //!   particles.
+//! * [`scene_cases`] — every `examples/*.toml` scene file against its driver (`mercury run`).
 
 pub mod bench;
 pub mod cargo_test;
@@ -26,4 +27,5 @@ pub mod fault_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;
+pub mod scene_cases;
 pub mod util;
