@@ -212,3 +212,88 @@ pub fn scaling(o: &ScalingOptions) -> anyhow::Result<Vec<ScalingRow>> {
         Ok(rows)
     })
 }
+
+/// Times `steps` steps of `sim` after a short warm-up; returns particle-steps per second.
+fn time_steps(sim: &mut Simulation, steps: u64) -> anyhow::Result<f64> {
+    sim.set_time_max(sim.time() + 10.0 * sim.time_step())?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    sim.set_time_max(sim.time() + (steps as f64 - 0.5) * sim.time_step())?;
+    let start = Instant::now();
+    let s = sim.solve(&mut NoHooks, &mut NoOutput)?;
+    Ok(sim.particles().len() as f64 * s.steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// A periodic layer of `n x n` particles (3D: one layer of spheres between z-periodic
+/// images; 2D: disks) on a square lattice of spacing 0.98 d (every particle touches four
+/// neighbours), random velocities of 0.1, linear spring-dashpot k = 2e5, dt = 1e-4.
+fn layer(n: usize, dim: Dimension) -> anyhow::Result<Simulation> {
+    let a = 0.98;
+    let side = a * n as f64;
+    let mut sim = Simulation::new("reduced");
+    sim.set_dimension(dim);
+    match dim {
+        Dimension::Two => {
+            sim.set_domain(DVec3::ZERO, DVec3::new(side, side, 0.0))?;
+            sim.set_periodic([true, true, false])?;
+        }
+        Dimension::Three => {
+            sim.set_domain(DVec3::ZERO, DVec3::new(side, side, a))?;
+            sim.set_periodic([true, true, true])?;
+        }
+    }
+    sim.set_time_step(1e-4)?;
+    sim.add_species(Species::linear(6.0 / std::f64::consts::PI, 2e5, 15.0)?);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+    for i in 0..n {
+        for j in 0..n {
+            let x = DVec3::new(
+                (i as f64 + 0.5) * a,
+                (j as f64 + 0.5) * a,
+                if dim == Dimension::Two { 0.0 } else { 0.5 * a },
+            );
+            let mut v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0) * 0.2;
+            if dim == Dimension::Three {
+                v.z = (rng.random::<f64>() - 0.5) * 0.2;
+            }
+            sim.add_particle(Particle::new(x, 0.5).with_velocity(v))?;
+        }
+    }
+    Ok(sim)
+}
+
+/// `cargo xtask bench reduced`: the fcc scene (N = 4 8^3 = 2048, 12 contacts per sphere)
+/// with the reduced model (no friction: no rotation, no history, blocked linear kernel)
+/// against the same scene with the full model switched on but inert (sliding friction with
+/// mu = 0 on the general kernel, rotation integrated), and a 2D layer of disks against the
+/// same layer of spheres in 3D. Prints particle-steps per second (one thread).
+pub fn reduced(steps: u64) -> anyhow::Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| -> anyhow::Result<()> {
+        let o = FccOptions { cells: 8, rho: 1.5027, steps, threads: 1, frictionless: true, reference_kernels: false };
+        let mut rows = Vec::new();
+        let mut reduced = fcc_scene(&o)?;
+        rows.push(("fcc, reduced model", reduced.model_summary(), time_steps(&mut reduced, steps)?));
+        let mut full = fcc_scene(&o)?;
+        let s = full.species().get(0).cloned().ok_or_else(|| anyhow::anyhow!("no species"))?;
+        let inert = s.with_sliding_friction(57142.857, 7.5, 0.0)?;
+        full.species_mut().update(0, |x| *x = inert)?;
+        full.set_full_model(true);
+        rows.push(("fcc, full model (mu = 0)", full.model_summary(), time_steps(&mut full, steps)?));
+        let ke_r = reduced.energies().kinetic;
+        let ke_f = full.energies().kinetic;
+        for (dim, name) in [(Dimension::Two, "layer 64x64, 2D disks"), (Dimension::Three, "layer 64x64, 3D spheres")] {
+            let mut sim = layer(64, dim)?;
+            rows.push((name, sim.model_summary(), time_steps(&mut sim, steps)?));
+        }
+        println!("| scene | model | particle-steps/s |\n|---|---|---|");
+        for (name, model, ps) in &rows {
+            println!("| {name} | {model} | {ps:.3e} |");
+        }
+        println!(
+            "reduced/full: {:.2}x; 2D/3D: {:.2}x; kinetic energy reduced {ke_r:.12e}, full {ke_f:.12e}",
+            rows[0].2 / rows[1].2,
+            rows[2].2 / rows[3].2
+        );
+        Ok(())
+    })
+}

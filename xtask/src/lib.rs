@@ -19,8 +19,11 @@
 pub mod bench;
 pub mod cargo_test;
 pub mod cases;
+pub mod chart;
 pub mod contact_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;
+pub mod stability;
+pub mod stability_cases;
 pub mod util;

@@ -60,6 +60,12 @@ enum BenchCmd {
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
+    /// Reduced model against the full model switched on but inert, and 2D against 3D.
+    Reduced {
+        /// Timed steps per run.
+        #[arg(long, default_value_t = 1000)]
+        steps: u64,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -87,6 +93,12 @@ enum Cmd {
     Bench {
         #[command(subcommand)]
         which: BenchCmd,
+    },
+    /// Speed-against-accuracy charts (SVG, PNG) and their CSV tables.
+    Chart {
+        /// Output folder.
+        #[arg(long, default_value = "target/charts")]
+        out: std::path::PathBuf,
     },
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
@@ -138,6 +150,20 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Bench { which: BenchCmd::Reduced { steps } } => match xtask::bench::reduced(steps) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Chart { out } => match xtask::chart::run(&out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Bless { cases } => match cases::bless(&cases) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {

@@ -29,6 +29,20 @@ pub enum CoreError {
         /// Number of species.
         count: usize,
     },
+    /// The time step exceeds the integrator's stability limit for a species pair.
+    #[error(
+        "time step {dt:e} is above the stability limit {limit:e} for {pair} ({detail}): use a time step <= {limit:e} (for example --dt auto)"
+    )]
+    TimeStepTooLarge {
+        /// The time step asked for.
+        dt: f64,
+        /// The largest accepted time step.
+        limit: f64,
+        /// The species pair that sets the limit.
+        pair: String,
+        /// Integrator, law, contact time, dt/t_c, measured critical ratio and safety factor.
+        detail: String,
+    },
     /// A setting required to run was missing.
     #[error("cannot run: {0}")]
     Incomplete(String),
@@ -55,6 +69,18 @@ pub enum SolveError {
     /// `setup_initial_conditions` failed.
     #[error("setting up the initial conditions failed: {0}")]
     Setup(BoxError),
+    /// The run blew up: non-finite state, or particles moving more than their radius per step.
+    #[error("the run blew up at t = {time:e} (step {step}), particles {particles:?}: {cause}")]
+    BlowUp {
+        /// Simulated time at detection.
+        time: f64,
+        /// Steps taken.
+        step: u64,
+        /// Indices of the particles concerned (at most 10, fastest first).
+        particles: Vec<usize>,
+        /// What was seen and the likely cause.
+        cause: String,
+    },
     /// The output sink failed (disk full, unwritable folder...).
     #[error("writing output failed at t = {time}: {source}")]
     Output {

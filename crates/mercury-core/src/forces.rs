@@ -45,7 +45,14 @@ pub(crate) struct KernelSettings {
 impl Simulation {
     /// Whether rotation must be integrated: a law produces torques, or a particle spins.
     pub(crate) fn rotation_needed(&self) -> bool {
-        self.species.features().needs_rotation() || self.particles.angular_velocity.iter().any(|w| *w != DVec3::ZERO)
+        self.full_model
+            || self.species.features().needs_rotation()
+            || self.particles.angular_velocity.iter().any(|w| *w != DVec3::ZERO)
+    }
+
+    /// The pair kernel the scene needs (the general one when the reduction is off).
+    pub(crate) fn scene_kernel(&self) -> KernelKind {
+        if self.full_model { KernelKind::General } else { KernelKind::classify(&self.species) }
     }
 
     fn kernel_settings(&self, vmax: f64) -> KernelSettings {
@@ -69,7 +76,7 @@ impl Simulation {
             })
         });
         // |v_n| dt / 2 <= (|v_i| + |v_j|) dt / 2 <= max(vmax, wall speed) dt.
-        let window_reach = if window { vmax.max(wall_vmax) * self.dt } else { 0.0 };
+        let window_reach = if window { vmax.max(wall_vmax) * self.dt.abs() } else { 0.0 };
         KernelSettings {
             features: self.species.features(),
             rotation: self.rotation_active,
@@ -108,6 +115,7 @@ impl Simulation {
                 crate::integrate::Prepared {
                     max_displacement: if fresh { list.max_displacement(&p.position) } else { f64::NAN },
                     vmax: self.contact_velocity.iter().fold(0.0f64, |m, v| m.max(v.length_squared())).sqrt(),
+                    non_finite: None,
                 }
             }
         };
@@ -141,7 +149,7 @@ impl Simulation {
     /// was at least `margin` beyond touching at the last build and has closed in by at most
     /// twice the largest displacement since.
     pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures, max_displacement: f64) {
-        let kind = KernelKind::classify(&self.species);
+        let kind = self.scene_kernel();
         let parts = kind.history_parts(&self.species);
         if kind != self.kernel_kind {
             // The laws changed (e.g. a hook switched friction on): the stored history parts

@@ -42,10 +42,11 @@ pub(crate) fn parallel(n: usize) -> bool {
 
 /// The time integrator.
 ///
-/// Both variants are velocity Verlet in kick-drift-kick form (MercuryDPM's
+/// The two velocity Verlet variants are kick-drift-kick (MercuryDPM's
 /// `integrateBeforeForceComputation` / `integrateAfterForceComputation`):
 /// `v += F/m dt/2; x += v dt; F = F(x, v*); v += F/m dt/2`. They differ only in the velocity
-/// `v*` that velocity-dependent (dissipative) forces see.
+/// `v*` that velocity-dependent (dissipative) forces see. [`Integrator::SymplecticEuler`]
+/// is first order, [`Integrator::ForestRuth`] fourth order (for smooth forces).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
     /// Dissipative forces see the predicted end-of-step velocity `v* = v(t) + dt F(t)/m`
@@ -57,26 +58,81 @@ pub enum Integrator {
     /// Dissipative forces see the half-step velocity `v* = v(t + dt/2)`, exactly as
     /// MercuryDPM and LAMMPS do. Use it to reproduce their numbers.
     VelocityVerletHalfStep,
+    /// Symplectic (semi-implicit) Euler: `v += F(x, v)/m dt; x += v dt`. First order, one
+    /// force evaluation per step; the cheapest scheme, shown for comparison.
+    SymplecticEuler,
+    /// Forest & Ruth's (1990) fourth-order symplectic scheme (Yoshida's triple jump): three
+    /// velocity Verlet sub-steps of `w1 dt, w0 dt, w1 dt` with `w1 = 1/(2 - 2^(1/3))`,
+    /// `w0 = 1 - 2 w1` (negative). Three force evaluations per step. Dissipative forces see
+    /// the half-step velocity (the sub-step must be time-symmetric for the composition to
+    /// gain order). Chosen over Gear's predictor-corrector because it reuses the velocity
+    /// Verlet pass, stores no extra derivatives and stays symplectic.
+    ForestRuth,
+}
+
+/// Forest & Ruth's sub-step weights `[w1, w0, w1]`.
+pub(crate) fn forest_ruth_weights() -> [f64; 3] {
+    let w1 = 1.0 / (2.0 - 2f64.cbrt());
+    [w1, 1.0 - 2.0 * w1, w1]
 }
 
 impl Integrator {
+    /// Every integrator.
+    pub const ALL: [Self; 4] =
+        [Self::VelocityVerlet, Self::VelocityVerletHalfStep, Self::SymplecticEuler, Self::ForestRuth];
+
     /// Name used in files and logs.
     pub fn name(self) -> &'static str {
         match self {
             Self::VelocityVerlet => "VelocityVerlet",
             Self::VelocityVerletHalfStep => "VelocityVerletHalfStep",
+            Self::SymplecticEuler => "SymplecticEuler",
+            Self::ForestRuth => "ForestRuth",
         }
     }
 
     /// Parses [`Integrator::name`].
     pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "VelocityVerlet" => Some(Self::VelocityVerlet),
-            "VelocityVerletHalfStep" => Some(Self::VelocityVerletHalfStep),
-            _ => None,
+        Self::ALL.into_iter().find(|i| i.name() == s)
+    }
+
+    /// Force evaluations per time step.
+    pub fn force_evaluations(self) -> u32 {
+        match self {
+            Self::ForestRuth => 3,
+            _ => 1,
+        }
+    }
+
+    /// Order of accuracy for smooth forces.
+    pub fn order(self) -> u32 {
+        match self {
+            Self::SymplecticEuler => 1,
+            Self::ForestRuth => 4,
+            _ => 2,
+        }
+    }
+
+    /// Measured stability limit: the largest `dt / t_c` at which an isolated contact stays
+    /// bounded, `t_c` being the pair's contact time (linear: `pi / sqrt(k/m* - (gamma/2m*)^2)`;
+    /// Hertz: `pi sqrt(m*/k_t)` with the tangent stiffness `k_t` at the largest overlap).
+    /// Measured by the stability sweep (`cargo xtask chart`, table `stability_limits.csv`:
+    /// the smallest critical ratio over the linear (undamped and e = 0.5) and Hertz laws).
+    /// Closed form for both Verlet schemes and symplectic Euler on an undamped spring:
+    /// `omega dt < 2`, i.e. `dt / t_c < 2 / pi = 0.6366`; Forest-Ruth: `omega dt < 1.5734`.
+    pub fn critical_ratio(self) -> f64 {
+        match self {
+            Self::VelocityVerlet => 0.636,
+            Self::VelocityVerletHalfStep => 0.636,
+            Self::SymplecticEuler => 0.636,
+            Self::ForestRuth => 0.500,
         }
     }
 }
+
+/// Safety factor on [`Integrator::critical_ratio`]: a time step above
+/// `STABILITY_SAFETY * critical_ratio * t_c` is refused.
+pub const STABILITY_SAFETY: f64 = 0.8;
 
 /// What the fused drift pass measured, for the force computation that follows.
 #[derive(Debug, Clone, Copy)]
@@ -85,6 +141,8 @@ pub(crate) struct Prepared {
     pub max_displacement: f64,
     /// Largest predicted contact speed.
     pub vmax: f64,
+    /// The first particle (lowest index) whose velocity or position is not finite.
+    pub non_finite: Option<usize>,
 }
 
 /// The per-particle arrays one drift task works on.
@@ -106,6 +164,8 @@ struct DriftCtx<'a> {
     inv_inertia: &'a [f64],
     ref_pos: &'a [DVec3],
     dt: f64,
+    /// Kick time: `dt / 2` (velocity Verlet) or `dt` (symplectic Euler).
+    kick: f64,
     rotation: bool,
     predicted: bool,
     periodicity: &'a Periodicity,
@@ -116,14 +176,16 @@ struct DriftOut {
     max_disp2: f64,
     vmax2: f64,
     wrapped: Vec<(usize, [i8; 3])>,
+    non_finite: Option<usize>,
 }
 
 /// Half kick, drift, periodic wrap, predicted contact velocities, largest displacement and
 /// speed: one pass over the particles. The old forces stay (a hook may still invalidate
 /// the prediction, which is then recomputed from them).
 fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
-    let half = 0.5 * c.dt;
+    let half = c.kick;
     let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
+    let mut non_finite = None;
     let periodic = c.periodicity.any();
     for e in 0..ch.position.len() {
         let i = ch.start + e;
@@ -147,7 +209,13 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
         ch.position[e] = x;
         let vc = if c.predicted { v + kick } else { v };
         ch.contact_velocity[e] = vc;
-        vmax2 = vmax2.max(vc.length_squared());
+        let speed2 = vc.length_squared();
+        vmax2 = vmax2.max(speed2);
+        // `max` ignores NaN: a non-finite speed or position is recorded on its own (one
+        // comparison; the branch is almost never taken).
+        if !(speed2 + x.x + x.y + x.z).is_finite() && non_finite.is_none() {
+            non_finite = Some(i);
+        }
         if let Some(r) = c.ref_pos.get(i) {
             max_disp2 = max_disp2.max(x.distance_squared(*r - shift));
         }
@@ -162,7 +230,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
         }
     }
-    DriftOut { max_disp2, vmax2, wrapped }
+    DriftOut { max_disp2, vmax2, wrapped, non_finite }
 }
 
 impl Simulation {
@@ -200,6 +268,7 @@ impl Simulation {
             inv_inertia: &p.inv_inertia,
             ref_pos: if list_fresh { &self.list.ref_pos } else { &[] },
             dt,
+            kick: if self.integrator == Integrator::SymplecticEuler { dt } else { 0.5 * dt },
             rotation,
             predicted: self.integrator == Integrator::VelocityVerlet,
             periodicity: &self.periodicity,
@@ -237,9 +306,11 @@ impl Simulation {
             chunks.into_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
         };
         let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
+        let mut non_finite = None;
         for o in &outs {
             max_disp2 = max_disp2.max(o.max_disp2);
             vmax2 = vmax2.max(o.vmax2);
+            non_finite = non_finite.or(o.non_finite);
         }
         for o in outs {
             for (i, w) in o.wrapped {
@@ -250,11 +321,15 @@ impl Simulation {
         self.prepared = Some(Prepared {
             max_displacement: if list_fresh { max_disp2.sqrt() } else { f64::NAN },
             vmax: vmax2.sqrt(),
+            non_finite,
         });
     }
 
-    /// Second half kick.
+    /// Second half kick (nothing for symplectic Euler, whose whole kick came first).
     pub(crate) fn integrate_after_force(&mut self) {
+        if self.integrator == Integrator::SymplecticEuler {
+            return;
+        }
         let half = 0.5 * self.dt;
         let p = &mut self.particles;
         let kick = |(v, (f, im)): (&mut DVec3, (&DVec3, &f64))| *v += *f * (*im * half);

@@ -27,15 +27,19 @@ mod particles;
 mod periodic;
 mod simulation;
 mod solve;
+mod timestep;
 
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
-pub use integrate::Integrator;
+pub use integrate::{Integrator, STABILITY_SAFETY};
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use periodic::{LeesEdwards, Periodicity};
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, Outputs, RunSummary};
+pub use timestep::{
+    ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, TimeStepAnalysis,
+};
 
 pub use glam::{DQuat, DVec3};
 pub use mercury_contact as contact;

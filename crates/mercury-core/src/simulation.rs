@@ -106,6 +106,16 @@ pub struct Simulation {
     /// Whether any particle is fixed (refreshed with the rotation flag).
     pub(crate) any_fixed: bool,
     pub(crate) rotation_dirty: bool,
+    /// Choose the time step from the contact times when the run starts.
+    pub(crate) dt_auto: bool,
+    /// Refuse time steps above the stability limit.
+    pub(crate) stability_check: bool,
+    /// Integrate rotation and use the general pair kernel whatever the laws need.
+    pub(crate) full_model: bool,
+    /// What the last `solve` reported when it started (time step, warnings, model).
+    pub(crate) run_notes: Vec<String>,
+    /// A particle moving farther than this in one step is a blow-up (the smallest radius).
+    pub(crate) blow_up_travel: f64,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
@@ -156,6 +166,11 @@ impl Simulation {
             prepared: None,
             any_fixed: true,
             rotation_dirty: true,
+            dt_auto: false,
+            stability_check: true,
+            full_model: false,
+            run_notes: Vec::new(),
+            blow_up_travel: f64::INFINITY,
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
         }
@@ -244,7 +259,42 @@ impl Simulation {
             return Err(CoreError::range("time step", dt, "a finite number > 0"));
         }
         self.dt = dt;
+        self.dt_auto = false;
         Ok(())
+    }
+
+    /// Chooses the time step when the run starts (after the initial conditions exist): the
+    /// shortest contact time of any species pair over 50, never above the stability limit
+    /// (see [`Simulation::time_step_analysis`]). [`Simulation::run_notes`] reports the choice.
+    pub fn set_time_step_auto(&mut self) {
+        self.dt_auto = true;
+    }
+
+    /// Whether the time step is chosen when the run starts.
+    pub fn time_step_is_auto(&self) -> bool {
+        self.dt_auto
+    }
+
+    /// Switches the scene-dependent model reduction off: rotation is integrated and the
+    /// general pair kernel runs even when no law needs them (results are the same; this
+    /// exists to measure what the reduction saves, `cargo xtask bench reduced`).
+    #[doc(hidden)]
+    pub fn set_full_model(&mut self, on: bool) {
+        self.full_model = on;
+        self.rotation_dirty = true;
+        self.prepared = None;
+    }
+
+    /// Whether `solve` refuses a time step above the integrator's stability limit for the
+    /// stiffest species pair (on by default; switch off only to study instability).
+    pub fn set_stability_check(&mut self, on: bool) {
+        self.stability_check = on;
+    }
+
+    /// What the last `solve` reported when it started: the automatic time step if any,
+    /// accuracy warnings and the model summary (one line each).
+    pub fn run_notes(&self) -> &[String] {
+        &self.run_notes
     }
 
     /// Time step.

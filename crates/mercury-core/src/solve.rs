@@ -1,7 +1,8 @@
 //! The solve loop and the two traits it calls: user [`Hooks`] and the [`Output`] sink.
 
 use crate::Simulation;
-use crate::error::{BoxError, SolveError};
+use crate::error::{BoxError, CoreError, SolveError};
+use crate::integrate::Integrator;
 
 /// User hooks into the solve loop (MercuryDPM's virtual functions). Every method has a
 /// default that does nothing, so a driver implements only what it needs.
@@ -145,7 +146,14 @@ impl Simulation {
             self.restart_hook_pending = false;
             hooks.actions_on_restart(self);
         }
+        self.prepare_time_step()?;
         self.check_settings()?;
+        self.check_stability()?;
+        self.run_notes.push(self.model_summary());
+        self.blow_up_travel = {
+            let (rmin, _) = self.radius_range();
+            if rmin.is_finite() { rmin } else { f64::INFINITY }
+        };
         hooks.actions_before_time_loop(self);
         self.rotation_active = self.rotation_needed();
         self.any_fixed = self.particles.fixed.iter().any(|&f| f);
@@ -157,7 +165,7 @@ impl Simulation {
         let first_step = self.nsteps;
         while self.time < self.time_max && hooks.continue_solve(self) {
             self.emit(hooks, output, OutputEvent::Step)?;
-            self.step(hooks);
+            self.step(hooks)?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
         self.emit(hooks, output, OutputEvent::Final)?;
@@ -178,10 +186,115 @@ impl Simulation {
         Ok(())
     }
 
+    /// Applies `dt auto` and records the time-step notes of this run.
+    fn prepare_time_step(&mut self) -> Result<(), CoreError> {
+        self.run_notes.clear();
+        let a = self.time_step_analysis();
+        if self.dt_auto {
+            let (Some(dt), Some(p)) = (a.recommended(), a.shortest()) else {
+                return Err(CoreError::Incomplete(
+                    "dt auto needs a species pair with a contact time (particles with a species, and an impact \
+                     speed for Hertz)"
+                        .into(),
+                ));
+            };
+            self.dt = dt;
+            self.run_notes.push(format!(
+                "dt auto: dt = {dt:e} (t_c/{} of {}, {} contact, t_c = {:e})",
+                crate::timestep::AUTO_STEPS_PER_CONTACT,
+                p.pair,
+                p.law,
+                p.contact_time
+            ));
+        }
+        let a = crate::timestep::TimeStepAnalysis { dt: self.dt, ..a };
+        self.run_notes.extend(a.warnings());
+        Ok(())
+    }
+
+    /// Refuses a time step above the stability limit of the stiffest pair.
+    fn check_stability(&self) -> Result<(), CoreError> {
+        if !self.stability_check {
+            return Ok(());
+        }
+        let a = self.time_step_analysis();
+        match a.stiffest() {
+            Some(p) if self.dt > p.limit => Err(CoreError::TimeStepTooLarge {
+                dt: self.dt,
+                limit: p.limit,
+                pair: p.pair.clone(),
+                detail: format!(
+                    "{}, {} contact, t_c = {:e}, dt/t_c = {:.3}; measured critical dt/t_c = {:.3}, safety factor {}",
+                    self.integrator.name(),
+                    p.law,
+                    p.stiffness_time,
+                    self.dt / p.stiffness_time,
+                    self.integrator.critical_ratio(),
+                    crate::integrate::STABILITY_SAFETY
+                ),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// Blow-up detection on the maxima the drift pass just measured: a non-finite velocity
+    /// or position, or a particle that moved more than the smallest radius in one step (it
+    /// can pass through a contact; forces then explode).
+    fn check_blow_up(&self) -> Result<(), SolveError> {
+        let Some(p) = &self.prepared else { return Ok(()) };
+        let dt = self.dt.abs();
+        let non_finite = p.non_finite;
+        if non_finite.is_none() && p.vmax * dt <= self.blow_up_travel {
+            return Ok(());
+        }
+        let hint = match self.time_step_analysis().stiffest() {
+            Some(s) => format!(
+                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {:.3} t_c, limit {:.3} t_c)",
+                s.pair,
+                s.law,
+                self.dt / s.stiffness_time,
+                s.limit / s.stiffness_time
+            ),
+            None => "likely cause: time step too large or an unbounded force".into(),
+        };
+        let (particles, what) = match non_finite {
+            Some(i) => (vec![i], format!("particle {i} has a non-finite velocity or position")),
+            None => {
+                let v = &self.contact_velocity;
+                let mut fast: Vec<usize> = (0..v.len()).filter(|&i| v[i].length() * dt > self.blow_up_travel).collect();
+                fast.sort_by(|&a, &b| v[b].length_squared().total_cmp(&v[a].length_squared()));
+                fast.truncate(10);
+                let what = format!(
+                    "speed {:e} moves a particle {:e} per step, more than the smallest radius {:e}",
+                    p.vmax,
+                    p.vmax * dt,
+                    self.blow_up_travel
+                );
+                (fast, what)
+            }
+        };
+        Err(SolveError::BlowUp { time: self.time, step: self.nsteps, particles, cause: format!("{what}; {hint}") })
+    }
+
     /// One time step without output.
-    fn step(&mut self, hooks: &mut dyn Hooks) {
+    fn step(&mut self, hooks: &mut dyn Hooks) -> Result<(), SolveError> {
+        if self.integrator == Integrator::ForestRuth {
+            return self.forest_ruth_step(hooks);
+        }
         self.integrate_before_force();
+        self.check_blow_up()?;
         hooks.actions_before_time_step(self);
+        self.after_hook_refresh();
+        self.compute_forces();
+        hooks.actions_after_time_step(self);
+        self.integrate_after_force();
+        self.time += self.dt;
+        self.nsteps += 1;
+        Ok(())
+    }
+
+    /// Refreshes the rotation flags a hook may have invalidated.
+    fn after_hook_refresh(&mut self) {
         if self.rotation_dirty {
             let was = self.rotation_active;
             self.rotation_active = self.rotation_needed();
@@ -192,10 +305,40 @@ impl Simulation {
                 self.prepared = None;
             }
         }
-        self.compute_forces();
-        hooks.actions_after_time_step(self);
-        self.integrate_after_force();
+    }
+
+    /// One Forest-Ruth step: three velocity Verlet sub-steps (`w1 dt, w0 dt, w1 dt`). Hooks
+    /// see the full time step: `actions_before_time_step` after the first drift,
+    /// `actions_after_time_step` after the last force computation.
+    fn forest_ruth_step(&mut self, hooks: &mut dyn Hooks) -> Result<(), SolveError> {
+        let dt = self.dt;
+        let weights = crate::integrate::forest_ruth_weights();
+        let mut result = Ok(());
+        for (s, w) in weights.into_iter().enumerate() {
+            self.dt = w * dt;
+            self.integrate_before_force();
+            result = self.check_blow_up();
+            if result.is_err() {
+                break;
+            }
+            if s == 0 {
+                self.dt = dt;
+                hooks.actions_before_time_step(self);
+                self.after_hook_refresh();
+                self.dt = w * dt;
+            }
+            self.compute_forces();
+            if s == 2 {
+                self.dt = dt;
+                hooks.actions_after_time_step(self);
+                self.dt = w * dt;
+            }
+            self.integrate_after_force();
+        }
+        self.dt = dt;
+        result?;
         self.time += self.dt;
         self.nsteps += 1;
+        Ok(())
     }
 }

@@ -242,7 +242,12 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     sim.set_gravity(g).map_err(|e| t.err("gravity", e.to_string()))?;
     let iname = t.kv_word("integrator")?;
     let integrator = Integrator::from_name(iname).ok_or_else(|| {
-        t.err("integrator", format!("unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep)"))
+        t.err(
+            "integrator",
+            format!(
+                "unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep, SymplecticEuler, ForestRuth)"
+            ),
+        )
     })?;
     sim.set_integrator(integrator);
     t.key("random")?;

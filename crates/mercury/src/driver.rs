@@ -24,6 +24,23 @@ pub fn positive_f64(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A time step on the command line: a number, or `auto` (chosen from the contact times).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DtArg {
+    /// `auto`: the shortest contact time over 50, reported when the run starts.
+    Auto,
+    /// A fixed time step.
+    Value(f64),
+}
+
+/// Parses `auto` or a finite number `> 0` (for `--dt`).
+pub fn dt_arg(s: &str) -> Result<DtArg, String> {
+    if s == "auto" {
+        return Ok(DtArg::Auto);
+    }
+    positive_f64(s).map(DtArg::Value).map_err(|e| format!("{e} (or 'auto')"))
+}
+
 /// Options every driver accepts. Flatten it into the driver's own `clap::Parser`.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct DriverArgs {
@@ -39,6 +56,10 @@ pub struct DriverArgs {
     /// Time integrator [default: the scene's, normally velocity-verlet]
     #[arg(long, value_enum, value_name = "NAME")]
     pub integrator: Option<IntegratorArg>,
+    /// Time step, overriding the scene's: a number, or `auto` (the shortest contact time of
+    /// any species pair over 50; printed when the run starts)
+    #[arg(long, value_name = "DT|auto", value_parser = dt_arg)]
+    pub dt: Option<DtArg>,
     /// Save every N steps (all files), overriding the scene's intervals
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub save_count: Option<u64>,
@@ -89,6 +110,10 @@ pub enum IntegratorArg {
     VelocityVerlet,
     /// Velocity Verlet with half-step velocity in dissipative forces (MercuryDPM, LAMMPS)
     VelocityVerletHalfStep,
+    /// Symplectic Euler (first order, one force evaluation per step)
+    SymplecticEuler,
+    /// Forest-Ruth fourth-order symplectic scheme (three force evaluations per step)
+    ForestRuth,
 }
 
 impl From<IntegratorArg> for Integrator {
@@ -96,6 +121,8 @@ impl From<IntegratorArg> for Integrator {
         match a {
             IntegratorArg::VelocityVerlet => Integrator::VelocityVerlet,
             IntegratorArg::VelocityVerletHalfStep => Integrator::VelocityVerletHalfStep,
+            IntegratorArg::SymplecticEuler => Integrator::SymplecticEuler,
+            IntegratorArg::ForestRuth => Integrator::ForestRuth,
         }
     }
 }
@@ -139,6 +166,11 @@ fn try_run(
     if let Some(i) = args.integrator {
         sim.set_integrator(i.into());
     }
+    match args.dt {
+        Some(DtArg::Auto) => sim.set_time_step_auto(),
+        Some(DtArg::Value(dt)) => sim.set_time_step(dt)?,
+        None => {}
+    }
     if let Some(n) = args.save_count {
         for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
             f.save_count = n;
@@ -155,11 +187,13 @@ fn try_run(
     };
     if !args.quiet {
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
-        eprintln!("{name}: {what}, running to t = {} with dt = {}", sim.time_max(), sim.time_step());
+        let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
+        eprintln!("{name}: {what}, running to t = {} with dt = {dt}", sim.time_max());
     }
+    let mut hooks = Announce { name, quiet: args.quiet, inner: hooks };
     let summary = match vtk.as_mut() {
-        Some(vtk) => sim.solve(hooks, &mut Outputs(vec![&mut out, vtk]))?,
-        None => sim.solve(hooks, &mut out)?,
+        Some(vtk) => sim.solve(&mut hooks, &mut Outputs(vec![&mut out, vtk]))?,
+        None => sim.solve(&mut hooks, &mut out)?,
     };
     if !args.quiet {
         eprintln!(
@@ -175,4 +209,45 @@ fn try_run(
         eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart{pvd}");
     }
     Ok(())
+}
+
+/// Forwards every hook and prints the engine's run notes (time step, warnings, model) when
+/// the time loop starts.
+struct Announce<'a> {
+    name: &'a str,
+    quiet: bool,
+    inner: &'a mut dyn Hooks,
+}
+
+impl Hooks for Announce<'_> {
+    fn setup_initial_conditions(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        self.inner.setup_initial_conditions(sim)
+    }
+    fn actions_on_restart(&mut self, sim: &mut Simulation) {
+        self.inner.actions_on_restart(sim);
+    }
+    fn actions_before_time_loop(&mut self, sim: &mut Simulation) {
+        for note in sim.run_notes() {
+            // Warnings are printed even with --quiet.
+            if !self.quiet || note.starts_with("warning") {
+                eprintln!("{}: {note}", self.name);
+            }
+        }
+        self.inner.actions_before_time_loop(sim);
+    }
+    fn actions_before_time_step(&mut self, sim: &mut Simulation) {
+        self.inner.actions_before_time_step(sim);
+    }
+    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        self.inner.actions_after_time_step(sim);
+    }
+    fn custom_output(&mut self, sim: &Simulation) {
+        self.inner.custom_output(sim);
+    }
+    fn continue_solve(&mut self, sim: &Simulation) -> bool {
+        self.inner.continue_solve(sim)
+    }
+    fn actions_after_solve(&mut self, sim: &mut Simulation) {
+        self.inner.actions_after_solve(sim);
+    }
 }

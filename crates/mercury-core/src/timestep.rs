@@ -1,0 +1,266 @@
+//! Time-step analysis: the contact time of every species pair a scene can form, the
+//! stability limit of the chosen integrator for it, and the model summary printed when a run
+//! starts.
+//!
+//! Contact times (contact-verification.md 1.1-1.2, performance-anchors.md 6.2-6.3):
+//!
+//! * linear spring-dashpot: `t_c = pi / sqrt(k/m* - (gamma/2m*)^2)`;
+//! * Luding's elasto-plastic law: its collision time, and for stability the stiffest branch
+//!   `k2`: `pi sqrt(m*/k2)`;
+//! * Hertz: the elastic collision time at the scene's largest impact speed `v`,
+//!   `t_c = 2.94328 delta_max / v` with `delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)`,
+//!   and for stability `pi sqrt(m*/k_t)` with the tangent stiffness
+//!   `k_t = 2 E* sqrt(R* delta_max)` at the largest overlap (LIGGGHTS' "Hertz time" check
+//!   uses the same `v_max` scaling; the Rayleigh time needs the shear modulus and Poisson
+//!   ratio, which a Hertz species does not store: it holds `E*` only).
+//!
+//! The impact speed is the largest of: any particle's speed, any wall's speed and the speed
+//! of a free fall across the domain along gravity, `sqrt(2 |g| H)`.
+
+use std::f64::consts::PI;
+
+use mercury_contact::NormalModel;
+
+use crate::Simulation;
+use crate::integrate::{Integrator, STABILITY_SAFETY};
+use crate::simulation::particle_mass;
+
+/// Steps per contact time chosen by `dt auto` (MercuryDPM's recommendation, t_c / 50).
+pub const AUTO_STEPS_PER_CONTACT: f64 = 50.0;
+
+/// Above this many contact times per step accuracy suffers (restitution errors of a few
+/// tenths of a percent at t_c/50 grow to several percent at t_c/10, performance-anchors.md
+/// 6.2): `dt > t_c / ACCURACY_STEPS_PER_CONTACT` draws a warning.
+pub const ACCURACY_STEPS_PER_CONTACT: f64 = 50.0;
+
+/// Dense packings become unstable well below the isolated-pair limit: LAMMPS' FCC packing
+/// with 12 contacts per sphere blows up at `dt ~ 0.26 t_c` (performance-anchors.md 6.3).
+pub const DENSE_PACKING_RATIO: f64 = 0.26;
+
+/// One species pair's contact time and stability limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairTimeStep {
+    /// The pair, e.g. `species 0 - species 1` or `species 0 - wall (species 2)`.
+    pub pair: String,
+    /// Normal law name.
+    pub law: &'static str,
+    /// Effective (reduced) mass of the lightest particles of the pair.
+    pub reduced_mass: f64,
+    /// Physical contact time `t_c` (Hertz: at [`TimeStepAnalysis::impact_speed`]).
+    pub contact_time: f64,
+    /// The time the stability limit scales with: `t_c` for the linear law, `pi sqrt(m*/k)`
+    /// with the stiffest (tangent) stiffness for the others.
+    pub stiffness_time: f64,
+    /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio * stiffness_time`.
+    pub limit: f64,
+}
+
+/// Contact times of every species pair a scene can form, and what they imply for `dt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeStepAnalysis {
+    /// Time step analysed.
+    pub dt: f64,
+    /// Integrator analysed.
+    pub integrator: Integrator,
+    /// Impact speed assumed for velocity-dependent laws (Hertz).
+    pub impact_speed: f64,
+    /// One entry per pair (particle species with particle species, particle species with
+    /// wall species).
+    pub pairs: Vec<PairTimeStep>,
+}
+
+impl TimeStepAnalysis {
+    /// The pair with the smallest stability limit.
+    pub fn stiffest(&self) -> Option<&PairTimeStep> {
+        self.pairs.iter().min_by(|a, b| a.limit.total_cmp(&b.limit))
+    }
+
+    /// The pair with the shortest contact time.
+    pub fn shortest(&self) -> Option<&PairTimeStep> {
+        self.pairs.iter().min_by(|a, b| a.contact_time.total_cmp(&b.contact_time))
+    }
+
+    /// `dt auto`: the shortest contact time over [`AUTO_STEPS_PER_CONTACT`], never above the
+    /// stability limit.
+    pub fn recommended(&self) -> Option<f64> {
+        let tc = self.shortest()?.contact_time / AUTO_STEPS_PER_CONTACT;
+        Some(tc.min(self.stiffest()?.limit))
+    }
+
+    /// Accuracy warnings for [`Self::dt`] (empty when none applies).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Some(p) = self.shortest()
+            && self.dt > p.contact_time / ACCURACY_STEPS_PER_CONTACT
+        {
+            w.push(format!(
+                "warning: dt = {:e} is t_c/{:.1} of {} (t_c = {:e}); accuracy suffers above t_c/{}",
+                self.dt,
+                p.contact_time / self.dt,
+                p.pair,
+                p.contact_time,
+                ACCURACY_STEPS_PER_CONTACT
+            ));
+        }
+        if let Some(p) = self.stiffest()
+            && self.dt > DENSE_PACKING_RATIO * p.stiffness_time
+        {
+            w.push(format!(
+                "warning: dt = {:e} is {:.3} t_c of {}: dense packings (12 contacts per particle) become \
+                     unstable near {} t_c",
+                self.dt,
+                self.dt / p.stiffness_time,
+                p.pair,
+                DENSE_PACKING_RATIO
+            ));
+        }
+        w
+    }
+}
+
+/// Contact time and stiffness time of a normal law for reduced mass `m`, effective radius
+/// `r` and impact speed `v` (`None` when the law needs a speed and there is none).
+fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64)> {
+    match normal {
+        NormalModel::LinearViscoelastic(l) => {
+            let undamped = PI * (m / l.stiffness).sqrt();
+            let tc = l.collision_time(m).unwrap_or(undamped);
+            Some((tc, tc))
+        }
+        NormalModel::LinearPlasticViscoelastic(_) => {
+            let stiff = 0.5 * PI * normal.critical_time_step(m).ok()?;
+            let tc = normal.collision_time(m).unwrap_or(stiff);
+            Some((tc, stiff))
+        }
+        NormalModel::HertzianViscoelastic(h) => {
+            if v <= 0.0 || !v.is_finite() {
+                return None;
+            }
+            let elastic = mercury_contact::HertzViscoelastic { dissipation: 0.0, ..*h };
+            let tc = elastic.collision(m, r, v).ok()?.time;
+            let stiff = 0.5 * PI * h.critical_time_step(m, r, v).ok()?;
+            Some((tc, stiff))
+        }
+    }
+}
+
+impl Simulation {
+    /// The largest impact speed the scene can produce (see the module documentation).
+    pub fn impact_speed(&self) -> f64 {
+        let vp = self.particles.velocity.iter().fold(0.0f64, |m, v| m.max(v.length()));
+        let vw = self.walls.iter().fold(0.0f64, |m, w| m.max(w.velocity.length()));
+        let g = self.gravity.length();
+        let fall = if g > 0.0 {
+            let h = (self.domain_max - self.domain_min).dot(self.gravity / g).abs();
+            (2.0 * g * h).sqrt()
+        } else {
+            0.0
+        };
+        vp.max(vw).max(fall)
+    }
+
+    /// Contact times and stability limits of every species pair the particles (and walls)
+    /// can form, for the current time step and integrator.
+    pub fn time_step_analysis(&self) -> TimeStepAnalysis {
+        let ns = self.species.len();
+        // Smallest radius per species (the lightest particle sets the shortest time).
+        let mut rmin = vec![f64::INFINITY; ns];
+        let mut count = vec![0usize; ns];
+        for (&s, &r) in self.particles.species.iter().zip(&self.particles.radius) {
+            if let Some(x) = rmin.get_mut(s as usize) {
+                *x = x.min(r);
+                count[s as usize] += 1;
+            }
+        }
+        let v = self.impact_speed();
+        let ratio = self.integrator.critical_ratio();
+        let mass = |s: usize| particle_mass(self.species.get(s).map_or(0.0, |x| x.density), rmin[s], self.particle_dim);
+        let mut pairs = Vec::new();
+        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64| {
+            if !(m.is_finite() && m > 0.0) {
+                return;
+            }
+            if let Some((tc, stiff)) = law_times(normal, m, r, v) {
+                pairs.push(PairTimeStep {
+                    pair,
+                    law: law_name(normal),
+                    reduced_mass: m,
+                    contact_time: tc,
+                    stiffness_time: stiff,
+                    limit: STABILITY_SAFETY * ratio * stiff,
+                });
+            }
+        };
+        for a in 0..ns {
+            if !rmin[a].is_finite() {
+                continue;
+            }
+            for b in a..ns {
+                // A species pairs with itself only when it has two particles.
+                if !rmin[b].is_finite() || a == b && count[a] < 2 {
+                    continue;
+                }
+                let (ma, mb) = (mass(a), mass(b));
+                let m = ma * mb / (ma + mb);
+                let r = rmin[a] * rmin[b] / (rmin[a] + rmin[b]);
+                push(format!("species {a} - species {b}"), &self.species.pair(a, b).normal, m, r);
+            }
+            let mut seen = Vec::new();
+            for w in &self.walls {
+                if w.species < ns && !seen.contains(&w.species) {
+                    seen.push(w.species);
+                    let ws = w.species;
+                    push(
+                        format!("species {a} - wall (species {ws})"),
+                        &self.species.pair(a, ws).normal,
+                        mass(a),
+                        rmin[a],
+                    );
+                }
+            }
+        }
+        TimeStepAnalysis { dt: self.dt, integrator: self.integrator, impact_speed: v, pairs }
+    }
+
+    /// The one-line model summary reported when a run starts: what the scene needs and what
+    /// the engine integrates and stores for it.
+    pub fn model_summary(&self) -> String {
+        let f = self.species.features();
+        let kind = self.scene_kernel();
+        let parts = kind.history_parts(&self.species);
+        let rotation = if self.rotation_needed() {
+            if self.full_model {
+                "rotation on (model reduction off)"
+            } else if f.needs_rotation() {
+                "rotation on (a law produces torque)"
+            } else {
+                "rotation on (a particle spins)"
+            }
+        } else {
+            "rotation off (no law produces torque)"
+        };
+        let history = match (parts.sliding, parts.rest) {
+            (false, false) => "no contact history (no tangential or history law)",
+            (true, false) => "history: sliding spring only",
+            _ => "history: full (rolling/torsion/plastic/adhesion)",
+        };
+        let kernel = match kind {
+            crate::pairs::KernelKind::General => "general pair kernel",
+            crate::pairs::KernelKind::Linear(_) => "blocked linear kernel",
+            crate::pairs::KernelKind::LinearSliding(..) => "blocked linear+sliding kernel",
+        };
+        let dof = match self.system_dim {
+            crate::Dimension::Two => "2D (z stays zero)",
+            crate::Dimension::Three => "3D",
+        };
+        format!("model: {dof}, {rotation}, {history}, {kernel}, integrator {}", self.integrator.name())
+    }
+}
+
+fn law_name(n: &NormalModel) -> &'static str {
+    match n {
+        NormalModel::LinearViscoelastic(_) => "linear",
+        NormalModel::HertzianViscoelastic(_) => "Hertz",
+        NormalModel::LinearPlasticViscoelastic(_) => "linear plastic",
+    }
+}

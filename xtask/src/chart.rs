@@ -1,0 +1,504 @@
+//! `cargo xtask chart --out DIR`: speed against accuracy. Writes SVG and PNG charts and the
+//! CSV tables behind them:
+//!
+//! * `collision_{linear,hertz}_{error,cost}`: restitution and contact-time error of an
+//!   elastic head-on collision against dt/t_c and against wall time, per integrator;
+//! * `stiffness_{cooling,bed}`: Haff's tau of a 2D free-cooling gas and the height of a
+//!   settled bed against stiffness and against wall time (k-independence);
+//! * `broad_phase`: cost per particle-step against N and polydispersity, linked cells and
+//!   the hierarchical grid;
+//! * `stability_limits`: the measured critical dt/t_c per integrator and contact law.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use anyhow::Context;
+use mercury::core::{Integrator, NoHooks, NoOutput};
+use mercury::prelude::*;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use rand::{RngExt, SeedableRng};
+
+use crate::stability::{CollisionLaw, collision, k_independence, stability_table};
+
+/// DejaVu Sans, shipped by mercury-cli (Bitstream Vera licence): bitmap text needs a font.
+static FONT: &[u8] = include_bytes!("../../crates/mercury-cli/assets/DejaVuSans.ttf");
+
+fn register_fonts() -> anyhow::Result<()> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| "the embedded font is invalid".to_string())
+    })
+    .clone()
+    .map_err(anyhow::Error::msg)
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// One curve: label and points.
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Dashed (second metric of the same integrator).
+    pub dashed: bool,
+}
+
+/// A chart: title, axis descriptions (with units), log axes.
+pub struct Chart<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x axis description.
+    pub x: &'a str,
+    /// y axis description.
+    pub y: &'a str,
+    /// log10 x axis.
+    pub log_x: bool,
+    /// log10 y axis.
+    pub log_y: bool,
+    /// Tick labels for x (category axes), or empty.
+    pub x_names: &'a [&'a str],
+}
+
+fn tf(v: f64, log: bool) -> f64 {
+    if log { v.log10() } else { v }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Chart,
+    series: &[Series],
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let pts: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|(x, y)| (!c.log_x || *x > 0.0) && (!c.log_y || *y > 0.0) && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (tf(x, c.log_x), tf(y, c.log_y)))
+        .collect();
+    let range = |v: Vec<f64>| {
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        if lo > hi {
+            (0.0, 1.0)
+        } else if hi - lo < 1e-12 {
+            (lo - 0.5, hi + 0.5)
+        } else {
+            let pad = 0.05 * (hi - lo);
+            (lo - pad, hi + pad)
+        }
+    };
+    let (x0, x1) = range(pts.iter().map(|p| p.0).collect());
+    let (y0, y1) = range(pts.iter().map(|p| p.1).collect());
+    let mut chart = ChartBuilder::on(root)
+        .caption(c.title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(55)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let fmt = |v: f64, log: bool| if log { format!("{:.0e}", 10f64.powf(v)) } else { format!("{v:.3}") };
+    let x_fmt = |v: &f64| {
+        if c.x_names.is_empty() {
+            fmt(*v, c.log_x)
+        } else {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 {
+                c.x_names.get(i as usize).unwrap_or(&"").to_string()
+            } else {
+                String::new()
+            }
+        }
+    };
+    let y_fmt = |v: &f64| fmt(*v, c.log_y);
+    let x_desc = if c.log_x { format!("{} (log scale)", c.x) } else { c.x.to_string() };
+    let y_desc = if c.log_y { format!("{} (log scale)", c.y) } else { c.y.to_string() };
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(if c.x_names.is_empty() { 10 } else { c.x_names.len() * 4 + 1 })
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for (k, s) in series.iter().enumerate() {
+        let color = COLORS[(if s.dashed { k - 1 } else { k }) % COLORS.len()];
+        let points: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| (!c.log_x || *x > 0.0) && (!c.log_y || *y > 0.0) && x.is_finite() && y.is_finite())
+            .map(|(x, y)| (tf(x, c.log_x), tf(y, c.log_y)))
+            .collect();
+        let style = color.stroke_width(2);
+        if s.dashed {
+            chart.draw_series(DashedLineSeries::new(points.clone(), 8, 5, style))?;
+            chart
+                .draw_series(points.iter().map(|&p| TriangleMarker::new(p, 5, color.filled())))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled()));
+        } else {
+            chart.draw_series(LineSeries::new(points.clone(), style))?;
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Writes `DIR/NAME.svg` and `DIR/NAME.png`.
+pub fn write_chart(dir: &Path, name: &str, c: &Chart, series: &[Series]) -> anyhow::Result<()> {
+    register_fonts()?;
+    let size = (1000, 620);
+    let svg = dir.join(format!("{name}.svg"));
+    let png = dir.join(format!("{name}.png"));
+    draw(&SVGBackend::new(&svg, size).into_drawing_area(), c, series)
+        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", svg.display()))?;
+    draw(&BitMapBackend::new(&png, size).into_drawing_area(), c, series)
+        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", png.display()))?;
+    Ok(())
+}
+
+fn write_csv(dir: &Path, name: &str, text: &str) -> anyhow::Result<()> {
+    let p = dir.join(format!("{name}.csv"));
+    std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
+}
+
+/// Integrators charted (the half-step variant differs only with dissipation).
+const CHARTED: [Integrator; 3] = [Integrator::VelocityVerlet, Integrator::SymplecticEuler, Integrator::ForestRuth];
+
+fn collisions(dir: &Path) -> anyhow::Result<()> {
+    let ratios = [0.005, 0.01, 0.02, 0.04, 0.08, 0.16];
+    for (law, tag, title) in [
+        (CollisionLaw::Linear, "linear", "elastic linear collision"),
+        (CollisionLaw::Hertz, "hertz", "elastic Hertz collision"),
+    ] {
+        let mut csv = String::from("integrator,dt_over_tc,restitution_error,contact_time_error,wall_seconds\n");
+        let mut by_dt = Vec::new();
+        let mut by_cost = Vec::new();
+        for integrator in CHARTED {
+            let mut rows = Vec::new();
+            for &r in &ratios {
+                // Best of three runs for the wall time.
+                let mut row = collision(law, integrator, r)?;
+                for _ in 0..2 {
+                    row.wall_seconds = row.wall_seconds.min(collision(law, integrator, r)?.wall_seconds);
+                }
+                writeln!(
+                    csv,
+                    "{},{},{:e},{:e},{:e}",
+                    integrator.name(),
+                    r,
+                    row.restitution_error,
+                    row.contact_time_error,
+                    row.wall_seconds
+                )?;
+                rows.push(row);
+            }
+            let n = integrator.name();
+            by_dt.push(Series {
+                label: format!("{n}: |e - 1|"),
+                points: rows.iter().map(|r| (r.ratio, r.restitution_error)).collect(),
+                dashed: false,
+            });
+            by_dt.push(Series {
+                label: format!("{n}: |t/t_c - 1|"),
+                points: rows.iter().map(|r| (r.ratio, r.contact_time_error)).collect(),
+                dashed: true,
+            });
+            by_cost.push(Series {
+                label: format!("{n}: |e - 1|"),
+                points: rows.iter().map(|r| (r.wall_seconds, r.restitution_error)).collect(),
+                dashed: false,
+            });
+            by_cost.push(Series {
+                label: format!("{n}: |t/t_c - 1|"),
+                points: rows.iter().map(|r| (r.wall_seconds, r.contact_time_error)).collect(),
+                dashed: true,
+            });
+        }
+        write_csv(dir, &format!("collision_{tag}"), &csv)?;
+        let t1 = format!("Error against time step: {title}");
+        let c =
+            Chart { title: &t1, x: "dt / t_c (-)", y: "relative error (-)", log_x: true, log_y: true, x_names: &[] };
+        write_chart(dir, &format!("collision_{tag}_error"), &c, &by_dt)?;
+        let t2 = format!("Error against cost: {title}");
+        let c = Chart {
+            title: &t2,
+            x: "wall time per collision (s)",
+            y: "relative error (-)",
+            log_x: true,
+            log_y: true,
+            x_names: &[],
+        };
+        write_chart(dir, &format!("collision_{tag}_cost"), &c, &by_cost)?;
+        println!("chart: collision_{tag} done");
+    }
+    Ok(())
+}
+
+/// Haff's tau of a periodic 2D gas of 400 disks (radius 0.5, density 1/(pi r^2): unit mass,
+/// solid fraction 0.2, e = 0.9) with stiffness `k` (dt = t_c/50), from the granular
+/// temperature after t = 1: `T(t) = T0 / (1 + t/tau)^2`.
+pub fn cooling_tau(k: f64) -> anyhow::Result<f64> {
+    let (n, r) = (400usize, 0.5);
+    let side = (n as f64 * std::f64::consts::PI * r * r / 0.2).sqrt();
+    let mut sim = Simulation::new("cooling");
+    sim.set_dimension(Dimension::Two);
+    sim.set_domain(DVec3::ZERO, DVec3::new(side, side, 0.0))?;
+    sim.set_periodic([true, true, false])?;
+    let rho = 1.0 / (std::f64::consts::PI * r * r);
+    let m_red = 0.5;
+    let law = LinearViscoelastic::new(k, 0.0)?;
+    let tc0 = law.collision_time(m_red)?;
+    let law = LinearViscoelastic::from_collision_time_and_restitution(tc0, 0.9, m_red)?;
+    sim.add_species(Species::linear(rho, law.stiffness, law.dissipation)?);
+    let tc = law.collision_time(m_red)?;
+    sim.set_time_step(tc / 50.0)?;
+    let per = (n as f64).sqrt().ceil() as usize;
+    let a = side / per as f64;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let mut vs = Vec::new();
+    for i in 0..n {
+        let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0);
+        vs.push((DVec3::new(((i % per) as f64 + 0.5) * a, ((i / per) as f64 + 0.5) * a, 0.0), v));
+    }
+    let mean = vs.iter().fold(DVec3::ZERO, |s, (_, v)| s + *v) / n as f64;
+    for (x, v) in vs {
+        sim.add_particle(Particle::new(x, r).with_velocity(v - mean))?;
+    }
+    let temp = |s: &Simulation| s.particles().velocity().iter().map(|v| v.length_squared()).sum::<f64>() / n as f64;
+    let t0 = temp(&sim);
+    let t_end = 10.0;
+    sim.set_time_max(t_end)?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let t1 = temp(&sim);
+    Ok(sim.time() / ((t0 / t1).sqrt() - 1.0))
+}
+
+/// Height of a settled bed: 125 spheres (radius 0.5, unit density) dropped from a loose
+/// 5x5x5 lattice into a 5x5 box under gravity 1, linear spring-dashpot with restitution 0.5
+/// at stiffness `k` (dt = t_c/50); after t = 30, the mean height of the particle centres.
+pub fn bed_height(k: f64) -> anyhow::Result<f64> {
+    let r = 0.5;
+    let mut sim = Simulation::new("bed");
+    let w = 5.0;
+    sim.set_domain(DVec3::ZERO, DVec3::new(w, w, 12.0))?;
+    let m = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let law = LinearViscoelastic::new(k, 0.0)?;
+    let tc0 = law.collision_time(0.5 * m)?;
+    let law = LinearViscoelastic::from_collision_time_and_restitution(tc0, 0.5, 0.5 * m)?;
+    sim.add_species(Species::linear(1.0, law.stiffness, law.dissipation)?);
+    sim.set_time_step(law.collision_time(0.5 * m)? / 50.0)?;
+    sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
+    sim.add_wall(Wall::infinite(DVec3::NEG_X, 0.0)?)?;
+    sim.add_wall(Wall::infinite(DVec3::X, w)?)?;
+    sim.add_wall(Wall::infinite(DVec3::NEG_Y, 0.0)?)?;
+    sim.add_wall(Wall::infinite(DVec3::Y, w)?)?;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+    for ix in 0..5 {
+        for iy in 0..5 {
+            for iz in 0..5 {
+                let j = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0) * 0.02;
+                let x = DVec3::new(ix as f64 + 0.5, iy as f64 + 0.5, 1.0 + 2.1 * iz as f64) + j;
+                sim.add_particle(Particle::new(x, r * 0.98))?;
+            }
+        }
+    }
+    sim.set_time_max(30.0)?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let p = sim.particles().position();
+    Ok(p.iter().map(|x| x.z).sum::<f64>() / p.len() as f64)
+}
+
+/// An observable of a scene at a stiffness.
+type Observable = fn(f64) -> anyhow::Result<f64>;
+
+/// A group of charts.
+type Group = fn(&Path) -> anyhow::Result<()>;
+
+fn stiffness(dir: &Path) -> anyhow::Result<()> {
+    let mut csv = String::from("scene,stiffness,observable,wall_seconds,change_from_half_k\n");
+    let mut by_k = Vec::new();
+    let mut by_cost = Vec::new();
+    let scenes: [(&str, &str, f64, Observable); 2] =
+        [("free cooling", "Haff tau", 1e3, cooling_tau), ("settled bed", "bed height", 1e3, bed_height)];
+    for (scene, what, k0, f) in scenes {
+        let ki = k_independence(k0, 4, f)?;
+        print!("{scene}:\n{}", ki.report(what));
+        let changes = ki.changes();
+        let first = ki.runs.last().map_or(1.0, |r| r.1);
+        for (i, (k, o, w)) in ki.runs.iter().enumerate() {
+            let ch = if i == 0 { String::new() } else { format!("{:e}", changes[i - 1]) };
+            writeln!(csv, "{scene},{k},{o:e},{w:e},{ch}")?;
+        }
+        // Normalised by the stiffest run so that both scenes share the axes.
+        by_k.push(Series {
+            label: format!("{scene}: {what} / value at 16 k0"),
+            points: ki.runs.iter().map(|r| (r.0, r.1 / first)).collect(),
+            dashed: false,
+        });
+        by_cost.push(Series {
+            label: format!("{scene}: {what} / value at 16 k0"),
+            points: ki.runs.iter().map(|r| (r.2, r.1 / first)).collect(),
+            dashed: false,
+        });
+    }
+    write_csv(dir, "stiffness", &csv)?;
+    let c = Chart {
+        title: "k-independence: observable against stiffness (k0 = 1e3 m g / d)",
+        x: "normal stiffness k (reduced units: m = 1 or 4.19, d = 1)",
+        y: "observable / value at 16 k0 (-)",
+        log_x: true,
+        log_y: false,
+        x_names: &[],
+    };
+    write_chart(dir, "stiffness_k", &c, &by_k)?;
+    let c = Chart {
+        title: "Stiffness trade-off: observable against the wall time it cost",
+        x: "wall time of the run (s)",
+        y: "observable / value at 16 k0 (-)",
+        log_x: true,
+        log_y: false,
+        x_names: &[],
+    };
+    write_chart(dir, "stiffness_cost", &c, &by_cost)?;
+    println!("chart: stiffness done");
+    Ok(())
+}
+
+fn broad_phase(dir: &Path) -> anyhow::Result<()> {
+    let o = crate::bench::ScalingOptions {
+        sizes: vec![1000, 4000, 16000],
+        ratios: vec![1.0, 3.0, 10.0],
+        steps: 20,
+        threads: 1,
+    };
+    let rows = crate::bench::scaling(&o)?;
+    let mut csv = String::from("n,size_ratio,broad_phase,ns_per_particle_step,contacts_per_particle,list_builds\n");
+    let mut series = Vec::new();
+    for r in &rows {
+        writeln!(
+            csv,
+            "{},{},{},{:.2},{:.3},{}",
+            r.n, r.ratio, r.broad_phase, r.ns_per_particle_step, r.contacts_per_particle, r.builds
+        )?;
+    }
+    for bp in ["linked cells", "hgrid"] {
+        for &ratio in &o.ratios {
+            series.push(Series {
+                label: format!("{bp}, r_max/r_min = {ratio}"),
+                points: rows
+                    .iter()
+                    .filter(|r| r.broad_phase == bp && r.ratio == ratio)
+                    .map(|r| (r.n as f64, r.ns_per_particle_step))
+                    .collect(),
+                dashed: false,
+            });
+        }
+    }
+    write_csv(dir, "broad_phase", &csv)?;
+    let c = Chart {
+        title: "Cost per particle-step against N and polydispersity (1 thread, 20 steps)",
+        x: "particles N",
+        y: "wall time per particle-step (ns)",
+        log_x: true,
+        log_y: true,
+        x_names: &[],
+    };
+    write_chart(dir, "broad_phase", &c, &series)?;
+    println!("chart: broad_phase done");
+    Ok(())
+}
+
+fn stability(dir: &Path) -> anyhow::Result<()> {
+    let rows = stability_table()?;
+    let mut csv = String::from("integrator,law,critical_dt_over_tc,enforced_limit_dt_over_tc\n");
+    for r in &rows {
+        writeln!(
+            csv,
+            "{},{},{:.4},{:.4}",
+            r.integrator.name(),
+            r.law.name(),
+            r.critical,
+            mercury::core::STABILITY_SAFETY * r.integrator.critical_ratio()
+        )?;
+    }
+    write_csv(dir, "stability_limits", &csv)?;
+    let names: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
+    let mut series = Vec::new();
+    for law in crate::stability::SweepLaw::ALL {
+        series.push(Series {
+            label: format!("measured, {}", law.name()),
+            points: rows
+                .iter()
+                .filter(|r| r.law == law)
+                .map(|r| (Integrator::ALL.iter().position(|i| *i == r.integrator).unwrap_or(0) as f64, r.critical))
+                .collect(),
+            dashed: false,
+        });
+    }
+    series.push(Series {
+        label: format!("enforced limit ({} x measured minimum)", mercury::core::STABILITY_SAFETY),
+        points: Integrator::ALL
+            .iter()
+            .enumerate()
+            .map(|(k, i)| (k as f64, mercury::core::STABILITY_SAFETY * i.critical_ratio()))
+            .collect(),
+        dashed: false,
+    });
+    let c = Chart {
+        title: "Stability limit of an isolated contact: critical dt / t_c",
+        x: "integrator",
+        y: "critical dt / t_c (-)",
+        log_x: false,
+        log_y: false,
+        x_names: &names,
+    };
+    write_chart(dir, "stability_limits", &c, &series)?;
+    println!("chart: stability_limits done");
+    Ok(())
+}
+
+/// Writes every chart and table into `dir`; prints the time each group took.
+pub fn run(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let start = Instant::now();
+    let groups: [(&str, Group); 4] =
+        [("stability", stability), ("collisions", collisions), ("stiffness", stiffness), ("broad phase", broad_phase)];
+    for (name, f) in groups {
+        let t0 = Instant::now();
+        f(dir).with_context(|| format!("chart group {name}"))?;
+        println!("chart group {name}: {:.1} s", t0.elapsed().as_secs_f64());
+    }
+    println!("charts written to {} in {:.1} s", dir.display(), start.elapsed().as_secs_f64());
+    Ok(())
+}

@@ -1,0 +1,319 @@
+//! Stability and accuracy measurements behind `cargo xtask chart` and the stability cases:
+//! the stability sweep (dt/t_c upward until an isolated contact blows up), integrator error
+//! against cost on elastic collisions, and the k-independence helper.
+
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use mercury::contact::HertzViscoelastic;
+use mercury::core::{Integrator, NoOutput, SolveError};
+use mercury::prelude::*;
+
+/// Contact laws of the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepLaw {
+    /// Undamped linear spring.
+    LinearElastic,
+    /// Linear spring-dashpot, restitution 0.5.
+    LinearDamped,
+    /// Undamped Hertz.
+    HertzElastic,
+}
+
+impl SweepLaw {
+    /// Every law of the sweep.
+    pub const ALL: [Self; 3] = [Self::LinearElastic, Self::LinearDamped, Self::HertzElastic];
+
+    /// Name in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::LinearElastic => "linear (e = 1)",
+            Self::LinearDamped => "linear (e = 0.5)",
+            Self::HertzElastic => "Hertz (e = 1)",
+        }
+    }
+}
+
+/// Radius, mass, gravity and equilibrium overlap of the resting-contact scene.
+const R: f64 = 0.5;
+const G: f64 = 10.0;
+const DELTA_EQ: f64 = 1e-3;
+
+fn unit_density() -> f64 {
+    1.0 / (4.0 / 3.0 * PI * R * R * R)
+}
+
+/// The resting-contact scene of the sweep: a unit-mass sphere (radius 0.5) resting on the
+/// floor under gravity 10 at its equilibrium overlap 1e-3, perturbed by a downward speed
+/// giving an oscillation amplitude of 1e-3 of the overlap (it stays in contact while the
+/// scheme is stable). Returns the scene and its contact time: linear `pi /
+/// sqrt(k/m - (gamma/2m)^2)`; Hertz `pi sqrt(m/k_t)` with the tangent stiffness `k_t = 3/2 m g /
+/// delta_eq` at the equilibrium overlap.
+pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyhow::Result<(Simulation, f64)> {
+    let mut sim = Simulation::new("resting");
+    sim.set_domain(DVec3::splat(-2.0), DVec3::splat(2.0))?;
+    let (species, tc, k_t) = match law {
+        SweepLaw::LinearElastic | SweepLaw::LinearDamped => {
+            let k = G / DELTA_EQ;
+            let e: f64 = if law == SweepLaw::LinearElastic { 1.0 } else { 0.5 };
+            let tc0 = PI / k.sqrt();
+            let l = if e == 1.0 {
+                LinearViscoelastic::new(k, 0.0)?
+            } else {
+                // Stiffness k with restitution e: t_c from k and e.
+                let ln = -e.ln();
+                let tc = tc0 * (1.0 + (ln / PI).powi(2)).sqrt();
+                LinearViscoelastic::from_collision_time_and_restitution(tc, e, 1.0)?
+            };
+            let tc = l.collision_time(1.0)?;
+            (Species::linear(unit_density(), l.stiffness, l.dissipation)?, tc, l.stiffness)
+        }
+        SweepLaw::HertzElastic => {
+            // m g = 4/3 E* sqrt(R) delta^(3/2).
+            let e_star = G / (4.0 / 3.0 * R.sqrt() * DELTA_EQ.powf(1.5));
+            let h = HertzViscoelastic::new(e_star, 0.0)?;
+            let k_t = 1.5 * G / DELTA_EQ;
+            (Species::new(unit_density(), NormalModel::HertzianViscoelastic(h))?, PI / k_t.sqrt(), k_t)
+        }
+    };
+    sim.add_species(species);
+    sim.set_gravity(DVec3::new(0.0, 0.0, -G))?;
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
+    let omega = k_t.sqrt();
+    let amplitude = 1e-3 * DELTA_EQ;
+    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, R - DELTA_EQ), R).with_velocity(DVec3::new(
+        0.0,
+        0.0,
+        -amplitude * omega,
+    )))?;
+    sim.set_time_step(ratio * tc)?;
+    sim.set_integrator(integrator);
+    sim.set_stability_check(false);
+    Ok((sim, tc))
+}
+
+/// A unit-mass sphere (radius 0.5) squeezed between a floor and a ceiling, overlapping each
+/// by 1e-3, on undamped linear springs (k = 1e4, t_c = pi/100 per contact), moving at 0.01:
+/// two springs in parallel, so the motion is unstable above `dt/t_c = 2/(pi sqrt 2)` and the
+/// particle cannot escape the contacts. At `dt = ratio t_c` with the stability check off.
+pub fn sandwich_scene(ratio: f64) -> anyhow::Result<(Simulation, f64)> {
+    let mut sim = Simulation::new("sandwich");
+    sim.set_domain(DVec3::splat(-2.0), DVec3::splat(2.0))?;
+    let k = 1e4;
+    sim.add_species(Species::linear(unit_density(), k, 0.0)?);
+    let d = 1e-3;
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
+    sim.add_wall(Wall::infinite(DVec3::Z, 2.0 * (R - d))?)?;
+    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, R - d), R).with_velocity(DVec3::new(0.0, 0.0, 0.01)))?;
+    let tc = PI / k.sqrt();
+    sim.set_time_step(ratio * tc)?;
+    sim.set_stability_check(false);
+    Ok((sim, tc))
+}
+
+/// Watches the amplitude of the resting contact and stops when it has grown 100-fold.
+struct Watch {
+    amplitude: f64,
+    failed: bool,
+}
+
+impl Hooks for Watch {
+    fn continue_solve(&mut self, sim: &Simulation) -> bool {
+        let z = sim.particles().position()[0].z;
+        if !z.is_finite() || ((R - DELTA_EQ) - z).abs() > 100.0 * self.amplitude {
+            self.failed = true;
+        }
+        !self.failed
+    }
+}
+
+/// Whether the resting contact stays bounded for 2000 steps at `dt = ratio t_c`: the
+/// oscillation amplitude must stay below 100 times its initial value (0.1 of the overlap),
+/// and the engine must not report a blow-up.
+pub fn resting_stable(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyhow::Result<bool> {
+    let (mut sim, _) = resting_scene(law, integrator, ratio)?;
+    sim.set_time_max(2000.0 * sim.time_step())?;
+    let mut w = Watch { amplitude: 1e-3 * DELTA_EQ, failed: false };
+    match sim.solve(&mut w, &mut NoOutput) {
+        Ok(_) => Ok(!w.failed),
+        Err(SolveError::BlowUp { .. }) => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Sweeps `dt / t_c` upward (steps of 0.01 from 0.05, then of 0.0005 in the failing
+/// interval) until the resting contact fails; returns the largest stable ratio.
+pub fn critical_ratio(law: SweepLaw, integrator: Integrator) -> anyhow::Result<f64> {
+    let mut r = 0.05;
+    while resting_stable(law, integrator, r + 0.01)? {
+        r += 0.01;
+        if r > 5.0 {
+            anyhow::bail!("{} with {}: no failure up to dt = 5 t_c", integrator.name(), law.name());
+        }
+    }
+    while resting_stable(law, integrator, r + 0.0005)? {
+        r += 0.0005;
+    }
+    Ok(r)
+}
+
+/// One row of the stability table.
+#[derive(Debug, Clone)]
+pub struct StabilityRow {
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Law.
+    pub law: SweepLaw,
+    /// Largest stable dt/t_c (resolution 0.0005).
+    pub critical: f64,
+}
+
+/// The stability sweep for every integrator and law.
+pub fn stability_table() -> anyhow::Result<Vec<StabilityRow>> {
+    let mut rows = Vec::new();
+    for integrator in Integrator::ALL {
+        for law in SweepLaw::ALL {
+            let critical = critical_ratio(law, integrator)?;
+            println!("stability: {:<24} {:<18} critical dt/t_c = {critical:.4}", integrator.name(), law.name());
+            rows.push(StabilityRow { integrator, law, critical });
+        }
+    }
+    Ok(rows)
+}
+
+// ----- collisions: error against cost -----
+
+/// Laws of the collision error charts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CollisionLaw {
+    /// Elastic linear spring.
+    Linear,
+    /// Elastic Hertz.
+    Hertz,
+}
+
+/// A measured head-on elastic collision.
+#[derive(Debug, Clone, Copy)]
+pub struct CollisionRow {
+    /// dt / t_c.
+    pub ratio: f64,
+    /// |e - 1| (elastic: the closed form is e = 1).
+    pub restitution_error: f64,
+    /// |t_measured / t_c - 1|.
+    pub contact_time_error: f64,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+}
+
+/// Records the gap and the relative speed of particles 0 and 1.
+#[derive(Default)]
+struct Gap {
+    samples: Vec<(f64, f64, f64)>,
+}
+
+impl Hooks for Gap {
+    fn custom_output(&mut self, sim: &Simulation) {
+        let p = sim.particles();
+        let gap = p.position()[1].x - p.position()[0].x - p.radius()[0] - p.radius()[1];
+        self.samples.push((sim.time(), gap, p.velocity()[1].x - p.velocity()[0].x));
+    }
+}
+
+/// Two unit-radius spheres (density 1) colliding head on at relative speed 1, elastic:
+/// linear with t_c = 1e-2 (closed form e = 1, t_c), or Hertz with E* chosen for the same t_c
+/// at this speed (closed form: `HertzViscoelastic::collision`). Contact start and end are
+/// interpolated between samples; the contact onset falls at a quarter step.
+pub fn collision(law: CollisionLaw, integrator: Integrator, ratio: f64) -> anyhow::Result<CollisionRow> {
+    let (r, v0, tc) = (1.0, 1.0, 1e-2);
+    let mut sim = Simulation::new("collision");
+    sim.set_domain(DVec3::splat(-4.0), DVec3::splat(4.0))?;
+    let m = 4.0 / 3.0 * PI * r * r * r;
+    let m_red = 0.5 * m;
+    let (species, exact_tc) = match law {
+        CollisionLaw::Linear => {
+            let l = LinearViscoelastic::from_collision_time_and_restitution(tc, 1.0, m_red)?;
+            (Species::linear(1.0, l.stiffness, l.dissipation)?, tc)
+        }
+        CollisionLaw::Hertz => {
+            // t_c scales as E*^(-2/5): find E* from a reference modulus.
+            let h1 = HertzViscoelastic::new(1.0, 0.0)?;
+            let t1 = h1.collision(m_red, 0.5 * r, v0)?.time;
+            let h = HertzViscoelastic::new((t1 / tc).powf(2.5), 0.0)?;
+            let exact = h.collision(m_red, 0.5 * r, v0)?.time;
+            (Species::new(1.0, NormalModel::HertzianViscoelastic(h))?, exact)
+        }
+    };
+    sim.add_species(species);
+    let dt = ratio * exact_tc;
+    sim.set_time_step(dt)?;
+    sim.set_integrator(integrator);
+    sim.set_stability_check(false);
+    let gap0 = v0 * dt * 20.25;
+    let x = r + 0.5 * gap0;
+    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0)))?;
+    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0)))?;
+    sim.set_time_max(gap0 / v0 + 2.0 * exact_tc + 5.0 * dt)?;
+    let mut rec = Gap::default();
+    let start = Instant::now();
+    sim.solve(&mut rec, &mut NoOutput)?;
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let s = &rec.samples;
+    let cross = |a: &(f64, f64, f64), b: &(f64, f64, f64)| a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
+    let begin = s.windows(2).find(|w| w[0].1 > 0.0 && w[1].1 <= 0.0).map(|w| cross(&w[0], &w[1]));
+    let end = s.windows(2).rev().find(|w| w[0].1 <= 0.0 && w[1].1 > 0.0).map(|w| cross(&w[0], &w[1]));
+    let (Some(begin), Some(end)) = (begin, end) else {
+        anyhow::bail!("{}: no complete contact at dt/t_c = {ratio}", integrator.name());
+    };
+    let e = s.last().map_or(f64::NAN, |l| l.2) / s[0].2;
+    Ok(CollisionRow {
+        ratio,
+        restitution_error: (e - 1.0).abs(),
+        contact_time_error: ((end - begin) / exact_tc - 1.0).abs(),
+        wall_seconds,
+    })
+}
+
+// ----- k-independence -----
+
+/// How an observable changes with the stiffness: the observable at `k, 2k, 4k, ...` and
+/// its relative change from each stiffness to the next.
+#[derive(Debug, Clone)]
+pub struct KIndependence {
+    /// (stiffness, observable, wall seconds) per run.
+    pub runs: Vec<(f64, f64, f64)>,
+}
+
+impl KIndependence {
+    /// Relative change of the observable from each stiffness to the next (doubling).
+    pub fn changes(&self) -> Vec<f64> {
+        self.runs.windows(2).map(|w| (w[1].1 / w[0].1 - 1.0).abs()).collect()
+    }
+
+    /// One line per run and the relative changes.
+    pub fn report(&self, what: &str) -> String {
+        let mut s = String::new();
+        for (i, (k, o, w)) in self.runs.iter().enumerate() {
+            let change =
+                if i == 0 { String::new() } else { format!(", {:.2} % from k/2", 100.0 * self.changes()[i - 1]) };
+            s += &format!("k = {k:e}: {what} = {o:.6e} ({w:.2} s){change}\n");
+        }
+        s
+    }
+}
+
+/// Runs `observable(k)` at `k, 2k, 4k, ...` (`doublings + 1` stiffnesses), timing each run:
+/// the seed's "check for k-independence".
+pub fn k_independence(
+    k: f64,
+    doublings: u32,
+    mut observable: impl FnMut(f64) -> anyhow::Result<f64>,
+) -> anyhow::Result<KIndependence> {
+    let mut runs = Vec::new();
+    for i in 0..=doublings {
+        let ki = k * 2f64.powi(i as i32);
+        let start = Instant::now();
+        let o = observable(ki)?;
+        runs.push((ki, o, start.elapsed().as_secs_f64()));
+    }
+    Ok(KIndependence { runs })
+}
