@@ -140,7 +140,7 @@ pub struct ScalingRow {
 /// A periodic granular gas-to-liquid packing for the scaling benchmark: `n` spheres with
 /// radii uniform in `[1/ratio, 1]`, on a simple cubic lattice of spacing 2.1 (no initial
 /// overlap, solid fraction about 0.45 for ratio 1), random velocities of order 1, linear
-/// spring-dashpot with sliding friction, t_c/dt about 50 for the largest spheres.
+/// spring-dashpot with sliding friction, t_c/dt = 50 for the smallest spheres.
 pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulation> {
     let side_n = (n as f64).cbrt().ceil() as usize;
     let a = 2.1;
@@ -149,8 +149,10 @@ pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulati
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true, true, true])?;
     sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(3e3, 2.0, 0.5)?);
-    let m = 4.0 / 3.0 * std::f64::consts::PI;
-    let tc = std::f64::consts::PI / (1e4 / (0.5 * m)).sqrt();
+    // t_c/50 of the lightest pair (two of the smallest spheres, radius 1/ratio): the
+    // engine refuses a time step above the stability limit of the stiffest pair.
+    let m = 4.0 / 3.0 * std::f64::consts::PI / ratio.powi(3);
+    let tc = Species::linear(1.0, 1e4, 5.0)?.normal.collision_time(0.5 * m)?;
     sim.set_time_step(tc / 50.0)?;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let mut placed = 0;

@@ -395,41 +395,47 @@ fn stiffness(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Broad-phase cost: `find_pairs` on the scaling benchmark's particles (a lattice of spacing
+/// 2.1 with radii uniform in [1/ratio, 1]), margin 0.2 r_min (the default skin), best of 5
+/// calls after a warm-up, one thread.
 fn broad_phase(dir: &Path) -> anyhow::Result<()> {
-    let o = crate::bench::ScalingOptions {
-        sizes: vec![1000, 4000, 16000],
-        ratios: vec![1.0, 3.0, 10.0],
-        steps: 20,
-        threads: 1,
-    };
-    let rows = crate::bench::scaling(&o)?;
-    let mut csv = String::from("n,size_ratio,broad_phase,ns_per_particle_step,contacts_per_particle,list_builds\n");
-    let mut series = Vec::new();
-    for r in &rows {
-        writeln!(
-            csv,
-            "{},{},{},{:.2},{:.3},{}",
-            r.n, r.ratio, r.broad_phase, r.ns_per_particle_step, r.contacts_per_particle, r.builds
-        )?;
-    }
+    use mercury::broad_phase::{BroadPhase, HGrid, LinkedCells};
+    let (sizes, ratios) = ([1000usize, 4000, 16000, 64000], [1.0, 3.0, 10.0]);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let mut csv = String::from("n,size_ratio,broad_phase,ns_per_particle,pairs_per_particle\n");
+    let mut series: Vec<Series> = Vec::new();
     for bp in ["linked cells", "hgrid"] {
-        for &ratio in &o.ratios {
-            series.push(Series {
-                label: format!("{bp}, r_max/r_min = {ratio}"),
-                points: rows
-                    .iter()
-                    .filter(|r| r.broad_phase == bp && r.ratio == ratio)
-                    .map(|r| (r.n as f64, r.ns_per_particle_step))
-                    .collect(),
-                dashed: false,
-            });
+        for &ratio in &ratios {
+            let mut points = Vec::new();
+            for &n in &sizes {
+                let sim = crate::bench::scaling_scene(n, ratio, 1)?;
+                let (x, r) = (sim.particles().position().to_vec(), sim.particles().radius().to_vec());
+                let mut strategy: Box<dyn BroadPhase> =
+                    if bp == "hgrid" { Box::new(HGrid::new()) } else { Box::new(LinkedCells::new()) };
+                let mut pairs = Vec::new();
+                let margin = 0.2 / ratio;
+                let best = pool.install(|| {
+                    strategy.find_pairs(&x, &r, margin, &mut pairs);
+                    (0..5)
+                        .map(|_| {
+                            let t = Instant::now();
+                            strategy.find_pairs(&x, &r, margin, &mut pairs);
+                            t.elapsed().as_secs_f64()
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                });
+                let ns = best * 1e9 / n as f64;
+                writeln!(csv, "{n},{ratio},{bp},{ns:.2},{:.3}", pairs.len() as f64 / n as f64)?;
+                points.push((n as f64, ns));
+            }
+            series.push(Series { label: format!("{bp}, r_max/r_min = {ratio}"), points, dashed: false });
         }
     }
     write_csv(dir, "broad_phase", &csv)?;
     let c = Chart {
-        title: "Cost per particle-step against N and polydispersity (1 thread, 20 steps)",
+        title: "Broad-phase cost against N and polydispersity (one find_pairs, 1 thread)",
         x: "particles N",
-        y: "wall time per particle-step (ns)",
+        y: "wall time per particle (ns)",
         log_x: true,
         log_y: true,
         x_names: &[],
@@ -449,7 +455,7 @@ fn stability(dir: &Path) -> anyhow::Result<()> {
             r.integrator.name(),
             r.law.name(),
             r.critical,
-            mercury::core::STABILITY_SAFETY * r.integrator.critical_ratio()
+            mercury::core::STABILITY_SAFETY * r.integrator.critical_ratio(r.law.restitution())
         )?;
     }
     write_csv(dir, "stability_limits", &csv)?;
@@ -467,11 +473,11 @@ fn stability(dir: &Path) -> anyhow::Result<()> {
         });
     }
     series.push(Series {
-        label: format!("enforced limit ({} x measured minimum)", mercury::core::STABILITY_SAFETY),
+        label: format!("enforced limit, e = 1 ({} x measured)", mercury::core::STABILITY_SAFETY),
         points: Integrator::ALL
             .iter()
             .enumerate()
-            .map(|(k, i)| (k as f64, mercury::core::STABILITY_SAFETY * i.critical_ratio()))
+            .map(|(k, i)| (k as f64, mercury::core::STABILITY_SAFETY * i.critical_ratio(1.0)))
             .collect(),
         dashed: false,
     });

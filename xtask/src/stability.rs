@@ -10,26 +10,35 @@ use mercury::core::{Integrator, NoOutput, SolveError};
 use mercury::prelude::*;
 
 /// Contact laws of the sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SweepLaw {
-    /// Undamped linear spring.
-    LinearElastic,
-    /// Linear spring-dashpot, restitution 0.5.
-    LinearDamped,
+    /// Linear spring-dashpot with this restitution (1: undamped).
+    Linear(f64),
     /// Undamped Hertz.
     HertzElastic,
 }
 
 impl SweepLaw {
+    /// Undamped linear spring.
+    pub const LINEAR_ELASTIC: Self = Self::Linear(1.0);
+
     /// Every law of the sweep.
-    pub const ALL: [Self; 3] = [Self::LinearElastic, Self::LinearDamped, Self::HertzElastic];
+    pub const ALL: [Self; 5] =
+        [Self::Linear(1.0), Self::Linear(0.5), Self::Linear(0.1), Self::Linear(0.01), Self::HertzElastic];
 
     /// Name in tables.
-    pub fn name(self) -> &'static str {
+    pub fn name(self) -> String {
         match self {
-            Self::LinearElastic => "linear (e = 1)",
-            Self::LinearDamped => "linear (e = 0.5)",
-            Self::HertzElastic => "Hertz (e = 1)",
+            Self::Linear(e) => format!("linear (e = {e})"),
+            Self::HertzElastic => "Hertz (e = 1)".into(),
+        }
+    }
+
+    /// Restitution coefficient.
+    pub fn restitution(self) -> f64 {
+        match self {
+            Self::Linear(e) => e,
+            Self::HertzElastic => 1.0,
         }
     }
 }
@@ -53,9 +62,8 @@ pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyho
     let mut sim = Simulation::new("resting");
     sim.set_domain(DVec3::splat(-2.0), DVec3::splat(2.0))?;
     let (species, tc, k_t) = match law {
-        SweepLaw::LinearElastic | SweepLaw::LinearDamped => {
+        SweepLaw::Linear(e) => {
             let k = G / DELTA_EQ;
-            let e: f64 = if law == SweepLaw::LinearElastic { 1.0 } else { 0.5 };
             let tc0 = PI / k.sqrt();
             let l = if e == 1.0 {
                 LinearViscoelastic::new(k, 0.0)?
@@ -154,7 +162,8 @@ pub fn critical_ratio(law: SweepLaw, integrator: Integrator) -> anyhow::Result<f
     while resting_stable(law, integrator, r + 0.0005)? {
         r += 0.0005;
     }
-    Ok(r)
+    // On the grid of 0.0005 (the sums above carry rounding of a few 1e-16).
+    Ok((r * 1e4).round() / 1e4)
 }
 
 /// One row of the stability table.
@@ -174,7 +183,12 @@ pub fn stability_table() -> anyhow::Result<Vec<StabilityRow>> {
     for integrator in Integrator::ALL {
         for law in SweepLaw::ALL {
             let critical = critical_ratio(law, integrator)?;
-            println!("stability: {:<24} {:<18} critical dt/t_c = {critical:.4}", integrator.name(), law.name());
+            let enforced = integrator.critical_ratio(law.restitution());
+            println!(
+                "stability: {:<24} {:<18} critical dt/t_c = {critical:.4} (enforced table value {enforced:.4})",
+                integrator.name(),
+                law.name()
+            );
             rows.push(StabilityRow { integrator, law, critical });
         }
     }

@@ -44,7 +44,7 @@ fn dt_refusal(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "stability_dt_refusal";
     let (ok, err) = stderr_of(dir, &["--quiet", "--out", ".", "--dt", "1.5e-5"])?;
     let limit = number_after(&err, "stability limit").unwrap_or(f64::NAN);
-    let expected = STABILITY_SAFETY * Integrator::VelocityVerlet.critical_ratio() * DRIVER_TC;
+    let expected = STABILITY_SAFETY * Integrator::VelocityVerlet.critical_ratio(1.0) * DRIVER_TC;
     let names = err.contains("time step 1.5e-5") && err.contains("species 0 - species 0");
     Ok(vec![
         Check::new(
@@ -156,7 +156,7 @@ fn limits(_: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "stability_limits";
     let mut checks = Vec::new();
     for integrator in [Integrator::VelocityVerlet, Integrator::SymplecticEuler, Integrator::ForestRuth] {
-        let measured = critical_ratio(SweepLaw::LinearElastic, integrator)?;
+        let measured = critical_ratio(SweepLaw::LINEAR_ELASTIC, integrator)?;
         let closed = closed_form_limit(integrator) / std::f64::consts::PI;
         checks.push(
             Check::at_most(
@@ -171,7 +171,18 @@ fn limits(_: &Path) -> anyhow::Result<Vec<Check>> {
         checks.push(Check::at_most(
             g,
             format!("{}: enforced critical ratio - measured", integrator.name()),
-            integrator.critical_ratio() - measured,
+            integrator.critical_ratio(1.0) - measured,
+            0.0,
+            "",
+        ));
+    }
+    // The enforced table against a fresh sweep of the damped laws (velocity Verlet).
+    for law in [SweepLaw::Linear(0.5), SweepLaw::Linear(0.1), SweepLaw::Linear(0.01)] {
+        let measured = critical_ratio(law, Integrator::VelocityVerlet)?;
+        checks.push(Check::at_most(
+            g,
+            format!("VelocityVerlet {}: enforced critical ratio - measured", law.name()),
+            Integrator::VelocityVerlet.critical_ratio(law.restitution()) - measured,
             0.0,
             "",
         ));

@@ -113,25 +113,48 @@ impl Integrator {
         }
     }
 
-    /// Measured stability limit: the largest `dt / t_c` at which an isolated contact stays
-    /// bounded, `t_c` being the pair's contact time (linear: `pi / sqrt(k/m* - (gamma/2m*)^2)`;
-    /// Hertz: `pi sqrt(m*/k_t)` with the tangent stiffness `k_t` at the largest overlap).
-    /// Measured by the stability sweep (`cargo xtask chart`, table `stability_limits.csv`:
-    /// the smallest critical ratio over the linear (undamped and e = 0.5) and Hertz laws).
-    /// Closed form for both Verlet schemes and symplectic Euler on an undamped spring:
-    /// `omega dt < 2`, i.e. `dt / t_c < 2 / pi = 0.6366`; Forest-Ruth: `omega dt < 1.5734`.
-    pub fn critical_ratio(self) -> f64 {
+    /// Measured stability limits: `(restitution, largest stable dt/t_c)` of an isolated
+    /// linear contact, `t_c = pi / sqrt(k/m* - (gamma/2m*)^2)`, from the stability sweep
+    /// (`cargo xtask chart`, table `stability_limits.csv`: a resting contact, dt/t_c raised
+    /// in steps of 0.0005 until the oscillation grows 100-fold). Undamped Hertz, with `t_c =
+    /// pi sqrt(m*/k_t)` at the tangent stiffness, measures the same as the undamped linear
+    /// contact (Forest-Ruth: 0.5115, above it). Closed form without damping: both Verlet
+    /// schemes and symplectic Euler `omega dt < 2` (`dt/t_c < 2/pi = 0.6366`), Forest-Ruth
+    /// `omega dt < 1.5734` (0.5008). The dashpot lowers the limit, most for velocity Verlet
+    /// with the predicted velocity (the dashpot then acts on an extrapolated velocity).
+    pub fn stability_table(self) -> [(f64, f64); 4] {
         match self {
-            Self::VelocityVerlet => 0.636,
-            Self::VelocityVerletHalfStep => 0.636,
-            Self::SymplecticEuler => 0.636,
-            Self::ForestRuth => 0.500,
+            Self::VelocityVerlet => [(1.0, 0.6365), (0.5, 0.4090), (0.1, 0.1885), (0.01, E001_VV)],
+            Self::VelocityVerletHalfStep | Self::SymplecticEuler => {
+                [(1.0, 0.6365), (0.5, 0.5020), (0.1, 0.2930), (0.01, E001_HALF)]
+            }
+            Self::ForestRuth => [(1.0, 0.5005), (0.5, 0.5045), (0.1, 0.2215), (0.01, E001_FR)],
         }
+    }
+
+    /// The largest stable dt/t_c at restitution `e`: linear interpolation in `e` between the
+    /// measured points of [`Self::stability_table`], the last value below e = 0.01 (taken as
+    /// the limit of strong damping; not measured there).
+    pub fn critical_ratio(self, restitution: f64) -> f64 {
+        let t = self.stability_table();
+        let e = restitution.clamp(0.0, 1.0);
+        for w in t.windows(2) {
+            let ((e0, r0), (e1, r1)) = (w[0], w[1]);
+            if e <= e0 && e >= e1 {
+                return r1 + (r0 - r1) * (e - e1) / (e0 - e1);
+            }
+        }
+        t[t.len() - 1].1
     }
 }
 
+/// Measured critical dt/t_c at e = 0.01 (see [`Integrator::stability_table`]).
+const E001_VV: f64 = 0.1000;
+const E001_HALF: f64 = 0.1690;
+const E001_FR: f64 = 0.1190;
+
 /// Safety factor on [`Integrator::critical_ratio`]: a time step above
-/// `STABILITY_SAFETY * critical_ratio * t_c` is refused.
+/// `STABILITY_SAFETY * critical_ratio(e) * t_c` is refused.
 pub const STABILITY_SAFETY: f64 = 0.8;
 
 /// What the fused drift pass measured, for the force computation that follows.

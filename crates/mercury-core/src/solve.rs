@@ -224,12 +224,14 @@ impl Simulation {
                 limit: p.limit,
                 pair: p.pair.clone(),
                 detail: format!(
-                    "{}, {} contact, t_c = {:e}, dt/t_c = {:.3}; measured critical dt/t_c = {:.3}, safety factor {}",
+                    "{}, {} contact with e = {:.3}, t_c = {:e}, dt/t_c = {:.3}; measured critical dt/t_c = {:.4}, \
+                     safety factor {}",
                     self.integrator.name(),
                     p.law,
+                    p.restitution,
                     p.stiffness_time,
                     self.dt / p.stiffness_time,
-                    self.integrator.critical_ratio(),
+                    self.integrator.critical_ratio(p.restitution),
                     crate::integrate::STABILITY_SAFETY
                 ),
             }),

@@ -51,7 +51,10 @@ pub struct PairTimeStep {
     /// The time the stability limit scales with: `t_c` for the linear law, `pi sqrt(m*/k)`
     /// with the stiffest (tangent) stiffness for the others.
     pub stiffness_time: f64,
-    /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio * stiffness_time`.
+    /// Restitution coefficient of the pair (0 for the elasto-plastic law: the most
+    /// conservative limit).
+    pub restitution: f64,
+    /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio(e) * stiffness_time`.
     pub limit: f64,
 }
 
@@ -118,19 +121,20 @@ impl TimeStepAnalysis {
     }
 }
 
-/// Contact time and stiffness time of a normal law for reduced mass `m`, effective radius
-/// `r` and impact speed `v` (`None` when the law needs a speed and there is none).
-fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64)> {
+/// Contact time, stiffness time and restitution of a normal law for reduced mass `m`,
+/// effective radius `r` and impact speed `v` (`None` when the law needs a speed and there is
+/// none).
+fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64, f64)> {
     match normal {
         NormalModel::LinearViscoelastic(l) => {
             let undamped = PI * (m / l.stiffness).sqrt();
             let tc = l.collision_time(m).unwrap_or(undamped);
-            Some((tc, tc))
+            Some((tc, tc, l.restitution(m).unwrap_or(0.0)))
         }
         NormalModel::LinearPlasticViscoelastic(_) => {
             let stiff = 0.5 * PI * normal.critical_time_step(m).ok()?;
             let tc = normal.collision_time(m).unwrap_or(stiff);
-            Some((tc, stiff))
+            Some((tc, stiff, 0.0))
         }
         NormalModel::HertzianViscoelastic(h) => {
             if v <= 0.0 || !v.is_finite() {
@@ -139,7 +143,7 @@ fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64)>
             let elastic = mercury_contact::HertzViscoelastic { dissipation: 0.0, ..*h };
             let tc = elastic.collision(m, r, v).ok()?.time;
             let stiff = 0.5 * PI * h.critical_time_step(m, r, v).ok()?;
-            Some((tc, stiff))
+            Some((tc, stiff, h.restitution().unwrap_or(0.0)))
         }
     }
 }
@@ -173,21 +177,21 @@ impl Simulation {
             }
         }
         let v = self.impact_speed();
-        let ratio = self.integrator.critical_ratio();
         let mass = |s: usize| particle_mass(self.species.get(s).map_or(0.0, |x| x.density), rmin[s], self.particle_dim);
         let mut pairs = Vec::new();
         let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64| {
             if !(m.is_finite() && m > 0.0) {
                 return;
             }
-            if let Some((tc, stiff)) = law_times(normal, m, r, v) {
+            if let Some((tc, stiff, e)) = law_times(normal, m, r, v) {
                 pairs.push(PairTimeStep {
                     pair,
                     law: law_name(normal),
                     reduced_mass: m,
                     contact_time: tc,
                     stiffness_time: stiff,
-                    limit: STABILITY_SAFETY * ratio * stiff,
+                    restitution: e,
+                    limit: STABILITY_SAFETY * self.integrator.critical_ratio(e) * stiff,
                 });
             }
         };

@@ -97,7 +97,7 @@ fn linear_pair_contact_time_matches_the_closed_form() {
     let p = a.pairs.iter().find(|p| p.pair.contains("wall")).unwrap();
     let tc = std::f64::consts::PI / K.sqrt();
     assert!((p.contact_time / tc - 1.0).abs() < 1e-12, "{} vs {tc}", p.contact_time);
-    let limit = mercury_core::STABILITY_SAFETY * Integrator::VelocityVerlet.critical_ratio() * tc;
+    let limit = mercury_core::STABILITY_SAFETY * Integrator::VelocityVerlet.critical_ratio(1.0) * tc;
     assert!((p.limit / limit - 1.0).abs() < 1e-12);
 }
 
