@@ -225,8 +225,7 @@ fn time_steps(sim: &mut Simulation, steps: u64) -> anyhow::Result<f64> {
     Ok(sim.particles().len() as f64 * s.steps as f64 / start.elapsed().as_secs_f64())
 }
 
-/// A periodic layer of `n x n` particles (3D: one layer of spheres between z-periodic
-/// images; 2D: disks) on a square lattice of spacing 0.98 d (every particle touches four
+/// A periodic layer of `n x n` particles (3D: one free layer of spheres; 2D: disks) on a square lattice of spacing 0.98 d (every particle touches four
 /// neighbours), random velocities of 0.1, linear spring-dashpot k = 2e5, dt = 1e-4.
 fn layer(n: usize, dim: Dimension) -> anyhow::Result<Simulation> {
     let a = 0.98;
@@ -240,7 +239,7 @@ fn layer(n: usize, dim: Dimension) -> anyhow::Result<Simulation> {
         }
         Dimension::Three => {
             sim.set_domain(DVec3::ZERO, DVec3::new(side, side, a))?;
-            sim.set_periodic([true, true, true])?;
+            sim.set_periodic([true, true, false])?;
         }
     }
     sim.set_time_step(1e-4)?;
