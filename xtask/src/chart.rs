@@ -103,7 +103,11 @@ where
             (lo - pad, hi + pad)
         }
     };
-    let (x0, x1) = range(pts.iter().map(|p| p.0).collect());
+    let (x0, x1) = if c.x_names.is_empty() {
+        range(pts.iter().map(|p| p.0).collect())
+    } else {
+        (-0.3, c.x_names.len() as f64 - 0.7)
+    };
     let (y0, y1) = range(pts.iter().map(|p| p.1).collect());
     let mut chart = ChartBuilder::on(root)
         .caption(c.title, ("sans-serif", 24))
@@ -111,7 +115,19 @@ where
         .x_label_area_size(55)
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    let fmt = |v: f64, log: bool| if log { format!("{:.0e}", 10f64.powf(v)) } else { format!("{v:.3}") };
+    let fmt = |v: f64, log: bool| {
+        if !log {
+            return format!("{v:.3}");
+        }
+        let x = 10f64.powf(v);
+        if (1e-2..1e4).contains(&x) {
+            // Two significant digits.
+            let digits = (1 - x.log10().floor() as i32).max(0) as usize;
+            format!("{x:.digits$}")
+        } else {
+            format!("{x:.1e}")
+        }
+    };
     let x_fmt = |v: &f64| {
         if c.x_names.is_empty() {
             fmt(*v, c.log_x)
@@ -131,7 +147,7 @@ where
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_labels(if c.x_names.is_empty() { 10 } else { c.x_names.len() * 4 + 1 })
+        .x_labels(if c.x_names.is_empty() { 10 } else { 2 * c.x_names.len() })
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style(("sans-serif", 15))

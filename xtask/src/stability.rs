@@ -278,7 +278,8 @@ pub fn collision(law: CollisionLaw, integrator: Integrator, ratio: f64) -> anyho
     let (Some(begin), Some(end)) = (begin, end) else {
         anyhow::bail!("{}: no complete contact at dt/t_c = {ratio}", integrator.name());
     };
-    let e = s.last().map_or(f64::NAN, |l| l.2) / s[0].2;
+    // Relative velocity after over before (the closed form for an elastic contact: 1).
+    let e = -s.last().map_or(f64::NAN, |l| l.2) / s[0].2;
     Ok(CollisionRow {
         ratio,
         restitution_error: (e - 1.0).abs(),
