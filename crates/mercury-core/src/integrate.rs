@@ -42,10 +42,11 @@ pub(crate) fn parallel(n: usize) -> bool {
 
 /// The time integrator.
 ///
-/// Both variants are velocity Verlet in kick-drift-kick form (MercuryDPM's
+/// The two velocity Verlet variants are kick-drift-kick (MercuryDPM's
 /// `integrateBeforeForceComputation` / `integrateAfterForceComputation`):
 /// `v += F/m dt/2; x += v dt; F = F(x, v*); v += F/m dt/2`. They differ only in the velocity
-/// `v*` that velocity-dependent (dissipative) forces see.
+/// `v*` that velocity-dependent (dissipative) forces see. [`Integrator::SymplecticEuler`]
+/// is first order, [`Integrator::ForestRuth`] fourth order (for smooth forces).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
     /// Dissipative forces see the predicted end-of-step velocity `v* = v(t) + dt F(t)/m`
@@ -57,26 +58,104 @@ pub enum Integrator {
     /// Dissipative forces see the half-step velocity `v* = v(t + dt/2)`, exactly as
     /// MercuryDPM and LAMMPS do. Use it to reproduce their numbers.
     VelocityVerletHalfStep,
+    /// Symplectic (semi-implicit) Euler: `v += F(x, v)/m dt; x += v dt`. First order, one
+    /// force evaluation per step; the cheapest scheme, shown for comparison.
+    SymplecticEuler,
+    /// Forest & Ruth's (1990) fourth-order symplectic scheme (Yoshida's triple jump): three
+    /// velocity Verlet sub-steps of `w1 dt, w0 dt, w1 dt` with `w1 = 1/(2 - 2^(1/3))`,
+    /// `w0 = 1 - 2 w1` (negative). Three force evaluations per step. Dissipative forces see
+    /// the half-step velocity (the sub-step must be time-symmetric for the composition to
+    /// gain order). Chosen over Gear's predictor-corrector because it reuses the velocity
+    /// Verlet pass, stores no extra derivatives and stays symplectic.
+    ForestRuth,
+}
+
+/// Forest & Ruth's sub-step weights `[w1, w0, w1]`.
+pub(crate) fn forest_ruth_weights() -> [f64; 3] {
+    let w1 = 1.0 / (2.0 - 2f64.cbrt());
+    [w1, 1.0 - 2.0 * w1, w1]
 }
 
 impl Integrator {
+    /// Every integrator.
+    pub const ALL: [Self; 4] =
+        [Self::VelocityVerlet, Self::VelocityVerletHalfStep, Self::SymplecticEuler, Self::ForestRuth];
+
     /// Name used in files and logs.
     pub fn name(self) -> &'static str {
         match self {
             Self::VelocityVerlet => "VelocityVerlet",
             Self::VelocityVerletHalfStep => "VelocityVerletHalfStep",
+            Self::SymplecticEuler => "SymplecticEuler",
+            Self::ForestRuth => "ForestRuth",
         }
     }
 
     /// Parses [`Integrator::name`].
     pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "VelocityVerlet" => Some(Self::VelocityVerlet),
-            "VelocityVerletHalfStep" => Some(Self::VelocityVerletHalfStep),
-            _ => None,
+        Self::ALL.into_iter().find(|i| i.name() == s)
+    }
+
+    /// Force evaluations per time step.
+    pub fn force_evaluations(self) -> u32 {
+        match self {
+            Self::ForestRuth => 3,
+            _ => 1,
         }
     }
+
+    /// Order of accuracy for smooth forces.
+    pub fn order(self) -> u32 {
+        match self {
+            Self::SymplecticEuler => 1,
+            Self::ForestRuth => 4,
+            _ => 2,
+        }
+    }
+
+    /// Measured stability limits: `(restitution, largest stable dt/t_c)` of an isolated
+    /// linear contact, `t_c = pi / sqrt(k/m* - (gamma/2m*)^2)`, from the stability sweep
+    /// (`cargo xtask chart`, table `stability_limits.csv`: a resting contact, dt/t_c raised
+    /// in steps of 0.0005 until the oscillation grows 100-fold). Undamped Hertz, with `t_c =
+    /// pi sqrt(m*/k_t)` at the tangent stiffness, measures the same as the undamped linear
+    /// contact (Forest-Ruth: 0.5115, above it). Closed form without damping: both Verlet
+    /// schemes and symplectic Euler `omega dt < 2` (`dt/t_c < 2/pi = 0.6366`), Forest-Ruth
+    /// `omega dt < 1.5734` (0.5008). The dashpot lowers the limit, most for velocity Verlet
+    /// with the predicted velocity (the dashpot then acts on an extrapolated velocity).
+    pub fn stability_table(self) -> [(f64, f64); 4] {
+        match self {
+            Self::VelocityVerlet => [(1.0, 0.6365), (0.5, 0.4090), (0.1, 0.1885), (0.01, E001_VV)],
+            Self::VelocityVerletHalfStep | Self::SymplecticEuler => {
+                [(1.0, 0.6365), (0.5, 0.5020), (0.1, 0.2930), (0.01, E001_HALF)]
+            }
+            Self::ForestRuth => [(1.0, 0.5005), (0.5, 0.5045), (0.1, 0.2215), (0.01, E001_FR)],
+        }
+    }
+
+    /// The largest stable dt/t_c at restitution `e`: linear interpolation in `e` between the
+    /// measured points of [`Self::stability_table`], the last value below e = 0.01 (taken as
+    /// the limit of strong damping; not measured there).
+    pub fn critical_ratio(self, restitution: f64) -> f64 {
+        let t = self.stability_table();
+        let e = restitution.clamp(0.0, 1.0);
+        for w in t.windows(2) {
+            let ((e0, r0), (e1, r1)) = (w[0], w[1]);
+            if e <= e0 && e >= e1 {
+                return r1 + (r0 - r1) * (e - e1) / (e0 - e1);
+            }
+        }
+        t[t.len() - 1].1
+    }
 }
+
+/// Measured critical dt/t_c at e = 0.01 (see [`Integrator::stability_table`]).
+const E001_VV: f64 = 0.1000;
+const E001_HALF: f64 = 0.1690;
+const E001_FR: f64 = 0.1190;
+
+/// Safety factor on [`Integrator::critical_ratio`]: a time step above
+/// `STABILITY_SAFETY * critical_ratio(e) * t_c` is refused.
+pub const STABILITY_SAFETY: f64 = 0.8;
 
 /// What the fused drift pass measured, for the force computation that follows.
 #[derive(Debug, Clone, Copy)]
@@ -85,6 +164,8 @@ pub(crate) struct Prepared {
     pub max_displacement: f64,
     /// Largest predicted contact speed.
     pub vmax: f64,
+    /// The first particle (lowest index) whose velocity or position is not finite.
+    pub non_finite: Option<usize>,
 }
 
 /// The per-particle arrays one drift task works on.
@@ -106,6 +187,8 @@ struct DriftCtx<'a> {
     inv_inertia: &'a [f64],
     ref_pos: &'a [DVec3],
     dt: f64,
+    /// Kick time: `dt / 2` (velocity Verlet) or `dt` (symplectic Euler).
+    kick: f64,
     rotation: bool,
     predicted: bool,
     periodicity: &'a Periodicity,
@@ -118,15 +201,17 @@ struct DriftOut {
     lo: DVec3,
     hi: DVec3,
     wrapped: Vec<(usize, [i8; 3])>,
+    non_finite: Option<usize>,
 }
 
 /// Half kick, drift, periodic wrap, predicted contact velocities, largest displacement and
 /// speed: one pass over the particles. The old forces stay (a hook may still invalidate
 /// the prediction, which is then recomputed from them).
 fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
-    let half = 0.5 * c.dt;
+    let half = c.kick;
     let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
     let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let mut non_finite = None;
     let periodic = c.periodicity.any();
     for e in 0..ch.position.len() {
         let i = ch.start + e;
@@ -155,7 +240,13 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
         }
         let vc = if c.predicted { v + kick } else { v };
         ch.contact_velocity[e] = vc;
-        vmax2 = vmax2.max(vc.length_squared());
+        let speed2 = vc.length_squared();
+        vmax2 = vmax2.max(speed2);
+        // `max` ignores NaN: a non-finite speed or position is recorded on its own (one
+        // comparison; the branch is almost never taken).
+        if !(speed2 + x.x + x.y + x.z).is_finite() && non_finite.is_none() {
+            non_finite = Some(i);
+        }
         if let Some(r) = c.ref_pos.get(i) {
             max_disp2 = max_disp2.max(x.distance_squared(*r - shift));
         }
@@ -170,7 +261,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
         }
     }
-    DriftOut { max_disp2, vmax2, lo, hi, wrapped }
+    DriftOut { max_disp2, vmax2, lo, hi, wrapped, non_finite }
 }
 
 impl Simulation {
@@ -208,6 +299,7 @@ impl Simulation {
             inv_inertia: &p.inv_inertia,
             ref_pos: if list_fresh { &self.list.ref_pos } else { &[] },
             dt,
+            kick: if self.integrator == Integrator::SymplecticEuler { dt } else { 0.5 * dt },
             rotation,
             predicted: self.integrator == Integrator::VelocityVerlet,
             periodicity: &self.periodicity,
@@ -246,11 +338,13 @@ impl Simulation {
         };
         let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        let mut non_finite = None;
         for o in &outs {
             max_disp2 = max_disp2.max(o.max_disp2);
             vmax2 = vmax2.max(o.vmax2);
             lo = lo.min(o.lo);
             hi = hi.max(o.hi);
+            non_finite = non_finite.or(o.non_finite);
         }
         self.drift_extent = Some((lo, hi));
         for o in outs {
@@ -262,11 +356,15 @@ impl Simulation {
         self.prepared = Some(Prepared {
             max_displacement: if list_fresh { max_disp2.sqrt() } else { f64::NAN },
             vmax: vmax2.sqrt(),
+            non_finite,
         });
     }
 
-    /// Second half kick.
+    /// Second half kick (nothing for symplectic Euler, whose whole kick came first).
     pub(crate) fn integrate_after_force(&mut self) {
+        if self.integrator == Integrator::SymplecticEuler {
+            return;
+        }
         let half = 0.5 * self.dt;
         let p = &mut self.particles;
         let kick = |(v, (f, im)): (&mut DVec3, (&DVec3, &f64))| *v += *f * (*im * half);
