@@ -120,7 +120,7 @@ fn convert(data: &Path, out: Option<PathBuf>, binary: bool) -> anyhow::Result<()
 
 fn run(cli: Cli) -> anyhow::Result<Option<u8>> {
     match cli.command {
-        Command::Run(args) => scene::run_command(&args).map(|()| None),
+        Command::Run(args) => scene::run_command(&args),
         Command::Check { scene } => scene::check_command(&scene).map(|()| None),
         Command::Plot { ene, out } => plot::plot_command(&ene, out).map(|()| None),
         Command::Info { file } => info::info_command(&file).map(|()| None),

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mercury::core::Outputs;
-use mercury::driver::{VtkFormatArg, non_negative_f64};
+use mercury::driver::{Announce, VtkFormatArg, non_negative_f64};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
 use mercury::{NoHooks, Output};
@@ -72,7 +72,8 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
         let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
         let mut hooks = NoHooks;
-        let mut guarded = StopOnSignal { hooks: &mut hooks, interrupt: &interrupt };
+        let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };
+        let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
         sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
     let restart_path = files.path("restart");

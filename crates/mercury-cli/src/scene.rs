@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
-use mercury::driver::non_negative_f64;
+use mercury::driver::{Announce, non_negative_f64};
+use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::scene::BuiltScene;
-use mercury::io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_scene};
+use mercury::io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart, read_scene};
 use mercury::{Dimension, Output, Simulation};
 
 use crate::expect_extension;
@@ -31,6 +32,10 @@ pub(crate) struct RunArgs {
     /// Also write ParaView files (NAME_N.vtu, NAME.pvd), whatever the scene's `[output]` says
     #[arg(long)]
     pub vtk: bool,
+    /// Continue from this restart file (written by an earlier run of the same scene, or
+    /// after a fault or a signal); the scene file supplies its actions still to come
+    #[arg(long, value_name = "FILE")]
+    pub restart: Option<PathBuf>,
     /// Print nothing but errors (no progress bar)
     #[arg(long, short)]
     pub quiet: bool,
@@ -43,9 +48,22 @@ fn load(path: &Path) -> anyhow::Result<BuiltScene> {
     scene.build().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--quiet]`.
-pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<()> {
-    let BuiltScene { mut sim, mut settings, vtk, mut hooks, .. } = load(&args.scene)?;
+/// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--restart FILE]
+/// [--quiet]`. Faults are handled as the drivers handle them: SIGINT/SIGTERM finish the
+/// step and write a restart; a run-time error (blow-up, escaping particle, full disk) leaves
+/// a restart of the last good state and says how to continue. Returns the exit code of a
+/// stopped run.
+pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
+    let BuiltScene { sim, settings, vtk, mut hooks, .. } = load(&args.scene)?;
+    // `--restart`: the state comes from the restart file, the scene's actions (species
+    // changes still to come) from the scene file.
+    let (mut sim, mut settings, lengths) = match &args.restart {
+        Some(path) => {
+            let r = read_restart(path)?;
+            (r.sim, r.settings, r.file_lengths)
+        }
+        None => (sim, settings, None),
+    };
     if let Some(t) = args.tmax {
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
     }
@@ -55,32 +73,70 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<()> {
         }
     }
     let name = sim.name().to_string();
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let dir = match (&args.out, &args.restart) {
+        (Some(d), _) => d.clone(),
+        (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
+        (None, None) => PathBuf::from("out").join(&name),
+    };
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?;
+    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
     let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
     };
     if !args.quiet {
+        let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         eprintln!(
-            "{name}: {} particles, {} walls, running to t = {} with dt = {}",
+            "{name}: {} particles, {} walls, {what}, running to t = {} with dt = {}",
             sim.particles().len(),
             sim.walls().len(),
             sim.time_max(),
-            sim.time_step()
+            if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
         );
     }
-    let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
-    if let Some(v) = vtk_out.as_mut() {
-        outputs.push(v);
-    }
-    let mut sinks = Outputs(outputs);
-    let summary = {
+    let interrupt = Interrupt::install()?;
+    let result = {
+        let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
+        if let Some(v) = vtk_out.as_mut() {
+            outputs.push(v);
+        }
+        let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
-        sim.solve(&mut hooks, &mut progress)?
+        let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };
+        let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
+        sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
+    let restart_path = files.path("restart");
+    let resume = || {
+        let vtk = if vtk_out.is_some() { " --vtk" } else { "" };
+        vec![format!(
+            "mercury run {} --restart {} --out {}{vtk}",
+            args.scene.display(),
+            restart_path.display(),
+            dir.display()
+        )]
+    };
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) if faults::is_before_run(&e) => return Err(e.into()),
+        Err(e) => {
+            let restart = faults::after_fault(&sim, &mut files);
+            eprint!("{}", faults::fault_message(&name, &e, &restart, &resume()));
+            return Ok(Some(faults::EXIT_FAULT));
+        }
+    };
+    if let Some(sig) = interrupt.signal_name() {
+        files.write_restart_now(&sim)?;
+        eprintln!(
+            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
+            sim.time(),
+            sim.steps(),
+            restart_path.display(),
+            resume().join("\n    ")
+        );
+        return Ok(Some(interrupt.exit_code()));
+    }
     if !args.quiet {
         eprintln!(
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
@@ -89,7 +145,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<()> {
         let pvd = if vtk_out.is_some() { format!(" and {name}.pvd (ParaView)") } else { String::new() };
         eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
     }
-    Ok(())
+    Ok(None)
 }
 
 /// `mercury check SCENE.toml`: validates the scene and prints what will be simulated.

@@ -321,3 +321,34 @@ fn missing_and_misnamed_files() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--tmax"), "{}", stderr(&o));
 }
+
+/// `mercury run SCENE --restart FILE` continues a run: a run stopped at t = 0.5 and
+/// continued to t = 1 writes the same `.data` and `.ene` files as a run straight to t = 1,
+/// plus the first run's final record (a run always writes its final state): the restart
+/// records the files' lengths, the resumed run cuts them back to them and appends.
+#[test]
+fn run_continues_from_a_restart_identically() {
+    let scene = examples().join("free_fall.toml");
+    let straight = fresh_dir("restart-straight");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &straight, &"--tmax", &"1.0"]));
+    let split = fresh_dir("restart-split");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &split, &"--tmax", &"0.5"]));
+    let restart = split.join("free_fall.restart");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--restart", &restart, &"--tmax", &"1.0"]));
+    // (extension, lines of one record: .data has a header and one line per particle)
+    for (ext, record_lines) in [("data", 2), ("ene", 1)] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(format!("free_fall.{ext}"))).unwrap();
+        let (a, b) = (read(&straight), read(&split));
+        let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+        assert!(a.len() > 100);
+        assert_eq!(b.len(), a.len() + record_lines, ".{ext}: one extra record");
+        // The extra record is where the two files first differ; without it they are equal.
+        let at = a.iter().zip(&b).position(|(x, y)| x != y).expect("the files differ");
+        let extra = &b[at..at + record_lines];
+        let first = extra[0].split_whitespace().collect::<Vec<_>>();
+        let time: f64 = first[if ext == "data" { 1 } else { 0 }].parse().unwrap();
+        assert!((0.5..0.5 + 1e-3).contains(&time), ".{ext}: the extra record is at t = {time}");
+        let without: Vec<&str> = b[..at].iter().chain(&b[at + record_lines..]).copied().collect();
+        assert!(without == a, ".{ext} differs after the restart");
+    }
+}

@@ -286,10 +286,13 @@ fn try_run(
 
 /// Forwards every hook and prints the engine's run notes (time step, warnings, model) when
 /// the time loop starts.
-struct Announce<'a> {
-    name: &'a str,
-    quiet: bool,
-    inner: &'a mut dyn Hooks,
+pub struct Announce<'a> {
+    /// Run name, the prefix of every line.
+    pub name: &'a str,
+    /// Only warnings are printed.
+    pub quiet: bool,
+    /// The scene's hooks.
+    pub inner: &'a mut dyn Hooks,
 }
 
 impl Hooks for Announce<'_> {
