@@ -227,13 +227,15 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         fmt_vec(hi, dim),
         if periodic.is_empty() { "none".to_string() } else { periodic.join(", ") }
     );
-    let dt = sim.time_step();
+    let auto = sim.time_step_is_auto();
+    let dt = if auto { sim.time_step_analysis().recommended().unwrap_or(f64::NAN) } else { sim.time_step() };
     let steps = (sim.time_max() / dt).ceil();
     let _ = writeln!(
         s,
-        "  gravity {}; dt = {}; tmax = {} ({steps} steps); integrator {}",
+        "  gravity {}; dt = {}{}; tmax = {} ({steps} steps); integrator {}",
         fmt_vec(sim.gravity(), dim),
         num(dt),
+        if auto { " (auto: t_c/50 of the shortest contact)" } else { "" },
         num(sim.time_max()),
         kebab(sim.integrator().name())
     );

@@ -275,6 +275,14 @@ fn scene_errors_name_the_line_the_field_and_the_accepted_values() {
         &check_edited(&dir, "time_step = 1e-5", "time_step = nan"),
         &["time_step", "expected a finite number > 0, got NaN"],
     );
+    // A time step that is neither a number nor "auto".
+    fails_with(
+        &check_edited(&dir, "time_step = 1e-5", "time_step = \"fast\""),
+        &["time_step", "invalid value: string \"fast\", expected a number > 0 or \"auto\""],
+    );
+    // "auto" is accepted and `check` says what it picks.
+    let text = ok(&check_edited(&dir, "time_step = 1e-5", "time_step = \"auto\""));
+    assert!(text.contains("(auto: t_c/50 of the shortest contact)"), "{text}");
     // A zero wall normal.
     let l = line_in(PILE, "normal = [0, 0, -1]");
     fails_with(

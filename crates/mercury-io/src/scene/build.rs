@@ -277,13 +277,20 @@ impl<'a> Builder<'a> {
             let g = cx.vector(&root.key("gravity"), g)?;
             sim.set_gravity(g).map_err(|e| cx.err(&root.key("gravity"), e.to_string()))?;
         }
-        let dt = cx.positive(&root.key("time_step"), f.time_step)?;
-        sim.set_time_step(dt).map_err(|e| cx.err(&root.key("time_step"), e.to_string()))?;
+        match f.time_step {
+            TimeStepDef::Value(dt) => {
+                let dt = cx.positive(&root.key("time_step"), dt)?;
+                sim.set_time_step(dt).map_err(|e| cx.err(&root.key("time_step"), e.to_string()))?;
+            }
+            TimeStepDef::Auto => sim.set_time_step_auto(),
+        }
         let tmax = cx.non_negative(&root.key("tmax"), f.tmax)?;
         sim.set_time_max(tmax).map_err(|e| cx.err(&root.key("tmax"), e.to_string()))?;
         sim.set_integrator(match f.integrator.unwrap_or(IntegratorName::VelocityVerlet) {
             IntegratorName::VelocityVerlet => Integrator::VelocityVerlet,
             IntegratorName::VelocityVerletHalfStep => Integrator::VelocityVerletHalfStep,
+            IntegratorName::SymplecticEuler => Integrator::SymplecticEuler,
+            IntegratorName::ForestRuth => Integrator::ForestRuth,
         });
         if let Some(s) = f.seed {
             sim.seed_rng(s);

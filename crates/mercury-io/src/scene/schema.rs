@@ -37,8 +37,9 @@ pub struct SceneFile {
     pub domain: DomainDef,
     /// Gravity vector (default zero).
     pub gravity: Option<Vector>,
-    /// Time step (a number > 0).
-    pub time_step: f64,
+    /// Time step: a number > 0, or `"auto"` (the engine picks t_c/50 of the shortest
+    /// contact and prints it).
+    pub time_step: TimeStepDef,
     /// Final simulated time (>= 0).
     pub tmax: f64,
     /// Time integrator (default `velocity-verlet`).
@@ -79,6 +80,48 @@ pub enum IntegratorName {
     VelocityVerlet,
     /// MercuryDPM's and LAMMPS' half-step velocity Verlet.
     VelocityVerletHalfStep,
+    /// First-order symplectic Euler.
+    SymplecticEuler,
+    /// Forest & Ruth's fourth-order symplectic scheme.
+    ForestRuth,
+}
+
+/// A time step: a number, or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStepDef {
+    /// This value.
+    Value(f64),
+    /// Chosen by the engine from the contact times.
+    Auto,
+}
+
+impl<'de> Deserialize<'de> for TimeStepDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeStepDef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number > 0 or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeStepDef, E> {
+                Ok(TimeStepDef::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeStepDef, E> {
+                Ok(TimeStepDef::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeStepDef, E> {
+                Ok(TimeStepDef::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeStepDef, E> {
+                if v == "auto" {
+                    Ok(TimeStepDef::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// Coordinate axes.
