@@ -441,8 +441,20 @@ fn inelastic_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
 
 // ----- restart -----
 
+/// Bit-identical files; for restart files from the second line on (the first holds the
+/// lengths of the other files, longer in a run that stopped off the save interval and wrote
+/// an extra final record).
 fn exact_check(g: &str, name: &str, a: &Path, b: &Path) -> anyhow::Result<Check> {
-    Ok(match fpdiff::compare_files_exact(a, b)? {
+    let body = |p: &Path| -> anyhow::Result<Vec<u8>> {
+        let bytes = std::fs::read(p).with_context(|| format!("reading {}", p.display()))?;
+        let skip = if p.extension().is_some_and(|e| e == "restart") {
+            bytes.iter().position(|&c| c == b'\n').map_or(0, |i| i + 1)
+        } else {
+            0
+        };
+        Ok(bytes[skip..].to_vec())
+    };
+    Ok(match fpdiff::compare_exact(&body(a)?, &body(b)?) {
         None => Check::pass(g, name, "identical", "bit-identical"),
         Some(m) => Check::fail(g, name, format!("differ at line {}", m.line), "bit-identical"),
     })

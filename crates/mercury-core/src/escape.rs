@@ -79,15 +79,22 @@ impl Simulation {
         (0..3).any(|a| axes[a] && !(x[a] >= self.domain_min[a] && x[a] <= self.domain_max[a]))
     }
 
-    /// Before the time loop, with [`EscapePolicy::Error`]: every particle that is not fixed
-    /// starts inside the domain.
+    /// Whether `x` lies outside the periodic cell `[min, max)` along a periodic axis.
+    pub fn is_outside_periodic_cell(&self, x: DVec3) -> bool {
+        let p = &self.periodicity;
+        (0..3).any(|a| p.periodic[a] && !(x[a] >= p.min[a] && x[a] < p.max[a]))
+    }
+
+    /// Before the time loop: every particle lies in the periodic cell along periodic axes
+    /// (an input error otherwise), and with [`EscapePolicy::Error`] every particle that is
+    /// not fixed starts inside the domain.
     pub(crate) fn check_inside_domain(&self) -> Result<(), crate::CoreError> {
-        if self.escape_policy() != EscapePolicy::Error {
-            return Ok(());
-        }
+        let strict = self.escape_policy() == EscapePolicy::Error;
         for i in 0..self.particles.len() {
             let x = self.particles.position[i];
-            if self.particles.inv_mass[i] != 0.0 && self.is_outside_domain(x) {
+            let outside = self.is_outside_periodic_cell(x)
+                || (strict && self.particles.inv_mass[i] != 0.0 && self.is_outside_domain(x));
+            if outside {
                 let (lo, hi) = (self.domain_min, self.domain_max);
                 return Err(crate::CoreError::OutOfRange {
                     field: format!("particle id {} position", self.particles.id[i]),

@@ -1,7 +1,7 @@
 //! The solve loop and the two traits it calls: user [`Hooks`] and the [`Output`] sink.
 
 use crate::Simulation;
-use crate::error::{BoxError, SolveError};
+use crate::error::{BoxError, CoreError, SolveError};
 
 /// User hooks into the solve loop (MercuryDPM's virtual functions). Every method has a
 /// default that does nothing, so a driver implements only what it needs.
@@ -146,6 +146,15 @@ impl Simulation {
             hooks.actions_on_restart(self);
         }
         self.check_settings()?;
+        if self.time < self.time_max && self.time_max + self.dt <= self.time_max {
+            // t += dt would stop advancing before tmax: the loop would never end.
+            return Err(CoreError::OutOfRange {
+                field: "time step".into(),
+                value: format!("{} at tmax = {}", self.dt, self.time_max),
+                expected: "a step large enough to advance the time up to tmax".into(),
+            }
+            .into());
+        }
         hooks.actions_before_time_loop(self);
         self.check_inside_domain()?;
         self.rotation_active = self.rotation_needed();

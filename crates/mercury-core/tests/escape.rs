@@ -72,3 +72,12 @@ fn a_particle_starting_outside_the_domain_is_a_settings_error() {
     let msg = err.to_string();
     assert!(msg.contains("particle id 2 position") && msg.contains("inside the domain"), "{msg}");
 }
+
+#[test]
+fn a_time_step_too_small_to_advance_the_time_is_an_error_not_an_endless_loop() {
+    let mut sim = flyer(EscapePolicy::Ignore);
+    sim.set_time_step(1e-6).unwrap();
+    sim.set_time_max(1e12).unwrap(); // ulp(1e12) = 1.2e-4: t += 1e-6 stalls long before tmax
+    let err = sim.solve(&mut NoHooks, &mut NoOutput).unwrap_err().to_string();
+    assert!(err.contains("time step") && err.contains("advance"), "{err}");
+}

@@ -414,12 +414,13 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             fixed,
             xi,
         };
-        if !fixed && sim.escape_policy() == EscapePolicy::Error && sim.is_outside_domain(position) {
+        let strict = !fixed && sim.escape_policy() == EscapePolicy::Error;
+        if sim.is_outside_periodic_cell(position) || (strict && sim.is_outside_domain(position)) {
             let (lo, hi) = (sim.domain_min(), sim.domain_max());
             return Err(t.err(
                 "position",
                 format!(
-                    "particle id {id} at ({}, {}, {}) is outside the domain [{}, {}] x [{}, {}] x [{}, {}] (escape policy error): expected a position inside it",
+                    "particle id {id} at ({}, {}, {}) is outside the domain [{}, {}] x [{}, {}] x [{}, {}] (periodic or escape policy error): expected a position inside it",
                     position.x, position.y, position.z, lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
                 ),
             ));
