@@ -62,13 +62,35 @@ fn spawn(bin: &str, args: &[String], dir: &Path) -> anyhow::Result<Child> {
         .with_context(|| format!("starting {bin}"))
 }
 
-/// The files compared bit for bit.
-const FILES: [&str; 3] = ["restart", "data", "ene"];
+/// A scene for the kill test.
+struct Scene {
+    bin: &'static str,
+    name: &'static str,
+    args: fn(&str) -> Vec<String>,
+    /// The files compared bit for bit.
+    files: &'static [&'static str],
+}
+
+/// The periodic granular gas (no `.fstat`).
+const COOLING: Scene = Scene { bin: "free_cooling", name: NAME, args: scene, files: &["restart", "data", "ene"] };
+
+/// The seed's free fall (walls, wall contacts, all four files every 500 steps).
+const FREE_FALL: Scene = Scene {
+    bin: "free_fall",
+    name: "free_fall",
+    args: |tmax| ["--tmax", tmax, "--out", ".", "--quiet"].iter().map(|s| s.to_string()).collect(),
+    files: &["restart", "data", "fstat", "ene"],
+};
 
 fn compare_runs(group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
+    compare_scene_runs(&COOLING, group, what, a, b)
+}
+
+fn compare_scene_runs(sc: &Scene, group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
     let mut checks = Vec::new();
-    for ext in FILES {
-        let (fa, fb) = (a.join(format!("{NAME}.{ext}")), b.join(format!("{NAME}.{ext}")));
+    for ext in sc.files {
+        let name = sc.name;
+        let (fa, fb) = (a.join(format!("{name}.{ext}")), b.join(format!("{name}.{ext}")));
         let mismatch = compare_files_exact(&fa, &fb)?;
         let same = mismatch.is_none();
         let size = std::fs::metadata(&fb).map(|m| m.len()).unwrap_or(0);
@@ -90,19 +112,27 @@ fn compare_runs(group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<V
 /// moments (seeded) within the uninterrupted run's wall time, resuming each time from the
 /// last restart file (from scratch when none was written yet); the last attempt runs to the
 /// end.
-fn kill_run(dir: &Path, tmax: &str, kills: usize, wall: Duration, seed: u64) -> anyhow::Result<(usize, usize, String)> {
+fn kill_run(
+    sc: &Scene,
+    dir: &Path,
+    tmax: &str,
+    kills: usize,
+    wall: Duration,
+    seed: u64,
+) -> anyhow::Result<(usize, usize, String)> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let restart = dir.join(format!("{NAME}.restart"));
+    let name = sc.name;
+    let restart = dir.join(format!("{name}.restart"));
     let (mut killed, mut resumed, mut attempts) = (0, 0, 0);
     let mut moments = Vec::new();
     loop {
-        let mut args = scene(tmax);
+        let mut args = (sc.args)(tmax);
         if restart.is_file() {
             args.push("--restart".into());
-            args.push(format!("{NAME}.restart"));
+            args.push(format!("{name}.restart"));
             resumed += 1;
         }
-        let mut child = spawn("free_cooling", &args, dir)?;
+        let mut child = spawn(sc.bin, &args, dir)?;
         attempts += 1;
         if killed < kills && attempts <= 3 * kills {
             // Each kill lands within the first 0.3/kills .. 0.9/kills of the run's wall time,
@@ -136,22 +166,23 @@ fn kill_run(dir: &Path, tmax: &str, kills: usize, wall: Duration, seed: u64) -> 
     Ok((killed, resumed, moments.join(", ")))
 }
 
-fn kill_case(dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
+fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
     let g = if kills > 5 { "fault_kill_long" } else { "fault_kill" };
+    let dir = dir.join(sc.bin);
     let reference = dir.join("uninterrupted");
     let t0 = Instant::now();
-    run_binary("free_cooling", &scene(tmax), &reference)?;
+    run_binary(sc.bin, &(sc.args)(tmax), &reference)?;
     let wall = t0.elapsed();
     let killed_dir = dir.join("killed");
-    let (killed, resumed, moments) = kill_run(&killed_dir, tmax, kills, wall, seed)?;
+    let (killed, resumed, moments) = kill_run(sc, &killed_dir, tmax, kills, wall, seed)?;
     let mut checks = vec![Check::new(
         g,
-        format!("SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s)", wall.as_secs_f64()),
+        format!("{}: SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s)", sc.bin, wall.as_secs_f64()),
         format!("{killed} killed at {moments}, {resumed} resumed"),
         format!("{kills} killed"),
         killed == kills,
     )];
-    checks.extend(compare_runs(g, "killed and resumed", &killed_dir, &reference)?);
+    checks.extend(compare_scene_runs(sc, g, &format!("{} killed and resumed", sc.bin), &killed_dir, &reference)?);
     let leftovers: Vec<String> = std::fs::read_dir(&killed_dir)?
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().to_string())
@@ -159,7 +190,7 @@ fn kill_case(dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<
         .collect();
     checks.push(Check::new(
         g,
-        "no temporary file left",
+        format!("{}: no temporary file left", sc.bin),
         if leftovers.is_empty() { "none".into() } else { leftovers.join(" ") },
         "none",
         leftovers.is_empty(),
@@ -168,11 +199,15 @@ fn kill_case(dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<
 }
 
 fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
-    kill_case(dir, 3, "1.5", 8)
+    let mut checks = kill_case(&COOLING, dir, 3, "1.5", 8)?;
+    checks.extend(kill_case(&FREE_FALL, dir, 2, "1", 9)?);
+    Ok(checks)
 }
 
 fn kill_long(dir: &Path) -> anyhow::Result<Vec<Check>> {
-    kill_case(dir, 12, "4", 88)
+    let mut checks = kill_case(&COOLING, dir, 12, "4", 88)?;
+    checks.extend(kill_case(&FREE_FALL, dir, 10, "1", 99)?);
+    Ok(checks)
 }
 
 /// Sends `signal` (INT or TERM) to a child through `kill(1)` (std has SIGKILL only).
