@@ -154,6 +154,15 @@ impl Simulation {
             let (rmin, _) = self.radius_range();
             if rmin.is_finite() { rmin } else { f64::INFINITY }
         };
+        if self.time < self.time_max && self.time_max + self.dt <= self.time_max {
+            // t += dt would stop advancing before tmax: the loop would never end.
+            return Err(CoreError::OutOfRange {
+                field: "time step".into(),
+                value: format!("{} at tmax = {}", self.dt, self.time_max),
+                expected: "a step large enough to advance the time up to tmax".into(),
+            }
+            .into());
+        }
         hooks.actions_before_time_loop(self);
         self.check_inside_domain()?;
         self.rotation_active = self.rotation_needed();
