@@ -111,14 +111,20 @@ impl Periodicity {
             }
         }
         if self.periodic[0] {
-            // After a Lees-Edwards shift x may be up to one more cell away.
-            while x.x >= self.max.x {
-                x.x -= l.x;
-                w[0] += 1;
-            }
-            while x.x < self.min.x {
-                x.x += l.x;
-                w[0] -= 1;
+            // After a Lees-Edwards shift x may be up to one more cell away. At most three
+            // cells: a particle further out (or at infinity) has moved more than a cell in
+            // one step, which the blow-up check after the drift reports; an unbounded loop
+            // here would never end for an infinite coordinate.
+            for _ in 0..3 {
+                if x.x >= self.max.x {
+                    x.x -= l.x;
+                    w[0] += 1;
+                } else if x.x < self.min.x {
+                    x.x += l.x;
+                    w[0] -= 1;
+                } else {
+                    break;
+                }
             }
         }
         if self.periodic[2] {

@@ -113,3 +113,17 @@ fn lees_edwards_contacts_see_the_image_velocity() {
     assert_eq!(c.len(), 1);
     assert_eq!(c[0].image, [0, -1, 0]);
 }
+
+/// A particle thrown across many periodic cells in one step (a blown-up state) stops the run
+/// with a blow-up error instead of looping in the periodic wrap; so does an infinite one.
+#[test]
+fn a_particle_jumping_many_cells_is_a_blow_up_not_a_hang() {
+    for speed in [1e30, f64::MAX] {
+        let mut sim = periodic_box([true, true, true]);
+        sim.add_particle(Particle::new(DVec3::new(0.5, 0.5, 0.5), 0.1).with_velocity(DVec3::new(speed, speed, 0.0)))
+            .unwrap();
+        sim.set_time_max(1e-3).unwrap();
+        let err = sim.solve(&mut NoHooks, &mut NoOutput).unwrap_err();
+        assert!(matches!(err, mercury_core::SolveError::BlowUp { .. }), "{speed}: {err}");
+    }
+}
