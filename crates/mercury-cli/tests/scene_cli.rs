@@ -128,7 +128,7 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     let o = mercury(&[&"run", &scene, &"--out", &dir.join("toml")]);
     ok(&o);
     let err = stderr(&o);
-    assert!(err.contains("pile: 3 particles, 1 walls, running to t = 0.0002"), "{err}");
+    assert!(err.contains("pile: 3 particles, 1 walls, starting, running to t = 0.0002"), "{err}");
     assert!(err.contains("steps, t = ") && err.contains("particle-steps/s"), "{err}");
     assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
     let rust = dir.join("rust");

@@ -303,9 +303,10 @@ impl Hooks for Announce<'_> {
         self.inner.actions_on_restart(sim);
     }
     fn actions_before_time_loop(&mut self, sim: &mut Simulation) {
-        for note in sim.run_notes() {
-            // Warnings are printed even with --quiet.
-            if !self.quiet || note.starts_with("warning") {
+        // `--quiet` prints nothing but errors (scripts and tests rely on it); the notes stay
+        // available to them as `Simulation::run_notes`.
+        if !self.quiet {
+            for note in sim.run_notes() {
                 eprintln!("{}: {note}", self.name);
             }
         }
