@@ -46,6 +46,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "free_cooling", gold: false, long: false, run: free_cooling },
     ];
     all.extend(crate::contact_cases::cases());
+    all.extend(crate::flow_cases::cases());
     all
 }
 

@@ -20,6 +20,7 @@ pub mod bench;
 pub mod cargo_test;
 pub mod cases;
 pub mod contact_cases;
+pub mod flow_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;

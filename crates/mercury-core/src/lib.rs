@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 
 mod block;
+pub mod boundaries;
 mod contacts;
 mod error;
 mod forces;
@@ -28,6 +29,9 @@ mod periodic;
 mod simulation;
 mod solve;
 
+pub use boundaries::{
+    DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, RadiusDistribution,
+};
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use integrate::Integrator;

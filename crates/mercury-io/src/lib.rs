@@ -9,6 +9,8 @@
 //!   bit for bit.
 //! - [`VtkOutput`] ([`vtk`]): ParaView files (`NAME_N.vtu` per saved step, `NAME.pvd`),
 //!   and [`vtk::write_data_series`] to convert a `.data` file.
+//! - [`flows`]: the discharge curve (`NAME.discharge`) and depth profiles (`NAME.profile`)
+//!   of the flow drivers.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //!
@@ -18,6 +20,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod flows;
 pub mod formats;
 mod num;
 mod output;

@@ -100,6 +100,11 @@ impl From<IntegratorArg> for Integrator {
     }
 }
 
+/// The folder a driver writes into: `--out`, or `out/NAME`.
+pub fn output_dir(name: &str, args: &DriverArgs) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name))
+}
+
 /// Runs a driver: builds the scene with `build` (or reads `--restart`), applies `--tmax`,
 /// writes output files into `--out` (default `out/NAME`) and prints a one-line summary.
 /// `build` returns the simulation and its output settings; `hooks` add the scene's
@@ -144,7 +149,7 @@ fn try_run(
             f.save_count = n;
         }
     }
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
+    let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut out = FileOutput::new(&dir, &file_name, settings)?;

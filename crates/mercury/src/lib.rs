@@ -10,6 +10,7 @@
 //! - [`broad_phase`]: neighbour search.
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
+//! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //!
@@ -36,11 +37,15 @@ pub use mercury_core as core;
 pub use mercury_geometry as geometry;
 pub use mercury_hgrid as broad_phase;
 pub use mercury_io as io;
+pub use mercury_post as post;
 
 pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, SpeciesTable};
 pub use mercury_core::{
     BoxError, CoreError, Dimension, Energies, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent, Particle,
     Particles, RunSummary, Simulation, SolveError,
+};
+pub use mercury_core::{
+    DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, RadiusDistribution,
 };
 pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall, WallShape};
 pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, VtkFormat, VtkOutput, read_restart};

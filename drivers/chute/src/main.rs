@@ -1,0 +1,221 @@
+//! `chute`: steady granular flow down a rough inclined plane, the setup of Silbert et al.
+//! (2001, Phys. Rev. E 64, 051302) and MercuryDPM's chute demos.
+//!
+//! Units: particle diameter d = 1, particle mass m = 1 (density 6/pi), gravity g = 1. A
+//! box `--length` x `--width` periodic in x (the flow direction) and y, a rough base of fixed
+//! particles (a disordered monolayer of diameter-1 spheres at z = 0, placed at random without
+//! overlaps until 500 draws in a row fail, as MercuryDPM's `MONOLAYER_DISORDERED` bottom) on a
+//! flat wall at z = 0, and gravity tilted by the angle theta: g = (sin theta, 0, -cos theta).
+//! The flowing particles fill the box to the height `--height` (in d, at solid fraction 0.6);
+//! they are inserted at random without overlaps into a box 2.5 times as tall and settle.
+//!
+//! Contacts: linear spring-dashpot with restitution 0.88 and collision time `--collision-time`
+//! (Silbert's k_n = 2e5 is t_c = 5e-3; the default 0.05, k_n = 2e3, keeps overlaps below 1 %
+//! of d at the base of a 15 d layer), Cundall-Strack sliding friction k_t = 2/7 k_n, mu =
+//! `--friction` (Silbert: 0.5). Time step t_c / 20.
+//!
+//! From `--average-from` on, every `--sample-interval` the depth profile (solid fraction,
+//! density, velocity, stress: kinetic + contact) is added to a time average; at the end it is
+//! written to `NAME.profile` (see `mercury::io::flows`) and the Bagnold fit printed.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use mercury::io::flows::write_profile;
+use mercury::post::{ProfileAccumulator, ProfileSettings, fit_bagnold};
+use mercury::prelude::*;
+use mercury::{InsertionBoundary, InsertionRegion, RadiusDistribution};
+use rand::RngExt;
+
+/// Flow down a rough inclined plane (Silbert et al. 2001).
+#[derive(Parser, Debug, Clone)]
+#[command(version, about, long_about = None)]
+struct Args {
+    #[command(flatten)]
+    common: DriverArgs,
+    /// Inclination theta in degrees
+    #[arg(long, default_value_t = 24.0, value_parser = angle)]
+    angle: f64,
+    /// Height of the flowing layer, in particle diameters
+    #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64)]
+    height: f64,
+    /// Sliding friction coefficient mu
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    friction: f64,
+    /// Length of the periodic box in the flow direction (x), in d
+    #[arg(long, default_value_t = 10.0, value_parser = driver::positive_f64)]
+    length: f64,
+    /// Width of the periodic box (y), in d
+    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64)]
+    width: f64,
+    /// Contact duration t_c in sqrt(d/g) (Silbert et al.: 5e-3)
+    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
+    collision_time: f64,
+    /// Start of the time average of the depth profile
+    #[arg(long, default_value_t = 200.0, value_parser = driver::non_negative_f64)]
+    average_from: f64,
+    /// Interval between profile samples
+    #[arg(long, default_value_t = 0.5, value_parser = driver::positive_f64)]
+    sample_interval: f64,
+    /// Seed of the base and of the initial positions
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn angle(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a.is_finite() && (0.0..90.0).contains(&a) => Ok(a),
+        Ok(a) => Err(format!("expected an angle in [0, 90) degrees, got {a}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+const DENSITY: f64 = 6.0 / std::f64::consts::PI;
+const SOLID_FRACTION: f64 = 0.6;
+
+fn flowing_count(a: &Args) -> u64 {
+    (SOLID_FRACTION * a.length * a.width * a.height / (std::f64::consts::PI / 6.0)).round() as u64
+}
+
+/// The base, the flowing particles, and the time-averaged profile.
+struct Chute {
+    args: Args,
+    acc: ProfileAccumulator,
+    next_sample: f64,
+}
+
+impl Hooks for Chute {
+    fn setup_initial_conditions(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        let a = &self.args;
+        sim.seed_rng(a.seed);
+        // Rough base: a disordered monolayer of fixed spheres at z = 0.
+        let mut fails = 0;
+        let mut base: Vec<DVec3> = Vec::new();
+        while fails < 500 {
+            let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
+            let x = DVec3::new(u * a.length, v * a.width, 0.0);
+            let free = base.iter().all(|b| {
+                let mut d = x - *b;
+                d.x -= a.length * (d.x / a.length).round();
+                d.y -= a.width * (d.y / a.width).round();
+                d.length_squared() >= 1.0
+            });
+            if free {
+                base.push(x);
+                fails = 0;
+            } else {
+                fails += 1;
+            }
+        }
+        for x in base {
+            sim.add_particle(Particle::new(x, 0.5).fixed())?;
+        }
+        let top = 0.5 + 2.5 * a.height;
+        let region = InsertionRegion::Box { min: DVec3::new(0.0, 0.0, 0.5), max: DVec3::new(a.length, a.width, top) };
+        let mut fill = InsertionBoundary::new(region, RadiusDistribution::monodisperse(0.5)?, 0)?
+            .up_to(flowing_count(a))
+            .with_max_failed(5000)?;
+        fill.insert(sim)?;
+        if !fill.is_done() {
+            return Err(format!(
+                "could place only {} of {} particles in the fill region; lower --height or enlarge the box",
+                fill.inserted(),
+                flowing_count(a)
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        let t = sim.time();
+        if t + 0.5 * sim.time_step() < self.next_sample.max(self.args.average_from) {
+            return;
+        }
+        self.next_sample = t.max(self.args.average_from) + self.args.sample_interval;
+        self.acc.add(sim);
+    }
+}
+
+fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
+    let mut sim = Simulation::new("chute");
+    let theta = a.angle.to_radians();
+    sim.set_gravity(DVec3::new(theta.sin(), 0.0, -theta.cos()))?;
+    sim.set_domain(DVec3::new(0.0, 0.0, -0.5), DVec3::new(a.length, a.width, 0.5 + 2.5 * a.height))?;
+    sim.set_periodic([true, true, false])?;
+    let m = particle_mass(DENSITY, 0.5, Dimension::Three);
+    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
+    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
+        2.0 / 7.0 * law.stiffness,
+        0.0,
+        a.friction,
+    )?;
+    sim.add_species(species);
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
+    sim.set_time_step(a.collision_time / 20.0)?;
+    sim.set_time_max(300.0)?;
+    let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
+    let mut settings = OutputSettings::every(10 * steps_per_unit);
+    settings.fstat = FileSpec::none();
+    Ok((sim, settings))
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    // Bins of d/2 from the base to above the free surface.
+    let hi = 1.2 * args.height + 4.0;
+    let settings = ProfileSettings {
+        axis: 2,
+        lo: 0.0,
+        hi,
+        bins: (2.0 * hi).round() as usize,
+        area: args.length * args.width,
+        include_fixed: false,
+    };
+    let acc = match settings.validated().and_then(ProfileAccumulator::new) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut hooks = Chute { args: args.clone(), acc, next_sample: 0.0 };
+    let code = driver::run("chute", &args.common, || build(&args), &mut hooks);
+    if code != ExitCode::SUCCESS {
+        return code;
+    }
+    if hooks.acc.samples() == 0 {
+        if !args.common.quiet {
+            eprintln!("chute: the run ended before --average-from {}: no profile written", args.average_from);
+        }
+        return ExitCode::SUCCESS;
+    }
+    let profile = match hooks.acc.finish() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let path = driver::output_dir("chute", &args.common).join("chute.profile");
+    if let Err(e) = write_profile(&path, &profile) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    if !args.common.quiet {
+        // Flow height: where the solid fraction falls to half its bulk value.
+        let bulk = profile.bins.iter().map(|b| b.solid_fraction).fold(0.0, f64::max);
+        let h = profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z).fold(0.0, f64::max);
+        let pts: Vec<(f64, f64)> =
+            profile.bins.iter().filter(|b| b.z > 1.0 && b.z < h).map(|b| (b.z - 0.5, b.velocity.x)).collect();
+        match fit_bagnold(&pts, h - 0.5) {
+            Ok(f) => eprintln!(
+                "chute: {} samples, flow height {:.2}, Bagnold fit u = {:.3} + {:.4} (H^a - (H - z)^a), a = {:.3}",
+                profile.samples, h, f.slip, f.prefactor, f.exponent
+            ),
+            Err(e) => eprintln!("chute: no Bagnold fit: {e}"),
+        }
+        eprintln!("chute: wrote {}", path.display());
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,231 @@
+//! `hopper`: a flat-bottomed cylindrical silo filled by an insertion boundary and drained
+//! through a circular outlet by a deletion boundary, writing the discharge curve (the
+//! setup of Beverloo's law, W = C rho_b sqrt(g) (D - k d)^(5/2)).
+//!
+//! Units: mean diameter d = 1, density 6/pi (a particle of diameter 1 has mass 1), g = 1.
+//! Radii uniform in [0.45, 0.55] (the seed's polydispersity helper). A cylinder of radius
+//! `--radius` about the z axis; at z = 0 a bottom plate (thickness 1) with a central hole of
+//! diameter `--outlet`, closed by a flat wall that is switched off at `--open-time`.
+//! `--particles` particles are inserted without overlaps into the cylinder above the plate
+//! (a hopper-shaped insertion region, seeded from the simulation's generator; whatever does
+//! not fit at first is inserted as the packing settles) and settle under gravity. After the
+//! opening, particles falling below z = -2 are deleted; the cumulative mass and count removed
+//! against time is `NAME.discharge` (with the outlet size and the bulk density of the settled
+//! packing in its comment lines). The run stops when `--drain-fraction` of the particles
+//! have left, when nothing has left for 20 time units after the opening (a jam), or at tmax.
+//!
+//! Contacts as in `chute`: linear spring-dashpot, restitution 0.88, collision time
+//! `--collision-time` (default 0.05), sliding friction k_t = 2/7 k_n, mu = `--friction`;
+//! walls have the particles' species. Time step t_c / 20.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use mercury::geometry::{AxisymmetricIntersectionOfWalls, DVec2, Profile};
+use mercury::io::flows::write_discharge;
+use mercury::prelude::*;
+use mercury::{DeletionBoundary, InsertionBoundary, InsertionRegion, RadiusDistribution};
+
+/// A silo filled by insertion and drained through an outlet, writing its discharge curve.
+#[derive(Parser, Debug, Clone)]
+#[command(version, about, long_about = None)]
+struct Args {
+    #[command(flatten)]
+    common: DriverArgs,
+    /// Outlet diameter D, in mean particle diameters
+    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64)]
+    outlet: f64,
+    /// Silo radius, in mean particle diameters
+    #[arg(long, default_value_t = 6.0, value_parser = driver::positive_f64)]
+    radius: f64,
+    /// Number of particles inserted
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
+    particles: u64,
+    /// Sliding friction coefficient mu
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    friction: f64,
+    /// Time at which the outlet opens
+    #[arg(long, default_value_t = 25.0, value_parser = driver::non_negative_f64)]
+    open_time: f64,
+    /// Stop once this fraction of the particles has left
+    #[arg(long, default_value_t = 0.8, value_parser = fraction)]
+    drain_fraction: f64,
+    /// Contact duration t_c in sqrt(d/g)
+    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
+    collision_time: f64,
+    /// Seed of the radii and positions
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
+        Ok(x) => Err(format!("expected a number in (0, 1], got {x}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+const DENSITY: f64 = 6.0 / std::f64::consts::PI;
+
+/// Height of the insertion region: room for all particles at solid fraction 0.3.
+fn fill_height(a: &Args) -> f64 {
+    a.particles as f64 * (std::f64::consts::PI / 6.0) / (0.3 * std::f64::consts::PI * a.radius * a.radius)
+}
+
+struct Hopper {
+    args: Args,
+    fill: InsertionBoundary,
+    drain: DeletionBoundary,
+    last_removal: f64,
+    bulk_density: Option<f64>,
+    /// Mass of all particles at the opening.
+    mass: f64,
+}
+
+impl Hopper {
+    /// Mass per volume of the settled packing in the core of the silo (r < R - 1,
+    /// 2 < z < top - 2, by particle centres).
+    fn measure_bulk_density(&self, sim: &Simulation) -> Option<f64> {
+        let p = sim.particles();
+        let top = p.position().iter().map(|x| x.z).fold(f64::NEG_INFINITY, f64::max);
+        let (z0, z1, rc) = (2.0, top - 2.0, self.args.radius - 1.0);
+        if z1 <= z0 || rc <= 0.0 {
+            return None;
+        }
+        let mass: f64 = (0..p.len())
+            .filter(|&i| {
+                let x = p.position()[i];
+                x.z > z0 && x.z < z1 && x.x.hypot(x.y) < rc
+            })
+            .map(|i| p.mass(i))
+            .sum();
+        Some(mass / (std::f64::consts::PI * rc * rc * (z1 - z0)))
+    }
+}
+
+impl Hooks for Hopper {
+    fn setup_initial_conditions(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        sim.seed_rng(self.args.seed);
+        self.fill.insert(sim)?;
+        Ok(())
+    }
+
+    fn actions_on_restart(&mut self, sim: &mut Simulation) {
+        // The fill is complete when the restart was written after it (the common case);
+        // particles already removed are counted from the restart's particle count.
+        let n = sim.particles().len() as u64;
+        self.fill = self.fill.clone().with_inserted(self.args.particles.max(n));
+        // Opened before the restart: the bulk density and mass are not known again.
+        if sim.time() >= self.args.open_time {
+            self.bulk_density = Some(f64::NAN);
+        }
+    }
+
+    fn actions_before_time_step(&mut self, sim: &mut Simulation) {
+        let t = sim.time();
+        if !self.fill.is_done() && t < self.args.open_time {
+            // Only an invalid species can fail, and species 0 exists.
+            let _ = self.fill.insert(sim);
+        }
+        if t >= self.args.open_time {
+            if self.bulk_density.is_none() {
+                self.bulk_density = self.measure_bulk_density(sim).or(Some(f64::NAN));
+                self.mass = (0..sim.particles().len()).map(|i| sim.particles().mass(i)).sum();
+                self.last_removal = t;
+            }
+            if self.drain.apply(sim) > 0 {
+                self.last_removal = t;
+            }
+        }
+    }
+
+    fn continue_solve(&mut self, sim: &Simulation) -> bool {
+        let t = sim.time();
+        let left = self.drain.removed_count() as f64 >= self.args.drain_fraction * self.args.particles as f64;
+        let jammed = t > self.args.open_time + 20.0 && t - self.last_removal > 20.0;
+        !(left || jammed)
+    }
+}
+
+fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
+    let mut sim = Simulation::new("hopper");
+    let top = 1.0 + fill_height(a);
+    sim.set_domain(DVec3::new(-a.radius, -a.radius, -3.0), DVec3::new(a.radius, a.radius, top))?;
+    sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
+    let m = particle_mass(DENSITY, 0.5, Dimension::Three);
+    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
+    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
+        2.0 / 7.0 * law.stiffness,
+        0.0,
+        a.friction,
+    )?;
+    sim.add_species(species);
+    if 0.5 * a.outlet >= a.radius {
+        return Err(format!("--outlet {} must be smaller than the silo's diameter {}", a.outlet, 2.0 * a.radius).into());
+    }
+    sim.add_wall(Wall::new(AxisymmetricIntersectionOfWalls::outer_cylinder(DVec3::ZERO, DVec3::Z, a.radius)?)?)?;
+    // The plate: r >= D/2 and -1 <= z <= 0.
+    let plate = Profile::from_half_planes([
+        mercury::geometry::HalfPlane::through_point(DVec2::X, DVec2::new(0.5 * a.outlet, 0.0))?,
+        mercury::geometry::HalfPlane::through_point(DVec2::NEG_Y, DVec2::ZERO)?,
+        mercury::geometry::HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -1.0))?,
+    ])?;
+    sim.add_wall(Wall::new(AxisymmetricIntersectionOfWalls::new(DVec3::ZERO, DVec3::Z, plate)?)?)?;
+    // The lid on the outlet, switched off at the opening.
+    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?.with_active_window(None, Some(a.open_time))?)?;
+    sim.set_time_step(a.collision_time / 20.0)?;
+    sim.set_time_max(a.open_time + 400.0)?;
+    let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
+    let mut settings = OutputSettings::every(5 * steps_per_unit);
+    settings.fstat = FileSpec::none();
+    Ok((sim, settings))
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let region = InsertionRegion::Hopper {
+        centre: DVec3::new(0.0, 0.0, 0.0),
+        bottom_radius: args.radius,
+        top_radius: args.radius,
+        height: fill_height(&args),
+    };
+    let boundaries = RadiusDistribution::uniform(0.45, 0.55).and_then(|radii| {
+        Ok((
+            InsertionBoundary::new(region, radii, 0)?.up_to(args.particles).with_max_failed(2000)?,
+            DeletionBoundary::plane(DVec3::NEG_Z, 2.0)?,
+        ))
+    });
+    let (fill, drain) = match boundaries {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut hooks = Hopper { args: args.clone(), fill, drain, last_removal: 0.0, bulk_density: None, mass: f64::NAN };
+    let code = driver::run("hopper", &args.common, || build(&args), &mut hooks);
+    if code != ExitCode::SUCCESS {
+        return code;
+    }
+    let path = driver::output_dir("hopper", &args.common).join("hopper.discharge");
+    let meta =
+        [("outlet", args.outlet), ("bulk_density", hooks.bulk_density.unwrap_or(f64::NAN)), ("mass", hooks.mass)];
+    if let Err(e) = write_discharge(&path, &meta, hooks.drain.history()) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    if !args.common.quiet {
+        let h = hooks.drain.history();
+        eprintln!(
+            "hopper: {} inserted, {} removed (mass {:.1}) by t = {:.2}; bulk density {:.4}; wrote {}",
+            hooks.fill.inserted(),
+            hooks.drain.removed_count(),
+            hooks.drain.removed_mass(),
+            h.last().map_or(0.0, |r| r.time),
+            hooks.bulk_density.unwrap_or(f64::NAN),
+            path.display()
+        );
+    }
+    ExitCode::SUCCESS
+}

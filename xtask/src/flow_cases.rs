@@ -1,0 +1,297 @@
+//! Flow cases (issue 5): the chute against Bagnold's profile and the momentum balance, the
+//! seed's hourglass flowing and jamming, the hopper's steady discharge and (long) Beverloo's
+//! law over a sweep of outlet sizes.
+//!
+//! References: Silbert et al. (2001, Phys. Rev. E 64, 051302): steady chute flow has
+//! Bagnold's velocity profile u(z) ~ H^(3/2) - (H - z)^(3/2); the momentum balance of a
+//! steady uniform layer gives |sigma_xz| / sigma_zz = tan(theta) at every depth and
+//! sigma_zz(z) = g cos(theta) * (mass above z per area). The seed's HourGlass slides: "the
+//! higher the friction, the less fluid the granular material behaves; with high friction,
+//! even arching/jamming is possible". Beverloo et al. (1961): W = C rho_b sqrt(g)
+//! (D - k d)^(5/2) with C in 0.5-0.7 and k in 1-2.5 (Nedderman's review), independent of
+//! the fill height.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use mercury::io::flows::{ProfileRow, read_discharge, read_profile};
+use mercury::io::read_data;
+use mercury::post::{fit_bagnold, fit_beverloo};
+
+use crate::cases::Case;
+use crate::physics::fit_line;
+use crate::report::Check;
+use crate::util::run_binary;
+
+/// The flow cases.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case { name: "chute_bagnold", gold: false, long: false, run: chute_bagnold },
+        Case { name: "hourglass_flow_jam", gold: false, long: false, run: hourglass_flow_jam },
+        Case { name: "hopper_steady", gold: false, long: false, run: hopper_steady },
+        Case { name: "hopper_beverloo", gold: false, long: true, run: hopper_beverloo },
+    ]
+}
+
+fn run(bin: &str, dir: &Path, args: &[String]) -> anyhow::Result<()> {
+    let mut all: Vec<String> = vec!["--quiet".into(), "--out".into(), ".".into()];
+    all.extend_from_slice(args);
+    std::fs::create_dir_all(dir)?;
+    run_binary(bin, &all, dir)?;
+    Ok(())
+}
+
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
+// ----- chute -----
+
+/// Chute scene of the normal run: theta = 24 deg, H = 12 d, mu = 0.5, e = 0.88, a 10 d x 5 d
+/// periodic cell, t_c = 0.05 sqrt(d/g); time average over t in [average_from, tmax].
+const CHUTE_ANGLE: f64 = 24.0;
+
+/// Flow height: the height where the solid fraction falls to half its bulk value (linear
+/// interpolation between bins), the bulk value being the mean over the bins between 2 d and
+/// the first bin below 0.9 of the maximum from the top.
+fn flow_height(rows: &[ProfileRow]) -> Option<f64> {
+    let max = rows.iter().map(|r| r.solid_fraction).fold(0.0, f64::max);
+    let bulk: Vec<f64> =
+        rows.iter().filter(|r| r.z > 2.0 && r.solid_fraction > 0.8 * max).map(|r| r.solid_fraction).collect();
+    if bulk.is_empty() {
+        return None;
+    }
+    let half = 0.5 * bulk.iter().sum::<f64>() / bulk.len() as f64;
+    let k = rows.iter().rposition(|r| r.solid_fraction > half)?;
+    let (a, b) = (rows[k], *rows.get(k + 1)?);
+    Some(a.z + (b.z - a.z) * (a.solid_fraction - half) / (a.solid_fraction - b.solid_fraction))
+}
+
+fn chute_bagnold(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "chute_bagnold";
+    let t = std::time::Instant::now();
+    run(
+        "chute",
+        dir,
+        &strings(&[
+            "--angle",
+            "24",
+            "--height",
+            "12",
+            "--tmax",
+            "250",
+            "--average-from",
+            "150",
+            "--sample-interval",
+            "0.5",
+        ]),
+    )?;
+    let secs = t.elapsed().as_secs_f64();
+    let rows = read_profile(&dir.join("chute.profile"))?;
+    let h = flow_height(&rows).context("no flowing layer in chute.profile")?;
+    // The base: fixed spheres centred at z = 0 with radius 1/2; z measured from their tops.
+    let base = 0.5;
+    let height = h - base;
+    // Bulk: at least 2 d from the base and from the free surface.
+    let bulk: Vec<&ProfileRow> = rows.iter().filter(|r| r.z > base + 2.0 && r.z < h - 2.0).collect();
+    if bulk.len() < 6 {
+        bail!("flow height {h:.2}: too few bulk bins ({})", bulk.len());
+    }
+    let points: Vec<(f64, f64)> =
+        rows.iter().filter(|r| r.z > base + 1.0 && r.z < h - 1.0).map(|r| (r.z - base, r.velocity[0])).collect();
+    let fit = fit_bagnold(&points, height)?;
+    let tan = CHUTE_ANGLE.to_radians().tan();
+    // The ratio of the depth-integrated stresses over the bulk (each bin: sxz / szz).
+    let ratios: Vec<f64> = bulk.iter().map(|r| r.stress[4].abs() / r.stress[2]).collect();
+    let ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let worst_bin = ratios.iter().map(|x| (x / tan - 1.0).abs()).fold(0.0, f64::max);
+    // sigma_zz against the weight above (from the profile's own density), mid-depth bin.
+    let width = rows[1].z - rows[0].z;
+    let cos = CHUTE_ANGLE.to_radians().cos();
+    let mid = bulk[bulk.len() / 2];
+    let above: f64 =
+        rows.iter().filter(|r| r.z > mid.z).map(|r| r.density * width).sum::<f64>() + 0.5 * mid.density * width;
+    let weight = cos * above;
+    let detail = format!(
+        "flow height {h:.2} (H = {height:.2} above the base), u = {:.3} + {:.4} (H^a - (H - z)^a), rms {:.3}; \
+         |sxz|/szz per bulk bin: {}; run {secs:.1} s",
+        fit.slip,
+        fit.prefactor,
+        fit.rms,
+        ratios.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" ")
+    );
+    println!("chute_bagnold: exponent {:.4}, stress ratio {ratio:.5} (tan theta {tan:.5}), {detail}", fit.exponent);
+    Ok(vec![
+        Check::at_most(g, "Bagnold exponent |a - 1.5| (Silbert et al. 2001)", (fit.exponent - 1.5).abs(), 0.15, "")
+            .with_detail(format!("a = {:.4}; {detail}", fit.exponent)),
+        Check::at_most(g, "bulk |sxz|/szz vs tan(24 deg) (momentum balance)", (ratio / tan - 1.0).abs(), 0.02, "rel")
+            .with_detail(format!("mean ratio {ratio:.5}, tan {tan:.5}, worst bin {worst_bin:.3} rel")),
+        Check::at_most(
+            g,
+            "szz at mid-depth vs g cos(theta) x mass above",
+            (mid.stress[2] / weight - 1.0).abs(),
+            0.02,
+            "rel",
+        )
+        .with_detail(format!("z = {:.2}: szz {:.4}, weight above {weight:.4}", mid.z, mid.stress[2])),
+    ])
+}
+
+// ----- hourglass -----
+
+/// Fraction of particles below the neck (z < 0.25) in the last record of a `.data` file.
+fn drained_fraction(path: &Path) -> anyhow::Result<(usize, usize)> {
+    let data = read_data(path)?;
+    let last = data.last().context("empty .data file")?;
+    let below = last.rows.iter().filter(|r| r[2] < 0.25).count();
+    Ok((below, last.rows.len()))
+}
+
+fn hourglass_flow_jam(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "hourglass_flow_jam";
+    let scenes = [("flow", "0", "0"), ("jam", "1.0", "0.5")];
+    let handles: Vec<_> = scenes
+        .iter()
+        .map(|&(label, mu, mu_r)| {
+            let d = dir.join(label);
+            std::thread::spawn(move || -> anyhow::Result<(usize, usize)> {
+                run(
+                    "hourglass",
+                    &d,
+                    &strings(&["--dim", "2", "--friction", mu, "--rolling-friction", mu_r, "--tmax", "2.0"]),
+                )?;
+                drained_fraction(&d.join("hourglass_2d.data"))
+            })
+        })
+        .collect();
+    let mut out = Vec::new();
+    for (h, (label, mu, mu_r)) in handles.into_iter().zip(scenes) {
+        let (below, all) = h.join().map_err(|_| anyhow::anyhow!("hourglass thread panicked"))??;
+        let f = below as f64 / all as f64;
+        println!("hourglass_flow_jam: {label} (mu {mu}, mu_r {mu_r}): {below} of {all} below the neck at t = 2");
+        let detail = format!("{below} of {all} particles below the neck at t = 2 (bottom opened at t = 0.9)");
+        out.push(if label == "flow" {
+            Check::at_most(g, format!("2D, mu = {mu}: flows (fraction left above the neck)"), 1.0 - f, 0.1, "")
+                .with_detail(detail)
+        } else {
+            Check::at_most(g, format!("2D, mu = {mu}, mu_r = {mu_r}: jams (fraction drained)"), f, 0.25, "")
+                .with_detail(detail)
+        });
+    }
+    Ok(out)
+}
+
+// ----- hopper -----
+
+/// Mass flow rates (slopes of mass against time) over the first and second half of the
+/// discharge between the fractions `lo` and `hi` of the particles' total mass.
+fn discharge_rates(path: &Path, total_mass: f64, lo: f64, hi: f64) -> anyhow::Result<(f64, f64)> {
+    let d = read_discharge(path)?;
+    let mid = 0.5 * (lo + hi);
+    let pick = |a: f64, b: f64| -> Vec<(f64, f64)> {
+        d.records
+            .iter()
+            .filter(|r| r.mass >= a * total_mass && r.mass <= b * total_mass)
+            .map(|r| (r.time, r.mass))
+            .collect()
+    };
+    let (first, second) = (pick(lo, mid), pick(mid, hi));
+    if first.len() < 10 || second.len() < 10 {
+        bail!("{}: too few records in the discharge window ({} and {})", path.display(), first.len(), second.len());
+    }
+    Ok((fit_line(&first).1, fit_line(&second).1))
+}
+
+/// Mass of all particles at the opening (the discharge file's `mass` line).
+fn total_mass(path: &Path) -> anyhow::Result<f64> {
+    read_discharge(path)?.meta("mass").with_context(|| format!("no mass line in {}", path.display()))
+}
+
+fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64) -> anyhow::Result<PathBuf> {
+    run(
+        "hopper",
+        dir,
+        &[
+            "--outlet".into(),
+            format!("{outlet}"),
+            "--radius".into(),
+            format!("{radius}"),
+            "--particles".into(),
+            format!("{particles}"),
+        ],
+    )?;
+    Ok(dir.join("hopper.discharge"))
+}
+
+fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "hopper_steady";
+    let path = hopper_run(dir, 5.0, 6.0, 2000)?;
+    let m = total_mass(&path)?;
+    let (w1, w2) = discharge_rates(&path, m, 0.1, 0.7)?;
+    let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density in hopper.discharge")?;
+    // Beverloo with the middle of the published ranges (C = 0.58, k = 1.5) for comparison.
+    let w_bev = 0.58 * rho_b * (5.0f64 - 1.5).powf(2.5);
+    let w = 0.5 * (w1 + w2);
+    println!(
+        "hopper_steady: D = 5 d, rates {w1:.3} and {w2:.3} (first / second half of 10-70 % of the mass), \
+         rho_b {rho_b:.4}, Beverloo (C 0.58, k 1.5) {w_bev:.3}"
+    );
+    Ok(vec![
+        Check::at_most(g, "rate, first vs second half of the discharge", (w1 / w2 - 1.0).abs(), 0.1, "rel")
+            .with_detail(format!("W1 = {w1:.4}, W2 = {w2:.4} (mass per sqrt(d/g)), 2000 particles, D = 5 d")),
+        Check::soft(g, "rate vs Beverloo with C = 0.58, k = 1.5", (w / w_bev - 1.0).abs(), 0.2, "rel")
+            .with_detail(format!("W = {w:.4}, Beverloo {w_bev:.4}, rho_b = {rho_b:.4}; a single outlet size")),
+    ])
+}
+
+fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "hopper_beverloo";
+    let outlets = [4.0, 5.0, 6.0, 7.0, 8.0];
+    let (radius, particles) = (10.0, 6000);
+    // Two at a time (2 cores).
+    let mut results = Vec::new();
+    for pair in outlets.chunks(2) {
+        let handles: Vec<_> = pair
+            .iter()
+            .map(|&d| {
+                let sub = dir.join(format!("D{d}"));
+                std::thread::spawn(move || -> anyhow::Result<(f64, f64, f64)> {
+                    let path = hopper_run(&sub, d, radius, particles)?;
+                    let m = total_mass(&path)?;
+                    let (w1, w2) = discharge_rates(&path, m, 0.1, 0.6)?;
+                    let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density")?;
+                    Ok((d, 0.5 * (w1 + w2), rho_b))
+                })
+            })
+            .collect();
+        for h in handles {
+            results.push(h.join().map_err(|_| anyhow::anyhow!("hopper thread panicked"))??);
+        }
+    }
+    let rho_b = results.iter().map(|r| r.2).sum::<f64>() / results.len() as f64;
+    let points: Vec<(f64, f64)> = results.iter().map(|r| (r.0, r.1)).collect();
+    let free = fit_beverloo(&points, rho_b, 1.0, 1.0, None)?;
+    let fixed = fit_beverloo(&points, rho_b, 1.0, 1.0, Some(2.5))?;
+    let table = results.iter().map(|r| format!("D {}: W {:.3}", r.0, r.1)).collect::<Vec<_>>().join(", ");
+    println!(
+        "hopper_beverloo: {table}; rho_b {rho_b:.4}; free fit C {:.3} k {:.3} n {:.3}; n = 2.5: C {:.3} k {:.3}",
+        free.c, free.k, free.exponent, fixed.c, fixed.k
+    );
+    let detail = format!("{table}; rho_b {rho_b:.4}; n = 2.5 fit: C {:.3}, k {:.3}", fixed.c, fixed.k);
+    let in_range = |x: f64, lo: f64, hi: f64| {
+        if x < lo {
+            lo - x
+        } else if x > hi {
+            x - hi
+        } else {
+            0.0
+        }
+    };
+    Ok(vec![
+        Check::at_most(g, "Beverloo exponent |n - 2.5| (C, k, n fitted)", (free.exponent - 2.5).abs(), 0.2, "")
+            .with_detail(format!("n = {:.3}, C = {:.3}, k = {:.3}; {detail}", free.exponent, free.c, free.k)),
+        Check::at_most(g, "C (n = 2.5) outside [0.5, 0.7]", in_range(fixed.c, 0.5, 0.7), 0.0, "")
+            .with_detail(detail.clone()),
+        Check::at_most(g, "k (n = 2.5) outside [1, 2.5]", in_range(fixed.k, 1.0, 2.5), 0.0, "").with_detail(detail),
+    ])
+}
