@@ -29,6 +29,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "chute_bagnold", gold: false, long: false, run: chute_bagnold },
         Case { name: "hourglass_flow_jam", gold: false, long: false, run: hourglass_flow_jam },
         Case { name: "hopper_steady", gold: false, long: false, run: hopper_steady },
+        Case { name: "hourglass_3d_flow_jam", gold: false, long: true, run: hourglass_3d_flow_jam },
         Case { name: "hopper_beverloo", gold: false, long: true, run: hopper_beverloo },
     ]
 }
@@ -48,7 +49,7 @@ fn strings(args: &[&str]) -> Vec<String> {
 // ----- chute -----
 
 /// Chute scene of the normal run: theta = 24 deg, H = 12 d, mu = 0.5, e = 0.88, a 10 d x 5 d
-/// periodic cell, t_c = 0.05 sqrt(d/g); time average over t in [average_from, tmax].
+/// periodic cell, t_c = 0.05 sqrt(d/g); time average over t in [200, 300].
 const CHUTE_ANGLE: f64 = 24.0;
 
 /// Flow height: the height where the solid fraction falls to half its bulk value (linear
@@ -79,9 +80,9 @@ fn chute_bagnold(dir: &Path) -> anyhow::Result<Vec<Check>> {
             "--height",
             "12",
             "--tmax",
-            "250",
+            "300",
             "--average-from",
-            "150",
+            "200",
             "--sample-interval",
             "0.5",
         ]),
@@ -148,19 +149,29 @@ fn drained_fraction(path: &Path) -> anyhow::Result<(usize, usize)> {
 }
 
 fn hourglass_flow_jam(dir: &Path) -> anyhow::Result<Vec<Check>> {
-    let g = "hourglass_flow_jam";
+    hourglass_both(dir, "hourglass_flow_jam", 2)
+}
+
+fn hourglass_3d_flow_jam(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    hourglass_both(dir, "hourglass_3d_flow_jam", 3)
+}
+
+/// The seed's hourglass (2D or 3D) frictionless and with high sliding and rolling friction,
+/// side by side; the bottom opens at t = 0.9, the state is read at t = 2.
+fn hourglass_both(dir: &Path, g: &'static str, dim: u8) -> anyhow::Result<Vec<Check>> {
     let scenes = [("flow", "0", "0"), ("jam", "1.0", "0.5")];
     let handles: Vec<_> = scenes
         .iter()
         .map(|&(label, mu, mu_r)| {
             let d = dir.join(label);
             std::thread::spawn(move || -> anyhow::Result<(usize, usize)> {
+                let dim_s = dim.to_string();
                 run(
                     "hourglass",
                     &d,
-                    &strings(&["--dim", "2", "--friction", mu, "--rolling-friction", mu_r, "--tmax", "2.0"]),
+                    &strings(&["--dim", &dim_s, "--friction", mu, "--rolling-friction", mu_r, "--tmax", "2.0"]),
                 )?;
-                drained_fraction(&d.join("hourglass_2d.data"))
+                drained_fraction(&d.join(format!("hourglass_{dim}d.data")))
             })
         })
         .collect();
@@ -168,13 +179,13 @@ fn hourglass_flow_jam(dir: &Path) -> anyhow::Result<Vec<Check>> {
     for (h, (label, mu, mu_r)) in handles.into_iter().zip(scenes) {
         let (below, all) = h.join().map_err(|_| anyhow::anyhow!("hourglass thread panicked"))??;
         let f = below as f64 / all as f64;
-        println!("hourglass_flow_jam: {label} (mu {mu}, mu_r {mu_r}): {below} of {all} below the neck at t = 2");
+        println!("{g}: {label} (mu {mu}, mu_r {mu_r}): {below} of {all} below the neck at t = 2");
         let detail = format!("{below} of {all} particles below the neck at t = 2 (bottom opened at t = 0.9)");
         out.push(if label == "flow" {
-            Check::at_most(g, format!("2D, mu = {mu}: flows (fraction left above the neck)"), 1.0 - f, 0.1, "")
+            Check::at_most(g, format!("{dim}D, mu = {mu}: flows (fraction left above the neck)"), 1.0 - f, 0.1, "")
                 .with_detail(detail)
         } else {
-            Check::at_most(g, format!("2D, mu = {mu}, mu_r = {mu_r}: jams (fraction drained)"), f, 0.25, "")
+            Check::at_most(g, format!("{dim}D, mu = {mu}, mu_r = {mu_r}: jams (fraction drained)"), f, 0.25, "")
                 .with_detail(detail)
         });
     }
@@ -207,7 +218,7 @@ fn total_mass(path: &Path) -> anyhow::Result<f64> {
     read_discharge(path)?.meta("mass").with_context(|| format!("no mass line in {}", path.display()))
 }
 
-fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64) -> anyhow::Result<PathBuf> {
+fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64, drain: f64) -> anyhow::Result<PathBuf> {
     run(
         "hopper",
         dir,
@@ -218,6 +229,8 @@ fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64) -> anyhow::R
             format!("{radius}"),
             "--particles".into(),
             format!("{particles}"),
+            "--drain-fraction".into(),
+            format!("{drain}"),
         ],
     )?;
     Ok(dir.join("hopper.discharge"))
@@ -225,7 +238,7 @@ fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64) -> anyhow::R
 
 fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "hopper_steady";
-    let path = hopper_run(dir, 5.0, 6.0, 2000)?;
+    let path = hopper_run(dir, 5.0, 6.0, 2000, 0.75)?;
     let m = total_mass(&path)?;
     let (w1, w2) = discharge_rates(&path, m, 0.1, 0.7)?;
     let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density in hopper.discharge")?;
@@ -246,8 +259,8 @@ fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
 
 fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "hopper_beverloo";
-    let outlets = [4.0, 5.0, 6.0, 7.0, 8.0];
-    let (radius, particles) = (10.0, 6000);
+    let outlets = [4.5, 5.0, 6.0, 7.0, 8.0];
+    let (radius, particles) = (9.0, 5000);
     // Two at a time (2 cores).
     let mut results = Vec::new();
     for pair in outlets.chunks(2) {
@@ -256,7 +269,7 @@ fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
             .map(|&d| {
                 let sub = dir.join(format!("D{d}"));
                 std::thread::spawn(move || -> anyhow::Result<(f64, f64, f64)> {
-                    let path = hopper_run(&sub, d, radius, particles)?;
+                    let path = hopper_run(&sub, d, radius, particles, 0.65)?;
                     let m = total_mass(&path)?;
                     let (w1, w2) = discharge_rates(&path, m, 0.1, 0.6)?;
                     let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density")?;
