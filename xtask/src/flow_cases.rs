@@ -27,6 +27,7 @@ use crate::util::run_binary;
 pub fn cases() -> Vec<Case> {
     vec![
         Case { name: "chute_bagnold", gold: false, long: false, run: chute_bagnold },
+        Case { name: "chute_bagnold_long", gold: false, long: true, run: chute_bagnold_long },
         Case { name: "hourglass_flow_jam", gold: false, long: false, run: hourglass_flow_jam },
         Case { name: "hopper_steady", gold: false, long: false, run: hopper_steady },
         Case { name: "hourglass_3d_flow_jam", gold: false, long: true, run: hourglass_3d_flow_jam },
@@ -68,28 +69,75 @@ fn flow_height(rows: &[ProfileRow]) -> Option<f64> {
     Some(a.z + (b.z - a.z) * (a.solid_fraction - half) / (a.solid_fraction - b.solid_fraction))
 }
 
+/// Bin-by-bin mean of profiles taken on the same bins.
+fn average_rows(all: &[Vec<ProfileRow>]) -> anyhow::Result<Vec<ProfileRow>> {
+    let first = all.first().context("no profile")?;
+    if all.iter().any(|r| r.len() != first.len()) {
+        bail!("profiles with different bins");
+    }
+    let n = all.len() as f64;
+    Ok((0..first.len())
+        .map(|k| {
+            let mut m = first[k];
+            let mean = |f: &dyn Fn(&ProfileRow) -> f64| all.iter().map(|r| f(&r[k])).sum::<f64>() / n;
+            m.solid_fraction = mean(&|r| r.solid_fraction);
+            m.density = mean(&|r| r.density);
+            for c in 0..3 {
+                m.velocity[c] = mean(&|r| r.velocity[c]);
+            }
+            for c in 0..6 {
+                m.stress[c] = mean(&|r| r.stress[c]);
+            }
+            for c in 0..4 {
+                m.kinetic[c] = mean(&|r| r.kinetic[c]);
+            }
+            m
+        })
+        .collect())
+}
+
 fn chute_bagnold(dir: &Path) -> anyhow::Result<Vec<Check>> {
-    let g = "chute_bagnold";
+    // Two seeds side by side (one per core), their profiles averaged.
+    chute_check(dir, "chute_bagnold", &["--length", "10", "--width", "5"], &[0, 1], 300.0, 200.0)
+}
+
+fn chute_bagnold_long(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    // A 20 d x 10 d cell (four times the particles), averaged twice as long.
+    chute_check(dir, "chute_bagnold_long", &["--length", "20", "--width", "10"], &[0, 1], 400.0, 200.0)
+}
+
+/// Runs the chute (theta 24 deg, H 12 d) once per seed, averages the profiles bin by bin and
+/// checks the Bagnold exponent, the stress ratio and sigma_zz against the weight above.
+fn chute_check(
+    dir: &Path,
+    g: &'static str,
+    cell: &[&str],
+    seeds: &[u64],
+    tmax: f64,
+    average_from: f64,
+) -> anyhow::Result<Vec<Check>> {
     let t = std::time::Instant::now();
-    run(
-        "chute",
-        dir,
-        &strings(&[
-            "--angle",
-            "24",
-            "--height",
-            "12",
-            "--tmax",
-            "300",
-            "--average-from",
-            "200",
-            "--sample-interval",
-            "0.5",
-        ]),
-    )?;
+    let handles: Vec<_> = seeds
+        .iter()
+        .map(|&seed| {
+            let d = dir.join(format!("seed{seed}"));
+            let mut args = strings(&["--angle", "24", "--height", "12", "--sample-interval", "0.5"]);
+            args.extend(strings(cell));
+            args.extend(["--tmax".into(), format!("{tmax}"), "--average-from".into(), format!("{average_from}")]);
+            args.extend(["--seed".into(), seed.to_string()]);
+            std::thread::spawn(move || -> anyhow::Result<Vec<ProfileRow>> {
+                run("chute", &d, &args)?;
+                Ok(read_profile(&d.join("chute.profile"))?)
+            })
+        })
+        .collect();
+    let mut all = Vec::new();
+    for h in handles {
+        all.push(h.join().map_err(|_| anyhow::anyhow!("chute thread panicked"))??);
+    }
+    let rows = average_rows(&all)?;
     let secs = t.elapsed().as_secs_f64();
-    let rows = read_profile(&dir.join("chute.profile"))?;
-    let h = flow_height(&rows).context("no flowing layer in chute.profile")?;
+    let h = flow_height(&rows).context("no flowing layer in the chute profiles")?;
     // The base: fixed spheres centred at z = 0 with radius 1/2; z measured from their tops.
     let base = 0.5;
     let height = h - base;
@@ -115,13 +163,14 @@ fn chute_bagnold(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let weight = cos * above;
     let detail = format!(
         "flow height {h:.2} (H = {height:.2} above the base), u = {:.3} + {:.4} (H^a - (H - z)^a), rms {:.3}; \
-         |sxz|/szz per bulk bin: {}; run {secs:.1} s",
+         |sxz|/szz per bulk bin: {}; {} seeds, run {secs:.1} s",
         fit.slip,
         fit.prefactor,
         fit.rms,
-        ratios.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" ")
+        ratios.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" "),
+        seeds.len()
     );
-    println!("chute_bagnold: exponent {:.4}, stress ratio {ratio:.5} (tan theta {tan:.5}), {detail}", fit.exponent);
+    println!("{g}: exponent {:.4}, stress ratio {ratio:.5} (tan theta {tan:.5}), {detail}", fit.exponent);
     Ok(vec![
         Check::at_most(g, "Bagnold exponent |a - 1.5| (Silbert et al. 2001)", (fit.exponent - 1.5).abs(), 0.15, "")
             .with_detail(format!("a = {:.4}; {detail}", fit.exponent)),

@@ -207,8 +207,10 @@ fn main() -> ExitCode {
         // Flow height: where the solid fraction falls to half its bulk value.
         let bulk = profile.bins.iter().map(|b| b.solid_fraction).fold(0.0, f64::max);
         let h = profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z).fold(0.0, f64::max);
+        // z from the top of the base (z = 0.5), one diameter away from the base and the
+        // surface (the range of the fulltest check).
         let pts: Vec<(f64, f64)> =
-            profile.bins.iter().filter(|b| b.z > 1.0 && b.z < h).map(|b| (b.z - 0.5, b.velocity.x)).collect();
+            profile.bins.iter().filter(|b| b.z > 1.5 && b.z < h - 1.0).map(|b| (b.z - 0.5, b.velocity.x)).collect();
         match fit_bagnold(&pts, h - 0.5) {
             Ok(f) => eprintln!(
                 "chute: {} samples, flow height {:.2}, Bagnold fit u = {:.3} + {:.4} (H^a - (H - z)^a), a = {:.3}",

@@ -4,7 +4,7 @@
 //!
 //! Units: mean diameter d = 1, density 6/pi (a particle of diameter 1 has mass 1), g = 1.
 //! Radii uniform in [0.45, 0.55] (the seed's polydispersity helper). A cylinder of radius
-//! `--radius` about the z axis; at z = 0 a bottom plate (thickness 1) with a central hole of
+//! `--radius` about the z axis; at z = 0 a bottom plate (thickness 0.2) with a central hole of
 //! diameter `--outlet`, closed by a flat wall that is switched off at `--open-time`.
 //! `--particles` particles are inserted without overlaps into the cylinder above the plate
 //! (a hopper-shaped insertion region, seeded from the simulation's generator; whatever does
@@ -165,11 +165,12 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
         return Err(format!("--outlet {} must be smaller than the silo's diameter {}", a.outlet, 2.0 * a.radius).into());
     }
     sim.add_wall(Wall::new(AxisymmetricIntersectionOfWalls::outer_cylinder(DVec3::ZERO, DVec3::Z, a.radius)?)?)?;
-    // The plate: r >= D/2 and -1 <= z <= 0.
+    // The plate: r >= D/2 and -0.2 <= z <= 0 (a thin-walled orifice, as Beverloo's: a thick
+    // plate is a short pipe and slows the discharge).
     let plate = Profile::from_half_planes([
         mercury::geometry::HalfPlane::through_point(DVec2::X, DVec2::new(0.5 * a.outlet, 0.0))?,
         mercury::geometry::HalfPlane::through_point(DVec2::NEG_Y, DVec2::ZERO)?,
-        mercury::geometry::HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -1.0))?,
+        mercury::geometry::HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -0.2))?,
     ])?;
     sim.add_wall(Wall::new(AxisymmetricIntersectionOfWalls::new(DVec3::ZERO, DVec3::Z, plate)?)?)?;
     // The lid on the outlet, switched off at the opening.
