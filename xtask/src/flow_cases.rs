@@ -189,11 +189,12 @@ fn chute_check(
 
 // ----- hourglass -----
 
-/// Fraction of particles below the neck (z < 0.25) in the last record of a `.data` file.
+/// Particles that have passed the narrowest section of the neck (z < z_c = 0.3) in the last
+/// record of a `.data` file, and all particles.
 fn drained_fraction(path: &Path) -> anyhow::Result<(usize, usize)> {
     let data = read_data(path)?;
     let last = data.last().context("empty .data file")?;
-    let below = last.rows.iter().filter(|r| r[2] < 0.25).count();
+    let below = last.rows.iter().filter(|r| r[2] < 0.3).count();
     Ok((below, last.rows.len()))
 }
 
@@ -206,7 +207,8 @@ fn hourglass_3d_flow_jam(dir: &Path) -> anyhow::Result<Vec<Check>> {
 }
 
 /// The seed's hourglass (2D or 3D) frictionless and with high sliding and rolling friction,
-/// side by side; the bottom opens at t = 0.9, the state is read at t = 2.
+/// side by side; the bottom opens at t = 0.9, the state is read at t = 2 (2D, 105
+/// particles) or t = 3.5 (3D, 608 particles: about 300 per second pass the neck).
 fn hourglass_both(dir: &Path, g: &'static str, dim: u8) -> anyhow::Result<Vec<Check>> {
     let scenes = [("flow", "0", "0"), ("jam", "1.0", "0.5")];
     let handles: Vec<_> = scenes
@@ -215,10 +217,11 @@ fn hourglass_both(dir: &Path, g: &'static str, dim: u8) -> anyhow::Result<Vec<Ch
             let d = dir.join(label);
             std::thread::spawn(move || -> anyhow::Result<(usize, usize)> {
                 let dim_s = dim.to_string();
+                let tmax = if dim == 2 { "2.0" } else { "3.5" };
                 run(
                     "hourglass",
                     &d,
-                    &strings(&["--dim", &dim_s, "--friction", mu, "--rolling-friction", mu_r, "--tmax", "2.0"]),
+                    &strings(&["--dim", &dim_s, "--friction", mu, "--rolling-friction", mu_r, "--tmax", tmax]),
                 )?;
                 drained_fraction(&d.join(format!("hourglass_{dim}d.data")))
             })
@@ -228,8 +231,10 @@ fn hourglass_both(dir: &Path, g: &'static str, dim: u8) -> anyhow::Result<Vec<Ch
     for (h, (label, mu, mu_r)) in handles.into_iter().zip(scenes) {
         let (below, all) = h.join().map_err(|_| anyhow::anyhow!("hourglass thread panicked"))??;
         let f = below as f64 / all as f64;
-        println!("{g}: {label} (mu {mu}, mu_r {mu_r}): {below} of {all} below the neck at t = 2");
-        let detail = format!("{below} of {all} particles below the neck at t = 2 (bottom opened at t = 0.9)");
+        let tmax = if dim == 2 { 2.0 } else { 3.5 };
+        println!("{g}: {label} (mu {mu}, mu_r {mu_r}): {below} of {all} through the neck at t = {tmax}");
+        let detail =
+            format!("{below} of {all} particles through the neck (z < 0.3) at t = {tmax} (bottom opened at t = 0.9)");
         out.push(if label == "flow" {
             Check::at_most(g, format!("{dim}D, mu = {mu}: flows (fraction left above the neck)"), 1.0 - f, 0.1, "")
                 .with_detail(detail)

@@ -22,7 +22,7 @@
 //!   (step 0.02), initial velocity (U(-1, 1), 0, U(-1, 0)), until more than `--particles`
 //!   (default 600, giving 612). tmax 10.
 //!
-//! At the end the driver prints how many particles have passed the neck.
+//! At the end the driver prints how many particles have passed the neck's narrowest section.
 
 use std::process::ExitCode;
 
@@ -128,7 +128,7 @@ impl Hooks for HourGlass {
     }
 
     fn actions_after_solve(&mut self, sim: &mut Simulation) {
-        let below = sim.particles().position().iter().filter(|x| x.z < NECK_Z - 0.05).count();
+        let below = sim.particles().position().iter().filter(|x| x.z < NECK_Z).count();
         self.drained = (below, sim.particles().len());
     }
 }
@@ -183,7 +183,7 @@ fn main() -> ExitCode {
     let code = driver::run(name, &args.common, || build(&args), &mut hooks);
     if code == ExitCode::SUCCESS && !args.common.quiet {
         let (below, all) = hooks.drained;
-        eprintln!("{name}: {below} of {all} particles below the neck at the end");
+        eprintln!("{name}: {below} of {all} particles through the neck (z < 0.3) at the end");
     }
     code
 }
