@@ -50,6 +50,7 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::fault_cases::cases());
     all.extend(crate::scene_cases::cases());
     all.extend(crate::stability_cases::cases());
+    all.extend(crate::flow_cases::cases());
     all
 }
 

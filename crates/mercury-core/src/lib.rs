@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 
 mod block;
+pub mod boundaries;
 mod contacts;
 mod describe;
 mod error;
@@ -31,6 +32,9 @@ mod simulation;
 mod solve;
 mod timestep;
 
+pub use boundaries::{
+    DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, RadiusDistribution,
+};
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;
