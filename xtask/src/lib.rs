@@ -25,6 +25,7 @@ pub mod cases;
 pub mod chart;
 pub mod contact_cases;
 pub mod fault_cases;
+pub mod flow_cases;
 pub mod fpdiff;
 pub mod physics;
 pub mod report;
