@@ -148,6 +148,10 @@ fn species(a: &Args) -> Result<Species, BoxError> {
 fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     let mut sim = Simulation::new(if a.dim == 2 { "hourglass_2d" } else { "hourglass_3d" });
     sim.set_domain(DVec3::ZERO, DVec3::new(0.1, 0.1, 0.6))?;
+    // As in the seed: the domain is the output box; the fill reaches slightly above it and
+    // drained particles fall out of the bottom freely (nothing takes them; counted below the
+    // neck), so leaving it is not an error here.
+    sim.set_escape_policy(EscapePolicy::Ignore);
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.8))?;
     let s = species(a)?;
     let m_min = particle_mass(2000.0, R_MIN, Dimension::Three);
