@@ -23,6 +23,9 @@ pub fn cases() -> Vec<Case> {
         Case { name: "scene_free_fall_fixed_particle", gold: false, long: false, run: scene_free_fall_fixed_particle },
         Case { name: "scene_elastic_collision", gold: false, long: false, run: scene_elastic_collision },
         Case { name: "scene_free_cooling", gold: false, long: false, run: scene_free_cooling },
+        Case { name: "scene_chute", gold: false, long: false, run: scene_chute },
+        Case { name: "scene_hopper", gold: false, long: false, run: scene_hopper },
+        Case { name: "scene_hourglass", gold: false, long: false, run: scene_hourglass },
     ]
 }
 
@@ -191,6 +194,115 @@ fn scene_free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
         format!("E/E0 = {cooled:.6} (switched), {kept:.6} (elastic)"),
         "switched < 0.999 < elastic",
         cooled < 0.999 && kept > 0.999,
+    ));
+    Ok(checks)
+}
+
+/// A copy of an example with `from` replaced by `to` (each must occur), in `dir`.
+fn edited(dir: &Path, name: &str, edits: &[(&str, &str)]) -> anyhow::Result<PathBuf> {
+    let mut text = std::fs::read_to_string(example(name))?;
+    for (from, to) in edits {
+        anyhow::ensure!(text.contains(from), "examples/{name}.toml has no '{from}'");
+        text = text.replace(from, to);
+    }
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join(format!("{name}_edited.toml"));
+    std::fs::write(&path, text)?;
+    Ok(path)
+}
+
+/// The chute to t = 0.5 (200 steps): the rough base (random, fixed), the fill by insertion
+/// and the tilted gravity agree with the driver's, and the base is fixed and in place.
+fn scene_chute(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_chute";
+    let args = ["--tmax", "0.5", "--save-count", "50"];
+    run_both(dir, "chute", &args, &example("chute"), &args)?;
+    let mut checks = identical(g, dir, "chute", &["data", "ene", "restart"])?;
+    let r = read_restart(&dir.join("scene").join("chute.restart"))?;
+    let p = r.sim.particles();
+    let fixed: Vec<usize> = (0..p.len()).filter(|&i| p.fixed()[i]).collect();
+    let on_base = fixed.iter().all(|&i| p.position()[i].z == 0.0);
+    // Independent reference: a random sequential monolayer of unit disks in a 10 x 5 box
+    // jams near coverage 0.547 (Feder 1980); with 500 failures in a row it ends below that.
+    let coverage = fixed.len() as f64 * std::f64::consts::PI * 0.25 / 50.0;
+    checks.push(Check::new(
+        g,
+        "rough base: fixed particles at z = 0, coverage below the RSA jamming limit 0.547",
+        format!("{} fixed, coverage {coverage:.3}, all at z = 0: {on_base}", fixed.len()),
+        "0.3 < coverage < 0.547, all at z = 0",
+        on_base && coverage > 0.3 && coverage < 0.547,
+    ));
+    checks.push(Check::new(
+        g,
+        "fill: 688 flowing particles",
+        format!("{}", p.len() - fixed.len()),
+        "688 = round(0.6 * 10 * 5 * 12 / (pi/6))",
+        p.len() - fixed.len() == 688,
+    ));
+    Ok(checks)
+}
+
+/// The hopper opened at t = 0.5 instead of 25 (driver `--open-time 0.5`, the scene file
+/// edited alike) and run to t = 4: insertion, the lid, the deletion boundary and
+/// `hopper.discharge` agree with the driver's.
+fn scene_hopper(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_hopper";
+    let scene = edited(
+        &dir.join("edited"),
+        "hopper",
+        &[
+            ("active_until = 25.0", "active_until = 0.5"),
+            ("until = 25.0", "until = 0.5"),
+            ("active_from = 25.0", "active_from = 0.5"),
+        ],
+    )?;
+    let args = ["--tmax", "4", "--save-count", "200"];
+    let mut driver_args = vec!["--open-time", "0.5"];
+    driver_args.extend_from_slice(&args);
+    run_both(dir, "hopper", &driver_args, &scene, &args)?;
+    let mut checks = identical(g, dir, "hopper", &["data", "ene", "restart", "discharge"])?;
+    let d = mercury::io::flows::read_discharge(&dir.join("scene").join("hopper.discharge"))?;
+    let removed = d.records.last().map_or(0, |r| r.count);
+    let r = read_restart(&dir.join("scene").join("hopper.restart"))?;
+    // Conservation: particles left + removed = 2000 inserted.
+    let left = r.sim.particles().len() as u64;
+    checks.push(Check::new(
+        g,
+        "scene run: inserted = present + removed",
+        format!("{left} present + {removed} removed"),
+        "= 2000, with some removed",
+        left + removed == 2000 && removed > 0,
+    ));
+    Ok(checks)
+}
+
+/// The 2D hourglass as shipped to t = 0.01, and with the bottom opening at t = 0.01 instead
+/// of 0.9 (driver `--open-time 0.01`, the scene file edited alike) to t = 0.03: the row fill,
+/// the wall change and the escape policy agree with the driver's.
+fn scene_hourglass(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "scene_hourglass";
+    let args = ["--tmax", "0.01", "--save-count", "200"];
+    run_both(dir, "hourglass", &args, &example("hourglass"), &args)?;
+    let mut checks = identical(g, dir, "hourglass_2d", &ALL)?;
+    let sub = dir.join("open0.01");
+    let scene = edited(&sub.join("edited"), "hourglass", &[("time = 0.9", "time = 0.01")])?;
+    let args = ["--tmax", "0.03", "--save-count", "200"];
+    let mut driver_args = vec!["--open-time", "0.01"];
+    driver_args.extend_from_slice(&args);
+    run_both(&sub, "hourglass", &driver_args, &scene, &args)?;
+    checks.extend(identical(g, &sub, "hourglass_2d", &ALL)?.into_iter().map(|mut c| {
+        c.name = format!("open at 0.01: {}", c.name);
+        c
+    }));
+    // The bottom moved from the neck to the floor (the restart's last wall).
+    let r = read_restart(&sub.join("scene").join("hourglass_2d.restart"))?;
+    let bottom = r.sim.walls().last().map(|w| w.shape.distance(mercury::DVec3::new(0.05, 0.05, 0.1)));
+    checks.push(Check::new(
+        g,
+        "open at 0.01: the bottom is the floor z = 0",
+        format!("distance of (0.05, 0.05, 0.1) from it: {bottom:?}"),
+        "0.1",
+        bottom.is_some_and(|d| (d - 0.1).abs() < 1e-12),
     ));
     Ok(checks)
 }

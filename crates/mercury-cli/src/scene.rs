@@ -137,7 +137,15 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         );
         return Ok(Some(interrupt.exit_code()));
     }
+    let discharge = hooks.write_discharge(&dir, &name)?;
     if !args.quiet {
+        let (inserted, removed, mass) = hooks.boundary_totals();
+        if inserted > 0 || removed > 0 {
+            eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {mass:.6e})");
+        }
+        if let Some(p) = &discharge {
+            eprintln!("{name}: wrote {}", p.display());
+        }
         eprintln!(
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
             summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
@@ -333,7 +341,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         if sim.integrates_rotation() { "yes" } else { "no" }
     );
     for c in b.hooks.describe() {
-        let _ = writeln!(s, "  species change: {c}");
+        let _ = writeln!(s, "  {c}");
     }
     let _ = writeln!(s, "  output: {}", describe_output(&b.settings, b.vtk.is_some()));
     s

@@ -149,6 +149,10 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     let mut sim = Simulation::new(if a.dim == 2 { "hourglass_2d" } else { "hourglass_3d" });
     sim.set_domain(DVec3::ZERO, DVec3::new(0.1, 0.1, 0.6))?;
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.8))?;
+    // The seed's fill starts inside the funnel and stacks its rows above the domain's top
+    // (z up to 0.61 in 2D, 0.99 in 3D): they fall in. The container is closed, so nothing
+    // leaves otherwise; the domain only bounds output and neighbour search.
+    sim.set_escape_policy(EscapePolicy::Ignore);
     let s = species(a)?;
     let m_min = particle_mass(2000.0, R_MIN, Dimension::Three);
     let tc = s.pair_law().collision_time(0.5 * m_min)?;

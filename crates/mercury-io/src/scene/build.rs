@@ -8,11 +8,15 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec2, DVec3};
 use mercury_core::contact::{LinearViscoelastic, NormalModel, Species, reduced_mass};
+use mercury_core::geometry::HalfPlane;
 use mercury_core::geometry::{
     AxisymmetricIntersectionOfWalls, GeometryError, InfiniteWall, IntersectionOfWalls, Profile, Wall, WallMotion,
     WallShape,
 };
-use mercury_core::{Dimension, Hooks, Integrator, Particle, Pcg64, Simulation, particle_mass};
+use mercury_core::{
+    DeletionBoundary, Dimension, EscapePolicy, Hooks, InsertionBoundary, InsertionRegion, Integrator, Particle, Pcg64,
+    RadiusDistribution, Simulation, particle_mass,
+};
 use rand::{RngExt, SeedableRng};
 
 use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
@@ -74,11 +78,69 @@ struct Change {
     dissipation: Option<f64>,
 }
 
-/// The scene's actions during a run: before each step, every `[[species_change]]` that is
-/// due (time >= its time) sets its parameters of the species' linear law.
+/// An `[[insertion]]` during the run.
+#[derive(Debug, Clone)]
+struct RunInsertion {
+    boundary: InsertionBoundary,
+    during_run: bool,
+    until: Option<f64>,
+    count: Option<u64>,
+}
+
+/// A `[[deletion]]` and its bookkeeping (as the `hopper` driver keeps it).
+#[derive(Debug, Clone)]
+struct RunDeletion {
+    boundary: DeletionBoundary,
+    active_from: f64,
+    discharge: Option<(Option<f64>, Option<BulkDensityDef>)>,
+    stop_count: Option<u64>,
+    stop_idle: Option<f64>,
+    activated: bool,
+    last_removal: f64,
+    bulk_density: f64,
+    mass: f64,
+}
+
+impl RunDeletion {
+    fn measure_bulk_density(b: &BulkDensityDef, sim: &Simulation) -> f64 {
+        let p = sim.particles();
+        let top = p.position().iter().map(|x| x.z).fold(f64::NEG_INFINITY, f64::max);
+        let (z0, z1, rc) = (b.z_min, top - b.top_margin, b.radius);
+        if z1 <= z0 || rc <= 0.0 {
+            return f64::NAN;
+        }
+        let mass: f64 = (0..p.len())
+            .filter(|&i| {
+                let x = p.position()[i];
+                x.z > z0 && x.z < z1 && x.x.hypot(x.y) < rc
+            })
+            .map(|i| p.mass(i))
+            .sum();
+        mass / (std::f64::consts::PI * rc * rc * (z1 - z0))
+    }
+}
+
+/// A `[[wall_change]]`.
+#[derive(Debug, Clone, Copy)]
+struct WallChange {
+    time: f64,
+    wall: usize,
+    normal: DVec3,
+    position: f64,
+    done: bool,
+}
+
+/// The scene's actions during a run. Before each step: every `[[species_change]]` that is
+/// due (time >= its time) sets its parameters of the species' linear law; then the
+/// `[[insertion]]` boundaries insert what is due, in file order; then the `[[deletion]]`
+/// boundaries remove, in file order. After each step: the `[[wall_change]]`s that are due.
+/// The run stops early when a deletion's `stop_count` or `stop_idle` is reached.
 #[derive(Debug, Clone, Default)]
 pub struct SceneHooks {
     changes: Vec<Change>,
+    insertions: Vec<RunInsertion>,
+    deletions: Vec<RunDeletion>,
+    wall_changes: Vec<WallChange>,
 }
 
 impl SceneHooks {
@@ -94,9 +156,71 @@ impl SceneHooks {
                 if let Some(g) = c.dissipation {
                     parts.push(format!("dissipation {g}"));
                 }
-                format!("t >= {}: species {}: {}", c.time, c.species, parts.join(", "))
+                format!("species change: t >= {}: species {}: {}", c.time, c.species, parts.join(", "))
             })
+            .chain(self.insertions.iter().enumerate().map(|(i, b)| {
+                format!(
+                    "insertion {i}: {} at the start{}",
+                    b.boundary.inserted(),
+                    if b.during_run {
+                        match (b.count, b.until) {
+                            (Some(n), Some(u)) => format!(", up to {n} during the run before t = {u}"),
+                            (Some(n), None) => format!(", up to {n} during the run"),
+                            (None, Some(u)) => format!(", at its rate during the run before t = {u}"),
+                            (None, None) => ", at its rate during the run".to_string(),
+                        }
+                    } else {
+                        String::new()
+                    }
+                )
+            }))
+            .chain(self.deletions.iter().enumerate().map(|(i, d)| {
+                let mut s = format!("deletion {i}: {:?} from t = {}", d.boundary.region(), d.active_from);
+                if d.discharge.is_some() {
+                    s.push_str(", writes NAME.discharge");
+                }
+                if let Some(n) = d.stop_count {
+                    s.push_str(&format!(", stops the run after {n} removed"));
+                }
+                if let Some(t) = d.stop_idle {
+                    s.push_str(&format!(", stops the run after {t} without removal"));
+                }
+                s
+            }))
+            .chain(self.wall_changes.iter().map(|w| {
+                format!(
+                    "wall change: t = {}: wall {} -> infinite, normal {}, position {}",
+                    w.time, w.wall, w.normal, w.position
+                )
+            }))
             .collect()
+    }
+
+    /// Writes `NAME.discharge` into `dir` for the deletion boundary that asks for it (as the
+    /// `hopper` driver does); returns its path, `None` when no boundary asks.
+    pub fn write_discharge(&self, dir: &Path, name: &str) -> Result<Option<PathBuf>, IoError> {
+        let Some(d) = self.deletions.iter().find(|d| d.discharge.is_some()) else { return Ok(None) };
+        let mut meta = Vec::new();
+        if let Some((outlet, bulk)) = &d.discharge {
+            if let Some(o) = outlet {
+                meta.push(("outlet", *o));
+            }
+            if bulk.is_some() {
+                meta.push(("bulk_density", d.bulk_density));
+            }
+            meta.push(("mass", d.mass));
+        }
+        let path = dir.join(format!("{name}.discharge"));
+        crate::flows::write_discharge(&path, &meta, d.boundary.history())?;
+        Ok(Some(path))
+    }
+
+    /// Particles inserted and removed by the boundaries so far: (inserted, removed, mass removed).
+    pub fn boundary_totals(&self) -> (u64, u64, f64) {
+        let inserted = self.insertions.iter().map(|b| b.boundary.inserted()).sum();
+        let removed = self.deletions.iter().map(|d| d.boundary.removed_count()).sum();
+        let mass = self.deletions.iter().map(|d| d.boundary.removed_mass()).sum();
+        (inserted, removed, mass)
     }
 }
 
@@ -118,6 +242,72 @@ impl Hooks for SceneHooks {
                 let _ = sim.species_mut().update(c.species, |s| s.normal = NormalModel::LinearViscoelastic(new));
             }
         }
+        let t = sim.time();
+        for b in &mut self.insertions {
+            if b.during_run && !b.boundary.is_done() && b.until.is_none_or(|u| t < u) {
+                // Only an invalid species can fail, and the species was checked.
+                let _ = b.boundary.insert(sim);
+            }
+        }
+        for d in &mut self.deletions {
+            if t < d.active_from {
+                continue;
+            }
+            if !d.activated {
+                d.activated = true;
+                if let Some((_, Some(b))) = &d.discharge {
+                    d.bulk_density = RunDeletion::measure_bulk_density(b, sim);
+                }
+                d.mass = (0..sim.particles().len()).map(|i| sim.particles().mass(i)).sum();
+                d.last_removal = t;
+            }
+            if d.boundary.apply(sim) > 0 {
+                d.last_removal = t;
+            }
+        }
+    }
+
+    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        for w in &mut self.wall_changes {
+            if !w.done && sim.time() + sim.time_step() > w.time {
+                if let Some(wall) = sim.walls_mut().get_mut(w.wall) {
+                    // Validated when the scene was built.
+                    let _ = wall.set_infinite(w.normal, w.position);
+                }
+                w.done = true;
+            }
+        }
+    }
+
+    fn actions_on_restart(&mut self, sim: &mut Simulation) {
+        // As the `hopper` driver: an insertion with a count is complete, one with a rate only
+        // goes on from the particles in the restart; a deletion already active has lost the
+        // bulk density and mass measured at its start, and counts idle time from the restart.
+        let n = sim.particles().len() as u64;
+        let t = sim.time();
+        for b in &mut self.insertions {
+            b.boundary = b.boundary.clone().with_inserted(b.count.map_or(n, |c| c.max(n)));
+        }
+        for d in &mut self.deletions {
+            if t >= d.active_from {
+                d.activated = true;
+                d.bulk_density = f64::NAN;
+                d.mass = f64::NAN;
+                d.last_removal = t;
+            }
+        }
+        for w in &mut self.wall_changes {
+            w.done = t >= w.time;
+        }
+    }
+
+    fn continue_solve(&mut self, sim: &Simulation) -> bool {
+        let t = sim.time();
+        !self.deletions.iter().any(|d| {
+            let left = d.stop_count.is_some_and(|n| d.boundary.removed_count() >= n);
+            let jammed = d.stop_idle.is_some_and(|idle| t > d.active_from + idle && t - d.last_removal > idle);
+            left || jammed
+        })
     }
 }
 
@@ -274,8 +464,29 @@ impl<'a> Builder<'a> {
         self.domain(&mut sim)?;
         let cx = &self.cx;
         if let Some(g) = f.gravity {
-            let g = cx.vector(&root.key("gravity"), g)?;
-            sim.set_gravity(g).map_err(|e| cx.err(&root.key("gravity"), e.to_string()))?;
+            let gp = root.key("gravity");
+            let g = match g {
+                GravityDef::Vector(v) => cx.vector(&gp, v)?,
+                GravityDef::Tilted(t) => {
+                    let m = cx.non_negative(&gp.key("magnitude"), t.magnitude)?;
+                    if !(t.tilt.is_finite() && (0.0..=90.0).contains(&t.tilt)) {
+                        return Err(
+                            cx.err(&gp.key("tilt"), format!("expected an angle in [0, 90] degrees, got {}", t.tilt))
+                        );
+                    }
+                    let theta = t.tilt.to_radians();
+                    // Multiplied component by component: magnitude 1 gives (sin, 0, -cos) exactly.
+                    DVec3::new(m * theta.sin(), 0.0, -(m * theta.cos()))
+                }
+            };
+            sim.set_gravity(g).map_err(|e| cx.err(&gp, e.to_string()))?;
+        }
+        if let Some(e) = f.escape {
+            sim.set_escape_policy(match e {
+                EscapeName::Error => EscapePolicy::Error,
+                EscapeName::Delete => EscapePolicy::Delete,
+                EscapeName::Ignore => EscapePolicy::Ignore,
+            });
         }
         match f.time_step {
             TimeStepDef::Value(dt) => {
@@ -366,6 +577,44 @@ impl<'a> Builder<'a> {
         for (i, d) in f.random_fill.iter().enumerate() {
             self.random_fill(&mut sim, &root.key("random_fill").index(i), d)?;
         }
+        for (i, d) in f.row_fill.iter().enumerate() {
+            self.row_fill(&mut sim, &root.key("row_fill").index(i), d)?;
+        }
+        for (i, d) in f.rough_base.iter().enumerate() {
+            self.rough_base(&mut sim, &root.key("rough_base").index(i), d)?;
+        }
+        let mut insertions = Vec::new();
+        for (i, d) in f.insertion.iter().enumerate() {
+            insertions.push(self.insertion(&mut sim, &root.key("insertion").index(i), d)?);
+        }
+        let mut deletions = Vec::new();
+        for (i, d) in f.deletion.iter().enumerate() {
+            let p = root.key("deletion").index(i);
+            if d.discharge.is_some() && deletions.iter().any(|d: &RunDeletion| d.discharge.is_some()) {
+                return Err(self.cx.err(&p.key("discharge"), "only one deletion boundary can write NAME.discharge"));
+            }
+            deletions.push(self.deletion(&p, d)?);
+        }
+        let mut wall_changes = Vec::new();
+        for (i, c) in f.wall_change.iter().enumerate() {
+            let p = root.key("wall_change").index(i);
+            let cx = &self.cx;
+            let time = cx.finite(&p.key("time"), c.time)?;
+            if c.wall >= sim.walls().len() {
+                return Err(cx.err(
+                    &p.key("wall"),
+                    format!(
+                        "expected a wall index in 0..{} (the [[wall]] tables in order), got {}",
+                        sim.walls().len(),
+                        c.wall
+                    ),
+                ));
+            }
+            let normal = cx.nonzero(&p.key("normal"), c.normal)?;
+            let position = cx.finite(&p.key("position"), c.position)?;
+            InfiniteWall::new(normal, position).map_err(|e| cx.err(&p, e.to_string()))?;
+            wall_changes.push(WallChange { time, wall: c.wall, normal, position, done: false });
+        }
         let mut changes = Vec::new();
         for (i, c) in f.species_change.iter().enumerate() {
             changes.push(self.change(&root.key("species_change").index(i), c, &sim)?);
@@ -373,7 +622,8 @@ impl<'a> Builder<'a> {
         changes.sort_by(|a, b| a.time.total_cmp(&b.time));
         let (settings, vtk) = self.output()?;
         let species_names = f.species.iter().map(|s| s.name.clone()).collect();
-        Ok(BuiltScene { sim, settings, vtk, hooks: SceneHooks { changes }, species_names })
+        let hooks = SceneHooks { changes, insertions, deletions, wall_changes };
+        Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
     }
 
     fn domain(&self, sim: &mut Simulation) -> R<()> {
@@ -528,16 +778,35 @@ impl<'a> Builder<'a> {
             let err = |e: mercury_core::contact::ContactError| cx.err(&fp, e.to_string());
             let given = [
                 ("stiffness", fr.stiffness.is_some()),
+                ("stiffness_ratio", fr.stiffness_ratio.is_some()),
                 ("dissipation", fr.dissipation.is_some()),
                 ("shear_modulus", fr.shear_modulus.is_some()),
             ];
             let mu = cx.non_negative(&fp.key("coefficient"), fr.coefficient)?;
             match fr.law {
                 FrictionLaw::Sliding => {
-                    let takes = "`stiffness`, `dissipation` (each default 0, not both 0), `coefficient`, \
-                                 `static_coefficient`";
-                    cx.only(&fp, &given, &["stiffness", "dissipation"], "law \"sliding\"", takes)?;
-                    let k = cx.non_negative(&fp.key("stiffness"), fr.stiffness.unwrap_or(0.0))?;
+                    let takes = "`stiffness` or `stiffness_ratio`, `dissipation` (each default 0, not both 0), \
+                                 `coefficient`, `static_coefficient`";
+                    cx.only(&fp, &given, &["stiffness", "stiffness_ratio", "dissipation"], "law \"sliding\"", takes)?;
+                    let k = match (fr.stiffness, fr.stiffness_ratio) {
+                        (Some(_), Some(_)) => {
+                            return Err(cx.err(
+                                &fp.key("stiffness_ratio"),
+                                "`stiffness` and `stiffness_ratio` exclude each other",
+                            ));
+                        }
+                        (None, Some(ratio)) => {
+                            let ratio = cx.positive(&fp.key("stiffness_ratio"), ratio)?;
+                            let NormalModel::LinearViscoelastic(l) = species.normal else {
+                                return Err(cx.err(
+                                    &fp.key("stiffness_ratio"),
+                                    "`stiffness_ratio` needs a normal law \"linear\" (use `stiffness`)",
+                                ));
+                            };
+                            ratio * l.stiffness
+                        }
+                        (k, None) => cx.non_negative(&fp.key("stiffness"), k.unwrap_or(0.0))?,
+                    };
                     let g = cx.non_negative(&fp.key("dissipation"), fr.dissipation.unwrap_or(0.0))?;
                     species = species.with_sliding_friction(k, g, mu).map_err(err)?;
                 }
@@ -655,6 +924,7 @@ impl<'a> Builder<'a> {
             ("rim", w.rim.is_some()),
             ("profile", w.profile.is_some()),
             ("closed", w.closed.is_some()),
+            ("half_planes", w.half_planes.is_some()),
         ];
         let keys: Vec<&str> = given.iter().map(|g| g.0).collect();
         let geo = |e: GeometryError| cx.geometry(p, &keys, e);
@@ -676,8 +946,9 @@ impl<'a> Builder<'a> {
             }
             WallKind::Axisymmetric => (
                 "kind \"axisymmetric\"",
-                &["origin", "axis", "profile", "closed"],
-                "`origin`, `axis`, `profile = [[r, z], ...]` and optionally `closed`",
+                &["origin", "axis", "profile", "closed", "half_planes"],
+                "`origin`, `axis`, and `profile = [[r, z], ...]` (optionally `closed`) or `half_planes = [{ normal, \
+                 point }, ...]`",
             ),
         };
         cx.only(p, &given, allowed, kind, takes)?;
@@ -768,21 +1039,39 @@ impl<'a> Builder<'a> {
             WallKind::Axisymmetric => {
                 let o = need_v("origin", w.origin)?;
                 let a = need_dir("axis", w.axis)?;
-                let prof = w
-                    .profile
-                    .as_ref()
-                    .ok_or_else(|| cx.err(p, format!("{kind} needs `profile` (it takes {takes})")))?;
-                let mut pts = Vec::with_capacity(prof.len());
-                for (i, q) in prof.iter().enumerate() {
-                    let q = DVec2::from(*q);
-                    if !q.is_finite() {
-                        return Err(cx.err(&p.key("profile").index(i), "expected finite [r, z]"));
+                if let Some(hp) = &w.half_planes {
+                    if w.profile.is_some() || w.closed.is_some() {
+                        return Err(cx.err(&p.key("half_planes"), "`half_planes` excludes `profile` and `closed`"));
                     }
-                    pts.push(q);
+                    let mut list = Vec::with_capacity(hp.len());
+                    for (i, h) in hp.iter().enumerate() {
+                        let hpp = p.key("half_planes").index(i);
+                        let (n, q) = (DVec2::from(h.normal), DVec2::from(h.point));
+                        if !(n.is_finite() && q.is_finite()) {
+                            return Err(cx.err(&hpp, "expected finite `normal` and `point`"));
+                        }
+                        list.push(HalfPlane::through_point(n, q).map_err(|e| cx.err(&hpp, e.to_string()))?);
+                    }
+                    let profile =
+                        Profile::from_half_planes(list).map_err(|e| cx.err(&p.key("half_planes"), e.to_string()))?;
+                    AxisymmetricIntersectionOfWalls::new(o, a, profile).map_err(geo)?.into()
+                } else {
+                    let prof = w.profile.as_ref().ok_or_else(|| {
+                        cx.err(p, format!("{kind} needs `profile` or `half_planes` (it takes {takes})"))
+                    })?;
+                    let mut pts = Vec::with_capacity(prof.len());
+                    for (i, q) in prof.iter().enumerate() {
+                        let q = DVec2::from(*q);
+                        if !q.is_finite() {
+                            return Err(cx.err(&p.key("profile").index(i), "expected finite [r, z]"));
+                        }
+                        pts.push(q);
+                    }
+                    let profile =
+                        if w.closed.unwrap_or(false) { Profile::prism(&pts) } else { Profile::open_prism(&pts) };
+                    let profile = profile.map_err(|e| cx.err(&p.key("profile"), e.to_string()))?;
+                    AxisymmetricIntersectionOfWalls::new(o, a, profile).map_err(geo)?.into()
                 }
-                let profile = if w.closed.unwrap_or(false) { Profile::prism(&pts) } else { Profile::open_prism(&pts) };
-                let profile = profile.map_err(|e| cx.err(&p.key("profile"), e.to_string()))?;
-                AxisymmetricIntersectionOfWalls::new(o, a, profile).map_err(geo)?.into()
             }
         };
         let mut wall = Wall::new(shape).map_err(geo)?;
@@ -1113,6 +1402,291 @@ impl<'a> Builder<'a> {
             sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
         }
         Ok(())
+    }
+
+    fn row_fill(&self, sim: &mut Simulation, p: &FieldPath, d: &RowFillDef) -> R<()> {
+        let cx = &self.cx;
+        let start = cx.vector(&p.key("start"), d.start)?;
+        let step = cx.vector(&p.key("step"), d.step)?;
+        let row_step = cx.nonzero(&p.key("row_step"), d.row_step)?;
+        let axes: Vec<usize> = (0..3).filter(|&a| step[a] != 0.0).collect();
+        let [axis] = axes[..] else {
+            return Err(cx.err(&p.key("step"), "expected a step along one axis, e.g. [0.02, 0, 0]"));
+        };
+        if step[axis] < 0.0 {
+            return Err(cx.err(&p.key("step"), "expected a positive step (the row runs towards `row_end`)"));
+        }
+        let end = cx.finite(&p.key("row_end"), d.row_end)?;
+        if start[axis] >= end {
+            return Err(
+                cx.err(&p.key("row_end"), format!("expected a value above the start's {}, got {end}", start[axis]))
+            );
+        }
+        if d.count > 50_000_000 {
+            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {}", d.count)));
+        }
+        let rmin = cx.positive(&p.key("radius_min"), d.radius_min)?;
+        let rmax = cx.positive(&p.key("radius_max"), d.radius_max)?;
+        let radii = RadiusDistribution::uniform(rmin, rmax).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))?;
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let mut placed = 0u64;
+        let mut row = start;
+        while placed <= d.count {
+            let mut x = row;
+            while x[axis] < end {
+                if sim.escape_policy() == EscapePolicy::Error {
+                    self.inside(sim, &p.key("start"), x)?;
+                }
+                let r = radii.sample(sim.rng());
+                sim.add_particle(Particle::new(x, r).with_species(s)).map_err(|e| cx.err(p, e.to_string()))?;
+                placed += 1;
+                x += step;
+            }
+            row += row_step;
+        }
+        Ok(())
+    }
+
+    fn rough_base(&self, sim: &mut Simulation, p: &FieldPath, d: &RoughBaseDef) -> R<()> {
+        let cx = &self.cx;
+        let (lo, hi) = (DVec2::from(d.min), DVec2::from(d.max));
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(cx.err(&p.key("min"), "expected finite corners"));
+        }
+        if !(hi.x > lo.x && hi.y > lo.y) {
+            return Err(cx.err(&p.key("max"), format!("expected max > min in x and y, got {lo} .. {hi}")));
+        }
+        let z = cx.finite(&p.key("z"), d.z)?;
+        let r = cx.positive(&p.key("radius"), d.radius)?;
+        let max_failed = d.max_failed.unwrap_or(500);
+        if max_failed == 0 {
+            return Err(cx.err(&p.key("max_failed"), "expected a whole number >= 1, got 0"));
+        }
+        self.inside(sim, &p.key("min"), DVec3::new(lo.x, lo.y, z))?;
+        self.inside(sim, &p.key("max"), DVec3::new(hi.x, hi.y, z))?;
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let per = sim.periodicity().periodic;
+        let len = hi - lo;
+        // At most one particle per (2r)^2 of area: the layer ends.
+        let reach = (2.0 * r) * (2.0 * r);
+        let mut fails = 0;
+        let mut base: Vec<DVec3> = Vec::new();
+        while fails < max_failed {
+            let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
+            let x = DVec3::new(lo.x + u * len.x, lo.y + v * len.y, z);
+            let free = base.iter().all(|b| {
+                let mut dd = x - *b;
+                if per[0] {
+                    dd.x -= len.x * (dd.x / len.x).round();
+                }
+                if per[1] {
+                    dd.y -= len.y * (dd.y / len.y).round();
+                }
+                dd.length_squared() >= reach
+            });
+            if free {
+                base.push(x);
+                fails = 0;
+            } else {
+                fails += 1;
+            }
+            if base.len() > 50_000_000 {
+                return Err(cx.err(p, "more than 5e7 base particles: enlarge `radius` or shrink the region"));
+            }
+        }
+        for x in base {
+            sim.add_particle(Particle::new(x, r).with_species(s).fixed()).map_err(|e| cx.err(p, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    fn radii(
+        &self,
+        p: &FieldPath,
+        r: Option<f64>,
+        rmin: Option<f64>,
+        rmax: Option<f64>,
+        what: &str,
+    ) -> R<RadiusDistribution> {
+        let cx = &self.cx;
+        match (r, rmin, rmax) {
+            (Some(r), None, None) => RadiusDistribution::monodisperse(cx.positive(&p.key("radius"), r)?)
+                .map_err(|e| cx.err(&p.key("radius"), e.to_string())),
+            (None, Some(a), Some(b)) => {
+                let a = cx.positive(&p.key("radius_min"), a)?;
+                let b = cx.positive(&p.key("radius_max"), b)?;
+                if b < a {
+                    return Err(
+                        cx.err(&p.key("radius_max"), format!("expected radius_max >= radius_min ({a}), got {b}"))
+                    );
+                }
+                RadiusDistribution::uniform(a, b).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))
+            }
+            _ => Err(cx.err(p, format!("{what} needs either `radius` or both `radius_min` and `radius_max`"))),
+        }
+    }
+
+    fn insertion(&self, sim: &mut Simulation, p: &FieldPath, d: &InsertionDef) -> R<RunInsertion> {
+        let cx = &self.cx;
+        let given = [
+            ("min", d.min.is_some()),
+            ("max", d.max.is_some()),
+            ("centre", d.centre.is_some()),
+            ("bottom_radius", d.bottom_radius.is_some()),
+            ("top_radius", d.top_radius.is_some()),
+            ("height", d.height.is_some()),
+        ];
+        let region = match d.kind {
+            InsertionKind::Box => {
+                let takes = "`min` and `max`";
+                cx.only(p, &given, &["min", "max"], "kind \"box\"", takes)?;
+                let need = |k: &str, v: Option<Vector>| -> R<DVec3> {
+                    cx.vector(
+                        &p.key(k),
+                        v.ok_or_else(|| cx.err(p, format!("kind \"box\" needs `{k}` (it takes {takes})")))?,
+                    )
+                };
+                let (min, max) = (need("min", d.min)?, need("max", d.max)?);
+                for a in 0..3 {
+                    if max[a] < min[a] {
+                        return Err(cx.err(
+                            &p.key("max"),
+                            format!("{} range [{}, {}]: expected max >= min", ["x", "y", "z"][a], min[a], max[a]),
+                        ));
+                    }
+                }
+                self.inside(sim, &p.key("min"), min)?;
+                self.inside(sim, &p.key("max"), max)?;
+                InsertionRegion::Box { min, max }
+            }
+            InsertionKind::Hopper => {
+                let takes = "`centre`, `bottom_radius`, `top_radius` and `height`";
+                let what = "kind \"hopper\"";
+                cx.only(p, &given, &["centre", "bottom_radius", "top_radius", "height"], what, takes)?;
+                let c = d.centre.ok_or_else(|| cx.err(p, format!("{what} needs `centre` (it takes {takes})")))?;
+                let centre = cx.vector(&p.key("centre"), c)?;
+                let bottom_radius = cx.positive(
+                    &p.key("bottom_radius"),
+                    cx.required(p, "bottom_radius", d.bottom_radius, what, takes)?,
+                )?;
+                let top_radius =
+                    cx.positive(&p.key("top_radius"), cx.required(p, "top_radius", d.top_radius, what, takes)?)?;
+                let height = cx.positive(&p.key("height"), cx.required(p, "height", d.height, what, takes)?)?;
+                InsertionRegion::Hopper { centre, bottom_radius, top_radius, height }
+            }
+        };
+        let radii = self.radii(p, d.radius, d.radius_min, d.radius_max, "an insertion")?;
+        let species = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let core = |k: &'static str| move |e: mercury_core::CoreError| cx.err(&p.key(k), e.to_string());
+        let mut b = InsertionBoundary::new(region, radii, species).map_err(core("kind"))?;
+        if d.count.is_none() && d.rate.is_none() {
+            return Err(cx.err(p, "an insertion needs a `count`, a `rate`, or both"));
+        }
+        if d.start.is_some() && d.rate.is_none() {
+            return Err(cx.err(&p.key("start"), "a `start` needs a `rate`"));
+        }
+        if let Some(n) = d.count {
+            if n > 50_000_000 {
+                return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {n}")));
+            }
+            b = b.up_to(n);
+        }
+        if let Some(rate) = d.rate {
+            let rate = cx.positive(&p.key("rate"), rate)?;
+            let start = cx.finite(&p.key("start"), d.start.unwrap_or(0.0))?;
+            b = b.at_rate(rate, start).map_err(core("rate"))?;
+        }
+        if let Some(v) = d.velocity {
+            b = b.with_velocity(cx.vector(&p.key("velocity"), v)?).map_err(core("velocity"))?;
+        }
+        if let Some(m) = d.max_failed {
+            b = b.with_max_failed(m).map_err(core("max_failed"))?;
+        }
+        let until = d.until.map(|u| cx.finite(&p.key("until"), u)).transpose()?;
+        let at_start = d.at_start.unwrap_or(true);
+        let during_run = d.during_run.unwrap_or(true);
+        if !at_start && !during_run {
+            return Err(cx.err(&p.key("during_run"), "`at_start` and `during_run` are both false: nothing is inserted"));
+        }
+        if d.complete_at_start == Some(true) && !(at_start && d.count.is_some()) {
+            return Err(cx.err(&p.key("complete_at_start"), "`complete_at_start` needs `at_start` and a `count`"));
+        }
+        if at_start {
+            b.insert(sim).map_err(core("species"))?;
+            if d.complete_at_start == Some(true) && !b.is_done() {
+                return Err(cx.err(
+                    p,
+                    format!(
+                        "could place only {} of {} particles in the region; enlarge the region, lower `count` or raise \
+                         `max_failed`",
+                        b.inserted(),
+                        d.count.unwrap_or(0)
+                    ),
+                ));
+            }
+        }
+        Ok(RunInsertion { boundary: b, during_run, until, count: d.count })
+    }
+
+    fn deletion(&self, p: &FieldPath, d: &DeletionDef) -> R<RunDeletion> {
+        let cx = &self.cx;
+        let given = [
+            ("normal", d.normal.is_some()),
+            ("position", d.position.is_some()),
+            ("min", d.min.is_some()),
+            ("max", d.max.is_some()),
+        ];
+        let core = |k: &'static str| move |e: mercury_core::CoreError| cx.err(&p.key(k), e.to_string());
+        let boundary = match d.kind {
+            DeletionKind::Plane => {
+                let takes = "`normal` and `position`";
+                let what = "kind \"plane\"";
+                cx.only(p, &given, &["normal", "position"], what, takes)?;
+                let n = d.normal.ok_or_else(|| cx.err(p, format!("{what} needs `normal` (it takes {takes})")))?;
+                let n = cx.nonzero(&p.key("normal"), n)?;
+                let pos = cx.finite(&p.key("position"), cx.required(p, "position", d.position, what, takes)?)?;
+                DeletionBoundary::plane(n, pos).map_err(core("normal"))?
+            }
+            DeletionKind::Box => {
+                let takes = "`min` and `max`";
+                let what = "kind \"box\"";
+                cx.only(p, &given, &["min", "max"], what, takes)?;
+                let need = |k: &str, v: Option<Vector>| -> R<DVec3> {
+                    cx.vector(&p.key(k), v.ok_or_else(|| cx.err(p, format!("{what} needs `{k}` (it takes {takes})")))?)
+                };
+                DeletionBoundary::cuboid(need("min", d.min)?, need("max", d.max)?).map_err(core("max"))?
+            }
+        };
+        let active_from = cx.finite(&p.key("active_from"), d.active_from.unwrap_or(0.0))?;
+        let discharge = match &d.discharge {
+            None => None,
+            Some(dd) => {
+                let dp = p.key("discharge");
+                let outlet = dd.outlet.map(|o| cx.positive(&dp.key("outlet"), o)).transpose()?;
+                if let Some(b) = &dd.bulk_density {
+                    let bp = dp.key("bulk_density");
+                    cx.positive(&bp.key("radius"), b.radius)?;
+                    cx.finite(&bp.key("z_min"), b.z_min)?;
+                    cx.non_negative(&bp.key("top_margin"), b.top_margin)?;
+                }
+                Some((outlet, dd.bulk_density))
+            }
+        };
+        if d.stop_count == Some(0) {
+            return Err(cx.err(&p.key("stop_count"), "expected a whole number >= 1, got 0"));
+        }
+        let stop_idle = d.stop_idle.map(|t| cx.positive(&p.key("stop_idle"), t)).transpose()?;
+        Ok(RunDeletion {
+            boundary,
+            active_from,
+            discharge,
+            stop_count: d.stop_count,
+            stop_idle,
+            activated: false,
+            last_removal: 0.0,
+            bulk_density: f64::NAN,
+            mass: f64::NAN,
+        })
     }
 
     fn change(&self, p: &FieldPath, c: &SpeciesChangeDef, sim: &Simulation) -> R<Change> {

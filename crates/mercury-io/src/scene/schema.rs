@@ -35,8 +35,12 @@ pub struct SceneFile {
     pub particle_dimension: Option<u8>,
     /// The domain box and its boundaries.
     pub domain: DomainDef,
-    /// Gravity vector (default zero).
-    pub gravity: Option<Vector>,
+    /// Gravity (default zero): a vector, or `{ magnitude = g, tilt = theta }` for a chute
+    /// inclined by `theta` degrees: `g (sin theta, 0, -cos theta)` (flow along +x).
+    pub gravity: Option<GravityDef>,
+    /// What happens to a non-fixed particle leaving the domain along a non-periodic axis:
+    /// `"error"` (default: the run stops), `"delete"` (an outflow) or `"ignore"`.
+    pub escape: Option<EscapeName>,
     /// Time step: a number > 0, or `"auto"` (the engine picks t_c/50 of the shortest
     /// contact and prints it).
     pub time_step: TimeStepDef,
@@ -64,12 +68,79 @@ pub struct SceneFile {
     /// Random non-overlapping fills, added last.
     #[serde(default)]
     pub random_fill: Vec<RandomFillDef>,
+    /// Regular rows of particles with radii from the simulation's generator (the seed's
+    /// hourglass fill), added after the random fills.
+    #[serde(default)]
+    pub row_fill: Vec<RowFillDef>,
+    /// Disordered layers of fixed particles (rough chute bases), added after the row fills.
+    #[serde(default)]
+    pub rough_base: Vec<RoughBaseDef>,
+    /// Insertion boundaries: particles inserted without overlaps into a region, at the start
+    /// (after every other particle) and/or during the run.
+    #[serde(default)]
+    pub insertion: Vec<InsertionDef>,
+    /// Deletion boundaries: particles removed beyond a plane or inside a box.
+    #[serde(default)]
+    pub deletion: Vec<DeletionDef>,
+    /// Walls that become an infinite plane at a given time (the hourglass bottom that drops).
+    #[serde(default)]
+    pub wall_change: Vec<WallChangeDef>,
     /// Changes of a species' law at a given time.
     #[serde(default)]
     pub species_change: Vec<SpeciesChangeDef>,
     /// Output files and their intervals.
     #[serde(default)]
     pub output: OutputDef,
+}
+
+/// `gravity = { magnitude = g, tilt = theta }`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TiltedGravity {
+    /// |g| (>= 0).
+    pub magnitude: f64,
+    /// Inclination theta in degrees, in [0, 90].
+    pub tilt: f64,
+}
+
+/// Gravity: a vector or a tilt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GravityDef {
+    /// `[gx, gy, gz]`.
+    Vector(Vector),
+    /// `{ magnitude, tilt }`.
+    Tilted(TiltedGravity),
+}
+
+impl<'de> Deserialize<'de> for GravityDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = GravityDef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a vector [x, y] / [x, y, z] or a table { magnitude, tilt }")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<GravityDef, A::Error> {
+                Vector::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(GravityDef::Vector)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<GravityDef, A::Error> {
+                TiltedGravity::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(GravityDef::Tilted)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Escape policies by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EscapeName {
+    /// Stop the run with an error naming the particle.
+    Error,
+    /// Delete the particle.
+    Delete,
+    /// Do nothing.
+    Ignore,
 }
 
 /// Time integrators by name.
@@ -257,6 +328,9 @@ pub struct FrictionDef {
     pub law: FrictionLaw,
     /// Sliding: tangential spring constant k_t.
     pub stiffness: Option<f64>,
+    /// Sliding, with a linear normal law: k_t as this multiple of its stiffness k (instead of
+    /// `stiffness`; Silbert's chute: 2/7 = 0.2857142857142857).
+    pub stiffness_ratio: Option<f64>,
     /// Sliding, viscous, Mindlin: tangential dashpot constant.
     pub dissipation: Option<f64>,
     /// Mindlin: effective shear modulus G* (omit it and `dissipation` to derive both from the
@@ -344,6 +418,16 @@ pub struct PlaneDef {
     pub point: Vector,
 }
 
+/// `half_planes = [{ normal = [r, z], point = [r, z] }, ...]` of an axisymmetric wall.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HalfPlaneDef {
+    /// Normal in the (r, z) plane, pointing into the wall.
+    pub normal: [f64; 2],
+    /// A point of the line, `[r, z]`.
+    pub point: [f64; 2],
+}
+
 /// Prescribed wall motions by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -412,6 +496,10 @@ pub struct WallDef {
     pub profile: Option<Vec<[f64; 2]>>,
     /// Axisymmetric: close the profile polygon (default false: an open chain).
     pub closed: Option<bool>,
+    /// Axisymmetric: the profile as half-planes `[{ normal = [r, z], point = [r, z] }, ...]`
+    /// (normals into the wall) instead of `profile`: the solid is their intersection, which
+    /// may be unbounded (a plate with a hole: r >= D/2 between two heights).
+    pub half_planes: Option<Vec<HalfPlaneDef>>,
     /// Constant velocity of a free wall.
     pub velocity: Option<Vector>,
     /// Prescribed translation.
@@ -500,6 +588,199 @@ pub struct RandomFillDef {
     pub velocity: Option<Vector>,
     /// Tries per particle before giving up (default 1000).
     pub max_attempts: Option<u64>,
+}
+
+/// `[[row_fill]]`: rows of particles as the seed's `HourGlass2DDemo` places them. Row `k`
+/// starts at `start + k row_step` (added up step by step); along a row the position advances
+/// by `step` while its coordinate on the axis of `step` (which must be along x, y or z) is
+/// `< row_end`. Whole rows are added until more than `count` particles are placed. Each
+/// radius is uniform in `[radius_min, radius_max]`, drawn from the simulation's generator
+/// (`seed`), one per particle in placement order. With `escape = "error"` (the default)
+/// every particle must lie inside the domain; otherwise rows may stack above it and fall in.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RowFillDef {
+    /// Centre of the first particle.
+    pub start: Vector,
+    /// Step along a row (along one axis).
+    pub step: Vector,
+    /// Step from one row's start to the next.
+    pub row_step: Vector,
+    /// A row ends before its coordinate along `step` reaches this value.
+    pub row_end: f64,
+    /// Rows are added until more than this many particles are placed.
+    pub count: u64,
+    /// Smallest radius.
+    pub radius_min: f64,
+    /// Largest radius.
+    pub radius_max: f64,
+    /// Species name (default: the first species).
+    pub species: Option<String>,
+}
+
+/// `[[rough_base]]`: a disordered layer of fixed particles at height `z` (MercuryDPM's
+/// `MONOLAYER_DISORDERED` chute bottom, as the `chute` driver builds it): positions uniform
+/// in `[min, max]` (x, y) from the simulation's generator (`seed`), each kept when it does
+/// not overlap one already placed (periodic images along the domain's periodic axes, with the
+/// region's lengths as periods), until `max_failed` draws in a row fail.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoughBaseDef {
+    /// Lower corner `[x, y]` of the region.
+    pub min: [f64; 2],
+    /// Upper corner `[x, y]`.
+    pub max: [f64; 2],
+    /// Height of the particle centres.
+    pub z: f64,
+    /// Radius of every base particle.
+    pub radius: f64,
+    /// Failed draws in a row that end the layer (default 500).
+    pub max_failed: Option<u32>,
+    /// Species name (default: the first species).
+    pub species: Option<String>,
+}
+
+/// Insertion regions by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InsertionKind {
+    /// The box `[min, max]`.
+    Box,
+    /// A frustum about the z axis through `centre`: `bottom_radius` at `z = centre.z`,
+    /// `top_radius` at `centre.z + height` (a cylinder when equal).
+    Hopper,
+}
+
+/// `[[insertion]]`: an insertion boundary (MercuryDPM's `InsertionBoundary`). Particles lie
+/// entirely inside the region and overlap neither particles nor active walls; each is drawn
+/// (radius, then position) from the simulation's generator up to `max_failed` times.
+/// Insertion happens once when the scene is built (`at_start`, after every other particle)
+/// and before each time step (`during_run`) while fewer than `count` are inserted and the time
+/// is before `until`; with a `rate`, `rate` particles per unit time from `start`. After a
+/// restart an insertion with a `count` counts as complete (as the `hopper` driver does).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InsertionDef {
+    /// `"box"` or `"hopper"`.
+    pub kind: InsertionKind,
+    /// Box: lower corner.
+    pub min: Option<Vector>,
+    /// Box: upper corner.
+    pub max: Option<Vector>,
+    /// Hopper: centre of the bottom face.
+    pub centre: Option<Vector>,
+    /// Hopper: radius at the bottom.
+    pub bottom_radius: Option<f64>,
+    /// Hopper: radius at the top.
+    pub top_radius: Option<f64>,
+    /// Hopper: height.
+    pub height: Option<f64>,
+    /// Radius of every particle (or `radius_min` and `radius_max`).
+    pub radius: Option<f64>,
+    /// Radii uniform in `[radius_min, radius_max]`.
+    pub radius_min: Option<f64>,
+    /// See `radius_min`.
+    pub radius_max: Option<f64>,
+    /// Total number of particles (a `count`, a `rate`, or both).
+    pub count: Option<u64>,
+    /// Particles per unit time.
+    pub rate: Option<f64>,
+    /// Start time of a `rate` (default 0).
+    pub start: Option<f64>,
+    /// Species name (default: the first species).
+    pub species: Option<String>,
+    /// Initial velocity (default zero).
+    pub velocity: Option<Vector>,
+    /// Draws per particle before giving up until the next step (default 100).
+    pub max_failed: Option<u32>,
+    /// Insert when the scene is built (default true).
+    pub at_start: Option<bool>,
+    /// Insert before each time step (default true).
+    pub during_run: Option<bool>,
+    /// No insertion during the run from this time on (default never).
+    pub until: Option<f64>,
+    /// The insertion at the start must place all `count` particles, else the scene is
+    /// refused (default false).
+    pub complete_at_start: Option<bool>,
+}
+
+/// Deletion regions by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DeletionKind {
+    /// Particles with `normal . x > position` (normal pointing out).
+    Plane,
+    /// Particles inside the box `[min, max]`.
+    Box,
+}
+
+/// `[[deletion]]`: a deletion boundary, applied before each time step from `active_from` on
+/// (fixed particles are never removed). With `discharge`, the cumulative mass and count removed
+/// against time are written to `NAME.discharge` at the end of a run that finishes.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeletionDef {
+    /// `"plane"` or `"box"`.
+    pub kind: DeletionKind,
+    /// Plane: outward normal.
+    pub normal: Option<Vector>,
+    /// Plane: `normal . x = position`.
+    pub position: Option<f64>,
+    /// Box: lower corner.
+    pub min: Option<Vector>,
+    /// Box: upper corner.
+    pub max: Option<Vector>,
+    /// Active from this time on (default 0).
+    pub active_from: Option<f64>,
+    /// Write `NAME.discharge` (at most one deletion boundary).
+    pub discharge: Option<DischargeDef>,
+    /// Stop the run once this many particles are removed.
+    pub stop_count: Option<u64>,
+    /// Stop the run once nothing was removed for this long (counted from `active_from`, and
+    /// only later than `active_from + stop_idle`): a jam.
+    pub stop_idle: Option<f64>,
+}
+
+/// `discharge = { ... }`: the `# KEY VALUE` lines of `NAME.discharge`: `outlet` (if given),
+/// `bulk_density` (if `bulk_density` is given: measured when the boundary becomes active) and
+/// `mass` (of all particles then), in that order.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DischargeDef {
+    /// The outlet size, written as `# outlet`.
+    pub outlet: Option<f64>,
+    /// Where the bulk density is measured.
+    pub bulk_density: Option<BulkDensityDef>,
+}
+
+/// `bulk_density = { radius, z_min, top_margin }`: mass of the particles whose centres lie
+/// within `radius` of the z axis and between `z_min` and the highest centre minus
+/// `top_margin`, over that cylinder's volume (the `hopper` driver's core of the packing).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BulkDensityDef {
+    /// Radius about the z axis.
+    pub radius: f64,
+    /// Lower height.
+    pub z_min: f64,
+    /// Distance below the highest particle centre.
+    pub top_margin: f64,
+}
+
+/// `[[wall_change]]`: after the step that reaches `time` (at the end of the step whose end
+/// plus one step exceeds `time`, as the `hourglass` driver does), wall `wall` (0-based, in
+/// file order) becomes the infinite plane `normal . r = position`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallChangeDef {
+    /// When.
+    pub time: f64,
+    /// Which wall (index in the `[[wall]]` list).
+    pub wall: usize,
+    /// New normal (into the wall).
+    pub normal: Vector,
+    /// New position.
+    pub position: f64,
 }
 
 /// `[[species_change]]`: from `time` on, the species' linear law has these parameters (the
