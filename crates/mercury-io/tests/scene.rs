@@ -227,7 +227,7 @@ fn a_species_change_acts_from_its_time_on() {
     sim.restore_clock(0.5, 50_000).unwrap();
     hooks.actions_before_time_step(&mut sim);
     assert_eq!(gamma(&sim), (100.0, 0.3), "from t = 0.5 on");
-    assert_eq!(hooks.describe(), vec!["t >= 0.5: species 0: dissipation 0.3".to_string()]);
+    assert_eq!(hooks.describe(), vec!["species change: t >= 0.5: species 0: dissipation 0.3".to_string()]);
 }
 
 #[test]
@@ -245,4 +245,207 @@ fn output_files_and_intervals() {
     assert!(e.contains("output.save_count") && e.contains("expected a whole number >= 1"), "{e}");
     let e = build_err(&format!("{HEAD}[output]\nfiles = [\"data\", \"log\"]\n"));
     assert!(e.contains("output.files") && e.contains("unknown variant `log`") && e.contains("`restart`"), "{e}");
+}
+
+// ----- flow tables: insertion, deletion, rough_base, row_fill, wall_change, gravity, escape -----
+
+#[test]
+fn an_insertion_fills_its_box_without_overlaps_then_inserts_at_its_rate() {
+    // `seed` is a top-level key: before the tables.
+    let head = HEAD.replacen("tmax = 0.001\n", "tmax = 0.001\nseed = 3\n", 1);
+    let text = format!(
+        "{head}[[insertion]]\nkind = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.05]\n\
+         radius_min = 0.004\nradius_max = 0.006\ncount = 150\nrate = 1000\nmax_failed = 1000\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    // At t = 0 the rate allows floor(0 * 1000) + 1 = 1 particle.
+    assert_eq!(sim.particles().len(), 1);
+    sim.restore_clock(0.0995, 9950).unwrap();
+    hooks.actions_before_time_step(&mut sim);
+    // floor(0.0995 * 1000) + 1 = 100 due.
+    assert_eq!(sim.particles().len(), 100);
+    sim.restore_clock(10.0, 1_000_000).unwrap();
+    hooks.actions_before_time_step(&mut sim);
+    assert_eq!(sim.particles().len(), 150, "capped by count");
+    let p = sim.particles();
+    for (x, r) in p.position().iter().zip(p.radius()) {
+        assert!((0.004..=0.006).contains(r));
+        for a in 0..3 {
+            let hi = if a == 2 { 0.05 } else { 0.1 };
+            assert!(x[a] - r >= 0.0 && x[a] + r <= hi, "{x} r {r} inside the box");
+        }
+    }
+    assert!(min_gap(&sim, [false; 3], DVec3::ONE) >= 0.0, "no overlaps");
+    assert_eq!(hooks.boundary_totals().0, 150);
+}
+
+#[test]
+fn an_insertion_needs_a_count_or_a_rate_and_may_have_to_complete() {
+    let base =
+        format!("{HEAD}[[insertion]]\nkind = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]\nradius = 0.01\n");
+    let e = build_err(&base);
+    assert!(e.contains("t.toml:") && e.contains("insertion[0]") && e.contains("a `count`, a `rate`, or both"), "{e}");
+    let e = build_err(&format!("{base}count = 100000\nmax_failed = 5\ncomplete_at_start = true\n"));
+    assert!(e.contains("insertion[0]") && e.contains("could place only"), "{e}");
+    let e = build_err(&format!("{base}count = 1\ncentre = [0, 0, 0]\n"));
+    assert!(e.contains("insertion[0].centre") && e.contains("kind \"box\""), "{e}");
+    let e = build_err(&base.replace("kind = \"box\"", "kind = \"sphere\""));
+    assert!(e.contains("insertion[0].kind") && e.contains("box") && e.contains("hopper"), "{e}");
+}
+
+#[test]
+fn a_hopper_insertion_places_particles_inside_the_frustum() {
+    let text = format!(
+        "{HEAD}[[insertion]]\nkind = \"hopper\"\ncentre = [0.05, 0.05, 0.0]\nbottom_radius = 0.02\n\
+         top_radius = 0.045\nheight = 0.1\nradius = 0.004\ncount = 60\nmax_failed = 1000\n"
+    );
+    let b = build(&text);
+    let p = b.sim.particles();
+    assert_eq!(p.len(), 60);
+    for (x, r) in p.position().iter().zip(p.radius()) {
+        let rho = (x.x - 0.05).hypot(x.y - 0.05);
+        let radius_at = 0.02 + 0.25 * x.z;
+        assert!(rho + r <= radius_at + 1e-12 && x.z >= *r && x.z <= 0.1 - r, "{x}");
+    }
+}
+
+#[test]
+fn a_deletion_plane_removes_from_its_start_and_writes_the_discharge() {
+    let text = format!(
+        "{HEAD}[[particle]]\nposition = [0.05, 0.05, 0.01]\nradius = 0.005\n[[particle]]\nposition = [0.05, 0.05, 0.05]\n\
+         radius = 0.005\n[[particle]]\nposition = [0.02, 0.02, 0.02]\nradius = 0.005\nfixed = true\n\
+         [[deletion]]\nkind = \"plane\"\nnormal = [0, 0, -1]\nposition = -0.03\nactive_from = 0.5\n\
+         discharge = {{ outlet = 0.02 }}\nstop_count = 1\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    hooks.actions_before_time_step(&mut sim);
+    assert_eq!(sim.particles().len(), 3, "not active before t = 0.5");
+    assert!(hooks.continue_solve(&sim));
+    sim.restore_clock(0.5, 50_000).unwrap();
+    let mass: f64 = (0..2).map(|i| sim.particles().mass(i)).sum();
+    let m0 = sim.particles().mass(0);
+    hooks.actions_before_time_step(&mut sim);
+    // z < 0.03 removed, except the fixed particle.
+    assert_eq!(sim.particles().len(), 2);
+    assert!(!hooks.continue_solve(&sim), "stop_count reached");
+    let dir = std::env::temp_dir().join(format!("mercury_scene_discharge_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = hooks.write_discharge(&dir, "t").unwrap().unwrap();
+    let d = mercury_io::flows::read_discharge(&path).unwrap();
+    assert_eq!(d.meta, vec![("outlet".to_string(), 0.02), ("mass".to_string(), mass)]);
+    assert_eq!(d.records.len(), 1);
+    assert_eq!((d.records[0].time, d.records[0].mass, d.records[0].count), (0.5, m0, 1));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn only_one_deletion_writes_the_discharge_and_a_plane_needs_its_keys() {
+    let del = "[[deletion]]\nkind = \"plane\"\nnormal = [0, 0, -1]\nposition = 0\ndischarge = {}\n";
+    let e = build_err(&format!("{HEAD}{del}{del}"));
+    assert!(e.contains("deletion[1].discharge") && e.contains("only one"), "{e}");
+    let e = build_err(&format!("{HEAD}[[deletion]]\nkind = \"plane\"\nnormal = [0, 0, -1]\n"));
+    assert!(e.contains("deletion[0]") && e.contains("needs `position`"), "{e}");
+    let e =
+        build_err(&format!("{HEAD}[[deletion]]\nkind = \"box\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nstop_idle = -1\n"));
+    assert!(e.contains("deletion[0].stop_idle") && e.contains("> 0"), "{e}");
+    let e = build_err(&format!("{HEAD}[[deletion]]\nkind = \"box\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nlid = 1\n"));
+    assert!(e.contains("unknown field `lid`") && e.contains("stop_count"), "{e}");
+}
+
+#[test]
+fn a_rough_base_is_a_fixed_non_overlapping_layer_across_the_periodic_faces() {
+    let head = HEAD.replacen("tmax = 0.001\n", "tmax = 0.001\nseed = 1\n", 1).replacen(
+        "max = [0.1, 0.1, 0.1]\n",
+        "max = [0.1, 0.1, 0.1]\nperiodic = [\"x\", \"y\"]\n",
+        1,
+    );
+    let text = format!("{head}[[rough_base]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.1]\nz = 0.0\nradius = 0.005\n");
+    let b = build(&text);
+    let p = b.sim.particles();
+    assert!(p.fixed().iter().all(|&f| f));
+    assert!(p.position().iter().all(|x| x.z == 0.0));
+    assert!(min_gap(&b.sim, [true, true, false], DVec3::new(0.1, 0.1, 0.1)) >= 0.0);
+    // Random sequential adsorption of disks jams at coverage 0.547 (Feder 1980).
+    let coverage = p.len() as f64 * std::f64::consts::PI * 0.005 * 0.005 / 0.01;
+    assert!(coverage > 0.3 && coverage < 0.547, "coverage {coverage}");
+    let e = build_err(&format!("{HEAD}[[rough_base]]\nmin = [0.0, 0.0]\nmax = [0.0, 0.1]\nz = 0\nradius = 0.005\n"));
+    assert!(e.contains("rough_base[0].max") && e.contains("max > min"), "{e}");
+}
+
+#[test]
+fn a_row_fill_places_whole_rows_until_more_than_count() {
+    let text = format!(
+        "{HEAD}[[row_fill]]\nstart = [0.01, 0.05, 0.01]\nstep = [0.02, 0, 0]\nrow_step = [0, 0, 0.02]\n\
+         row_end = 0.1\ncount = 7\nradius_min = 0.004\nradius_max = 0.005\n"
+    );
+    let b = build(&text);
+    let p = b.sim.particles();
+    // Rows of 5 (x = 0.01 .. 0.09): two rows give 10 > 7.
+    assert_eq!(p.len(), 10);
+    assert_eq!(p.position()[5], DVec3::new(0.01, 0.05, 0.03));
+    assert!(p.radius().iter().all(|r| (0.004..=0.005).contains(r)));
+    let e = build_err(&text.replace("step = [0.02, 0, 0]", "step = [0.02, 0.01, 0]"));
+    assert!(e.contains("row_fill[0].step") && e.contains("one axis"), "{e}");
+    // Outside the domain with the default escape policy.
+    let e = build_err(&text.replace("count = 7", "count = 40"));
+    assert!(e.contains("row_fill[0]") && e.contains("outside the domain"), "{e}");
+}
+
+#[test]
+fn a_wall_change_acts_after_the_step_that_reaches_its_time() {
+    let text = format!(
+        "{HEAD}[[wall]]\nkind = \"infinite\"\nnormal = [0, 0, -1]\nposition = -0.05\n\
+         [[wall_change]]\ntime = 0.5\nwall = 0\nnormal = [0, 0, -1]\nposition = 0\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    let below = DVec3::new(0.05, 0.05, 0.03);
+    assert!(sim.walls()[0].shape.distance(below) < 0.0, "inside the wall at z = 0.05");
+    sim.restore_clock(0.5 - 2e-5, 49_998).unwrap();
+    hooks.actions_after_time_step(&mut sim);
+    assert!(sim.walls()[0].shape.distance(below) < 0.0, "t + dt < 0.5: not yet");
+    sim.restore_clock(0.5 - 0.5e-5, 49_999).unwrap();
+    hooks.actions_after_time_step(&mut sim);
+    assert!((sim.walls()[0].shape.distance(below) - 0.03).abs() < 1e-15, "moved to z = 0");
+    let e = build_err(&text.replace("wall = 0", "wall = 3"));
+    assert!(e.contains("wall_change[0].wall") && e.contains("0..1"), "{e}");
+}
+
+#[test]
+fn tilted_gravity_escape_half_planes_and_stiffness_ratio() {
+    let text = HEAD.replacen(
+        "tmax = 0.001\n",
+        "tmax = 0.001\ngravity = { magnitude = 1.0, tilt = 24.0 }\nescape = \"delete\"\n",
+        1,
+    );
+    let b = build(&text);
+    let t = 24.0f64.to_radians();
+    assert_eq!(b.sim.gravity(), DVec3::new(t.sin(), 0.0, -t.cos()));
+    assert_eq!(b.sim.escape_policy(), mercury_core::EscapePolicy::Delete);
+    let e = build_err(&text.replace("tilt = 24.0", "tilt = 95.0"));
+    assert!(e.contains("gravity.tilt") && e.contains("[0, 90]"), "{e}");
+    let e = build_err(&text.replace("\"delete\"", "\"explode\""));
+    assert!(e.contains("escape") && e.contains("error") && e.contains("ignore"), "{e}");
+    // A plate with a hole: r >= 0.02, -0.002 <= z <= 0.
+    let plate = format!(
+        "{HEAD}[[wall]]\nkind = \"axisymmetric\"\norigin = [0.05, 0.05, 0.05]\naxis = [0, 0, 1]\nhalf_planes = [\n\
+         {{ normal = [1, 0], point = [0.02, 0] }},\n{{ normal = [0, -1], point = [0, 0] }},\n\
+         {{ normal = [0, 1], point = [0, -0.002] }},\n]\n"
+    );
+    let b = build(&plate);
+    let w = &b.sim.walls()[0].shape;
+    assert!((w.distance(DVec3::new(0.08, 0.05, 0.06)) - 0.01).abs() < 1e-12, "above the plate");
+    assert!(w.distance(DVec3::new(0.05, 0.05, 0.049)) > 0.019, "in the hole");
+    let e = build_err(&plate.replace("half_planes = [", "closed = true\nhalf_planes = ["));
+    assert!(e.contains("wall[0].half_planes") && e.contains("excludes"), "{e}");
+    let fr = HEAD.replace(
+        "normal = { law = \"linear\", stiffness = 100 }",
+        "normal = { law = \"linear\", stiffness = 100 }\nfriction = { law = \"sliding\", stiffness_ratio = 0.25, coefficient = 0.5 }",
+    );
+    let b = build(&fr);
+    match b.sim.species().get(0).unwrap().friction.tangential {
+        mercury_core::contact::TangentialModel::Sliding(s) => assert_eq!(s.stiffness, 25.0),
+        t => panic!("{t:?}"),
+    }
+    let e = build_err(&fr.replace("stiffness_ratio = 0.25", "stiffness_ratio = 0.25, stiffness = 3"));
+    assert!(e.contains("species[0].friction.stiffness_ratio") && e.contains("exclude"), "{e}");
 }

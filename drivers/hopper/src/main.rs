@@ -119,6 +119,8 @@ impl Hooks for Hopper {
         // Opened before the restart: the bulk density and mass are not known again.
         if sim.time() >= self.args.open_time {
             self.bulk_density = Some(f64::NAN);
+            // Idle time (the jam test) counts from the restart, not from t = 0.
+            self.last_removal = sim.time();
         }
     }
 

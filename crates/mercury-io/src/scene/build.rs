@@ -258,7 +258,8 @@ impl Hooks for SceneHooks {
                 if let Some((_, Some(b))) = &d.discharge {
                     d.bulk_density = RunDeletion::measure_bulk_density(b, sim);
                 }
-                d.mass = (0..sim.particles().len()).map(|i| sim.particles().mass(i)).sum();
+                let p = sim.particles();
+                d.mass = (0..p.len()).filter(|&i| !p.fixed()[i]).map(|i| p.mass(i)).sum();
                 d.last_removal = t;
             }
             if d.boundary.apply(sim) > 0 {
@@ -1440,6 +1441,9 @@ impl<'a> Builder<'a> {
                 let r = radii.sample(sim.rng());
                 sim.add_particle(Particle::new(x, r).with_species(s)).map_err(|e| cx.err(p, e.to_string()))?;
                 placed += 1;
+                if placed > 50_000_000 {
+                    return Err(cx.err(&p.key("step"), "more than 5e7 particles: enlarge `step` or lower `count`"));
+                }
                 x += step;
             }
             row += row_step;
@@ -1459,15 +1463,26 @@ impl<'a> Builder<'a> {
         let z = cx.finite(&p.key("z"), d.z)?;
         let r = cx.positive(&p.key("radius"), d.radius)?;
         let max_failed = d.max_failed.unwrap_or(500);
-        if max_failed == 0 {
-            return Err(cx.err(&p.key("max_failed"), "expected a whole number >= 1, got 0"));
+        if !(1..=1_000_000).contains(&max_failed) {
+            return Err(cx.err(&p.key("max_failed"), format!("expected a whole number in [1, 1e6], got {max_failed}")));
         }
         self.inside(sim, &p.key("min"), DVec3::new(lo.x, lo.y, z))?;
         self.inside(sim, &p.key("max"), DVec3::new(hi.x, hi.y, z))?;
         let s = self.species_index(&p.key("species"), d.species.as_deref())?;
         let per = sim.periodicity().periodic;
         let len = hi - lo;
-        // At most one particle per (2r)^2 of area: the layer ends.
+        // Each particle excludes a disk of area pi (2r)^2 from the others' centres: at most
+        // area / (pi r^2) particles.
+        let bound = len.x * len.y / (std::f64::consts::PI * r * r);
+        if bound > 2e5 {
+            return Err(cx.err(
+                &p.key("radius"),
+                format!(
+                    "radius {r} in a {} x {} region: up to {bound:.3e} particles, expected at most 2e5",
+                    len.x, len.y
+                ),
+            ));
+        }
         let reach = (2.0 * r) * (2.0 * r);
         let mut fails = 0;
         let mut base: Vec<DVec3> = Vec::new();
@@ -1489,9 +1504,6 @@ impl<'a> Builder<'a> {
                 fails = 0;
             } else {
                 fails += 1;
-            }
-            if base.len() > 50_000_000 {
-                return Err(cx.err(p, "more than 5e7 base particles: enlarge `radius` or shrink the region"));
             }
         }
         for x in base {
@@ -1600,6 +1612,9 @@ impl<'a> Builder<'a> {
             b = b.with_velocity(cx.vector(&p.key("velocity"), v)?).map_err(core("velocity"))?;
         }
         if let Some(m) = d.max_failed {
+            if m > 1_000_000 {
+                return Err(cx.err(&p.key("max_failed"), format!("expected a whole number in [1, 1e6], got {m}")));
+            }
             b = b.with_max_failed(m).map_err(core("max_failed"))?;
         }
         let until = d.until.map(|u| cx.finite(&p.key("until"), u)).transpose()?;

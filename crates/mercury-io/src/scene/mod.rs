@@ -37,7 +37,7 @@
 //! Tables and keys (every table refuses keys it does not know):
 //!
 //! - top level: `name`, `dimension`, `particle_dimension`, `gravity`, `time_step`, `tmax`,
-//!   `integrator`, `seed` (the simulation's random generator);
+//!   `integrator`, `seed` (the simulation's random generator), `escape`;
 //! - `[domain]`: `min`, `max`, `periodic` (axes), `lees_edwards_velocity`;
 //! - `[[species]]`: `name`, `density`, `normal = { law = "linear" | "hertz" | "linear-plastic"
 //!   | "walton-braun", ... }` (linear: `stiffness` + `dissipation`, or `collision_time` +
@@ -56,7 +56,12 @@
 //! - `[output]`: `save_count`, `files`, `data_save_count` .. `restart_save_count`, `vtk`,
 //!   `vtk_format`.
 //!
-//! Insertion boundaries (particles added during the run) are not part of the schema yet.
+//! - flows: `gravity = { magnitude, tilt }` (a chute), `escape` (`"error"`, `"delete"`,
+//!   `"ignore"`), `[[row_fill]]` (the seed's hourglass rows), `[[rough_base]]` (a disordered
+//!   layer of fixed particles), `[[insertion]]` (box or hopper region, at the start and/or
+//!   during the run), `[[deletion]]` (plane or box; `discharge` writes `NAME.discharge`),
+//!   `[[wall_change]]` (a wall becomes an infinite plane at a time);
+//!   `half_planes` for axisymmetric walls, `stiffness_ratio` for sliding friction.
 //!
 //! Errors name the file, the line, the field and what is accepted, e.g.
 //! `scene.toml:12: species[0].normal.restitution: expected a number in (0, 1], got 1.5`.

@@ -743,7 +743,7 @@ pub struct DeletionDef {
 
 /// `discharge = { ... }`: the `# KEY VALUE` lines of `NAME.discharge`: `outlet` (if given),
 /// `bulk_density` (if `bulk_density` is given: measured when the boundary becomes active) and
-/// `mass` (of all particles then), in that order.
+/// `mass` (of all non-fixed particles then), in that order.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DischargeDef {
