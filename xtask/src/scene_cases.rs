@@ -212,12 +212,25 @@ fn edited(dir: &Path, name: &str, edits: &[(&str, &str)]) -> anyhow::Result<Path
 }
 
 /// The chute to t = 0.5 (200 steps): the rough base (random, fixed), the fill by insertion
-/// and the tilted gravity agree with the driver's, and the base is fixed and in place.
+/// and the tilted gravity agree with the driver's, and the base is fixed and in place; and
+/// with the depth profile averaged from t = 0.2 (driver `--average-from 0.2
+/// --sample-interval 0.1`, the scene file edited alike), `chute.profile` agrees.
 fn scene_chute(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "scene_chute";
     let args = ["--tmax", "0.5", "--save-count", "50"];
     run_both(dir, "chute", &args, &example("chute"), &args)?;
     let mut checks = identical(g, dir, "chute", &["data", "ene", "restart"])?;
+    // The depth profile averaged from t = 0.2 every 0.1 instead of from 200 every 0.5.
+    let sub = dir.join("profile");
+    let scene =
+        edited(&sub.join("edited"), "chute", &[("from = 200.0", "from = 0.2"), ("interval = 0.5", "interval = 0.1")])?;
+    let mut driver_args = vec!["--average-from", "0.2", "--sample-interval", "0.1"];
+    driver_args.extend_from_slice(&args);
+    run_both(&sub, "chute", &driver_args, &scene, &args)?;
+    checks.extend(identical(g, &sub, "chute", &["profile"])?.into_iter().map(|mut c| {
+        c.name = format!("profile from 0.2: {}", c.name);
+        c
+    }));
     let r = read_restart(&dir.join("scene").join("chute.restart"))?;
     let p = r.sim.particles();
     let fixed: Vec<usize> = (0..p.len()).filter(|&i| p.fixed()[i]).collect();

@@ -138,6 +138,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         return Ok(Some(interrupt.exit_code()));
     }
     let discharge = hooks.write_discharge(&dir, &name)?;
+    let profile = hooks.write_profile(&dir, &name)?;
     if !args.quiet {
         let (inserted, removed, mass) = hooks.boundary_totals();
         if inserted > 0 || removed > 0 {
@@ -145,6 +146,13 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         }
         if let Some(p) = &discharge {
             eprintln!("{name}: wrote {}", p.display());
+        }
+        match &profile {
+            Some((p, n)) => eprintln!("{name}: wrote {} ({n} samples)", p.display()),
+            None if hooks.has_profile() => {
+                eprintln!("{name}: the run ended before the profile's `from`: no profile written")
+            }
+            None => {}
         }
         eprintln!(
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",

@@ -449,3 +449,35 @@ fn tilted_gravity_escape_half_planes_and_stiffness_ratio() {
     let e = build_err(&fr.replace("stiffness_ratio = 0.25", "stiffness_ratio = 0.25, stiffness = 3"));
     assert!(e.contains("species[0].friction.stiffness_ratio") && e.contains("exclude"), "{e}");
 }
+
+#[test]
+fn a_profile_samples_from_its_start_and_is_written_at_the_end() {
+    let text = format!(
+        "{HEAD}[[particle]]\nposition = [0.05, 0.05, 0.02]\nradius = 0.005\n\
+         [profile]\naxis = \"z\"\nmin = 0.0\nmax = 0.1\nbins = 10\nfrom = 0.5\ninterval = 0.25\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    let dir = std::env::temp_dir().join(format!("mercury_scene_profile_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    hooks.actions_after_time_step(&mut sim);
+    assert!(hooks.write_profile(&dir, "t").unwrap().is_none(), "no sample before t = 0.5");
+    for (t, steps) in [(0.5, 50_000), (0.6, 60_000), (0.75, 75_000)] {
+        sim.restore_clock(t, steps).unwrap();
+        hooks.actions_after_time_step(&mut sim);
+    }
+    // Samples at 0.5 and 0.75 (0.6 is before the next sample time).
+    let (path, n) = hooks.write_profile(&dir, "t").unwrap().unwrap();
+    assert_eq!(n, 2);
+    let rows = mercury_io::flows::read_profile(&path).unwrap();
+    assert_eq!(rows.len(), 10);
+    // The particle (radius 0.005 at z = 0.02) lies in bin 1 (0.01 .. 0.03) whole: its solid
+    // fraction there is its volume over the bin's 0.1 x 0.1 x 0.01.
+    let phi = 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3) / (0.1 * 0.1 * 0.01);
+    let sum: f64 = rows.iter().map(|r| r.solid_fraction).sum();
+    assert!((sum - phi).abs() < 1e-12 * phi, "{sum} vs {phi}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = build_err(&text.replace("bins = 10", "bins = 0"));
+    assert!(e.contains("profile.bins") && e.contains("[1, 1e6]"), "{e}");
+    let e = build_err(&text.replace("axis = \"z\"", "axis = \"w\""));
+    assert!(e.contains("profile.axis") && e.contains("`x`, `y`, `z`"), "{e}");
+}

@@ -120,6 +120,15 @@ impl RunDeletion {
     }
 }
 
+/// The `[profile]` during the run.
+#[derive(Debug, Clone)]
+struct RunProfile {
+    acc: mercury_post::ProfileAccumulator,
+    from: f64,
+    interval: f64,
+    next_sample: f64,
+}
+
 /// A `[[wall_change]]`.
 #[derive(Debug, Clone, Copy)]
 struct WallChange {
@@ -141,6 +150,7 @@ pub struct SceneHooks {
     insertions: Vec<RunInsertion>,
     deletions: Vec<RunDeletion>,
     wall_changes: Vec<WallChange>,
+    profile: Option<RunProfile>,
 }
 
 impl SceneHooks {
@@ -187,6 +197,11 @@ impl SceneHooks {
                 }
                 s
             }))
+            .chain(
+                self.profile
+                    .iter()
+                    .map(|p| format!("profile: from t = {}, every {}, written to NAME.profile", p.from, p.interval)),
+            )
             .chain(self.wall_changes.iter().map(|w| {
                 format!(
                     "wall change: t = {}: wall {} -> infinite, normal {}, position {}",
@@ -213,6 +228,29 @@ impl SceneHooks {
         let path = dir.join(format!("{name}.discharge"));
         crate::flows::write_discharge(&path, &meta, d.boundary.history())?;
         Ok(Some(path))
+    }
+
+    /// Writes `NAME.profile` into `dir` when the scene has a `[profile]` that took samples;
+    /// returns its path and the number of samples.
+    pub fn write_profile(&self, dir: &Path, name: &str) -> Result<Option<(PathBuf, usize)>, IoError> {
+        let Some(p) = &self.profile else { return Ok(None) };
+        if p.acc.samples() == 0 {
+            return Ok(None);
+        }
+        let profile = p.acc.finish().map_err(|e| IoError::Format {
+            path: dir.join(format!("{name}.profile")),
+            line: 0,
+            field: "profile".into(),
+            message: e.to_string(),
+        })?;
+        let path = dir.join(format!("{name}.profile"));
+        crate::flows::write_profile(&path, &profile)?;
+        Ok(Some((path, profile.samples)))
+    }
+
+    /// Whether the scene has a `[profile]`.
+    pub fn has_profile(&self) -> bool {
+        self.profile.is_some()
     }
 
     /// Particles inserted and removed by the boundaries so far: (inserted, removed, mass removed).
@@ -269,6 +307,13 @@ impl Hooks for SceneHooks {
     }
 
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        if let Some(p) = &mut self.profile {
+            let t = sim.time();
+            if t + 0.5 * sim.time_step() >= p.next_sample.max(p.from) {
+                p.next_sample = t.max(p.from) + p.interval;
+                p.acc.add(sim);
+            }
+        }
         for w in &mut self.wall_changes {
             if !w.done && sim.time() + sim.time_step() > w.time {
                 if let Some(wall) = sim.walls_mut().get_mut(w.wall) {
@@ -623,7 +668,11 @@ impl<'a> Builder<'a> {
         changes.sort_by(|a, b| a.time.total_cmp(&b.time));
         let (settings, vtk) = self.output()?;
         let species_names = f.species.iter().map(|s| s.name.clone()).collect();
-        let hooks = SceneHooks { changes, insertions, deletions, wall_changes };
+        let profile = match &f.profile {
+            Some(d) => Some(self.profile(&sim, &root.key("profile"), d)?),
+            None => None,
+        };
+        let hooks = SceneHooks { changes, insertions, deletions, wall_changes, profile };
         Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
     }
 
@@ -1702,6 +1751,34 @@ impl<'a> Builder<'a> {
             bulk_density: f64::NAN,
             mass: f64::NAN,
         })
+    }
+
+    fn profile(&self, sim: &Simulation, p: &FieldPath, d: &ProfileDef) -> R<RunProfile> {
+        let cx = &self.cx;
+        let axis = match d.axis {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        };
+        let lo = cx.finite(&p.key("min"), d.min)?;
+        let hi = cx.finite(&p.key("max"), d.max)?;
+        if hi <= lo {
+            return Err(cx.err(&p.key("max"), format!("expected max > min ({lo}), got {hi}")));
+        }
+        if d.bins == 0 || d.bins > 1_000_000 {
+            return Err(cx.err(&p.key("bins"), format!("expected a whole number in [1, 1e6], got {}", d.bins)));
+        }
+        let post = |k: &'static str| move |e: mercury_post::PostError| cx.err(&p.key(k), e.to_string());
+        let mut settings =
+            mercury_post::ProfileSettings::from_domain(sim, axis, lo, hi, d.bins as usize).map_err(post("axis"))?;
+        if let Some(a) = d.area {
+            settings.area = cx.positive(&p.key("area"), a)?;
+        }
+        settings.include_fixed = d.include_fixed.unwrap_or(false);
+        let acc = mercury_post::ProfileAccumulator::new(settings).map_err(post("bins"))?;
+        let from = cx.non_negative(&p.key("from"), d.from.unwrap_or(0.0))?;
+        let interval = cx.positive(&p.key("interval"), d.interval)?;
+        Ok(RunProfile { acc, from, interval, next_sample: 0.0 })
     }
 
     fn change(&self, p: &FieldPath, c: &SpeciesChangeDef, sim: &Simulation) -> R<Change> {

@@ -60,7 +60,8 @@
 //!   `"ignore"`), `[[row_fill]]` (the seed's hourglass rows), `[[rough_base]]` (a disordered
 //!   layer of fixed particles), `[[insertion]]` (box or hopper region, at the start and/or
 //!   during the run), `[[deletion]]` (plane or box; `discharge` writes `NAME.discharge`),
-//!   `[[wall_change]]` (a wall becomes an infinite plane at a time);
+//!   `[[wall_change]]` (a wall becomes an infinite plane at a time), `[profile]` (a
+//!   time-averaged depth profile, `NAME.profile`);
 //!   `half_planes` for axisymmetric walls, `stiffness_ratio` for sliding friction.
 //!
 //! Errors name the file, the line, the field and what is accepted, e.g.

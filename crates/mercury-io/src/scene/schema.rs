@@ -91,6 +91,34 @@ pub struct SceneFile {
     /// Output files and their intervals.
     #[serde(default)]
     pub output: OutputDef,
+    /// A time-averaged depth profile written to `NAME.profile` (the `chute` driver's).
+    pub profile: Option<ProfileDef>,
+}
+
+/// `[profile]`: from `from` on, every `interval` (at the end of the first step at or after
+/// the sample time, as the `chute` driver does) the depth profile along `axis` (solid
+/// fraction, density, velocity, kinetic + contact stress in `bins` bins over `[min, max]`) is
+/// added to a time average, written to `NAME.profile` at the end of a run that took at least
+/// one sample. A run continued from a restart averages the samples after the restart only.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileDef {
+    /// The depth axis.
+    pub axis: Axis,
+    /// Lower end along `axis`.
+    pub min: f64,
+    /// Upper end (> `min`).
+    pub max: f64,
+    /// Number of bins (>= 1).
+    pub bins: u64,
+    /// Cross-section normal to `axis` (default: the domain's).
+    pub area: Option<f64>,
+    /// Whether fixed particles count in solid fraction, density and velocity (default false).
+    pub include_fixed: Option<bool>,
+    /// Start of the average (default 0).
+    pub from: Option<f64>,
+    /// Time between samples (> 0).
+    pub interval: f64,
 }
 
 /// `gravity = { magnitude = g, tilt = theta }`.
