@@ -291,7 +291,8 @@ fn scene_hopper(dir: &Path) -> anyhow::Result<Vec<Check>> {
 
 /// The 2D hourglass as shipped to t = 0.01, and with the bottom opening at t = 0.01 instead
 /// of 0.9 (driver `--open-time 0.01`, the scene file edited alike) to t = 0.03: the row fill,
-/// the wall change and the escape policy agree with the driver's.
+/// the wall change and the escape policy agree with the driver's; and the 3D hourglass
+/// (`--dim 3`, examples/hourglass_3d.toml, ring fill) to t = 0.003.
 fn scene_hourglass(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "scene_hourglass";
     let args = ["--tmax", "0.01", "--save-count", "200"];
@@ -305,6 +306,16 @@ fn scene_hourglass(dir: &Path) -> anyhow::Result<Vec<Check>> {
     run_both(&sub, "hourglass", &driver_args, &scene, &args)?;
     checks.extend(identical(g, &sub, "hourglass_2d", &ALL)?.into_iter().map(|mut c| {
         c.name = format!("open at 0.01: {}", c.name);
+        c
+    }));
+    // The 3D hourglass (ring fill with random initial velocities) for 500 steps.
+    let sub3 = dir.join("3d");
+    let args = ["--tmax", "0.003", "--save-count", "100"];
+    let mut driver_args = vec!["--dim", "3"];
+    driver_args.extend_from_slice(&args);
+    run_both(&sub3, "hourglass", &driver_args, &example("hourglass_3d"), &args)?;
+    checks.extend(identical(g, &sub3, "hourglass_3d", &ALL)?.into_iter().map(|mut c| {
+        c.name = format!("3D: {}", c.name);
         c
     }));
     // The bottom moved from the neck to the floor (the restart's last wall).

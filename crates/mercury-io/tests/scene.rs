@@ -481,3 +481,24 @@ fn a_profile_samples_from_its_start_and_is_written_at_the_end() {
     let e = build_err(&text.replace("axis = \"z\"", "axis = \"w\""));
     assert!(e.contains("profile.axis") && e.contains("`x`, `y`, `z`"), "{e}");
 }
+
+#[test]
+fn a_ring_fill_places_whole_layers_of_rings_with_random_velocities() {
+    let text = format!(
+        "{HEAD}[[ring_fill]]\ncentre = [0.05, 0.05]\nz_start = 0.01\nz_step = 0.02\nring_radius = 0.03\n\
+         ring_step = 0.015\nspacing = 0.02\ncount = 10\nradius_min = 0.004\nradius_max = 0.005\n\
+         velocity_min = [-1, 0, 0]\nvelocity_max = [1, 0, -1]\n"
+    );
+    let b = build(&text);
+    let p = b.sim.particles();
+    // Rings of radius 0.03 (floor(2 pi 0.03 / 0.02) = 9) and 0.015 (4): 13 per layer, one layer.
+    assert_eq!(p.len(), 13);
+    for (i, (x, v)) in p.position().iter().zip(p.velocity()).enumerate() {
+        let rho = (x.x - 0.05).hypot(x.y - 0.05);
+        let want = if i < 9 { 0.03 } else { 0.015 };
+        assert!((rho - want).abs() < 1e-15 && x.z == 0.01, "{x}");
+        assert!(v.x.abs() <= 1.0 && v.y == 0.0 && (-1.0..=0.0).contains(&v.z), "{v}");
+    }
+    let e = build_err(&text.replace("z_step = 0.02", "z_step = 0"));
+    assert!(e.contains("ring_fill[0].z_step") && e.contains("> 0"), "{e}");
+}

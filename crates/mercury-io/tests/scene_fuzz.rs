@@ -13,11 +13,19 @@ use proptest::test_runner::{Config, TestRunner};
 /// Valid scenes: the shipped examples plus one using every table.
 fn bases() -> Vec<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let mut v: Vec<String> =
-        ["free_fall", "free_fall_fixed_particle", "elastic_collision", "free_cooling", "chute", "hopper", "hourglass"]
-            .iter()
-            .map(|n| std::fs::read_to_string(root.join(format!("{n}.toml"))).unwrap())
-            .collect();
+    let mut v: Vec<String> = [
+        "free_fall",
+        "free_fall_fixed_particle",
+        "elastic_collision",
+        "free_cooling",
+        "chute",
+        "hopper",
+        "hourglass",
+        "hourglass_3d",
+    ]
+    .iter()
+    .map(|n| std::fs::read_to_string(root.join(format!("{n}.toml"))).unwrap())
+    .collect();
     v.push(EVERYTHING.to_string());
     v
 }

@@ -626,6 +626,9 @@ impl<'a> Builder<'a> {
         for (i, d) in f.row_fill.iter().enumerate() {
             self.row_fill(&mut sim, &root.key("row_fill").index(i), d)?;
         }
+        for (i, d) in f.ring_fill.iter().enumerate() {
+            self.ring_fill(&mut sim, &root.key("ring_fill").index(i), d)?;
+        }
         for (i, d) in f.rough_base.iter().enumerate() {
             self.rough_base(&mut sim, &root.key("rough_base").index(i), d)?;
         }
@@ -1496,6 +1499,58 @@ impl<'a> Builder<'a> {
                 x += step;
             }
             row += row_step;
+        }
+        Ok(())
+    }
+
+    fn ring_fill(&self, sim: &mut Simulation, p: &FieldPath, d: &RingFillDef) -> R<()> {
+        let cx = &self.cx;
+        let c = DVec2::from(d.centre);
+        if !c.is_finite() {
+            return Err(cx.err(&p.key("centre"), "expected a finite [x, y]"));
+        }
+        let mut z = cx.finite(&p.key("z_start"), d.z_start)?;
+        let z_step = cx.positive(&p.key("z_step"), d.z_step)?;
+        let ring_radius = cx.positive(&p.key("ring_radius"), d.ring_radius)?;
+        let ring_step = cx.positive(&p.key("ring_step"), d.ring_step)?;
+        let spacing = cx.positive(&p.key("spacing"), d.spacing)?;
+        if ring_radius / ring_step > 1e4 || std::f64::consts::TAU * ring_radius / spacing > 1e6 {
+            return Err(cx.err(&p.key("spacing"), "more than 1e4 rings or 1e6 particles per ring: enlarge the steps"));
+        }
+        if d.count > 50_000_000 {
+            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {}", d.count)));
+        }
+        let rmin = cx.positive(&p.key("radius_min"), d.radius_min)?;
+        let rmax = cx.positive(&p.key("radius_max"), d.radius_max)?;
+        let radii = RadiusDistribution::uniform(rmin, rmax).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))?;
+        let vmin = d.velocity_min.map(|v| cx.vector(&p.key("velocity_min"), v)).transpose()?.unwrap_or(DVec3::ZERO);
+        let vmax = d.velocity_max.map(|v| cx.vector(&p.key("velocity_max"), v)).transpose()?.unwrap_or(DVec3::ZERO);
+        let s = self.species_index(&p.key("species"), d.species.as_deref())?;
+        let mut placed = 0u64;
+        while placed <= d.count {
+            let mut rho = ring_radius;
+            while rho > 0.0 {
+                let n = ((std::f64::consts::TAU * rho / spacing).floor() as usize).max(1);
+                for k in 0..n {
+                    let phi = std::f64::consts::TAU * k as f64 / n as f64;
+                    let r = radii.sample(sim.rng());
+                    let mut v = DVec3::ZERO;
+                    for a in 0..3 {
+                        if vmax[a] != vmin[a] {
+                            v[a] = vmin[a] + (vmax[a] - vmin[a]) * sim.rng().random::<f64>();
+                        }
+                    }
+                    let x = DVec3::new(c.x + rho * phi.cos(), c.y + rho * phi.sin(), z);
+                    if sim.escape_policy() == EscapePolicy::Error {
+                        self.inside(sim, &p.key("z_start"), x)?;
+                    }
+                    sim.add_particle(Particle::new(x, r).with_species(s).with_velocity(v))
+                        .map_err(|e| cx.err(p, e.to_string()))?;
+                    placed += 1;
+                }
+                rho -= ring_step;
+            }
+            z += z_step;
         }
         Ok(())
     }

@@ -57,7 +57,7 @@
 //!   `vtk_format`.
 //!
 //! - flows: `gravity = { magnitude, tilt }` (a chute), `escape` (`"error"`, `"delete"`,
-//!   `"ignore"`), `[[row_fill]]` (the seed's hourglass rows), `[[rough_base]]` (a disordered
+//!   `"ignore"`), `[[row_fill]]` and `[[ring_fill]]` (the seed's 2D and 3D hourglass fills), `[[rough_base]]` (a disordered
 //!   layer of fixed particles), `[[insertion]]` (box or hopper region, at the start and/or
 //!   during the run), `[[deletion]]` (plane or box; `discharge` writes `NAME.discharge`),
 //!   `[[wall_change]]` (a wall becomes an infinite plane at a time), `[profile]` (a

@@ -72,7 +72,11 @@ pub struct SceneFile {
     /// hourglass fill), added after the random fills.
     #[serde(default)]
     pub row_fill: Vec<RowFillDef>,
-    /// Disordered layers of fixed particles (rough chute bases), added after the row fills.
+    /// Concentric rings of particles in layers (the seed's 3D hourglass fill), added after the
+    /// row fills.
+    #[serde(default)]
+    pub ring_fill: Vec<RingFillDef>,
+    /// Disordered layers of fixed particles (rough chute bases), added after the ring fills.
     #[serde(default)]
     pub rough_base: Vec<RoughBaseDef>,
     /// Insertion boundaries: particles inserted without overlaps into a region, at the start
@@ -642,6 +646,43 @@ pub struct RowFillDef {
     pub radius_min: f64,
     /// Largest radius.
     pub radius_max: f64,
+    /// Species name (default: the first species).
+    pub species: Option<String>,
+}
+
+/// `[[ring_fill]]`: layers of concentric rings about a vertical axis, as the seed's
+/// `HourGlass3DDemo` places them. Layer `k` is at `z = z_start + k z_step` (added up); in a
+/// layer the ring radius starts at `ring_radius` and drops by `ring_step` while it is > 0;
+/// a ring of radius rho holds `max(1, floor(2 pi rho / spacing))` particles at angles
+/// `2 pi j / n`. Whole layers are added until more than `count` particles are placed. Per
+/// particle, from the simulation's generator: the radius (uniform in `[radius_min,
+/// radius_max]`), then each velocity component whose `velocity_min` and `velocity_max`
+/// differ, `min + (max - min) u`, in x, y, z order.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RingFillDef {
+    /// The axis' `[x, y]`.
+    pub centre: [f64; 2],
+    /// Height of the first layer.
+    pub z_start: f64,
+    /// Height between layers (> 0).
+    pub z_step: f64,
+    /// Radius of the outer ring.
+    pub ring_radius: f64,
+    /// Radius between rings (> 0).
+    pub ring_step: f64,
+    /// Arc length between the particles of a ring (> 0).
+    pub spacing: f64,
+    /// Layers are added until more than this many particles are placed.
+    pub count: u64,
+    /// Smallest radius.
+    pub radius_min: f64,
+    /// Largest radius.
+    pub radius_max: f64,
+    /// Lower ends of the random velocity components (default zero).
+    pub velocity_min: Option<Vector>,
+    /// Upper ends (default zero).
+    pub velocity_max: Option<Vector>,
     /// Species name (default: the first species).
     pub species: Option<String>,
 }
