@@ -255,7 +255,9 @@ fn resume_into_another_folder_with_paraview_output_and_quiet() {
     let out = dir.join("more");
     let o = mercury(&[&"resume", &dir.join("pile.restart"), &"--tmax", &"1e-4", &"--out", &out, &"--vtk", &"--quiet"]);
     ok(&o);
-    assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+    // --quiet leaves only warnings (the pile's dt is t_c/14, below the recommended t_c/50).
+    let err = stderr(&o);
+    assert!(err.lines().all(|l| l.starts_with("pile: warning: ")), "--quiet: {err}");
     let ene = std::fs::read_to_string(out.join("pile.ene")).unwrap();
     assert!(ene.starts_with("            time"), "a fresh .ene starts with its header");
     let info = ok(&mercury(&[&"info", &out.join("pile.pvd")]));

@@ -128,7 +128,7 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     let o = mercury(&[&"run", &scene, &"--out", &dir.join("toml")]);
     ok(&o);
     let err = stderr(&o);
-    assert!(err.contains("pile: 3 particles, 1 walls, running to t = 0.0002"), "{err}");
+    assert!(err.contains("pile: 3 particles, 1 walls, starting, running to t = 0.0002"), "{err}");
     assert!(err.contains("steps, t = ") && err.contains("particle-steps/s"), "{err}");
     assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
     let rust = dir.join("rust");
@@ -154,7 +154,9 @@ fn run_quiet_tmax_and_paraview_output() {
     std::fs::write(&scene, PILE.replace("save_count = 1", "save_count = 5\nvtk = true")).unwrap();
     let o = mercury(&[&"run", &scene, &"--out", &dir, &"--quiet", &"--tmax", &"1e-4"]);
     ok(&o);
-    assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+    // --quiet leaves only warnings (the pile's dt is t_c/14, below the recommended t_c/50).
+    let err = stderr(&o);
+    assert!(err.lines().all(|l| l.starts_with("pile: warning: ")), "--quiet: {err}");
     let info = ok(&mercury(&[&"info", &dir.join("pile.restart")]));
     assert!(info.contains("step 10"), "--tmax 1e-4 at dt 1e-5 is 10 steps: {info}");
     let info = ok(&mercury(&[&"info", &dir.join("pile.pvd")]));
