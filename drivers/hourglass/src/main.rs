@@ -148,10 +148,6 @@ fn species(a: &Args) -> Result<Species, BoxError> {
 fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     let mut sim = Simulation::new(if a.dim == 2 { "hourglass_2d" } else { "hourglass_3d" });
     sim.set_domain(DVec3::ZERO, DVec3::new(0.1, 0.1, 0.6))?;
-    // As in the seed: the domain is the output box; the fill reaches slightly above it and
-    // drained particles fall out of the bottom freely (nothing takes them; counted below the
-    // neck), so leaving it is not an error here.
-    sim.set_escape_policy(EscapePolicy::Ignore);
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.8))?;
     // The seed's fill starts inside the funnel and stacks its rows above the domain's top
     // (z up to 0.61 in 2D, 0.99 in 3D): they fall in. The container is closed, so nothing
