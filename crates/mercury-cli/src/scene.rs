@@ -57,9 +57,13 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let BuiltScene { sim, settings, vtk, mut hooks, .. } = load(&args.scene)?;
     // `--restart`: the state comes from the restart file, the scene's actions (species
     // changes still to come) from the scene file.
+    // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
+    // that wrote it, which a `--tmax` may have shortened).
+    let scene_tmax = sim.time_max();
     let (mut sim, mut settings, lengths) = match &args.restart {
         Some(path) => {
-            let r = read_restart(path)?;
+            let mut r = read_restart(path)?;
+            r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
             (r.sim, r.settings, r.file_lengths)
         }
         None => (sim, settings, None),

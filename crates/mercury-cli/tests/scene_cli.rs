@@ -344,7 +344,8 @@ fn run_continues_from_a_restart_identically() {
     let split = fresh_dir("restart-split");
     ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &split, &"--tmax", &"0.5"]));
     let restart = split.join("free_fall.restart");
-    ok(&mercury(&[&"run", &scene, &"--quiet", &"--restart", &restart, &"--tmax", &"1.0"]));
+    // No --tmax: the scene's tmax (1.0) applies, not the 0.5 the restart was written with.
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--restart", &restart]));
     // (extension, lines of one record: .data has a header and one line per particle)
     for (ext, record_lines) in [("data", 2), ("ene", 1)] {
         let read = |d: &Path| std::fs::read_to_string(d.join(format!("free_fall.{ext}"))).unwrap();
