@@ -171,7 +171,9 @@ where
                 .label(s.label.clone())
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled()));
         } else {
-            chart.draw_series(LineSeries::new(points.clone(), style))?;
+            // Separate segments: a wide polyline's miter joins spike on the bitmap backend
+            // (plotters-rs/plotters#549).
+            chart.draw_series(points.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], style)))?;
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))?
                 .label(s.label.clone())

@@ -112,10 +112,15 @@ where
         .draw()
         .map_err(e)?;
     for s in &SERIES {
-        let points = records.iter().map(|r| (r.time, (s.value)(r))).filter(|(t, v)| t.is_finite() && v.is_finite());
+        let points: Vec<(f64, f64)> =
+            records.iter().map(|r| (r.time, (s.value)(r))).filter(|(t, v)| t.is_finite() && v.is_finite()).collect();
         let style = s.color.stroke_width(s.width);
+        // One path per segment: plotters strokes a wide polyline with miter joins, which
+        // on the bitmap backend draw spikes far beyond the data at sharp turns (the kinks of
+        // a bouncing ball's energies; plotters-rs/plotters#549). Separate segments have no
+        // joins.
         chart
-            .draw_series(LineSeries::new(points, style))
+            .draw_series(points.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], style)))
             .map_err(e)?
             .label(s.label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], s.color.stroke_width(s.width)));
