@@ -148,8 +148,24 @@ proptest! {
             let lever = 2.0 * inp.radius;
             let spin = n * out.torque.dot(n);
             let roll = out.torque - spin;
-            prop_assert!(roll.length() <= mu_r * lever * fnn * tol + 1e-18 * fnn);
-            prop_assert!(spin.length() <= mu_o * lever * fnn * tol + 1e-18 * fnn);
+            // Splitting the torque into its parts along and off n rounds at the scale of the
+            // operands it was summed from (spring and dashpot terms, each along n or off n to a
+            // few ulps, which may nearly cancel): a torsion-only torque has an off-n residue of
+            // order eps lever (k |s| + gamma lever |w|), not zero.
+            let operands = |k: f64, g: f64, old: DVec3, new: DVec3| {
+                lever * (k * (old.length() + new.length() + lever * inp.spring_angular_velocity.length() * inp.dt)
+                    + g * lever * inp.angular_velocity.length())
+            };
+            let mut scale = out.torque.length();
+            if let Some(t) = law.friction.torsion {
+                scale += operands(t.stiffness, t.dissipation, before.torsion, h.torsion);
+            }
+            if let Some(r) = law.friction.rolling {
+                scale += operands(r.stiffness, r.dissipation, before.rolling, h.rolling);
+            }
+            let split = 8.0 * f64::EPSILON * scale;
+            prop_assert!(roll.length() <= mu_r * lever * fnn * tol + split, "roll {} > {} + {}", roll.length(), mu_r * lever * fnn, split);
+            prop_assert!(spin.length() <= mu_o * lever * fnn * tol + split, "spin {} > {} + {}", spin.length(), mu_o * lever * fnn, split);
             prop_assert!(out.tangential_force.dot(n).abs() <= 1e-12 * out.tangential_force.length().max(1e-300));
             if out.normal_force != 0.0 {
                 // Friction acted: the springs were carried into the current frame. Rounding is
