@@ -345,6 +345,22 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         let verdict = if dt >= crit_min { "UNSTABLE: dt exceeds the limit" } else { "stable" };
         let _ = writeln!(s, "  time step: dt / stability limit = {:.3e}: {verdict}", dt / crit_min);
     }
+    for p in sim.time_step_analysis().pairs.iter() {
+        if let Some(tr) = p.rayleigh_time {
+            let verdict = if dt > mercury::core::RAYLEIGH_FRACTION * tr {
+                format!("above LIGGGHTS' and EDEM's {} t_R", mercury::core::RAYLEIGH_FRACTION)
+            } else {
+                "ok".to_string()
+            };
+            let _ = writeln!(
+                s,
+                "  time step: {}: Rayleigh time t_R = {:.4e}, dt / t_R = {:.3}: {verdict}",
+                p.pair,
+                tr,
+                dt / tr
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "  kernel: {}; broad phase: {}; rotation integrated: {}",

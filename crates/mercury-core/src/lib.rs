@@ -45,7 +45,8 @@ pub use periodic::{LeesEdwards, Periodicity};
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, Outputs, RunSummary};
 pub use timestep::{
-    ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, TimeStepAnalysis,
+    ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_FRACTION,
+    TimeStepAnalysis,
 };
 
 pub use glam::{DQuat, DVec3};

@@ -11,8 +11,12 @@
 //!   `t_c = 2.94328 delta_max / v` with `delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)`,
 //!   and for stability `pi sqrt(m*/k_t)` with the tangent stiffness
 //!   `k_t = 2 E* sqrt(R* delta_max)` at the largest overlap (LIGGGHTS' "Hertz time" check
-//!   uses the same `v_max` scaling; the Rayleigh time needs the shear modulus and Poisson
-//!   ratio, which a Hertz species does not store: it holds `E*` only).
+//!   uses the same `v_max` scaling);
+//! * Hertz-Mindlin: also the Rayleigh time `t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766)`
+//!   (LIGGGHTS' `fix check/timestep/gran`, performance-anchors.md 3 and 6), with `nu` and `G`
+//!   recovered from the effective moduli of two bodies of one material,
+//!   `G*/E* = (1 - nu) / (2 (2 - nu))` and `G = E* (1 - nu)`; a plain Hertz species holds `E*`
+//!   only, so it has no Rayleigh time.
 //!
 //! The impact speed is the largest of: any particle's speed, any wall's speed and the speed
 //! of a free fall across the domain along gravity, `sqrt(2 |g| H)`.
@@ -32,6 +36,10 @@ pub const AUTO_STEPS_PER_CONTACT: f64 = 50.0;
 /// tenths of a percent at t_c/50 grow to several percent at t_c/10, performance-anchors.md
 /// 6.2): `dt > t_c / ACCURACY_STEPS_PER_CONTACT` draws a warning.
 pub const ACCURACY_STEPS_PER_CONTACT: f64 = 50.0;
+
+/// LIGGGHTS' and EDEM's rule for Hertz-Mindlin: `dt <= 0.2 t_R` (the Rayleigh time); above it
+/// a warning.
+pub const RAYLEIGH_FRACTION: f64 = 0.2;
 
 /// Dense packings become unstable well below the isolated-pair limit: LAMMPS' FCC packing
 /// with 12 contacts per sphere blows up at `dt ~ 0.26 t_c` (performance-anchors.md 6.3).
@@ -56,6 +64,10 @@ pub struct PairTimeStep {
     pub restitution: f64,
     /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio(e) * stiffness_time`.
     pub limit: f64,
+    /// Rayleigh time `pi R sqrt(rho/G) / (0.1631 nu + 0.8766)` of the pair's smaller
+    /// particle, for Hertz-Mindlin laws (whose `E*` and `G*` give `nu` and `G`); `None` for
+    /// the other laws. LIGGGHTS and EDEM keep `dt` below a fraction of it (0.1-0.2).
+    pub rayleigh_time: Option<f64>,
 }
 
 /// Contact times of every species pair a scene can form, and what they imply for `dt`.
@@ -105,6 +117,19 @@ impl TimeStepAnalysis {
                 ACCURACY_STEPS_PER_CONTACT
             ));
         }
+        if let Some((p, tr)) =
+            self.pairs.iter().filter_map(|p| p.rayleigh_time.map(|t| (p, t))).min_by(|a, b| a.1.total_cmp(&b.1))
+            && self.dt > RAYLEIGH_FRACTION * tr
+        {
+            w.push(format!(
+                "warning: dt = {:e} is {:.3} t_R of {} (Rayleigh time t_R = {:e}); LIGGGHTS and EDEM keep dt <= {} t_R",
+                self.dt,
+                self.dt / tr,
+                p.pair,
+                tr,
+                RAYLEIGH_FRACTION
+            ));
+        }
         if let Some(p) = self.stiffest()
             && self.dt > DENSE_PACKING_RATIO * p.stiffness_time
         {
@@ -148,6 +173,25 @@ fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64, 
     }
 }
 
+/// Rayleigh time of a particle of radius `r` and density `rho` whose species pairs with
+/// itself through `law` (Hertz normal with a Mindlin tangential law), see the module
+/// documentation.
+fn rayleigh_time(law: &mercury_contact::PairLaw, r: f64, rho: f64) -> Option<f64> {
+    let (NormalModel::HertzianViscoelastic(h), mercury_contact::TangentialModel::Mindlin(m)) =
+        (&law.normal, &law.friction.tangential)
+    else {
+        return None;
+    };
+    let ratio = m.shear_modulus / h.elastic_modulus;
+    let nu = (1.0 - 4.0 * ratio) / (1.0 - 2.0 * ratio);
+    if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+        return None;
+    }
+    let g = h.elastic_modulus * (1.0 - nu);
+    let t = PI * r * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
+    (t.is_finite() && t > 0.0).then_some(t)
+}
+
 impl Simulation {
     /// The largest impact speed the scene can produce (see the module documentation).
     pub fn impact_speed(&self) -> f64 {
@@ -179,7 +223,10 @@ impl Simulation {
         let v = self.impact_speed();
         let mass = |s: usize| particle_mass(self.species.get(s).map_or(0.0, |x| x.density), rmin[s], self.particle_dim);
         let mut pairs = Vec::new();
-        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64| {
+        let density = |s: usize| self.species.get(s).map_or(0.0, |x| x.density);
+        // Rayleigh time of a species' own smallest particle (a material property).
+        let rayleigh = |s: usize| rayleigh_time(self.species.pair(s, s), rmin[s], density(s));
+        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64, rayleigh_time: Option<f64>| {
             if !(m.is_finite() && m > 0.0) {
                 return;
             }
@@ -192,6 +239,7 @@ impl Simulation {
                     stiffness_time: stiff,
                     restitution: e,
                     limit: STABILITY_SAFETY * self.integrator.critical_ratio(e) * stiff,
+                    rayleigh_time,
                 });
             }
         };
@@ -207,7 +255,11 @@ impl Simulation {
                 let (ma, mb) = (mass(a), mass(b));
                 let m = ma * mb / (ma + mb);
                 let r = rmin[a] * rmin[b] / (rmin[a] + rmin[b]);
-                push(format!("species {a} - species {b}"), &self.species.pair(a, b).normal, m, r);
+                let tr = match (rayleigh(a), rayleigh(b)) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, y) => x.or(y),
+                };
+                push(format!("species {a} - species {b}"), &self.species.pair(a, b).normal, m, r, tr);
             }
             let mut seen = Vec::new();
             for w in &self.walls {
@@ -219,6 +271,7 @@ impl Simulation {
                         &self.species.pair(a, ws).normal,
                         mass(a),
                         rmin[a],
+                        rayleigh(a),
                     );
                 }
             }

@@ -202,3 +202,39 @@ fn model_summary_reports_the_reduced_model() {
     let s = sim.model_summary();
     assert!(s.contains("rotation on") && s.contains("sliding spring"), "{s}");
 }
+
+/// The Rayleigh time of a Hertz-Mindlin species equals the closed form from the material's
+/// own E, nu and rho (performance-anchors.md 3: glass beads d = 1 mm, E = 70 GPa, nu = 0.25,
+/// rho = 2500: t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 5.1e-7 s, G = E / (2 (1 + nu))),
+/// recovered by the engine from the effective moduli E* and G*; a step above 0.2 t_R draws a
+/// warning; a plain Hertz species has no Rayleigh time.
+#[test]
+fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
+    let (e, nu, rho, r): (f64, f64, f64, f64) = (70e9, 0.25, 2500.0, 5e-4);
+    let g = e / (2.0 * (1.0 + nu));
+    let closed = std::f64::consts::PI * r * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
+    assert!((closed / 5.1e-7 - 1.0).abs() < 0.01, "{closed}");
+    for (mindlin, expect) in [(true, Some(closed)), (false, None)] {
+        let mut sim = Simulation::new("glass");
+        sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01)).unwrap();
+        let s = if mindlin {
+            Species::hertz_mindlin(rho, e, nu, 0.9, 0.5).unwrap()
+        } else {
+            Species::hertz(rho, e, nu, 0.9).unwrap()
+        };
+        sim.add_species(s);
+        sim.add_particle(Particle::new(DVec3::new(-0.002, 0.0, 0.0), r).with_velocity(DVec3::new(0.5, 0.0, 0.0)))
+            .unwrap();
+        sim.add_particle(Particle::new(DVec3::new(0.002, 0.0, 0.0), r)).unwrap();
+        sim.set_time_step(0.3 * closed).unwrap();
+        let a = sim.time_step_analysis();
+        let tr = a.pairs[0].rayleigh_time;
+        match (tr, expect) {
+            (Some(t), Some(x)) => assert!((t / x - 1.0).abs() < 1e-12, "{t} vs {x}"),
+            (None, None) => {}
+            other => panic!("{other:?}"),
+        }
+        let warned = a.warnings().iter().any(|w| w.contains("Rayleigh time"));
+        assert_eq!(warned, mindlin, "{:?}", a.warnings());
+    }
+}
