@@ -121,26 +121,12 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             dir.display()
         )]
     };
-    let summary = match result {
-        Ok(s) => s,
-        Err(e) if faults::is_before_run(&e) => return Err(e.into()),
-        Err(e) => {
-            let restart = faults::after_fault(&sim, &mut files);
-            eprint!("{}", faults::fault_message(&name, &e, &restart, &resume()));
-            return Ok(Some(faults::EXIT_FAULT));
-        }
+    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume())
+        .map_err(anyhow::Error::from_boxed)?
+    {
+        faults::RunEnd::Completed(s) => s,
+        faults::RunEnd::Stopped(code) => return Ok(Some(code)),
     };
-    if let Some(sig) = interrupt.signal_name() {
-        files.write_restart_now(&sim)?;
-        eprintln!(
-            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
-            sim.time(),
-            sim.steps(),
-            restart_path.display(),
-            resume().join("\n    ")
-        );
-        return Ok(Some(interrupt.exit_code()));
-    }
     let discharge = hooks.write_discharge(&dir, &name)?;
     let profile = hooks.write_profile(&dir, &name)?;
     if !args.quiet {

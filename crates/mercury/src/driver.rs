@@ -244,35 +244,14 @@ fn try_run(
         }
     };
     let restart_path = out.path("restart");
-    let resume = || {
-        vec![
-            faults::driver_resume_command(name, &restart_path),
-            format!(
-                "{}   (without this driver's hooks)",
-                faults::mercury_resume_command(&restart_path, &dir, args.vtk)
-            ),
-        ]
+    let resume = [
+        faults::driver_resume_command(name, &restart_path),
+        format!("{}   (without this driver's hooks)", faults::mercury_resume_command(&restart_path, &dir, args.vtk)),
+    ];
+    let summary = match faults::finish_run(name, result, &interrupt, &sim, &mut out, &resume)? {
+        faults::RunEnd::Completed(s) => s,
+        faults::RunEnd::Stopped(code) => return Ok(ExitCode::from(code)),
     };
-    let summary = match result {
-        Ok(s) => s,
-        Err(e) if faults::is_before_run(&e) => return Err(e.into()),
-        Err(e) => {
-            let restart = faults::after_fault(&sim, &mut out);
-            eprint!("{}", faults::fault_message(name, &e, &restart, &resume()));
-            return Ok(ExitCode::from(faults::EXIT_FAULT));
-        }
-    };
-    if let Some(sig) = interrupt.signal_name() {
-        out.write_restart_now(&sim)?;
-        eprintln!(
-            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
-            sim.time(),
-            sim.steps(),
-            restart_path.display(),
-            resume().join("\n    ")
-        );
-        return Ok(ExitCode::from(interrupt.exit_code()));
-    }
     if !args.quiet {
         eprintln!(
             "{name}: {} steps, t = {}, {} particles, {:.2} s ({:.3e} particle-steps/s)",
@@ -294,7 +273,7 @@ fn try_run(
 pub struct Announce<'a> {
     /// Run name, the prefix of every line.
     pub name: &'a str,
-    /// Only warnings are printed.
+    /// Print nothing (`--quiet`).
     pub quiet: bool,
     /// The scene's hooks.
     pub inner: &'a mut dyn Hooks,

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use mercury_core::{BoxError, Hooks, Output, OutputEvent, Simulation, SolveError};
+use mercury_core::{BoxError, Hooks, Output, OutputEvent, RunSummary, Simulation, SolveError};
 use mercury_io::FileOutput;
 use signal_hook::consts::{SIGINT, SIGTERM};
 
@@ -222,4 +222,49 @@ pub fn fault_message(name: &str, error: &SolveError, restart: &FaultRestart, res
         m.push_str(&format!("    {c}\n"));
     }
     m
+}
+
+/// How a run that got past its start ended.
+#[derive(Debug)]
+pub enum RunEnd {
+    /// It reached its end.
+    Completed(RunSummary),
+    /// A fault or a signal stopped it; the restart and the resume hint were written and
+    /// printed. The process exit code.
+    Stopped(u8),
+}
+
+/// The shared end of a run (drivers, `mercury run`, `mercury resume`): an error before the
+/// time loop is returned as it is; a fault in the loop leaves a restart ([`after_fault`]) and
+/// prints [`fault_message`]; a signal writes a restart of the finished step and prints how to
+/// continue with `resume_commands`.
+pub fn finish_run(
+    name: &str,
+    result: Result<RunSummary, SolveError>,
+    interrupt: &Interrupt,
+    sim: &Simulation,
+    files: &mut FileOutput,
+    resume_commands: &[String],
+) -> Result<RunEnd, BoxError> {
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) if is_before_run(&e) => return Err(e.into()),
+        Err(e) => {
+            let restart = after_fault(sim, files);
+            eprint!("{}", fault_message(name, &e, &restart, resume_commands));
+            return Ok(RunEnd::Stopped(EXIT_FAULT));
+        }
+    };
+    if let Some(sig) = interrupt.signal_name() {
+        files.write_restart_now(sim)?;
+        eprintln!(
+            "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
+            sim.time(),
+            sim.steps(),
+            files.path("restart").display(),
+            resume_commands.join("\n    ")
+        );
+        return Ok(RunEnd::Stopped(interrupt.exit_code()));
+    }
+    Ok(RunEnd::Completed(summary))
 }
