@@ -51,6 +51,7 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::scene_cases::cases());
     all.extend(crate::stability_cases::cases());
     all.extend(crate::flow_cases::cases());
+    all.extend(crate::output_cases::cases());
     all
 }
 

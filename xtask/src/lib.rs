@@ -17,6 +17,8 @@
 //!   law) through the engine, with closed forms from [`physics`].
 //! * [`fault_cases`] — fault injection: the kill test, signals, a full disk, escaping
 //!   particles.
+//! * [`output_cases`] — runs with every file switched off write nothing, default runs the
+//!   documented files.
 //! * [`scene_cases`] — every `examples/*.toml` scene file against its driver (`mercury run`).
 
 pub mod bench;
@@ -27,6 +29,7 @@ pub mod contact_cases;
 pub mod fault_cases;
 pub mod flow_cases;
 pub mod fpdiff;
+pub mod output_cases;
 pub mod physics;
 pub mod report;
 pub mod scene_cases;

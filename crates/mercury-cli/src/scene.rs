@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, non_negative_f64};
+use mercury::driver::{Announce, OutputFile, non_negative_f64, select_files, wrote_line};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::scene::BuiltScene;
-use mercury::io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart, read_scene};
+use mercury::io::{FileOutput, FileSpec, VtkFormat, VtkOutput, read_restart, read_scene};
 use mercury::{Dimension, Output, Simulation};
 
 use crate::expect_extension;
@@ -36,6 +36,11 @@ pub(crate) struct RunArgs {
     /// after a fault or a signal); the scene file supplies its actions still to come
     #[arg(long, value_name = "FILE")]
     pub restart: Option<PathBuf>,
+    /// Write only these files, overriding the scene's `[output] files`: a comma-separated
+    /// list of `data`, `fstat`, `ene`, `restart`, `profile`, `discharge` (the last two when
+    /// the scene has them), or `none`
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
+    pub files: Option<Vec<OutputFile>>,
     /// Print nothing but errors (no progress bar)
     #[arg(long, short)]
     pub quiet: bool,
@@ -76,6 +81,23 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             f.save_count = n;
         }
     }
+    if let Some(list) = &args.files {
+        let mut extras = Vec::new();
+        if hooks.has_profile() {
+            extras.push(OutputFile::Profile);
+        }
+        if hooks.has_discharge() {
+            extras.push(OutputFile::Discharge);
+        }
+        select_files(list, &extras, &mut settings).map_err(anyhow::Error::msg)?;
+        // Not written, not computed: no profile samples, no bulk density at the opening.
+        if !list.contains(&OutputFile::Profile) {
+            hooks.without_profile();
+        }
+        if !list.contains(&OutputFile::Discharge) {
+            hooks.without_discharge();
+        }
+    }
     let name = sim.name().to_string();
     let dir = match (&args.out, &args.restart) {
         (Some(d), _) => d.clone(),
@@ -98,6 +120,14 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             sim.time_max(),
             if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
         );
+        let mut files = files.settings().describe(vtk_out.is_some());
+        for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
+            if on {
+                files = if files == "no files" { String::new() } else { files + ", " };
+                files.push_str(&format!(".{ext} at the end"));
+            }
+        }
+        eprintln!("{name}: output: {files}");
     }
     let interrupt = Interrupt::install()?;
     let result = {
@@ -148,8 +178,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
             summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
         );
-        let pvd = if vtk_out.is_some() { format!(" and {name}.pvd (ParaView)") } else { String::new() };
-        eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
+        eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
     }
     Ok(None)
 }
@@ -357,19 +386,6 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     for c in b.hooks.describe() {
         let _ = writeln!(s, "  {c}");
     }
-    let _ = writeln!(s, "  output: {}", describe_output(&b.settings, b.vtk.is_some()));
+    let _ = writeln!(s, "  output: {}", b.settings.describe(b.vtk.is_some()));
     s
-}
-
-fn describe_output(o: &OutputSettings, vtk: bool) -> String {
-    let mut parts = Vec::new();
-    for (name, f) in [("data", &o.data), ("fstat", &o.fstat), ("ene", &o.ene), ("restart", &o.restart)] {
-        if f.kind == mercury::FileKind::OneFile {
-            parts.push(format!(".{name} every {} steps", f.save_count));
-        }
-    }
-    if vtk {
-        parts.push(format!(".vtu/.pvd every {} steps", o.data.save_count));
-    }
-    if parts.is_empty() { "no files".into() } else { parts.join(", ") }
 }

@@ -100,6 +100,36 @@ impl OutputSettings {
             restart: FileSpec::every(n),
         }
     }
+
+    /// Nothing written.
+    pub fn none() -> Self {
+        Self { data: FileSpec::none(), fstat: FileSpec::none(), ene: FileSpec::none(), restart: FileSpec::none() }
+    }
+
+    /// The extensions of the files written, in the order `data`, `fstat`, `ene`, `restart`.
+    pub fn written(&self) -> Vec<&'static str> {
+        self.named().into_iter().filter(|(_, f)| f.kind == FileKind::OneFile).map(|(n, _)| n).collect()
+    }
+
+    /// What will be written, for the line printed when a run starts and for `mercury check`:
+    /// `.data every 500 steps, .ene every 500 steps, ...` (with `vtk`: ParaView files at the
+    /// `.data` interval), or `no files`.
+    pub fn describe(&self, vtk: bool) -> String {
+        let mut parts: Vec<String> = self
+            .named()
+            .into_iter()
+            .filter(|(_, f)| f.kind == FileKind::OneFile)
+            .map(|(n, f)| format!(".{n} every {} steps", f.save_count))
+            .collect();
+        if vtk {
+            parts.push(format!(".vtu/.pvd every {} steps", self.data.save_count));
+        }
+        if parts.is_empty() { "no files".into() } else { parts.join(", ") }
+    }
+
+    fn named(&self) -> [(&'static str, &FileSpec); 4] {
+        [("data", &self.data), ("fstat", &self.fstat), ("ene", &self.ene), ("restart", &self.restart)]
+    }
 }
 
 struct Appender {

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
 
 use crate::faults;
-use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
+use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
@@ -22,6 +22,24 @@ pub fn positive_f64(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
         Ok(x) => Err(format!("expected a finite number > 0, got {x}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+/// Parses a number in `(0, 1]` (a restitution coefficient, a fraction of the particles).
+pub fn unit_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
+        Ok(x) => Err(format!("expected a number in (0, 1], got {x}")),
+        Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+/// Parses an angle in degrees in `[0, 90)` (an inclination).
+pub fn angle_below_90(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a.is_finite() && (0.0..90.0).contains(&a) => Ok(a),
+        Ok(a) => Err(format!("expected an angle in [0, 90) degrees, got {a}")),
         Err(_) => Err(format!("expected a number, got '{s}'")),
     }
 }
@@ -65,6 +83,11 @@ pub struct DriverArgs {
     /// Save every N steps (all files), overriding the scene's intervals
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub save_count: Option<u64>,
+    /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`
+    /// and the driver's own (`profile`: chute, `discharge`: hopper), or `none` [default: the
+    /// driver's set, printed when the run starts]
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
+    pub files: Option<Vec<OutputFile>>,
     /// Print nothing but errors
     #[arg(long, short)]
     pub quiet: bool,
@@ -78,6 +101,87 @@ pub struct DriverArgs {
     /// scene's, normally error]
     #[arg(long, value_enum, value_name = "POLICY")]
     pub escape: Option<EscapeArg>,
+}
+
+impl DriverArgs {
+    /// Whether `--files` leaves `file` on: true without `--files`, otherwise whether the list
+    /// names it. For a driver's own files (`profile`, `discharge`), which are on by default;
+    /// the four MercuryDPM files follow the driver's settings ([`select_files`]).
+    pub fn writes(&self, file: OutputFile) -> bool {
+        self.files.as_ref().is_none_or(|list| list.contains(&file))
+    }
+}
+
+/// An output file on the command line (`--files`).
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFile {
+    /// `NAME.data` (particle positions and velocities)
+    Data,
+    /// `NAME.fstat` (contact forces)
+    Fstat,
+    /// `NAME.ene` (energies)
+    Ene,
+    /// `NAME.restart` (the complete state)
+    Restart,
+    /// `NAME.profile` (a time-averaged depth profile: chute, scenes with `[profile]`)
+    Profile,
+    /// `NAME.discharge` (mass against time through an outlet: hopper, scenes with a
+    /// `discharge`)
+    Discharge,
+    /// No file
+    None,
+}
+
+impl OutputFile {
+    /// The file's extension (`data`, ...; `none` for [`OutputFile::None`]).
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Data => "data",
+            Self::Fstat => "fstat",
+            Self::Ene => "ene",
+            Self::Restart => "restart",
+            Self::Profile => "profile",
+            Self::Discharge => "discharge",
+            Self::None => "none",
+        }
+    }
+}
+
+/// Applies a `--files` list to the four MercuryDPM files: a file in the list is written (at
+/// its own interval, or, if it was off, at the interval of the first file that was on, 500
+/// steps when none was), a file not in the list is not. `extras` are the other files the
+/// run can write (`profile`, `discharge`); a list naming another file, or `none` together
+/// with a file, is an error naming it.
+pub fn select_files(list: &[OutputFile], extras: &[OutputFile], settings: &mut OutputSettings) -> Result<(), String> {
+    if list.contains(&OutputFile::None) && list.len() > 1 {
+        return Err("--files: `none` cannot be combined with other files".into());
+    }
+    let core = [OutputFile::Data, OutputFile::Fstat, OutputFile::Ene, OutputFile::Restart];
+    if let Some(f) = list.iter().find(|f| **f != OutputFile::None && !core.contains(f) && !extras.contains(f)) {
+        let mut known: Vec<&str> = core.iter().chain(extras).map(|f| f.extension()).collect();
+        known.push("none");
+        return Err(format!(
+            "--files: this run writes no {} file; expected some of {}",
+            f.extension(),
+            known.join(", ")
+        ));
+    }
+    let fallback = [settings.data, settings.fstat, settings.ene, settings.restart]
+        .iter()
+        .find(|f| f.kind == FileKind::OneFile)
+        .map_or(500, |f| f.save_count);
+    for (file, spec) in
+        core.into_iter().zip([&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart])
+    {
+        let on = list.contains(&file);
+        if on && spec.kind == FileKind::NoFile {
+            spec.kind = FileKind::OneFile;
+            spec.save_count = fallback;
+        } else if !on {
+            spec.kind = FileKind::NoFile;
+        }
+    }
+    Ok(())
 }
 
 /// Escape policies on the command line.
@@ -173,7 +277,21 @@ pub fn run(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> ExitCode {
-    match try_run(name, args, build, hooks) {
+    run_with_extras(name, args, &[], build, hooks)
+}
+
+/// [`run`] for a driver that writes files of its own besides the four MercuryDPM files
+/// (`extras`: the chute's `profile`, the hopper's `discharge`): `--files` may name them, and
+/// the line printed when the run starts lists those that are on ([`DriverArgs::writes`]).
+/// The driver itself writes them, and computes them only when they are on.
+pub fn run_with_extras(
+    name: &str,
+    args: &DriverArgs,
+    extras: &[OutputFile],
+    build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
+    hooks: &mut dyn Hooks,
+) -> ExitCode {
+    match try_run(name, args, extras, build, hooks) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
@@ -185,6 +303,7 @@ pub fn run(
 fn try_run(
     name: &str,
     args: &DriverArgs,
+    extras: &[OutputFile],
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> Result<ExitCode, BoxError> {
@@ -217,6 +336,9 @@ fn try_run(
             f.save_count = n;
         }
     }
+    if let Some(list) = &args.files {
+        select_files(list, extras, &mut settings)?;
+    }
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
@@ -231,6 +353,16 @@ fn try_run(
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
         eprintln!("{name}: {what}, running to t = {} with dt = {dt}", sim.time_max());
+        let mut files = settings.describe(args.vtk);
+        for e in extras.iter().filter(|e| args.writes(**e)) {
+            if files == "no files" {
+                files.clear();
+            } else {
+                files.push_str(", ");
+            }
+            files.push_str(&format!(".{} at the end", e.extension()));
+        }
+        eprintln!("{name}: output: {files}");
     }
     let mut announce = Announce { name, quiet: args.quiet, inner: hooks };
     let result = {
@@ -261,11 +393,30 @@ fn try_run(
             summary.wall_seconds,
             summary.particle_steps_per_second
         );
-        let d = dir.display();
-        let pvd = if vtk.is_some() { format!(" and {file_name}.pvd (ParaView)") } else { String::new() };
-        eprintln!("{name}: wrote {d}/{file_name}.data, .fstat, .ene, .restart{pvd}");
+        eprintln!("{name}: {}", wrote_line(&dir, &file_name, out.settings(), vtk.is_some()));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `wrote DIR/NAME.data, .ene, .restart and NAME.pvd (ParaView)`, the files a finished run
+/// wrote (its driver's own files are reported by the driver), or `wrote no files`.
+pub fn wrote_line(dir: &std::path::Path, name: &str, settings: &OutputSettings, vtk: bool) -> String {
+    let written = settings.written();
+    let pvd = if vtk { format!("{name}.pvd (ParaView)") } else { String::new() };
+    match (written.split_first(), vtk) {
+        (None, false) => "wrote no files".into(),
+        (None, true) => format!("wrote {}/{pvd}", dir.display()),
+        (Some((first, rest)), _) => {
+            let mut s = format!("wrote {}/{name}.{first}", dir.display());
+            for r in rest {
+                s.push_str(&format!(", .{r}"));
+            }
+            if vtk {
+                s.push_str(&format!(" and {pvd}"));
+            }
+            s
+        }
+    }
 }
 
 /// Forwards every hook and prints the engine's run notes (time step, warnings, model) when

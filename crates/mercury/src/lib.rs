@@ -53,7 +53,7 @@ pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, Vt
 
 /// Everything a driver usually needs, in one `use mercury::prelude::*;`.
 pub mod prelude {
-    pub use crate::driver::{self, DriverArgs};
+    pub use crate::driver::{self, DriverArgs, OutputFile};
     pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
     pub use mercury_core::{
         BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,

@@ -35,7 +35,7 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Inclination theta in degrees
-    #[arg(long, default_value_t = 24.0, value_parser = angle)]
+    #[arg(long, default_value_t = 24.0, value_parser = driver::angle_below_90)]
     angle: f64,
     /// Height of the flowing layer, in particle diameters
     #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64)]
@@ -63,14 +63,6 @@ struct Args {
     seed: u64,
 }
 
-fn angle(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(a) if a.is_finite() && (0.0..90.0).contains(&a) => Ok(a),
-        Ok(a) => Err(format!("expected an angle in [0, 90) degrees, got {a}")),
-        Err(_) => Err(format!("expected a number, got '{s}'")),
-    }
-}
-
 const DENSITY: f64 = 6.0 / std::f64::consts::PI;
 const SOLID_FRACTION: f64 = 0.6;
 
@@ -78,11 +70,13 @@ fn flowing_count(a: &Args) -> u64 {
     (SOLID_FRACTION * a.length * a.width * a.height / (std::f64::consts::PI / 6.0)).round() as u64
 }
 
-/// The base, the flowing particles, and the time-averaged profile.
+/// The base, the flowing particles, and the time-averaged profile (sampled only when
+/// `chute.profile` is written).
 struct Chute {
     args: Args,
     acc: ProfileAccumulator,
     next_sample: f64,
+    profile: bool,
 }
 
 impl Hooks for Chute {
@@ -129,6 +123,9 @@ impl Hooks for Chute {
     }
 
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+        if !self.profile {
+            return;
+        }
         let t = sim.time();
         if t + 0.5 * sim.time_step() < self.next_sample.max(self.args.average_from) {
             return;
@@ -180,9 +177,10 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let mut hooks = Chute { args: args.clone(), acc, next_sample: 0.0 };
-    let code = driver::run("chute", &args.common, || build(&args), &mut hooks);
-    if code != ExitCode::SUCCESS {
+    let profile = args.common.writes(OutputFile::Profile);
+    let mut hooks = Chute { args: args.clone(), acc, next_sample: 0.0, profile };
+    let code = driver::run_with_extras("chute", &args.common, &[OutputFile::Profile], || build(&args), &mut hooks);
+    if code != ExitCode::SUCCESS || !profile {
         return code;
     }
     if hooks.acc.samples() == 0 {

@@ -17,7 +17,7 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Restitution coefficient, in (0, 1]
-    #[arg(long, default_value_t = 1.0, value_parser = restitution)]
+    #[arg(long, default_value_t = 1.0, value_parser = driver::unit_fraction)]
     restitution: f64,
     /// Collision time t_c in seconds
     #[arg(long, default_value_t = 2e-5, value_parser = driver::positive_f64)]
@@ -25,14 +25,6 @@ struct Args {
     /// Time steps per collision: dt = t_c / N
     #[arg(long, default_value_t = 50.0, value_parser = driver::positive_f64)]
     steps_per_collision: f64,
-}
-
-fn restitution(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(e) if e > 0.0 && e <= 1.0 => Ok(e),
-        Ok(e) => Err(format!("expected a number in (0, 1], got {e}")),
-        Err(_) => Err(format!("expected a number, got '{s}'")),
-    }
 }
 
 const RADIUS: f64 = 5e-4;

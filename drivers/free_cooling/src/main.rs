@@ -32,7 +32,7 @@ struct Args {
     #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
     particles: Option<u32>,
     /// Restitution after the switch [default: the demo's dashpot, e = 0.61 in 2D, 0.20 in 3D]
-    #[arg(long, value_parser = restitution)]
+    #[arg(long, value_parser = driver::unit_fraction)]
     restitution: Option<f64>,
     /// Time at which the dashpot is switched on [default: 20]
     #[arg(long, value_parser = driver::non_negative_f64)]
@@ -40,14 +40,6 @@ struct Args {
     /// Seed of the initial velocities
     #[arg(long, default_value_t = 0)]
     seed: u64,
-}
-
-fn restitution(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(e) if e > 0.0 && e <= 1.0 => Ok(e),
-        Ok(e) => Err(format!("expected a number in (0, 1], got {e}")),
-        Err(_) => Err(format!("expected a number, got '{s}'")),
-    }
 }
 
 /// The demo's parameters.

@@ -253,6 +253,25 @@ impl SceneHooks {
         self.profile.is_some()
     }
 
+    /// Whether a deletion boundary writes `NAME.discharge`.
+    pub fn has_discharge(&self) -> bool {
+        self.deletions.iter().any(|d| d.discharge.is_some())
+    }
+
+    /// Drops the `[profile]`: no samples are taken, no `NAME.profile` is written.
+    pub fn without_profile(&mut self) {
+        self.profile = None;
+    }
+
+    /// Drops the deletion boundaries' `discharge`: no bulk density is measured at the
+    /// opening, no `NAME.discharge` is written (the boundaries still delete, and their stop
+    /// criteria still apply).
+    pub fn without_discharge(&mut self) {
+        for d in &mut self.deletions {
+            d.discharge = None;
+        }
+    }
+
     /// Particles inserted and removed by the boundaries so far: (inserted, removed, mass removed).
     pub fn boundary_totals(&self) -> (u64, u64, f64) {
         let inserted = self.insertions.iter().map(|b| b.boundary.inserted()).sum();
