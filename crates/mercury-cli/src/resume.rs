@@ -62,6 +62,7 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
             sim.time_step(),
             sim.particles().len()
         );
+        eprintln!("{name}: output: {}", files.settings().describe(vtk.is_some()));
     }
     let interrupt = Interrupt::install()?;
     let result = {
@@ -89,8 +90,7 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
             "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
             summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
         );
-        let pvd = if vtk.is_some() { format!(" and {name}.pvd") } else { String::new() };
-        eprintln!("{name}: wrote {}/{name}.data, .fstat, .ene, .restart{pvd}", dir.display());
+        eprintln!("{name}: {}", mercury::driver::wrote_line(&dir, &name, files.settings(), vtk.is_some()));
     }
     Ok(None)
 }

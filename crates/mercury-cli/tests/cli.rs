@@ -1,16 +1,15 @@
 //! The `mercury` binary, run as a user runs it, on files written by small simulations.
 
+mod common;
+
+use common::{fails_with, mercury, ok, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use mercury::io::fmt_g;
 use mercury::prelude::*;
 
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-tests").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("cli-tests", name)
 }
 
 /// A small 3D scene: a floor, two species, four spheres (two touching, one fixed).
@@ -39,40 +38,6 @@ fn write_run(dir: &Path, tmax: f64) -> Simulation {
     let mut out = FileOutput::new(dir, "pile", OutputSettings::every(1)).unwrap();
     sim.solve(&mut NoHooks, &mut out).unwrap();
     sim
-}
-
-fn mercury(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mercury"));
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-#[track_caller]
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status, stdout(o), stderr(o));
-    stdout(o)
-}
-
-/// A failure: exit code 1, nothing on stdout, one line `error: ...` containing `needle`.
-#[track_caller]
-fn fails_with(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stdout: {}\nstderr: {err}", stdout(o));
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    assert!(err.contains(needle), "'{needle}' not in: {err}");
-    assert!(stdout(o).is_empty());
 }
 
 fn png_size(bytes: &[u8]) -> (u32, u32) {
@@ -109,17 +74,17 @@ fn plot_errors_name_the_file() {
     let dir = fresh_dir("plot-errors");
     write_run(&dir, 5e-5);
     let missing = dir.join("nothing.ene");
-    fails_with(&mercury(&[&"plot", &missing]), "nothing.ene");
-    fails_with(&mercury(&[&"plot", &dir.join("pile.data")]), "expected an energy file (.ene), found a .data file");
+    fails_with(&mercury(&[&"plot", &missing]), &["nothing.ene"]);
+    fails_with(&mercury(&[&"plot", &dir.join("pile.data")]), &["expected an energy file (.ene), found a .data file"]);
     let bad = dir.join("bad.ene");
     std::fs::write(&bad, "time gravitEnergy\n0 1 2 3\n").unwrap();
-    fails_with(&mercury(&[&"plot", &bad]), "bad.ene:2:");
+    fails_with(&mercury(&[&"plot", &bad]), &["bad.ene:2:"]);
     let empty = dir.join("empty.ene");
     std::fs::write(&empty, "time gravitEnergy traKineticEnergy\n").unwrap();
-    fails_with(&mercury(&[&"plot", &empty]), "no energy records");
-    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &dir.join("e.pdf")]), ".svg or .png");
+    fails_with(&mercury(&[&"plot", &empty]), &["no energy records"]);
+    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &dir.join("e.pdf")]), &[".svg or .png"]);
     let blocked = dir.join("pile.ene").join("x.png");
-    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &blocked]), "x.png");
+    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--out", &blocked]), &["x.png"]);
 }
 
 #[test]
@@ -162,27 +127,27 @@ fn info_summarises_every_kind_of_file() {
 fn info_errors_name_the_file() {
     let dir = fresh_dir("info-errors");
     write_run(&dir, 5e-5);
-    fails_with(&mercury(&[&"info", &dir.join("nothing.data")]), "nothing.data: no such file");
+    fails_with(&mercury(&[&"info", &dir.join("nothing.data")]), &["nothing.data: no such file"]);
     let txt = dir.join("notes.txt");
     std::fs::write(&txt, "hello").unwrap();
-    fails_with(&mercury(&[&"info", &txt]), "notes.txt: unknown kind of file '.txt'");
+    fails_with(&mercury(&[&"info", &txt]), &["notes.txt: unknown kind of file '.txt'"]);
     let bad = dir.join("bad.data");
     std::fs::write(&bad, "2 0 0 0 0 1 1 1\n1 2 3\n").unwrap();
-    fails_with(&mercury(&[&"info", &bad]), "bad.data:2: particle line");
+    fails_with(&mercury(&[&"info", &bad]), &["bad.data:2: particle line"]);
     let bad = dir.join("bad.fstat");
     std::fs::write(&bad, "# 0 1\n# 0 0 0 1 1 1\n# 0 0 0 0 0 0\n0 1 2 3\n").unwrap();
-    fails_with(&mercury(&[&"info", &bad]), "bad.fstat:4: contact line: expected 16 columns");
+    fails_with(&mercury(&[&"info", &bad]), &["bad.fstat:4: contact line: expected 16 columns"]);
     let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
     let bad = dir.join("bad.restart");
     std::fs::write(&bad, text.replace("timeStep", "timeStap")).unwrap();
-    fails_with(&mercury(&[&"info", &bad]), "bad.restart:7: timeStep");
+    fails_with(&mercury(&[&"info", &bad]), &["bad.restart:7: timeStep"]);
     let bad = dir.join("bad.vtu");
     std::fs::write(&bad, "<VTKFile type=\"UnstructuredGrid\">\n<UnstructuredGrid>").unwrap();
-    fails_with(&mercury(&[&"info", &bad]), "bad.vtu:2:");
+    fails_with(&mercury(&[&"info", &bad]), &["bad.vtu:2:"]);
     // A collection listing a file that is not there.
     ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk", &"--out", &dir]));
     std::fs::remove_file(dir.join("pile_1.vtu")).unwrap();
-    fails_with(&mercury(&[&"info", &dir.join("pile.pvd")]), "pile.pvd lists pile_1.vtu");
+    fails_with(&mercury(&[&"info", &dir.join("pile.pvd")]), &["pile.pvd lists pile_1.vtu"]);
 }
 
 #[test]
@@ -212,11 +177,14 @@ fn convert_writes_a_series_per_record() {
 fn convert_errors_name_the_file() {
     let dir = fresh_dir("convert-errors");
     write_run(&dir, 5e-5);
-    fails_with(&mercury(&[&"convert", &dir.join("nothing.data"), &"--to", &"vtk"]), "nothing.data");
-    fails_with(&mercury(&[&"convert", &dir.join("pile.ene"), &"--to", &"vtk"]), "expected a data file (.data)");
+    fails_with(&mercury(&[&"convert", &dir.join("nothing.data"), &"--to", &"vtk"]), &["nothing.data"]);
+    fails_with(&mercury(&[&"convert", &dir.join("pile.ene"), &"--to", &"vtk"]), &["expected a data file (.data)"]);
     let bad = dir.join("bad.data");
     std::fs::write(&bad, "1 0 0 0 0 1 1 1\n1 2 3 4 5 6 7 8 9 10 11 12 13 x\n").unwrap();
-    fails_with(&mercury(&[&"convert", &bad, &"--to", &"vtk"]), "bad.data:2: column 14: expected a number, found 'x'");
+    fails_with(
+        &mercury(&[&"convert", &bad, &"--to", &"vtk"]),
+        &["bad.data:2: column 14: expected a number, found 'x'"],
+    );
     // An unknown target is a usage error (clap's exit code 2).
     let o = mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"csv"]);
     assert_eq!(o.status.code(), Some(2));
@@ -269,12 +237,12 @@ fn resume_into_another_folder_with_paraview_output_and_quiet() {
 fn resume_errors_name_the_file() {
     let dir = fresh_dir("resume-errors");
     write_run(&dir, 5e-5);
-    fails_with(&mercury(&[&"resume", &dir.join("nothing.restart")]), "nothing.restart");
-    fails_with(&mercury(&[&"resume", &dir.join("pile.data")]), "expected a restart file (.restart)");
+    fails_with(&mercury(&[&"resume", &dir.join("nothing.restart")]), &["nothing.restart"]);
+    fails_with(&mercury(&[&"resume", &dir.join("pile.data")]), &["expected a restart file (.restart)"]);
     let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
     let cut = dir.join("cut.restart");
     std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
-    fails_with(&mercury(&[&"resume", &cut]), "cut.restart:");
+    fails_with(&mercury(&[&"resume", &cut]), &["cut.restart:"]);
     let o = mercury(&[&"resume", &dir.join("pile.restart"), &"--tmax=-1"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--tmax"), "{}", stderr(&o));

@@ -1,56 +1,19 @@
 //! `mercury run` and `mercury check` on scene files, as a user runs them.
 
+mod common;
+
+use common::{fails_with, mercury, ok, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use mercury::prelude::*;
 
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scene-cli-tests").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("scene-cli-tests", name)
 }
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
-
-fn mercury(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mercury"));
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-#[track_caller]
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status, stdout(o), stderr(o));
-    stdout(o)
-}
-
-/// A failure: exit code 1, nothing on stdout, one line `error: ...` containing every needle.
-#[track_caller]
-fn fails_with(o: &Output, needles: &[&str]) -> String {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stdout: {}\nstderr: {err}", stdout(o));
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "'{n}' not in: {err}");
-    }
-    assert!(stdout(o).is_empty());
-    err
 }
 
 /// A small 3D scene: two species, a floor, three spheres (one fixed), in TOML.
@@ -163,6 +126,60 @@ fn run_quiet_tmax_and_paraview_output() {
     assert!(info.contains("points per data set: 3"), "{info}");
     // Records at steps 0, 5 and 10.
     assert!(dir.join("pile_2.vtu").exists() && !dir.join("pile_3.vtu").exists());
+}
+
+/// The names of the files in `dir`, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn run_writes_the_files_asked_for_and_no_other() {
+    let dir = fresh_dir("files");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE.replace("save_count = 1", "save_count = 5\nvtk = true")).unwrap();
+    // The scene's default: the four files and ParaView's, said when the run starts and ends.
+    let out = dir.join("default");
+    let err = stderr(&mercury(&[&"run", &scene, &"--out", &out, &"--tmax", &"1e-4"]));
+    assert!(
+        err.contains(
+            "pile: output: .data every 5 steps, .fstat every 5 steps, .ene every 5 steps, .restart every 5 steps, \
+             .vtu/.pvd every 5 steps"
+        ),
+        "{err}"
+    );
+    assert!(err.contains(".data, .fstat, .ene, .restart and pile.pvd (ParaView)"), "{err}");
+    let mut want = vec!["pile.data", "pile.ene", "pile.fstat", "pile.pvd", "pile.restart", "pile_walls.pvd"];
+    want.extend(["pile_0.vtu", "pile_1.vtu", "pile_2.vtu", "pile_walls_0.vtu"]);
+    want.sort_unstable();
+    assert_eq!(listing(&out), want);
+    // Everything off but ParaView's files: only those.
+    let out = dir.join("vtk-only");
+    let err = stderr(&mercury(&[&"run", &scene, &"--out", &out, &"--tmax", &"1e-4", &"--files", &"none"]));
+    assert!(err.contains("pile: output: .vtu/.pvd every 5 steps"), "{err}");
+    assert!(listing(&out).iter().all(|f| f.ends_with(".vtu") || f.ends_with(".pvd")), "{:?}", listing(&out));
+    // Everything off: an empty folder.
+    std::fs::write(&scene, PILE).unwrap();
+    let out = dir.join("none");
+    let err = stderr(&mercury(&[&"run", &scene, &"--out", &out, &"--tmax", &"1e-4", &"--files", &"none"]));
+    assert!(err.contains("pile: output: no files") && err.contains("pile: wrote no files"), "{err}");
+    assert_eq!(listing(&out), Vec::<String>::new());
+    // A subset, a file switched on at the interval of the others.
+    let out = dir.join("ene");
+    ok(&mercury(&[&"run", &scene, &"--out", &out, &"--tmax", &"1e-4", &"--files", &"ene,data", &"--quiet"]));
+    assert_eq!(listing(&out), ["pile.data", "pile.ene"]);
+    // Files this scene does not write, and `none` with a file.
+    fails_with(
+        &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"profile"]),
+        &["--files: this run writes no profile file; expected some of data, fstat, ene, restart, none"],
+    );
+    fails_with(
+        &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"none,ene"]),
+        &["`none` cannot be combined with other files"],
+    );
 }
 
 #[test]
