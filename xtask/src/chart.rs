@@ -11,7 +11,6 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::OnceLock;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -19,21 +18,13 @@ use mercury::core::{Integrator, NoHooks, NoOutput};
 use mercury::prelude::*;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use rand::{RngExt, SeedableRng};
 
 use crate::stability::{CollisionLaw, collision, k_independence, stability_table};
 
-/// DejaVu Sans, shipped by mercury-cli (Bitstream Vera licence): bitmap text needs a font.
-static FONT: &[u8] = include_bytes!("../../crates/mercury-cli/assets/DejaVuSans.ttf");
-
+/// Registers the facade's embedded font (`mercury::plot::FONT`) once.
 fn register_fonts() -> anyhow::Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| "the embedded font is invalid".to_string())
-    })
-    .clone()
-    .map_err(anyhow::Error::msg)
+    mercury::plot::register_fonts().map_err(anyhow::Error::msg)
 }
 
 const COLORS: [RGBColor; 8] = [

@@ -1,29 +1,17 @@
 //! `mercury plot NAME.ene`: energies against time, as SVG or PNG (plotters).
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use anyhow::{Context, bail};
 use mercury::io::{EneRecord, read_ene};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 
 use crate::{expect_extension, stem};
 
-/// DejaVu Sans (Bitstream Vera licence, see `assets/DejaVuSans-LICENSE.txt`), embedded so
-/// that bitmap text works on any machine: plotters' bitmap backend panics when it has no
-/// font to draw text with.
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-
-/// Registers the embedded font as "sans-serif" once; must run before anything is drawn.
+/// Registers the facade's embedded font (`mercury::plot::FONT`) once.
 fn register_fonts() -> anyhow::Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| "the embedded font is invalid".to_string())
-    })
-    .clone()
-    .map_err(anyhow::Error::msg)
+    mercury::plot::register_fonts().map_err(anyhow::Error::msg)
 }
 
 /// Image size in pixels (SVG user units).

@@ -32,6 +32,8 @@
 
 pub mod driver;
 pub mod faults;
+#[cfg(feature = "plot")]
+pub mod plot;
 
 pub use mercury_contact as contact;
 pub use mercury_core as core;

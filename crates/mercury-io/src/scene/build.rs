@@ -1355,22 +1355,9 @@ impl<'a> Builder<'a> {
         let cx = &self.cx;
         let (lo, hi) = self.region(sim, p, d.min, d.max)?;
         let s = self.species_index(&p.key("species"), d.species.as_deref())?;
-        let (rmin, rmax) = match (d.radius, d.radius_min, d.radius_max) {
-            (Some(r), None, None) => {
-                let r = cx.positive(&p.key("radius"), r)?;
-                (r, r)
-            }
-            (None, Some(a), Some(b)) => {
-                let a = cx.positive(&p.key("radius_min"), a)?;
-                let b = cx.positive(&p.key("radius_max"), b)?;
-                if b < a {
-                    return Err(
-                        cx.err(&p.key("radius_max"), format!("expected radius_max >= radius_min ({a}), got {b}"))
-                    );
-                }
-                (a, b)
-            }
-            _ => return Err(cx.err(p, "random_fill needs either `radius` or both `radius_min` and `radius_max`")),
+        let (rmin, rmax) = match self.radii(p, d.radius, d.radius_min, d.radius_max, "random_fill")? {
+            RadiusDistribution::Monodisperse(r) => (r, r),
+            RadiusDistribution::Uniform { min, max } => (min, max),
         };
         let v = match d.velocity {
             Some(v) => cx.vector(&p.key("velocity"), v)?,
@@ -1494,12 +1481,7 @@ impl<'a> Builder<'a> {
                 cx.err(&p.key("row_end"), format!("expected a value above the start's {}, got {end}", start[axis]))
             );
         }
-        if d.count > 50_000_000 {
-            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {}", d.count)));
-        }
-        let rmin = cx.positive(&p.key("radius_min"), d.radius_min)?;
-        let rmax = cx.positive(&p.key("radius_max"), d.radius_max)?;
-        let radii = RadiusDistribution::uniform(rmin, rmax).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))?;
+        let radii = self.layered_fill_radii(p, d.count, d.radius_min, d.radius_max)?;
         let s = self.species_index(&p.key("species"), d.species.as_deref())?;
         let mut placed = 0u64;
         let mut row = start;
@@ -1536,12 +1518,7 @@ impl<'a> Builder<'a> {
         if ring_radius / ring_step > 1e4 || std::f64::consts::TAU * ring_radius / spacing > 1e6 {
             return Err(cx.err(&p.key("spacing"), "more than 1e4 rings or 1e6 particles per ring: enlarge the steps"));
         }
-        if d.count > 50_000_000 {
-            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {}", d.count)));
-        }
-        let rmin = cx.positive(&p.key("radius_min"), d.radius_min)?;
-        let rmax = cx.positive(&p.key("radius_max"), d.radius_max)?;
-        let radii = RadiusDistribution::uniform(rmin, rmax).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))?;
+        let radii = self.layered_fill_radii(p, d.count, d.radius_min, d.radius_max)?;
         let vmin = d.velocity_min.map(|v| cx.vector(&p.key("velocity_min"), v)).transpose()?.unwrap_or(DVec3::ZERO);
         let vmax = d.velocity_max.map(|v| cx.vector(&p.key("velocity_max"), v)).transpose()?.unwrap_or(DVec3::ZERO);
         let s = self.species_index(&p.key("species"), d.species.as_deref())?;
@@ -1635,6 +1612,18 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
+    /// The radii of a `row_fill` or `ring_fill` (uniform in `[radius_min, radius_max]`), after
+    /// checking its `count`.
+    fn layered_fill_radii(&self, p: &FieldPath, count: u64, rmin: f64, rmax: f64) -> R<RadiusDistribution> {
+        let cx = &self.cx;
+        if count > 50_000_000 {
+            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {count}")));
+        }
+        let rmin = cx.positive(&p.key("radius_min"), rmin)?;
+        let rmax = cx.positive(&p.key("radius_max"), rmax)?;
+        RadiusDistribution::uniform(rmin, rmax).map_err(|e| cx.err(&p.key("radius_max"), e.to_string()))
+    }
+
     fn radii(
         &self,
         p: &FieldPath,
@@ -1675,23 +1664,11 @@ impl<'a> Builder<'a> {
             InsertionKind::Box => {
                 let takes = "`min` and `max`";
                 cx.only(p, &given, &["min", "max"], "kind \"box\"", takes)?;
-                let need = |k: &str, v: Option<Vector>| -> R<DVec3> {
-                    cx.vector(
-                        &p.key(k),
-                        v.ok_or_else(|| cx.err(p, format!("kind \"box\" needs `{k}` (it takes {takes})")))?,
-                    )
+                let need = |k: &str, v: Option<Vector>| -> R<Vector> {
+                    v.ok_or_else(|| cx.err(p, format!("kind \"box\" needs `{k}` (it takes {takes})")))
                 };
                 let (min, max) = (need("min", d.min)?, need("max", d.max)?);
-                for a in 0..3 {
-                    if max[a] < min[a] {
-                        return Err(cx.err(
-                            &p.key("max"),
-                            format!("{} range [{}, {}]: expected max >= min", ["x", "y", "z"][a], min[a], max[a]),
-                        ));
-                    }
-                }
-                self.inside(sim, &p.key("min"), min)?;
-                self.inside(sim, &p.key("max"), max)?;
+                let (min, max) = self.region(sim, p, min, max)?;
                 InsertionRegion::Box { min, max }
             }
             InsertionKind::Hopper => {
