@@ -5,7 +5,8 @@
 //!   elastic head-on collision against dt/t_c and against wall time, per integrator;
 //! * `stiffness_{cooling,bed}`: Haff's tau of a 2D free-cooling gas and the height of a
 //!   settled bed against stiffness and against wall time (k-independence);
-//! * `broad_phase`: cost per particle-step against N and polydispersity, linked cells and
+//! * `broad_phase`: wall time of one `find_pairs` per particle against N and polydispersity
+//!   on the equal-solid-fraction gas of `cargo xtask bench scaling`, linked cells and
 //!   the hierarchical grid;
 //! * `stability_limits`: the measured critical dt/t_c per integrator and contact law.
 
@@ -411,10 +412,11 @@ fn broad_phase(dir: &Path) -> anyhow::Result<()> {
     use mercury::broad_phase::{BroadPhase, HGrid, LinkedCells};
     let (sizes, ratios) = ([1000usize, 4000, 16000, 64000], [1.0, 3.0, 10.0]);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    let mut csv = String::from("n,size_ratio,broad_phase,ns_per_particle,pairs_per_particle\n");
+    let mut csv = String::from("n,size_ratio,broad_phase,ns_per_particle,pairs_per_particle,repeats\n");
     let mut series: Vec<Series> = Vec::new();
-    for bp in ["linked cells", "hgrid"] {
-        for &ratio in &ratios {
+    // Per ratio, linked cells (solid) then HGrid (dashed, drawn in the same colour).
+    for &ratio in &ratios {
+        for bp in ["linked cells", "hgrid"] {
             let mut points = Vec::new();
             for &n in &sizes {
                 let sim = crate::bench::scaling_scene(n, ratio, 1)?;
@@ -422,27 +424,33 @@ fn broad_phase(dir: &Path) -> anyhow::Result<()> {
                 let mut strategy: Box<dyn BroadPhase> =
                     if bp == "hgrid" { Box::new(HGrid::new()) } else { Box::new(LinkedCells::new()) };
                 let mut pairs = Vec::new();
-                let margin = 0.2 / ratio;
-                let best = pool.install(|| {
+                // The engine's default neighbour-list skin (0.2 r_min).
+                let margin = sim.skin();
+                // The fastest of repeated calls (at least 5, until 1 s is spent, at most
+                // 500): the machine is shared, a single call is noisy.
+                let (best, repeats) = pool.install(|| {
                     strategy.find_pairs(&x, &r, margin, &mut pairs);
-                    (0..5)
-                        .map(|_| {
-                            let t = Instant::now();
-                            strategy.find_pairs(&x, &r, margin, &mut pairs);
-                            t.elapsed().as_secs_f64()
-                        })
-                        .fold(f64::INFINITY, f64::min)
+                    let (mut best, mut spent, mut k) = (f64::INFINITY, 0.0, 0);
+                    while k < 5 || (spent < 1.0 && k < 500) {
+                        let t = Instant::now();
+                        strategy.find_pairs(&x, &r, margin, &mut pairs);
+                        let s = t.elapsed().as_secs_f64();
+                        best = best.min(s);
+                        spent += s;
+                        k += 1;
+                    }
+                    (best, k)
                 });
                 let ns = best * 1e9 / n as f64;
-                writeln!(csv, "{n},{ratio},{bp},{ns:.2},{:.3}", pairs.len() as f64 / n as f64)?;
+                writeln!(csv, "{n},{ratio},{bp},{ns:.2},{:.3},{repeats}", pairs.len() as f64 / n as f64)?;
                 points.push((n as f64, ns));
             }
-            series.push(Series { label: format!("{bp}, r_max/r_min = {ratio}"), points, dashed: false });
+            series.push(Series { label: format!("{bp}, r_max/r_min = {ratio}"), points, dashed: bp == "hgrid" });
         }
     }
     write_csv(dir, "broad_phase", &csv)?;
     let c = Chart {
-        title: "Broad-phase cost against N and polydispersity (one find_pairs, 1 thread)",
+        title: "Broad-phase cost: one find_pairs, gas at solid fraction 0.3, 1 thread",
         x: "particles N",
         y: "wall time per particle (ns)",
         log_x: true,
@@ -505,11 +513,24 @@ fn stability(dir: &Path) -> anyhow::Result<()> {
 
 /// Writes every chart and table into `dir`; prints the time each group took.
 pub fn run(dir: &Path) -> anyhow::Result<()> {
+    run_only(dir, &[])
+}
+
+/// [`run`] for the named chart groups only (`stability`, `collisions`, `stiffness`,
+/// `broad-phase`; all when `only` is empty).
+pub fn run_only(dir: &Path, only: &[String]) -> anyhow::Result<()> {
+    let groups: [(&str, Group); 4] =
+        [("stability", stability), ("collisions", collisions), ("stiffness", stiffness), ("broad-phase", broad_phase)];
+    if let Some(bad) = only.iter().find(|o| !groups.iter().any(|(n, _)| n == o)) {
+        let names: Vec<&str> = groups.iter().map(|(n, _)| *n).collect();
+        anyhow::bail!("--only: no chart group '{bad}'; expected some of {}", names.join(", "));
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let start = Instant::now();
-    let groups: [(&str, Group); 4] =
-        [("stability", stability), ("collisions", collisions), ("stiffness", stiffness), ("broad phase", broad_phase)];
     for (name, f) in groups {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
         let t0 = Instant::now();
         f(dir).with_context(|| format!("chart group {name}"))?;
         println!("chart group {name}: {:.1} s", t0.elapsed().as_secs_f64());

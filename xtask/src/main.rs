@@ -99,6 +99,10 @@ enum Cmd {
         /// Output folder.
         #[arg(long, default_value = "target/charts")]
         out: std::path::PathBuf,
+        /// Only these chart groups (comma-separated: stability, collisions, stiffness,
+        /// broad-phase) [default: all]
+        #[arg(long, value_delimiter = ',', value_name = "GROUPS")]
+        only: Vec<String>,
     },
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
@@ -157,7 +161,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Cmd::Chart { out } => match xtask::chart::run(&out) {
+        Cmd::Chart { out, only } => match xtask::chart::run_only(&out, &only) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {
                 eprintln!("error: {err:#}");
