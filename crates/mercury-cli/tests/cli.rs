@@ -14,20 +14,7 @@ fn fresh_dir(name: &str) -> PathBuf {
 
 /// A small 3D scene: a floor, two species, four spheres (two touching, one fixed).
 fn scene(tmax: f64) -> Simulation {
-    let mut sim = Simulation::new("pile");
-    sim.set_domain(DVec3::new(-0.01, -0.01, 0.0), DVec3::new(0.01, 0.01, 0.02)).unwrap();
-    sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
-    sim.set_time_step(1e-5).unwrap();
-    sim.set_time_max(tmax).unwrap();
-    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
-    sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
-    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
-        .unwrap();
-    let mut p = Particle::new(DVec3::new(0.00199, 0.0, 0.001), 0.001).with_species(1);
-    p.angular_velocity = DVec3::new(0.0, 0.0, 2.0);
-    sim.add_particle(p).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(-0.00199, 0.0, 0.001), 0.001).fixed()).unwrap();
+    let mut sim = common::pile(tmax);
     sim.add_particle(Particle::new(DVec3::new(0.005, 0.005, 0.01), 0.0015)).unwrap();
     sim
 }

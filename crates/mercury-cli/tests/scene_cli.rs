@@ -65,22 +65,7 @@ save_count = 1
 
 /// The same scene built in Rust.
 fn pile_in_rust() -> Simulation {
-    let mut sim = Simulation::new("pile");
-    sim.set_domain(DVec3::new(-0.01, -0.01, 0.0), DVec3::new(0.01, 0.01, 0.02)).unwrap();
-    sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
-    sim.set_time_step(1e-5).unwrap();
-    sim.set_time_max(2e-4).unwrap();
-    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
-    sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
-    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
-        .unwrap();
-    let p = Particle::new(DVec3::new(0.00199, 0.0, 0.001), 0.001)
-        .with_species(1)
-        .with_angular_velocity(DVec3::new(0.0, 0.0, 2.0));
-    sim.add_particle(p).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(-0.00199, 0.0, 0.001), 0.001).fixed()).unwrap();
-    sim
+    common::pile(2e-4)
 }
 
 #[test]
