@@ -543,12 +543,74 @@ impl DeletionBoundary {
     }
 }
 
+/// A disordered monolayer of sphere centres at height `z` in the rectangle from `lo` to
+/// `lo + len` (x, y), as MercuryDPM's chute `MONOLAYER_DISORDERED` bottom: centres drawn
+/// uniformly from the simulation's generator, kept when no earlier centre lies closer than
+/// `2 radius` (across the rectangle's sides along the axes flagged in `periodic`), until
+/// `max_failed` draws in a row fail. Returns the centres in the order drawn (the caller adds
+/// them, usually as fixed particles). Used by the `chute` driver and the scene file's
+/// `[[rough_base]]`, which must draw the same base.
+pub fn rough_base(
+    sim: &mut Simulation,
+    lo: (f64, f64),
+    len: (f64, f64),
+    z: f64,
+    radius: f64,
+    periodic: [bool; 2],
+    max_failed: u32,
+) -> Vec<DVec3> {
+    let reach = (2.0 * radius) * (2.0 * radius);
+    let mut fails = 0;
+    let mut base: Vec<DVec3> = Vec::new();
+    while fails < max_failed {
+        let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
+        let x = DVec3::new(lo.0 + u * len.0, lo.1 + v * len.1, z);
+        let free = base.iter().all(|b| {
+            let mut d = x - *b;
+            if periodic[0] {
+                d.x -= len.0 * (d.x / len.0).round();
+            }
+            if periodic[1] {
+                d.y -= len.1 * (d.y / len.1).round();
+            }
+            d.length_squared() >= reach
+        });
+        if free {
+            base.push(x);
+            fails = 0;
+        } else {
+            fails += 1;
+        }
+    }
+    base
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::simulation::particle_mass;
     use mercury_contact::Species;
     use mercury_geometry::Wall;
+
+    #[test]
+    fn rough_base_keeps_centres_two_radii_apart_across_periodic_sides() {
+        let mut sim = scene();
+        let (len, r) = ((5.0, 3.0), 0.5);
+        let base = rough_base(&mut sim, (1.0, 2.0), len, 0.25, r, [true, true], 200);
+        // Jamming limit of random sequential addition of disks: 0.547 of the area; a few
+        // hundred failures in a row leave it at least half filled.
+        let covered = base.len() as f64 * std::f64::consts::PI * r * r / (len.0 * len.1);
+        assert!(covered > 0.4 && covered < 0.547, "coverage {covered}");
+        for (k, a) in base.iter().enumerate() {
+            assert!(a.x >= 1.0 && a.x < 6.0 && a.y >= 2.0 && a.y < 5.0 && a.z == 0.25, "{a}");
+            for b in &base[..k] {
+                let mut d = *a - *b;
+                d.x -= len.0 * (d.x / len.0).round();
+                d.y -= len.1 * (d.y / len.1).round();
+                assert!(d.length() >= 2.0 * r, "{a} and {b} overlap (periodic distance {})", d.length());
+            }
+        }
+    }
 
     fn scene() -> Simulation {
         let mut sim = Simulation::new("b");

@@ -26,7 +26,6 @@ use mercury::io::flows::write_profile;
 use mercury::post::{ProfileAccumulator, ProfileSettings, fit_bagnold};
 use mercury::prelude::*;
 use mercury::{InsertionBoundary, InsertionRegion, RadiusDistribution};
-use rand::RngExt;
 
 /// Flow down a rough inclined plane (Silbert et al. 2001).
 #[derive(Parser, Debug, Clone)]
@@ -84,24 +83,8 @@ impl Hooks for Chute {
         let a = &self.args;
         sim.seed_rng(a.seed);
         // Rough base: a disordered monolayer of fixed spheres at z = 0.
-        let mut fails = 0;
-        let mut base: Vec<DVec3> = Vec::new();
-        while fails < 500 {
-            let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
-            let x = DVec3::new(u * a.length, v * a.width, 0.0);
-            let free = base.iter().all(|b| {
-                let mut d = x - *b;
-                d.x -= a.length * (d.x / a.length).round();
-                d.y -= a.width * (d.y / a.width).round();
-                d.length_squared() >= 1.0
-            });
-            if free {
-                base.push(x);
-                fails = 0;
-            } else {
-                fails += 1;
-            }
-        }
+        let base =
+            mercury::core::boundaries::rough_base(sim, (0.0, 0.0), (a.length, a.width), 0.0, 0.5, [true; 2], 500);
         for x in base {
             sim.add_particle(Particle::new(x, 0.5).fixed())?;
         }

@@ -1583,29 +1583,8 @@ impl<'a> Builder<'a> {
                 ),
             ));
         }
-        let reach = (2.0 * r) * (2.0 * r);
-        let mut fails = 0;
-        let mut base: Vec<DVec3> = Vec::new();
-        while fails < max_failed {
-            let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
-            let x = DVec3::new(lo.x + u * len.x, lo.y + v * len.y, z);
-            let free = base.iter().all(|b| {
-                let mut dd = x - *b;
-                if per[0] {
-                    dd.x -= len.x * (dd.x / len.x).round();
-                }
-                if per[1] {
-                    dd.y -= len.y * (dd.y / len.y).round();
-                }
-                dd.length_squared() >= reach
-            });
-            if free {
-                base.push(x);
-                fails = 0;
-            } else {
-                fails += 1;
-            }
-        }
+        let base =
+            mercury_core::boundaries::rough_base(sim, (lo.x, lo.y), (len.x, len.y), z, r, [per[0], per[1]], max_failed);
         for x in base {
             sim.add_particle(Particle::new(x, r).with_species(s).fixed()).map_err(|e| cx.err(p, e.to_string()))?;
         }
