@@ -463,3 +463,54 @@ impl Hooks for Announce<'_> {
         self.inner.actions_after_solve(sim);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn select_files_keeps_the_listed_files_at_their_intervals() {
+        // free_cooling's settings: fstat off, the others every 4000 steps.
+        let mut s = OutputSettings::every(4000);
+        s.fstat = FileSpec::none();
+        select_files(&[OutputFile::Fstat, OutputFile::Ene], &[], &mut s).unwrap();
+        assert_eq!(s.written(), ["fstat", "ene"]);
+        // A file switched on takes the interval of the first one that was on.
+        assert_eq!((s.fstat.save_count, s.ene.save_count), (4000, 4000));
+        assert_eq!(s.describe(false), ".fstat every 4000 steps, .ene every 4000 steps");
+        select_files(&[OutputFile::None], &[], &mut s).unwrap();
+        assert!(s.written().is_empty());
+        assert_eq!(s.describe(false), "no files");
+        // Nothing on before: 500 steps.
+        select_files(&[OutputFile::Data], &[], &mut s).unwrap();
+        assert_eq!((s.written(), s.data.save_count), (vec!["data"], 500));
+        // A driver's own file: accepted when declared, leaving the four files off.
+        select_files(&[OutputFile::Profile], &[OutputFile::Profile], &mut s).unwrap();
+        assert!(s.written().is_empty());
+    }
+
+    #[test]
+    fn select_files_names_what_it_rejects() {
+        let mut s = OutputSettings::default();
+        let e = select_files(&[OutputFile::Discharge], &[OutputFile::Profile], &mut s).unwrap_err();
+        assert_eq!(
+            e,
+            "--files: this run writes no discharge file; expected some of data, fstat, ene, restart, profile, none"
+        );
+        let e = select_files(&[OutputFile::None, OutputFile::Ene], &[], &mut s).unwrap_err();
+        assert_eq!(e, "--files: `none` cannot be combined with other files");
+        // Nothing was changed by a rejected list.
+        assert_eq!(s, OutputSettings::default());
+    }
+
+    #[test]
+    fn wrote_line_lists_the_files_written() {
+        let dir = std::path::Path::new("out");
+        let mut s = OutputSettings::every(10);
+        s.fstat = FileSpec::none();
+        assert_eq!(wrote_line(dir, "x", &s, false), "wrote out/x.data, .ene, .restart");
+        assert_eq!(wrote_line(dir, "x", &s, true), "wrote out/x.data, .ene, .restart and x.pvd (ParaView)");
+        assert_eq!(wrote_line(dir, "x", &OutputSettings::none(), true), "wrote out/x.pvd (ParaView)");
+        assert_eq!(wrote_line(dir, "x", &OutputSettings::none(), false), "wrote no files");
+    }
+}
