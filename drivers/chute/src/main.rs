@@ -16,7 +16,8 @@
 //!
 //! From `--average-from` on, every `--sample-interval` the depth profile (solid fraction,
 //! density, velocity, stress: kinetic + contact) is added to a time average; at the end it is
-//! written to `NAME.profile` (see `mercury::io::flows`) and the Bagnold fit printed. A run
+//! written to `NAME.profile` (see `mercury::io::flows`) and the Bagnold fit printed (neither,
+//! and no sampling, when `--files` leaves out `profile`). A run
 //! continued with `--restart` averages the samples taken after the restart only.
 
 use std::process::ExitCode;
