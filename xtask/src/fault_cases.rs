@@ -174,10 +174,29 @@ fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> any
     run_binary(sc.bin, &(sc.args)(tmax), &reference)?;
     let wall = t0.elapsed();
     let killed_dir = dir.join("killed");
-    let (killed, resumed, moments) = kill_run(sc, &killed_dir, tmax, kills, wall, seed)?;
+    // The kill moments are fractions of the uninterrupted run's wall time; on a shared
+    // machine a later run can be faster and finish before its kill. Such a sequence is
+    // discarded and repeated (from scratch) with the window halved, at most 4 times.
+    let (mut killed, mut resumed, mut moments, mut tries) = (0, 0, String::new(), 0);
+    let mut window = wall;
+    while tries < 4 {
+        tries += 1;
+        if killed_dir.exists() {
+            std::fs::remove_dir_all(&killed_dir).with_context(|| format!("clearing {}", killed_dir.display()))?;
+        }
+        (killed, resumed, moments) = kill_run(sc, &killed_dir, tmax, kills, window, seed + tries - 1)?;
+        if killed == kills {
+            break;
+        }
+        window = window.mul_f64(0.5);
+    }
     let mut checks = vec![Check::new(
         g,
-        format!("{}: SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s)", sc.bin, wall.as_secs_f64()),
+        format!(
+            "{}: SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s, {tries} sequence(s))",
+            sc.bin,
+            wall.as_secs_f64()
+        ),
         format!("{killed} killed at {moments}, {resumed} resumed"),
         format!("{kills} killed"),
         killed == kills,
