@@ -170,7 +170,7 @@ impl Block {
     /// [`Self::finish_range`]). The reach test is the scalar kernels' (`kinematics`).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn gather<const SLIDING: bool, const ROTATION: bool>(
+    fn gather<const SLIDING: bool, const ROTATION: bool, const PLANAR: bool>(
         &mut self,
         c: &PairCtx,
         laws: &BlockLaws,
@@ -198,20 +198,26 @@ impl Block {
             self.entry[e] = k;
             self.dx[e] = d.x;
             self.dy[e] = d.y;
-            self.dz[e] = d.z;
+            if !PLANAR {
+                self.dz[e] = d.z;
+            }
             self.ri[e] = c.radius[i];
             self.rj[e] = c.radius[j];
             let v = c.vc[i] - c.vc[j] - c.images.velocity[code as usize];
             self.vx[e] = v.x;
             self.vy[e] = v.y;
-            self.vz[e] = v.z;
+            if !PLANAR {
+                self.vz[e] = v.z;
+            }
             if ROTATION {
                 let (wi, wj) = (c.wc[i], c.wc[j]);
-                self.wix[e] = wi.x;
-                self.wiy[e] = wi.y;
+                if !PLANAR {
+                    self.wix[e] = wi.x;
+                    self.wiy[e] = wi.y;
+                    self.wjx[e] = wj.x;
+                    self.wjy[e] = wj.y;
+                }
                 self.wiz[e] = wi.z;
-                self.wjx[e] = wj.x;
-                self.wjy[e] = wj.y;
                 self.wjz[e] = wj.z;
             }
             if SLIDING {
@@ -219,18 +225,22 @@ impl Block {
                 self.spring_in[e] = s;
                 self.sx[e] = s.x;
                 self.sy[e] = s.y;
-                self.sz[e] = s.z;
                 let h = c.vh[i] - c.vh[j] - c.images.velocity[code as usize];
                 self.hx[e] = h.x;
                 self.hy[e] = h.y;
-                self.hz[e] = h.z;
+                if !PLANAR {
+                    self.sz[e] = s.z;
+                    self.hz[e] = h.z;
+                }
                 if ROTATION {
                     let (hi, hj) = (c.wh[i], c.wh[j]);
-                    self.hix[e] = hi.x;
-                    self.hiy[e] = hi.y;
+                    if !PLANAR {
+                        self.hix[e] = hi.x;
+                        self.hiy[e] = hi.y;
+                        self.hjx[e] = hj.x;
+                        self.hjy[e] = hj.y;
+                    }
                     self.hiz[e] = hi.z;
-                    self.hjx[e] = hj.x;
-                    self.hjy[e] = hj.y;
                     self.hjz[e] = hj.z;
                 }
             }
@@ -264,9 +274,14 @@ impl Block {
     /// branch almost every contact is on (in contact for the whole step, and sticking), then
     /// a scalar pass that recomputes, with the complete formula, the lanes that are not.
     #[inline(never)]
-    fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(&mut self, dt: f64) {
+    fn compute<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool, const PLANAR: bool>(&mut self, dt: f64) {
         let mut slow = [false; BLOCK];
-        for e in 0..BLOCK {
+        if PLANAR {
+            for (e, s) in slow.iter_mut().enumerate() {
+                *s = !self.fast_lane_planar::<SLIDING, ROTATION, WINDOW>(e, dt);
+            }
+        }
+        for e in 0..if PLANAR { 0 } else { BLOCK } {
             let g = self.geometry::<ROTATION>(e);
             // LinearViscoelastic::force (window_force inside the band is the slow path).
             let (k, gam) = (self.k[e], self.g[e]);
@@ -299,6 +314,85 @@ impl Block {
                 self.compute_lane_complete::<SLIDING, ROTATION, WINDOW>(e, dt);
             }
         }
+    }
+
+    /// The vector pass of [`Self::compute`] for lane `e` of a 2D scene: the x and y lanes
+    /// only, and spins about z (the gather left every other lane zero). Each value is the
+    /// one the 3D formulas give when the z lanes are zero (they only add zero terms), so the
+    /// results stay bit-identical to the reference kernels. Returns whether the lane is on
+    /// the fast path (see [`Self::compute`]); the slow path reruns it in 3D on the zero lanes.
+    #[inline(always)]
+    fn fast_lane_planar<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+        &mut self,
+        e: usize,
+        dt: f64,
+    ) -> bool {
+        let (dx, dy) = (self.dx[e], self.dy[e]);
+        let dist2 = dx * dx + dy * dy;
+        let rsum = self.ri[e] + self.rj[e];
+        let dist = dist2.sqrt();
+        let positive = dist > 0.0;
+        let inv = 1.0 / dist;
+        let (nx, ny) = if positive { (dx * inv, dy * inv) } else { (1.0, 0.0) };
+        let dist = if positive { dist } else { 0.0 };
+        let overlap = rsum - dist;
+        let (mut vx, mut vy) = (self.vx[e], self.vy[e]);
+        let (a_i, a_j) = (self.ri[e] - 0.5 * overlap, self.rj[e] - 0.5 * overlap);
+        if ROTATION {
+            // (w_i a_i + w_j a_j) x n with both spins along z.
+            let s = self.wiz[e] * a_i + self.wjz[e] * a_j;
+            vx += ny * s;
+            vy -= s * nx;
+        }
+        let v_n = vx * nx + vy * ny;
+        let (k, gam) = (self.k[e], self.g[e]);
+        let f = k * overlap - gam * v_n;
+        let mut fast = if WINDOW { overlap >= 0.5 * (v_n.abs() * dt) } else { overlap > 0.0 };
+        let (mut ftx, mut fty) = (0.0, 0.0);
+        if SLIDING {
+            let fn_abs = f.abs();
+            // rotate_into_plane_lane in the plane.
+            let (s0x, s0y) = (self.sx[e], self.sy[e]);
+            let len2 = s0x * s0x + s0y * s0y;
+            let sn = s0x * nx + s0y * ny;
+            let (px, py) = (s0x - nx * sn, s0y - ny * sn);
+            let p2 = px * px + py * py;
+            let r = (len2 / p2).sqrt();
+            let (rx, ry) = if p2 == 0.0 { (0.0, 0.0) } else { (px * r, py * r) };
+            let (rx, ry) = if len2 == 0.0 { (s0x, s0y) } else { (rx, ry) };
+            // spring_velocity in the plane.
+            let (mut hx, mut hy) = (self.hx[e], self.hy[e]);
+            if ROTATION {
+                let s = self.hiz[e] * a_i + self.hjz[e] * a_j;
+                hx += ny * s;
+                hy -= s * nx;
+            }
+            let hn = hx * nx + hy * ny;
+            let (hx, hy) = (hx - nx * hn, hy - ny * hn);
+            let (kt, gt, mus) = (self.kt[e], self.gt[e], self.mus[e]);
+            let (vtx, vty) = (vx - nx * v_n, vy - ny * v_n);
+            let (spx, spy) = (rx + hx * dt, ry + hy * dt);
+            ftx = -kt * spx - gt * vtx;
+            fty = -kt * spy - gt * vty;
+            let f2 = ftx * ftx + fty * fty;
+            let cap = mus * fn_abs;
+            fast = fast && f2 <= cap * cap && fn_abs != 0.0;
+            self.sx[e] = spx;
+            self.sy[e] = spy;
+        }
+        // write_lane in the plane.
+        self.active[e] = !(f == 0.0 && ftx == 0.0 && fty == 0.0 && overlap <= 0.0);
+        self.fnorm[e] = f;
+        self.ftx[e] = ftx;
+        self.fty[e] = fty;
+        self.fx[e] = nx * f + ftx;
+        self.fy[e] = ny * f + fty;
+        if ROTATION {
+            let nxt = nx * fty - ftx * ny;
+            self.tiz[e] = 0.0 - nxt * a_i;
+            self.tjz[e] = -0.0 - nxt * a_j;
+        }
+        fast
     }
 
     /// Geometry and relative motion of lane `e` (as `pairs::kinematics`).
@@ -426,14 +520,20 @@ impl Block {
         }
     }
 
+    /// Lane `e`'s force on `i` (in 2D, the x and y lanes: z is zero).
     #[inline(always)]
-    fn lane_force(&self, e: usize) -> DVec3 {
-        DVec3::new(self.fx[e], self.fy[e], self.fz[e])
+    fn lane_force<const PLANAR: bool>(&self, e: usize) -> DVec3 {
+        if PLANAR { DVec3::new(self.fx[e], self.fy[e], 0.0) } else { DVec3::new(self.fx[e], self.fy[e], self.fz[e]) }
     }
 
+    /// Lane `e`'s torques on `i` and `j` (in 2D, the z lanes: x and y are zero).
     #[inline(always)]
-    fn lane_torques(&self, e: usize) -> (DVec3, DVec3) {
-        (DVec3::new(self.tix[e], self.tiy[e], self.tiz[e]), DVec3::new(self.tjx[e], self.tjy[e], self.tjz[e]))
+    fn lane_torques<const PLANAR: bool>(&self, e: usize) -> (DVec3, DVec3) {
+        if PLANAR {
+            (DVec3::new(0.0, 0.0, self.tiz[e]), DVec3::new(0.0, 0.0, self.tjz[e]))
+        } else {
+            (DVec3::new(self.tix[e], self.tiy[e], self.tiz[e]), DVec3::new(self.tjx[e], self.tjy[e], self.tjz[e]))
+        }
     }
 }
 
@@ -441,7 +541,7 @@ impl Block {
 /// `force`/`torque` (one thread) the forces are added to the particles in list order; with
 /// `slots` (a parallel task) each active entry's force and torques go to its slot.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool, const PLANAR: bool>(
     c: &PairCtx,
     laws: &BlockLaws,
     lists: (&[u32], &[u32], &[u8]),
@@ -460,9 +560,9 @@ pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDO
     let mut row: Option<(usize, DVec3, DVec3)> = None;
     while cursor < end {
         let from = cursor;
-        b.gather::<SLIDING, ROTATION>(c, laws, &mut cursor, end, lists, &state);
+        b.gather::<SLIDING, ROTATION, PLANAR>(c, laws, &mut cursor, end, lists, &state);
         if b.n > 0 {
-            b.compute::<SLIDING, ROTATION, WINDOW>(c.ks.dt);
+            b.compute::<SLIDING, ROTATION, WINDOW, PLANAR>(c.ks.dt);
         }
         for e in 0..b.n {
             if !b.active[e] {
@@ -471,7 +571,7 @@ pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDO
             let k = b.entry[e];
             if let Some((force, torque)) = direct.as_mut() {
                 let (i, j) = (li[k] as usize, lj[k] as usize);
-                let f = b.lane_force(e);
+                let f = b.lane_force::<PLANAR>(e);
                 let (fi, ti_acc) = match &mut row {
                     Some((r, fi, ti)) if *r == i => (fi, ti),
                     _ => {
@@ -487,16 +587,16 @@ pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDO
                 *fi += f;
                 force[j] -= f;
                 if ROTATION {
-                    let (ti, tj) = b.lane_torques(e);
+                    let (ti, tj) = b.lane_torques::<PLANAR>(e);
                     *ti_acc += ti;
                     torque[j] += tj;
                 }
             }
             if let Some((sf, ti, tj)) = slots.as_mut() {
                 let r = k - start;
-                sf[r] = b.lane_force(e);
+                sf[r] = b.lane_force::<PLANAR>(e);
                 if ROTATION {
-                    (ti[r], tj[r]) = b.lane_torques(e);
+                    (ti[r], tj[r]) = b.lane_torques::<PLANAR>(e);
                 }
             }
         }

@@ -212,6 +212,7 @@ impl Simulation {
             };
             let list = &mut self.list;
             let par = rayon::current_num_threads() > 1 && p.position.len() >= 2 * PARTICLE_CHUNK;
+            let planar = self.system_dim == crate::Dimension::Two;
             macro_rules! run {
                 ($kernel:expr) => {
                     if par {
@@ -224,19 +225,21 @@ impl Simulation {
             macro_rules! blocked {
                 ($s:literal, $normal:expr, $sliding:expr) => {{
                     let laws = BlockLaws { normal: $normal, sliding: $sliding };
-                    match (ks.rotation, ks.window) {
-                        (false, false) => {
-                            run_blocked::<$s, false, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (false, true) => {
-                            run_blocked::<$s, false, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (true, false) => {
-                            run_blocked::<$s, true, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (true, true) => {
-                            run_blocked::<$s, true, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
+                    macro_rules! go {
+                        ($r:literal, $w:literal, $p:literal) => {
+                            run_blocked::<$s, $r, $w, $p>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        };
+                    }
+                    // 2D scenes run the planar variant (x, y lanes and spins about z only).
+                    match (ks.rotation, ks.window, planar) {
+                        (false, false, false) => go!(false, false, false),
+                        (false, true, false) => go!(false, true, false),
+                        (true, false, false) => go!(true, false, false),
+                        (true, true, false) => go!(true, true, false),
+                        (false, false, true) => go!(false, false, true),
+                        (false, true, true) => go!(false, true, true),
+                        (true, false, true) => go!(true, false, true),
+                        (true, true, true) => go!(true, true, true),
                     }
                 }};
             }
@@ -372,7 +375,7 @@ fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: 
 }
 
 /// Runs the blocked linear kernel on one or several threads.
-fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool, const PLANAR: bool>(
     list: &mut crate::neighbors::PairList,
     force: &mut [DVec3],
     torque: &mut [DVec3],
@@ -389,7 +392,14 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
             tangential_force: &mut list.tangential_force,
             spring: &mut list.history.sliding,
         };
-        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, Some((force, torque)), None);
+        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
+            c,
+            laws,
+            lists,
+            state,
+            Some((force, torque)),
+            None,
+        );
         return;
     }
     let m = list.i.len();
@@ -418,7 +428,14 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
                 tangential_force: tf,
                 spring,
             };
-            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, None, Some((sf, ti, tj)));
+            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
+                c,
+                laws,
+                lists,
+                state,
+                None,
+                Some((sf, ti, tj)),
+            );
         });
     }
     gather_slots(list, force, torque, ROTATION);

@@ -4,9 +4,9 @@ use glam::{DQuat, DVec3};
 
 use rayon::prelude::*;
 
-use crate::Simulation;
 use crate::forces::PARTICLE_CHUNK;
 use crate::periodic::{Periodicity, encode_image};
+use crate::{Dimension, Simulation};
 
 /// Splits `v` into `n_chunks` read-only pieces of `chunk` elements (an empty slice gives
 /// empty pieces).
@@ -264,6 +264,78 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     DriftOut { max_disp2, vmax2, lo, hi, wrapped, non_finite }
 }
 
+/// [`drift_chunk`] for a 2D scene (MercuryDPM's `Mercury2D`): kick, drift, wrap, predicted
+/// velocity and maxima over x and y only, and one rotational degree of freedom (`omega_z`
+/// from `torque_z`, the orientation turned about z). The z components of positions,
+/// velocities and spins are left untouched (zero: see [`Simulation::check_planar`]), so
+/// files and observers are unchanged. Every x and y value is the one [`drift_chunk`]
+/// computes for the same particles (it adds only zero z terms), so the two passes agree to
+/// the last bit on a planar scene; this one does a third less arithmetic and no z loads.
+fn drift_chunk_planar(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
+    let half = c.kick;
+    let dt = c.dt;
+    let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let mut non_finite = None;
+    let periodic = c.periodicity.any();
+    for e in 0..ch.position.len() {
+        let i = ch.start + e;
+        let im = c.inv_mass[i];
+        let f = ch.force[e];
+        let s = im * half;
+        let (kx, ky) = (f.x * s, f.y * s);
+        let (v0, x0) = (ch.velocity[e], ch.position[e]);
+        let (mut vx, mut vy) = (v0.x + kx, v0.y + ky);
+        let (mut xx, mut xy) = (x0.x + vx * dt, x0.y + vy * dt);
+        let (mut sx, mut sy) = (0.0, 0.0);
+        if periodic {
+            let per = c.periodicity;
+            let outside = (per.periodic[0] && (xx < per.min[0] || xx >= per.max[0]))
+                || (per.periodic[1] && (xy < per.min[1] || xy >= per.max[1]));
+            if outside {
+                let (mut x, mut v) = (DVec3::new(xx, xy, x0.z), DVec3::new(vx, vy, v0.z));
+                let w = per.wrap(&mut x, &mut v);
+                (xx, xy, vx, vy) = (x.x, x.y, v.x, v.y);
+                if w != [0, 0, 0] {
+                    let shift = per.shift(encode_image(w));
+                    (sx, sy) = (shift.x, shift.y);
+                    wrapped.push((i, w));
+                }
+            }
+        }
+        ch.velocity[e].x = vx;
+        ch.velocity[e].y = vy;
+        ch.position[e].x = xx;
+        ch.position[e].y = xy;
+        if im != 0.0 {
+            lo = lo.min(DVec3::new(xx, xy, x0.z));
+            hi = hi.max(DVec3::new(xx, xy, x0.z));
+        }
+        let (vcx, vcy) = if c.predicted { (vx + kx, vy + ky) } else { (vx, vy) };
+        ch.contact_velocity[e] = DVec3::new(vcx, vcy, v0.z);
+        let speed2 = vcx * vcx + vcy * vcy;
+        vmax2 = vmax2.max(speed2);
+        if !(speed2 + xx + xy).is_finite() && non_finite.is_none() {
+            non_finite = Some(i);
+        }
+        if let Some(r) = c.ref_pos.get(i) {
+            let (dx, dy) = (xx - (r.x - sx), xy - (r.y - sy));
+            max_disp2 = max_disp2.max(dx * dx + dy * dy);
+        }
+        if c.rotation {
+            let spin = ch.torque[e].z * (c.inv_inertia[i] * half);
+            let w0 = ch.angular_velocity[e];
+            let wz = w0.z + spin;
+            ch.angular_velocity[e].z = wz;
+            if wz != 0.0 {
+                ch.orientation[e] = renormalize(rotate_about_z(wz * dt, ch.orientation[e]));
+            }
+            ch.contact_angular_velocity[e] = DVec3::new(w0.x, w0.y, if c.predicted { wz + spin } else { wz });
+        }
+    }
+    DriftOut { max_disp2, vmax2, lo, hi, wrapped, non_finite }
+}
+
 impl Simulation {
     /// First half of a velocity Verlet step: half kick, then drift, fused with everything
     /// the force computation needs from the particles (see [`drift_chunk`]). Walls with a
@@ -331,10 +403,13 @@ impl Simulation {
                 }
             })
             .collect();
+        // The dimension is hoisted out of the loops: each pass is its own monomorphic loop.
+        let pass: fn(&DriftCtx, DriftChunk) -> DriftOut =
+            if self.system_dim == Dimension::Two { drift_chunk_planar } else { drift_chunk };
         let outs: Vec<DriftOut> = if n_chunks > 1 {
-            chunks.into_par_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
+            chunks.into_par_iter().map(|ch| pass(&ctx, ch)).collect()
         } else {
-            chunks.into_iter().map(|ch| drift_chunk(&ctx, ch)).collect()
+            chunks.into_iter().map(|ch| pass(&ctx, ch)).collect()
         };
         let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
@@ -366,6 +441,10 @@ impl Simulation {
             return;
         }
         let half = 0.5 * self.dt;
+        if self.system_dim == Dimension::Two {
+            self.kick_planar(half);
+            return;
+        }
         let p = &mut self.particles;
         let kick = |(v, (f, im)): (&mut DVec3, (&DVec3, &f64))| *v += *f * (*im * half);
         if parallel(p.len()) {
@@ -388,6 +467,55 @@ impl Simulation {
             }
         }
     }
+}
+
+impl Simulation {
+    /// The after-force half kick of a 2D scene: `v_x`, `v_y` and `omega_z` only (the same
+    /// values as the 3D kick, whose z terms are zero).
+    fn kick_planar(&mut self, half: f64) {
+        let p = &mut self.particles;
+        let kick = |(v, (f, im)): (&mut DVec3, (&DVec3, &f64))| {
+            let s = *im * half;
+            v.x += f.x * s;
+            v.y += f.y * s;
+        };
+        let spin = |(w, (t, ii)): (&mut DVec3, (&DVec3, &f64))| w.z += t.z * (*ii * half);
+        if parallel(p.len()) {
+            p.velocity
+                .par_iter_mut()
+                .zip(p.force.par_iter().zip(p.inv_mass.par_iter()))
+                .with_min_len(PARTICLE_CHUNK)
+                .for_each(kick);
+            if self.rotation_active {
+                p.angular_velocity
+                    .par_iter_mut()
+                    .zip(p.torque.par_iter().zip(p.inv_inertia.par_iter()))
+                    .with_min_len(PARTICLE_CHUNK)
+                    .for_each(spin);
+            }
+        } else {
+            p.velocity.iter_mut().zip(p.force.iter().zip(p.inv_mass.iter())).for_each(kick);
+            if self.rotation_active {
+                p.angular_velocity.iter_mut().zip(p.torque.iter().zip(p.inv_inertia.iter())).for_each(spin);
+            }
+        }
+    }
+}
+
+/// `rotation((0, 0, theta)) * q`, the orientation `q` turned by `theta` about z, with the
+/// zero x and y terms of the rotation left out (the same values as the general product).
+#[inline]
+pub(crate) fn rotate_about_z(theta: f64, q: DQuat) -> DQuat {
+    let h2 = 0.25 * (theta * theta);
+    let (s, c) = if h2 < 1e-4 {
+        let sinc = 1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0)));
+        let cos = 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0)));
+        (theta * (0.5 * sinc), cos)
+    } else {
+        let r = DQuat::from_scaled_axis(DVec3::new(0.0, 0.0, theta));
+        (r.z, r.w)
+    };
+    DQuat::from_xyzw(c * q.x - s * q.y, c * q.y + s * q.x, c * q.z + s * q.w, c * q.w - s * q.z)
 }
 
 /// Brings a quaternion that is unit to within rounding back to unit length with one Newton

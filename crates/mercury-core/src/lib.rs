@@ -28,6 +28,7 @@ mod observe;
 mod pairs;
 mod particles;
 mod periodic;
+mod planar;
 mod simulation;
 mod solve;
 mod timestep;

@@ -165,6 +165,7 @@ impl Simulation {
         }
         hooks.actions_before_time_loop(self);
         self.check_inside_domain()?;
+        self.check_planar()?;
         self.rotation_active = self.rotation_needed();
         self.any_fixed = self.particles.fixed.iter().any(|&f| f);
         self.rotation_dirty = false;

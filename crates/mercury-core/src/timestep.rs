@@ -307,7 +307,7 @@ impl Simulation {
             crate::pairs::KernelKind::LinearSliding(..) => "blocked linear+sliding kernel",
         };
         let dof = match self.system_dim {
-            crate::Dimension::Two => "2D (z stays zero)",
+            crate::Dimension::Two => "2D: two translational DOF, one rotational",
             crate::Dimension::Three => "3D",
         };
         format!("model: {dof}, {rotation}, {history}, {kernel}, integrator {}", self.integrator.name())
