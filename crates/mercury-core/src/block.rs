@@ -7,6 +7,9 @@
 //! [`crate::pairs::linear_sliding_kernel`] in the same order (vector square roots and
 //! divisions are exactly rounded), so the results are bit-identical to them; branches are
 //! replaced by selects whose unused side is discarded.
+//!
+//! In a 2D scene (`PLANAR`) only the x and y lanes (and the spins about z) are gathered and
+//! computed; the z lanes stay zero, and every value is the one the 3D formulas give on them.
 
 use glam::DVec3;
 use mercury_contact::{LinearViscoelastic, SlidingFriction, coulomb, rotate_into_plane};

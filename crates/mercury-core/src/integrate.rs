@@ -577,4 +577,33 @@ mod tests {
         let off = DQuat::from_xyzw(0.0, 0.0, 0.0, 1.0 + 1e-6);
         assert!((renormalize(off).length() - 1.0).abs() < 2e-12);
     }
+
+    #[test]
+    fn rotation_about_z_equals_the_general_product_and_stays_unit() {
+        // The planar update is the general one with its zero terms left out: equal values,
+        // on both sides of the small-angle series, for any orientation.
+        let q0 = DQuat::from_xyzw(0.3, -0.2, 0.5, 0.78).normalize();
+        for &a in &[0.0, 1e-12, -1e-8, 1e-5, -1e-3, 0.019, -0.021, 0.5, -2.0] {
+            for q in [q0, DQuat::IDENTITY, DQuat::from_rotation_z(1.1)] {
+                let general = rotation(DVec3::new(0.0, 0.0, a)) * q;
+                assert_eq!(rotate_about_z(a, q), general, "angle {a}, q {q}");
+            }
+        }
+        // A million steps of a disk spinning with a varying rate: unit to rounding, a
+        // rotation about z whose angle is the sum of the steps' angles.
+        let (mut q, mut angle, mut carry) = (DQuat::IDENTITY, 0.0f64, 0.0f64);
+        for k in 0..1_000_000u32 {
+            let theta = 1e-3 * (1.0 + (k as f64 * 1e-3).sin());
+            q = renormalize(rotate_about_z(theta, q));
+            // Compensated sum: the reference angle carries no rounding drift.
+            let y = theta - carry;
+            let t = angle + y;
+            carry = (t - angle) - y;
+            angle = t;
+        }
+        assert!((q.length() - 1.0).abs() < 1e-14, "|q| = {}", q.length());
+        assert!(q.x == 0.0 && q.y == 0.0);
+        let exact = DQuat::from_rotation_z(angle);
+        assert!((q - exact).length() < 1e-9 || (q + exact).length() < 1e-9, "{q} vs {exact}");
+    }
 }
