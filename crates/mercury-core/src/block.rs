@@ -192,8 +192,14 @@ impl Block {
             if c.any_fixed && c.fixed[i] && c.fixed[j] {
                 continue;
             }
-            let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
-            let dist2 = d.length_squared();
+            let (pi, pj, shift) = (c.pos[i], c.pos[j], c.images.shift[code as usize]);
+            // In 2D the z terms are zero: x and y give the same distance.
+            let d = if PLANAR {
+                DVec3::new(pi.x - (pj.x + shift.x), pi.y - (pj.y + shift.y), 0.0)
+            } else {
+                pi - (pj + shift)
+            };
+            let dist2 = if PLANAR { d.x * d.x + d.y * d.y } else { d.length_squared() };
             let cut = c.radius[i] + c.radius[j] + c.ks.reach;
             if dist2 >= cut * cut {
                 continue;
@@ -206,10 +212,14 @@ impl Block {
             }
             self.ri[e] = c.radius[i];
             self.rj[e] = c.radius[j];
-            let v = c.vc[i] - c.vc[j] - c.images.velocity[code as usize];
-            self.vx[e] = v.x;
-            self.vy[e] = v.y;
-            if !PLANAR {
+            let (vi, vj, vimg) = (c.vc[i], c.vc[j], c.images.velocity[code as usize]);
+            if PLANAR {
+                self.vx[e] = vi.x - vj.x - vimg.x;
+                self.vy[e] = vi.y - vj.y - vimg.y;
+            } else {
+                let v = vi - vj - vimg;
+                self.vx[e] = v.x;
+                self.vy[e] = v.y;
                 self.vz[e] = v.z;
             }
             if ROTATION {
@@ -228,12 +238,12 @@ impl Block {
                 self.spring_in[e] = s;
                 self.sx[e] = s.x;
                 self.sy[e] = s.y;
-                let h = c.vh[i] - c.vh[j] - c.images.velocity[code as usize];
-                self.hx[e] = h.x;
-                self.hy[e] = h.y;
+                let (hi, hj, himg) = (c.vh[i], c.vh[j], c.images.velocity[code as usize]);
+                self.hx[e] = hi.x - hj.x - himg.x;
+                self.hy[e] = hi.y - hj.y - himg.y;
                 if !PLANAR {
                     self.sz[e] = s.z;
-                    self.hz[e] = h.z;
+                    self.hz[e] = hi.z - hj.z - himg.z;
                 }
                 if ROTATION {
                     let (hi, hj) = (c.wh[i], c.wh[j]);
@@ -587,12 +597,24 @@ pub(crate) fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDO
                         (fi, ti)
                     }
                 };
-                *fi += f;
-                force[j] -= f;
-                if ROTATION {
-                    let (ti, tj) = b.lane_torques::<PLANAR>(e);
-                    *ti_acc += ti;
-                    torque[j] += tj;
+                if PLANAR {
+                    // Only the in-plane components (and the torque about z) change.
+                    fi.x += f.x;
+                    fi.y += f.y;
+                    force[j].x -= f.x;
+                    force[j].y -= f.y;
+                    if ROTATION {
+                        ti_acc.z += b.tiz[e];
+                        torque[j].z += b.tjz[e];
+                    }
+                } else {
+                    *fi += f;
+                    force[j] -= f;
+                    if ROTATION {
+                        let (ti, tj) = b.lane_torques::<PLANAR>(e);
+                        *ti_acc += ti;
+                        torque[j] += tj;
+                    }
                 }
             }
             if let Some((sf, ti, tj)) = slots.as_mut() {
