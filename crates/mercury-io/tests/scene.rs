@@ -502,3 +502,29 @@ fn a_ring_fill_places_whole_layers_of_rings_with_random_velocities() {
     let e = build_err(&text.replace("z_step = 0.02", "z_step = 0"));
     assert!(e.contains("ring_fill[0].z_step") && e.contains("> 0"), "{e}");
 }
+
+/// A 2D scene refuses out-of-plane input (the planar path integrates x, y and the spin about
+/// z only) with the field and its line: a particle's position z, velocity z, spin about x
+/// or y, and gravity z.
+#[test]
+fn a_2d_scene_refuses_out_of_plane_components_naming_field_and_line() {
+    let head = HEAD
+        .replace("dimension = 3", "dimension = 2")
+        .replace("[0.1, 0.1, 0.1]", "[0.1, 0.1]")
+        .replace("[0, 0, 0]", "[0, 0]");
+    let ok = format!("{head}[[particle]]\nposition = [0.05, 0.05]\nradius = 0.005\nvelocity = [0.1, 0]\n");
+    assert_eq!(build(&ok).sim.particles().len(), 1);
+    for (from, to, field, what) in [
+        ("position = [0.05, 0.05]", "position = [0.05, 0.05, 0.01]", "particle[0].position", "z = 0, got 0.01"),
+        ("velocity = [0.1, 0]", "velocity = [0.1, 0, -2]", "particle[0].velocity", "z component -2"),
+        ("velocity = [0.1, 0]", "angular_velocity = [3, 0, 1]", "particle[0].angular_velocity", "x component 3"),
+        ("velocity = [0.1, 0]", "angular_velocity = [0, 4, 1]", "particle[0].angular_velocity", "y component 4"),
+        ("name = \"t\"", "name = \"t\"\ngravity = [0, -9.8, -1]", "gravity", "z component -1"),
+    ] {
+        let e = build_err(&ok.replace(from, to));
+        eprintln!("{e}");
+        assert!(e.contains(field) && e.contains(what) && e.contains("2D scene"), "{e}");
+        let line = e.split(':').nth(1).and_then(|l| l.parse::<usize>().ok());
+        assert!(e.starts_with("t.toml:") && line.is_some(), "names the file and line: {e}");
+    }
+}

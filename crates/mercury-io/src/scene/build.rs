@@ -23,6 +23,9 @@ use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
 use super::schema::*;
 use crate::{FileSpec, IoError, OutputSettings, VtkFormat};
 
+/// What a 2D scene expects of an out-of-plane component.
+const IN_PLANE: &str = "expected 0 in a 2D scene (motion in the x-y plane; dimension = 3 for 3D)";
+
 /// A parsed scene file: its content, where it came from, and its text (for error lines).
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -525,6 +528,9 @@ impl<'a> Builder<'a> {
                     DVec3::new(m * theta.sin(), 0.0, -(m * theta.cos()))
                 }
             };
+            if sim.dimension() == Dimension::Two && g.z != 0.0 {
+                return Err(cx.err(&gp, format!("z component {}: {IN_PLANE}", g.z)));
+            }
             sim.set_gravity(g).map_err(|e| cx.err(&gp, e.to_string()))?;
         }
         if let Some(e) = f.escape {
@@ -615,6 +621,7 @@ impl<'a> Builder<'a> {
             let p = root.key("particle").index(i);
             let particle = self.particle(&p, d)?;
             self.inside(&sim, &p.key("position"), particle.position)?;
+            self.in_plane(&sim, &p, &particle)?;
             sim.add_particle(particle).map_err(|e| self.cx.err(&p, e.to_string()))?;
         }
         for (i, d) in f.lattice.iter().enumerate() {
@@ -1213,6 +1220,23 @@ impl<'a> Builder<'a> {
         }
         if axes == 2 && x.z != 0.0 {
             return Err(self.cx.err(f, format!("a 2D scene needs z = 0, got {}", x.z)));
+        }
+        Ok(())
+    }
+
+    /// In a 2D scene a particle's velocity z and spin about x and y must be zero (the planar
+    /// path integrates x, y and the spin about z only; [`Self::inside`] checks position z).
+    fn in_plane(&self, sim: &Simulation, p: &FieldPath, q: &Particle) -> R<()> {
+        if sim.dimension() != Dimension::Two {
+            return Ok(());
+        }
+        let (v, w) = (q.velocity, q.angular_velocity);
+        for (key, axis, value) in
+            [("velocity", "z", v.z), ("angular_velocity", "x", w.x), ("angular_velocity", "y", w.y)]
+        {
+            if value != 0.0 {
+                return Err(self.cx.err(&p.key(key), format!("{axis} component {value}: {IN_PLANE}")));
+            }
         }
         Ok(())
     }
