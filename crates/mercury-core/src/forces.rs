@@ -243,18 +243,28 @@ impl Simulation {
                     }
                 }};
             }
-            match (&kind, self.reference_kernels) {
-                (KernelKind::General, _) => run!(general_kernel),
-                (KernelKind::Linear(laws), true) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel(c, laws, i, j, code, h))
-                }
-                (KernelKind::LinearSliding(normal, sliding), true) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel(
-                        c, normal, sliding, i, j, code, h
+            // The scalar kernels, planar in 2D (x, y and spins about z).
+            macro_rules! linear {
+                ($p:literal, $laws:expr) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel::<$p>(c, $laws, i, j, code, h))
+                };
+            }
+            macro_rules! linear_sliding {
+                ($p:literal, $normal:expr, $sliding:expr) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel::<$p>(
+                        c, $normal, $sliding, i, j, code, h
                     ))
-                }
-                (KernelKind::Linear(laws), false) => blocked!(false, laws, &[]),
-                (KernelKind::LinearSliding(normal, sliding), false) => blocked!(true, normal, sliding),
+                };
+            }
+            match (&kind, self.reference_kernels, planar) {
+                (KernelKind::General, _, false) => run!(general_kernel::<false>),
+                (KernelKind::General, _, true) => run!(general_kernel::<true>),
+                (KernelKind::Linear(laws), true, false) => linear!(false, laws),
+                (KernelKind::Linear(laws), true, true) => linear!(true, laws),
+                (KernelKind::LinearSliding(normal, sliding), true, false) => linear_sliding!(false, normal, sliding),
+                (KernelKind::LinearSliding(normal, sliding), true, true) => linear_sliding!(true, normal, sliding),
+                (KernelKind::Linear(laws), false, _) => blocked!(false, laws, &[]),
+                (KernelKind::LinearSliding(normal, sliding), false, _) => blocked!(true, normal, sliding),
             }
         }
         self.kernel_kind = kind;

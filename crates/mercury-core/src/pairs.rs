@@ -206,13 +206,22 @@ struct Kinematics {
     v_n: f64,
 }
 
+/// `PLANAR` (a 2D scene): distance, normal and relative velocity over x and y, spins about
+/// z; the z components are zero. The values are those of the 3D formulas, whose z terms are
+/// zero in a planar scene.
 #[inline(always)]
-fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
+fn kinematics<const PLANAR: bool>(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
     if c.any_fixed && c.fixed[i] && c.fixed[j] {
         return None;
     }
-    let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
-    let dist2 = d.length_squared();
+    let (pi, pj, shift) = (c.pos[i], c.pos[j], c.images.shift[code as usize]);
+    let (d, dist2) = if PLANAR {
+        let (dx, dy) = (pi.x - (pj.x + shift.x), pi.y - (pj.y + shift.y));
+        (DVec3::new(dx, dy, 0.0), dx * dx + dy * dy)
+    } else {
+        let d = pi - (pj + shift);
+        (d, d.length_squared())
+    };
     let rsum = c.radius[i] + c.radius[j];
     let cut = rsum + c.ks.reach;
     if dist2 >= cut * cut {
@@ -220,25 +229,57 @@ fn kinematics(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
     }
     let (normal, dist) = normal_and_distance(d, dist2);
     let overlap = rsum - dist;
-    let mut v_rel = c.vc[i] - c.vc[j] - c.images.velocity[code as usize];
     let (a_i, a_j) = (c.radius[i] - 0.5 * overlap, c.radius[j] - 0.5 * overlap);
-    if c.ks.rotation {
-        v_rel -= (c.wc[i] * a_i + c.wc[j] * a_j).cross(normal);
-    }
-    let v_n = v_rel.dot(normal);
+    let v_rel = relative_velocity::<PLANAR>(c, c.vc, c.wc, i, j, code, a_i, a_j, normal);
+    let v_n = if PLANAR { v_rel.x * normal.x + v_rel.y * normal.y } else { v_rel.dot(normal) };
     Some(Kinematics { normal, overlap, a_i, a_j, v_rel, v_n })
+}
+
+/// `v_i - v_j - (w_i a_i + w_j a_j) x n` (spins only when rotation is integrated); in 2D
+/// over x and y with spins about z.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn relative_velocity<const PLANAR: bool>(
+    c: &PairCtx,
+    v: &[DVec3],
+    w: &[DVec3],
+    i: usize,
+    j: usize,
+    code: u8,
+    a_i: f64,
+    a_j: f64,
+    normal: DVec3,
+) -> DVec3 {
+    let (vi, vj, vimg) = (v[i], v[j], c.images.velocity[code as usize]);
+    if PLANAR {
+        let (mut x, mut y) = (vi.x - vj.x - vimg.x, vi.y - vj.y - vimg.y);
+        if c.ks.rotation {
+            let s = w[i].z * a_i + w[j].z * a_j;
+            x += normal.y * s;
+            y -= s * normal.x;
+        }
+        DVec3::new(x, y, 0.0)
+    } else {
+        let mut v_rel = vi - vj - vimg;
+        if c.ks.rotation {
+            v_rel -= (w[i] * a_i + w[j] * a_j).cross(normal);
+        }
+        v_rel
+    }
 }
 
 /// The tangential relative velocity at the contact point from the half-step velocities: the
 /// rate at which the contact points slide past each other over the step, which advances the
 /// springs (the same operations as [`kinematics`] on `vh`, `wh`).
 #[inline(always)]
-fn spring_velocity(c: &PairCtx, i: usize, j: usize, code: u8, k: &Kinematics) -> DVec3 {
-    let mut v = c.vh[i] - c.vh[j] - c.images.velocity[code as usize];
-    if c.ks.rotation {
-        v -= (c.wh[i] * k.a_i + c.wh[j] * k.a_j).cross(k.normal);
+fn spring_velocity<const PLANAR: bool>(c: &PairCtx, i: usize, j: usize, code: u8, k: &Kinematics) -> DVec3 {
+    let v = relative_velocity::<PLANAR>(c, c.vh, c.wh, i, j, code, k.a_i, k.a_j, k.normal);
+    if PLANAR {
+        let vn = v.x * k.normal.x + v.y * k.normal.y;
+        DVec3::new(v.x - k.normal.x * vn, v.y - k.normal.y * vn, 0.0)
+    } else {
+        v - k.normal * v.dot(k.normal)
     }
-    v - k.normal * v.dot(k.normal)
 }
 
 #[inline(always)]
@@ -264,19 +305,20 @@ fn finish(
 
 /// Any laws: `PairLaw::compute`.
 #[inline(always)]
-pub(crate) fn general_kernel(
+pub(crate) fn general_kernel<const PLANAR: bool>(
     c: &PairCtx,
     i: usize,
     j: usize,
     code: u8,
     hist: &mut ContactHistory,
 ) -> Option<PairResult> {
-    let k = kinematics(c, i, j, code)?;
+    let k = kinematics::<PLANAR>(c, i, j, code)?;
     let law = c.table.pair(c.species[i] as usize, c.species[j] as usize);
     let w_rel = if c.ks.rotation { c.wc[i] - c.wc[j] } else { DVec3::ZERO };
     let w_spring = if c.ks.rotation { c.wh[i] - c.wh[j] } else { DVec3::ZERO };
     // Only friction laws read it (a frictionless scene has no tangential or spin features).
-    let v_spring = if c.ks.features.needs_rotation() { spring_velocity(c, i, j, code, &k) } else { DVec3::ZERO };
+    let v_spring =
+        if c.ks.features.needs_rotation() { spring_velocity::<PLANAR>(c, i, j, code, &k) } else { DVec3::ZERO };
     let input = ContactInput {
         overlap: k.overlap,
         normal: k.normal,
@@ -307,7 +349,7 @@ fn linear_normal_force(l: &LinearViscoelastic, k: &Kinematics, ks: &KernelSettin
 
 /// Linear spring-dashpot, nothing else.
 #[inline(always)]
-pub(crate) fn linear_kernel(
+pub(crate) fn linear_kernel<const PLANAR: bool>(
     c: &PairCtx,
     laws: &[LinearViscoelastic],
     i: usize,
@@ -315,7 +357,7 @@ pub(crate) fn linear_kernel(
     code: u8,
     _: &mut (),
 ) -> Option<PairResult> {
-    let k = kinematics(c, i, j, code)?;
+    let k = kinematics::<PLANAR>(c, i, j, code)?;
     let l = &laws[c.species[i] as usize * c.n_species + c.species[j] as usize];
     let f = linear_normal_force(l, &k, &c.ks);
     finish(&k, f, DVec3::ZERO, DVec3::ZERO, c.ks.rotation)
@@ -323,7 +365,7 @@ pub(crate) fn linear_kernel(
 
 /// Linear spring-dashpot with Cundall-Strack sliding friction.
 #[inline(always)]
-pub(crate) fn linear_sliding_kernel(
+pub(crate) fn linear_sliding_kernel<const PLANAR: bool>(
     c: &PairCtx,
     normal: &[LinearViscoelastic],
     sliding: &[SlidingFriction],
@@ -332,7 +374,7 @@ pub(crate) fn linear_sliding_kernel(
     code: u8,
     spring: &mut DVec3,
 ) -> Option<PairResult> {
-    let k = kinematics(c, i, j, code)?;
+    let k = kinematics::<PLANAR>(c, i, j, code)?;
     let p = c.species[i] as usize * c.n_species + c.species[j] as usize;
     let (l, s) = (&normal[p], &sliding[p]);
     let f = linear_normal_force(l, &k, &c.ks);
@@ -343,7 +385,7 @@ pub(crate) fn linear_sliding_kernel(
         *spring = rotate_into_plane(*spring, k.normal);
         ft = coulomb(
             spring,
-            spring_velocity(c, i, j, code, &k),
+            spring_velocity::<PLANAR>(c, i, j, code, &k),
             v_t,
             s.stiffness,
             s.dissipation,

@@ -189,10 +189,16 @@ fn packing(friction: bool, dim_path: Dimension) -> Simulation {
 }
 
 fn run_packing(threads: usize, friction: bool, reference: bool, dim_path: Dimension) -> Simulation {
+    run_packing_with(threads, friction, reference, false, dim_path)
+}
+
+/// `full`: the general pair kernel (`PairLaw::compute`) with rotation, the model reduction off.
+fn run_packing_with(threads: usize, friction: bool, reference: bool, full: bool, dim_path: Dimension) -> Simulation {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut sim = packing(friction, dim_path);
         sim.set_reference_kernels(reference);
+        sim.set_full_model(full);
         sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
         sim
     })
@@ -201,7 +207,8 @@ fn run_packing(threads: usize, friction: bool, reference: bool, dim_path: Dimens
 /// The planar path computes exactly what the 3D path computes on the same planar scene
 /// (the z terms it leaves out are zero): the states agree bit for bit, with and without
 /// friction (spin about z, 2-component sliding springs), and the blocked planar kernels
-/// equal the scalar reference kernels on one and on two threads.
+/// equal the scalar reference kernels on one and on two threads; so does the general
+/// kernel (model reduction off) in 2D and in 3D.
 #[test]
 fn planar_path_equals_the_3d_path_and_the_reference_kernels_on_any_thread_count() {
     for friction in [false, true] {
@@ -219,6 +226,17 @@ fn planar_path_equals_the_3d_path_and_the_reference_kernels_on_any_thread_count(
             assert_eq!(three.particles(), planar.particles(), "{what}: positions, velocities, forces bit for bit");
             assert_eq!(three.pair_contacts(), planar.pair_contacts(), "{what}");
             assert!(planar.particles().orientation().iter().all(|q| (q.length() - 1.0).abs() < 1e-14));
+        }
+        let full3 = run_packing_with(1, friction, false, true, Dimension::Three);
+        assert!(full3.model_summary().contains("general pair kernel"), "{}", full3.model_summary());
+        for threads in [1, 2] {
+            let full2 = run_packing_with(threads, friction, false, true, Dimension::Two);
+            assert_eq!(
+                full3.particles(),
+                full2.particles(),
+                "general kernel, friction {friction}, {threads} thread(s)"
+            );
+            assert_eq!(full3.pair_contacts(), full2.pair_contacts());
         }
     }
 }
