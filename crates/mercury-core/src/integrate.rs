@@ -270,7 +270,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
 /// velocities and spins are left untouched (zero: see [`Simulation::check_planar`]), so
 /// files and observers are unchanged. Every x and y value is the one [`drift_chunk`]
 /// computes for the same particles (it adds only zero z terms), so the two passes agree to
-/// the last bit on a planar scene; this one does a third less arithmetic and no z loads.
+/// the last bit on a planar scene; this one leaves out the z arithmetic.
 fn drift_chunk_planar(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     let half = c.kick;
     let dt = c.dt;
