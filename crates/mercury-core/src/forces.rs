@@ -212,6 +212,7 @@ impl Simulation {
             };
             let list = &mut self.list;
             let par = rayon::current_num_threads() > 1 && p.position.len() >= 2 * PARTICLE_CHUNK;
+            let planar = self.system_dim == crate::Dimension::Two;
             macro_rules! run {
                 ($kernel:expr) => {
                     if par {
@@ -224,34 +225,46 @@ impl Simulation {
             macro_rules! blocked {
                 ($s:literal, $normal:expr, $sliding:expr) => {{
                     let laws = BlockLaws { normal: $normal, sliding: $sliding };
-                    match (ks.rotation, ks.window) {
-                        (false, false) => {
-                            run_blocked::<$s, false, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (false, true) => {
-                            run_blocked::<$s, false, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (true, false) => {
-                            run_blocked::<$s, true, false>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
-                        (true, true) => {
-                            run_blocked::<$s, true, true>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        }
+                    macro_rules! go {
+                        ($r:literal, $w:literal, $p:literal) => {
+                            run_blocked::<$s, $r, $w, $p>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
+                        };
+                    }
+                    // 2D scenes run the planar variant (x, y lanes and spins about z only).
+                    match (ks.rotation, ks.window, planar) {
+                        (false, false, false) => go!(false, false, false),
+                        (false, true, false) => go!(false, true, false),
+                        (true, false, false) => go!(true, false, false),
+                        (true, true, false) => go!(true, true, false),
+                        (false, false, true) => go!(false, false, true),
+                        (false, true, true) => go!(false, true, true),
+                        (true, false, true) => go!(true, false, true),
+                        (true, true, true) => go!(true, true, true),
                     }
                 }};
             }
-            match (&kind, self.reference_kernels) {
-                (KernelKind::General, _) => run!(general_kernel),
-                (KernelKind::Linear(laws), true) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel(c, laws, i, j, code, h))
-                }
-                (KernelKind::LinearSliding(normal, sliding), true) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel(
-                        c, normal, sliding, i, j, code, h
+            // The scalar kernels, planar in 2D (x, y and spins about z).
+            macro_rules! linear {
+                ($p:literal, $laws:expr) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel::<$p>(c, $laws, i, j, code, h))
+                };
+            }
+            macro_rules! linear_sliding {
+                ($p:literal, $normal:expr, $sliding:expr) => {
+                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel::<$p>(
+                        c, $normal, $sliding, i, j, code, h
                     ))
-                }
-                (KernelKind::Linear(laws), false) => blocked!(false, laws, &[]),
-                (KernelKind::LinearSliding(normal, sliding), false) => blocked!(true, normal, sliding),
+                };
+            }
+            match (&kind, self.reference_kernels, planar) {
+                (KernelKind::General, _, false) => run!(general_kernel::<false>),
+                (KernelKind::General, _, true) => run!(general_kernel::<true>),
+                (KernelKind::Linear(laws), true, false) => linear!(false, laws),
+                (KernelKind::Linear(laws), true, true) => linear!(true, laws),
+                (KernelKind::LinearSliding(normal, sliding), true, false) => linear_sliding!(false, normal, sliding),
+                (KernelKind::LinearSliding(normal, sliding), true, true) => linear_sliding!(true, normal, sliding),
+                (KernelKind::Linear(laws), false, _) => blocked!(false, laws, &[]),
+                (KernelKind::LinearSliding(normal, sliding), false, _) => blocked!(true, normal, sliding),
             }
         }
         self.kernel_kind = kind;
@@ -372,7 +385,7 @@ fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: 
 }
 
 /// Runs the blocked linear kernel on one or several threads.
-fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
+fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool, const PLANAR: bool>(
     list: &mut crate::neighbors::PairList,
     force: &mut [DVec3],
     torque: &mut [DVec3],
@@ -389,7 +402,14 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
             tangential_force: &mut list.tangential_force,
             spring: &mut list.history.sliding,
         };
-        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, Some((force, torque)), None);
+        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
+            c,
+            laws,
+            lists,
+            state,
+            Some((force, torque)),
+            None,
+        );
         return;
     }
     let m = list.i.len();
@@ -418,7 +438,14 @@ fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool>(
                 tangential_force: tf,
                 spring,
             };
-            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW>(c, laws, lists, state, None, Some((sf, ti, tj)));
+            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
+                c,
+                laws,
+                lists,
+                state,
+                None,
+                Some((sf, ti, tj)),
+            );
         });
     }
     gather_slots(list, force, torque, ROTATION);
