@@ -340,9 +340,10 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             };
             let _ = writeln!(
                 s,
-                "  time step: {}: Rayleigh time t_R = {:.4e}, dt / t_R = {:.3}: {verdict}",
+                "  time step: {}: Rayleigh time t_R = {:.4e}{}, dt / t_R = {:.3}: {verdict}",
                 p.pair,
                 tr,
+                if p.rayleigh_lower_bound { " (lower bound: nu = 0, the Hertz species holds E* only)" } else { "" },
                 dt / tr
             );
         }

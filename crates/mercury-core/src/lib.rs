@@ -43,10 +43,12 @@ pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use periodic::{LeesEdwards, Periodicity};
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
-pub use solve::{Hooks, NoHooks, NoOutput, Output, OutputEvent, Outputs, RunSummary};
+pub use solve::{
+    Hooks, NoHooks, NoOutput, OVERLAP_CHECK_INTERVAL, OVERLAP_LIMIT, Output, OutputEvent, Outputs, RunSummary,
+};
 pub use timestep::{
-    ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_FRACTION,
-    TimeStepAnalysis,
+    ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
+    RAYLEIGH_FRACTION, TimeStepAnalysis, rayleigh_time_of,
 };
 
 pub use glam::{DQuat, DVec3};

@@ -116,6 +116,8 @@ pub struct Simulation {
     pub(crate) run_notes: Vec<String>,
     /// A particle moving farther than this in one step is a blow-up (the smallest radius).
     pub(crate) blow_up_travel: f64,
+    /// A contact overlapping more than this fraction of its smaller radius is a blow-up.
+    pub(crate) overlap_limit: f64,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
@@ -179,6 +181,7 @@ impl Simulation {
             full_model: false,
             run_notes: Vec::new(),
             blow_up_travel: f64::INFINITY,
+            overlap_limit: crate::solve::OVERLAP_LIMIT,
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
             escape_policy: crate::EscapePolicy::default(),
@@ -302,6 +305,28 @@ impl Simulation {
     /// stiffest species pair (on by default; switch off only to study instability).
     pub fn set_stability_check(&mut self, on: bool) {
         self.stability_check = on;
+    }
+
+    /// Sets the overlap blow-up criterion: the run stops with [`crate::SolveError::BlowUp`]
+    /// when a contact's overlap exceeds `fraction` times the smaller radius of the pair (the
+    /// particle's radius for a wall contact), checked every
+    /// [`crate::OVERLAP_CHECK_INTERVAL`] steps. Default [`crate::OVERLAP_LIMIT`] (1);
+    /// `f64::INFINITY` switches the check off. Accepted: `fraction > 0` (not NaN).
+    pub fn set_overlap_limit(&mut self, fraction: f64) -> Result<(), CoreError> {
+        if fraction.is_nan() || fraction <= 0.0 {
+            return Err(CoreError::range(
+                "overlap limit",
+                fraction,
+                "a fraction of the smaller radius > 0 (infinity switches the check off)",
+            ));
+        }
+        self.overlap_limit = fraction;
+        Ok(())
+    }
+
+    /// The overlap blow-up criterion (see [`Self::set_overlap_limit`]).
+    pub fn overlap_limit(&self) -> f64 {
+        self.overlap_limit
     }
 
     /// What the last `solve` reported when it started: the automatic time step if any,

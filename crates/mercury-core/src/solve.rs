@@ -4,6 +4,22 @@ use crate::Simulation;
 use crate::error::{BoxError, CoreError, SolveError};
 use crate::integrate::Integrator;
 
+/// Default overlap blow-up criterion: a contact whose overlap exceeds this fraction of the
+/// smaller radius stops the run ([`Simulation::set_overlap_limit`]). Soft-sphere DEM keeps
+/// overlaps near 1 % of the radius (0.1-1 % is the usual target); at the smaller radius the
+/// smaller particle's centre has reached the other's surface, far outside any contact law's
+/// range (Hertz assumes `delta << R`) and half way to passing through it, so a sane scene
+/// never gets there. Half the radius would have been tighter, but the seed's own teaching
+/// scene (`free_fall`: a disk on a spring of k = 1e4 bouncing from 5 cm) reaches 0.78 of
+/// the radius, and it is a reference scene with gold files.
+pub const OVERLAP_LIMIT: f64 = 1.0;
+
+/// Steps between two overlap checks: at the recommended `dt = t_c/50` a contact lasts about
+/// 50 steps, so a check every 10 sees each contact about five times, and the pass over the
+/// neighbour list costs a tenth of what an every-step check would (measured with `cargo
+/// xtask bench fcc`, see the README's *Speed against accuracy*).
+pub const OVERLAP_CHECK_INTERVAL: u64 = 10;
+
 /// User hooks into the solve loop (MercuryDPM's virtual functions). Every method has a
 /// default that does nothing, so a driver implements only what it needs.
 ///
@@ -176,6 +192,9 @@ impl Simulation {
         while self.time < self.time_max && hooks.continue_solve(self) {
             self.emit(hooks, output, OutputEvent::Step)?;
             self.step(hooks)?;
+            if self.nsteps.is_multiple_of(OVERLAP_CHECK_INTERVAL) {
+                self.check_overlap()?;
+            }
             self.handle_escapes()?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
@@ -260,16 +279,7 @@ impl Simulation {
         if non_finite.is_none() && p.vmax * dt <= self.blow_up_travel {
             return Ok(());
         }
-        let hint = match self.time_step_analysis().stiffest() {
-            Some(s) => format!(
-                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {:.3} t_c, limit {:.3} t_c)",
-                s.pair,
-                s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
-            ),
-            None => "likely cause: time step too large or an unbounded force".into(),
-        };
+        let hint = self.blow_up_hint(false);
         let (particles, what) = match non_finite {
             Some(i) => (vec![i], format!("particle {i} has a non-finite velocity or position")),
             None => {
@@ -287,6 +297,130 @@ impl Simulation {
             }
         };
         Err(SolveError::BlowUp { time: self.time, step: self.nsteps, particles, cause: format!("{what}; {hint}") })
+    }
+
+    /// The likely cause of a blow-up: the stiffest pair's `dt/t_c` against its limit. With
+    /// `overlap` (the overlap criterion fired) a time step within the isolated pair's limit
+    /// points at particles in several contacts at once (above the dense-packing ratio) or
+    /// else at a law too soft for the impact speed.
+    fn blow_up_hint(&self, overlap: bool) -> String {
+        let dense = crate::timestep::DENSE_PACKING_RATIO;
+        match self.time_step_analysis().stiffest() {
+            Some(s) if overlap && self.dt <= s.limit && self.dt > dense * s.stiffness_time => format!(
+                "likely cause: time step too large for particles in several contacts at once ({}, {} contact: \
+                 dt = {:.3} t_c; dense packings become unstable near {dense} t_c, an isolated pair at {:.3} t_c)",
+                s.pair,
+                s.law,
+                self.dt / s.stiffness_time,
+                s.limit / s.stiffness_time
+            ),
+            Some(s) if overlap && self.dt <= s.limit => format!(
+                "likely cause: a contact law too soft for the impact speed {:e} (or particles placed overlapping); \
+                 the time step is within the stability limit of the stiffest pair ({}, {} contact: dt = {:.3} t_c, \
+                 limit {:.3} t_c)",
+                self.impact_speed(),
+                s.pair,
+                s.law,
+                self.dt / s.stiffness_time,
+                s.limit / s.stiffness_time
+            ),
+            Some(s) => format!(
+                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {:.3} t_c, limit {:.3} t_c)",
+                s.pair,
+                s.law,
+                self.dt / s.stiffness_time,
+                s.limit / s.stiffness_time
+            ),
+            None => "likely cause: time step too large or an unbounded force".into(),
+        }
+    }
+
+    /// The largest overlap of the contacts of the last force computation, evaluated at the
+    /// current positions, as a fraction of the smaller radius of the pair (of the particle's
+    /// radius for a wall contact): `(fraction, particle index, partner)`, or `None` when
+    /// nothing overlaps. One pass over the neighbour list (every entry: no branch on the
+    /// contact flag) and the wall contacts; the run's overlap blow-up criterion
+    /// ([`Simulation::set_overlap_limit`]) calls it every [`OVERLAP_CHECK_INTERVAL`] steps.
+    pub fn largest_overlap(&self) -> Option<(f64, usize, crate::Partner)> {
+        let p = &self.particles;
+        let n = p.len();
+        let mut worst: Option<(f64, usize, crate::Partner)> = None;
+        if self.list.valid {
+            let l = &self.list;
+            let (mut best, mut at) = (0.0f64, usize::MAX);
+            for k in 0..l.len() {
+                let (i, j) = (l.i[k] as usize, l.j[k] as usize);
+                if i >= n || j >= n {
+                    continue;
+                }
+                let d = p.position[i] - (p.position[j] + self.periodicity.shift(l.image[k]));
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                // Overlap over the smaller radius, compared without a square root or a
+                // division: f > best  <=>  (ri + rj - best m)^2 > |d|^2 (ri + rj - best m >= 0
+                // while best <= 2: the pair's centres are at most ri + rj apart then).
+                let m = ri.min(rj);
+                let reach = ri + rj - best * m;
+                if reach > 0.0 && d.length_squared() < reach * reach {
+                    best = (ri + rj - d.length()) / m;
+                    at = k;
+                }
+            }
+            if at != usize::MAX && best > 0.0 {
+                worst = Some((best, l.i[at] as usize, crate::Partner::Particle(l.j[at])));
+            }
+        }
+        for c in &self.wall_states {
+            let (i, w) = (c.particle as usize, c.wall as usize);
+            let (Some(&x), Some(wall)) = (p.position.get(i), self.walls.get(w)) else { continue };
+            if let Some(wc) = wall.shape.contact(x, f64::INFINITY) {
+                let f = (p.radius[i] - wc.distance) / p.radius[i];
+                if f > worst.map_or(0.0, |w| w.0) {
+                    worst = Some((f, i, crate::Partner::Wall(c.wall)));
+                }
+            }
+        }
+        worst
+    }
+
+    /// The overlap blow-up criterion ([`Simulation::set_overlap_limit`]).
+    fn check_overlap(&self) -> Result<(), SolveError> {
+        if !self.overlap_limit.is_finite() {
+            return Ok(());
+        }
+        let Some((f, i, partner)) = self.largest_overlap() else { return Ok(()) };
+        if f <= self.overlap_limit {
+            return Ok(());
+        }
+        let p = &self.particles;
+        let (particles, what) = match partner {
+            crate::Partner::Particle(j) => (
+                vec![i, j as usize],
+                format!(
+                    "particles id {} and id {} (indices {i}, {j}) overlap by {:.3} of the smaller radius {:e}",
+                    p.id[i],
+                    p.id[j as usize],
+                    f,
+                    p.radius[i].min(p.radius[j as usize])
+                ),
+            ),
+            crate::Partner::Wall(w) => (
+                vec![i],
+                format!(
+                    "particle id {} (index {i}) overlaps wall {w} by {:.3} of its radius {:e}",
+                    p.id[i], f, p.radius[i]
+                ),
+            ),
+        };
+        Err(SolveError::BlowUp {
+            time: self.time,
+            step: self.nsteps,
+            particles,
+            cause: format!(
+                "{what}, above the overlap limit {} (soft-sphere overlaps stay near 0.01); {}",
+                self.overlap_limit,
+                self.blow_up_hint(true)
+            ),
+        })
     }
 
     /// One time step without output.

@@ -15,8 +15,12 @@
 //! * Hertz-Mindlin: also the Rayleigh time `t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766)`
 //!   (LIGGGHTS' `fix check/timestep/gran`, performance-anchors.md 3 and 6), with `nu` and `G`
 //!   recovered from the effective moduli of two bodies of one material,
-//!   `G*/E* = (1 - nu) / (2 (2 - nu))` and `G = E* (1 - nu)`; a plain Hertz species holds `E*`
-//!   only, so it has no Rayleigh time.
+//!   `G*/E* = (1 - nu) / (2 (2 - nu))` and `G = E* (1 - nu)`;
+//! * plain Hertz: the species holds `E*` only, so `nu` is unknown. With `G = E* (1 - nu)`,
+//!   `t_R(nu) = pi R sqrt(rho / (E* (1 - nu))) / (0.1631 nu + 0.8766)` grows with `nu` over
+//!   `[0, 0.5]` (`d ln t_R / d nu = 1/(2(1 - nu)) - 0.1631/(0.1631 nu + 0.8766) > 0.5 - 0.19`),
+//!   so its value at `nu = 0`, `pi R sqrt(rho/E*) / 0.8766`, is a lower bound for every
+//!   non-auxetic material, reported as such ([`PairTimeStep::rayleigh_lower_bound`]).
 //!
 //! The impact speed is the largest of: any particle's speed, any wall's speed and the speed
 //! of a free fall across the domain along gravity, `sqrt(2 |g| H)`.
@@ -40,6 +44,9 @@ pub const ACCURACY_STEPS_PER_CONTACT: f64 = 50.0;
 /// LIGGGHTS' and EDEM's rule for Hertz-Mindlin: `dt <= 0.2 t_R` (the Rayleigh time); above it
 /// a warning.
 pub const RAYLEIGH_FRACTION: f64 = 0.2;
+
+/// How a Rayleigh time that is only the `nu = 0` lower bound is labelled in messages.
+pub const RAYLEIGH_BOUND_LABEL: &str = ", a lower bound: nu = 0, the Hertz species holds E* only";
 
 /// Dense packings become unstable well below the isolated-pair limit: LAMMPS' FCC packing
 /// with 12 contacts per sphere blows up at `dt ~ 0.26 t_c` (performance-anchors.md 6.3).
@@ -68,6 +75,9 @@ pub struct PairTimeStep {
     /// particle, for Hertz-Mindlin laws (whose `E*` and `G*` give `nu` and `G`); `None` for
     /// the other laws. LIGGGHTS and EDEM keep `dt` below a fraction of it (0.1-0.2).
     pub rayleigh_time: Option<f64>,
+    /// Whether [`Self::rayleigh_time`] is the `nu = 0` lower bound of a plain Hertz species
+    /// (which holds `E*` only, so no Poisson ratio) rather than the material's own value.
+    pub rayleigh_lower_bound: bool,
 }
 
 /// Contact times of every species pair a scene can form, and what they imply for `dt`.
@@ -122,11 +132,12 @@ impl TimeStepAnalysis {
             && self.dt > RAYLEIGH_FRACTION * tr
         {
             w.push(format!(
-                "warning: dt = {:e} is {:.3} t_R of {} (Rayleigh time t_R = {:e}); LIGGGHTS and EDEM keep dt <= {} t_R",
+                "warning: dt = {:e} is {:.3} t_R of {} (Rayleigh time t_R = {:e}{}); LIGGGHTS and EDEM keep dt <= {} t_R",
                 self.dt,
                 self.dt / tr,
                 p.pair,
                 tr,
+                if p.rayleigh_lower_bound { RAYLEIGH_BOUND_LABEL } else { "" },
                 RAYLEIGH_FRACTION
             ));
         }
@@ -174,20 +185,29 @@ fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64, 
 }
 
 /// Rayleigh time of a particle of radius `r` and density `rho` whose species pairs with
-/// itself through `law` (Hertz normal with a Mindlin tangential law), see the module
-/// documentation.
-fn rayleigh_time(law: &mercury_contact::PairLaw, r: f64, rho: f64) -> Option<f64> {
-    let (NormalModel::HertzianViscoelastic(h), mercury_contact::TangentialModel::Mindlin(m)) =
-        (&law.normal, &law.friction.tangential)
-    else {
-        return None;
+/// itself through `law`, and whether it is only the `nu = 0` lower bound (see the module
+/// documentation): Hertz-Mindlin laws give `nu` and `G`, plain Hertz laws the bound.
+fn rayleigh_time(law: &mercury_contact::PairLaw, r: f64, rho: f64) -> Option<(f64, bool)> {
+    let NormalModel::HertzianViscoelastic(h) = &law.normal else { return None };
+    let (nu, bound) = match &law.friction.tangential {
+        mercury_contact::TangentialModel::Mindlin(m) => {
+            let ratio = m.shear_modulus / h.elastic_modulus;
+            ((1.0 - 4.0 * ratio) / (1.0 - 2.0 * ratio), false)
+        }
+        _ => (0.0, true),
     };
-    let ratio = m.shear_modulus / h.elastic_modulus;
-    let nu = (1.0 - 4.0 * ratio) / (1.0 - 2.0 * ratio);
+    let t = rayleigh_time_of(r, rho, h.elastic_modulus, nu)?;
+    Some((t, bound))
+}
+
+/// `t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766)` with `G = E* (1 - nu)`, the shear modulus
+/// of a material whose effective modulus for two of its bodies is `E* = E / (2 (1 - nu^2))`;
+/// `None` outside `-1 < nu < 0.5` or for a non-positive result.
+pub fn rayleigh_time_of(r: f64, rho: f64, e_star: f64, nu: f64) -> Option<f64> {
     if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
         return None;
     }
-    let g = h.elastic_modulus * (1.0 - nu);
+    let g = e_star * (1.0 - nu);
     let t = PI * r * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
     (t.is_finite() && t > 0.0).then_some(t)
 }
@@ -226,7 +246,7 @@ impl Simulation {
         let density = |s: usize| self.species.get(s).map_or(0.0, |x| x.density);
         // Rayleigh time of a species' own smallest particle (a material property).
         let rayleigh = |s: usize| rayleigh_time(self.species.pair(s, s), rmin[s], density(s));
-        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64, rayleigh_time: Option<f64>| {
+        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64, rayleigh: Option<(f64, bool)>| {
             if !(m.is_finite() && m > 0.0) {
                 return;
             }
@@ -239,7 +259,8 @@ impl Simulation {
                     stiffness_time: stiff,
                     restitution: e,
                     limit: STABILITY_SAFETY * self.integrator.critical_ratio(e) * stiff,
-                    rayleigh_time,
+                    rayleigh_time: rayleigh.map(|x| x.0),
+                    rayleigh_lower_bound: rayleigh.is_some_and(|x| x.1),
                 });
             }
         };
@@ -256,7 +277,7 @@ impl Simulation {
                 let m = ma * mb / (ma + mb);
                 let r = rmin[a] * rmin[b] / (rmin[a] + rmin[b]);
                 let tr = match (rayleigh(a), rayleigh(b)) {
-                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
                     (x, y) => x.or(y),
                 };
                 push(format!("species {a} - species {b}"), &self.species.pair(a, b).normal, m, r, tr);

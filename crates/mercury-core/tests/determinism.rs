@@ -18,6 +18,9 @@ fn scene_with(friction: bool) -> Simulation {
     sim.set_periodic([true, true, true]).unwrap();
     sim.set_time_step(2e-4).unwrap();
     sim.set_time_max(0.04).unwrap();
+    // Random positions overlap by up to a diameter on purpose (a stress test of the
+    // kernels' order of additions, not a physical scene): no overlap blow-up criterion.
+    sim.set_overlap_limit(f64::INFINITY).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
     let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
     sim.add_species(species);

@@ -207,14 +207,19 @@ fn model_summary_reports_the_reduced_model() {
 /// own E, nu and rho (performance-anchors.md 3: glass beads d = 1 mm, E = 70 GPa, nu = 0.25,
 /// rho = 2500: t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 5.1e-7 s, G = E / (2 (1 + nu))),
 /// recovered by the engine from the effective moduli E* and G*; a step above 0.2 t_R draws a
-/// warning; a plain Hertz species has no Rayleigh time.
+/// warning. A plain Hertz species (E* = E / (2 (1 - nu^2)) only) reports the nu = 0 lower
+/// bound pi R sqrt(rho/E*) / 0.8766, labelled as such, below the material's own value.
 #[test]
 fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
     let (e, nu, rho, r): (f64, f64, f64, f64) = (70e9, 0.25, 2500.0, 5e-4);
     let g = e / (2.0 * (1.0 + nu));
     let closed = std::f64::consts::PI * r * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
     assert!((closed / 5.1e-7 - 1.0).abs() < 0.01, "{closed}");
-    for (mindlin, expect) in [(true, Some(closed)), (false, None)] {
+    let e_star = e / (2.0 * (1.0 - nu * nu));
+    let bound = std::f64::consts::PI * r * (rho / e_star).sqrt() / 0.8766;
+    println!("glass: t_R = {closed:e}, plain Hertz lower bound {bound:e} ({:.3} of it)", bound / closed);
+    assert!(bound < closed);
+    for (mindlin, expect, lower) in [(true, closed, false), (false, bound, true)] {
         let mut sim = Simulation::new("glass");
         sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01)).unwrap();
         let s = if mindlin {
@@ -228,13 +233,32 @@ fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
         sim.add_particle(Particle::new(DVec3::new(0.002, 0.0, 0.0), r)).unwrap();
         sim.set_time_step(0.3 * closed).unwrap();
         let a = sim.time_step_analysis();
-        let tr = a.pairs[0].rayleigh_time;
-        match (tr, expect) {
-            (Some(t), Some(x)) => assert!((t / x - 1.0).abs() < 1e-12, "{t} vs {x}"),
-            (None, None) => {}
-            other => panic!("{other:?}"),
-        }
-        let warned = a.warnings().iter().any(|w| w.contains("Rayleigh time"));
-        assert_eq!(warned, mindlin, "{:?}", a.warnings());
+        let t = a.pairs[0].rayleigh_time.unwrap();
+        assert!((t / expect - 1.0).abs() < 1e-12, "{t} vs {expect}");
+        assert_eq!(a.pairs[0].rayleigh_lower_bound, lower);
+        let w: Vec<String> = a.warnings().into_iter().filter(|w| w.contains("Rayleigh time")).collect();
+        assert_eq!(w.len(), 1, "{:?}", a.warnings());
+        assert_eq!(w[0].contains("a lower bound: nu = 0"), lower, "{w:?}");
     }
+}
+
+/// The plain Hertz bound: over nu in [0, 0.5], t_R(nu) = pi R sqrt(rho/(E* (1 - nu))) /
+/// (0.1631 nu + 0.8766) at fixed E* is smallest at nu = 0 (scanned every 0.001), where it is
+/// pi R sqrt(rho/E*) / 0.8766.
+#[test]
+fn plain_hertz_rayleigh_bound_is_the_minimum_over_poisson_ratios() {
+    let (r, rho, e_star) = (1e-3, 2600.0, 3e9);
+    let at = |nu: f64| mercury_core::rayleigh_time_of(r, rho, e_star, nu).unwrap();
+    let closed = std::f64::consts::PI * r * (rho / e_star).sqrt() / 0.8766;
+    assert!((at(0.0) / closed - 1.0).abs() < 1e-14);
+    let (mut min, mut at_min) = (f64::INFINITY, f64::NAN);
+    for k in 0..500 {
+        let nu = k as f64 * 0.001;
+        if at(nu) < min {
+            (min, at_min) = (at(nu), nu);
+        }
+    }
+    println!("min t_R over nu in [0, 0.499] at nu = {at_min}, t_R(0.499) / t_R(0) = {:.4}", at(0.499) / at(0.0));
+    assert_eq!(at_min, 0.0);
+    assert!(mercury_core::rayleigh_time_of(r, rho, e_star, 0.5).is_none());
 }
