@@ -16,6 +16,9 @@ pub enum SweepLaw {
     Linear(f64),
     /// Undamped Hertz.
     HertzElastic,
+    /// Hertz with MercuryDPM's restitution-preserving dashpot at this restitution
+    /// (`HertzViscoelastic::from_restitution`).
+    HertzDamped(f64),
 }
 
 impl SweepLaw {
@@ -23,14 +26,22 @@ impl SweepLaw {
     pub const LINEAR_ELASTIC: Self = Self::Linear(1.0);
 
     /// Every law of the sweep.
-    pub const ALL: [Self; 5] =
-        [Self::Linear(1.0), Self::Linear(0.5), Self::Linear(0.1), Self::Linear(0.01), Self::HertzElastic];
+    pub const ALL: [Self; 7] = [
+        Self::Linear(1.0),
+        Self::Linear(0.5),
+        Self::Linear(0.1),
+        Self::Linear(0.01),
+        Self::HertzElastic,
+        Self::HertzDamped(0.5),
+        Self::HertzDamped(0.1),
+    ];
 
     /// Name in tables.
     pub fn name(self) -> String {
         match self {
             Self::Linear(e) => format!("linear (e = {e})"),
             Self::HertzElastic => "Hertz (e = 1)".into(),
+            Self::HertzDamped(e) => format!("Hertz (e = {e})"),
         }
     }
 
@@ -39,6 +50,7 @@ impl SweepLaw {
         match self {
             Self::Linear(e) => e,
             Self::HertzElastic => 1.0,
+            Self::HertzDamped(e) => e,
         }
     }
 }
@@ -56,8 +68,9 @@ fn unit_density() -> f64 {
 /// floor under gravity 10 at its equilibrium overlap 1e-3, perturbed by a downward speed
 /// giving an oscillation amplitude of 1e-3 of the overlap (it stays in contact while the
 /// scheme is stable). Returns the scene and its contact time: linear `pi /
-/// sqrt(k/m - (gamma/2m)^2)`; Hertz `pi sqrt(m/k_t)` with the tangent stiffness `k_t = 3/2 m g /
-/// delta_eq` at the equilibrium overlap.
+/// sqrt(k/m - (gamma/2m)^2)`; Hertz, damped or not, `pi sqrt(m/k_t)` with the tangent
+/// stiffness `k_t = 3/2 m g / delta_eq` at the equilibrium overlap (the undamped time, as the
+/// engine's time-step analysis uses for Hertz).
 pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyhow::Result<(Simulation, f64)> {
     let mut sim = Simulation::new("resting");
     sim.set_domain(DVec3::splat(-2.0), DVec3::splat(2.0))?;
@@ -76,10 +89,13 @@ pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyho
             let tc = l.collision_time(1.0)?;
             (Species::linear(unit_density(), l.stiffness, l.dissipation)?, tc, l.stiffness)
         }
-        SweepLaw::HertzElastic => {
+        SweepLaw::HertzElastic | SweepLaw::HertzDamped(_) => {
             // m g = 4/3 E* sqrt(R) delta^(3/2).
             let e_star = G / (4.0 / 3.0 * R.sqrt() * DELTA_EQ.powf(1.5));
-            let h = HertzViscoelastic::new(e_star, 0.0)?;
+            let h = match law {
+                SweepLaw::HertzDamped(e) => HertzViscoelastic::from_restitution(e_star, e)?,
+                _ => HertzViscoelastic::new(e_star, 0.0)?,
+            };
             let k_t = 1.5 * G / DELTA_EQ;
             (Species::new(unit_density(), NormalModel::HertzianViscoelastic(h))?, PI / k_t.sqrt(), k_t)
         }

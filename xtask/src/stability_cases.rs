@@ -176,16 +176,30 @@ fn limits(_: &Path) -> anyhow::Result<Vec<Check>> {
             "",
         ));
     }
-    // The enforced table against a fresh sweep of the damped laws (velocity Verlet).
-    for law in [SweepLaw::Linear(0.5), SweepLaw::Linear(0.1), SweepLaw::Linear(0.01)] {
-        let measured = critical_ratio(law, Integrator::VelocityVerlet)?;
-        checks.push(Check::at_most(
-            g,
-            format!("VelocityVerlet {}: enforced critical ratio - measured", law.name()),
-            Integrator::VelocityVerlet.critical_ratio(law.restitution()) - measured,
-            0.0,
-            "",
-        ));
+    // The enforced table against a fresh sweep of the damped laws (velocity Verlet), and
+    // of damped Hertz for every integrator: the table is measured on linear contacts, the
+    // engine applies it to Hertz too (with the undamped tangent-stiffness time).
+    let mut damped: Vec<(Integrator, SweepLaw)> =
+        [SweepLaw::Linear(0.5), SweepLaw::Linear(0.1), SweepLaw::Linear(0.01)]
+            .into_iter()
+            .map(|l| (Integrator::VelocityVerlet, l))
+            .collect();
+    for integrator in [Integrator::VelocityVerlet, Integrator::SymplecticEuler, Integrator::ForestRuth] {
+        damped.extend([SweepLaw::HertzDamped(0.5), SweepLaw::HertzDamped(0.1)].map(|l| (integrator, l)));
+    }
+    for (integrator, law) in damped {
+        let measured = critical_ratio(law, integrator)?;
+        let enforced = integrator.critical_ratio(law.restitution());
+        checks.push(
+            Check::at_most(
+                g,
+                format!("{} {}: enforced critical ratio - measured", integrator.name(), law.name()),
+                enforced - measured,
+                0.0,
+                "",
+            )
+            .with_detail(format!("measured {measured:.4}, enforced table {enforced:.4}")),
+        );
     }
     Ok(checks)
 }

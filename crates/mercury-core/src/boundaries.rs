@@ -64,6 +64,14 @@ impl RadiusDistribution {
         }
     }
 
+    /// The smallest radius the distribution produces.
+    pub fn min_radius(&self) -> f64 {
+        match *self {
+            Self::Monodisperse(r) => r,
+            Self::Uniform { min, .. } => min,
+        }
+    }
+
     /// The mean radius.
     pub fn mean_radius(&self) -> f64 {
         match *self {
@@ -283,6 +291,13 @@ impl InsertionBoundary {
     /// The size distribution.
     pub fn radii(&self) -> &RadiusDistribution {
         &self.radii
+    }
+
+    /// Declares the particles this boundary will insert to the simulation's time-step
+    /// analysis ([`Simulation::expect_particles`]: its species and smallest radius), so that
+    /// a time step too large for them is refused when the run starts.
+    pub fn announce(&self, sim: &mut Simulation) -> Result<(), CoreError> {
+        sim.expect_particles(self.species, self.radii.min_radius())
     }
 
     /// How many particles are due at time `t` in total.

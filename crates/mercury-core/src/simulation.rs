@@ -118,6 +118,15 @@ pub struct Simulation {
     pub(crate) blow_up_travel: f64,
     /// A contact overlapping more than this fraction of its smaller radius is a blow-up.
     pub(crate) overlap_limit: f64,
+    /// Particles expected later in the run (insertion boundaries): `(species, smallest
+    /// radius)`, included in the time-step analysis.
+    pub(crate) expected_particles: Vec<(usize, f64)>,
+    /// Smallest radius per species the running `solve` analysed (empty outside a run).
+    pub(crate) analysed_radius: Vec<f64>,
+    /// A particle smaller than any analysed of its species was added during the run.
+    pub(crate) reanalyse: bool,
+    /// Notes of time-step re-checks during the run, not yet taken by [`Self::take_late_notes`].
+    pub(crate) late_notes: Vec<String>,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
@@ -182,6 +191,10 @@ impl Simulation {
             run_notes: Vec::new(),
             blow_up_travel: f64::INFINITY,
             overlap_limit: crate::solve::OVERLAP_LIMIT,
+            expected_particles: Vec::new(),
+            analysed_radius: Vec::new(),
+            reanalyse: false,
+            late_notes: Vec::new(),
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
             escape_policy: crate::EscapePolicy::default(),
@@ -622,7 +635,37 @@ impl Simulation {
         });
         self.forces_valid = false;
         self.list.valid = false;
+        if !self.analysed_radius.is_empty() && self.analysed_radius.get(p.species).is_none_or(|&r| p.radius < r) {
+            // Inserted during a run, smaller than the time-step analysis saw: re-check.
+            self.reanalyse = true;
+        }
         Ok(idx)
+    }
+
+    /// Declares particles of `species` with radii down to `min_radius` that will be added
+    /// during the run (an insertion boundary's, see
+    /// [`crate::InsertionBoundary::announce`]): the time-step analysis at the start of
+    /// `solve` includes them, so a time step too large for them is refused before the run
+    /// rather than when they appear. Particles added during a run that are smaller than any
+    /// analysed of their species trigger a re-check anyway (refusal or warning then).
+    pub fn expect_particles(&mut self, species: usize, min_radius: f64) -> Result<(), CoreError> {
+        self.check_species("expected particles", species)?;
+        if !(min_radius.is_finite() && min_radius > 0.0) {
+            return Err(CoreError::range("expected particles radius", min_radius, "a finite number > 0"));
+        }
+        self.expected_particles.push((species, min_radius));
+        Ok(())
+    }
+
+    /// The particles declared with [`Self::expect_particles`]: `(species, smallest radius)`.
+    pub fn expected_particles(&self) -> &[(usize, f64)] {
+        &self.expected_particles
+    }
+
+    /// Notes (warnings) of the time-step re-checks made during the running `solve` when
+    /// particles smaller than any analysed appeared, since the last call.
+    pub fn take_late_notes(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.late_notes)
     }
 
     /// Restores a particle with its full stored state (restart files). Values are validated;

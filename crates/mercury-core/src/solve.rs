@@ -165,6 +165,8 @@ impl Simulation {
         self.prepare_time_step()?;
         self.check_settings()?;
         self.check_stability()?;
+        self.analysed_radius = self.analysed_radii();
+        self.reanalyse = false;
         self.run_notes.push(self.model_summary());
         self.blow_up_travel = {
             let (rmin, _) = self.radius_range();
@@ -195,8 +197,12 @@ impl Simulation {
             if self.nsteps.is_multiple_of(OVERLAP_CHECK_INTERVAL) {
                 self.check_overlap()?;
             }
+            if self.reanalyse {
+                self.recheck_time_step()?;
+            }
             self.handle_escapes()?;
         }
+        self.analysed_radius.clear();
         let wall_seconds = start.elapsed().as_secs_f64();
         self.emit(hooks, output, OutputEvent::Final)?;
         hooks.actions_after_solve(self);
@@ -239,6 +245,36 @@ impl Simulation {
         }
         let a = crate::timestep::TimeStepAnalysis { dt: self.dt, ..a };
         self.run_notes.extend(a.warnings());
+        Ok(())
+    }
+
+    /// The time-step analysis again, after a hook added particles smaller than any the
+    /// analysis at the start saw (an insertion boundary): new warnings go to the run notes
+    /// and [`Simulation::take_late_notes`]; a time step now above the stability limit stops
+    /// the run with the same `TimeStepTooLarge`, naming the time.
+    fn recheck_time_step(&mut self) -> Result<(), SolveError> {
+        self.reanalyse = false;
+        self.analysed_radius = self.analysed_radii();
+        let a = self.time_step_analysis();
+        for w in a.warnings() {
+            if !self.run_notes.contains(&w) {
+                self.late_notes.push(format!("at t = {:e}, after inserting smaller particles: {w}", self.time));
+                self.run_notes.push(w);
+            }
+        }
+        self.check_stability().map_err(|e| match e {
+            CoreError::TimeStepTooLarge { dt, limit, pair, detail } => CoreError::TimeStepTooLarge {
+                dt,
+                limit,
+                pair,
+                detail: format!(
+                    "{detail}; particles inserted at t = {:e}, smaller than any the analysis at the start saw \
+                     (Simulation::expect_particles declares them before the run)",
+                    self.time
+                ),
+            },
+            e => e,
+        })?;
         Ok(())
     }
 

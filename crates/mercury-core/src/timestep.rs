@@ -213,6 +213,19 @@ pub fn rayleigh_time_of(r: f64, rho: f64, e_star: f64, nu: f64) -> Option<f64> {
 }
 
 impl Simulation {
+    /// Smallest radius per species over the particles and the expected particles
+    /// ([`Simulation::expect_particles`]); infinite for a species with neither.
+    pub(crate) fn analysed_radii(&self) -> Vec<f64> {
+        let mut rmin = vec![f64::INFINITY; self.species.len()];
+        let present = self.particles.species.iter().map(|&s| s as usize).zip(self.particles.radius.iter().copied());
+        for (s, r) in present.chain(self.expected_particles.iter().copied()) {
+            if let Some(x) = rmin.get_mut(s) {
+                *x = x.min(r);
+            }
+        }
+        rmin
+    }
+
     /// The largest impact speed the scene can produce (see the module documentation).
     pub fn impact_speed(&self) -> f64 {
         let vp = self.particles.velocity.iter().fold(0.0f64, |m, v| m.max(v.length()));
@@ -238,6 +251,13 @@ impl Simulation {
             if let Some(x) = rmin.get_mut(s as usize) {
                 *x = x.min(r);
                 count[s as usize] += 1;
+            }
+        }
+        // Particles an insertion boundary will add (any number: they pair with themselves).
+        for &(s, r) in &self.expected_particles {
+            if let Some(x) = rmin.get_mut(s) {
+                *x = x.min(r);
+                count[s] += 2;
             }
         }
         let v = self.impact_speed();

@@ -269,7 +269,8 @@ fn try_run(
 }
 
 /// Forwards every hook and prints the engine's run notes (time step, warnings, model) when
-/// the time loop starts.
+/// the time loop starts, and the warnings of re-checks during the run (particles inserted
+/// smaller than any analysed) after the step that made them.
 pub struct Announce<'a> {
     /// Run name, the prefix of every line.
     pub name: &'a str,
@@ -301,6 +302,11 @@ impl Hooks for Announce<'_> {
     }
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
         self.inner.actions_after_time_step(sim);
+        for note in sim.take_late_notes() {
+            if !self.quiet {
+                eprintln!("{}: {note}", self.name);
+            }
+        }
     }
     fn custom_output(&mut self, sim: &Simulation) {
         self.inner.custom_output(sim);

@@ -1730,6 +1730,10 @@ impl<'a> Builder<'a> {
         if d.complete_at_start == Some(true) && !(at_start && d.count.is_some()) {
             return Err(cx.err(&p.key("complete_at_start"), "`complete_at_start` needs `at_start` and a `count`"));
         }
+        if during_run {
+            // The time-step analysis at the start of the run includes what it will insert.
+            b.announce(sim).map_err(core("species"))?;
+        }
         if at_start {
             b.insert(sim).map_err(core("species"))?;
             if d.complete_at_start == Some(true) && !b.is_done() {
