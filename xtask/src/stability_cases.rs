@@ -19,6 +19,8 @@ pub fn cases() -> Vec<Case> {
         Case { name: "stability_dt_auto", gold: false, long: false, run: dt_auto },
         Case { name: "stability_blow_up", gold: false, long: false, run: blow_up },
         Case { name: "stability_limits", gold: false, long: false, run: limits },
+        Case { name: "stability_overlap_fault", gold: false, long: false, run: overlap_fault },
+        Case { name: "stability_rayleigh_check", gold: false, long: false, run: rayleigh_check },
     ]
 }
 
@@ -184,7 +186,7 @@ fn limits(_: &Path) -> anyhow::Result<Vec<Check>> {
             .into_iter()
             .map(|l| (Integrator::VelocityVerlet, l))
             .collect();
-    for integrator in [Integrator::VelocityVerlet, Integrator::SymplecticEuler, Integrator::ForestRuth] {
+    for integrator in Integrator::ALL {
         damped.extend([SweepLaw::HertzDamped(0.5), SweepLaw::HertzDamped(0.1)].map(|l| (integrator, l)));
     }
     for (integrator, law) in damped {
@@ -201,5 +203,156 @@ fn limits(_: &Path) -> anyhow::Result<Vec<Check>> {
             .with_detail(format!("measured {measured:.4}, enforced table {enforced:.4}")),
         );
     }
+    Ok(checks)
+}
+
+/// The elastic collision scene (examples/elastic_collision.toml: two spheres of radius 0.5
+/// mm, linear spring for t_c = 2e-5, dt = t_c/50) at relative speed `v` with the first touch
+/// at t = 1e-5 / v... (centres 2 r + 1e-5 apart).
+fn collision_scene(v: f64) -> String {
+    let base = std::fs::read_to_string(crate::util::workspace_root().join("examples/elastic_collision.toml"))
+        .unwrap_or_default();
+    base.replace("velocity = [0.1, 0.0, 0.0]", &format!("velocity = [{}, 0.0, 0.0]", 0.5 * v))
+        .replace("velocity = [-0.1, 0.0, 0.0]", &format!("velocity = [{}, 0.0, 0.0]", -0.5 * v))
+        .replace("save_count = 1 ", "save_count = 1000 ")
+}
+
+/// `mercury run` of the elastic collision at 94.2 m/s: a linear law too soft for that speed
+/// (closed form: the overlap peaks at `v t_c / pi` = 1.2 r). The run stops on the overlap
+/// criterion (1 r) with exit code 3, naming the pair and the cause, no earlier than the
+/// closed-form crossing `t_touch + asin(1/1.2) t_c / pi` and within one check interval of
+/// it; the restart written at the fault reads back with the pair overlapping by more than r
+/// (from the positions in the file).
+fn overlap_fault(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "stability_overlap_fault";
+    let (r, tc, dt) = (5e-4, DRIVER_TC, DRIVER_TC / 50.0);
+    let v = 1.2 * r * std::f64::consts::PI / tc;
+    let scene = dir.join("soft.toml");
+    let text = collision_scene(v);
+    anyhow::ensure!(text.contains(&format!("{}", 0.5 * v)), "could not edit examples/elastic_collision.toml");
+    std::fs::write(&scene, text)?;
+    let out = Command::new(release_binary("mercury"))
+        .arg("run")
+        .arg(&scene)
+        .args(["--out", "out"])
+        .current_dir(dir)
+        .output()?;
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    let time = number_after(&err, "blew up at t =").unwrap_or(f64::NAN);
+    let touch = 1e-5 / v;
+    let cross = touch + (1.0f64 / 1.2).asin() * tc / std::f64::consts::PI;
+    let window = mercury::core::OVERLAP_CHECK_INTERVAL as f64 * dt;
+    let names = err.contains("particles id 0 and id 1") && err.contains("too soft for the impact speed");
+    let mut checks = vec![
+        Check::new(
+            g,
+            "mercury run: exit 3, pair and cause named",
+            format!(
+                "exit {:?}: {}",
+                out.status.code(),
+                err.lines().find(|l| l.contains("blew up")).unwrap_or("").chars().take(80).collect::<String>()
+            ),
+            "exit 3, 'particles id 0 and id 1', 'too soft for the impact speed'",
+            out.status.code() == Some(3) && names && !err.contains("panicked"),
+        )
+        .with_detail(err.clone()),
+        Check::new(
+            g,
+            "stop time vs closed-form crossing of 1 r",
+            format!("t = {time:e}, crossing {cross:e}"),
+            format!("in [crossing, crossing + {} dt]", mercury::core::OVERLAP_CHECK_INTERVAL + 1),
+            time >= cross && time <= cross + window + dt,
+        ),
+    ];
+    let restart = mercury::io::read_restart(&dir.join("out").join("elastic_collision.restart"));
+    let (ok, measured) = match &restart {
+        Ok(rs) => {
+            let p = rs.sim.particles();
+            let overlap = (2.0 * r - (p.position()[1] - p.position()[0]).length()) / r;
+            (
+                (rs.sim.time() - time).abs() <= 1e-12 * time && overlap > 1.0,
+                format!("t = {:e}, overlap {overlap:.3} r", rs.sim.time()),
+            )
+        }
+        Err(e) => (false, e.to_string()),
+    };
+    checks.push(Check::new(g, "restart at the fault: reads back, overlap > r", measured, "same t, overlap > 1 r", ok));
+    Ok(checks)
+}
+
+/// The Rayleigh time of a plain Hertz scene (glass: E = 70 GPa, nu = 0.25, rho = 2500,
+/// r = 0.5 mm, dt = 9.8e-8). `mercury check` prints the material's own t_R (the scene gives
+/// nu): `pi r sqrt(rho/G) / (0.1631 nu + 0.8766)`, `G = E / (2 (1 + nu))`, = 5.1e-7, and
+/// `mercury run` draws no Rayleigh warning (dt < 0.2 t_R). Resumed from its restart file,
+/// which keeps E* only, the run reports the nu = 0 lower bound `pi r sqrt(rho/E*) / 0.8766`
+/// = 4.6e-7, labelled, and warns (dt > 0.2 x the bound).
+fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "stability_rayleigh_check";
+    let (e, nu, rho, r): (f64, f64, f64, f64) = (70e9, 0.25, 2500.0, 5e-4);
+    let pi = std::f64::consts::PI;
+    let own = pi * r * (rho / (e / (2.0 * (1.0 + nu)))).sqrt() / (0.1631 * nu + 0.8766);
+    let bound = pi * r * (rho / (e / (2.0 * (1.0 - nu * nu)))).sqrt() / 0.8766;
+    let scene = format!(
+        "name = \"glass\"\ndimension = 3\ntime_step = 9.8e-8\ntmax = 1e-6\n[domain]\nmin = [-2e-3, -2e-3, -2e-3]\n\
+         max = [2e-3, 2e-3, 2e-3]\n[[species]]\nname = \"glass\"\ndensity = {rho}\nnormal = {{ law = \"hertz\", \
+         youngs_modulus = {e}, poisson_ratio = {nu}, restitution = 0.9 }}\n[[particle]]\nposition = [-6e-4, 0.0, 0.0]\n\
+         radius = {r}\nvelocity = [0.5, 0.0, 0.0]\n[[particle]]\nposition = [6e-4, 0.0, 0.0]\nradius = {r}\n\
+         [output]\nsave_count = 10\n"
+    );
+    let path = dir.join("glass.toml");
+    std::fs::write(&path, scene)?;
+    let mercury = |args: &[&std::ffi::OsStr]| -> anyhow::Result<(bool, String)> {
+        let o = Command::new(release_binary("mercury")).args(args).current_dir(dir).output()?;
+        Ok((
+            o.status.success(),
+            format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)),
+        ))
+    };
+    let line = |t: &str| t.lines().find(|l| l.contains("Rayleigh time")).unwrap_or("").to_string();
+    let (_, text) = mercury(&["check".as_ref(), path.as_os_str()])?;
+    let tr = number_after(&line(&text), "t_R =").unwrap_or(f64::NAN);
+    let mut checks = vec![
+        Check::at_most(g, "check, scene with nu: t_R vs closed form (rel.)", (tr / own - 1.0).abs(), 1e-3, "")
+            .with_detail(format!("{}\nclosed form {own:e}", line(&text))),
+        Check::new(
+            g,
+            "check, scene with nu: not labelled a bound",
+            line(&text).chars().take(90).collect::<String>(),
+            "no 'lower bound'",
+            !line(&text).is_empty() && !line(&text).contains("lower bound"),
+        ),
+    ];
+    let (ok, text) = mercury(&["run".as_ref(), path.as_os_str(), "--out".as_ref(), "run".as_ref()])?;
+    checks.push(
+        Check::new(
+            g,
+            "run, scene with nu: no Rayleigh warning (dt < 0.2 t_R)",
+            format!("exit ok = {ok}, warning: {}", text.contains("Rayleigh time")),
+            "success, no warning",
+            ok && !text.contains("Rayleigh time"),
+        )
+        .with_detail(text),
+    );
+    let restart = dir.join("run/glass.restart");
+    let (ok, text) = mercury(&[
+        "resume".as_ref(),
+        restart.as_os_str(),
+        "--tmax".as_ref(),
+        "2e-6".as_ref(),
+        "--out".as_ref(),
+        "resumed".as_ref(),
+    ])?;
+    let tr = number_after(&line(&text), "Rayleigh time t_R =").unwrap_or(f64::NAN);
+    checks.push(
+        Check::at_most(g, "resume (E* only): warned, t_R vs nu = 0 bound (rel.)", (tr / bound - 1.0).abs(), 1e-6, "")
+            .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
+    );
+    checks.push(Check::new(
+        g,
+        "resume: the warning labels it a lower bound",
+        line(&text).chars().take(90).collect::<String>(),
+        "'a lower bound: nu = 0'",
+        ok && line(&text).contains("a lower bound: nu = 0"),
+    ));
     Ok(checks)
 }

@@ -127,6 +127,8 @@ pub struct Simulation {
     pub(crate) reanalyse: bool,
     /// Notes of time-step re-checks during the run, not yet taken by [`Self::take_late_notes`].
     pub(crate) late_notes: Vec<String>,
+    /// Poisson ratios of species, where known (the Rayleigh time of plain Hertz species).
+    pub(crate) poisson_ratios: Vec<(usize, f64)>,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
@@ -195,6 +197,7 @@ impl Simulation {
             analysed_radius: Vec::new(),
             reanalyse: false,
             late_notes: Vec::new(),
+            poisson_ratios: Vec::new(),
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
             escape_policy: crate::EscapePolicy::default(),
@@ -655,6 +658,24 @@ impl Simulation {
         }
         self.expected_particles.push((species, min_radius));
         Ok(())
+    }
+
+    /// Records the Poisson ratio `nu` (`-1 < nu < 0.5`) of a species' material, which a plain
+    /// Hertz species (holding `E*` only) cannot give: its Rayleigh time is then the
+    /// material's own rather than the `nu = 0` lower bound (not stored in restart files).
+    pub fn set_poisson_ratio(&mut self, species: usize, nu: f64) -> Result<(), CoreError> {
+        self.check_species("Poisson ratio", species)?;
+        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(CoreError::range("Poisson ratio", nu, "a number in (-1, 0.5)"));
+        }
+        self.poisson_ratios.retain(|&(s, _)| s != species);
+        self.poisson_ratios.push((species, nu));
+        Ok(())
+    }
+
+    /// The Poisson ratio recorded for `species` with [`Self::set_poisson_ratio`].
+    pub fn poisson_ratio(&self, species: usize) -> Option<f64> {
+        self.poisson_ratios.iter().find(|&&(s, _)| s == species).map(|&(_, nu)| nu)
     }
 
     /// The particles declared with [`Self::expect_particles`]: `(species, smallest radius)`.

@@ -20,7 +20,8 @@
 //!   `t_R(nu) = pi R sqrt(rho / (E* (1 - nu))) / (0.1631 nu + 0.8766)` grows with `nu` over
 //!   `[0, 0.5]` (`d ln t_R / d nu = 1/(2(1 - nu)) - 0.1631/(0.1631 nu + 0.8766) > 0.5 - 0.19`),
 //!   so its value at `nu = 0`, `pi R sqrt(rho/E*) / 0.8766`, is a lower bound for every
-//!   non-auxetic material, reported as such ([`PairTimeStep::rayleigh_lower_bound`]).
+//!   non-auxetic material, reported as such ([`PairTimeStep::rayleigh_lower_bound`]), unless
+//!   the material's `nu` was recorded ([`Simulation::set_poisson_ratio`]; scene files do).
 //!
 //! The impact speed is the largest of: any particle's speed, any wall's speed and the speed
 //! of a free fall across the domain along gravity, `sqrt(2 |g| H)`.
@@ -186,14 +187,16 @@ fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64, 
 
 /// Rayleigh time of a particle of radius `r` and density `rho` whose species pairs with
 /// itself through `law`, and whether it is only the `nu = 0` lower bound (see the module
-/// documentation): Hertz-Mindlin laws give `nu` and `G`, plain Hertz laws the bound.
-fn rayleigh_time(law: &mercury_contact::PairLaw, r: f64, rho: f64) -> Option<(f64, bool)> {
+/// documentation): Hertz-Mindlin laws give `nu` and `G`, plain Hertz laws with a recorded
+/// Poisson ratio (`known_nu`, [`Simulation::set_poisson_ratio`]) use it, others the bound.
+fn rayleigh_time(law: &mercury_contact::PairLaw, r: f64, rho: f64, known_nu: Option<f64>) -> Option<(f64, bool)> {
     let NormalModel::HertzianViscoelastic(h) = &law.normal else { return None };
-    let (nu, bound) = match &law.friction.tangential {
-        mercury_contact::TangentialModel::Mindlin(m) => {
+    let (nu, bound) = match (&law.friction.tangential, known_nu) {
+        (mercury_contact::TangentialModel::Mindlin(m), _) => {
             let ratio = m.shear_modulus / h.elastic_modulus;
             ((1.0 - 4.0 * ratio) / (1.0 - 2.0 * ratio), false)
         }
+        (_, Some(nu)) => (nu, false),
         _ => (0.0, true),
     };
     let t = rayleigh_time_of(r, rho, h.elastic_modulus, nu)?;
@@ -265,7 +268,7 @@ impl Simulation {
         let mut pairs = Vec::new();
         let density = |s: usize| self.species.get(s).map_or(0.0, |x| x.density);
         // Rayleigh time of a species' own smallest particle (a material property).
-        let rayleigh = |s: usize| rayleigh_time(self.species.pair(s, s), rmin[s], density(s));
+        let rayleigh = |s: usize| rayleigh_time(self.species.pair(s, s), rmin[s], density(s), self.poisson_ratio(s));
         let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64, rayleigh: Option<(f64, bool)>| {
             if !(m.is_finite() && m > 0.0) {
                 return;

@@ -208,7 +208,8 @@ fn model_summary_reports_the_reduced_model() {
 /// rho = 2500: t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 5.1e-7 s, G = E / (2 (1 + nu))),
 /// recovered by the engine from the effective moduli E* and G*; a step above 0.2 t_R draws a
 /// warning. A plain Hertz species (E* = E / (2 (1 - nu^2)) only) reports the nu = 0 lower
-/// bound pi R sqrt(rho/E*) / 0.8766, labelled as such, below the material's own value.
+/// bound pi R sqrt(rho/E*) / 0.8766, labelled as such, below the material's own value, or
+/// the material's own value when its Poisson ratio is recorded (as scene files do).
 #[test]
 fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
     let (e, nu, rho, r): (f64, f64, f64, f64) = (70e9, 0.25, 2500.0, 5e-4);
@@ -219,7 +220,10 @@ fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
     let bound = std::f64::consts::PI * r * (rho / e_star).sqrt() / 0.8766;
     println!("glass: t_R = {closed:e}, plain Hertz lower bound {bound:e} ({:.3} of it)", bound / closed);
     assert!(bound < closed);
-    for (mindlin, expect, lower) in [(true, closed, false), (false, bound, true)] {
+    // Hertz-Mindlin; plain Hertz; plain Hertz with the material's nu recorded.
+    for (mindlin, expect, lower, known_nu) in
+        [(true, closed, false, None), (false, bound, true, None), (false, closed, false, Some(nu))]
+    {
         let mut sim = Simulation::new("glass");
         sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01)).unwrap();
         let s = if mindlin {
@@ -228,6 +232,10 @@ fn hertz_mindlin_rayleigh_time_matches_the_material_closed_form() {
             Species::hertz(rho, e, nu, 0.9).unwrap()
         };
         sim.add_species(s);
+        if let Some(nu) = known_nu {
+            sim.set_poisson_ratio(0, nu).unwrap();
+            assert!(sim.set_poisson_ratio(0, 0.5).is_err() && sim.set_poisson_ratio(1, nu).is_err());
+        }
         sim.add_particle(Particle::new(DVec3::new(-0.002, 0.0, 0.0), r).with_velocity(DVec3::new(0.5, 0.0, 0.0)))
             .unwrap();
         sim.add_particle(Particle::new(DVec3::new(0.002, 0.0, 0.0), r)).unwrap();

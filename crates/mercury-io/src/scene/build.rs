@@ -571,7 +571,12 @@ impl<'a> Builder<'a> {
                 adhesion: &s.adhesion,
             };
             let species = self.species(&p, density, laws, &calibrate)?;
-            sim.add_species(species);
+            let index = sim.add_species(species);
+            if let (NormalLaw::Hertz, Some(nu)) = (s.normal.law, s.normal.poisson_ratio) {
+                // The material's own Rayleigh time (the species keeps E* only).
+                sim.set_poisson_ratio(index, nu)
+                    .map_err(|e| self.cx.err(&p.key("normal").key("poisson_ratio"), e.to_string()))?;
+            }
         }
         for (i, d) in f.pair.iter().enumerate() {
             let p = root.key("pair").index(i);
