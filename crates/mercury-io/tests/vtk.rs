@@ -31,6 +31,9 @@ fn scene_3d() -> Simulation {
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     sim.set_time_step(1e-5).unwrap();
     sim.set_time_max(2e-4).unwrap();
+    // A file-format scene: particle 3 starts 1.7 radii deep in the inclined wall (exercising
+    // the writers, not the physics), beyond the overlap blow-up criterion.
+    sim.set_overlap_limit(f64::INFINITY).unwrap();
     sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap());
     sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap());
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
