@@ -118,7 +118,10 @@ impl Integrator {
     /// (`cargo xtask chart`, table `stability_limits.csv`: a resting contact, dt/t_c raised
     /// in steps of 0.0005 until the oscillation grows 100-fold). Undamped Hertz, with `t_c =
     /// pi sqrt(m*/k_t)` at the tangent stiffness, measures the same as the undamped linear
-    /// contact (Forest-Ruth: 0.5115, above it). Closed form without damping: both Verlet
+    /// contact (Forest-Ruth: 0.5115, above it); damped Hertz measures above the linear
+    /// values of the same e (velocity Verlet: 0.4340 at e = 0.5, 0.2505 at e = 0.1; every
+    /// integrator checked by `cargo xtask cases stability_limits`), so this table holds for
+    /// it too. Closed form without damping: both Verlet
     /// schemes and symplectic Euler `omega dt < 2` (`dt/t_c < 2/pi = 0.6366`), Forest-Ruth
     /// `omega dt < 1.5734` (0.5008). The dashpot lowers the limit, most for velocity Verlet
     /// with the predicted velocity (the dashpot then acts on an extrapolated velocity).
