@@ -116,6 +116,19 @@ pub struct Simulation {
     pub(crate) run_notes: Vec<String>,
     /// A particle moving farther than this in one step is a blow-up (the smallest radius).
     pub(crate) blow_up_travel: f64,
+    /// A contact overlapping more than this fraction of its smaller radius is a blow-up.
+    pub(crate) overlap_limit: f64,
+    /// Particles expected later in the run (insertion boundaries): `(species, smallest
+    /// radius)`, included in the time-step analysis.
+    pub(crate) expected_particles: Vec<(usize, f64)>,
+    /// Smallest radius per species the running `solve` analysed (empty outside a run).
+    pub(crate) analysed_radius: Vec<f64>,
+    /// A particle smaller than any analysed of its species was added during the run.
+    pub(crate) reanalyse: bool,
+    /// Notes of time-step re-checks during the run, not yet taken by [`Self::take_late_notes`].
+    pub(crate) late_notes: Vec<String>,
+    /// Poisson ratios of species, where known (the Rayleigh time of plain Hertz species).
+    pub(crate) poisson_ratios: Vec<(usize, f64)>,
     // Scratch buffers reused between steps.
     pub(crate) contact_velocity: Vec<DVec3>,
     pub(crate) contact_angular_velocity: Vec<DVec3>,
@@ -179,6 +192,12 @@ impl Simulation {
             full_model: false,
             run_notes: Vec::new(),
             blow_up_travel: f64::INFINITY,
+            overlap_limit: crate::solve::OVERLAP_LIMIT,
+            expected_particles: Vec::new(),
+            analysed_radius: Vec::new(),
+            reanalyse: false,
+            late_notes: Vec::new(),
+            poisson_ratios: Vec::new(),
             contact_velocity: Vec::new(),
             contact_angular_velocity: Vec::new(),
             escape_policy: crate::EscapePolicy::default(),
@@ -302,6 +321,28 @@ impl Simulation {
     /// stiffest species pair (on by default; switch off only to study instability).
     pub fn set_stability_check(&mut self, on: bool) {
         self.stability_check = on;
+    }
+
+    /// Sets the overlap blow-up criterion: the run stops with [`crate::SolveError::BlowUp`]
+    /// when a contact's overlap exceeds `fraction` times the smaller radius of the pair (the
+    /// particle's radius for a wall contact), checked every
+    /// [`crate::OVERLAP_CHECK_INTERVAL`] steps. Default [`crate::OVERLAP_LIMIT`] (1);
+    /// `f64::INFINITY` switches the check off. Accepted: `fraction > 0` (not NaN).
+    pub fn set_overlap_limit(&mut self, fraction: f64) -> Result<(), CoreError> {
+        if fraction.is_nan() || fraction <= 0.0 {
+            return Err(CoreError::range(
+                "overlap limit",
+                fraction,
+                "a fraction of the smaller radius > 0 (infinity switches the check off)",
+            ));
+        }
+        self.overlap_limit = fraction;
+        Ok(())
+    }
+
+    /// The overlap blow-up criterion (see [`Self::set_overlap_limit`]).
+    pub fn overlap_limit(&self) -> f64 {
+        self.overlap_limit
     }
 
     /// What the last `solve` reported when it started: the automatic time step if any,
@@ -597,7 +638,55 @@ impl Simulation {
         });
         self.forces_valid = false;
         self.list.valid = false;
+        if !self.analysed_radius.is_empty() && self.analysed_radius.get(p.species).is_none_or(|&r| p.radius < r) {
+            // Inserted during a run, smaller than the time-step analysis saw: re-check.
+            self.reanalyse = true;
+        }
         Ok(idx)
+    }
+
+    /// Declares particles of `species` with radii down to `min_radius` that will be added
+    /// during the run (an insertion boundary's, see
+    /// [`crate::InsertionBoundary::announce`]): the time-step analysis at the start of
+    /// `solve` includes them, so a time step too large for them is refused before the run
+    /// rather than when they appear. Particles added during a run that are smaller than any
+    /// analysed of their species trigger a re-check anyway (refusal or warning then).
+    pub fn expect_particles(&mut self, species: usize, min_radius: f64) -> Result<(), CoreError> {
+        self.check_species("expected particles", species)?;
+        if !(min_radius.is_finite() && min_radius > 0.0) {
+            return Err(CoreError::range("expected particles radius", min_radius, "a finite number > 0"));
+        }
+        self.expected_particles.push((species, min_radius));
+        Ok(())
+    }
+
+    /// Records the Poisson ratio `nu` (`-1 < nu < 0.5`) of a species' material, which a plain
+    /// Hertz species (holding `E*` only) cannot give: its Rayleigh time is then the
+    /// material's own rather than the `nu = 0` lower bound (not stored in restart files).
+    pub fn set_poisson_ratio(&mut self, species: usize, nu: f64) -> Result<(), CoreError> {
+        self.check_species("Poisson ratio", species)?;
+        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(CoreError::range("Poisson ratio", nu, "a number in (-1, 0.5)"));
+        }
+        self.poisson_ratios.retain(|&(s, _)| s != species);
+        self.poisson_ratios.push((species, nu));
+        Ok(())
+    }
+
+    /// The Poisson ratio recorded for `species` with [`Self::set_poisson_ratio`].
+    pub fn poisson_ratio(&self, species: usize) -> Option<f64> {
+        self.poisson_ratios.iter().find(|&&(s, _)| s == species).map(|&(_, nu)| nu)
+    }
+
+    /// The particles declared with [`Self::expect_particles`]: `(species, smallest radius)`.
+    pub fn expected_particles(&self) -> &[(usize, f64)] {
+        &self.expected_particles
+    }
+
+    /// Notes (warnings) of the time-step re-checks made during the running `solve` when
+    /// particles smaller than any analysed appeared, since the last call.
+    pub fn take_late_notes(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.late_notes)
     }
 
     /// Restores a particle with its full stored state (restart files). Values are validated;

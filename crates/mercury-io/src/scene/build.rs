@@ -596,7 +596,12 @@ impl<'a> Builder<'a> {
                 adhesion: &s.adhesion,
             };
             let species = self.species(&p, density, laws, &calibrate)?;
-            sim.add_species(species);
+            let index = sim.add_species(species);
+            if let (NormalLaw::Hertz, Some(nu)) = (s.normal.law, s.normal.poisson_ratio) {
+                // The material's own Rayleigh time (the species keeps E* only).
+                sim.set_poisson_ratio(index, nu)
+                    .map_err(|e| self.cx.err(&p.key("normal").key("poisson_ratio"), e.to_string()))?;
+            }
         }
         for (i, d) in f.pair.iter().enumerate() {
             let p = root.key("pair").index(i);
@@ -1728,6 +1733,10 @@ impl<'a> Builder<'a> {
         }
         if d.complete_at_start == Some(true) && !(at_start && d.count.is_some()) {
             return Err(cx.err(&p.key("complete_at_start"), "`complete_at_start` needs `at_start` and a `count`"));
+        }
+        if during_run {
+            // The time-step analysis at the start of the run includes what it will insert.
+            b.announce(sim).map_err(core("species"))?;
         }
         if at_start {
             b.insert(sim).map_err(core("species"))?;
