@@ -170,6 +170,9 @@ fn packing(friction: bool, dim_path: Dimension) -> Simulation {
     sim.set_domain(DVec3::ZERO, DVec3::new(side, side, 0.0)).unwrap();
     sim.set_periodic([true, true, false]).unwrap();
     sim.set_time_step(2e-4).unwrap();
+    // Random positions overlap by up to a diameter on purpose (a stress test of the
+    // kernels' order of additions, as in determinism.rs): no overlap blow-up criterion.
+    sim.set_overlap_limit(f64::INFINITY).unwrap();
     sim.set_time_max(0.04).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
     let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
