@@ -311,39 +311,179 @@ fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
     ])
 }
 
+/// Beverloo sweep: outlet diameters D / d (5-14: wide enough that `n` and `k` separate).
+const BEVERLOO_OUTLETS: [f64; 7] = [5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0];
+/// Particles that leave before the measurement starts (the start-up transient: the
+/// emptying cone forms above the outlet).
+const BEVERLOO_SKIP: u64 = 500;
+/// Particles leaving during the measurement window.
+const BEVERLOO_WINDOW: u64 = 2000;
+/// Solid fraction used to size the fill (the settled packing's is measured: ~0.61).
+const BEVERLOO_FILL_PHI: f64 = 0.6;
+/// A gap between departures longer than this many mean departure intervals of the window
+/// is an intermittent stall (a transient arch over the outlet): the size is left out of
+/// the fit.
+const BEVERLOO_STALL: f64 = 20.0;
+/// Kinetic energy per particle at the opening above which the packing is not at rest (m g d).
+const BEVERLOO_REST: f64 = 1e-3;
+
+/// One run of the Beverloo sweep.
+struct BeverlooPoint {
+    outlet: f64,
+    radius: f64,
+    particles: u64,
+    open_time: f64,
+    /// Mass-based fill height (mass in the silo / (rho_b pi R^2)) at the window's start and end.
+    head: (f64, f64),
+    rate: f64,
+    /// Rates over the first and second half of the window.
+    halves: (f64, f64),
+    rho_b: f64,
+    kinetic: f64,
+    /// Longest gap between departures in the window over the window's mean interval.
+    stall: f64,
+}
+
+/// Silo radius, particle count and opening time for outlet `d`: R = 1.25 D + 4 d (silo
+/// diameter > 2.5 D and at least 4 d of packing between the outlet's edge and the wall:
+/// Nedderman's condition for a wall-independent rate); enough particles that the fill height
+/// is still >= 2 D + 1.5 d when the window ends (head-independent rate); the outlet opens after
+/// twice the fall time from the top of the fill region plus 15 sqrt(d/g) of settling (the
+/// kinetic energy at the opening is checked).
+fn beverloo_setup(d: f64) -> (f64, u64, f64) {
+    let radius = 1.25 * d + 4.0;
+    // Mean particle volume with radii uniform in [0.45, 0.55]: (pi / 6) (1 + 0.01).
+    let v = std::f64::consts::PI / 6.0 * 1.01;
+    let per_height = BEVERLOO_FILL_PHI * std::f64::consts::PI * radius * radius / v;
+    let particles = (per_height * (2.0 * d + 1.5)).ceil() as u64 + BEVERLOO_SKIP + BEVERLOO_WINDOW;
+    // The driver's fill region holds the particles at solid fraction 0.3.
+    let fill = particles as f64 * v / (0.3 * std::f64::consts::PI * radius * radius);
+    let open_time = (15.0 + 2.0 * (2.0 * fill).sqrt()).ceil();
+    (radius, particles, open_time)
+}
+
+fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
+    let (radius, particles, open_time) = beverloo_setup(outlet);
+    let leave = BEVERLOO_SKIP + BEVERLOO_WINDOW + 100;
+    run(
+        "hopper",
+        dir,
+        &[
+            "--outlet".into(),
+            format!("{outlet}"),
+            "--radius".into(),
+            format!("{radius}"),
+            "--particles".into(),
+            format!("{particles}"),
+            "--open-time".into(),
+            format!("{open_time}"),
+            "--drain-fraction".into(),
+            format!("{}", leave as f64 / particles as f64),
+            // Snapshots every 20 sqrt(d/g) (the sweep reads only the discharge file).
+            "--save-count".into(),
+            "8000".into(),
+        ],
+    )?;
+    let path = dir.join("hopper.discharge");
+    let dis = read_discharge(&path)?;
+    let meta = |k: &str| dis.meta(k).with_context(|| format!("no {k} line in {}", path.display()));
+    let (mass, rho_b, kinetic) = (meta("mass")?, meta("bulk_density")?, meta("kinetic_energy")?);
+    let window: Vec<(f64, f64)> = dis
+        .records
+        .iter()
+        .filter(|r| r.count >= BEVERLOO_SKIP && r.count <= BEVERLOO_SKIP + BEVERLOO_WINDOW)
+        .map(|r| (r.time, r.mass))
+        .collect();
+    if window.len() < 20 {
+        bail!("{}: {} records in the window (the silo jammed?)", path.display(), window.len());
+    }
+    let rate = fit_line(&window).1;
+    let half = window.len() / 2;
+    let halves = (fit_line(&window[..=half]).1, fit_line(&window[half..]).1);
+    let span = window[window.len() - 1].0 - window[0].0;
+    let mean_gap = span / (window.len() - 1) as f64;
+    let max_gap = window.windows(2).map(|w| w[1].0 - w[0].0).fold(0.0, f64::max);
+    let area = std::f64::consts::PI * radius * radius;
+    let head = ((mass - window[0].1) / (rho_b * area), (mass - window[window.len() - 1].1) / (rho_b * area));
+    Ok(BeverlooPoint {
+        outlet,
+        radius,
+        particles,
+        open_time,
+        head,
+        rate,
+        halves,
+        rho_b,
+        kinetic,
+        stall: max_gap / mean_gap,
+    })
+}
+
 fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "hopper_beverloo";
-    let outlets = [4.5, 5.0, 6.0, 7.0, 8.0];
-    let (radius, particles) = (9.0, 5000);
-    // Two at a time (2 cores).
-    let mut results = Vec::new();
-    for pair in outlets.chunks(2) {
-        let handles: Vec<_> = pair
-            .iter()
-            .map(|&d| {
-                let sub = dir.join(format!("D{d}"));
-                std::thread::spawn(move || -> anyhow::Result<(f64, f64, f64)> {
-                    let path = hopper_run(&sub, d, radius, particles, 0.65)?;
-                    let m = total_mass(&path)?;
-                    let (w1, w2) = discharge_rates(&path, m, 0.1, 0.6)?;
-                    let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density")?;
-                    Ok((d, 0.5 * (w1 + w2), rho_b))
-                })
-            })
-            .collect();
-        for h in handles {
-            results.push(h.join().map_err(|_| anyhow::anyhow!("hopper thread panicked"))??);
+    let start = std::time::Instant::now();
+    // Two runs at a time (2 cores), the most expensive (largest silo) first (popped from the end).
+    let queue = std::sync::Mutex::new(BEVERLOO_OUTLETS.to_vec());
+    let done = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                while let Some(d) = queue.lock().map(|mut q| q.pop()).unwrap_or(None) {
+                    let r = beverloo_point(&dir.join(format!("D{d}")), d);
+                    if let Ok(mut v) = done.lock() {
+                        v.push((d, r));
+                    }
+                }
+            });
         }
+    });
+    let mut results = Vec::new();
+    let mut done = done.into_inner().map_err(|_| anyhow::anyhow!("a hopper thread panicked"))?;
+    done.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, r) in done {
+        results.push(r?);
     }
-    let rho_b = results.iter().map(|r| r.2).sum::<f64>() / results.len() as f64;
-    let points: Vec<(f64, f64)> = results.iter().map(|r| (r.0, r.1)).collect();
+    let wall = start.elapsed().as_secs_f64();
+    let rho_b = results.iter().map(|r| r.rho_b).sum::<f64>() / results.len() as f64;
+    for r in &results {
+        println!(
+            "hopper_beverloo: D {:>4} R {:>5.2} N {:>5} open {:>3} (KE {:.1e} m g d) head {:>5.1} -> {:>5.1} \
+             (2D = {:>4.1}) W {:>7.3} (halves {:.3} / {:.3}) rho_b {:.4} stall {:.1}x mean gap{}",
+            r.outlet,
+            r.radius,
+            r.particles,
+            r.open_time,
+            r.kinetic,
+            r.head.0,
+            r.head.1,
+            2.0 * r.outlet,
+            r.rate,
+            r.halves.0,
+            r.halves.1,
+            r.rho_b,
+            r.stall,
+            if r.stall > BEVERLOO_STALL { " -> left out of the fit (intermittent)" } else { "" }
+        );
+    }
+    let points: Vec<(f64, f64)> =
+        results.iter().filter(|r| r.stall <= BEVERLOO_STALL).map(|r| (r.outlet, r.rate)).collect();
     let free = fit_beverloo(&points, rho_b, 1.0, 1.0, None)?;
     let fixed = fit_beverloo(&points, rho_b, 1.0, 1.0, Some(2.5))?;
-    let table = results.iter().map(|r| format!("D {}: W {:.3}", r.0, r.1)).collect::<Vec<_>>().join(", ");
+    let (n_lo, n_hi) = free.exponent_interval.unwrap_or((f64::NAN, f64::NAN));
     println!(
-        "hopper_beverloo: {table}; rho_b {rho_b:.4}; free fit C {:.3} k {:.3} n {:.3}; n = 2.5: C {:.3} k {:.3}",
-        free.c, free.k, free.exponent, fixed.c, fixed.k
+        "hopper_beverloo: {} sizes fitted, mean rho_b {rho_b:.4}; free fit C {:.3} k {:.3} n {:.3} \
+         (1-sigma profile interval {n_lo:.2}-{n_hi:.2}, rms rel. residual {:.3}); n = 2.5: C {:.3} k {:.3} \
+         (rms {:.3}); wall time {wall:.0} s",
+        points.len(),
+        free.c,
+        free.k,
+        free.exponent,
+        free.rms_rel,
+        fixed.c,
+        fixed.k,
+        fixed.rms_rel
     );
+    let table = results.iter().map(|r| format!("D {}: W {:.3}", r.outlet, r.rate)).collect::<Vec<_>>().join(", ");
     let detail = format!("{table}; rho_b {rho_b:.4}; n = 2.5 fit: C {:.3}, k {:.3}", fixed.c, fixed.k);
     let in_range = |x: f64, lo: f64, hi: f64| {
         if x < lo {
@@ -354,9 +494,23 @@ fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
             0.0
         }
     };
+    let head_margin = results.iter().map(|r| r.head.1 / (2.0 * r.outlet)).fold(f64::INFINITY, f64::min);
+    let kinetic = results.iter().map(|r| r.kinetic).fold(0.0, f64::max);
     Ok(vec![
+        Check::at_least(g, "fill height at the window's end / 2 D (head-independent rate)", head_margin, 1.0, "")
+            .with_detail("mass-based fill height; rates are head-independent above ~2 D (Nedderman)"),
+        Check::at_most(
+            g,
+            "kinetic energy per particle at the opening (packing at rest)",
+            kinetic,
+            BEVERLOO_REST,
+            "m g d",
+        ),
         Check::at_most(g, "Beverloo exponent |n - 2.5| (C, k, n fitted)", (free.exponent - 2.5).abs(), 0.2, "")
-            .with_detail(format!("n = {:.3}, C = {:.3}, k = {:.3}; {detail}", free.exponent, free.c, free.k)),
+            .with_detail(format!(
+                "n = {:.3} (1-sigma {n_lo:.2}-{n_hi:.2}), C = {:.3}, k = {:.3}; {detail}",
+                free.exponent, free.c, free.k
+            )),
         Check::at_most(g, "C (n = 2.5) outside [0.5, 0.7]", in_range(fixed.c, 0.5, 0.7), 0.0, "")
             .with_detail(detail.clone()),
         Check::at_most(g, "k (n = 2.5) outside [1, 2.5]", in_range(fixed.k, 1.0, 2.5), 0.0, "").with_detail(detail),

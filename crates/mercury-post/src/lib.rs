@@ -391,13 +391,26 @@ pub struct BeverlooFit {
     pub k: f64,
     /// Exponent `n` (Beverloo: 5/2).
     pub exponent: f64,
-    /// Root-mean-square residual of `ln W`.
-    pub rms_log: f64,
+    /// Root-mean-square relative residual `(W_i - W_fit(D_i)) / W_i`.
+    pub rms_rel: f64,
+    /// Free fit with more than three points: the one-sigma profile interval of `n`, the
+    /// exponents where the sum of squares minimised over `C` and `k` rises by
+    /// `S_min / (N - 3)` (Delta chi^2 = 1 with the variance estimated from the residuals).
+    /// An end that does not close inside the scanned range `[0.5, 6]` is that range's end.
+    /// `None` for a fixed exponent or three points.
+    pub exponent_interval: Option<(f64, f64)>,
 }
 
+/// Lowest and highest exponent [`fit_beverloo`] considers.
+const BEVERLOO_N_RANGE: (f64, f64) = (0.5, 6.0);
+
 /// Fits Beverloo's law `W = C rho_b sqrt(g) (D - k d)^n` to `(D, W)` points (outlet size,
-/// mass flow rate). With `exponent = Some(n)` only `C` and `k` are fitted; otherwise all
-/// three. `k` is scanned over `[0, min(D)/d)` (linear least squares in `ln W` for each `k`).
+/// mass flow rate) by nonlinear least squares on the relative residuals
+/// `(W_i - W(D_i)) / W_i` (each rate measured to a similar relative precision). With
+/// `exponent = Some(n)` only `C` and `k` are fitted; otherwise all three, and the result
+/// carries the profile interval of `n`. `C` is solved in closed form for given `k` and `n`;
+/// `k` is searched over `[0, min(D)/d)` and `n` over `[0.5, 6]` (a grid, then golden-section
+/// refinement around the best grid point).
 pub fn fit_beverloo(
     points: &[(f64, f64)],
     bulk_density: f64,
@@ -410,37 +423,113 @@ pub fn fit_beverloo(
             return Err(range(if name == "g" { "g" } else { "bulk_density or d" }, v, "a finite number > 0"));
         }
     }
+    if let Some(n) = exponent
+        && !(n.is_finite() && n > 0.0)
+    {
+        return Err(range("exponent", n, "a finite number > 0"));
+    }
     let need = if exponent.is_some() { 2 } else { 3 };
-    if points.len() < need || points.iter().any(|&(dd, w)| !(dd > 0.0 && w > 0.0)) {
-        return Err(PostError::NotEnoughData(format!("need {need} points with D > 0 and W > 0")));
+    if points.len() < need || points.iter().any(|&(dd, w)| !(dd.is_finite() && w.is_finite() && dd > 0.0 && w > 0.0)) {
+        return Err(PostError::NotEnoughData(format!("need {need} points with finite D > 0 and W > 0")));
     }
     let dmin = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let scale = bulk_density * g.sqrt();
-    let eval = |k: f64| -> Option<(f64, f64, f64)> {
-        let pts: Vec<(f64, f64)> = points.iter().map(|&(dd, w)| ((dd - k * d).ln(), (w / scale).ln())).collect();
-        match exponent {
-            None => linear_lsq(&pts).map(|(c0, n, ss)| (c0.exp(), n, ss)),
-            Some(n) => {
-                let c0 = pts.iter().map(|&(x, y)| y - n * x).sum::<f64>() / pts.len() as f64;
-                let ss = pts.iter().map(|&(x, y)| (y - c0 - n * x).powi(2)).sum();
-                Some((c0.exp(), n, ss))
-            }
+    // Sum of squares and C for given k and n: with x_i = scale (D_i - k d)^n / W_i the
+    // residuals are 1 - C x_i, so C = sum x / sum x^2 and S = N - (sum x)^2 / sum x^2.
+    let eval = |k: f64, n: f64| -> (f64, f64) {
+        let (sx, sxx) = points.iter().fold((0.0, 0.0), |(a, b), &(dd, w)| {
+            let x = scale * (dd - k * d).powf(n) / w;
+            (a + x, b + x * x)
+        });
+        if !(sxx > 0.0 && sxx.is_finite()) {
+            return (f64::NAN, f64::INFINITY);
+        }
+        (sx / sxx, (points.len() as f64 - sx * sx / sxx).max(0.0))
+    };
+    let kmax = dmin / d * (1.0 - 1e-9);
+    // min over k of S(k, n): returns (S, k).
+    let best_k = |n: f64| -> (f64, f64) { minimise(|k| eval(k, n).1, 0.0, kmax, 200) };
+    let (ss, k, n) = match exponent {
+        Some(n) => {
+            let (ss, k) = best_k(n);
+            (ss, k, n)
+        }
+        None => {
+            let (ss, n) = minimise(|n| best_k(n).0, BEVERLOO_N_RANGE.0, BEVERLOO_N_RANGE.1, 220);
+            (ss, best_k(n).1, n)
         }
     };
-    let kmax = dmin / d;
-    let mut best: Option<(f64, f64)> = None;
-    let steps = 20000;
-    for s in 0..steps {
-        let k = kmax * s as f64 / steps as f64;
-        if let Some((_, _, ss)) = eval(k)
-            && best.is_none_or(|b| ss < b.0)
-        {
-            best = Some((ss, k));
+    if !ss.is_finite() {
+        return Err(PostError::NotEnoughData("degenerate outlet sizes".into()));
+    }
+    let c = eval(k, n).0;
+    let m = points.len();
+    let exponent_interval = if exponent.is_none() && m > 3 {
+        let threshold = ss * (1.0 + 1.0 / (m - 3) as f64);
+        let profile = |x: f64| best_k(x).0;
+        Some((
+            crossing(&profile, n, BEVERLOO_N_RANGE.0, threshold),
+            crossing(&profile, n, BEVERLOO_N_RANGE.1, threshold),
+        ))
+    } else {
+        None
+    };
+    Ok(BeverlooFit { c, k, exponent: n, rms_rel: (ss / m as f64).sqrt(), exponent_interval })
+}
+
+/// Minimum of `f` over `[lo, hi]`: the best of `steps + 1` grid points, refined by golden
+/// section between its neighbours. Returns `(f_min, x_min)`.
+fn minimise(f: impl Fn(f64) -> f64, lo: f64, hi: f64, steps: usize) -> (f64, f64) {
+    let h = (hi - lo) / steps as f64;
+    let mut best = (f64::INFINITY, lo);
+    for s in 0..=steps {
+        let x = lo + h * s as f64;
+        let v = f(x);
+        if v < best.0 {
+            best = (v, x);
         }
     }
-    let (_, k) = best.ok_or_else(|| PostError::NotEnoughData("no admissible k".into()))?;
-    let (c, n, ss) = eval(k).ok_or_else(|| PostError::NotEnoughData("degenerate outlet sizes".into()))?;
-    Ok(BeverlooFit { c, k, exponent: n, rms_log: (ss / points.len() as f64).sqrt() })
+    let (mut a, mut b) = ((best.1 - h).max(lo), (best.1 + h).min(hi));
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (b - r * (b - a), a + r * (b - a));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..80 {
+        if f1 < f2 {
+            (b, x2, f2) = (x2, x1, f1);
+            x1 = b - r * (b - a);
+            f1 = f(x1);
+        } else {
+            (a, x1, f1) = (x1, x2, f2);
+            x2 = a + r * (b - a);
+            f2 = f(x2);
+        }
+    }
+    let (fx, x) = if f1 < f2 { (f1, x1) } else { (f2, x2) };
+    if fx < best.0 { (fx, x) } else { best }
+}
+
+/// Where `f` first rises to `threshold` going from `from` (below it) towards `to`: scanned
+/// in steps of 0.005, then bisected; `to` if it never does.
+fn crossing(f: &impl Fn(f64) -> f64, from: f64, to: f64, threshold: f64) -> f64 {
+    let step = 0.005 * (to - from).signum();
+    let mut x = from;
+    while (to - x) * step.signum() > 0.0 {
+        let next = if (to - (x + step)) * step.signum() > 0.0 { x + step } else { to };
+        if f(next) >= threshold {
+            let (mut a, mut b) = (x, next);
+            for _ in 0..40 {
+                let mid = 0.5 * (a + b);
+                if f(mid) >= threshold {
+                    b = mid;
+                } else {
+                    a = mid;
+                }
+            }
+            return 0.5 * (a + b);
+        }
+        x = next;
+    }
+    to
 }
 
 #[cfg(test)]
@@ -539,8 +628,37 @@ mod tests {
             .map(|&dd: &f64| (dd, c * rho_b * g.sqrt() * (dd - k * d).powf(2.5)))
             .collect();
         let f = fit_beverloo(&pts, rho_b, g, d, None).unwrap();
-        assert!((f.exponent - 2.5).abs() < 1e-2 && (f.k - 1.5).abs() < 1e-2 && (f.c - 0.58).abs() < 1e-2, "{f:?}");
+        assert!((f.exponent - 2.5).abs() < 1e-3 && (f.k - 1.5).abs() < 1e-3 && (f.c - 0.58).abs() < 1e-3, "{f:?}");
+        assert!(f.rms_rel < 1e-6, "{f:?}");
         let f = fit_beverloo(&pts, rho_b, g, d, Some(2.5)).unwrap();
-        assert!((f.k - 1.5).abs() < 1e-3 && (f.c - 0.58).abs() < 1e-3, "{f:?}");
+        assert!((f.k - 1.5).abs() < 1e-4 && (f.c - 0.58).abs() < 1e-4 && f.exponent_interval.is_none(), "{f:?}");
+        assert!(fit_beverloo(&pts[..2], rho_b, g, d, None).is_err());
+        assert!(fit_beverloo(&pts, rho_b, g, d, Some(f64::NAN)).is_err());
+    }
+
+    /// Rates with +-3 % alternating errors: the fit's interval of `n` brackets the fitted
+    /// exponent, the profiled sum of squares at its ends is `S_min (1 + 1/(N - 3))` (checked by
+    /// refitting with the exponent fixed there), and it contains the true 5/2.
+    #[test]
+    fn beverloo_exponent_interval_is_the_profile_interval() {
+        let (c, k, rho_b) = (0.6, 1.4, 1.1);
+        let sizes = [5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0];
+        let pts: Vec<(f64, f64)> = sizes
+            .iter()
+            .enumerate()
+            .map(|(i, &dd): (usize, &f64)| {
+                (dd, c * rho_b * (dd - k).powf(2.5) * (1.0 + if i % 2 == 0 { 0.03 } else { -0.03 }))
+            })
+            .collect();
+        let f = fit_beverloo(&pts, rho_b, 1.0, 1.0, None).unwrap();
+        let (lo, hi) = f.exponent_interval.unwrap();
+        assert!(lo < f.exponent && f.exponent < hi && lo < 2.5 && hi > 2.5, "{f:?}");
+        let ss_min = f.rms_rel.powi(2) * pts.len() as f64;
+        let target = ss_min * (1.0 + 1.0 / (pts.len() - 3) as f64);
+        for end in [lo, hi] {
+            let p = fit_beverloo(&pts, rho_b, 1.0, 1.0, Some(end)).unwrap();
+            let ss = p.rms_rel.powi(2) * pts.len() as f64;
+            assert!((ss / target - 1.0).abs() < 1e-3, "at n = {end}: {ss} vs {target}");
+        }
     }
 }

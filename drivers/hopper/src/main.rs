@@ -10,8 +10,10 @@
 //! (a hopper-shaped insertion region, seeded from the simulation's generator; whatever does
 //! not fit at first is inserted as the packing settles) and settle under gravity. After the
 //! opening, particles falling below z = -2 are deleted; the cumulative mass and count removed
-//! against time is `NAME.discharge` (with the outlet size and the bulk density of the settled
-//! packing in its comment lines). The run stops when `--drain-fraction` of the particles
+//! against time is `NAME.discharge` (with, in its comment lines, the outlet size, the silo
+//! radius, and at the opening: the bulk density of the settled packing, the mass and number
+//! of the particles, their kinetic energy per particle in m g d (translational plus
+//! rotational: how much the packing is still moving) and the highest particle centre). The run stops when `--drain-fraction` of the particles
 //! have left, when nothing has left for 20 time units after the opening (a jam), or at tmax.
 //!
 //! Contacts as in `chute`: linear spring-dashpot, restitution 0.88, collision time
@@ -81,6 +83,12 @@ struct Hopper {
     bulk_density: Option<f64>,
     /// Mass of all particles at the opening.
     mass: f64,
+    /// Kinetic energy (translational and rotational) per particle at the opening, in m g d.
+    kinetic_at_opening: f64,
+    /// Highest particle centre at the opening.
+    top_at_opening: f64,
+    /// Particles in the silo at the opening.
+    count_at_opening: f64,
 }
 
 impl Hopper {
@@ -134,6 +142,11 @@ impl Hooks for Hopper {
             if self.bulk_density.is_none() {
                 self.bulk_density = self.measure_bulk_density(sim).or(Some(f64::NAN));
                 self.mass = (0..sim.particles().len()).map(|i| sim.particles().mass(i)).sum();
+                let e = sim.energies();
+                let n = sim.particles().len();
+                self.count_at_opening = n as f64;
+                self.kinetic_at_opening = (e.kinetic + e.rotational) / n.max(1) as f64;
+                self.top_at_opening = sim.particles().position().iter().map(|x| x.z).fold(f64::NEG_INFINITY, f64::max);
                 self.last_removal = t;
             }
             if self.drain.apply(sim) > 0 {
@@ -206,14 +219,31 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let mut hooks = Hopper { args: args.clone(), fill, drain, last_removal: 0.0, bulk_density: None, mass: f64::NAN };
+    let mut hooks = Hopper {
+        args: args.clone(),
+        fill,
+        drain,
+        last_removal: 0.0,
+        bulk_density: None,
+        mass: f64::NAN,
+        kinetic_at_opening: f64::NAN,
+        top_at_opening: f64::NAN,
+        count_at_opening: f64::NAN,
+    };
     let code = driver::run("hopper", &args.common, || build(&args), &mut hooks);
     if code != ExitCode::SUCCESS {
         return code;
     }
     let path = driver::output_dir("hopper", &args.common).join("hopper.discharge");
-    let meta =
-        [("outlet", args.outlet), ("bulk_density", hooks.bulk_density.unwrap_or(f64::NAN)), ("mass", hooks.mass)];
+    let meta = [
+        ("outlet", args.outlet),
+        ("radius", args.radius),
+        ("bulk_density", hooks.bulk_density.unwrap_or(f64::NAN)),
+        ("mass", hooks.mass),
+        ("count", hooks.count_at_opening),
+        ("kinetic_energy", hooks.kinetic_at_opening),
+        ("top", hooks.top_at_opening),
+    ];
     if let Err(e) = write_discharge(&path, &meta, hooks.drain.history()) {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
