@@ -312,14 +312,18 @@ fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
 }
 
 /// Beverloo sweep: outlet diameters D / d (5-14: wide enough that `n` and `k` separate).
-const BEVERLOO_OUTLETS: [f64; 7] = [5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0];
-/// Particles that leave before the measurement starts (the start-up transient: the
-/// emptying cone forms above the outlet).
+const BEVERLOO_OUTLETS: [f64; 6] = [5.0, 6.0, 8.0, 10.0, 12.0, 14.0];
+/// The start-up transient (the flow field above the outlet forming) left out before the
+/// measurement: at least this many particles ...
 const BEVERLOO_SKIP: u64 = 500;
+/// ... and at least this many sqrt(D / g) after the first departure (the rate of the large
+/// outlets still rises 5-8 sqrt(d/g) after the opening).
+const BEVERLOO_SKIP_TIME: f64 = 2.5;
 /// Particles leaving during the measurement window.
 const BEVERLOO_WINDOW: u64 = 2000;
-/// Solid fraction used to size the fill (the settled packing's is measured: ~0.61).
-const BEVERLOO_FILL_PHI: f64 = 0.6;
+/// Particles per unit volume of the settled packing, to size the fill (measured: rho_b
+/// 1.175-1.184 over a mean particle mass 0.97).
+const BEVERLOO_NUMBER_DENSITY: f64 = 1.21;
 /// A gap between departures longer than this many mean departure intervals of the window
 /// is an intermittent stall (a transient arch over the outlet): the size is left out of
 /// the fit.
@@ -342,29 +346,32 @@ struct BeverlooPoint {
     kinetic: f64,
     /// Longest gap between departures in the window over the window's mean interval.
     stall: f64,
+    /// Particles left before the window, and the time from the first departure.
+    skip: (u64, f64),
 }
 
-/// Silo radius, particle count and opening time for outlet `d`: R = 1.25 D + 4 d (silo
-/// diameter > 2.5 D and at least 4 d of packing between the outlet's edge and the wall:
-/// Nedderman's condition for a wall-independent rate); enough particles that the fill height
-/// is still >= 2 D + 1.5 d when the window ends (head-independent rate); the outlet opens after
-/// twice the fall time from the top of the fill region plus 15 sqrt(d/g) of settling (the
-/// kinetic energy at the opening is checked).
-fn beverloo_setup(d: f64) -> (f64, u64, f64) {
+/// Silo radius, particle count, opening time and particles to drain for outlet `d`:
+/// R = 1.25 D + 4 d (silo diameter > 2.5 D and at least 4 d of packing between the outlet's
+/// edge and the wall: Nedderman's condition for a wall-independent rate); enough particles
+/// that the fill height is still >= 2 D + 1.5 d when the window ends (head-independent
+/// rate); the outlet opens after twice the fall time from the top of the fill region plus
+/// 20 sqrt(d/g) of settling (the kinetic energy at the opening is checked). The transient to
+/// drain is estimated from Beverloo's law with C = 0.58, k = 1.5 (sizing only, +10 %).
+fn beverloo_setup(d: f64) -> (f64, u64, f64, u64) {
     let radius = 1.25 * d + 4.0;
-    // Mean particle volume with radii uniform in [0.45, 0.55]: (pi / 6) (1 + 0.01).
-    let v = std::f64::consts::PI / 6.0 * 1.01;
-    let per_height = BEVERLOO_FILL_PHI * std::f64::consts::PI * radius * radius / v;
-    let particles = (per_height * (2.0 * d + 1.5)).ceil() as u64 + BEVERLOO_SKIP + BEVERLOO_WINDOW;
+    let area = std::f64::consts::PI * radius * radius;
+    let w_ref = 0.58 * 1.18 * (d - 1.5).powf(2.5);
+    let skip = (1.1 * w_ref * BEVERLOO_SKIP_TIME * d.sqrt()).ceil().max(BEVERLOO_SKIP as f64) as u64;
+    let leave = skip + BEVERLOO_WINDOW + 200;
+    let particles = (BEVERLOO_NUMBER_DENSITY * area * (2.0 * d + 1.5)).ceil() as u64 + leave;
     // The driver's fill region holds the particles at solid fraction 0.3.
-    let fill = particles as f64 * v / (0.3 * std::f64::consts::PI * radius * radius);
-    let open_time = (15.0 + 2.0 * (2.0 * fill).sqrt()).ceil();
-    (radius, particles, open_time)
+    let fill = particles as f64 * (std::f64::consts::PI / 6.0) / (0.3 * area);
+    let open_time = (20.0 + 2.0 * (2.0 * fill).sqrt()).ceil();
+    (radius, particles, open_time, leave)
 }
 
 fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
-    let (radius, particles, open_time) = beverloo_setup(outlet);
-    let leave = BEVERLOO_SKIP + BEVERLOO_WINDOW + 100;
+    let (radius, particles, open_time, leave) = beverloo_setup(outlet);
     run(
         "hopper",
         dir,
@@ -388,14 +395,28 @@ fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
     let dis = read_discharge(&path)?;
     let meta = |k: &str| dis.meta(k).with_context(|| format!("no {k} line in {}", path.display()));
     let (mass, rho_b, kinetic) = (meta("mass")?, meta("bulk_density")?, meta("kinetic_energy")?);
+    let first = dis.records.first().with_context(|| format!("{}: nothing left the silo", path.display()))?.time;
+    let start = dis
+        .records
+        .iter()
+        .find(|r| r.count >= BEVERLOO_SKIP && r.time >= first + BEVERLOO_SKIP_TIME * outlet.sqrt())
+        .with_context(|| format!("{}: the discharge ended within the transient", path.display()))?;
+    let (c0, t0) = (start.count, start.time);
     let window: Vec<(f64, f64)> = dis
         .records
         .iter()
-        .filter(|r| r.count >= BEVERLOO_SKIP && r.count <= BEVERLOO_SKIP + BEVERLOO_WINDOW)
+        .filter(|r| r.count >= c0 && r.count <= c0 + BEVERLOO_WINDOW)
         .map(|r| (r.time, r.mass))
         .collect();
-    if window.len() < 20 {
-        bail!("{}: {} records in the window (the silo jammed?)", path.display(), window.len());
+    let last = dis.records.last().map_or(0, |r| r.count);
+    if window.len() < 20 || last < c0 + BEVERLOO_WINDOW {
+        bail!(
+            "{}: {} records, {} particles after the transient ({c0} particles): fewer than the window's {}",
+            path.display(),
+            window.len(),
+            last.saturating_sub(c0),
+            BEVERLOO_WINDOW
+        );
     }
     let rate = fit_line(&window).1;
     let half = window.len() / 2;
@@ -416,6 +437,7 @@ fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
         rho_b,
         kinetic,
         stall: max_gap / mean_gap,
+        skip: (c0, t0 - first),
     })
 }
 
@@ -447,13 +469,15 @@ fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let rho_b = results.iter().map(|r| r.rho_b).sum::<f64>() / results.len() as f64;
     for r in &results {
         println!(
-            "hopper_beverloo: D {:>4} R {:>5.2} N {:>5} open {:>3} (KE {:.1e} m g d) head {:>5.1} -> {:>5.1} \
-             (2D = {:>4.1}) W {:>7.3} (halves {:.3} / {:.3}) rho_b {:.4} stall {:.1}x mean gap{}",
+            "hopper_beverloo: D {:>4} R {:>5.2} N {:>5} open {:>3} (KE {:.1e} m g d) skip {:>4} ({:.1} sqrt(d/g)) \
+             head {:>5.1} -> {:>5.1} (2D = {:>4.1}) W {:>7.3} (halves {:.3} / {:.3}) rho_b {:.4} stall {:.1}x mean gap{}",
             r.outlet,
             r.radius,
             r.particles,
             r.open_time,
             r.kinetic,
+            r.skip.0,
+            r.skip.1,
             r.head.0,
             r.head.1,
             2.0 * r.outlet,

@@ -19,6 +19,12 @@
 //! Contacts as in `chute`: linear spring-dashpot, restitution 0.88, collision time
 //! `--collision-time` (default 0.05), sliding friction k_t = 2/7 k_n, mu = `--friction`;
 //! walls have the particles' species. Time step t_c / 20.
+//!
+//! The Beverloo sweep (`cargo xtask cases --long hopper_beverloo`) scales the scene with the
+//! outlet: radius 1.25 D + 4 d (silo diameter > 2.5 D, Nedderman's condition for a rate
+//! independent of the wall), enough particles that the fill height stays above 2 D while the
+//! rate is measured, and an opening time long enough for the packing to come to rest (the
+//! kinetic energy at the opening is in the discharge file).
 
 use std::process::ExitCode;
 
