@@ -2,9 +2,6 @@
 //! (a few steps) with all its files switched off (`--files none`), writes nothing into its
 //! output folder, and run with its defaults writes exactly the files the README's output
 //! table documents for it.
-//!
-//! The hopper is left out of the files-off half: its `hopper.discharge` is written by the
-//! driver itself and does not yet follow `--files` (the flows helper owns `drivers/hopper`).
 
 use std::path::Path;
 
@@ -124,12 +121,11 @@ fn run_into(bin: &str, dir: &Path, pre: &[&str], args: &[&str], files: Option<&s
     Ok(())
 }
 
-/// `--files none`: an empty output folder, for every driver (but the hopper, see the module
-/// documentation) and example scene.
+/// `--files none`: an empty output folder, for every driver and example scene.
 fn outputs_off(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "outputs_off";
     let mut checks = Vec::new();
-    for r in DRIVERS.iter().filter(|r| r.bin != "hopper") {
+    for r in DRIVERS {
         let d = dir.join(r.bin);
         run_into(r.bin, &d, &[], r.args, Some("none"))?;
         checks.push(exactly(g, &format!("{} --files none writes", r.bin), &d, &[])?);

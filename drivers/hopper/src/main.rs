@@ -56,7 +56,7 @@ struct Args {
     #[arg(long, default_value_t = 25.0, value_parser = driver::non_negative_f64)]
     open_time: f64,
     /// Stop once this fraction of the particles has left
-    #[arg(long, default_value_t = 0.8, value_parser = fraction)]
+    #[arg(long, default_value_t = 0.8, value_parser = driver::unit_fraction)]
     drain_fraction: f64,
     /// Contact duration t_c in sqrt(d/g)
     #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
@@ -64,14 +64,6 @@ struct Args {
     /// Seed of the radii and positions
     #[arg(long, default_value_t = 0)]
     seed: u64,
-}
-
-fn fraction(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
-        Ok(x) => Err(format!("expected a number in (0, 1], got {x}")),
-        Err(_) => Err(format!("expected a number, got '{s}'")),
-    }
 }
 
 const DENSITY: f64 = 6.0 / std::f64::consts::PI;
@@ -236,9 +228,12 @@ fn main() -> ExitCode {
         top_at_opening: f64::NAN,
         count_at_opening: f64::NAN,
     };
-    let code = driver::run("hopper", &args.common, || build(&args), &mut hooks);
+    let code = driver::run_with_extras("hopper", &args.common, &[OutputFile::Discharge], || build(&args), &mut hooks);
     if code != ExitCode::SUCCESS {
         return code;
+    }
+    if !args.common.writes(OutputFile::Discharge) {
+        return ExitCode::SUCCESS;
     }
     let path = driver::output_dir("hopper", &args.common).join("hopper.discharge");
     let meta = [
