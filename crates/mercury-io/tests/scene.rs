@@ -315,7 +315,7 @@ fn a_deletion_plane_removes_from_its_start_and_writes_the_discharge() {
         "{HEAD}[[particle]]\nposition = [0.05, 0.05, 0.01]\nradius = 0.005\n[[particle]]\nposition = [0.05, 0.05, 0.05]\n\
          radius = 0.005\n[[particle]]\nposition = [0.02, 0.02, 0.02]\nradius = 0.005\nfixed = true\n\
          [[deletion]]\nkind = \"plane\"\nnormal = [0, 0, -1]\nposition = -0.03\nactive_from = 0.5\n\
-         discharge = {{ outlet = 0.02 }}\nstop_count = 1\n"
+         discharge = {{ outlet = 0.02, radius = 0.04 }}\nstop_count = 1\n"
     );
     let BuiltScene { mut sim, mut hooks, .. } = build(&text);
     hooks.actions_before_time_step(&mut sim);
@@ -332,7 +332,11 @@ fn a_deletion_plane_removes_from_its_start_and_writes_the_discharge() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = hooks.write_discharge(&dir, "t").unwrap().unwrap();
     let d = mercury_io::flows::read_discharge(&path).unwrap();
-    assert_eq!(d.meta, vec![("outlet".to_string(), 0.02), ("mass".to_string(), mass)]);
+    // At the activation: 3 particles (the fixed one counted), at rest, the highest centre
+    // at z = 0.05.
+    let expected =
+        [("outlet", 0.02), ("radius", 0.04), ("mass", mass), ("count", 3.0), ("kinetic_energy", 0.0), ("top", 0.05)];
+    assert_eq!(d.meta, expected.map(|(k, v)| (k.to_string(), v)).to_vec());
     assert_eq!(d.records.len(), 1);
     assert_eq!((d.records[0].time, d.records[0].mass, d.records[0].count), (0.5, m0, 1));
     std::fs::remove_dir_all(&dir).unwrap();

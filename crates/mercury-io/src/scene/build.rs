@@ -95,13 +95,17 @@ struct RunInsertion {
 struct RunDeletion {
     boundary: DeletionBoundary,
     active_from: f64,
-    discharge: Option<(Option<f64>, Option<BulkDensityDef>)>,
+    discharge: Option<(Option<f64>, Option<f64>, Option<BulkDensityDef>)>,
     stop_count: Option<u64>,
     stop_idle: Option<f64>,
     activated: bool,
     last_removal: f64,
     bulk_density: f64,
     mass: f64,
+    /// Particle count, kinetic energy per particle and highest centre at the activation.
+    count: f64,
+    kinetic_energy: f64,
+    top: f64,
 }
 
 impl RunDeletion {
@@ -219,14 +223,20 @@ impl SceneHooks {
     pub fn write_discharge(&self, dir: &Path, name: &str) -> Result<Option<PathBuf>, IoError> {
         let Some(d) = self.deletions.iter().find(|d| d.discharge.is_some()) else { return Ok(None) };
         let mut meta = Vec::new();
-        if let Some((outlet, bulk)) = &d.discharge {
+        if let Some((outlet, radius, bulk)) = &d.discharge {
             if let Some(o) = outlet {
                 meta.push(("outlet", *o));
+            }
+            if let Some(r) = radius {
+                meta.push(("radius", *r));
             }
             if bulk.is_some() {
                 meta.push(("bulk_density", d.bulk_density));
             }
             meta.push(("mass", d.mass));
+            meta.push(("count", d.count));
+            meta.push(("kinetic_energy", d.kinetic_energy));
+            meta.push(("top", d.top));
         }
         let path = dir.join(format!("{name}.discharge"));
         crate::flows::write_discharge(&path, &meta, d.boundary.history())?;
@@ -315,11 +325,18 @@ impl Hooks for SceneHooks {
             }
             if !d.activated {
                 d.activated = true;
-                if let Some((_, Some(b))) = &d.discharge {
+                if let Some((_, _, Some(b))) = &d.discharge {
                     d.bulk_density = RunDeletion::measure_bulk_density(b, sim);
                 }
                 let p = sim.particles();
                 d.mass = (0..p.len()).filter(|&i| !p.fixed()[i]).map(|i| p.mass(i)).sum();
+                if d.discharge.is_some() {
+                    let e = sim.energies();
+                    let n = sim.particles().len();
+                    d.count = n as f64;
+                    d.kinetic_energy = (e.kinetic + e.rotational) / n.max(1) as f64;
+                    d.top = sim.particles().position().iter().map(|x| x.z).fold(f64::NEG_INFINITY, f64::max);
+                }
                 d.last_removal = t;
             }
             if d.boundary.apply(sim) > 0 {
@@ -1790,13 +1807,14 @@ impl<'a> Builder<'a> {
             Some(dd) => {
                 let dp = p.key("discharge");
                 let outlet = dd.outlet.map(|o| cx.positive(&dp.key("outlet"), o)).transpose()?;
+                let radius = dd.radius.map(|r| cx.positive(&dp.key("radius"), r)).transpose()?;
                 if let Some(b) = &dd.bulk_density {
                     let bp = dp.key("bulk_density");
                     cx.positive(&bp.key("radius"), b.radius)?;
                     cx.finite(&bp.key("z_min"), b.z_min)?;
                     cx.non_negative(&bp.key("top_margin"), b.top_margin)?;
                 }
-                Some((outlet, dd.bulk_density))
+                Some((outlet, radius, dd.bulk_density))
             }
         };
         if d.stop_count == Some(0) {
@@ -1813,6 +1831,9 @@ impl<'a> Builder<'a> {
             last_removal: 0.0,
             bulk_density: f64::NAN,
             mass: f64::NAN,
+            count: f64::NAN,
+            kinetic_energy: f64::NAN,
+            top: f64::NAN,
         })
     }
 

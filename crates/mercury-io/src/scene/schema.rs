@@ -810,14 +810,18 @@ pub struct DeletionDef {
     pub stop_idle: Option<f64>,
 }
 
-/// `discharge = { ... }`: the `# KEY VALUE` lines of `NAME.discharge`: `outlet` (if given),
-/// `bulk_density` (if `bulk_density` is given: measured when the boundary becomes active) and
-/// `mass` (of all non-fixed particles then), in that order.
+/// `discharge = { ... }`: the `# KEY VALUE` lines of `NAME.discharge`: `outlet` and `radius`
+/// (if given), `bulk_density` (if `bulk_density` is given: measured when the boundary becomes
+/// active), then, measured at that moment, `mass` (of all non-fixed particles), `count` (of
+/// particles), `kinetic_energy` (translational + rotational, per particle) and `top` (the
+/// highest particle centre), in that order (the `hopper` driver's lines).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DischargeDef {
     /// The outlet size, written as `# outlet`.
     pub outlet: Option<f64>,
+    /// The silo radius, written as `# radius`.
+    pub radius: Option<f64>,
     /// Where the bulk density is measured.
     pub bulk_density: Option<BulkDensityDef>,
 }
