@@ -272,27 +272,34 @@ fn total_mass(path: &Path) -> anyhow::Result<f64> {
     read_discharge(path)?.meta("mass").with_context(|| format!("no mass line in {}", path.display()))
 }
 
-fn hopper_run(dir: &Path, outlet: f64, radius: f64, particles: u64, drain: f64) -> anyhow::Result<PathBuf> {
-    run(
-        "hopper",
-        dir,
-        &[
-            "--outlet".into(),
-            format!("{outlet}"),
-            "--radius".into(),
-            format!("{radius}"),
-            "--particles".into(),
-            format!("{particles}"),
-            "--drain-fraction".into(),
-            format!("{drain}"),
-        ],
-    )?;
+/// Runs the `hopper` driver into `dir` with the given outlet, silo radius, particle count
+/// and drain fraction, plus `extra` options; returns the path of its discharge file.
+fn hopper_run(
+    dir: &Path,
+    outlet: f64,
+    radius: f64,
+    particles: u64,
+    drain: f64,
+    extra: &[String],
+) -> anyhow::Result<PathBuf> {
+    let mut args = vec![
+        "--outlet".into(),
+        format!("{outlet}"),
+        "--radius".into(),
+        format!("{radius}"),
+        "--particles".into(),
+        format!("{particles}"),
+        "--drain-fraction".into(),
+        format!("{drain}"),
+    ];
+    args.extend_from_slice(extra);
+    run("hopper", dir, &args)?;
     Ok(dir.join("hopper.discharge"))
 }
 
 fn hopper_steady(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "hopper_steady";
-    let path = hopper_run(dir, 5.0, 6.0, 2000, 0.75)?;
+    let path = hopper_run(dir, 5.0, 6.0, 2000, 0.75, &[])?;
     let m = total_mass(&path)?;
     let (w1, w2) = discharge_rates(&path, m, 0.1, 0.7)?;
     let rho_b = read_discharge(&path)?.meta("bulk_density").context("no bulk_density in hopper.discharge")?;
@@ -372,26 +379,15 @@ fn beverloo_setup(d: f64) -> (f64, u64, f64, u64) {
 
 fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
     let (radius, particles, open_time, leave) = beverloo_setup(outlet);
-    run(
-        "hopper",
+    let path = hopper_run(
         dir,
-        &[
-            "--outlet".into(),
-            format!("{outlet}"),
-            "--radius".into(),
-            format!("{radius}"),
-            "--particles".into(),
-            format!("{particles}"),
-            "--open-time".into(),
-            format!("{open_time}"),
-            "--drain-fraction".into(),
-            format!("{}", leave as f64 / particles as f64),
-            // Snapshots every 20 sqrt(d/g) (the sweep reads only the discharge file).
-            "--save-count".into(),
-            "8000".into(),
-        ],
+        outlet,
+        radius,
+        particles,
+        leave as f64 / particles as f64,
+        // Snapshots every 20 sqrt(d/g) (the sweep reads only the discharge file).
+        &["--open-time".into(), format!("{open_time}"), "--save-count".into(), "8000".into()],
     )?;
-    let path = dir.join("hopper.discharge");
     let dis = read_discharge(&path)?;
     let meta = |k: &str| dis.meta(k).with_context(|| format!("no {k} line in {}", path.display()));
     let (mass, rho_b, kinetic) = (meta("mass")?, meta("bulk_density")?, meta("kinetic_energy")?);
