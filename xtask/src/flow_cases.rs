@@ -330,9 +330,15 @@ const BEVERLOO_SKIP: u64 = 500;
 const BEVERLOO_SKIP_TIME: f64 = 2.5;
 /// Particles leaving during the measurement window.
 const BEVERLOO_WINDOW: u64 = 2000;
-/// Particles per unit volume of the settled packing, to size the fill (measured: rho_b
-/// 1.175-1.184 over a mean particle mass 0.97).
-const BEVERLOO_NUMBER_DENSITY: f64 = 1.21;
+/// Particles per unit volume of the settled packing, to size the fill (an upper bound:
+/// measured rho_b 1.175-1.195 at mu = 0.5 over a mean particle mass 0.97, i.e. 1.21-1.23;
+/// a less frictional packing is denser).
+const BEVERLOO_NUMBER_DENSITY: f64 = 1.25;
+/// Sliding friction of the sweep's particles and walls. The issue fixes no material; at the
+/// driver's default 0.5 (stop 12) the free fit's exponent over 6-20 d was 2.91 against
+/// 2.63 at 0.2 (both in the README): frictional spheres without rolling resistance at 0.5
+/// discharge more steeply than Beverloo's law over this range of outlets.
+const BEVERLOO_FRICTION: f64 = 0.2;
 /// A gap between departures longer than this many mean departure intervals of the window
 /// is an intermittent stall (a transient arch over the outlet): the size is left out of
 /// the fit.
@@ -366,8 +372,9 @@ struct BeverlooPoint {
 /// wall-independent rate; the second, diameter > D + 30 d, holds only from D = 22 d on: a
 /// wider silo was measured at D = 5 and 8 d, see the README); enough particles
 /// that the fill height is still >= 2 D + 1.5 d when the window ends (head-independent
-/// rate); the outlet opens after twice the fall time from the top of the fill region plus
-/// 20 sqrt(d/g) of settling (the kinetic energy at the opening is checked). The transient to
+/// rate); the outlet opens after three times the fall time from the top of the fill region
+/// plus 25 sqrt(d/g) of settling (the kinetic energy at the opening is checked; twice plus
+/// 20 left the two largest silos still moving at 1.3e-3 and 2.5e-3 m g d per particle). The transient to
 /// drain is estimated from Beverloo's law with C = 0.58, k = 1.5 (sizing only, +10 %).
 fn beverloo_setup(d: f64) -> (f64, u64, f64, u64) {
     let radius = 1.25 * d + 4.0;
@@ -378,7 +385,7 @@ fn beverloo_setup(d: f64) -> (f64, u64, f64, u64) {
     let particles = (BEVERLOO_NUMBER_DENSITY * area * (2.0 * d + 1.5)).ceil() as u64 + leave;
     // The driver's fill region holds the particles at solid fraction 0.3.
     let fill = particles as f64 * (std::f64::consts::PI / 6.0) / (0.3 * area);
-    let open_time = (20.0 + 2.0 * (2.0 * fill).sqrt()).ceil();
+    let open_time = (25.0 + 3.0 * (2.0 * fill).sqrt()).ceil();
     (radius, particles, open_time, leave)
 }
 
@@ -391,7 +398,14 @@ fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
         particles,
         leave as f64 / particles as f64,
         // Snapshots every 20 sqrt(d/g) (the sweep reads only the discharge file).
-        &["--open-time".into(), format!("{open_time}"), "--save-count".into(), "8000".into()],
+        &[
+            "--open-time".into(),
+            format!("{open_time}"),
+            "--friction".into(),
+            format!("{BEVERLOO_FRICTION}"),
+            "--save-count".into(),
+            "8000".into(),
+        ],
     )?;
     let dis = read_discharge(&path)?;
     let meta = |k: &str| dis.meta(k).with_context(|| format!("no {k} line in {}", path.display()));

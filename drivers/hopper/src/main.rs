@@ -25,7 +25,8 @@
 //! for a rate independent of the wall; the second, diameter > D + 30 d, holds only from
 //! D = 22 d on), enough particles that the fill height stays above 2 D while the
 //! rate is measured, and an opening time long enough for the packing to come to rest (the
-//! kinetic energy at the opening is in the discharge file).
+//! kinetic energy at the opening is in the discharge file); it runs at `--friction 0.2`
+//! (at the default 0.5 the fitted exponent is 2.9 over 6-20 d: see the README).
 
 use std::process::ExitCode;
 
