@@ -18,7 +18,8 @@
 //!
 //! Contacts as in `chute`: linear spring-dashpot, restitution 0.88, collision time
 //! `--collision-time` (default 0.05), sliding friction k_t = 2/7 k_n, mu = `--friction`;
-//! walls have the particles' species. Time step t_c / 20.
+//! rolling friction (off by default) k_r = 2/7 k_n, mu_r = `--rolling-friction`; walls
+//! have the particles' species. Time step t_c / 20.
 //!
 //! The Beverloo sweep (`cargo xtask cases --long hopper_beverloo`) scales the scene with the
 //! outlet: radius 1.25 D + 4 d (silo diameter > 2.5 D, the first of Nedderman's conditions
@@ -55,6 +56,9 @@ struct Args {
     /// Sliding friction coefficient mu
     #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
     friction: f64,
+    /// Rolling friction coefficient mu_r (0: none; rolling stiffness 2/7 k_n, no dashpot)
+    #[arg(long, default_value_t = 0.0, value_parser = driver::non_negative_f64)]
+    rolling_friction: f64,
     /// Time at which the outlet opens
     #[arg(long, default_value_t = 25.0, value_parser = driver::non_negative_f64)]
     open_time: f64,
@@ -143,11 +147,14 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
     let m = particle_mass(DENSITY, 0.5, Dimension::Three);
     let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
-    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
+    let mut species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
         2.0 / 7.0 * law.stiffness,
         0.0,
         a.friction,
     )?;
+    if a.rolling_friction > 0.0 {
+        species = species.with_rolling_friction(2.0 / 7.0 * law.stiffness, 0.0, a.rolling_friction)?;
+    }
     sim.add_species(species);
     if 0.5 * a.outlet >= a.radius {
         return Err(format!("--outlet {} must be smaller than the silo's diameter {}", a.outlet, 2.0 * a.radius).into());
