@@ -330,9 +330,10 @@ const BEVERLOO_SKIP: u64 = 500;
 const BEVERLOO_SKIP_TIME: f64 = 2.5;
 /// Particles leaving during the measurement window.
 const BEVERLOO_WINDOW: u64 = 2000;
-/// Particles per unit volume of the settled packing, to size the fill (an upper bound:
-/// measured rho_b 1.175-1.195 at mu = 0.5 over a mean particle mass 0.97, i.e. 1.21-1.23;
-/// a less frictional packing is denser).
+/// Particles per unit volume of the settled packing, to size the fill. Not a bound: the
+/// sweep at mu = 0.2 measured rho_b 1.2115-1.2382 over a mean particle mass 0.97 (1.25-1.28
+/// per d^3); the +1.5 d of the target head covers the difference (fill height at the
+/// window's end 1.02-1.16 x 2 D, checked from the measured rho_b).
 const BEVERLOO_NUMBER_DENSITY: f64 = 1.25;
 /// Sliding friction of the sweep's particles and walls. The issue fixes no material; at the
 /// driver's default 0.5 (stop 12) the free fit's exponent over 6-20 d was 2.91 against
