@@ -375,8 +375,9 @@ struct BeverlooPoint {
 /// that the fill height is still >= 2 D + 1.5 d when the window ends (head-independent
 /// rate); the outlet opens after three times the fall time from the top of the fill region
 /// plus 25 sqrt(d/g) of settling (the kinetic energy at the opening is checked; twice plus
-/// 20 left the two largest silos still moving at 1.3e-3 and 2.5e-3 m g d per particle). The transient to
-/// drain is estimated from Beverloo's law with C = 0.58, k = 1.5 (sizing only, +10 %).
+/// 20 left the two largest silos still moving at 1.3e-3 and 2.5e-3 m g d per particle).
+/// The transient to drain is estimated from Beverloo's law with C = 0.58, k = 1.5 (sizing
+/// only, +10 %).
 fn beverloo_setup(d: f64) -> (f64, u64, f64, u64) {
     let radius = 1.25 * d + 4.0;
     let area = std::f64::consts::PI * radius * radius;

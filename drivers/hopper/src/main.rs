@@ -147,13 +147,12 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
     let m = particle_mass(DENSITY, 0.5, Dimension::Three);
     let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
-    let mut species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
-        2.0 / 7.0 * law.stiffness,
-        0.0,
-        a.friction,
-    )?;
+    // Sliding and rolling springs: 2/7 of the normal stiffness.
+    let k_t = 2.0 / 7.0 * law.stiffness;
+    let mut species =
+        Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(k_t, 0.0, a.friction)?;
     if a.rolling_friction > 0.0 {
-        species = species.with_rolling_friction(2.0 / 7.0 * law.stiffness, 0.0, a.rolling_friction)?;
+        species = species.with_rolling_friction(k_t, 0.0, a.rolling_friction)?;
     }
     sim.add_species(species);
     if 0.5 * a.outlet >= a.radius {
