@@ -21,6 +21,20 @@ pub struct FccOptions {
     pub frictionless: bool,
     /// Use the scalar reference kernels (for profiling comparisons).
     pub reference_kernels: bool,
+    /// The contact law.
+    pub law: FccLaw,
+}
+
+/// The contact law of the fcc benchmark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum FccLaw {
+    /// Linear spring-dashpot with Cundall-Strack sliding friction (`lammps_bench.in`).
+    #[default]
+    Linear,
+    /// Hertz with Tsuji damping (e = 0.5) and Mindlin friction, LAMMPS' `pair granular
+    /// hertz/material 2.5e6 0.5 0.3 tangential mindlin NULL 1.0 0.5 damping tsuji`
+    /// (`lammps_hertz_mindlin.in`).
+    HertzMindlin,
 }
 
 /// Builds the peer benchmark scene: N = 4 n^3 spheres of diameter 1 and mass 1 (density
@@ -37,8 +51,16 @@ pub fn fcc_scene(o: &FccOptions) -> anyhow::Result<Simulation> {
     sim.set_periodic([true, true, true])?;
     sim.set_time_step(1e-4)?;
     let density = 6.0 / std::f64::consts::PI;
-    let species = Species::linear(density, 2e5, 15.0)?;
-    let species = if o.frictionless { species } else { with_benchmark_friction(species)? };
+    let species = match o.law {
+        FccLaw::Linear => {
+            let species = Species::linear(density, 2e5, 15.0)?;
+            if o.frictionless { species } else { with_benchmark_friction(species)? }
+        }
+        FccLaw::HertzMindlin => {
+            let s = Species::hertz_mindlin_tsuji(density, 2.5e6, 0.3, 0.5, 1.0, 0.5)?;
+            if o.frictionless { s.with_friction(mercury::contact::FrictionModel::NONE) } else { s }
+        }
+    };
     sim.add_species(species);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(4928459);
     let basis = [DVec3::ZERO, DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.5, 0.0, 0.5), DVec3::new(0.0, 0.5, 0.5)];
@@ -94,7 +116,9 @@ pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
         let contacts = sim.pair_contacts().len() as f64 * 2.0 / n as f64;
         let e = sim.energies();
         println!(
-            "fcc: N = {n}, rho = {}, {} steps, {} thread(s), {:.2} contacts/sphere, KE = {:.6}, {:.3} s, {} list builds",
+            "fcc: {:?}, kernel {}, N = {n}, rho = {}, {} steps, {} thread(s), {:.2} contacts/sphere, KE = {:.6}, {:.3} s, {} list builds",
+            o.law,
+            sim.kernel_name(),
             o.rho,
             summary.steps,
             o.threads,
@@ -326,7 +350,15 @@ fn layer(n: usize, dim: Dimension) -> anyhow::Result<Simulation> {
 pub fn reduced(steps: u64) -> anyhow::Result<()> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     pool.install(|| -> anyhow::Result<()> {
-        let o = FccOptions { cells: 8, rho: 1.5027, steps, threads: 1, frictionless: true, reference_kernels: false };
+        let o = FccOptions {
+            cells: 8,
+            rho: 1.5027,
+            steps,
+            threads: 1,
+            frictionless: true,
+            reference_kernels: false,
+            law: FccLaw::Linear,
+        };
         let mut rows = Vec::new();
         let mut reduced = fcc_scene(&o)?;
         rows.push(("fcc, reduced model", reduced.model_summary(), time_steps(&mut reduced, steps)?));

@@ -68,6 +68,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "law_adhesion", gold: false, long: false, run: law_adhesion },
         Case { name: "law_jkr", gold: false, long: false, run: law_jkr },
         Case { name: "law_plastic", gold: false, long: false, run: law_plastic },
+        Case { name: "law_hertz_tsuji", gold: false, long: false, run: law_hertz_tsuji },
         Case { name: "ene_tangential_spring", gold: false, long: false, run: ene_tangential_spring },
     ]
 }
@@ -925,6 +926,63 @@ fn law_linear(dir: &Path) -> anyhow::Result<Vec<Check>> {
         checks.push(Check::at_most(g, format!("e = {e}: delta_max vs closed form"), w_d, 2e-3, "rel"));
     }
     write_table(dir, "points.txt", &table)?;
+    Ok(checks)
+}
+
+// ===== Hertz + Tsuji damping against LAMMPS =====
+
+/// Hertz-Mindlin with Tsuji damping (`Species::hertz_mindlin_tsuji`) on the two-sphere impact
+/// of `testdata/lammps/tsuji_impact.in` (diameter 1, mass 1, E = 2.5e6, nu = 0.3, approach
+/// speed 1, dt = 1e-5): the restitution against LAMMPS' `damping tsuji` (the committed numbers
+/// of `tsuji_impact.csv`, written by `tsuji_impact.sh` with the Debian LAMMPS 29 Sep 2021) within
+/// 0.5 %, and against the restitution Tsuji's fit realises (`tsuji_restitution`: the exact
+/// restitution of the Hertz dashpot with `d = alpha(e)`) within 0.5 %. The restitution each
+/// row was set for is shown beside it: Tsuji's polynomial misses it by the fit error.
+fn law_hertz_tsuji(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "law_hertz_tsuji";
+    let csv = std::fs::read_to_string(workspace_root().join("testdata/lammps/tsuji_impact.csv"))?;
+    let mut rows = Vec::new();
+    for line in csv.lines().filter(|l| !l.starts_with('#') && !l.starts_with("e_set")) {
+        let mut it = line.split(',').map(|x| x.trim().parse::<f64>());
+        match (it.next(), it.next()) {
+            (Some(Ok(a)), Some(Ok(b))) => rows.push((a, b)),
+            _ => anyhow::bail!("testdata/lammps/tsuji_impact.csv: bad line {line:?} (expected e_set,e_lammps)"),
+        }
+    }
+    anyhow::ensure!(rows.len() >= 3, "testdata/lammps/tsuji_impact.csv: {} rows, expected at least 3", rows.len());
+    let mut table = String::from("# e_set e_lammps e_mercury e_fit\n");
+    let mut checks = Vec::new();
+    for (e_set, e_lammps) in rows {
+        let s = Species::hertz_mindlin_tsuji(1.909859, 2.5e6, 0.3, e_set, 1.0, 0.5)?;
+        let mut sim = Simulation::new("tsuji");
+        sim.set_domain(DVec3::splat(-5.0), DVec3::splat(5.0))?;
+        sim.set_time_step(1e-5)?;
+        sim.add_species(s);
+        sim.add_particle(Particle::new(DVec3::new(-0.51, 0.0, 0.0), 0.5).with_velocity(DVec3::new(0.5, 0.0, 0.0)))?;
+        sim.add_particle(Particle::new(DVec3::new(0.51, 0.0, 0.0), 0.5).with_velocity(DVec3::new(-0.5, 0.0, 0.0)))?;
+        sim.set_time_max(0.05)?;
+        sim.solve(&mut mercury::core::NoHooks, &mut mercury::core::NoOutput)?;
+        let p = sim.particles();
+        anyhow::ensure!(sim.pair_contacts().is_empty(), "the spheres are still in contact at t = 0.05");
+        let e_out = (p.velocity()[1].x - p.velocity()[0].x) / 1.0;
+        let e_fit = mercury::contact::tsuji_restitution(e_set)?;
+        let _ = writeln!(table, "{e_set} {e_lammps:.10} {e_out:.10} {e_fit:.10}");
+        checks.push(Check::at_most(
+            g,
+            format!("e = {e_set}: restitution vs LAMMPS damping tsuji"),
+            rel(e_out, e_lammps),
+            5e-3,
+            "rel",
+        ));
+        checks.push(
+            Check::at_most(g, format!("e = {e_set}: restitution vs Tsuji's fit"), rel(e_out, e_fit), 5e-3, "rel")
+                .with_detail(format!(
+                    "set for e = {e_set}: Tsuji's polynomial realises {e_fit:.4} ({:+.1} %)",
+                    100.0 * (e_fit / e_set - 1.0)
+                )),
+        );
+    }
+    write_table(dir, "restitution.txt", &table)?;
     Ok(checks)
 }
 

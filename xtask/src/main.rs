@@ -44,6 +44,9 @@ enum BenchCmd {
         /// Use the scalar reference kernels (for profiling comparisons).
         #[arg(long, hide = true)]
         reference_kernels: bool,
+        /// Contact law (`linear`: lammps_bench.in; `hertz-mindlin`: lammps_hertz_mindlin.in).
+        #[arg(long, value_enum, default_value_t = xtask::bench::FccLaw::Linear)]
+        law: xtask::bench::FccLaw,
     },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
     Scaling {
@@ -127,8 +130,8 @@ fn main() -> ExitCode {
             report.print();
             if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
         }
-        Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless, reference_kernels } } => {
-            let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless, reference_kernels };
+        Cmd::Bench { which: BenchCmd::Fcc { cells, rho, steps, threads, frictionless, reference_kernels, law } } => {
+            let o = xtask::bench::FccOptions { cells, rho, steps, threads, frictionless, reference_kernels, law };
             match xtask::bench::fcc(&o) {
                 Ok(ps) => {
                     println!("particle-steps/s: {ps:.4e}");

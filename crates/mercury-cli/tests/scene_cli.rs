@@ -176,7 +176,7 @@ fn check_prints_what_will_be_simulated() {
     assert!(out.contains("valid scene \"pile\""), "{out}");
     assert!(out.contains("particles: 3 (1 fixed)"), "{out}");
     assert!(out.contains("walls: 1"), "{out}");
-    assert!(out.contains("kernel: linear (blocked, vectorised)"), "{out}");
+    assert!(out.contains("kernel: linear (vectorised") || out.contains("kernel: linear (scalar)"), "{out}");
     assert!(out.contains("broad phase: brute force"), "{out}");
     // Pair sand-sand (two free sand spheres of radius 1 mm: reduced mass m/2), against the
     // closed form of the linear spring-dashpot.

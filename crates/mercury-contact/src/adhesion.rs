@@ -3,31 +3,40 @@
 use std::f64::consts::PI;
 
 use crate::interaction::ContactHistory;
-use crate::{ContactError, harmonic_mean, positive};
+use crate::{ContactError, Real, harmonic_mean, positive};
 
-/// Linear short-range adhesion (MercuryDPM's `ReversibleAdhesiveSpecies` and
-/// `IrreversibleAdhesiveSpecies`), added to the normal force:
-///
-/// - in contact (`delta >= 0`): `f_a = -f_max`;
-/// - within reach (`-f_max/k_a < delta < 0`): `f_a = -(k_a delta + f_max)`, which falls
-///   linearly from `-f_max` at touching to zero at `delta = -f_max/k_a`;
-/// - beyond: zero.
-///
-/// `max_force` f_max (N, MercuryDPM's `adhesionForceMax`), `stiffness` k_a (N/m,
-/// `adhesionStiffness`). The reversible law acts whenever the pair is within reach; the
-/// irreversible one only after the pair has touched once (`ContactHistory::bonded`), so a pair
-/// that approaches from far feels nothing until contact, and separating it costs the bond
-/// energy `f_max^2 / (2 k_a)`.
-///
-/// Elastic energy (the potential, zero when separated): `-(k_a/2)(delta + f_max/k_a)^2` within
-/// reach and `-f_max delta - f_max^2/(2 k_a)` in contact (MercuryDPM's
-/// `IrreversibleAdhesiveInteraction::getElasticEnergy`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinearAdhesion {
-    /// Largest adhesive force f_max (force).
-    pub max_force: f64,
-    /// Adhesive stiffness k_a (force / length).
-    pub stiffness: f64,
+crate::law_params! {
+    /// Linear short-range adhesion (MercuryDPM's `ReversibleAdhesiveSpecies` and
+    /// `IrreversibleAdhesiveSpecies`), added to the normal force:
+    ///
+    /// - in contact (`delta >= 0`): `f_a = -f_max`;
+    /// - within reach (`-f_max/k_a < delta < 0`): `f_a = -(k_a delta + f_max)`, which falls
+    ///   linearly from `-f_max` at touching to zero at `delta = -f_max/k_a`;
+    /// - beyond: zero.
+    ///
+    /// `max_force` f_max (N, MercuryDPM's `adhesionForceMax`), `stiffness` k_a (N/m,
+    /// `adhesionStiffness`). The reversible law acts whenever the pair is within reach; the
+    /// irreversible one only after the pair has touched once (`ContactHistory::bonded`), so a pair
+    /// that approaches from far feels nothing until contact, and separating it costs the bond
+    /// energy `f_max^2 / (2 k_a)`.
+    ///
+    /// Elastic energy (the potential, zero when separated): `-(k_a/2)(delta + f_max/k_a)^2` within
+    /// reach and `-f_max delta - f_max^2/(2 k_a)` in contact (MercuryDPM's
+    /// `IrreversibleAdhesiveInteraction::getElasticEnergy`).
+    pub struct LinearAdhesion {
+        /// Largest adhesive force f_max (force).
+        pub max_force: real,
+        /// Adhesive stiffness k_a (force / length).
+        pub stiffness: real,
+    }
+}
+
+impl<R: Real> LinearAdhesion<R> {
+    /// Adhesive force (negative = attractive) at `overlap`.
+    #[inline(always)]
+    pub fn force(&self, overlap: R) -> R {
+        linear_tail(self.max_force, self.stiffness, overlap)
+    }
 }
 
 impl LinearAdhesion {
@@ -45,12 +54,6 @@ impl LinearAdhesion {
         self.max_force / self.stiffness
     }
 
-    /// Adhesive force (negative = attractive) at `overlap`.
-    #[inline]
-    pub fn force(&self, overlap: f64) -> f64 {
-        linear_tail(self.max_force, self.stiffness, overlap)
-    }
-
     /// Potential energy at `overlap` (zero when separated).
     #[inline]
     pub fn elastic_energy(&self, overlap: f64) -> f64 {
@@ -65,9 +68,10 @@ impl LinearAdhesion {
     }
 }
 
-#[inline]
-fn linear_tail(fa: f64, ka: f64, overlap: f64) -> f64 {
-    if overlap >= 0.0 { -fa } else { (-(ka * overlap + fa)).min(0.0) }
+#[inline(always)]
+fn linear_tail<R: Real>(fa: R, ka: R, overlap: R) -> R {
+    let z = R::zero();
+    R::select(overlap.ge(z), -fa, (-(ka * overlap + fa)).min_(z))
 }
 
 #[inline]
@@ -82,28 +86,44 @@ fn linear_potential(fa: f64, ka: f64, overlap: f64) -> f64 {
     }
 }
 
-/// Linear JKR adhesion (MercuryDPM's `JKRAdhesiveSpecies`, "simplified linear JKR"): the law of
-/// [`LinearAdhesion`] (reversible) with the pull-off force of Johnson, Kendall and Roberts,
-///
-/// `f_max = (3/2) pi w R*`,
-///
-/// so that the largest tensile force the pair can sustain is exactly the JKR pull-off force
-/// (with an elastic normal law the repulsive part vanishes at touching, where the total force
-/// is `-f_max`). The tail stiffness is `k_a = f_max / delta_c`, so the reach `delta_c` is a
-/// material parameter independent of the particle size (MercuryDPM instead keeps `k_a` fixed,
-/// so its reach grows with R*; a fixed reach is what lets [`crate::PairLaw::range`] bound the
-/// interaction distance without knowing the radii).
-///
-/// - `surface_energy` w (J/m^2 = N/m, MercuryDPM's `surfaceEnergy`): the work of adhesion;
-/// - `reach` delta_c (m): the separation at which the attraction vanishes.
-///
-/// Energy as for [`LinearAdhesion`]: the bond energy is `f_max delta_c / 2`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JkrAdhesion {
-    /// Work of adhesion w (energy / area).
-    pub surface_energy: f64,
-    /// Reach delta_c (length).
-    pub reach: f64,
+crate::law_params! {
+    /// Linear JKR adhesion (MercuryDPM's `JKRAdhesiveSpecies`, "simplified linear JKR"): the law of
+    /// [`LinearAdhesion`] (reversible) with the pull-off force of Johnson, Kendall and Roberts,
+    ///
+    /// `f_max = (3/2) pi w R*`,
+    ///
+    /// so that the largest tensile force the pair can sustain is exactly the JKR pull-off force
+    /// (with an elastic normal law the repulsive part vanishes at touching, where the total force
+    /// is `-f_max`). The tail stiffness is `k_a = f_max / delta_c`, so the reach `delta_c` is a
+    /// material parameter independent of the particle size (MercuryDPM instead keeps `k_a` fixed,
+    /// so its reach grows with R*; a fixed reach is what lets [`crate::PairLaw::range`] bound the
+    /// interaction distance without knowing the radii).
+    ///
+    /// - `surface_energy` w (J/m^2 = N/m, MercuryDPM's `surfaceEnergy`): the work of adhesion;
+    /// - `reach` delta_c (m): the separation at which the attraction vanishes.
+    ///
+    /// Energy as for [`LinearAdhesion`]: the bond energy is `f_max delta_c / 2`.
+    pub struct JkrAdhesion {
+        /// Work of adhesion w (energy / area).
+        pub surface_energy: real,
+        /// Reach delta_c (length).
+        pub reach: real,
+    }
+}
+
+impl<R: Real> JkrAdhesion<R> {
+    /// Pull-off force `(3/2) pi w R*`.
+    #[inline(always)]
+    pub fn pull_off_force(&self, radius: R) -> R {
+        R::splat(1.5 * PI) * self.surface_energy * radius
+    }
+
+    /// Adhesive force at `overlap` for effective radius `R*`.
+    #[inline(always)]
+    pub fn force(&self, overlap: R, radius: R) -> R {
+        let fa = self.pull_off_force(radius);
+        linear_tail(fa, fa / self.reach, overlap)
+    }
 }
 
 impl JkrAdhesion {
@@ -113,19 +133,6 @@ impl JkrAdhesion {
             surface_energy: positive("surfaceEnergy", surface_energy)?,
             reach: positive("adhesionReach", reach)?,
         })
-    }
-
-    /// Pull-off force `(3/2) pi w R*`.
-    #[inline]
-    pub fn pull_off_force(&self, radius: f64) -> f64 {
-        1.5 * PI * self.surface_energy * radius
-    }
-
-    /// Adhesive force at `overlap` for effective radius `R*`.
-    #[inline]
-    pub fn force(&self, overlap: f64, radius: f64) -> f64 {
-        let fa = self.pull_off_force(radius);
-        linear_tail(fa, fa / self.reach, overlap)
     }
 
     /// Potential energy at `overlap` (zero when separated).
@@ -145,16 +152,43 @@ impl JkrAdhesion {
 
 /// The adhesive part of a species or pair.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum AdhesionModel {
+pub enum AdhesionModel<R: Real = f64> {
     /// No adhesion.
     #[default]
     None,
     /// [`LinearAdhesion`], acting whenever within reach (MercuryDPM's `ReversibleAdhesive`).
-    Reversible(LinearAdhesion),
+    Reversible(LinearAdhesion<R>),
     /// [`LinearAdhesion`], the tail acting only after first contact (`IrreversibleAdhesive`).
-    Irreversible(LinearAdhesion),
+    Irreversible(LinearAdhesion<R>),
     /// [`JkrAdhesion`] (`JKRAdhesive`), reversible.
-    Jkr(JkrAdhesion),
+    Jkr(JkrAdhesion<R>),
+}
+
+impl<R: Real> AdhesionModel<R> {
+    /// Adhesive force of one contact sample, updating the bond. `window` is `a = |v_n| dt`
+    /// when the integrator resolves the contact boundary within the step (else `None`): an
+    /// unbonded irreversible pair then feels `-f_max` for the fraction of the window it is in
+    /// contact, `(delta + a/2)/a`.
+    #[inline(always)]
+    pub fn force(&self, overlap: R, radius: R, window: Option<R>, bonded: &mut R::Bool) -> R {
+        let z = R::zero();
+        match self {
+            Self::None => z,
+            Self::Reversible(a) => a.force(overlap),
+            Self::Jkr(j) => j.force(overlap, radius),
+            Self::Irreversible(a) => {
+                *bonded = *bonded | overlap.ge(z);
+                let unbonded = match window {
+                    Some(w) => {
+                        let f = -a.max_force * (overlap / w + R::splat(0.5));
+                        R::select(w.gt(z) & (overlap + R::splat(0.5) * w).gt(z), f, z)
+                    }
+                    None => z,
+                };
+                R::select(*bonded, a.force(overlap), unbonded)
+            }
+        }
+    }
 }
 
 impl AdhesionModel {
@@ -193,38 +227,6 @@ impl AdhesionModel {
             (Self::Jkr(a), Self::Jkr(b)) => Self::Jkr(a.mix(b)),
             (a, b) => return Err((a.kind(), b.kind())),
         })
-    }
-
-    /// Adhesive force and energy of one contact sample, updating the bond. `window` is
-    /// `Some(a)` (`a = |v_n| dt`) when the integrator resolves the contact boundary within
-    /// the step: an unbonded irreversible pair then feels `-f_max` for the fraction of the
-    /// window it is in contact, `(delta + a/2)/a`.
-    #[inline]
-    pub(crate) fn apply(
-        &self,
-        overlap: f64,
-        radius: f64,
-        window: Option<f64>,
-        history: &mut ContactHistory,
-    ) -> (f64, f64) {
-        match self {
-            Self::None => (0.0, 0.0),
-            Self::Reversible(a) => (a.force(overlap), a.elastic_energy(overlap)),
-            Self::Jkr(j) => (j.force(overlap, radius), j.elastic_energy(overlap, radius)),
-            Self::Irreversible(a) => {
-                if overlap >= 0.0 {
-                    history.bonded = true;
-                }
-                if history.bonded {
-                    (a.force(overlap), a.elastic_energy(overlap))
-                } else {
-                    match window {
-                        Some(w) if w > 0.0 && overlap + 0.5 * w > 0.0 => (-a.max_force * (overlap / w + 0.5), 0.0),
-                        _ => (0.0, 0.0),
-                    }
-                }
-            }
-        }
     }
 
     /// Potential energy at `overlap` with `history` (zero for an unbonded irreversible pair).
@@ -285,17 +287,17 @@ mod tests {
     fn irreversible_needs_a_first_contact() {
         let m = AdhesionModel::Irreversible(LinearAdhesion::new(1.0, 10.0).unwrap());
         let mut h = ContactHistory::default();
-        assert_eq!(m.apply(-0.05, 1.0, None, &mut h), (0.0, 0.0));
+        assert_eq!(m.force(-0.05, 1.0, None, &mut h.bonded), 0.0);
         assert!(!h.bonded);
-        let (f, _) = m.apply(0.0, 1.0, None, &mut h);
+        let f = m.force(0.0, 1.0, None, &mut h.bonded);
         assert_eq!(f, -1.0);
         assert!(h.bonded);
-        let (f, e) = m.apply(-0.05, 1.0, None, &mut h);
+        let f = m.force(-0.05, 1.0, None, &mut h.bonded);
         assert!((f + 0.5).abs() < 1e-15);
-        assert!(e < 0.0);
+        assert!(m.elastic_energy(-0.05, 1.0, &h) < 0.0);
         // Window band before the first contact: the in-contact fraction of -f_max.
         let mut h = ContactHistory::default();
-        let (f, _) = m.apply(-0.25e-3, 1.0, Some(1e-3), &mut h);
+        let f = m.force(-0.25e-3, 1.0, Some(1e-3), &mut h.bonded);
         assert!((f + 0.25).abs() < 1e-12);
         assert!(!h.bonded);
     }

@@ -32,9 +32,10 @@
 //! `R* = r`, so the cap is `2 mu_r r f_n`: a rolling-resistance coefficient defined as
 //! torque / (r f_n) for a sphere on a plane is `2 mu_r` here.
 
-use glam::DVec3;
-
-use crate::interaction::{ContactHistory, ContactInput, ContactOutput};
+#[cfg(doc)]
+use crate::interaction::ContactInput;
+use crate::interaction::{ContactHistory, Forces, Kinematics, Springs};
+use crate::real::{Mask, Real, V3};
 use crate::{ContactError, harmonic_mean, non_negative, positive};
 
 fn friction_coefficients(name_d: &'static str, mu: f64) -> Result<f64, ContactError> {
@@ -66,28 +67,29 @@ fn spring_or_dashpot(k_name: &'static str, k: f64, g_name: &'static str, g: f64)
     Ok((k, g))
 }
 
-/// Cundall-Strack sliding friction (MercuryDPM's `SlidingFrictionSpecies`): a tangential
-/// spring-dashpot `f_t0 = -k_t xi - gamma_t v_t` capped by Coulomb's `mu_s |f_n|` (static) and
-/// `mu_d |f_n|` (sliding), with the spring `xi` truncated on sliding (see the module
-/// documentation). `xi` is integrated from the tangential relative displacement rate at the
-/// contact point, `xi += v_t,s dt` ([`ContactInput::spring_velocity`]), after being rotated
-/// into the current tangent plane.
-///
-/// - `stiffness` k_t (N/m, MercuryDPM's `slidingStiffness`); zero gives the purely viscous
-///   model `f_t = -gamma_t v_t` capped at `mu |f_n|` (no history);
-/// - `dissipation` gamma_t (N s/m, `slidingDissipation`);
-/// - `friction_coefficient` mu_d (`slidingFrictionCoefficient`) and
-///   `friction_coefficient_static` mu_s >= mu_d (`slidingFrictionCoefficientStatic`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SlidingFriction {
-    /// Tangential spring stiffness k_t (force / length).
-    pub stiffness: f64,
-    /// Tangential dashpot gamma_t (force / velocity).
-    pub dissipation: f64,
-    /// Dynamic (sliding) friction coefficient mu_d.
-    pub friction_coefficient: f64,
-    /// Static friction coefficient mu_s (>= mu_d).
-    pub friction_coefficient_static: f64,
+crate::law_params! {
+    /// Cundall-Strack sliding friction (MercuryDPM's `SlidingFrictionSpecies`): a tangential
+    /// spring-dashpot `f_t0 = -k_t xi - gamma_t v_t` capped by Coulomb's `mu_s |f_n|` (static) and
+    /// `mu_d |f_n|` (sliding), with the spring `xi` truncated on sliding (see the module
+    /// documentation). `xi` is integrated from the tangential relative displacement rate at the
+    /// contact point, `xi += v_t,s dt` ([`ContactInput::spring_velocity`]), after being rotated
+    /// into the current tangent plane.
+    ///
+    /// - `stiffness` k_t (N/m, MercuryDPM's `slidingStiffness`); zero gives the purely viscous
+    ///   model `f_t = -gamma_t v_t` capped at `mu |f_n|` (no history);
+    /// - `dissipation` gamma_t (N s/m, `slidingDissipation`);
+    /// - `friction_coefficient` mu_d (`slidingFrictionCoefficient`) and
+    ///   `friction_coefficient_static` mu_s >= mu_d (`slidingFrictionCoefficientStatic`).
+    pub struct SlidingFriction {
+        /// Tangential spring stiffness k_t (force / length).
+        pub stiffness: real,
+        /// Tangential dashpot gamma_t (force / velocity).
+        pub dissipation: real,
+        /// Dynamic (sliding) friction coefficient mu_d.
+        pub friction_coefficient: real,
+        /// Static friction coefficient mu_s (>= mu_d).
+        pub friction_coefficient_static: real,
+    }
 }
 
 impl SlidingFriction {
@@ -127,31 +129,40 @@ impl SlidingFriction {
     }
 }
 
-/// Hertz-Mindlin no-slip tangential law (MercuryDPM's `MindlinSpecies`; Di Renzo and
-/// Di Maio 2005): the sliding spring of [`SlidingFriction`] with the overlap-dependent
-/// stiffness `k_t = 8 G* sqrt(R* delta)` and dashpot `gamma_t = d_t sqrt(m* k_t)`, in total
-/// form `f_t0 = -k_t xi - gamma_t v_t` (as LIGGGHTS and MercuryDPM; MercuryDPM additionally
-/// scales its spring force by 2/3, mercury follows the no-slip `8 G* sqrt(R* delta)` of Chung
-/// and Ooi's benchmark).
-///
-/// - `shear_modulus` G* (Pa, MercuryDPM's `shearModulus`): for a species, the G* of two bodies
-///   of that material, `G / (2 (2 - nu))`, `G = E / (2 (1 + nu))`; mixing two species by the
-///   harmonic mean gives the exact `[(2 - nu_1)/G_1 + (2 - nu_2)/G_2]^-1`;
-/// - `dissipation` d_t (dimensionless, `slidingDissipation`);
-/// - `friction_coefficient` mu_d and `friction_coefficient_static` mu_s >= mu_d.
-///
-/// At zero or negative overlap (the boundary band of the integrator's window) `k_t = 0`: no
-/// tangential force, and the spring is not integrated.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MindlinFriction {
-    /// Effective shear modulus G* (force / area).
-    pub shear_modulus: f64,
-    /// Dimensionless tangential dissipation d_t.
-    pub dissipation: f64,
-    /// Dynamic friction coefficient mu_d.
-    pub friction_coefficient: f64,
-    /// Static friction coefficient mu_s (>= mu_d).
-    pub friction_coefficient_static: f64,
+crate::law_params! {
+    /// Hertz-Mindlin no-slip tangential law (MercuryDPM's `MindlinSpecies`; Di Renzo and
+    /// Di Maio 2005): the sliding spring of [`SlidingFriction`] with the overlap-dependent
+    /// stiffness `k_t = 8 G* sqrt(R* delta)` and dashpot `gamma_t = d_t sqrt(m* k_t)`, in total
+    /// form `f_t0 = -k_t xi - gamma_t v_t` (as LIGGGHTS and MercuryDPM; MercuryDPM additionally
+    /// scales its spring force by 2/3, mercury follows the no-slip `8 G* sqrt(R* delta)` of Chung
+    /// and Ooi's benchmark).
+    ///
+    /// - `shear_modulus` G* (Pa, MercuryDPM's `shearModulus`): for a species, the G* of two bodies
+    ///   of that material, `G / (2 (2 - nu))`, `G = E / (2 (1 + nu))`; mixing two species by the
+    ///   harmonic mean gives the exact `[(2 - nu_1)/G_1 + (2 - nu_2)/G_2]^-1`;
+    /// - `dissipation` d_t (dimensionless, `slidingDissipation`);
+    /// - `friction_coefficient` mu_d and `friction_coefficient_static` mu_s >= mu_d.
+    ///
+    /// At zero or negative overlap (the boundary band of the integrator's window) `k_t = 0`: no
+    /// tangential force, and the spring is not integrated.
+    pub struct MindlinFriction {
+        /// Effective shear modulus G* (force / area).
+        pub shear_modulus: real,
+        /// Dimensionless tangential dissipation d_t.
+        pub dissipation: real,
+        /// Dynamic friction coefficient mu_d.
+        pub friction_coefficient: real,
+        /// Static friction coefficient mu_s (>= mu_d).
+        pub friction_coefficient_static: real,
+    }
+}
+
+impl<R: Real> MindlinFriction<R> {
+    /// Tangential stiffness `8 G* sqrt(R* delta)` (zero for `delta <= 0`).
+    #[inline(always)]
+    pub fn stiffness(&self, overlap: R, radius: R) -> R {
+        R::splat(8.0) * self.shear_modulus * (radius * overlap.max_(R::zero())).sqrt()
+    }
 }
 
 impl MindlinFriction {
@@ -185,12 +196,6 @@ impl MindlinFriction {
         Ok(self)
     }
 
-    /// Tangential stiffness `8 G* sqrt(R* delta)` (zero for `delta <= 0`).
-    #[inline]
-    pub fn stiffness(&self, overlap: f64, radius: f64) -> f64 {
-        8.0 * self.shear_modulus * (radius * overlap.max(0.0)).sqrt()
-    }
-
     fn active(&self) -> bool {
         self.friction_coefficient_static > 0.0
     }
@@ -208,17 +213,18 @@ impl MindlinFriction {
 
 macro_rules! spin_friction {
     ($name:ident, $what:literal, $k:literal, $g:literal, $mu:literal, $mus:literal, $doc:literal) => {
-        #[doc = $doc]
-        #[derive(Debug, Clone, Copy, PartialEq)]
-        pub struct $name {
-            #[doc = concat!("Spring stiffness (force / length, MercuryDPM's `", $k, "`).")]
-            pub stiffness: f64,
-            #[doc = concat!("Dashpot constant (force / velocity, `", $g, "`).")]
-            pub dissipation: f64,
-            #[doc = concat!("Dynamic coefficient (`", $mu, "`).")]
-            pub friction_coefficient: f64,
-            #[doc = concat!("Static coefficient, >= the dynamic one (`", $mus, "`).")]
-            pub friction_coefficient_static: f64,
+        $crate::law_params! {
+            #[doc = $doc]
+            pub struct $name {
+                #[doc = concat!("Spring stiffness (force / length, MercuryDPM's `", $k, "`).")]
+                pub stiffness: real,
+                #[doc = concat!("Dashpot constant (force / velocity, `", $g, "`).")]
+                pub dissipation: real,
+                #[doc = concat!("Dynamic coefficient (`", $mu, "`).")]
+                pub friction_coefficient: real,
+                #[doc = concat!("Static coefficient, >= the dynamic one (`", $mus, "`).")]
+                pub friction_coefficient_static: real,
+            }
         }
 
         impl $name {
@@ -283,14 +289,14 @@ spin_friction!(
 
 /// The tangential (sliding) part of a friction law.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum TangentialModel {
+pub enum TangentialModel<R: Real = f64> {
     /// Frictionless.
     #[default]
     None,
     /// Spring-dashpot (or viscous) Coulomb friction, see [`SlidingFriction`].
-    Sliding(SlidingFriction),
+    Sliding(SlidingFriction<R>),
     /// Hertz-Mindlin no-slip stiffness, see [`MindlinFriction`].
-    Mindlin(MindlinFriction),
+    Mindlin(MindlinFriction<R>),
 }
 
 impl TangentialModel {
@@ -307,33 +313,34 @@ impl TangentialModel {
 /// The friction part of a species or pair: sliding, rolling and torsion resistance, each
 /// optional. The default is frictionless.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FrictionModel {
+pub struct FrictionModel<R: Real = f64> {
     /// Sliding friction.
-    pub tangential: TangentialModel,
+    pub tangential: TangentialModel<R>,
     /// Rolling resistance.
-    pub rolling: Option<RollingFriction>,
+    pub rolling: Option<RollingFriction<R>>,
     /// Torsion resistance.
-    pub torsion: Option<TorsionFriction>,
+    pub torsion: Option<TorsionFriction<R>>,
 }
 
 /// Carries a tangent-plane spring into the plane normal to `n`, keeping its length (Luding
 /// 2008): project out the normal component and rescale to the old length.
-#[inline]
-pub fn rotate_into_plane(spring: DVec3, n: DVec3) -> DVec3 {
+#[inline(always)]
+pub fn rotate_into_plane<R: Real>(spring: V3<R>, n: V3<R>) -> V3<R> {
+    let z = R::zero();
     let len2 = spring.length_squared();
-    if len2 == 0.0 {
-        return spring;
-    }
     let p = spring - n * spring.dot(n);
     let p2 = p.length_squared();
-    if p2 == 0.0 { DVec3::ZERO } else { p * (len2 / p2).sqrt() }
+    let rotated = V3::select(p2.eq_(z), V3::zero(), p * (len2 / p2).sqrt());
+    V3::select(len2.eq_(z), spring, rotated)
 }
 
 /// Turns a spring along the old normal onto `n`, keeping its length and sense.
-#[inline]
-fn align_with_normal(spring: DVec3, n: DVec3) -> DVec3 {
+#[inline(always)]
+fn align_with_normal<R: Real>(spring: V3<R>, n: V3<R>) -> V3<R> {
+    let z = R::zero();
     let s = spring.dot(n);
-    if s == 0.0 { DVec3::ZERO } else { n * (spring.length() * s.signum()) }
+    let sign = R::select(s.gt(z), R::splat(1.0), R::splat(-1.0));
+    V3::select(s.eq_(z), V3::zero(), n * (spring.length_squared().sqrt() * sign))
 }
 
 /// Integrates a spring (`spring += spring_rate dt` when `k > 0`: `spring_rate` is the
@@ -341,38 +348,42 @@ fn align_with_normal(spring: DVec3, n: DVec3) -> DVec3 {
 /// cap (see the module documentation): the trial force `-k spring - gamma rate` (`rate`: the
 /// velocity the dashpot sees, [`ContactInput::tangential_velocity`]) is returned when its
 /// length is at most `mu_s |f_n|`; otherwise it is scaled to `mu_d |f_n|` and the spring is
-/// reset so that it produces exactly that force.
-#[inline]
+/// reset so that it produces exactly that force. The one Coulomb cap of every friction law
+/// (sliding, Mindlin, rolling, torsion).
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn coulomb(
-    spring: &mut DVec3,
-    spring_rate: DVec3,
-    rate: DVec3,
-    k: f64,
-    gamma: f64,
-    mu_s: f64,
-    mu_d: f64,
-    fn_abs: f64,
-    dt: f64,
-) -> DVec3 {
-    if k > 0.0 {
-        *spring += spring_rate * dt;
-    }
-    let f0 = -k * *spring - gamma * rate;
+pub fn coulomb<R: Real>(
+    spring: &mut V3<R>,
+    spring_rate: V3<R>,
+    rate: V3<R>,
+    k: R,
+    gamma: R,
+    mu_s: R,
+    mu_d: R,
+    fn_abs: R,
+    dt: R,
+) -> V3<R> {
+    let z = R::zero();
+    let has_spring = k.gt(z);
+    let s = V3::select(has_spring, *spring + spring_rate * dt, *spring);
+    let f0 = s * (-k) - rate * gamma;
     let f2 = f0.length_squared();
     let cap = mu_s * fn_abs;
-    if f2 <= cap * cap {
+    let sticking = f2.le(cap * cap);
+    if sticking.all() {
+        // Every lane sticks (the common case): the trial force stands.
+        *spring = s;
         return f0;
     }
     let f = f0 * (mu_d * fn_abs / f2.sqrt());
-    if k > 0.0 {
-        // Luding's truncation: the spring holds the part of the force the dashpot does not.
-        // When the dashpot alone exceeds the cap that part would point against the friction
-        // force (a spring pushing along the slip); the spring is emptied instead.
-        let elastic = f + gamma * rate;
-        *spring = if elastic.dot(f) >= 0.0 { -elastic / k } else { DVec3::ZERO };
-    }
-    f
+    // Luding's truncation: the spring holds the part of the force the dashpot does not.
+    // When the dashpot alone exceeds the cap that part would point against the friction
+    // force (a spring pushing along the slip); the spring is emptied instead.
+    let elastic = f + rate * gamma;
+    let truncated = V3::select(elastic.dot(f).ge(z), (-elastic).div(k), V3::zero());
+    let truncated = V3::select(has_spring, truncated, s);
+    *spring = V3::select(sticking, s, truncated);
+    V3::select(sticking, f0, f)
 }
 
 impl FrictionModel {
@@ -469,74 +480,68 @@ impl FrictionModel {
         }
         e
     }
+}
 
+impl<R: Real> FrictionModel<R> {
     /// Adds the friction force and torques of one contact to `out` (normal law's force
-    /// magnitude `fn_abs`), updating the springs in `history`; returns the springs' energy.
-    #[inline(never)]
-    pub(crate) fn apply(
-        &self,
-        inp: &ContactInput,
-        fn_abs: f64,
-        history: &mut ContactHistory,
-        out: &mut ContactOutput,
-    ) -> f64 {
-        if fn_abs == 0.0 {
-            return self.elastic_energy(inp.overlap, inp.radius, history);
-        }
+    /// magnitude `fn_abs`), updating the springs in `history`. Without normal force
+    /// (`fn_abs == 0`) there is no friction and the springs are kept.
+    #[inline(always)]
+    pub fn apply(&self, inp: &Kinematics<R>, fn_abs: R, history: &mut Springs<R>, out: &mut Forces<R>) {
+        let z = R::zero();
+        let touching = !fn_abs.eq_(z);
         let n = inp.normal;
         let dt = inp.dt;
-        let mut energy = 0.0;
         match &self.tangential {
             TangentialModel::None => {}
             TangentialModel::Sliding(s) => {
-                if s.active() {
-                    if s.stiffness > 0.0 {
-                        history.sliding = rotate_into_plane(history.sliding, n);
-                    }
-                    out.tangential_force = coulomb(
-                        &mut history.sliding,
-                        inp.spring_velocity,
-                        inp.tangential_velocity,
-                        s.stiffness,
-                        s.dissipation,
-                        s.friction_coefficient_static,
-                        s.friction_coefficient,
-                        fn_abs,
-                        dt,
-                    );
-                    energy += 0.5 * s.stiffness * history.sliding.length_squared();
-                }
+                let on = touching & s.friction_coefficient_static.gt(z);
+                let mut spring = V3::select(s.stiffness.gt(z), rotate_into_plane(history.sliding, n), history.sliding);
+                let ft = coulomb(
+                    &mut spring,
+                    inp.spring_velocity,
+                    inp.tangential_velocity,
+                    s.stiffness,
+                    s.dissipation,
+                    s.friction_coefficient_static,
+                    s.friction_coefficient,
+                    fn_abs,
+                    dt,
+                );
+                out.tangential_force = V3::select(on, ft, out.tangential_force);
+                history.sliding = V3::select(on, spring, history.sliding);
             }
-            TangentialModel::Mindlin(m) if m.active() => {
-                history.sliding = rotate_into_plane(history.sliding, n);
+            TangentialModel::Mindlin(m) => {
+                let on = touching & m.friction_coefficient_static.gt(z);
+                let rotated = rotate_into_plane(history.sliding, n);
                 let k = m.stiffness(inp.overlap, inp.radius);
-                if k > 0.0 {
-                    let gamma = m.dissipation * (inp.mass * k).sqrt();
-                    out.tangential_force = coulomb(
-                        &mut history.sliding,
-                        inp.spring_velocity,
-                        inp.tangential_velocity,
-                        k,
-                        gamma,
-                        m.friction_coefficient_static,
-                        m.friction_coefficient,
-                        fn_abs,
-                        dt,
-                    );
-                    energy += 0.5 * k * history.sliding.length_squared();
-                }
+                let gamma = m.dissipation * (inp.mass * k).sqrt();
+                let mut spring = rotated;
+                let ft = coulomb(
+                    &mut spring,
+                    inp.spring_velocity,
+                    inp.tangential_velocity,
+                    k,
+                    gamma,
+                    m.friction_coefficient_static,
+                    m.friction_coefficient,
+                    fn_abs,
+                    dt,
+                );
+                // At zero or negative overlap k = 0: no force, the rotated spring is kept.
+                let loaded = k.gt(z);
+                out.tangential_force = V3::select(on & loaded, ft, out.tangential_force);
+                history.sliding = V3::select(on, V3::select(loaded, spring, rotated), history.sliding);
             }
-            TangentialModel::Mindlin(_) => {}
         }
-        let lever = 2.0 * inp.radius;
-        if let Some(r) = self.rolling.as_ref().filter(|r| r.active()) {
-            let rate = -lever * n.cross(inp.angular_velocity);
-            let spring_rate = -lever * n.cross(inp.spring_angular_velocity);
-            if r.stiffness > 0.0 {
-                history.rolling = rotate_into_plane(history.rolling, n);
-            }
+        let lever = R::splat(2.0) * inp.radius;
+        if let Some(r) = &self.rolling {
+            let on = touching & r.friction_coefficient_static.gt(z);
+            let rate = n.cross(inp.angular_velocity) * (-lever);
+            let spring_rate = n.cross(inp.spring_angular_velocity) * (-lever);
+            let mut spring = V3::select(r.stiffness.gt(z), rotate_into_plane(history.rolling, n), history.rolling);
             let f = coulomb(
-                &mut history.rolling,
+                &mut spring,
                 spring_rate,
                 rate,
                 r.stiffness,
@@ -546,17 +551,16 @@ impl FrictionModel {
                 fn_abs,
                 dt,
             );
-            out.torque += lever * n.cross(f);
-            energy += 0.5 * r.stiffness * history.rolling.length_squared();
+            out.torque = V3::select(on, out.torque + n.cross(f) * lever, out.torque);
+            history.rolling = V3::select(on, spring, history.rolling);
         }
-        if let Some(t) = self.torsion.as_ref().filter(|t| t.active()) {
+        if let Some(t) = &self.torsion {
+            let on = touching & t.friction_coefficient_static.gt(z);
             let rate = n * (lever * inp.angular_velocity.dot(n));
             let spring_rate = n * (lever * inp.spring_angular_velocity.dot(n));
-            if t.stiffness > 0.0 {
-                history.torsion = align_with_normal(history.torsion, n);
-            }
+            let mut spring = V3::select(t.stiffness.gt(z), align_with_normal(history.torsion, n), history.torsion);
             let f = coulomb(
-                &mut history.torsion,
+                &mut spring,
                 spring_rate,
                 rate,
                 t.stiffness,
@@ -566,16 +570,28 @@ impl FrictionModel {
                 fn_abs,
                 dt,
             );
-            out.torque += lever * f;
-            energy += 0.5 * t.stiffness * history.torsion.length_squared();
+            out.torque = V3::select(on, out.torque + f * lever, out.torque);
+            history.torsion = V3::select(on, spring, history.torsion);
         }
-        energy
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interaction::{ContactInput, ContactOutput};
+    use glam::DVec3;
+
+    /// `FrictionModel::apply` on one contact in the f64 interface types.
+    fn apply(f: &FrictionModel, inp: &ContactInput, fn_abs: f64, h: &mut ContactHistory, out: &mut ContactOutput) {
+        let mut s = Springs::from(&*h);
+        let mut o =
+            Forces { normal_force: 0.0, tangential_force: out.tangential_force.into(), torque: out.torque.into() };
+        f.apply(&Kinematics::from(inp), fn_abs, &mut s, &mut o);
+        *h = s.into();
+        out.tangential_force = o.tangential_force.into();
+        out.torque = o.torque.into();
+    }
 
     fn input(v_t: DVec3, w: DVec3) -> ContactInput {
         ContactInput {
@@ -602,12 +618,12 @@ mod tests {
         let fn_abs = 1e-3;
         let mut out = ContactOutput::default();
         // One step: xi = 1e-6, f = -1e-4 < 0.6e-3: sticking.
-        f.apply(&inp, fn_abs, &mut h, &mut out);
+        apply(&f, &inp, fn_abs, &mut h, &mut out);
         assert!((out.tangential_force - DVec3::new(-1e-4, 0.0, 0.0)).length() < 1e-18);
         // Keep pushing until the static cap (6e-4) is exceeded at xi = 7e-6.
         for _ in 0..6 {
             out = ContactOutput::default();
-            f.apply(&inp, fn_abs, &mut h, &mut out);
+            apply(&f, &inp, fn_abs, &mut h, &mut out);
         }
         // Sliding: |f| = mu_d f_n, spring truncated so that -k xi = f.
         assert!((out.tangential_force.length() - 0.5e-3).abs() < 1e-15, "{}", out.tangential_force);
@@ -619,11 +635,11 @@ mod tests {
     fn spring_rotation_keeps_length() {
         let xi = DVec3::new(3.0, 0.0, 4.0);
         let n = DVec3::new(0.0, 0.6, 0.8);
-        let r = rotate_into_plane(xi, n);
+        let r = DVec3::from(rotate_into_plane(V3::from(xi), V3::from(n)));
         assert!((r.length() - 5.0).abs() < 1e-14);
         assert!(r.dot(n).abs() < 1e-14);
-        assert_eq!(rotate_into_plane(DVec3::ZERO, n), DVec3::ZERO);
-        let t = align_with_normal(DVec3::new(0.0, 0.0, -2.0), n);
+        assert_eq!(DVec3::from(rotate_into_plane(V3::zero(), V3::from(n))), DVec3::ZERO);
+        let t = DVec3::from(align_with_normal(V3::from(DVec3::new(0.0, 0.0, -2.0)), V3::from(n)));
         assert!((t - n * -2.0).length() < 1e-15);
     }
 
@@ -634,12 +650,12 @@ mod tests {
         assert!(!f.has_history());
         let mut h = ContactHistory::default();
         let mut out = ContactOutput::default();
-        f.apply(&input(DVec3::new(1e-4, 0.0, 0.0), DVec3::ZERO), 1.0, &mut h, &mut out);
+        apply(&f, &input(DVec3::new(1e-4, 0.0, 0.0), DVec3::ZERO), 1.0, &mut h, &mut out);
         assert!((out.tangential_force.x + 2e-4).abs() < 1e-18);
         assert_eq!(h, ContactHistory::default());
         // Cap: 0.3 N at f_n = 1.
         let mut out = ContactOutput::default();
-        f.apply(&input(DVec3::new(10.0, 0.0, 0.0), DVec3::ZERO), 1.0, &mut h, &mut out);
+        apply(&f, &input(DVec3::new(10.0, 0.0, 0.0), DVec3::ZERO), 1.0, &mut h, &mut out);
         assert!((out.tangential_force.x + 0.3).abs() < 1e-15);
     }
 
@@ -656,7 +672,7 @@ mod tests {
         let mut out = ContactOutput::default();
         for _ in 0..1000 {
             out = ContactOutput::default();
-            f.apply(&inp, fn_abs, &mut h, &mut out);
+            apply(&f, &inp, fn_abs, &mut h, &mut out);
         }
         let lever = 2.0 * inp.radius;
         // Rolling torque along -x (opposing w_x), torsion along -z.

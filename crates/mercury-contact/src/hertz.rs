@@ -3,50 +3,52 @@
 
 use std::f64::consts::PI;
 
-use crate::{ContactError, non_negative, positive, restitution_in_range};
+use crate::{ContactError, Mask, Real, non_negative, positive, restitution_in_range};
 
-/// Hertz normal force with a velocity-dependent dashpot:
-///
-/// `f_n = k(delta) delta - d sqrt(m* k(delta)) v_n`, with `k(delta) = (4/3) E* sqrt(R* delta)`,
-///
-/// so the elastic part is Hertz's `(4/3) E* sqrt(R*) delta^(3/2)` and the dashpot
-/// coefficient grows as `delta^(1/4)`.
-///
-/// - `elastic_modulus` E*: effective elastic modulus of the contact (Pa = N/m^2). For a
-///   species, the E* of a contact between two bodies of that material, `E / (2 (1 - nu^2))`
-///   (MercuryDPM's `setEffectiveElasticModulus`); mixing two species by their harmonic mean
-///   gives the exact `[(1 - nu_1^2)/E_1 + (1 - nu_2^2)/E_2]^-1` ([`effective_modulus`]).
-/// - `dissipation` d: dimensionless dissipation parameter (MercuryDPM's `dissipation`).
-/// - R*: effective radius (m), m*: effective mass (kg), `v_n`: normal relative velocity
-///   (m/s, negative while approaching), delta: overlap (m).
-///
-/// **Restitution.** The model is scale free: with `delta = delta_0 x`, `t = T tau`,
-/// `T = (m*/K)^(2/5) v^(-1/5)`, `K = (4/3) E* sqrt(R*)`, a collision at speed `v` obeys
-/// `x'' = -x^(3/2) - d x^(1/4) x'`, `x(0) = 0`, `x'(0) = 1`, so the restitution depends on d
-/// only. The mapping used ([`Self::from_restitution`], the same as MercuryDPM's
-/// `setEffectiveElasticModulusAndRestitutionCoefficient`, after Antypov and Elliott, EPL 94
-/// (2011) 50004) is `d = sqrt(5 ln^2 e / (ln^2 e + pi^2))`. Integrating the dimensionless
-/// equation with a graded RK4 (the unit test `restitution_mapping_is_exact`) shows that this
-/// mapping reproduces the requested restitution to better than 1e-10 for every e in
-/// [0.05, 0.999]: it is exact, not an approximation. As for [`crate::LinearViscoelastic`],
-/// the force is by default not clipped at zero (MercuryDPM): near the end of a dissipative
-/// collision it is tensile (it vanishes at `delta = 0`, since both terms do).
-///
-/// **Without tension** ([`Self::from_restitution_without_tension`], `no_tension`): the force
-/// is `max(f_n, 0)`, so the contact only pushes (Thornton, Cummins and Cleary 2013). Then the
-/// normal impulse is carried by compressive force only, which the rigid-body theory of oblique
-/// impacts assumes (friction impulse `mu (1 + e) m* v`); MercuryDPM's tensile dashpot adds a
-/// tensile phase during which friction `mu |f_n|` still acts (about 7 % of the normal impulse
-/// at e = 0.5). The clipped model is scale free too; its mapping e -> d has no closed form and
-/// is computed by bisection on the dimensionless collision (about 5 ms, accuracy 1e-10).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HertzViscoelastic {
-    /// Effective elastic modulus E* (force / area).
-    pub elastic_modulus: f64,
-    /// Dimensionless dissipation parameter d.
-    pub dissipation: f64,
-    /// Clip the normal force at zero (no tensile force).
-    pub no_tension: bool,
+crate::law_params! {
+    /// Hertz normal force with a velocity-dependent dashpot:
+    ///
+    /// `f_n = k(delta) delta - d sqrt(m* k(delta)) v_n`, with `k(delta) = (4/3) E* sqrt(R* delta)`,
+    ///
+    /// so the elastic part is Hertz's `(4/3) E* sqrt(R*) delta^(3/2)` and the dashpot
+    /// coefficient grows as `delta^(1/4)`.
+    ///
+    /// - `elastic_modulus` E*: effective elastic modulus of the contact (Pa = N/m^2). For a
+    ///   species, the E* of a contact between two bodies of that material, `E / (2 (1 - nu^2))`
+    ///   (MercuryDPM's `setEffectiveElasticModulus`); mixing two species by their harmonic mean
+    ///   gives the exact `[(1 - nu_1^2)/E_1 + (1 - nu_2^2)/E_2]^-1` ([`effective_modulus`]).
+    /// - `dissipation` d: dimensionless dissipation parameter (MercuryDPM's `dissipation`).
+    /// - R*: effective radius (m), m*: effective mass (kg), `v_n`: normal relative velocity
+    ///   (m/s, negative while approaching), delta: overlap (m).
+    ///
+    /// **Restitution.** The model is scale free: with `delta = delta_0 x`, `t = T tau`,
+    /// `T = (m*/K)^(2/5) v^(-1/5)`, `K = (4/3) E* sqrt(R*)`, a collision at speed `v` obeys
+    /// `x'' = -x^(3/2) - d x^(1/4) x'`, `x(0) = 0`, `x'(0) = 1`, so the restitution depends on d
+    /// only. The mapping used ([`Self::from_restitution`], the same as MercuryDPM's
+    /// `setEffectiveElasticModulusAndRestitutionCoefficient`, after Antypov and Elliott, EPL 94
+    /// (2011) 50004) is `d = sqrt(5 ln^2 e / (ln^2 e + pi^2))`. Integrating the dimensionless
+    /// equation with a graded RK4 (the unit test `restitution_mapping_is_exact`) shows that this
+    /// mapping reproduces the requested restitution to better than 1e-10 for every e in
+    /// [0.05, 0.999]: it is exact, not an approximation. As for [`crate::LinearViscoelastic`],
+    /// the force is by default not clipped at zero (MercuryDPM): near the end of a dissipative
+    /// collision it is tensile (it vanishes at `delta = 0`, since both terms do).
+    ///
+    /// **Without tension** ([`Self::from_restitution_without_tension`], `no_tension`): the force
+    /// is `max(f_n, 0)`, so the contact only pushes (Thornton, Cummins and Cleary 2013). Then the
+    /// normal impulse is carried by compressive force only, which the rigid-body theory of oblique
+    /// impacts assumes (friction impulse `mu (1 + e) m* v`); MercuryDPM's tensile dashpot adds a
+    /// tensile phase during which friction `mu |f_n|` still acts (about 7 % of the normal impulse
+    /// at e = 0.5). The clipped model is scale free too; its mapping e -> d has no closed form and
+    /// is computed by bisection on the dimensionless collision (about 5 ms, accuracy 1e-10).
+    pub struct HertzViscoelastic {
+        /// Effective elastic modulus E* (force / area).
+        pub elastic_modulus: real,
+        /// Dimensionless dissipation parameter d.
+        pub dissipation: real,
+        ;
+        /// Clip the normal force at zero (no tensile force).
+        pub no_tension: flag,
+    }
 }
 
 /// Closed-form (elastic) and numerically exact (damped) properties of one head-on Hertz
@@ -193,6 +195,100 @@ pub fn mercurydpm_hertz_dissipation(restitution: f64) -> Result<f64, ContactErro
     Ok((5.0 * l2 / (l2 + PI * PI)).sqrt())
 }
 
+impl<R: Real> HertzViscoelastic<R> {
+    /// `K = (4/3) E* sqrt(R*)`: the Hertz force is `K delta^(3/2)`.
+    #[inline(always)]
+    pub fn hertz_constant(&self, radius: R) -> R {
+        R::splat(4.0 / 3.0) * self.elastic_modulus * radius.sqrt()
+    }
+
+    /// Secant stiffness `k = (4/3) E* sqrt(R* delta)` (force / length).
+    #[inline(always)]
+    pub fn stiffness(&self, overlap: R, radius: R) -> R {
+        R::splat(4.0 / 3.0) * self.elastic_modulus * (radius * overlap.max_(R::zero())).sqrt()
+    }
+
+    /// Normal force at overlap `delta > 0`: `k delta - d sqrt(m* k) v_n` (at least zero
+    /// without tension).
+    #[inline(always)]
+    pub fn force(&self, overlap: R, v_n: R, radius: R, mass: R) -> R {
+        viscoelastic_force(self.stiffness(overlap, radius), self.dissipation, overlap, v_n, mass, self.no_tension)
+    }
+
+    /// Normal force of a velocity-Verlet force sample whose window `[t - dt/2, t + dt/2]`
+    /// may contain the start or end of the contact (the generalisation of
+    /// [`crate::LinearViscoelastic::window_force`]): with `a = |v_n| dt` and `u = delta + a/2`,
+    ///
+    /// - `delta >= a/2`: [`Self::force`] (zero if `delta <= 0`);
+    /// - `u <= 0`: zero;
+    /// - otherwise the average over the window of the force along the locally linear path:
+    ///   spring `U(u)/a = (2/5) K u^(5/2) / a`, dashpot
+    ///   `-(v_n/a) int_0^u d sqrt(m* K) s^(1/4) ds = -(4/5) d sqrt(m* K) u^(5/4) v_n / a`.
+    ///
+    /// Unlike the linear law, the plain force at `delta = a/2` is not the window average of
+    /// the nonlinear spring, so the sample jumps there by about 13 % of the (tiny) force
+    /// `K (a/2)^(3/2)`: at dt = t_c/100 that is 2e-4 of the peak force for one step.
+    #[inline(always)]
+    pub fn window_force(&self, overlap: R, v_n: R, dt: R, radius: R, mass: R) -> R {
+        let k = self.hertz_constant(radius);
+        window_sample(k, self.dissipation, overlap, v_n, dt, mass, self.no_tension, |d| {
+            self.force(d, v_n, radius, mass)
+        })
+    }
+
+    /// The force sample of one step: [`Self::window_force`] with `window`, else the plain
+    /// force in contact and zero outside.
+    #[inline(always)]
+    pub fn sample(&self, overlap: R, v_n: R, dt: R, radius: R, mass: R, window: bool) -> R {
+        if window {
+            self.window_force(overlap, v_n, dt, radius, mass)
+        } else {
+            R::select(overlap.gt(R::zero()), self.force(overlap, v_n, radius, mass), R::zero())
+        }
+    }
+}
+
+/// The Hertz spring-dashpot `k delta - d sqrt(m* k) v_n` with secant stiffness `k` (at least
+/// zero with `no_tension`): the formula of [`HertzViscoelastic`], shared by every law whose
+/// damping is `d sqrt(m* k)` ([`crate::HertzTsuji`]).
+#[inline(always)]
+pub fn viscoelastic_force<R: Real>(k: R, d: R, overlap: R, v_n: R, mass: R, no_tension: R::Bool) -> R {
+    let f = k * overlap - d * (mass * k).sqrt() * v_n;
+    R::select(no_tension, f.max_(R::zero()), f)
+}
+
+/// The window sample of [`viscoelastic_force`] with Hertz constant `k` (see
+/// [`HertzViscoelastic::window_force`]); `plain` is the force inside the contact.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn window_sample<R: Real>(
+    k: R,
+    d: R,
+    overlap: R,
+    v_n: R,
+    dt: R,
+    mass: R,
+    no_tension: R::Bool,
+    plain: impl Fn(R) -> R,
+) -> R {
+    let z = R::zero();
+    let a = v_n.abs() * dt;
+    let half = R::splat(0.5) * a;
+    let inside = overlap.ge(half);
+    let inner = R::select(overlap.gt(z), plain(overlap), z);
+    if inside.all() {
+        return inner;
+    }
+    let u = overlap + half;
+    let su = u.sqrt();
+    let f = (R::splat(0.4) * k * u * u * su - R::splat(0.8) * d * (mass * k).sqrt() * u * su.sqrt() * v_n) / a;
+    // Without tension the clipped force is zero near separation, so the boundary band of
+    // a separating contact contributes nothing.
+    let f = R::select(no_tension, f.max_(z), f);
+    let band = R::select(u.le(z), z, f);
+    R::select(inside, inner, band)
+}
+
 impl HertzViscoelastic {
     /// A law with effective modulus `E* > 0` and dissipation parameter `d >= 0`
     /// (MercuryDPM's `setEffectiveElasticModulus` and `setDissipation`).
@@ -252,64 +348,11 @@ impl HertzViscoelastic {
         Self::from_restitution(e / (2.0 * (1.0 - nu * nu)), restitution)
     }
 
-    /// `K = (4/3) E* sqrt(R*)`: the Hertz force is `K delta^(3/2)`.
-    #[inline(always)]
-    pub fn hertz_constant(&self, radius: f64) -> f64 {
-        4.0 / 3.0 * self.elastic_modulus * radius.sqrt()
-    }
-
-    /// Secant stiffness `k = (4/3) E* sqrt(R* delta)` (force / length).
-    #[inline]
-    pub fn stiffness(&self, overlap: f64, radius: f64) -> f64 {
-        4.0 / 3.0 * self.elastic_modulus * (radius * overlap.max(0.0)).sqrt()
-    }
-
-    /// Normal force at overlap `delta > 0`: `k delta - d sqrt(m* k) v_n` (at least zero
-    /// without tension).
-    #[inline]
-    pub fn force(&self, overlap: f64, v_n: f64, radius: f64, mass: f64) -> f64 {
-        let k = self.stiffness(overlap, radius);
-        let f = k * overlap - self.dissipation * (mass * k).sqrt() * v_n;
-        if self.no_tension { f.max(0.0) } else { f }
-    }
-
     /// Elastic energy `U = (8/15) E* sqrt(R*) delta^(5/2)` (zero for `delta <= 0`).
     #[inline]
     pub fn elastic_energy(&self, overlap: f64, radius: f64) -> f64 {
         let d = overlap.max(0.0);
         0.4 * self.hertz_constant(radius) * d * d * d.sqrt()
-    }
-
-    /// Normal force of a velocity-Verlet force sample whose window `[t - dt/2, t + dt/2]`
-    /// may contain the start or end of the contact (the generalisation of
-    /// [`crate::LinearViscoelastic::window_force`]): with `a = |v_n| dt` and `u = delta + a/2`,
-    ///
-    /// - `delta >= a/2`: [`Self::force`];
-    /// - `u <= 0`: zero;
-    /// - otherwise the average over the window of the force along the locally linear path:
-    ///   spring `U(u)/a = (2/5) K u^(5/2) / a`, dashpot
-    ///   `-(v_n/a) int_0^u d sqrt(m* K) s^(1/4) ds = -(4/5) d sqrt(m* K) u^(5/4) v_n / a`.
-    ///
-    /// Unlike the linear law, the plain force at `delta = a/2` is not the window average of
-    /// the nonlinear spring, so the sample jumps there by about 13 % of the (tiny) force
-    /// `K (a/2)^(3/2)`: at dt = t_c/100 that is 2e-4 of the peak force for one step.
-    #[inline]
-    pub fn window_force(&self, overlap: f64, v_n: f64, dt: f64, radius: f64, mass: f64) -> f64 {
-        let a = v_n.abs() * dt;
-        let half = 0.5 * a;
-        if overlap >= half {
-            return if overlap > 0.0 { self.force(overlap, v_n, radius, mass) } else { 0.0 };
-        }
-        let u = overlap + half;
-        if u <= 0.0 {
-            return 0.0;
-        }
-        let k = self.hertz_constant(radius);
-        let su = u.sqrt();
-        let f = (0.4 * k * u * u * su - 0.8 * self.dissipation * (mass * k).sqrt() * u * su.sqrt() * v_n) / a;
-        // Without tension the clipped force is zero near separation, so the boundary band of
-        // a separating contact contributes nothing.
-        if self.no_tension { f.max(0.0) } else { f }
     }
 
     /// The collision at normal approach speed `v > 0` of a pair with effective mass `m*` and

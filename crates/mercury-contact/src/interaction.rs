@@ -7,6 +7,8 @@
 
 use glam::DVec3;
 
+use crate::real::{Real, V3};
+
 /// The kinematics of one contact, as the core measures it.
 ///
 /// Frame: `normal` is the unit vector from partner `j` to particle `i` (for a wall, from the
@@ -124,5 +126,208 @@ impl LawFeatures {
     /// Whether particles' rotation must be integrated.
     pub fn needs_rotation(self) -> bool {
         self.tangential || self.rolling_or_torsion
+    }
+}
+
+/// The kinematics of one contact per lane ([`ContactInput`] over [`Real`]): what the laws'
+/// formulas read. `dt` and `window` are the same for every lane.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics<R: Real> {
+    /// Normal overlap.
+    pub overlap: R,
+    /// Unit normal from `j` to `i`.
+    pub normal: V3<R>,
+    /// Normal relative velocity.
+    pub normal_velocity: R,
+    /// Tangential relative velocity at the contact point (seen by the dashpots).
+    pub tangential_velocity: V3<R>,
+    /// Relative angular velocity (seen by the dashpots).
+    pub angular_velocity: V3<R>,
+    /// Tangential relative velocity advancing the springs.
+    pub spring_velocity: V3<R>,
+    /// Relative angular velocity advancing the rolling and torsion springs.
+    pub spring_angular_velocity: V3<R>,
+    /// Effective radius.
+    pub radius: R,
+    /// Effective mass.
+    pub mass: R,
+    /// Time step.
+    pub dt: R,
+    /// Resolve the contact boundary within the step.
+    pub window: bool,
+}
+
+impl From<&ContactInput> for Kinematics<f64> {
+    #[inline(always)]
+    fn from(i: &ContactInput) -> Self {
+        Self {
+            overlap: i.overlap,
+            normal: i.normal.into(),
+            normal_velocity: i.normal_velocity,
+            tangential_velocity: i.tangential_velocity.into(),
+            angular_velocity: i.angular_velocity.into(),
+            spring_velocity: i.spring_velocity.into(),
+            spring_angular_velocity: i.spring_angular_velocity.into(),
+            radius: i.radius,
+            mass: i.mass,
+            dt: i.dt,
+            window: i.window,
+        }
+    }
+}
+
+/// A contact's history per lane ([`ContactHistory`] over [`Real`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Springs<R: Real> {
+    /// Sliding spring.
+    pub sliding: V3<R>,
+    /// Rolling spring.
+    pub rolling: V3<R>,
+    /// Torsion spring.
+    pub torsion: V3<R>,
+    /// Largest overlap so far (plastic laws).
+    pub max_overlap: R,
+    /// Whether the pair has been in contact (irreversible adhesion).
+    pub bonded: R::Bool,
+}
+
+impl<R: Real> Default for Springs<R> {
+    #[inline(always)]
+    fn default() -> Self {
+        Self {
+            sliding: V3::zero(),
+            rolling: V3::zero(),
+            torsion: V3::zero(),
+            max_overlap: R::zero(),
+            bonded: <R::Bool as crate::Mask>::splat(false),
+        }
+    }
+}
+
+impl From<&ContactHistory> for Springs<f64> {
+    #[inline(always)]
+    fn from(h: &ContactHistory) -> Self {
+        Self {
+            sliding: h.sliding.into(),
+            rolling: h.rolling.into(),
+            torsion: h.torsion.into(),
+            max_overlap: h.max_overlap,
+            bonded: h.bonded,
+        }
+    }
+}
+
+impl From<Springs<f64>> for ContactHistory {
+    #[inline(always)]
+    fn from(s: Springs<f64>) -> Self {
+        Self {
+            sliding: s.sliding.into(),
+            rolling: s.rolling.into(),
+            torsion: s.torsion.into(),
+            max_overlap: s.max_overlap,
+            bonded: s.bonded,
+        }
+    }
+}
+
+/// What a law returns per lane ([`ContactOutput`] over [`Real`], without the energy).
+#[derive(Debug, Clone, Copy)]
+pub struct Forces<R: Real> {
+    /// Normal force on `i` along `n` (positive repulsive).
+    pub normal_force: R,
+    /// Tangential force on `i`.
+    pub tangential_force: V3<R>,
+    /// Pure torque on `i` (rolling, torsion); `j` receives its negative.
+    pub torque: V3<R>,
+}
+
+impl<R: Real> Kinematics<R> {
+    /// Lane `l` as one contact.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Kinematics<f64> {
+        Kinematics {
+            overlap: self.overlap.lane(l),
+            normal: self.normal.lane(l).into(),
+            normal_velocity: self.normal_velocity.lane(l),
+            tangential_velocity: self.tangential_velocity.lane(l).into(),
+            angular_velocity: self.angular_velocity.lane(l).into(),
+            spring_velocity: self.spring_velocity.lane(l).into(),
+            spring_angular_velocity: self.spring_angular_velocity.lane(l).into(),
+            radius: self.radius.lane(l),
+            mass: self.mass.lane(l),
+            dt: self.dt.lane(l),
+            window: self.window,
+        }
+    }
+}
+
+impl<R: Real> Springs<R> {
+    /// Lane `l` as one contact's history.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Springs<f64> {
+        Springs {
+            sliding: self.sliding.lane(l).into(),
+            rolling: self.rolling.lane(l).into(),
+            torsion: self.torsion.lane(l).into(),
+            max_overlap: self.max_overlap.lane(l),
+            bonded: crate::Mask::lane(self.bonded, l),
+        }
+    }
+
+    /// One history per lane.
+    #[inline(always)]
+    pub fn from_lanes(get: impl Fn(usize) -> Springs<f64>) -> Self {
+        Self {
+            sliding: V3::from_fn(|l| get(l).sliding.into()),
+            rolling: V3::from_fn(|l| get(l).rolling.into()),
+            torsion: V3::from_fn(|l| get(l).torsion.into()),
+            max_overlap: R::from_fn(|l| get(l).max_overlap),
+            bonded: <R::Bool as crate::Mask>::from_fn(|l| get(l).bonded),
+        }
+    }
+}
+
+impl<R: Real> Forces<R> {
+    /// One result per lane.
+    #[inline(always)]
+    pub fn from_lanes(get: impl Fn(usize) -> Forces<f64>) -> Self {
+        Self {
+            normal_force: R::from_fn(|l| get(l).normal_force),
+            tangential_force: V3::from_fn(|l| get(l).tangential_force.into()),
+            torque: V3::from_fn(|l| get(l).torque.into()),
+        }
+    }
+}
+
+/// Which parts of [`ContactHistory`] a law keeps between steps (the core stores only these).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HistoryLayout {
+    /// The sliding spring.
+    pub sliding: bool,
+    /// The rolling spring.
+    pub rolling: bool,
+    /// The torsion spring.
+    pub torsion: bool,
+    /// The largest overlap (plastic laws).
+    pub max_overlap: bool,
+    /// The bond (irreversible adhesion).
+    pub bonded: bool,
+}
+
+impl HistoryLayout {
+    /// The union of two layouts.
+    pub fn union(self, o: Self) -> Self {
+        Self {
+            sliding: self.sliding || o.sliding,
+            rolling: self.rolling || o.rolling,
+            torsion: self.torsion || o.torsion,
+            max_overlap: self.max_overlap || o.max_overlap,
+            bonded: self.bonded || o.bonded,
+        }
+    }
+
+    /// Whether any part is kept.
+    pub fn any(self) -> bool {
+        self.sliding || self.rolling || self.torsion || self.max_overlap || self.bonded
     }
 }

@@ -39,7 +39,9 @@ mod hertz;
 mod interaction;
 mod linear;
 mod plastic;
+mod real;
 mod species;
+mod tsuji;
 
 pub use adhesion::{AdhesionModel, JkrAdhesion, LinearAdhesion};
 pub use friction::{
@@ -50,10 +52,14 @@ pub use hertz::{
     HertzCollision, HertzViscoelastic, effective_modulus, effective_shear_modulus, hertz_dissipation_without_tension,
     mercurydpm_hertz_dissipation, rayleigh_time_step,
 };
-pub use interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
+pub use interaction::{
+    ContactHistory, ContactInput, ContactOutput, Forces, HistoryLayout, Kinematics, LawFeatures, Springs,
+};
 pub use linear::LinearViscoelastic;
 pub use plastic::LinearPlasticViscoelastic;
+pub use real::{LaneMask, Lanes, MAX_LANES, Mask, Params, Real, V3};
 pub use species::{NormalModel, PairLaw, Species, SpeciesTable, harmonic_mean};
+pub use tsuji::{tsuji_damping, tsuji_restitution};
 
 /// Errors raised for invalid contact-law parameters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

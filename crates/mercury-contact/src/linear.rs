@@ -1,24 +1,86 @@
 //! The linear spring-dashpot normal law (Luding 2008; MercuryDPM's
 //! `LinearViscoelasticNormalSpecies`).
 
-use crate::{ContactError, non_negative, positive};
+use crate::{ContactError, Mask, Real, non_negative, positive};
 
-/// Linear spring-dashpot normal force `f_n = k delta - gamma v_n`.
-///
-/// - `stiffness` k: force per unit overlap (N/m).
-/// - `dissipation` gamma: force per unit normal relative velocity (N s/m).
-///
-/// With reduced mass `m`, `omega0 = sqrt(k/m)`, `eta0 = gamma/(2m)` and
-/// `omega = sqrt(omega0^2 - eta0^2)`, a binary collision lasts `t_c = pi/omega` and has
-/// restitution `e = exp(-eta0 t_c)`. The force is not clipped at zero: at the end of a
-/// dissipative contact the dashpot is briefly tensile, which is what makes these closed forms
-/// exact (MercuryDPM's convention).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinearViscoelastic {
-    /// Spring constant k (force / length).
-    pub stiffness: f64,
-    /// Dashpot constant gamma (force / velocity).
-    pub dissipation: f64,
+crate::law_params! {
+    /// Linear spring-dashpot normal force `f_n = k delta - gamma v_n`.
+    ///
+    /// - `stiffness` k: force per unit overlap (N/m).
+    /// - `dissipation` gamma: force per unit normal relative velocity (N s/m).
+    ///
+    /// With reduced mass `m`, `omega0 = sqrt(k/m)`, `eta0 = gamma/(2m)` and
+    /// `omega = sqrt(omega0^2 - eta0^2)`, a binary collision lasts `t_c = pi/omega` and has
+    /// restitution `e = exp(-eta0 t_c)`. The force is not clipped at zero: at the end of a
+    /// dissipative contact the dashpot is briefly tensile, which is what makes these closed forms
+    /// exact (MercuryDPM's convention).
+    ///
+    /// The parameters are generic over [`Real`] so that the same formulas serve one contact
+    /// (`f64`) and several side by side (lanes); the user-facing type is `LinearViscoelastic`
+    /// (`f64`).
+    pub struct LinearViscoelastic {
+        /// Spring constant k (force / length).
+        pub stiffness: real,
+        /// Dashpot constant gamma (force / velocity).
+        pub dissipation: real,
+    }
+}
+
+impl<R: Real> LinearViscoelastic<R> {
+    /// Normal force (positive = repulsive) at overlap `delta` and normal relative velocity
+    /// `v_n` (negative while approaching).
+    #[inline(always)]
+    pub fn force(&self, overlap: R, v_n: R) -> R {
+        self.stiffness * overlap - self.dissipation * v_n
+    }
+
+    /// Normal force of a velocity-Verlet force sample whose window `[t - dt/2, t + dt/2]`
+    /// may contain the start or end of the contact.
+    ///
+    /// Velocity Verlet applies each force sample for one time step. When a contact begins or
+    /// ends inside that window, charging the whole window (or none of it) makes an error of
+    /// order dt in the collision: the dashpot's force jumps at the contact boundary. Here the
+    /// sample is instead the average over the window of the force along the locally linear
+    /// path `delta(t') = delta + |v_n| (t' - t)`: with `a = |v_n| dt` and `u = delta + a/2`
+    /// (the overlap at the end of the window),
+    ///
+    /// - `delta >= a/2`: the whole window is in contact: [`Self::force`];
+    /// - `u <= 0`: none of it is: zero;
+    /// - otherwise: spring `k u^2 / (2a)` (the elastic energy at `u` over `a`) plus dashpot
+    ///   `-(u/a) gamma v_n` (the dashpot acting for the fraction `u/a` of the window).
+    ///
+    /// The sample can therefore be non-zero at a small negative overlap (`delta > -a/2`). At
+    /// dt = t_c/50 this makes the restitution error second order in dt and independent of
+    /// where the contact starts within a step: 0.04 % instead of up to 0.9 % for e = 0.8.
+    #[inline(always)]
+    pub fn window_force(&self, overlap: R, v_n: R, dt: R) -> R {
+        let z = R::zero();
+        let a = v_n.abs() * dt;
+        let half = R::splat(0.5) * a;
+        let inside = overlap.ge(half);
+        if inside.all() {
+            // Every lane is in contact for the whole window (the common case).
+            return self.force(overlap, v_n);
+        }
+        let u = overlap + half;
+        // In the band a > 0 (u > 0 and overlap < a/2 imply it); elsewhere the band's value
+        // is discarded.
+        let w = u / a;
+        let band = R::splat(0.5) * self.stiffness * u * w - w * self.dissipation * v_n;
+        let band = R::select(u.le(z), z, band);
+        R::select(inside, self.force(overlap, v_n), band)
+    }
+
+    /// The force sample of one step: [`Self::window_force`] with `window`, else the plain
+    /// force in contact (`delta > 0`) and zero outside.
+    #[inline(always)]
+    pub fn sample(&self, overlap: R, v_n: R, dt: R, window: bool) -> R {
+        if window {
+            self.window_force(overlap, v_n, dt)
+        } else {
+            R::select(overlap.gt(R::zero()), self.force(overlap, v_n), R::zero())
+        }
+    }
 }
 
 impl LinearViscoelastic {
@@ -108,47 +170,6 @@ impl LinearViscoelastic {
     /// MercuryDPM's recommended time step, `t_c / 50`.
     pub fn recommended_time_step(&self, reduced_mass: f64) -> Result<f64, ContactError> {
         Ok(self.collision_time(reduced_mass)? / 50.0)
-    }
-
-    /// Normal force (positive = repulsive) at overlap `delta` and normal relative velocity
-    /// `v_n` (negative while approaching).
-    #[inline(always)]
-    pub fn force(&self, overlap: f64, v_n: f64) -> f64 {
-        self.stiffness * overlap - self.dissipation * v_n
-    }
-
-    /// Normal force of a velocity-Verlet force sample whose window `[t - dt/2, t + dt/2]`
-    /// may contain the start or end of the contact.
-    ///
-    /// Velocity Verlet applies each force sample for one time step. When a contact begins or
-    /// ends inside that window, charging the whole window (or none of it) makes an error of
-    /// order dt in the collision: the dashpot's force jumps at the contact boundary. Here the
-    /// sample is instead the average over the window of the force along the locally linear
-    /// path `delta(t') = delta + |v_n| (t' - t)`: with `a = |v_n| dt` and `u = delta + a/2`
-    /// (the overlap at the end of the window),
-    ///
-    /// - `delta >= a/2`: the whole window is in contact: [`Self::force`];
-    /// - `u <= 0`: none of it is: zero;
-    /// - otherwise: spring `k u^2 / (2a)` (the elastic energy at `u` over `a`) plus dashpot
-    ///   `-(u/a) gamma v_n` (the dashpot acting for the fraction `u/a` of the window).
-    ///
-    /// The sample can therefore be non-zero at a small negative overlap (`delta > -a/2`). At
-    /// dt = t_c/50 this makes the restitution error second order in dt and independent of
-    /// where the contact starts within a step: 0.04 % instead of up to 0.9 % for e = 0.8.
-    #[inline(always)]
-    pub fn window_force(&self, overlap: f64, v_n: f64, dt: f64) -> f64 {
-        let a = v_n.abs() * dt;
-        let half = 0.5 * a;
-        if overlap >= half {
-            return self.force(overlap, v_n);
-        }
-        let u = overlap + half;
-        if u <= 0.0 {
-            return 0.0;
-        }
-        // Here a > 0: u > 0 and overlap < a/2 imply it.
-        let w = u / a;
-        0.5 * self.stiffness * u * w - w * self.dissipation * v_n
     }
 
     /// Elastic energy stored in the spring, `k delta^2 / 2`.

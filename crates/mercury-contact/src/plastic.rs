@@ -3,55 +3,152 @@
 
 use std::f64::consts::PI;
 
-use crate::{ContactError, non_negative, positive};
+use crate::{ContactError, Real, non_negative, positive};
 
-/// Luding's hysteretic spring (Luding 2008, Granular Matter 10:235) with a linear dashpot.
-///
-/// Parameters (MercuryDPM's names in brackets):
-///
-/// - `loading_stiffness` k1 (`loadingStiffness`, N/m): virgin loading, `f = k1 delta`;
-/// - `max_unloading_stiffness` k2 (`maxUnloadingStiffness`, N/m, `k2 >= k1`);
-/// - `cohesion_stiffness` kc (`cohesionStiffness`, N/m): the attractive branch `f = -kc delta`;
-/// - `max_penetration` phi (`maxPenetration`, dimensionless in (0, 1]): the overlap
-///   `delta* = k2/(k2 - k1) phi 2R*` beyond which the unloading stiffness stays k2 ("fluid
-///   branch");
-/// - `dissipation` gamma (`dissipation`, N s/m): `-gamma v_n` added to every branch;
-/// - `constant_unloading_stiffness` (`doConstantUnloadingStiffness`): Walton and Braun's law,
-///   the unloading stiffness is k2 whatever the maximum overlap.
-///
-/// With `delta_max` the largest overlap so far (history, capped at delta*), the unloading
-/// stiffness is `k2(delta_max) = k1 + (k2 - k1) delta_max / delta*` (Walton-Braun: k2), the
-/// force-free overlap `delta_0 = (1 - k1/k2(delta_max)) delta_max`, and the spring force
-///
-/// `f = k2(delta_max) (delta - delta_0)`, but at least `-kc delta`.
-///
-/// Reaching the cohesive limit moves `delta_max` (and so `delta_0`) so that the unloading
-/// branch passes through the current point, `delta_max = (k2 + kc)/(k2 - k1) delta`
-/// (MercuryDPM's update, with the current `k2(delta_max)`). At zero or negative overlap the
-/// force is zero. Energy: [`Self::elastic_energy`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinearPlasticViscoelastic {
-    /// Loading stiffness k1 (force / length).
-    pub loading_stiffness: f64,
-    /// Maximum unloading stiffness k2 (force / length).
-    pub max_unloading_stiffness: f64,
-    /// Cohesion stiffness kc (force / length).
-    pub cohesion_stiffness: f64,
-    /// Dimensionless penetration depth phi at which k2 is reached.
-    pub max_penetration: f64,
-    /// Dashpot constant gamma (force / velocity).
-    pub dissipation: f64,
-    /// Walton-Braun: the unloading stiffness is always k2.
-    pub constant_unloading_stiffness: bool,
+crate::law_params! {
+    /// Luding's hysteretic spring (Luding 2008, Granular Matter 10:235) with a linear dashpot.
+    ///
+    /// Parameters (MercuryDPM's names in brackets):
+    ///
+    /// - `loading_stiffness` k1 (`loadingStiffness`, N/m): virgin loading, `f = k1 delta`;
+    /// - `max_unloading_stiffness` k2 (`maxUnloadingStiffness`, N/m, `k2 >= k1`);
+    /// - `cohesion_stiffness` kc (`cohesionStiffness`, N/m): the attractive branch `f = -kc delta`;
+    /// - `max_penetration` phi (`maxPenetration`, dimensionless in (0, 1]): the overlap
+    ///   `delta* = k2/(k2 - k1) phi 2R*` beyond which the unloading stiffness stays k2 ("fluid
+    ///   branch");
+    /// - `dissipation` gamma (`dissipation`, N s/m): `-gamma v_n` added to every branch;
+    /// - `constant_unloading_stiffness` (`doConstantUnloadingStiffness`): Walton and Braun's law,
+    ///   the unloading stiffness is k2 whatever the maximum overlap.
+    ///
+    /// With `delta_max` the largest overlap so far (history, capped at delta*), the unloading
+    /// stiffness is `k2(delta_max) = k1 + (k2 - k1) delta_max / delta*` (Walton-Braun: k2), the
+    /// force-free overlap `delta_0 = (1 - k1/k2(delta_max)) delta_max`, and the spring force
+    ///
+    /// `f = k2(delta_max) (delta - delta_0)`, but at least `-kc delta`.
+    ///
+    /// Reaching the cohesive limit moves `delta_max` (and so `delta_0`) so that the unloading
+    /// branch passes through the current point, `delta_max = (k2 + kc)/(k2 - k1) delta`
+    /// (MercuryDPM's update, with the current `k2(delta_max)`). At zero or negative overlap the
+    /// force is zero. Energy: [`Self::elastic_energy`].
+    pub struct LinearPlasticViscoelastic {
+        /// Loading stiffness k1 (force / length).
+        pub loading_stiffness: real,
+        /// Maximum unloading stiffness k2 (force / length).
+        pub max_unloading_stiffness: real,
+        /// Cohesion stiffness kc (force / length).
+        pub cohesion_stiffness: real,
+        /// Dimensionless penetration depth phi at which k2 is reached.
+        pub max_penetration: real,
+        /// Dashpot constant gamma (force / velocity).
+        pub dissipation: real,
+        ;
+        /// Walton-Braun: the unloading stiffness is always k2.
+        pub constant_unloading_stiffness: flag,
+    }
 }
 
 /// The current reversible branch of a plastic contact.
 #[derive(Debug, Clone, Copy)]
-struct Branch {
+struct Branch<R> {
     /// Unloading stiffness.
-    k2: f64,
+    k2: R,
     /// Force-free overlap.
-    delta0: f64,
+    delta0: R,
+}
+
+impl<R: Real> LinearPlasticViscoelastic<R> {
+    /// The overlap `delta* = k2/(k2 - k1) phi 2R*` at which the unloading stiffness reaches
+    /// k2 (infinite when `k2 = k1`).
+    #[inline(always)]
+    pub fn fluid_overlap(&self, radius: R) -> R {
+        let (k1, k2) = (self.loading_stiffness, self.max_unloading_stiffness);
+        let ds = k2 / (k2 - k1) * self.max_penetration * R::splat(2.0) * radius;
+        R::select(k2.gt(k1), ds, R::splat(f64::INFINITY))
+    }
+
+    #[inline(always)]
+    fn branch(&self, max_overlap: R, radius: R) -> Branch<R> {
+        let (k1, k2max) = (self.loading_stiffness, self.max_unloading_stiffness);
+        let ds = self.fluid_overlap(radius);
+        let variable = R::select(k2max.gt(k1), k1 + (k2max - k1) * (max_overlap / ds), k1);
+        let k2 = R::select(self.constant_unloading_stiffness, k2max, variable);
+        Branch { k2, delta0: (k2 - k1) / k2 * max_overlap }
+    }
+
+    /// Potential of the current reversible path, zero when separated:
+    /// `U(delta) = int_0^delta f_rev(s) ds` with `f_rev = k2 (s - delta_0)` above the kink
+    /// `delta_c = k2 delta_0 / (k2 + kc)` and `-kc s` below it.
+    #[inline(always)]
+    fn path_potential(&self, b: Branch<R>, overlap: R) -> R {
+        let kc = self.cohesion_stiffness;
+        let h = R::splat(0.5);
+        let d = overlap.max_(R::zero());
+        let dc = b.k2 * b.delta0 / (b.k2 + kc);
+        let (e, ec) = (d - b.delta0, dc - b.delta0);
+        let upper = -h * kc * dc * dc + h * b.k2 * (e * e - ec * ec);
+        R::select(d.le(dc), -h * kc * d * d, upper)
+    }
+
+    /// Normal force, updating the maximum overlap in `max_overlap` (MercuryDPM's
+    /// `computeNormalForce`; zero at non-positive overlap).
+    #[inline(always)]
+    pub fn force(&self, overlap: R, v_n: R, radius: R, max_overlap: &mut R) -> R {
+        let touching = overlap.gt(R::zero());
+        let mut mo = *max_overlap;
+        let f = self.spring(overlap, radius, &mut mo) - self.dissipation * v_n;
+        *max_overlap = R::select(touching, mo, *max_overlap);
+        R::select(touching, f, R::zero())
+    }
+
+    #[inline(always)]
+    fn spring(&self, overlap: R, radius: R, max_overlap: &mut R) -> R {
+        let k1 = self.loading_stiffness;
+        *max_overlap = R::select(overlap.gt(*max_overlap), overlap.min_(self.fluid_overlap(radius)), *max_overlap);
+        let b = self.branch(*max_overlap, radius);
+        let f = b.k2 * (overlap - b.delta0);
+        let cohesive = -self.cohesion_stiffness * overlap;
+        // On the cohesive branch k2 > k1 (on the virgin branch f = k1 delta >= -kc delta).
+        let on_cohesive = f.lt(cohesive);
+        let moved = (b.k2 + self.cohesion_stiffness) / (b.k2 - k1) * overlap;
+        *max_overlap = R::select(on_cohesive, moved, *max_overlap);
+        R::select(on_cohesive, cohesive, f)
+    }
+
+    /// Force sample of a velocity-Verlet window `[t - dt/2, t + dt/2]` that may contain the
+    /// start or end of the contact (see [`crate::LinearViscoelastic::window_force`]): with
+    /// `a = |v_n| dt`, `u = delta + a/2`, for `delta < a/2` the spring part is `W(u)/a`, the work
+    /// of the spring along the path the window covers (approaching: reloading along the
+    /// current branch up to `delta_max`, then virgin loading `k1`; separating: the current
+    /// unloading path, [`LinearPlasticViscoelastic::elastic_energy`]), and the dashpot acts for the fraction `u/a`.
+    #[inline(always)]
+    pub fn window_force(&self, overlap: R, v_n: R, dt: R, radius: R, max_overlap: &mut R) -> R {
+        let z = R::zero();
+        let a = v_n.abs() * dt;
+        let half = R::splat(0.5) * a;
+        let inside = overlap.ge(half);
+        let mut mo_in = *max_overlap;
+        let f_in = self.force(overlap, v_n, radius, &mut mo_in);
+        let u = overlap + half;
+        let in_band = !inside & u.gt(z);
+        let mo0 = *max_overlap;
+        let mo = R::select(overlap.gt(mo0), overlap.min_(self.fluid_overlap(radius)), mo0);
+        let b = self.branch(mo, radius);
+        let reload = self.path_potential(b, mo) + R::splat(0.5) * self.loading_stiffness * (u * u - mo * mo);
+        let work = R::select(v_n.lt(z) & u.gt(mo), reload, self.path_potential(b, u));
+        let f_band = (work - u * self.dissipation * v_n) / a;
+        *max_overlap = R::select(inside, mo_in, R::select(in_band, mo, mo0));
+        R::select(inside, f_in, R::select(in_band, f_band, z))
+    }
+
+    /// The force sample of one step (see [`crate::LinearViscoelastic::sample`]).
+    #[inline(always)]
+    pub fn sample(&self, overlap: R, v_n: R, dt: R, radius: R, window: bool, max_overlap: &mut R) -> R {
+        if window {
+            self.window_force(overlap, v_n, dt, radius, max_overlap)
+        } else {
+            self.force(overlap, v_n, radius, max_overlap)
+        }
+    }
 }
 
 impl LinearPlasticViscoelastic {
@@ -105,99 +202,6 @@ impl LinearPlasticViscoelastic {
             Self::new(loading_stiffness, unloading_stiffness, cohesion_stiffness, max_penetration, dissipation)?;
         law.constant_unloading_stiffness = true;
         Ok(law)
-    }
-
-    /// The overlap `delta* = k2/(k2 - k1) phi 2R*` at which the unloading stiffness reaches
-    /// k2 (infinite when `k2 = k1`).
-    #[inline]
-    pub fn fluid_overlap(&self, radius: f64) -> f64 {
-        let (k1, k2) = (self.loading_stiffness, self.max_unloading_stiffness);
-        if k2 > k1 { k2 / (k2 - k1) * self.max_penetration * 2.0 * radius } else { f64::INFINITY }
-    }
-
-    #[inline]
-    fn branch(&self, max_overlap: f64, radius: f64) -> Branch {
-        let (k1, k2max) = (self.loading_stiffness, self.max_unloading_stiffness);
-        let k2 = if self.constant_unloading_stiffness {
-            k2max
-        } else {
-            let ds = self.fluid_overlap(radius);
-            if ds.is_finite() { k1 + (k2max - k1) * (max_overlap / ds) } else { k1 }
-        };
-        Branch { k2, delta0: (k2 - k1) / k2 * max_overlap }
-    }
-
-    /// Potential of the current reversible path, zero when separated:
-    /// `U(delta) = int_0^delta f_rev(s) ds` with `f_rev = k2 (s - delta_0)` above the kink
-    /// `delta_c = k2 delta_0 / (k2 + kc)` and `-kc s` below it.
-    #[inline]
-    fn path_potential(&self, b: Branch, overlap: f64) -> f64 {
-        let kc = self.cohesion_stiffness;
-        let d = overlap.max(0.0);
-        let dc = b.k2 * b.delta0 / (b.k2 + kc);
-        if d <= dc {
-            -0.5 * kc * d * d
-        } else {
-            -0.5 * kc * dc * dc + 0.5 * b.k2 * ((d - b.delta0).powi(2) - (dc - b.delta0).powi(2))
-        }
-    }
-
-    /// Normal force, updating the maximum overlap in `max_overlap` (MercuryDPM's
-    /// `computeNormalForce`; zero at non-positive overlap).
-    #[inline]
-    pub fn force(&self, overlap: f64, v_n: f64, radius: f64, max_overlap: &mut f64) -> f64 {
-        if overlap <= 0.0 {
-            return 0.0;
-        }
-        self.spring(overlap, radius, max_overlap) - self.dissipation * v_n
-    }
-
-    #[inline]
-    fn spring(&self, overlap: f64, radius: f64, max_overlap: &mut f64) -> f64 {
-        let k1 = self.loading_stiffness;
-        if overlap > *max_overlap {
-            *max_overlap = overlap.min(self.fluid_overlap(radius));
-        }
-        let b = self.branch(*max_overlap, radius);
-        let f = b.k2 * (overlap - b.delta0);
-        let cohesive = -self.cohesion_stiffness * overlap;
-        if f < cohesive {
-            // k2 > k1 here: on the virgin branch f = k1 delta >= -kc delta.
-            *max_overlap = (b.k2 + self.cohesion_stiffness) / (b.k2 - k1) * overlap;
-            cohesive
-        } else {
-            f
-        }
-    }
-
-    /// Force sample of a velocity-Verlet window `[t - dt/2, t + dt/2]` that may contain the
-    /// start or end of the contact (see [`crate::LinearViscoelastic::window_force`]): with
-    /// `a = |v_n| dt`, `u = delta + a/2`, for `delta < a/2` the spring part is `W(u)/a`, the work
-    /// of the spring along the path the window covers (approaching: reloading along the
-    /// current branch up to `delta_max`, then virgin loading `k1`; separating: the current
-    /// unloading path, [`Self::elastic_energy`]), and the dashpot acts for the fraction `u/a`.
-    #[inline]
-    pub fn window_force(&self, overlap: f64, v_n: f64, dt: f64, radius: f64, max_overlap: &mut f64) -> f64 {
-        let a = v_n.abs() * dt;
-        let half = 0.5 * a;
-        if overlap >= half {
-            return self.force(overlap, v_n, radius, max_overlap);
-        }
-        let u = overlap + half;
-        if u <= 0.0 {
-            return 0.0;
-        }
-        if overlap > *max_overlap {
-            *max_overlap = overlap.min(self.fluid_overlap(radius));
-        }
-        let b = self.branch(*max_overlap, radius);
-        let work = if v_n < 0.0 && u > *max_overlap {
-            let dm = *max_overlap;
-            self.path_potential(b, dm) + 0.5 * self.loading_stiffness * (u * u - dm * dm)
-        } else {
-            self.path_potential(b, u)
-        };
-        (work - u * self.dissipation * v_n) / a
     }
 
     /// Elastic (recoverable) energy at `overlap` given the maximum overlap so far: the work

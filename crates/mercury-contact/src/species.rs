@@ -5,19 +5,36 @@ use crate::friction::{
     FrictionModel, MindlinFriction, RollingFriction, SlidingFriction, TangentialModel, TorsionFriction,
 };
 use crate::hertz::HertzViscoelastic;
-use crate::interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
+use crate::interaction::{
+    ContactHistory, ContactInput, ContactOutput, Forces, HistoryLayout, Kinematics, LawFeatures, Springs,
+};
 use crate::plastic::LinearPlasticViscoelastic;
+use crate::real::{Params, Real, V3};
 use crate::{ContactError, LinearViscoelastic, positive};
 
 /// The normal contact law of a species or species pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum NormalModel {
+pub enum NormalModel<R: Real = f64> {
     /// Linear spring-dashpot, see [`LinearViscoelastic`].
-    LinearViscoelastic(LinearViscoelastic),
+    LinearViscoelastic(LinearViscoelastic<R>),
     /// Hertz with a restitution-preserving dashpot, see [`HertzViscoelastic`].
-    HertzianViscoelastic(HertzViscoelastic),
+    HertzianViscoelastic(HertzViscoelastic<R>),
     /// Luding's elasto-plastic law (or Walton-Braun), see [`LinearPlasticViscoelastic`].
-    LinearPlasticViscoelastic(LinearPlasticViscoelastic),
+    LinearPlasticViscoelastic(LinearPlasticViscoelastic<R>),
+}
+
+impl<R: Real> NormalModel<R> {
+    /// Normal force of one contact sample (the law's force, before adhesion), updating the
+    /// history.
+    #[inline(always)]
+    pub fn force(&self, inp: &Kinematics<R>, history: &mut Springs<R>) -> R {
+        let (d, v, dt) = (inp.overlap, inp.normal_velocity, inp.dt);
+        match self {
+            Self::LinearViscoelastic(l) => l.sample(d, v, dt, inp.window),
+            Self::HertzianViscoelastic(l) => l.sample(d, v, dt, inp.radius, inp.mass, inp.window),
+            Self::LinearPlasticViscoelastic(l) => l.sample(d, v, dt, inp.radius, inp.window, &mut history.max_overlap),
+        }
+    }
 }
 
 impl From<LinearViscoelastic> for NormalModel {
@@ -93,42 +110,6 @@ impl NormalModel {
             }
             (a, b) => return Err((a.kind(), b.kind())),
         })
-    }
-
-    /// Normal force and elastic energy of one contact sample, updating the history.
-    #[inline(always)]
-    fn compute(&self, inp: &ContactInput, history: &mut ContactHistory) -> (f64, f64) {
-        let (d, v) = (inp.overlap, inp.normal_velocity);
-        match self {
-            Self::LinearViscoelastic(l) => {
-                let f = if inp.window {
-                    l.window_force(d, v, inp.dt)
-                } else if d > 0.0 {
-                    l.force(d, v)
-                } else {
-                    0.0
-                };
-                (f, l.elastic_energy(d.max(0.0)))
-            }
-            Self::HertzianViscoelastic(l) => {
-                let f = if inp.window {
-                    l.window_force(d, v, inp.dt, inp.radius, inp.mass)
-                } else if d > 0.0 {
-                    l.force(d, v, inp.radius, inp.mass)
-                } else {
-                    0.0
-                };
-                (f, l.elastic_energy(d, inp.radius))
-            }
-            Self::LinearPlasticViscoelastic(l) => {
-                let f = if inp.window {
-                    l.window_force(d, v, inp.dt, inp.radius, &mut history.max_overlap)
-                } else {
-                    l.force(d, v, inp.radius, &mut history.max_overlap)
-                };
-                (f, l.elastic_energy(d, inp.radius, history.max_overlap))
-            }
-        }
     }
 
     /// Elastic energy at `overlap` for effective radius `radius` and `history`.
@@ -437,13 +418,129 @@ fn mix_laws(ia: usize, a: &Species, ib: usize, b: &Species) -> Result<PairLaw, C
 /// is an enum matched per contact; a part that is absent costs one predictable branch, so a
 /// frictionless linear pair evaluates the spring-dashpot and nothing else.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PairLaw {
+pub struct PairLaw<R: Real = f64> {
     /// Normal contact law.
-    pub normal: NormalModel,
+    pub normal: NormalModel<R>,
     /// Friction (sliding, rolling, torsion).
-    pub friction: FrictionModel,
+    pub friction: FrictionModel<R>,
     /// Adhesion.
-    pub adhesion: AdhesionModel,
+    pub adhesion: AdhesionModel<R>,
+}
+
+impl<R: Real> PairLaw<R> {
+    /// The forces and torques of one contact sample (one per lane), updating its history:
+    /// the normal law (force `f_n`), the friction laws (capped by `mu |f_n|`), the adhesion
+    /// (added to the normal force), in MercuryDPM's order. The one composition of the laws:
+    /// [`PairLaw::compute`] (one contact) and the core's vectorised kernel (lanes) both call it.
+    #[inline(always)]
+    pub fn forces(&self, inp: &Kinematics<R>, history: &mut Springs<R>) -> Forces<R> {
+        let normal_force = self.normal.force(inp, history);
+        let mut out = Forces { normal_force, tangential_force: V3::zero(), torque: V3::zero() };
+        if !matches!(self.friction, FrictionModel { tangential: TangentialModel::None, rolling: None, torsion: None }) {
+            self.friction.apply(inp, normal_force.abs(), history, &mut out);
+        }
+        if !matches!(self.adhesion, AdhesionModel::None) {
+            let window = inp.window.then(|| inp.normal_velocity.abs() * inp.dt);
+            out.normal_force += self.adhesion.force(inp.overlap, inp.radius, window, &mut history.bonded);
+        }
+        out
+    }
+}
+
+impl PairLaw {
+    /// The parts present, by kind: laws with the same shape can share lanes.
+    fn shape(&self) -> (u8, u8, bool, bool, u8) {
+        let n = match self.normal {
+            NormalModel::LinearViscoelastic(_) => 0,
+            NormalModel::HertzianViscoelastic(_) => 1,
+            NormalModel::LinearPlasticViscoelastic(_) => 2,
+        };
+        let t = match self.friction.tangential {
+            TangentialModel::None => 0,
+            TangentialModel::Sliding(_) => 1,
+            TangentialModel::Mindlin(_) => 2,
+        };
+        let a = match self.adhesion {
+            AdhesionModel::None => 0,
+            AdhesionModel::Reversible(_) => 1,
+            AdhesionModel::Irreversible(_) => 2,
+            AdhesionModel::Jkr(_) => 3,
+        };
+        (n, t, self.friction.rolling.is_some(), self.friction.torsion.is_some(), a)
+    }
+
+    /// Whether `other` has the same parts (so that the two can share lanes).
+    pub fn same_shape(&self, other: &Self) -> bool {
+        self.shape() == other.shape()
+    }
+
+    /// This law in every lane.
+    #[inline(always)]
+    pub fn splat<R: Real>(&self) -> PairLaw<R> {
+        Self::gather(|_| self)
+    }
+
+    /// Lane `l` takes the law `get(l)`; every lane's law must have the shape of lane 0's
+    /// ([`Self::same_shape`]).
+    #[inline(always)]
+    pub fn gather<'a, R: Real>(get: impl Fn(usize) -> &'a Self) -> PairLaw<R> {
+        let first = get(0);
+        let normal = match first.normal {
+            NormalModel::LinearViscoelastic(_) => {
+                NormalModel::LinearViscoelastic(Params::gather(|l| match get(l).normal {
+                    NormalModel::LinearViscoelastic(x) => x,
+                    _ => unreachable!("lanes of different shapes"),
+                }))
+            }
+            NormalModel::HertzianViscoelastic(_) => {
+                NormalModel::HertzianViscoelastic(Params::gather(|l| match get(l).normal {
+                    NormalModel::HertzianViscoelastic(x) => x,
+                    _ => unreachable!("lanes of different shapes"),
+                }))
+            }
+            NormalModel::LinearPlasticViscoelastic(_) => {
+                NormalModel::LinearPlasticViscoelastic(Params::gather(|l| match get(l).normal {
+                    NormalModel::LinearPlasticViscoelastic(x) => x,
+                    _ => unreachable!("lanes of different shapes"),
+                }))
+            }
+        };
+        let tangential = match first.friction.tangential {
+            TangentialModel::None => TangentialModel::None,
+            TangentialModel::Sliding(_) => {
+                TangentialModel::Sliding(Params::gather(|l| match get(l).friction.tangential {
+                    TangentialModel::Sliding(x) => x,
+                    _ => unreachable!("lanes of different shapes"),
+                }))
+            }
+            TangentialModel::Mindlin(_) => {
+                TangentialModel::Mindlin(Params::gather(|l| match get(l).friction.tangential {
+                    TangentialModel::Mindlin(x) => x,
+                    _ => unreachable!("lanes of different shapes"),
+                }))
+            }
+        };
+        let rolling = first.friction.rolling.map(|_| {
+            Params::gather(|l| get(l).friction.rolling.unwrap_or_else(|| unreachable!("lanes of different shapes")))
+        });
+        let torsion = first.friction.torsion.map(|_| {
+            Params::gather(|l| get(l).friction.torsion.unwrap_or_else(|| unreachable!("lanes of different shapes")))
+        });
+        let lin = |l: usize| match get(l).adhesion {
+            AdhesionModel::Reversible(x) | AdhesionModel::Irreversible(x) => x,
+            _ => unreachable!("lanes of different shapes"),
+        };
+        let adhesion = match first.adhesion {
+            AdhesionModel::None => AdhesionModel::None,
+            AdhesionModel::Reversible(_) => AdhesionModel::Reversible(Params::gather(lin)),
+            AdhesionModel::Irreversible(_) => AdhesionModel::Irreversible(Params::gather(lin)),
+            AdhesionModel::Jkr(_) => AdhesionModel::Jkr(Params::gather(|l| match get(l).adhesion {
+                AdhesionModel::Jkr(x) => x,
+                _ => unreachable!("lanes of different shapes"),
+            })),
+        };
+        PairLaw { normal, friction: FrictionModel { tangential, rolling, torsion }, adhesion }
+    }
 }
 
 impl From<NormalModel> for PairLaw {
@@ -472,6 +569,36 @@ impl PairLaw {
         self
     }
 
+    /// The composition in words, e.g. `"linear + sliding friction"`,
+    /// `"Hertz + Mindlin + rolling + torsion"`.
+    pub fn description(&self) -> String {
+        let mut parts = vec![match self.normal {
+            NormalModel::LinearViscoelastic(_) => "linear",
+            NormalModel::HertzianViscoelastic(_) => "Hertz",
+            NormalModel::LinearPlasticViscoelastic(l) if l.constant_unloading_stiffness => "Walton-Braun",
+            NormalModel::LinearPlasticViscoelastic(_) => "linear plastic",
+        }];
+        match self.friction.tangential {
+            TangentialModel::None => {}
+            TangentialModel::Sliding(s) if s.stiffness == 0.0 => parts.push("viscous friction"),
+            TangentialModel::Sliding(_) => parts.push("sliding friction"),
+            TangentialModel::Mindlin(_) => parts.push("Mindlin"),
+        }
+        if self.friction.rolling.is_some() {
+            parts.push("rolling");
+        }
+        if self.friction.torsion.is_some() {
+            parts.push("torsion");
+        }
+        match self.adhesion {
+            AdhesionModel::None => {}
+            AdhesionModel::Reversible(_) => parts.push("reversible adhesion"),
+            AdhesionModel::Irreversible(_) => parts.push("irreversible adhesion"),
+            AdhesionModel::Jkr(_) => parts.push("JKR adhesion"),
+        }
+        parts.join(" + ")
+    }
+
     /// MercuryDPM's name of the composition without the suffix, e.g.
     /// `LinearViscoelasticSlidingFrictionReversibleAdhesive`.
     pub fn kind(&self) -> String {
@@ -479,22 +606,19 @@ impl PairLaw {
     }
 
     /// The forces of one contact, updating its history (a pure function of its arguments).
-    /// A default (zeroed) history is a new contact.
+    /// A default (zeroed) history is a new contact. The formulas are [`PairLaw::forces`] on
+    /// one lane (`f64`); the energy is that of the state after the step.
     #[inline]
     pub fn compute(&self, input: &ContactInput, history: &mut ContactHistory) -> ContactOutput {
-        let (normal_force, mut elastic_energy) = self.normal.compute(input, history);
-        let mut out = ContactOutput { normal_force, ..ContactOutput::default() };
-        if self.friction.is_active() {
-            elastic_energy += self.friction.apply(input, normal_force.abs(), history, &mut out);
+        let mut springs = Springs::from(&*history);
+        let f = self.forces(&Kinematics::from(input), &mut springs);
+        *history = springs.into();
+        ContactOutput {
+            normal_force: f.normal_force,
+            tangential_force: f.tangential_force.into(),
+            torque: f.torque.into(),
+            elastic_energy: self.elastic_energy_at(input.overlap, input.radius, history),
         }
-        if !matches!(self.adhesion, AdhesionModel::None) {
-            let window = input.window.then(|| input.normal_velocity.abs() * input.dt);
-            let (f, e) = self.adhesion.apply(input.overlap, input.radius, window, history);
-            out.normal_force += f;
-            elastic_energy += e;
-        }
-        out.elastic_energy = elastic_energy;
-        out
     }
 
     /// Whether the elastic energy depends on the effective radius (Hertz, Luding's variable
@@ -533,6 +657,22 @@ impl PairLaw {
     /// laws. Zero for non-adhesive laws.
     pub fn range(&self) -> f64 {
         self.adhesion.range()
+    }
+
+    /// Which parts of [`ContactHistory`] the law keeps between steps.
+    pub fn history_layout(&self) -> HistoryLayout {
+        let f = &self.friction;
+        HistoryLayout {
+            sliding: match &f.tangential {
+                TangentialModel::None => false,
+                TangentialModel::Sliding(s) => s.active() && s.stiffness > 0.0,
+                TangentialModel::Mindlin(m) => m.friction_coefficient_static > 0.0,
+            },
+            rolling: f.rolling.is_some_and(|r| r.friction_coefficient_static > 0.0 && r.stiffness > 0.0),
+            torsion: f.torsion.is_some_and(|t| t.friction_coefficient_static > 0.0 && t.stiffness > 0.0),
+            max_overlap: matches!(self.normal, NormalModel::LinearPlasticViscoelastic(_)),
+            bonded: self.adhesion.has_history(),
+        }
     }
 
     /// Which parts of the contact machinery the law uses: tangential forces (rotation and
@@ -822,6 +962,17 @@ impl SpeciesTable {
     /// The union of the features of every pair law (what the scene needs).
     pub fn features(&self) -> LawFeatures {
         self.pairs.iter().fold(LawFeatures::default(), |f, p| f.union(p.features()))
+    }
+
+    /// The union of the history layouts of every pair law.
+    pub fn history_layout(&self) -> HistoryLayout {
+        self.pairs.iter().fold(HistoryLayout::default(), |h, p| h.union(p.history_layout()))
+    }
+
+    /// The law every pair shares, if they all share one.
+    pub fn uniform_law(&self) -> Option<&PairLaw> {
+        let first = self.pairs.first()?;
+        self.pairs.iter().all(|p| p == first).then_some(first)
     }
 
     /// The largest [`PairLaw::range`] of any pair.

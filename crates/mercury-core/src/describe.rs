@@ -1,23 +1,28 @@
 //! What a simulation will compute, in words (for `mercury check`).
 
 use crate::Simulation;
-use crate::pairs::KernelKind;
 
 impl Simulation {
-    /// The particle-pair kernel the current species table selects: `"linear (blocked,
-    /// vectorised)"`, `"linear + sliding friction (blocked, vectorised)"` or `"general
-    /// composition"` (with `" [reference]"` when the scalar reference kernels are forced).
+    /// The particle-pair kernel: the laws it composes and the SIMD width it runs at, e.g.
+    /// `"linear + sliding friction (vectorised, avx2 x4)"` (`[reference]` when the scalar path
+    /// is forced).
     pub fn kernel_name(&self) -> String {
-        let name = match KernelKind::classify(self.species()) {
-            KernelKind::General => "general composition",
-            KernelKind::Linear(_) => "linear (blocked, vectorised)",
-            KernelKind::LinearSliding(..) => "linear + sliding friction (blocked, vectorised)",
+        let laws = match self.species().uniform_law() {
+            Some(l) => l.description(),
+            None => "mixed laws".to_string(),
         };
-        if self.reference_kernels && !matches!(KernelKind::classify(self.species()), KernelKind::General) {
-            format!("{name} [reference]")
+        let level = self.simd_level();
+        if level.lanes() == 1 {
+            let tag = if self.reference_kernels { " [reference]" } else { "" };
+            format!("{laws} (scalar){tag}")
         } else {
-            name.to_string()
+            format!("{laws} (vectorised, {})", level.name())
         }
+    }
+
+    /// The SIMD level the pair kernel runs at (see [`crate::SimdLevel`]).
+    pub fn kernel_simd(&self) -> crate::SimdLevel {
+        self.simd_level()
     }
 
     /// The broad phase the run will use: the chosen one, or for the automatic choice (the

@@ -9,13 +9,10 @@ use mercury_contact::{ContactHistory, ContactInput, LawFeatures};
 use rayon::prelude::*;
 
 use crate::Simulation;
-use crate::block::{BlockLaws, EntryState};
 use crate::integrate::Integrator;
-use crate::neighbors::{CarriedContact, WallState};
-use crate::pairs::{
-    KernelKind, PairCtx, gather_slots, general_kernel, linear_kernel, linear_sliding_kernel, pieces, run_parallel,
-    run_serial,
-};
+use crate::neighbors::{CarriedContact, PairList, WallState};
+use crate::pairs::{EntryState, PAIR_CHUNK, PairCtx, Sink, gather_slots, pieces};
+use crate::simd::{SimdLevel, WithReal, dispatch};
 
 /// Unit vector from `b` to `a` and the distance, with a fixed fallback direction when the
 /// centres coincide.
@@ -50,9 +47,14 @@ impl Simulation {
             || self.particles.angular_velocity.iter().any(|w| *w != DVec3::ZERO)
     }
 
-    /// The pair kernel the scene needs (the general one when the reduction is off).
-    pub(crate) fn scene_kernel(&self) -> KernelKind {
-        if self.full_model { KernelKind::General } else { KernelKind::classify(&self.species) }
+    /// The SIMD level of the pair kernel: the forced one, else the widest the CPU has
+    /// (scalar with the reference kernel).
+    pub(crate) fn simd_level(&self) -> SimdLevel {
+        match self.simd {
+            Some(l) if l.available() => l,
+            _ if self.reference_kernels => SimdLevel::Scalar,
+            _ => SimdLevel::detect(),
+        }
     }
 
     fn kernel_settings(&self, vmax: f64) -> KernelSettings {
@@ -149,15 +151,11 @@ impl Simulation {
     /// was at least `margin` beyond touching at the last build and has closed in by at most
     /// twice the largest displacement since.
     pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures, max_displacement: f64) {
-        let kind = self.scene_kernel();
-        let parts = kind.history_parts(&self.species);
-        if kind != self.kernel_kind {
+        let parts = self.species.history_layout();
+        if self.list.valid && self.list.history.layout != parts {
             // The laws changed (e.g. a hook switched friction on): the stored history parts
-            // may differ, so rebuild, carrying every contact over.
-            self.kernel_kind = kind;
-            if self.list.valid && (self.list.history.is_empty() != (parts == Default::default())) {
-                self.list.valid = false;
-            }
+            // differ, so rebuild, carrying every contact over.
+            self.list.valid = false;
         }
         let n = self.particles.len();
         let list = &self.list;
@@ -189,85 +187,28 @@ impl Simulation {
         self.list_builds += 1;
     }
 
-    /// The particle-particle pass with the kernel the scene qualifies for.
+    /// The particle-particle pass (one kernel for every law, see [`crate::pairs`]).
     fn pair_forces(&mut self, ks: &KernelSettings) {
-        let kind = std::mem::replace(&mut self.kernel_kind, KernelKind::General);
-        {
-            let p = &mut self.particles;
-            let ctx = PairCtx {
-                pos: &p.position,
-                radius: &p.radius,
-                inv_mass: &p.inv_mass,
-                species: &p.species,
-                fixed: &p.fixed,
-                vc: &self.contact_velocity,
-                wc: &self.contact_angular_velocity,
-                images: crate::periodic::ImageTable::new(&self.periodicity),
-                vh: &p.velocity,
-                wh: &p.angular_velocity,
-                table: &self.species,
-                n_species: self.species.len(),
-                any_fixed: self.any_fixed,
-                ks: *ks,
-            };
-            let list = &mut self.list;
-            let par = rayon::current_num_threads() > 1 && p.position.len() >= 2 * PARTICLE_CHUNK;
-            let planar = self.system_dim == crate::Dimension::Two;
-            macro_rules! run {
-                ($kernel:expr) => {
-                    if par {
-                        run_parallel(list, &mut p.force, &mut p.torque, &ctx, $kernel)
-                    } else {
-                        run_serial(list, &mut p.force, &mut p.torque, &ctx, $kernel)
-                    }
-                };
-            }
-            macro_rules! blocked {
-                ($s:literal, $normal:expr, $sliding:expr) => {{
-                    let laws = BlockLaws { normal: $normal, sliding: $sliding };
-                    macro_rules! go {
-                        ($r:literal, $w:literal, $p:literal) => {
-                            run_blocked::<$s, $r, $w, $p>(list, &mut p.force, &mut p.torque, &ctx, &laws, par)
-                        };
-                    }
-                    // 2D scenes run the planar variant (x, y lanes and spins about z only).
-                    match (ks.rotation, ks.window, planar) {
-                        (false, false, false) => go!(false, false, false),
-                        (false, true, false) => go!(false, true, false),
-                        (true, false, false) => go!(true, false, false),
-                        (true, true, false) => go!(true, true, false),
-                        (false, false, true) => go!(false, false, true),
-                        (false, true, true) => go!(false, true, true),
-                        (true, false, true) => go!(true, false, true),
-                        (true, true, true) => go!(true, true, true),
-                    }
-                }};
-            }
-            // The scalar kernels, planar in 2D (x, y and spins about z).
-            macro_rules! linear {
-                ($p:literal, $laws:expr) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut ()| linear_kernel::<$p>(c, $laws, i, j, code, h))
-                };
-            }
-            macro_rules! linear_sliding {
-                ($p:literal, $normal:expr, $sliding:expr) => {
-                    run!(|c: &PairCtx, i, j, code, h: &mut DVec3| linear_sliding_kernel::<$p>(
-                        c, $normal, $sliding, i, j, code, h
-                    ))
-                };
-            }
-            match (&kind, self.reference_kernels, planar) {
-                (KernelKind::General, _, false) => run!(general_kernel::<false>),
-                (KernelKind::General, _, true) => run!(general_kernel::<true>),
-                (KernelKind::Linear(laws), true, false) => linear!(false, laws),
-                (KernelKind::Linear(laws), true, true) => linear!(true, laws),
-                (KernelKind::LinearSliding(normal, sliding), true, false) => linear_sliding!(false, normal, sliding),
-                (KernelKind::LinearSliding(normal, sliding), true, true) => linear_sliding!(true, normal, sliding),
-                (KernelKind::Linear(laws), false, _) => blocked!(false, laws, &[]),
-                (KernelKind::LinearSliding(normal, sliding), false, _) => blocked!(true, normal, sliding),
-            }
-        }
-        self.kernel_kind = kind;
+        let level = self.simd_level();
+        let p = &mut self.particles;
+        let ctx = PairCtx {
+            pos: &p.position,
+            radius: &p.radius,
+            inv_mass: &p.inv_mass,
+            species: &p.species,
+            fixed: &p.fixed,
+            vc: &self.contact_velocity,
+            wc: &self.contact_angular_velocity,
+            images: crate::periodic::ImageTable::new(&self.periodicity),
+            vh: &p.velocity,
+            wh: &p.angular_velocity,
+            table: &self.species,
+            uniform: self.species.uniform_law().copied(),
+            any_fixed: self.any_fixed,
+            ks: *ks,
+        };
+        let par = rayon::current_num_threads() > 1 && p.position.len() >= 2 * PARTICLE_CHUNK;
+        run_pairs(&mut self.list, &mut p.force, &mut p.torque, &ctx, level, par);
     }
 
     /// Particle-wall contacts (after all pair contacts, per particle in wall order).
@@ -384,69 +325,87 @@ fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: 
     }
 }
 
-/// Runs the blocked linear kernel on one or several threads.
-fn run_blocked<const SLIDING: bool, const ROTATION: bool, const WINDOW: bool, const PLANAR: bool>(
-    list: &mut crate::neighbors::PairList,
+/// One run of the pair kernel over a range of entries, for [`dispatch`].
+struct KernelRun<'a, 'b> {
+    ctx: &'a PairCtx<'b>,
+    lists: (&'a [u32], &'a [u32], &'a [u8]),
+    state: EntryState<'a>,
+    sink: Sink<'a>,
+}
+
+impl WithReal for KernelRun<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<R: mercury_contact::Real>(self) {
+        crate::pairs::run::<R>(self.ctx, self.lists, self.state, self.sink);
+    }
+}
+
+/// Runs the pair kernel on one or several threads.
+fn run_pairs(
+    list: &mut PairList,
     force: &mut [DVec3],
     torque: &mut [DVec3],
     c: &PairCtx,
-    laws: &BlockLaws,
+    level: SimdLevel,
     parallel: bool,
 ) {
     let lists = (&list.i[..], &list.j[..], &list.image[..]);
+    let h = &mut list.history;
     if !parallel {
         let state = EntryState {
             offset: 0,
             active: &mut list.active,
             normal_force: &mut list.normal_force,
             tangential_force: &mut list.tangential_force,
-            spring: &mut list.history.sliding,
+            sliding: &mut h.sliding,
+            rolling: &mut h.rolling,
+            torsion: &mut h.torsion,
+            max_overlap: &mut h.max_overlap,
+            bonded: &mut h.bonded,
         };
-        crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
-            c,
-            laws,
-            lists,
-            state,
-            Some((force, torque)),
-            None,
-        );
+        dispatch(level, KernelRun { ctx: c, lists, state, sink: Sink::Direct { force, torque } });
         return;
     }
     let m = list.i.len();
+    let rotation = c.ks.rotation;
     list.slot_force.resize(m, DVec3::ZERO);
-    if ROTATION {
+    if rotation {
         list.slot_torque_i.resize(m, DVec3::ZERO);
         list.slot_torque_j.resize(m, DVec3::ZERO);
     }
     {
-        let n_chunks = m.div_ceil(crate::pairs::PAIR_CHUNK);
+        let n_chunks = m.div_ceil(PAIR_CHUNK);
         let chunks: Vec<_> = pieces(&mut list.active, n_chunks)
             .into_iter()
             .zip(pieces(&mut list.normal_force, n_chunks))
             .zip(pieces(&mut list.tangential_force, n_chunks))
-            .zip(pieces(&mut list.history.sliding, n_chunks))
+            .zip(pieces(&mut h.sliding, n_chunks))
+            .zip(pieces(&mut h.rolling, n_chunks))
+            .zip(pieces(&mut h.torsion, n_chunks))
+            .zip(pieces(&mut h.max_overlap, n_chunks))
+            .zip(pieces(&mut h.bonded, n_chunks))
             .zip(pieces(&mut list.slot_force, n_chunks))
             .zip(pieces(&mut list.slot_torque_i, n_chunks))
             .zip(pieces(&mut list.slot_torque_j, n_chunks))
             .enumerate()
             .collect();
-        chunks.into_par_iter().for_each(|(ci, ((((((active, nf), tf), spring), sf), ti), tj))| {
+        chunks.into_par_iter().for_each(|(ci, ((((((((((active, nf), tf), sl), ro), to), mo), bo), sf), ti), tj))| {
             let state = EntryState {
-                offset: ci * crate::pairs::PAIR_CHUNK,
+                offset: ci * PAIR_CHUNK,
                 active,
                 normal_force: nf,
                 tangential_force: tf,
-                spring,
+                sliding: sl,
+                rolling: ro,
+                torsion: to,
+                max_overlap: mo,
+                bonded: bo,
             };
-            crate::block::run_blocked::<SLIDING, ROTATION, WINDOW, PLANAR>(
-                c,
-                laws,
-                lists,
-                state,
-                None,
-                Some((sf, ti, tj)),
-            );
+            // Dispatched per task: the target features do not cross into rayon's closures.
+            let sink = Sink::Slots { force: sf, torque_i: ti, torque_j: tj };
+            dispatch(level, KernelRun { ctx: c, lists, state, sink });
         });
     }
-    gather_slots(list, force, torque, ROTATION);
+    gather_slots(list, force, torque, rotation);
 }

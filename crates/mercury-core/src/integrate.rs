@@ -211,6 +211,7 @@ struct DriftOut {
 /// Half kick, drift, periodic wrap, predicted contact velocities, largest displacement and
 /// speed: one pass over the particles. The old forces stay (a hook may still invalidate
 /// the prediction, which is then recomputed from them).
+#[inline(always)]
 fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     let half = c.kick;
     let (mut max_disp2, mut vmax2, mut wrapped) = (0.0f64, 0.0f64, Vec::new());
@@ -275,6 +276,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
 /// files and observers are unchanged. Every x and y value is the one [`drift_chunk`]
 /// computes for the same particles (it adds only zero z terms), so the two passes agree to
 /// the last bit on a planar scene; this one leaves out the z arithmetic.
+#[inline(always)]
 fn drift_chunk_planar(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
     let half = c.kick;
     let dt = c.dt;
@@ -407,9 +409,15 @@ impl Simulation {
                 }
             })
             .collect();
-        // The dimension is hoisted out of the loops: each pass is its own monomorphic loop.
-        let pass: fn(&DriftCtx, DriftChunk) -> DriftOut =
-            if self.system_dim == Dimension::Two { drift_chunk_planar } else { drift_chunk };
+        // The dimension is hoisted out of the loops: each pass is its own monomorphic loop,
+        // compiled with AVX2 where the CPU has it.
+        let planar = self.system_dim == Dimension::Two;
+        let pass = |ctx: &DriftCtx, ch: DriftChunk| {
+            crate::simd::with_avx2(
+                #[inline(always)]
+                || if planar { drift_chunk_planar(ctx, ch) } else { drift_chunk(ctx, ch) },
+            )
+        };
         let outs: Vec<DriftOut> = if n_chunks > 1 {
             chunks.into_par_iter().map(|ch| pass(&ctx, ch)).collect()
         } else {

@@ -15,7 +15,6 @@
 
 #![deny(missing_docs)]
 
-mod block;
 pub mod boundaries;
 mod contacts;
 mod describe;
@@ -29,6 +28,7 @@ mod pairs;
 mod particles;
 mod periodic;
 mod planar;
+mod simd;
 mod simulation;
 mod solve;
 mod timestep;
@@ -44,6 +44,7 @@ pub use integrate::{Integrator, STABILITY_SAFETY};
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use periodic::{LeesEdwards, Periodicity};
+pub use simd::SimdLevel;
 pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{
     Hooks, NoHooks, NoOutput, OVERLAP_CHECK_INTERVAL, OVERLAP_LIMIT, Output, OutputEvent, Outputs, RunSummary,

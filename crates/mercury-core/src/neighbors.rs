@@ -3,7 +3,7 @@
 //! (forces, history) stored in flat arrays aligned with it.
 
 use glam::DVec3;
-use mercury_contact::ContactHistory;
+use mercury_contact::{ContactHistory, HistoryLayout};
 use mercury_hgrid::BroadPhase;
 
 use crate::periodic::{NO_IMAGE, Periodicity, decode_image, encode_image, negate_image};
@@ -87,7 +87,7 @@ impl PairList {
         broad_phase: &mut dyn BroadPhase,
         scratch: &mut BuildScratch,
         carried: &[CarriedContact],
-        history: HistoryParts,
+        history: HistoryLayout,
         keep_tangential: bool,
     ) {
         let n = pos.len();
@@ -267,17 +267,11 @@ pub(crate) struct WallState {
     pub history: ContactHistory,
 }
 
-/// Which parts of [`ContactHistory`] a scene's laws use (the others are not stored).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub(crate) struct HistoryParts {
-    pub sliding: bool,
-    pub rest: bool,
-}
-
 /// Contact history in flat arrays, one per part, aligned with the pair list; parts no law
-/// uses stay empty.
+/// keeps ([`HistoryLayout`]) stay empty.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct HistoryStore {
+    pub layout: HistoryLayout,
     pub sliding: Vec<DVec3>,
     pub rolling: Vec<DVec3>,
     pub torsion: Vec<DVec3>,
@@ -286,37 +280,30 @@ pub(crate) struct HistoryStore {
 }
 
 impl HistoryStore {
-    pub fn reset(&mut self, m: usize, parts: HistoryParts) {
+    pub fn reset(&mut self, m: usize, layout: HistoryLayout) {
         fn set<T: Clone + Default>(v: &mut Vec<T>, m: usize, on: bool) {
             v.clear();
             if on {
                 v.resize(m, T::default());
             }
         }
-        set(&mut self.sliding, m, parts.sliding || parts.rest);
-        set(&mut self.rolling, m, parts.rest);
-        set(&mut self.torsion, m, parts.rest);
-        set(&mut self.max_overlap, m, parts.rest);
-        set(&mut self.bonded, m, parts.rest);
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.sliding.is_empty()
+        self.layout = layout;
+        set(&mut self.sliding, m, layout.sliding);
+        set(&mut self.rolling, m, layout.rolling);
+        set(&mut self.torsion, m, layout.torsion);
+        set(&mut self.max_overlap, m, layout.max_overlap);
+        set(&mut self.bonded, m, layout.bonded);
     }
 
     #[inline(always)]
     pub fn load(&self, k: usize) -> ContactHistory {
-        let mut h = ContactHistory::default();
-        if let Some(s) = self.sliding.get(k) {
-            h.sliding = *s;
+        ContactHistory {
+            sliding: self.sliding.get(k).copied().unwrap_or(DVec3::ZERO),
+            rolling: self.rolling.get(k).copied().unwrap_or(DVec3::ZERO),
+            torsion: self.torsion.get(k).copied().unwrap_or(DVec3::ZERO),
+            max_overlap: self.max_overlap.get(k).copied().unwrap_or(0.0),
+            bonded: self.bonded.get(k).copied().unwrap_or(false),
         }
-        if !self.rolling.is_empty() {
-            h.rolling = self.rolling[k];
-            h.torsion = self.torsion[k];
-            h.max_overlap = self.max_overlap[k];
-            h.bonded = self.bonded[k];
-        }
-        h
     }
 
     #[inline(always)]
@@ -324,11 +311,17 @@ impl HistoryStore {
         if let Some(s) = self.sliding.get_mut(k) {
             *s = h.sliding;
         }
-        if !self.rolling.is_empty() {
-            self.rolling[k] = h.rolling;
-            self.torsion[k] = h.torsion;
-            self.max_overlap[k] = h.max_overlap;
-            self.bonded[k] = h.bonded;
+        if let Some(s) = self.rolling.get_mut(k) {
+            *s = h.rolling;
+        }
+        if let Some(s) = self.torsion.get_mut(k) {
+            *s = h.torsion;
+        }
+        if let Some(s) = self.max_overlap.get_mut(k) {
+            *s = h.max_overlap;
+        }
+        if let Some(s) = self.bonded.get_mut(k) {
+            *s = h.bonded;
         }
     }
 }

@@ -1,5 +1,15 @@
-//! The particle-particle pass: kernels (the general one and the specialised ones a scene
-//! may qualify for) and the loops that run them on one or several threads.
+//! The particle-particle pass: one kernel for every contact law, generic over the number
+//! type ([`Real`]): `f64` (one contact at a time) or [`Lanes`] of 4 or 8 contacts side by side
+//! (the vectorised path, see [`crate::simd`]). The kernel gathers the contact candidates that
+//! are within reach into groups of lanes, computes their kinematics (written once, here) and
+//! their forces with the laws' formulas (written once, [`PairLaw::forces`]), and scatters the
+//! results in list order. Every lane computes exactly what `f64` computes for its contact, so
+//! results do not depend on the lane width.
+//!
+//! **Laws per lane.** When every species pair has the same law (one species, or identical
+//! ones) the law is splatted into the lanes once per pass. Otherwise each group gathers its
+//! lanes' laws; a group whose lanes have laws of different kinds is computed lane by lane on
+//! `f64` (the same formulas, hence the same bits).
 //!
 //! **Order.** One thread adds each pair's force to both particles as it goes, in list
 //! order. Several threads write each pair's result to its own slot and then let every
@@ -8,78 +18,16 @@
 //! results are bit-identical for any thread count.
 
 use glam::DVec3;
-use mercury_contact::{
-    ContactHistory, ContactInput, FrictionModel, LinearViscoelastic, NormalModel, SlidingFriction, SpeciesTable,
-    TangentialModel, coulomb, rotate_into_plane,
-};
+use mercury_contact::{ContactHistory, Forces, Kinematics, MAX_LANES, Mask, PairLaw, Real, SpeciesTable, Springs, V3};
 use rayon::prelude::*;
 
-use crate::forces::{KernelSettings, PARTICLE_CHUNK, effective_radius, normal_and_distance};
-use crate::neighbors::{HistoryParts, PairList};
+use crate::forces::{KernelSettings, PARTICLE_CHUNK};
 use crate::periodic::ImageTable;
 
 /// Entries per parallel task (fixed: results never depend on it).
 pub(crate) const PAIR_CHUNK: usize = 4096;
 
-/// The kernel a scene's particle pairs need.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) enum KernelKind {
-    /// Any combination of laws, through `PairLaw::compute`.
-    General,
-    /// Every pair: linear spring-dashpot, no friction, no adhesion (one law per species
-    /// pair, row-major).
-    Linear(Vec<LinearViscoelastic>),
-    /// Every pair: linear spring-dashpot with Cundall-Strack sliding friction (a spring),
-    /// no rolling, torsion or adhesion.
-    LinearSliding(Vec<LinearViscoelastic>, Vec<SlidingFriction>),
-}
-
-impl KernelKind {
-    /// Classifies the species table. The specialised kernels compute exactly what
-    /// `PairLaw::compute` computes for these laws (same operations, same order), only without
-    /// the parts the laws do not use.
-    pub fn classify(table: &SpeciesTable) -> Self {
-        let n = table.len();
-        let mut linear = Vec::with_capacity(n * n);
-        let mut sliding = Vec::with_capacity(n * n);
-        for a in 0..n {
-            for b in 0..n {
-                let law = table.pair(a, b);
-                let NormalModel::LinearViscoelastic(l) = law.normal else { return Self::General };
-                if !matches!(law.adhesion, mercury_contact::AdhesionModel::None) || law.friction.spin_active() {
-                    return Self::General;
-                }
-                match law.friction {
-                    FrictionModel { tangential: TangentialModel::Sliding(s), .. } if s.active() => {
-                        if s.stiffness <= 0.0 {
-                            return Self::General;
-                        }
-                        sliding.push(s);
-                        linear.push(l);
-                    }
-                    f if !f.is_active() => linear.push(l),
-                    _ => return Self::General,
-                }
-            }
-        }
-        match sliding.len() {
-            0 => Self::Linear(linear),
-            s if s == n * n => Self::LinearSliding(linear, sliding),
-            _ => Self::General,
-        }
-    }
-
-    /// History parts the kernel reads and writes.
-    pub fn history_parts(&self, table: &SpeciesTable) -> HistoryParts {
-        match self {
-            Self::Linear(_) => HistoryParts::default(),
-            Self::LinearSliding(..) => HistoryParts { sliding: true, rest: false },
-            Self::General => HistoryParts { sliding: false, rest: table.features().history },
-        }
-    }
-}
-
-/// What the kernels read.
+/// What the kernel reads.
 pub(crate) struct PairCtx<'a> {
     pub pos: &'a [DVec3],
     pub radius: &'a [f64],
@@ -96,420 +44,298 @@ pub(crate) struct PairCtx<'a> {
     pub vh: &'a [DVec3],
     pub wh: &'a [DVec3],
     pub table: &'a SpeciesTable,
-    pub n_species: usize,
+    /// The law of every pair, when they all share one.
+    pub uniform: Option<PairLaw>,
     /// Whether any particle is fixed (pairs of two fixed particles are skipped).
     pub any_fixed: bool,
     pub ks: KernelSettings,
 }
 
-/// What one pair contributes (its history is updated in place).
-pub(crate) struct PairResult {
-    pub normal_force: f64,
-    pub tangential_force: DVec3,
-    /// Force on `i` (`j` gets its negative).
-    pub force: DVec3,
-    pub torque_i: DVec3,
-    pub torque_j: DVec3,
+/// The per-entry state a run reads and writes (the whole list, or one parallel task's piece
+/// starting at entry `offset`). History parts no law uses are empty slices.
+pub(crate) struct EntryState<'a> {
+    pub offset: usize,
+    pub active: &'a mut [bool],
+    pub normal_force: &'a mut [f64],
+    pub tangential_force: &'a mut [DVec3],
+    pub sliding: &'a mut [DVec3],
+    pub rolling: &'a mut [DVec3],
+    pub torsion: &'a mut [DVec3],
+    pub max_overlap: &'a mut [f64],
+    pub bonded: &'a mut [bool],
 }
 
-/// The history a kernel keeps per entry: nothing, the sliding spring, or everything.
-pub(crate) trait Hist: Copy + Default + Send {
-    fn load(h: &HistorySlices, k: usize) -> Self;
-    fn store(self, h: &mut HistorySlicesMut, k: usize);
-}
-
-impl Hist for () {
+impl EntryState<'_> {
+    /// Entry `r` (relative) is out of reach or exerts nothing: inactive, history dropped.
     #[inline(always)]
-    fn load(_: &HistorySlices, _: usize) -> Self {}
-    #[inline(always)]
-    fn store(self, _: &mut HistorySlicesMut, _: usize) {}
-}
-
-impl Hist for DVec3 {
-    #[inline(always)]
-    fn load(h: &HistorySlices, k: usize) -> Self {
-        h.sliding[k]
-    }
-    #[inline(always)]
-    fn store(self, h: &mut HistorySlicesMut, k: usize) {
-        h.sliding[k] = self;
-    }
-}
-
-impl Hist for ContactHistory {
-    #[inline(always)]
-    fn load(h: &HistorySlices, k: usize) -> Self {
-        let mut c = ContactHistory::default();
-        if let Some(s) = h.sliding.get(k) {
-            c.sliding = *s;
-        }
-        if !h.rolling.is_empty() {
-            c.rolling = h.rolling[k];
-            c.torsion = h.torsion[k];
-            c.max_overlap = h.max_overlap[k];
-            c.bonded = h.bonded[k];
-        }
-        c
-    }
-    #[inline(always)]
-    fn store(self, h: &mut HistorySlicesMut, k: usize) {
-        if let Some(s) = h.sliding.get_mut(k) {
-            *s = self.sliding;
-        }
-        if !h.rolling.is_empty() {
-            h.rolling[k] = self.rolling;
-            h.torsion[k] = self.torsion;
-            h.max_overlap[k] = self.max_overlap;
-            h.bonded[k] = self.bonded;
+    fn deactivate(&mut self, r: usize) {
+        if self.active[r] {
+            self.active[r] = false;
+            self.store_history(r, &ContactHistory::default());
         }
     }
-}
 
-/// Read views of the history arrays (empty for parts not stored).
-pub(crate) struct HistorySlices<'a> {
-    sliding: &'a [DVec3],
-    rolling: &'a [DVec3],
-    torsion: &'a [DVec3],
-    max_overlap: &'a [f64],
-    bonded: &'a [bool],
-}
-
-/// Write views of the history arrays (whole arrays or one parallel task's piece).
-pub(crate) struct HistorySlicesMut<'a> {
-    sliding: &'a mut [DVec3],
-    rolling: &'a mut [DVec3],
-    torsion: &'a mut [DVec3],
-    max_overlap: &'a mut [f64],
-    bonded: &'a mut [bool],
-}
-
-impl HistorySlicesMut<'_> {
+    /// The history of a group of lanes (parts not stored are zero).
     #[inline(always)]
-    fn view(&self) -> HistorySlices<'_> {
-        HistorySlices {
-            sliding: self.sliding,
-            rolling: self.rolling,
-            torsion: self.torsion,
-            max_overlap: self.max_overlap,
-            bonded: self.bonded,
+    fn load_springs<R: Real>(&self, lanes: &[Lane; MAX_LANES]) -> Springs<R> {
+        let mut s = Springs::<R>::default();
+        if !self.sliding.is_empty() {
+            s.sliding = V3::from_fn(|l| self.sliding[lanes[l].r]);
+        }
+        if !self.rolling.is_empty() {
+            s.rolling = V3::from_fn(|l| self.rolling[lanes[l].r]);
+        }
+        if !self.torsion.is_empty() {
+            s.torsion = V3::from_fn(|l| self.torsion[lanes[l].r]);
+        }
+        if !self.max_overlap.is_empty() {
+            s.max_overlap = R::from_fn(|l| self.max_overlap[lanes[l].r]);
+        }
+        if !self.bonded.is_empty() {
+            s.bonded = <R::Bool as Mask>::from_fn(|l| self.bonded[lanes[l].r]);
+        }
+        s
+    }
+
+    /// Stores lane `l` of `s` into entry `r` (the parts stored).
+    #[inline(always)]
+    fn store_springs<R: Real>(&mut self, r: usize, s: &Springs<R>, l: usize) {
+        if !self.sliding.is_empty() {
+            self.sliding[r] = s.sliding.lane(l);
+        }
+        if !self.rolling.is_empty() {
+            self.rolling[r] = s.rolling.lane(l);
+        }
+        if !self.torsion.is_empty() {
+            self.torsion[r] = s.torsion.lane(l);
+        }
+        if !self.max_overlap.is_empty() {
+            self.max_overlap[r] = s.max_overlap.lane(l);
+        }
+        if !self.bonded.is_empty() {
+            self.bonded[r] = s.bonded.lane(l);
+        }
+    }
+
+    #[inline(always)]
+    fn store_history(&mut self, r: usize, h: &ContactHistory) {
+        if let Some(s) = self.sliding.get_mut(r) {
+            *s = h.sliding;
+        }
+        if let Some(s) = self.rolling.get_mut(r) {
+            *s = h.rolling;
+        }
+        if let Some(s) = self.torsion.get_mut(r) {
+            *s = h.torsion;
+        }
+        if let Some(s) = self.max_overlap.get_mut(r) {
+            *s = h.max_overlap;
+        }
+        if let Some(s) = self.bonded.get_mut(r) {
+            *s = h.bonded;
         }
     }
 }
 
-/// The geometry and relative motion of a candidate pair, or `None` if it is out of reach.
-struct Kinematics {
-    normal: DVec3,
-    overlap: f64,
-    a_i: f64,
-    a_j: f64,
-    v_rel: DVec3,
-    v_n: f64,
+/// Where a run's forces go: added to the particles in list order (one thread), or each
+/// entry's force and torques into its slot (a parallel task; `slot_*` start at the task's
+/// first entry).
+pub(crate) enum Sink<'a> {
+    Direct { force: &'a mut [DVec3], torque: &'a mut [DVec3] },
+    Slots { force: &'a mut [DVec3], torque_i: &'a mut [DVec3], torque_j: &'a mut [DVec3] },
 }
 
-/// `PLANAR` (a 2D scene): distance, normal and relative velocity over x and y, spins about
-/// z; the z components are zero. The values are those of the 3D formulas, whose z terms are
-/// zero in a planar scene.
+/// One contact candidate within reach: its entry and the vector between the centres.
+#[derive(Clone, Copy, Default)]
+struct Lane {
+    /// Entry, relative to the run's first one.
+    r: usize,
+    i: usize,
+    j: usize,
+    code: u8,
+    d: DVec3,
+}
+
+/// The kinematics of a group of lanes and the lever arms `a_i`, `a_j` (centre to contact
+/// point).
 #[inline(always)]
-fn kinematics<const PLANAR: bool>(c: &PairCtx, i: usize, j: usize, code: u8) -> Option<Kinematics> {
-    if c.any_fixed && c.fixed[i] && c.fixed[j] {
-        return None;
-    }
-    let (pi, pj, shift) = (c.pos[i], c.pos[j], c.images.shift[code as usize]);
-    let (d, dist2) = if PLANAR {
-        let (dx, dy) = (pi.x - (pj.x + shift.x), pi.y - (pj.y + shift.y));
-        (DVec3::new(dx, dy, 0.0), dx * dx + dy * dy)
-    } else {
-        let d = pi - (pj + shift);
-        (d, d.length_squared())
-    };
-    let rsum = c.radius[i] + c.radius[j];
-    let cut = rsum + c.ks.reach;
-    if dist2 >= cut * cut {
-        return None;
-    }
-    let (normal, dist) = normal_and_distance(d, dist2);
+fn kinematics<R: Real>(c: &PairCtx, lanes: &[Lane; MAX_LANES]) -> (Kinematics<R>, R, R) {
+    let z = R::zero();
+    let d = V3::<R>::from_fn(|l| lanes[l].d);
+    let dist2 = d.length_squared();
+    let ri = R::from_fn(|l| c.radius[lanes[l].i]);
+    let rj = R::from_fn(|l| c.radius[lanes[l].j]);
+    let rsum = ri + rj;
+    // The unit normal from j to i (a fixed direction when the centres coincide).
+    let dist = dist2.sqrt();
+    let positive = dist.gt(z);
+    let normal = V3::select(positive, d * (R::splat(1.0) / dist), V3::splat(DVec3::X));
+    let dist = R::select(positive, dist, z);
     let overlap = rsum - dist;
-    let (a_i, a_j) = (c.radius[i] - 0.5 * overlap, c.radius[j] - 0.5 * overlap);
-    let v_rel = relative_velocity::<PLANAR>(c, c.vc, c.wc, i, j, code, a_i, a_j, normal);
-    let v_n = if PLANAR { v_rel.x * normal.x + v_rel.y * normal.y } else { v_rel.dot(normal) };
-    Some(Kinematics { normal, overlap, a_i, a_j, v_rel, v_n })
-}
-
-/// `v_i - v_j - (w_i a_i + w_j a_j) x n` (spins only when rotation is integrated); in 2D
-/// over x and y with spins about z.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn relative_velocity<const PLANAR: bool>(
-    c: &PairCtx,
-    v: &[DVec3],
-    w: &[DVec3],
-    i: usize,
-    j: usize,
-    code: u8,
-    a_i: f64,
-    a_j: f64,
-    normal: DVec3,
-) -> DVec3 {
-    let (vi, vj, vimg) = (v[i], v[j], c.images.velocity[code as usize]);
-    if PLANAR {
-        let (mut x, mut y) = (vi.x - vj.x - vimg.x, vi.y - vj.y - vimg.y);
-        if c.ks.rotation {
-            let s = w[i].z * a_i + w[j].z * a_j;
-            x += normal.y * s;
-            y -= s * normal.x;
+    let half = R::splat(0.5);
+    let (a_i, a_j) = (ri - half * overlap, rj - half * overlap);
+    let image_velocity = |l: usize| c.images.velocity[lanes[l].code as usize];
+    let mut v_rel = V3::<R>::from_fn(|l| c.vc[lanes[l].i] - c.vc[lanes[l].j] - image_velocity(l));
+    let rotation = c.ks.rotation;
+    if rotation {
+        let wi = V3::<R>::from_fn(|l| c.wc[lanes[l].i]);
+        let wj = V3::<R>::from_fn(|l| c.wc[lanes[l].j]);
+        v_rel -= (wi * a_i + wj * a_j).cross(normal);
+    }
+    let v_n = v_rel.dot(normal);
+    let w_rel = if rotation { V3::from_fn(|l| c.wc[lanes[l].i] - c.wc[lanes[l].j]) } else { V3::zero() };
+    let w_spring = if rotation { V3::from_fn(|l| c.wh[lanes[l].i] - c.wh[lanes[l].j]) } else { V3::zero() };
+    // The springs advance with the half-step velocities: the contact points' displacement
+    // over the step (only friction laws read it).
+    let v_spring = if c.ks.features.needs_rotation() {
+        let mut v = V3::<R>::from_fn(|l| c.vh[lanes[l].i] - c.vh[lanes[l].j] - image_velocity(l));
+        if rotation {
+            let hi = V3::<R>::from_fn(|l| c.wh[lanes[l].i]);
+            let hj = V3::<R>::from_fn(|l| c.wh[lanes[l].j]);
+            v -= (hi * a_i + hj * a_j).cross(normal);
         }
-        DVec3::new(x, y, 0.0)
+        v - normal * v.dot(normal)
     } else {
-        let mut v_rel = vi - vj - vimg;
-        if c.ks.rotation {
-            v_rel -= (w[i] * a_i + w[j] * a_j).cross(normal);
-        }
-        v_rel
-    }
-}
-
-/// The tangential relative velocity at the contact point from the half-step velocities: the
-/// rate at which the contact points slide past each other over the step, which advances the
-/// springs (the same operations as [`kinematics`] on `vh`, `wh`).
-#[inline(always)]
-fn spring_velocity<const PLANAR: bool>(c: &PairCtx, i: usize, j: usize, code: u8, k: &Kinematics) -> DVec3 {
-    let v = relative_velocity::<PLANAR>(c, c.vh, c.wh, i, j, code, k.a_i, k.a_j, k.normal);
-    if PLANAR {
-        let vn = v.x * k.normal.x + v.y * k.normal.y;
-        DVec3::new(v.x - k.normal.x * vn, v.y - k.normal.y * vn, 0.0)
-    } else {
-        v - k.normal * v.dot(k.normal)
-    }
-}
-
-#[inline(always)]
-fn finish(
-    k: &Kinematics,
-    normal_force: f64,
-    tangential_force: DVec3,
-    torque: DVec3,
-    rotation: bool,
-) -> Option<PairResult> {
-    if normal_force == 0.0 && tangential_force == DVec3::ZERO && torque == DVec3::ZERO && k.overlap <= 0.0 {
-        return None;
-    }
-    let force = k.normal * normal_force + tangential_force;
-    let (torque_i, torque_j) = if rotation {
-        let nxt = k.normal.cross(tangential_force);
-        (torque - nxt * k.a_i, -torque - nxt * k.a_j)
-    } else {
-        (DVec3::ZERO, DVec3::ZERO)
+        V3::zero()
     };
-    Some(PairResult { normal_force, tangential_force, force, torque_i, torque_j })
-}
-
-/// Any laws: `PairLaw::compute`.
-#[inline(always)]
-pub(crate) fn general_kernel<const PLANAR: bool>(
-    c: &PairCtx,
-    i: usize,
-    j: usize,
-    code: u8,
-    hist: &mut ContactHistory,
-) -> Option<PairResult> {
-    let k = kinematics::<PLANAR>(c, i, j, code)?;
-    let law = c.table.pair(c.species[i] as usize, c.species[j] as usize);
-    let w_rel = if c.ks.rotation { c.wc[i] - c.wc[j] } else { DVec3::ZERO };
-    let w_spring = if c.ks.rotation { c.wh[i] - c.wh[j] } else { DVec3::ZERO };
-    // Only friction laws read it (a frictionless scene has no tangential or spin features).
-    let v_spring =
-        if c.ks.features.needs_rotation() { spring_velocity::<PLANAR>(c, i, j, code, &k) } else { DVec3::ZERO };
-    let input = ContactInput {
-        overlap: k.overlap,
-        normal: k.normal,
-        normal_velocity: k.v_n,
-        tangential_velocity: k.v_rel - k.normal * k.v_n,
+    let inv_mass = R::from_fn(|l| c.inv_mass[lanes[l].i]) + R::from_fn(|l| c.inv_mass[lanes[l].j]);
+    let k = Kinematics {
+        overlap,
+        normal,
+        normal_velocity: v_n,
+        tangential_velocity: v_rel - normal * v_n,
         angular_velocity: w_rel,
         spring_velocity: v_spring,
         spring_angular_velocity: w_spring,
-        radius: effective_radius(c.radius[i], c.radius[j]),
-        mass: 1.0 / (c.inv_mass[i] + c.inv_mass[j]),
-        dt: c.ks.dt,
+        radius: ri * rj / (ri + rj),
+        mass: R::splat(1.0) / inv_mass,
+        dt: R::splat(c.ks.dt),
         window: c.ks.window,
     };
-    let out = law.compute(&input, hist);
-    finish(&k, out.normal_force, out.tangential_force, out.torque, c.ks.rotation)
+    (k, a_i, a_j)
 }
 
+/// Computes one group of `R::LANES` lanes (the first `n` real, the rest copies of lane
+/// `n - 1`) and writes their results.
 #[inline(always)]
-fn linear_normal_force(l: &LinearViscoelastic, k: &Kinematics, ks: &KernelSettings) -> f64 {
-    if ks.window {
-        l.window_force(k.overlap, k.v_n, ks.dt)
-    } else if k.overlap > 0.0 {
-        l.force(k.overlap, k.v_n)
-    } else {
-        0.0
-    }
-}
-
-/// Linear spring-dashpot, nothing else.
-#[inline(always)]
-pub(crate) fn linear_kernel<const PLANAR: bool>(
+fn group<R: Real>(
     c: &PairCtx,
-    laws: &[LinearViscoelastic],
-    i: usize,
-    j: usize,
-    code: u8,
-    _: &mut (),
-) -> Option<PairResult> {
-    let k = kinematics::<PLANAR>(c, i, j, code)?;
-    let l = &laws[c.species[i] as usize * c.n_species + c.species[j] as usize];
-    let f = linear_normal_force(l, &k, &c.ks);
-    finish(&k, f, DVec3::ZERO, DVec3::ZERO, c.ks.rotation)
-}
-
-/// Linear spring-dashpot with Cundall-Strack sliding friction.
-#[inline(always)]
-pub(crate) fn linear_sliding_kernel<const PLANAR: bool>(
-    c: &PairCtx,
-    normal: &[LinearViscoelastic],
-    sliding: &[SlidingFriction],
-    i: usize,
-    j: usize,
-    code: u8,
-    spring: &mut DVec3,
-) -> Option<PairResult> {
-    let k = kinematics::<PLANAR>(c, i, j, code)?;
-    let p = c.species[i] as usize * c.n_species + c.species[j] as usize;
-    let (l, s) = (&normal[p], &sliding[p]);
-    let f = linear_normal_force(l, &k, &c.ks);
-    let fn_abs = f.abs();
-    let mut ft = DVec3::ZERO;
-    if fn_abs != 0.0 {
-        let v_t = k.v_rel - k.normal * k.v_n;
-        *spring = rotate_into_plane(*spring, k.normal);
-        ft = coulomb(
-            spring,
-            spring_velocity::<PLANAR>(c, i, j, code, &k),
-            v_t,
-            s.stiffness,
-            s.dissipation,
-            s.friction_coefficient_static,
-            s.friction_coefficient,
-            fn_abs,
-            c.ks.dt,
-        );
-    }
-    finish(&k, f, ft, DVec3::ZERO, c.ks.rotation)
-}
-
-/// Runs `kernel` over every entry on one thread, adding forces as it goes.
-pub(crate) fn run_serial<H, K>(list: &mut PairList, force: &mut [DVec3], torque: &mut [DVec3], c: &PairCtx, kernel: K)
-where
-    H: Hist,
-    K: Fn(&PairCtx, usize, usize, u8, &mut H) -> Option<PairResult>,
-{
-    let keep_tan = !list.tangential_force.is_empty();
-    let rotation = c.ks.rotation;
-    let hs = &mut list.history;
-    let mut hist = HistorySlicesMut {
-        sliding: &mut hs.sliding,
-        rolling: &mut hs.rolling,
-        torsion: &mut hs.torsion,
-        max_overlap: &mut hs.max_overlap,
-        bonded: &mut hs.bonded,
-    };
-    let (li, lj, limage) = (&list.i, &list.j, &list.image);
-    for k in 0..li.len() {
-        let (i, j) = (li[k] as usize, lj[k] as usize);
-        let mut h = H::load(&hist.view(), k);
-        match kernel(c, i, j, limage[k], &mut h) {
-            Some(r) => {
-                list.active[k] = true;
-                list.normal_force[k] = r.normal_force;
-                if keep_tan {
-                    list.tangential_force[k] = r.tangential_force;
+    uniform: Option<&PairLaw<R>>,
+    lanes: &[Lane; MAX_LANES],
+    n: usize,
+    state: &mut EntryState,
+    sink: &mut Sink,
+) {
+    let (k, a_i, a_j) = kinematics::<R>(c, lanes);
+    let mut springs = state.load_springs::<R>(lanes);
+    let law_of = |l: usize| c.table.pair(c.species[lanes[l].i] as usize, c.species[lanes[l].j] as usize);
+    let f: Forces<R> = match uniform {
+        Some(law) => law.forces(&k, &mut springs),
+        None => {
+            let first = law_of(0);
+            if (1..R::LANES).all(|l| law_of(l).same_shape(first)) {
+                PairLaw::gather::<R>(law_of).forces(&k, &mut springs)
+            } else {
+                // Laws of different kinds: lane by lane, with the same formulas.
+                let mut out =
+                    [Forces::<f64> { normal_force: 0.0, tangential_force: V3::zero(), torque: V3::zero() }; MAX_LANES];
+                let mut hist = [Springs::<f64>::default(); MAX_LANES];
+                for l in 0..R::LANES {
+                    hist[l] = springs.lane(l);
+                    out[l] = law_of(l).forces(&k.lane(l), &mut hist[l]);
                 }
-                h.store(&mut hist, k);
-                force[i] += r.force;
-                force[j] -= r.force;
-                if rotation {
-                    torque[i] += r.torque_i;
-                    torque[j] += r.torque_j;
+                springs = Springs::from_lanes(|l| hist[l]);
+                Forces::from_lanes(|l| out[l])
+            }
+        }
+    };
+    let z = R::zero();
+    let idle = f.normal_force.eq_(z) & f.tangential_force.is_zero() & f.torque.is_zero() & k.overlap.le(z);
+    let force = k.normal * f.normal_force + f.tangential_force;
+    let (torque_i, torque_j) = if c.ks.rotation {
+        let nxt = k.normal.cross(f.tangential_force);
+        (f.torque - nxt * a_i, -f.torque - nxt * a_j)
+    } else {
+        (V3::zero(), V3::zero())
+    };
+    let keep_tangential = !state.tangential_force.is_empty();
+    for (l, lane) in lanes.iter().enumerate().take(n) {
+        let r = lane.r;
+        if idle.lane(l) {
+            state.deactivate(r);
+            continue;
+        }
+        state.active[r] = true;
+        state.normal_force[r] = f.normal_force.lane(l);
+        if keep_tangential {
+            state.tangential_force[r] = f.tangential_force.lane(l);
+        }
+        state.store_springs(r, &springs, l);
+        let fl = force.lane(l);
+        match sink {
+            Sink::Direct { force, torque } => {
+                force[lane.i] += fl;
+                force[lane.j] -= fl;
+                if c.ks.rotation {
+                    torque[lane.i] += torque_i.lane(l);
+                    torque[lane.j] += torque_j.lane(l);
                 }
             }
-            None => {
-                if list.active[k] {
-                    list.active[k] = false;
-                    H::default().store(&mut hist, k);
+            Sink::Slots { force, torque_i: ti, torque_j: tj } => {
+                force[r] = fl;
+                if c.ks.rotation {
+                    ti[r] = torque_i.lane(l);
+                    tj[r] = torque_j.lane(l);
                 }
             }
         }
     }
 }
 
-/// Runs `kernel` over every entry on the rayon pool, then gathers (see the module docs).
-pub(crate) fn run_parallel<H, K>(list: &mut PairList, force: &mut [DVec3], torque: &mut [DVec3], c: &PairCtx, kernel: K)
-where
-    H: Hist,
-    K: Fn(&PairCtx, usize, usize, u8, &mut H) -> Option<PairResult> + Sync,
-{
-    let m = list.i.len();
-    let rotation = c.ks.rotation;
-    let keep_tan = !list.tangential_force.is_empty();
-    list.slot_force.resize(m, DVec3::ZERO);
-    if rotation {
-        list.slot_torque_i.resize(m, DVec3::ZERO);
-        list.slot_torque_j.resize(m, DVec3::ZERO);
+/// The kernel over the entries `state.offset..state.offset + state.active.len()` of the
+/// list `(i, j, image)`, `R::LANES` contacts at a time.
+#[inline(always)]
+pub(crate) fn run<R: Real>(c: &PairCtx, lists: (&[u32], &[u32], &[u8]), mut state: EntryState, mut sink: Sink) {
+    let (li, lj, limage) = lists;
+    let start = state.offset;
+    let uniform = c.uniform.as_ref().map(|l| l.splat::<R>());
+    let mut lanes = [Lane::default(); MAX_LANES];
+    let mut n = 0;
+    for r in 0..state.active.len() {
+        let k = start + r;
+        let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k]);
+        if c.any_fixed && c.fixed[i] && c.fixed[j] {
+            state.deactivate(r);
+            continue;
+        }
+        let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
+        let cut = c.radius[i] + c.radius[j] + c.ks.reach;
+        if d.length_squared() >= cut * cut {
+            state.deactivate(r);
+            continue;
+        }
+        lanes[n] = Lane { r, i, j, code, d };
+        n += 1;
+        if n == R::LANES {
+            group::<R>(c, uniform.as_ref(), &lanes, n, &mut state, &mut sink);
+            n = 0;
+        }
     }
-    {
-        let (li, lj, limage) = (&list.i, &list.j, &list.image);
-        let n_chunks = m.div_ceil(PAIR_CHUNK);
-        let h = &mut list.history;
-        let chunks: Vec<_> = pieces(&mut list.active, n_chunks)
-            .into_iter()
-            .zip(pieces(&mut list.normal_force, n_chunks))
-            .zip(pieces(&mut list.tangential_force, n_chunks))
-            .zip(pieces(&mut h.sliding, n_chunks))
-            .zip(pieces(&mut h.rolling, n_chunks))
-            .zip(pieces(&mut h.torsion, n_chunks))
-            .zip(pieces(&mut h.max_overlap, n_chunks))
-            .zip(pieces(&mut h.bonded, n_chunks))
-            .zip(pieces(&mut list.slot_force, n_chunks))
-            .zip(pieces(&mut list.slot_torque_i, n_chunks))
-            .zip(pieces(&mut list.slot_torque_j, n_chunks))
-            .enumerate()
-            .collect();
-        chunks.into_par_iter().for_each(|(ci, ((((((((((act, nf), tf), sl), ro), to), mo), bo), sf), ti), tj))| {
-            let mut hist = HistorySlicesMut { sliding: sl, rolling: ro, torsion: to, max_overlap: mo, bonded: bo };
-            for e in 0..act.len() {
-                let k = ci * PAIR_CHUNK + e;
-                let (i, j) = (li[k] as usize, lj[k] as usize);
-                let mut h = H::load(&hist.view(), e);
-                match kernel(c, i, j, limage[k], &mut h) {
-                    Some(r) => {
-                        act[e] = true;
-                        nf[e] = r.normal_force;
-                        if keep_tan {
-                            tf[e] = r.tangential_force;
-                        }
-                        h.store(&mut hist, e);
-                        sf[e] = r.force;
-                        if rotation {
-                            ti[e] = r.torque_i;
-                            tj[e] = r.torque_j;
-                        }
-                    }
-                    None => {
-                        if act[e] {
-                            act[e] = false;
-                            H::default().store(&mut hist, e);
-                        }
-                    }
-                }
-            }
-        });
+    if n > 0 {
+        for l in n..R::LANES {
+            lanes[l] = lanes[n - 1];
+        }
+        group::<R>(c, uniform.as_ref(), &lanes, n, &mut state, &mut sink);
     }
-    gather_slots(list, force, torque, rotation);
 }
 
 /// Sums every particle's slots in the serial order (see the module docs).
-pub(crate) fn gather_slots(list: &PairList, force: &mut [DVec3], torque: &mut [DVec3], rotation: bool) {
+pub(crate) fn gather_slots(
+    list: &crate::neighbors::PairList,
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    rotation: bool,
+) {
     let (active, slot_f, slot_ti, slot_tj) = (&list.active, &list.slot_force, &list.slot_torque_i, &list.slot_torque_j);
     let (row_start, col_start, col_idx) = (&list.row_start, &list.col_start, &list.col_idx);
     force.par_chunks_mut(PARTICLE_CHUNK).zip(torque.par_chunks_mut(PARTICLE_CHUNK)).enumerate().for_each(
@@ -537,6 +363,7 @@ pub(crate) fn gather_slots(list: &PairList, force: &mut [DVec3], torque: &mut [D
         },
     );
 }
+
 /// Splits `s` into `n_chunks` pieces of [`PAIR_CHUNK`] (an empty slice gives empty pieces:
 /// arrays a scene does not need stay empty).
 pub(crate) fn pieces<T>(mut s: &mut [T], n_chunks: usize) -> Vec<&mut [T]> {

@@ -82,7 +82,7 @@ pub struct Simulation {
     pub(crate) wall_force: Vec<DVec3>,
     pub(crate) periodicity: Periodicity,
     pub(crate) list: PairList,
-    pub(crate) kernel_kind: crate::pairs::KernelKind,
+    pub(crate) simd: Option<crate::SimdLevel>,
     pub(crate) reference_kernels: bool,
     pub(crate) build_scratch: BuildScratch,
     pub(crate) list_builds: u64,
@@ -168,7 +168,7 @@ impl Simulation {
             wall_force: Vec::new(),
             periodicity: Periodicity::default(),
             list: PairList::default(),
-            kernel_kind: crate::pairs::KernelKind::General,
+            simd: None,
             reference_kernels: false,
             build_scratch: BuildScratch::default(),
             list_builds: 0,
@@ -307,8 +307,8 @@ impl Simulation {
         self.dt_auto
     }
 
-    /// Switches the scene-dependent model reduction off: rotation is integrated and the
-    /// general pair kernel runs even when no law needs them (results are the same; this
+    /// Switches the scene-dependent model reduction off: rotation is integrated even when no
+    /// law needs it (results are the same; this
     /// exists to measure what the reduction saves, `cargo xtask bench reduced`).
     #[doc(hidden)]
     pub fn set_full_model(&mut self, on: bool) {
@@ -467,11 +467,18 @@ impl Simulation {
         })
     }
 
-    /// Uses the scalar reference kernels instead of the blocked (vectorised) ones. The
-    /// results are identical; this exists to test exactly that.
+    /// Runs the pair kernel on one contact at a time (`f64`) instead of the widest SIMD
+    /// lanes the CPU has. The results are identical; this exists to test exactly that.
     #[doc(hidden)]
     pub fn set_reference_kernels(&mut self, on: bool) {
         self.reference_kernels = on;
+    }
+
+    /// Forces the SIMD level of the pair kernel (`None`: the widest the CPU has, see
+    /// [`crate::SimdLevel::detect`]); a level the CPU lacks runs the widest available. The
+    /// results are the same at every level (tests force each).
+    pub fn set_simd_level(&mut self, level: Option<crate::SimdLevel>) {
+        self.simd = level;
     }
 
     /// Number of neighbour-list builds so far.

@@ -327,8 +327,7 @@ impl Simulation {
     /// the engine integrates and stores for it.
     pub fn model_summary(&self) -> String {
         let f = self.species.features();
-        let kind = self.scene_kernel();
-        let parts = kind.history_parts(&self.species);
+        let parts = self.species.history_layout();
         let rotation = if self.rotation_needed() {
             if self.full_model {
                 "rotation on (model reduction off)"
@@ -340,16 +339,20 @@ impl Simulation {
         } else {
             "rotation off (no law produces torque)"
         };
-        let history = match (parts.sliding, parts.rest) {
-            (false, false) => "no contact history (no tangential or history law)",
-            (true, false) => "history: sliding spring only",
-            _ => "history: full (rolling/torsion/plastic/adhesion)",
+        let history = if parts.any() {
+            let names = [
+                (parts.sliding, "sliding spring"),
+                (parts.rolling, "rolling spring"),
+                (parts.torsion, "torsion spring"),
+                (parts.max_overlap, "maximum overlap"),
+                (parts.bonded, "bond"),
+            ];
+            let kept: Vec<&str> = names.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
+            format!("history: {}", kept.join(", "))
+        } else {
+            "no contact history (no tangential or history law)".to_string()
         };
-        let kernel = match kind {
-            crate::pairs::KernelKind::General => "general pair kernel",
-            crate::pairs::KernelKind::Linear(_) => "blocked linear kernel",
-            crate::pairs::KernelKind::LinearSliding(..) => "blocked linear+sliding kernel",
-        };
+        let kernel = format!("pair kernel {}", self.kernel_name());
         let dof = match self.system_dim {
             crate::Dimension::Two => "2D: two translational DOF, one rotational",
             crate::Dimension::Three => "3D",

@@ -105,3 +105,93 @@ fn results_do_not_depend_on_the_skin() {
         assert_eq!(every_step.pair_contacts(), other.pair_contacts());
     }
 }
+
+/// Every law composition the kernel knows, on two species (so that lanes gather per-pair
+/// laws), with the species pair of the two kinds given a different law (so that some lane
+/// groups mix kinds and run lane by lane).
+fn law_scene(law: usize, mixed: bool) -> Simulation {
+    let density = 1.0;
+    let base = match law {
+        0 => Species::linear(density, 1e4, 2.0).unwrap().with_sliding_friction(3e3, 1.0, 0.4).unwrap(),
+        1 => Species::hertz_mindlin(density, 1e6, 0.3, 0.6, 0.4)
+            .unwrap()
+            .with_rolling_friction(2e3, 0.5, 0.1)
+            .unwrap()
+            .with_torsion_friction(2e3, 0.5, 0.1)
+            .unwrap(),
+        2 => Species::hertz_mindlin_tsuji(density, 1e6, 0.3, 0.5, 1.0, 0.5).unwrap(),
+        3 => Species::linear_plastic(density, 1e4, 3e4, 2e3, 0.05, 1.0)
+            .unwrap()
+            .with_viscous_friction(1.0, 0.3)
+            .unwrap()
+            .with_irreversible_adhesion(5.0, 1e4)
+            .unwrap(),
+        4 => Species::walton_braun(density, 1e4, 3e4, 0.0, 1.0, 1.0)
+            .unwrap()
+            .with_sliding_friction(3e3, 1.0, 0.4)
+            .unwrap()
+            .with_reversible_adhesion(5.0, 1e4)
+            .unwrap(),
+        _ => Species::linear(density, 1e4, 2.0).unwrap().with_jkr_adhesion(5.0, 5e-4).unwrap(),
+    };
+    // A second species of the same kind with another density: lanes gather two laws.
+    let mut second = base.clone();
+    second.density = 1.5;
+    let mut sim = Simulation::new("laws");
+    let side = 16.0;
+    sim.set_domain(DVec3::ZERO, DVec3::splat(side)).unwrap();
+    sim.set_periodic([true, true, true]).unwrap();
+    sim.set_time_step(2e-4).unwrap();
+    sim.set_time_max(0.02).unwrap();
+    sim.set_overlap_limit(f64::INFINITY).unwrap();
+    sim.set_stability_check(false);
+    let a = sim.add_species(base);
+    let b = sim.add_species(second);
+    if mixed {
+        // The cross pair of another kind: groups of lanes mixing kinds run lane by lane.
+        sim.species_mut().set_mixed(a, b, Species::linear(1.0, 2e4, 1.0).unwrap().pair_law()).unwrap();
+    }
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    for k in 0..3000 {
+        let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+        let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        let p = Particle::new(x, 0.4 + 0.3 * rng.random::<f64>()).with_velocity(v);
+        sim.add_particle(p.with_species(if k % 3 == 0 { b } else { a })).unwrap();
+    }
+    sim
+}
+
+/// Every SIMD width gives the same bits as the scalar path, for every law, on one and two
+/// threads (the widths this CPU lacks are skipped; an AVX-512 machine runs that one too).
+#[test]
+fn every_law_is_bit_identical_across_simd_widths_and_threads() {
+    for law in 0..6 {
+        for mixed in [false, true] {
+            let run_at = |level: mercury_core::SimdLevel, threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| {
+                    let mut sim = law_scene(law, mixed);
+                    sim.set_simd_level(Some(level));
+                    sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+                    sim
+                })
+            };
+            let reference = run_at(mercury_core::SimdLevel::Scalar, 1);
+            assert!(!reference.pair_contacts().is_empty(), "law {law}");
+            for level in mercury_core::SimdLevel::ALL {
+                if !level.available() {
+                    continue;
+                }
+                for threads in [1, 2] {
+                    let other = run_at(level, threads);
+                    assert_eq!(
+                        reference.particles(),
+                        other.particles(),
+                        "law {law}, mixed {mixed}, {level:?}, {threads}"
+                    );
+                    assert_eq!(reference.pair_contacts(), other.pair_contacts(), "law {law}, {level:?}");
+                }
+            }
+        }
+    }
+}

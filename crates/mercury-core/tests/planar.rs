@@ -223,7 +223,7 @@ fn run_packing(threads: usize, friction: bool, reference: bool, dim_path: Dimens
     run_packing_with(threads, friction, reference, false, dim_path)
 }
 
-/// `full`: the general pair kernel (`PairLaw::compute`) with rotation, the model reduction off.
+/// `full`: rotation integrated whatever the laws need (the model reduction off).
 fn run_packing_with(threads: usize, friction: bool, reference: bool, full: bool, dim_path: Dimension) -> Simulation {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
@@ -259,7 +259,7 @@ fn planar_path_equals_the_3d_path_and_the_reference_kernels_on_any_thread_count(
             assert!(planar.particles().orientation().iter().all(|q| (q.length() - 1.0).abs() < 1e-14));
         }
         let full3 = run_packing_with(1, friction, false, true, Dimension::Three);
-        assert!(full3.model_summary().contains("general pair kernel"), "{}", full3.model_summary());
+        assert!(full3.model_summary().contains("rotation on (model reduction off)"), "{}", full3.model_summary());
         for threads in [1, 2] {
             let full2 = run_packing_with(threads, friction, false, true, Dimension::Two);
             assert_eq!(
