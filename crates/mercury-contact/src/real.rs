@@ -306,7 +306,7 @@ impl<const W: usize> Real for Lanes<W> {
     }
 }
 
-/// The widest lane count [`V3::from_fn`] supports.
+/// The widest lane count the kernels use (the length of their per-group buffers).
 pub const MAX_LANES: usize = 8;
 
 /// A 3-vector over [`Real`] (glam's `DVec3` for `f64`, with the same operations in the same
@@ -337,14 +337,12 @@ impl<R: Real> V3<R> {
     pub fn splat(v: DVec3) -> Self {
         Self { x: R::splat(v.x), y: R::splat(v.y), z: R::splat(v.z) }
     }
-    /// One vector per lane.
+    /// One vector per lane. `f` is called once per lane and component (it should be a pure
+    /// expression of loads: the compiler keeps only the component each call needs, and no
+    /// vector goes through memory).
     #[inline(always)]
-    pub fn from_fn(mut f: impl FnMut(usize) -> DVec3) -> Self {
-        let mut v = [DVec3::ZERO; MAX_LANES];
-        for (l, v) in v.iter_mut().enumerate().take(R::LANES) {
-            *v = f(l);
-        }
-        Self { x: R::from_fn(|l| v[l].x), y: R::from_fn(|l| v[l].y), z: R::from_fn(|l| v[l].z) }
+    pub fn from_fn(f: impl Fn(usize) -> DVec3) -> Self {
+        Self { x: R::from_fn(|l| f(l).x), y: R::from_fn(|l| f(l).y), z: R::from_fn(|l| f(l).z) }
     }
     /// Lane `l`.
     #[inline(always)]

@@ -341,6 +341,12 @@ impl WithReal for KernelRun<'_, '_> {
     }
 }
 
+/// The one place the kernel is instantiated (once per SIMD level, not once per caller).
+#[inline(never)]
+fn run_range(level: SimdLevel, run: KernelRun) {
+    dispatch(level, run);
+}
+
 /// Runs the pair kernel on one or several threads.
 fn run_pairs(
     list: &mut PairList,
@@ -364,7 +370,15 @@ fn run_pairs(
             max_overlap: &mut h.max_overlap,
             bonded: &mut h.bonded,
         };
-        dispatch(level, KernelRun { ctx: c, lists, state, sink: Sink::Direct { force, torque } });
+        run_range(
+            level,
+            KernelRun {
+                ctx: c,
+                lists,
+                state,
+                sink: Sink::Direct { force, torque, row: (usize::MAX, DVec3::ZERO, DVec3::ZERO) },
+            },
+        );
         return;
     }
     let m = list.i.len();
@@ -404,7 +418,7 @@ fn run_pairs(
             };
             // Dispatched per task: the target features do not cross into rayon's closures.
             let sink = Sink::Slots { force: sf, torque_i: ti, torque_j: tj };
-            dispatch(level, KernelRun { ctx: c, lists, state, sink });
+            run_range(level, KernelRun { ctx: c, lists, state, sink });
         });
     }
     gather_slots(list, force, torque, rotation);

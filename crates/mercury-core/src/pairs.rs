@@ -141,8 +141,17 @@ impl EntryState<'_> {
 /// entry's force and torques into its slot (a parallel task; `slot_*` start at the task's
 /// first entry).
 pub(crate) enum Sink<'a> {
-    Direct { force: &'a mut [DVec3], torque: &'a mut [DVec3] },
-    Slots { force: &'a mut [DVec3], torque_i: &'a mut [DVec3], torque_j: &'a mut [DVec3] },
+    /// `row`: the particle whose row is being summed in registers, its force and torque.
+    Direct {
+        force: &'a mut [DVec3],
+        torque: &'a mut [DVec3],
+        row: (usize, DVec3, DVec3),
+    },
+    Slots {
+        force: &'a mut [DVec3],
+        torque_i: &'a mut [DVec3],
+        torque_j: &'a mut [DVec3],
+    },
 }
 
 /// One contact candidate within reach: its entry and the vector between the centres.
@@ -273,11 +282,20 @@ fn group<R: Real>(
         state.store_springs(r, &springs, l);
         let fl = force.lane(l);
         match sink {
-            Sink::Direct { force, torque } => {
-                force[lane.i] += fl;
+            Sink::Direct { force, torque, row } => {
+                // The row's particle `i` is summed in registers along the row: the same
+                // additions in the same order as adding to memory (`j > i` never writes to it).
+                if row.0 != lane.i {
+                    if row.0 != usize::MAX {
+                        force[row.0] = row.1;
+                        torque[row.0] = row.2;
+                    }
+                    *row = (lane.i, force[lane.i], torque[lane.i]);
+                }
+                row.1 += fl;
                 force[lane.j] -= fl;
                 if c.ks.rotation {
-                    torque[lane.i] += torque_i.lane(l);
+                    row.2 += torque_i.lane(l);
                     torque[lane.j] += torque_j.lane(l);
                 }
             }
@@ -326,6 +344,12 @@ pub(crate) fn run<R: Real>(c: &PairCtx, lists: (&[u32], &[u32], &[u8]), mut stat
             lanes[l] = lanes[n - 1];
         }
         group::<R>(c, uniform.as_ref(), &lanes, n, &mut state, &mut sink);
+    }
+    if let Sink::Direct { force, torque, row } = &mut sink
+        && row.0 != usize::MAX
+    {
+        force[row.0] = row.1;
+        torque[row.0] = row.2;
     }
 }
 

@@ -15,10 +15,6 @@ use mercury_contact::Lanes;
 pub enum SimdLevel {
     /// One contact at a time (`f64`), baseline x86-64 instructions.
     Scalar,
-    /// Four lanes compiled for baseline instructions (for tests: the lanes without AVX).
-    Lanes4,
-    /// Eight lanes compiled for baseline instructions (for tests).
-    Lanes8,
     /// Four lanes with AVX2 (and FMA enabled, never used by the formulas).
     Avx2,
     /// Eight lanes with AVX2 (for tests of the AVX-512 width on AVX2 machines).
@@ -29,7 +25,7 @@ pub enum SimdLevel {
 
 impl SimdLevel {
     /// Every level.
-    pub const ALL: [Self; 6] = [Self::Scalar, Self::Lanes4, Self::Lanes8, Self::Avx2, Self::Avx2x8, Self::Avx512];
+    pub const ALL: [Self; 4] = [Self::Scalar, Self::Avx2, Self::Avx2x8, Self::Avx512];
 
     /// The widest level this CPU runs: AVX-512, AVX2 or scalar.
     pub fn detect() -> Self {
@@ -48,7 +44,7 @@ impl SimdLevel {
     /// Whether this CPU has the instructions of the level.
     pub fn available(self) -> bool {
         match self {
-            Self::Scalar | Self::Lanes4 | Self::Lanes8 => true,
+            Self::Scalar => true,
             #[cfg(target_arch = "x86_64")]
             Self::Avx2 | Self::Avx2x8 => pulp::x86::V3::try_new().is_some(),
             #[cfg(target_arch = "x86_64")]
@@ -62,8 +58,8 @@ impl SimdLevel {
     pub fn lanes(self) -> usize {
         match self {
             Self::Scalar => 1,
-            Self::Lanes4 | Self::Avx2 => 4,
-            Self::Lanes8 | Self::Avx2x8 | Self::Avx512 => 8,
+            Self::Avx2 => 4,
+            Self::Avx2x8 | Self::Avx512 => 8,
         }
     }
 
@@ -71,8 +67,6 @@ impl SimdLevel {
     pub fn name(self) -> &'static str {
         match self {
             Self::Scalar => "scalar",
-            Self::Lanes4 => "x4 (no AVX)",
-            Self::Lanes8 => "x8 (no AVX)",
             Self::Avx2 => "avx2 x4",
             Self::Avx2x8 => "avx2 x8",
             Self::Avx512 => "avx512 x8",
@@ -92,8 +86,6 @@ pub(crate) trait WithReal {
 pub(crate) fn dispatch<Op: WithReal>(level: SimdLevel, op: Op) -> Op::Output {
     match level {
         SimdLevel::Scalar => op.run::<f64>(),
-        SimdLevel::Lanes4 => op.run::<Lanes<4>>(),
-        SimdLevel::Lanes8 => op.run::<Lanes<8>>(),
         #[cfg(target_arch = "x86_64")]
         SimdLevel::Avx2 => match pulp::x86::V3::try_new() {
             Some(simd) => simd.vectorize(

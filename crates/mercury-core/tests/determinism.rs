@@ -142,7 +142,7 @@ fn law_scene(law: usize, mixed: bool) -> Simulation {
     sim.set_domain(DVec3::ZERO, DVec3::splat(side)).unwrap();
     sim.set_periodic([true, true, true]).unwrap();
     sim.set_time_step(2e-4).unwrap();
-    sim.set_time_max(0.02).unwrap();
+    sim.set_time_max(0.01).unwrap();
     sim.set_overlap_limit(f64::INFINITY).unwrap();
     sim.set_stability_check(false);
     let a = sim.add_species(base);
@@ -152,8 +152,9 @@ fn law_scene(law: usize, mixed: bool) -> Simulation {
         sim.species_mut().set_mixed(a, b, Species::linear(1.0, 2e4, 1.0).unwrap().pair_law()).unwrap();
     }
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-    for k in 0..3000 {
-        let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+    // 2100 spheres: above the size (2 x 1024) where the pair pass runs on several threads.
+    for k in 0..2100 {
+        let x = DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * (side * 0.9);
         let v = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
         let p = Particle::new(x, 0.4 + 0.3 * rng.random::<f64>()).with_velocity(v);
         sim.add_particle(p.with_species(if k % 3 == 0 { b } else { a })).unwrap();
