@@ -380,7 +380,7 @@ pub fn coulomb<R: Real>(
     // When the dashpot alone exceeds the cap that part would point against the friction
     // force (a spring pushing along the slip); the spring is emptied instead.
     let elastic = f + rate * gamma;
-    let truncated = V3::select(elastic.dot(f).ge(z), (-elastic).div(k), V3::zero());
+    let truncated = V3::select(elastic.dot(f).ge(z), -elastic / k, V3::zero());
     let truncated = V3::select(has_spring, truncated, s);
     *spring = V3::select(sticking, s, truncated);
     V3::select(sticking, f0, f)

@@ -369,11 +369,6 @@ impl<R: Real> V3<R> {
     pub fn scale(self, s: R) -> Self {
         Self::new(self.x * s, self.y * s, self.z * s)
     }
-    /// `v / s` (component by component).
-    #[inline(always)]
-    pub fn div(self, s: R) -> Self {
-        Self::new(self.x / s, self.y / s, self.z / s)
-    }
     /// Lane by lane: `a` where `m` is set, `b` elsewhere.
     #[inline(always)]
     pub fn select(m: R::Bool, a: Self, b: Self) -> Self {
@@ -416,6 +411,15 @@ impl<R: Real> Mul<R> for V3<R> {
     #[inline(always)]
     fn mul(self, s: R) -> Self {
         self.scale(s)
+    }
+}
+
+impl<R: Real> std::ops::Div<R> for V3<R> {
+    type Output = Self;
+    /// `v / s`, component by component.
+    #[inline(always)]
+    fn div(self, s: R) -> Self {
+        Self::new(self.x / s, self.y / s, self.z / s)
     }
 }
 
