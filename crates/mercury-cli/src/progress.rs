@@ -57,7 +57,8 @@ pub(crate) struct Progress<'a> {
     t_start: f64,
     t_end: f64,
     started: Instant,
-    first_step: Option<u64>,
+    /// Particle-steps taken when the bar started.
+    first_particle_steps: Option<u64>,
     throttle: Throttle,
     last_check: Instant,
     last_draw: Option<Instant>,
@@ -80,7 +81,7 @@ impl<'a> Progress<'a> {
             t_start: sim.time(),
             t_end: sim.time_max(),
             started: now,
-            first_step: None,
+            first_particle_steps: None,
             throttle: Throttle::new(),
             last_check: now,
             last_draw: None,
@@ -90,9 +91,10 @@ impl<'a> Progress<'a> {
     fn draw(&mut self, sim: &Simulation, now: Instant) {
         let span = self.t_end - self.t_start;
         let fraction = if span > 0.0 { ((sim.time() - self.t_start) / span).clamp(0.0, 1.0) } else { 1.0 };
-        let steps = sim.steps() - self.first_step.unwrap_or(sim.steps());
+        // Particles stepped, step by step (a draining silo counts what was there at each step).
+        let ps0 = self.first_particle_steps.unwrap_or(sim.particle_steps());
         let secs = now.duration_since(self.started).as_secs_f64();
-        let rate = if secs > 0.0 { steps as f64 * sim.particles().len() as f64 / secs } else { 0.0 };
+        let rate = if secs > 0.0 { (sim.particle_steps() - ps0) as f64 / secs } else { 0.0 };
         self.bar.set_message(format!("t = {:.4e} / {:.4e}, {rate:.2e} particle-steps/s", sim.time(), self.t_end));
         self.bar.set_position((fraction * TICKS as f64) as u64);
         self.last_draw = Some(now);
@@ -106,8 +108,8 @@ impl Output for Progress<'_> {
             return Ok(());
         }
         let n = sim.steps();
-        if self.first_step.is_none() {
-            self.first_step = Some(n);
+        if self.first_particle_steps.is_none() {
+            self.first_particle_steps = Some(sim.particle_steps());
             self.started = Instant::now();
         }
         if event == OutputEvent::Final {

@@ -76,6 +76,9 @@ pub struct Simulation {
     pub(crate) time: f64,
     pub(crate) time_max: f64,
     pub(crate) nsteps: u64,
+    /// Particle-steps taken since this value was built or read: the sum over steps of the
+    /// particles each step integrated (throughput figures; not saved in restart files).
+    pub(crate) particle_steps: u64,
     pub(crate) species: SpeciesTable,
     pub(crate) particles: Particles,
     pub(crate) walls: Vec<Wall>,
@@ -162,6 +165,7 @@ impl Simulation {
             time: 0.0,
             time_max: 0.0,
             nsteps: 0,
+            particle_steps: 0,
             species: SpeciesTable::new(),
             particles: Particles::default(),
             walls: Vec::new(),
@@ -378,6 +382,14 @@ impl Simulation {
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.nsteps
+    }
+
+    /// Particle-steps taken by this value since it was built or read from a restart file:
+    /// the sum over the steps of the number of particles each step integrated (insertions
+    /// and deletions included as they happen). Throughput figures divide differences of it by
+    /// the wall time; it is not saved in restart files.
+    pub fn particle_steps(&self) -> u64 {
+        self.particle_steps
     }
 
     /// Sets the integrator.

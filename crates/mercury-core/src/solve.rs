@@ -136,7 +136,10 @@ pub struct RunSummary {
     pub time: f64,
     /// Wall-clock seconds spent in the time loop.
     pub wall_seconds: f64,
-    /// Particle-steps per wall-clock second.
+    /// Particle-steps taken in this call: the sum over the steps of the particles each step
+    /// integrated (a draining silo counts what was still there at each step).
+    pub particle_steps: u64,
+    /// [`Self::particle_steps`] per wall-clock second.
     pub particle_steps_per_second: f64,
 }
 
@@ -192,6 +195,7 @@ impl Simulation {
         }
         let start = std::time::Instant::now();
         let first_step = self.nsteps;
+        let first_particle_steps = self.particle_steps;
         while self.time < self.time_max && hooks.continue_solve(self) {
             self.emit(hooks, output, OutputEvent::Step)?;
             self.step(hooks)?;
@@ -208,12 +212,13 @@ impl Simulation {
         self.emit(hooks, output, OutputEvent::Final)?;
         hooks.actions_after_solve(self);
         let steps = self.nsteps - first_step;
-        let ps = steps as f64 * self.particles.len() as f64;
+        let particle_steps = self.particle_steps - first_particle_steps;
         Ok(RunSummary {
             steps,
             time: self.time,
             wall_seconds,
-            particle_steps_per_second: if wall_seconds > 0.0 { ps / wall_seconds } else { f64::NAN },
+            particle_steps,
+            particle_steps_per_second: if wall_seconds > 0.0 { particle_steps as f64 / wall_seconds } else { f64::NAN },
         })
     }
 
@@ -474,6 +479,7 @@ impl Simulation {
         self.integrate_after_force();
         self.time += self.dt;
         self.nsteps += 1;
+        self.particle_steps += self.particles.len() as u64;
         Ok(())
     }
 
@@ -523,6 +529,7 @@ impl Simulation {
         result?;
         self.time += self.dt;
         self.nsteps += 1;
+        self.particle_steps += self.particles.len() as u64;
         Ok(())
     }
 }
