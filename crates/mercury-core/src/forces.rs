@@ -284,12 +284,20 @@ impl Simulation {
         let wc = &self.contact_angular_velocity;
         let mut states = Vec::with_capacity(old.len());
         let mut cursor = 0;
+        // Coincident contacts (two walls, one surface) count once: crate::coincident.
+        let mut seen = std::mem::take(&mut self.seen_wall_contacts);
+        let mut coincident = Vec::new();
         for i in 0..p.len() {
             if p.fixed[i] {
                 continue;
             }
+            seen.clear();
             for (w, wall) in self.walls.iter().enumerate() {
                 let Some(c) = wall.contact_within(p.position[i], p.radius[i], ks.reach) else { continue };
+                if let Some(kept) = seen.coincident_or_keep(w as u32, c.normal, c.distance, p.radius[i]) {
+                    coincident.push((kept, w as u32, i));
+                    continue;
+                }
                 let overlap = p.radius[i] - c.distance;
                 let normal = -c.normal;
                 let a_i = p.radius[i] - 0.5 * overlap;
@@ -352,6 +360,10 @@ impl Simulation {
             }
         }
         self.wall_states = states;
+        self.seen_wall_contacts = seen;
+        if !coincident.is_empty() {
+            self.note_coincident_walls(&coincident);
+        }
     }
 
     /// Active pair contacts as carried state (used by restart and removal).

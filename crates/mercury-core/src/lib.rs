@@ -17,6 +17,7 @@
 
 mod block;
 pub mod boundaries;
+mod coincident;
 mod contacts;
 mod describe;
 mod error;
@@ -37,6 +38,7 @@ pub use boundaries::{
     DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, OpeningSnapshot,
     RadiusDistribution,
 };
+pub use coincident::COINCIDENT_TOLERANCE;
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;

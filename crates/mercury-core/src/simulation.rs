@@ -79,6 +79,10 @@ pub struct Simulation {
     /// Particle-steps taken since this value was built or read: the sum over steps of the
     /// particles each step integrated (throughput figures; not saved in restart files).
     pub(crate) particle_steps: u64,
+    /// Wall pairs already reported as coincident at a particle (`crate::coincident`).
+    pub(crate) coincident_walls: Vec<(u32, u32)>,
+    /// Scratch of the wall-contact pass: the contacts kept for the current particle.
+    pub(crate) seen_wall_contacts: crate::coincident::SeenContacts,
     pub(crate) species: SpeciesTable,
     pub(crate) particles: Particles,
     pub(crate) walls: Vec<Wall>,
@@ -166,6 +170,8 @@ impl Simulation {
             time_max: 0.0,
             nsteps: 0,
             particle_steps: 0,
+            coincident_walls: Vec::new(),
+            seen_wall_contacts: Default::default(),
             species: SpeciesTable::new(),
             particles: Particles::default(),
             walls: Vec::new(),

@@ -1,0 +1,102 @@
+//! Coincident wall contacts: two walls that touch a particle at the same point with the same
+//! normal (two surfaces in one plane, such as a lid in the plane of a plate, or two walls
+//! sharing a face or an edge) are one surface touched twice. Counting both would double the
+//! normal stiffness and force there, so the wall pass keeps one contact per such group: the
+//! first in wall order (the lowest index), whose law and history it uses.
+//!
+//! MercuryDPM merges contacts only within a wall *group* (`groupId > 0`, the triangles of a
+//! mesh: `BaseWall::getInteractionWith` with `MERCURYDPM_TRIANGLE_WALL_CORRECTION` keeps the
+//! deepest of a particle's contacts with the group unless both are face contacts); two
+//! `InfiniteWall`s (group 0) in one plane each push, so it doubles the force. mercury has no
+//! wall groups: it merges only contacts that coincide (normals and distances equal within
+//! [`COINCIDENT_TOLERANCE`]), which is exact for any walls (the merged contacts would give
+//! the same force) and never merges two distinct surfaces (a concave corner has two
+//! normals). Among coinciding contacts the depths differ by rounding only, so the lowest
+//! index is kept rather than the deepest: the choice cannot flip from step to step and reset
+//! the kept contact's history.
+//!
+//! The pass is serial and in wall order, so the choice is the same for any thread count.
+//! In the common case (no particle touches two walls) it costs a comparison loop over an
+//! empty list per contact.
+
+use glam::DVec3;
+
+/// Two contacts of one particle coincide when their unit normals differ by at most this (in
+/// length) and their distances by at most this times the particle's radius: rounding of the
+/// same plane computed two ways is ~1e-16, a real offset between two surfaces that small
+/// would change the overlap by 1e-9 r (soft-sphere overlaps are 1e-3 to 1e-2 r).
+pub const COINCIDENT_TOLERANCE: f64 = 1e-9;
+
+/// The wall contacts the pass has kept for the particle it is processing.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SeenContacts {
+    /// `(wall, unit normal into the wall, distance)`.
+    kept: Vec<(u32, DVec3, f64)>,
+}
+
+impl SeenContacts {
+    /// Starts a new particle.
+    #[inline]
+    pub(crate) fn clear(&mut self) {
+        self.kept.clear();
+    }
+
+    /// The kept contact (its wall) that the contact with `wall` coincides with, or `None`
+    /// after keeping this one.
+    #[inline]
+    pub(crate) fn coincident_or_keep(&mut self, wall: u32, normal: DVec3, distance: f64, radius: f64) -> Option<u32> {
+        let tol_d = COINCIDENT_TOLERANCE * radius;
+        const TOL_N2: f64 = COINCIDENT_TOLERANCE * COINCIDENT_TOLERANCE;
+        for &(w, n, d) in &self.kept {
+            if (d - distance).abs() <= tol_d && (n - normal).length_squared() <= TOL_N2 {
+                return Some(w);
+            }
+        }
+        self.kept.push((wall, normal, distance));
+        None
+    }
+}
+
+/// A contact skipped because it coincides with one kept: `(kept wall, skipped wall,
+/// particle index)`.
+pub(crate) type Coincidence = (u32, u32, usize);
+
+impl crate::Simulation {
+    /// Notes the first coincidence of each wall pair (a warning the drivers print after the
+    /// step, [`crate::Simulation::take_late_notes`]).
+    pub(crate) fn note_coincident_walls(&mut self, found: &[Coincidence]) {
+        for &(kept, skipped, i) in found {
+            if self.coincident_walls.contains(&(kept, skipped)) {
+                continue;
+            }
+            self.coincident_walls.push((kept, skipped));
+            let id = self.particles.id.get(i).copied().unwrap_or(u64::MAX);
+            self.late_notes.push(format!(
+                "warning: at t = {:e}, walls {kept} and {skipped} touch particle id {id} at the same point with the \
+                 same normal (coincident surfaces): counted once, as wall {kept}'s contact (further coincidences of \
+                 these walls are not reported)",
+                self.time
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_equal_normals_and_distances_coincide() {
+        let mut s = SeenContacts::default();
+        assert_eq!(s.coincident_or_keep(0, DVec3::NEG_Z, 0.499, 0.5), None);
+        // The same plane computed another way.
+        assert_eq!(s.coincident_or_keep(3, DVec3::new(1e-17, 0.0, -1.0), 0.499 + 1e-16, 0.5), Some(0));
+        // A concave corner: the other normal.
+        assert_eq!(s.coincident_or_keep(1, DVec3::X, 0.499, 0.5), None);
+        // A parallel surface 1e-6 r further: a distinct surface.
+        assert_eq!(s.coincident_or_keep(2, DVec3::NEG_Z, 0.499 + 5e-7, 0.5), None);
+        assert_eq!(s.coincident_or_keep(4, DVec3::X, 0.499, 0.5), Some(1));
+        s.clear();
+        assert_eq!(s.coincident_or_keep(3, DVec3::NEG_Z, 0.499, 0.5), None);
+    }
+}
