@@ -25,6 +25,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "scene_free_cooling", gold: false, long: false, run: scene_free_cooling },
         Case { name: "scene_chute", gold: false, long: false, run: scene_chute },
         Case { name: "scene_hopper", gold: false, long: false, run: scene_hopper },
+        Case { name: "hopper_floor", gold: false, long: false, run: hopper_floor },
         Case { name: "scene_hourglass", gold: false, long: false, run: scene_hourglass },
     ]
 }
@@ -256,7 +257,7 @@ fn scene_chute(dir: &Path) -> anyhow::Result<Vec<Check>> {
 }
 
 /// The hopper opened at t = 0.5 instead of 25 (driver `--open-time 0.5`, the scene file
-/// edited alike) and run to t = 4: insertion, the lid, the deletion boundary and
+/// edited alike) and run to t = 4: insertion, the gate, the deletion boundary and
 /// `hopper.discharge` agree with the driver's.
 fn scene_hopper(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "scene_hopper";
@@ -329,4 +330,114 @@ fn scene_hourglass(dir: &Path) -> anyhow::Result<Vec<Check>> {
         bottom.is_some_and(|d| (d - 0.1).abs() < 1e-12),
     ));
     Ok(checks)
+}
+
+/// How far the floor contact of a particle of the settled fill may be from its weight share,
+/// in units of its own weight: the residual motion of the fill at t = 24 leaves 0.019 (the
+/// largest over the 93 particles on the floor); two coplanar walls give 0.5 or more (each of
+/// two contacts carries W_i / 2, W_i >= m_i g).
+const FLOOR_TOL: f64 = 0.1;
+
+/// The settled fill of the hopper before the opening (400 particles, driver `--particles 400`
+/// and the scene file edited alike, to t = 24, the opening being at 25): every particle resting on the floor (the
+/// plate, or the gate under the outlet) has exactly one floor contact, and that contact alone
+/// carries the particle's weight share: its normal force equals `W_i = m_i g` minus the
+/// vertical forces of the particle's other contacts, and its overlap is `W_i / k` (the static
+/// deflection of the linear spring). With two walls in the floor's plane (the old lid) every
+/// particle on the plate had two floor contacts, each of `W_i / 2`. The residual `|f_n - W_i|`
+/// is the particle's `m a_z`, its motion left from the settling.
+fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "hopper_floor";
+    let scene = edited(
+        &dir.join("edited"),
+        "hopper",
+        &[
+            ("31.864197530864196", "7.172839506172839"),
+            ("30.864197530864196", "6.172839506172839"),
+            ("radius_max = 0.55\ncount = 2000", "radius_max = 0.55\ncount = 400"),
+        ],
+    )?;
+    let args = ["--tmax", "24", "--files", "restart"];
+    let mut driver_args = vec!["--particles", "400"];
+    driver_args.extend_from_slice(&args);
+    run_both(dir, "hopper", &driver_args, &scene, &args)?;
+    let mut checks = identical(g, dir, "hopper", &["restart"])?;
+    for side in ["driver", "scene"] {
+        let r = read_restart(&dir.join(side).join("hopper.restart"))?;
+        let sim = &r.sim;
+        let mercury::NormalModel::LinearViscoelastic(law) = sim.species().pair(0, 0).normal else {
+            anyhow::bail!("{side}: the hopper's law is not linear");
+        };
+        let p = sim.particles();
+        let n = p.len();
+        // Per particle: floor contacts (normal force, overlap), the vertical force of the others.
+        let mut floor: Vec<Vec<(f64, f64)>> = vec![Vec::new(); n];
+        let mut others = vec![0.0f64; n];
+        for c in sim.contact_details() {
+            let (i, f) = (c.i as usize, c.force());
+            match c.partner {
+                mercury::core::Partner::Wall(w) if (w == 1 || w == 2) && c.normal.z > 0.999 => {
+                    floor[i].push((c.normal_force, c.overlap));
+                }
+                mercury::core::Partner::Wall(_) => others[i] += f.z,
+                mercury::core::Partner::Particle(j) => {
+                    others[i] += f.z;
+                    others[j as usize] -= f.z;
+                }
+            }
+        }
+        let (mut bottom, mut doubled, mut worst_force, mut worst_overlap) = (0, 0, 0.0f64, 0.0f64);
+        let mut worst_at = String::new();
+        for i in 0..n {
+            if floor[i].is_empty() {
+                continue;
+            }
+            bottom += 1;
+            if floor[i].len() > 1 {
+                doubled += 1;
+            }
+            let r = p.radius()[i];
+            let weight = 8.0 * r * r * r; // density 6/pi, g = 1
+            let share = weight - others[i];
+            let (f, delta) = floor[i].iter().fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            // The single contact's force and overlap against the share, in units of m_i g.
+            let force_err = (floor[i][0].0 - share).abs() / weight;
+            let overlap_err = (law.stiffness * delta - share).abs() / weight;
+            if force_err > worst_force || force_err.is_nan() {
+                worst_at = format!(
+                    "worst: particle {i} at {:.4}, r {r:.4}, |v| {:.2e}: floor f_n {:.5} m g, share {:.5} m g",
+                    p.position()[i],
+                    p.velocity()[i].length(),
+                    floor[i][0].0 / weight,
+                    share / weight
+                );
+            }
+            worst_force = worst(worst_force, worst(force_err, (f - share).abs() / weight));
+            worst_overlap = worst(worst_overlap, overlap_err);
+        }
+        checks.push(Check::new(
+            g,
+            format!("{side}: one floor contact per particle resting on the floor"),
+            format!("{bottom} particles on the floor, {doubled} with two or more floor contacts"),
+            "none with more than one, at least 40 on the floor",
+            doubled == 0 && bottom >= 40,
+        ));
+        checks.push(
+            Check::at_most(g, format!("{side}: floor contact force = weight share W_i"), worst_force, FLOOR_TOL, "of m_i g")
+                .with_detail(format!(
+                    "two coplanar walls would give W_i / 2 per contact (0.5 W_i off, W_i >= m_i g); {worst_at}"
+                )),
+        );
+        checks.push(
+            Check::at_most(g, format!("{side}: floor overlap = W_i / k"), worst_overlap, FLOOR_TOL, "of m_i g")
+                .with_detail(format!("k = {:.6e}; two coplanar walls would halve the overlap", law.stiffness)),
+        );
+    }
+    Ok(checks)
+}
+
+/// The larger of two errors, NaN if either is (a check must not lose a NaN; issue 16 brings
+/// the shared helper).
+fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
 }

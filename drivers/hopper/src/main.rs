@@ -5,7 +5,8 @@
 //! Units: mean diameter d = 1, density 6/pi (a particle of diameter 1 has mass 1), g = 1.
 //! Radii uniform in [0.45, 0.55] (the seed's polydispersity helper). A cylinder of radius
 //! `--radius` about the z axis; at z = 0 a bottom plate (thickness 0.2) with a central hole of
-//! diameter `--outlet`, closed by a flat wall that is switched off at `--open-time`.
+//! diameter `--outlet`, closed from below by a gate (a disc under the plate, touching only the
+//! particles in the orifice) that is switched off at `--open-time`.
 //! `--particles` particles are inserted without overlaps into the cylinder above the plate
 //! (a hopper-shaped insertion region, seeded from the simulation's generator; whatever does
 //! not fit at first is inserted as the packing settles) and settle under gravity. After the
@@ -140,6 +141,24 @@ impl Hooks for Hopper {
     }
 }
 
+/// Radial margin by which the gate overlaps the plate beyond the outlet's rim.
+const GATE_MARGIN: f64 = 1.0;
+
+/// The gate that closes the outlet until the opening: a disc of radius D/2 + 1 and thickness
+/// 0.2 under the plate (its top face at the plate's bottom face, z = -0.2), as a slide gate
+/// closes a silo. It touches only particles inside the orifice: a lid in the plane of the
+/// plate's top face would touch every particle resting on the plate as well (two walls, one
+/// surface), and a plug flush with it would meet the plate along the rim, where a particle
+/// straddling the rim touches the face of one and the edge of the other.
+fn outlet_gate(a: &Args) -> Result<Wall, BoxError> {
+    let gate = Profile::from_half_planes([
+        mercury::geometry::HalfPlane::through_point(DVec2::NEG_X, DVec2::new(0.5 * a.outlet + GATE_MARGIN, 0.0))?,
+        mercury::geometry::HalfPlane::through_point(DVec2::NEG_Y, DVec2::new(0.0, -0.2))?,
+        mercury::geometry::HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -0.4))?,
+    ])?;
+    Ok(Wall::new(AxisymmetricIntersectionOfWalls::new(DVec3::ZERO, DVec3::Z, gate)?)?)
+}
+
 fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     let mut sim = Simulation::new("hopper");
     let top = 1.0 + fill_height(a);
@@ -167,8 +186,7 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
         mercury::geometry::HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -0.2))?,
     ])?;
     sim.add_wall(Wall::new(AxisymmetricIntersectionOfWalls::new(DVec3::ZERO, DVec3::Z, plate)?)?)?;
-    // The lid on the outlet, switched off at the opening.
-    sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?.with_active_window(None, Some(a.open_time))?)?;
+    sim.add_wall(outlet_gate(a)?.with_active_window(None, Some(a.open_time))?)?;
     sim.set_time_step(a.collision_time / 20.0)?;
     sim.set_time_max(a.open_time + 400.0)?;
     let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
@@ -234,4 +252,69 @@ fn main() -> ExitCode {
         );
     }
     ExitCode::SUCCESS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where the resting particles go: `(r, azimuth, floor height)`: on the plate far from the
+    /// outlet and just outside its rim, on the gate at the axis and next to the rim.
+    const SPOTS: [(f64, f64, f64); 4] = [(4.0, 0.0, 0.0), (3.01, 1.5, 0.0), (0.0, 0.0, -0.2), (2.0, 3.0, -0.2)];
+
+    /// Places one particle of radius 0.5 (mass 1) touching the floor at each of [`SPOTS`] in
+    /// `sim` (emptied first), lets them come to rest for 15 time units (the contacts' damping
+    /// time is 0.8), and checks each: exactly one wall contact, with the floor (`floors[k]`),
+    /// whose normal force equals the particle's weight m g (its whole weight share) and whose
+    /// overlap equals m g / k, the static deflection of the linear spring. Two walls in the
+    /// floor's plane would give two contacts of m g / 2 each and half the overlap; no
+    /// coincident walls may have been merged either.
+    fn one_floor_contact_carries_the_weight(mut sim: Simulation, floors: [u32; 4]) {
+        while !sim.particles().is_empty() {
+            sim.remove_particle(0);
+        }
+        for &(r, phi, z) in &SPOTS {
+            let p = Particle::new(DVec3::new(r * f64::cos(phi), r * f64::sin(phi), z + 0.5), 0.5);
+            sim.add_particle(p).unwrap();
+        }
+        sim.set_time_max(15.0).unwrap();
+        sim.solve(&mut mercury::NoHooks, &mut mercury::NoOutput).unwrap();
+        assert!(sim.take_late_notes().is_empty(), "no coincident walls expected");
+        let NormalModel::LinearViscoelastic(law) = sim.species().pair(0, 0).normal else { panic!("linear law") };
+        let (m, g) = (particle_mass(DENSITY, 0.5, Dimension::Three), 1.0);
+        assert!((m - 1.0).abs() < 1e-12);
+        let walls = sim.wall_contacts();
+        let details = sim.contact_details();
+        for (k, &(r, _, z)) in SPOTS.iter().enumerate() {
+            let mine: Vec<_> = walls.iter().filter(|c| c.particle as usize == k).collect();
+            assert_eq!(mine.len(), 1, "particle at r = {r}: wall contacts {mine:?}");
+            assert_eq!(mine[0].wall, floors[k], "particle at r = {r}");
+            let f = mine[0].normal_force;
+            assert!((f / (m * g) - 1.0).abs() < 1e-6, "particle at r = {r}: floor force {f}, weight {}", m * g);
+            let d = details.iter().find(|d| d.i as usize == k).unwrap();
+            let delta = m * g / law.stiffness;
+            assert!(
+                (d.overlap / delta - 1.0).abs() < 1e-6,
+                "particle at r = {r}: overlap {} vs m g / k {delta}",
+                d.overlap
+            );
+            let height = sim.particles().position()[k].z - z;
+            assert!((height - (0.5 - delta)).abs() < 1e-9, "particle at r = {r}: centre {height} above the floor");
+        }
+    }
+
+    /// The driver's silo: plate (wall 1) and gate (wall 2) before the opening.
+    #[test]
+    fn the_driver_floor_carries_a_resting_particle_once() {
+        let (sim, _) = build(&Args::parse_from(["hopper"])).unwrap();
+        one_floor_contact_carries_the_weight(sim, [1, 1, 2, 2]);
+    }
+
+    /// `examples/hopper.toml`, the same scene as a scene file (its fill removed).
+    #[test]
+    fn the_example_scene_floor_carries_a_resting_particle_once() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/hopper.toml");
+        let scene = mercury::io::read_scene(&path).unwrap().build().unwrap();
+        one_floor_contact_carries_the_weight(scene.sim, [1, 1, 2, 2]);
+    }
 }
