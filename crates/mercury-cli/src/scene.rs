@@ -290,7 +290,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     let _ = writeln!(s, "  species: {}", sim.species().len());
     for (i, sp) in sim.species().iter().enumerate() {
         let count = p.species().iter().filter(|&&x| x as usize == i).count();
-        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.kind(), sp.density);
+        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.label(), sp.density);
     }
     // Pairs that can touch: particle species with each other and with wall species.
     let smallest = smallest_by_species(sim);
@@ -299,7 +299,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     wall_species.sort_unstable();
     wall_species.dedup();
     let v = impact_speed(sim);
-    let mut pairs: Vec<(String, usize, usize, f64, f64)> = Vec::new();
+    let mut pairs: Vec<(String, usize, usize, f64, f64, bool)> = Vec::new();
     for (k, &a) in used.iter().enumerate() {
         let (ma, ra) = smallest[a].unwrap_or((f64::INFINITY, 0.0));
         for &bb in &used[k..] {
@@ -307,11 +307,11 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             if ma.is_infinite() && mb.is_infinite() {
                 continue;
             }
-            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb)));
+            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb), false));
         }
         for &w in &wall_species {
             if ma.is_finite() {
-                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra));
+                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra, true));
             }
         }
     }
@@ -321,11 +321,13 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     let mut tc_min = f64::INFINITY;
     let mut crit_min = f64::INFINITY;
-    for (label, a, bb, m, r) in &pairs {
+    // The limits `mercury run` enforces: every spring and dashpot of the pair's law.
+    let engine = sim.time_step_analysis();
+    for (label, a, bb, m, r, wall) in &pairs {
         let law = sim.species().pair(*a, *bb);
         let tc = if v > 0.0 { law.collision_time_at(*m, *r, v) } else { law.collision_time(*m) };
         let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
-        let crit = if v > 0.0 { law.critical_time_step_at(*m, *r, v) } else { law.critical_time_step(*m) };
+        let crit = engine.pairs.iter().find(|p| p.species == (*a, *bb, *wall));
         let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
             Ok(x) => format!("{x:.4e}"),
             Err(e) => format!("n/a ({e})"),
@@ -334,16 +336,16 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         let _ = writeln!(
             s,
             "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
-            law.kind(),
+            law.label(),
             show(&tc),
             e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| format!("{e:.6}")),
-            show(&crit)
+            crit.map_or_else(|| "n/a".to_string(), |p| format!("{:.4e} (set by the {})", p.limit, p.binding))
         );
         if let Ok(tc) = tc {
             tc_min = tc_min.min(tc);
         }
-        if let Ok(c) = crit {
-            crit_min = crit_min.min(c);
+        if let Some(p) = crit {
+            crit_min = crit_min.min(p.limit);
         }
     }
     if tc_min.is_finite() {

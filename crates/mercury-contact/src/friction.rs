@@ -426,6 +426,25 @@ impl FrictionModel {
         }
     }
 
+    /// The friction part of [`crate::PairLaw::label`]: [`Self::kind`] where MercuryDPM's
+    /// class holds exactly the parts present, otherwise the parts present by name. MercuryDPM's
+    /// `Friction` (sliding) and `MindlinRollingTorsion` carry both rolling and torsion
+    /// resistance, so a law with only one of them is `SlidingFrictionRolling`,
+    /// `MindlinRolling`, `SlidingFrictionTorsion`, ... (MercuryDPM has no class for those: it
+    /// would use the full class with the missing part zero, which [`Self::kind`] names).
+    pub fn label(&self) -> String {
+        let (rolling, torsion) = (self.rolling.is_some(), self.torsion.is_some());
+        if rolling == torsion {
+            return self.kind().to_string();
+        }
+        format!(
+            "{}{}{}",
+            self.tangential.kind(),
+            if rolling { "Rolling" } else { "" },
+            if torsion { "Torsion" } else { "" }
+        )
+    }
+
     /// Mixes two friction laws with MercuryDPM's harmonic means. A part that is missing (or
     /// has a zero coefficient) in either species is missing in the mix (the harmonic mean with
     /// zero is zero). Mixing spring-dashpot sliding with Mindlin is not defined:

@@ -383,6 +383,14 @@ impl Species {
         self.pair_law().kind() + "Species"
     }
 
+    /// A name for messages that lists exactly the parts the species has: [`Self::kind`]
+    /// (MercuryDPM's class, which restart files use) unless that class holds a part the
+    /// species lacks (rolling without torsion: `HertzianViscoelasticMindlinRollingSpecies`,
+    /// see [`FrictionModel::label`]).
+    pub fn label(&self) -> String {
+        self.pair_law().label() + "Species"
+    }
+
     /// The law between this species and `other` with MercuryDPM's harmonic means, part by
     /// part (see [`NormalModel::mix`], [`FrictionModel::mix`], [`AdhesionModel::mix`]); a
     /// species is its own mix. Laws of different kinds cannot be mixed
@@ -476,6 +484,12 @@ impl PairLaw {
     /// `LinearViscoelasticSlidingFrictionReversibleAdhesive`.
     pub fn kind(&self) -> String {
         format!("{}{}{}", self.normal.kind(), self.friction.kind(), self.adhesion.kind())
+    }
+
+    /// [`Self::kind`] for messages, naming exactly the parts present (see
+    /// [`FrictionModel::label`]).
+    pub fn label(&self) -> String {
+        format!("{}{}{}", self.normal.kind(), self.friction.label(), self.adhesion.kind())
     }
 
     /// The forces of one contact, updating its history (a pure function of its arguments).
@@ -933,8 +947,23 @@ mod tests {
         assert_eq!(s.kind(), "LinearViscoelasticSpecies");
         let s = s.with_sliding_friction(1.0, 0.0, 0.5).unwrap().with_reversible_adhesion(1.0, 1.0).unwrap();
         assert_eq!(s.kind(), "LinearViscoelasticSlidingFrictionReversibleAdhesiveSpecies");
+        // MercuryDPM's class for Mindlin with rolling resistance holds torsion as well (zero
+        // here): restart files name it; messages name what the species has.
         let hm = Species::hertz_mindlin(1.0, 1e9, 0.3, 0.9, 0.3).unwrap().with_rolling_friction(1.0, 0.0, 0.1).unwrap();
         assert_eq!(hm.kind(), "HertzianViscoelasticMindlinRollingTorsionSpecies");
+        assert_eq!(hm.label(), "HertzianViscoelasticMindlinRollingSpecies");
+        let hmt = hm.clone().with_torsion_friction(1.0, 0.0, 0.1).unwrap();
+        assert_eq!(hmt.label(), "HertzianViscoelasticMindlinRollingTorsionSpecies");
+        assert_eq!(hmt.kind(), hmt.label());
+        let lin = Species::linear(1.0, 1.0, 0.0).unwrap().with_sliding_friction(1.0, 0.0, 0.5).unwrap();
+        let rolling = lin.clone().with_rolling_friction(1.0, 0.0, 0.1).unwrap();
+        assert_eq!(rolling.kind(), "LinearViscoelasticFrictionSpecies");
+        assert_eq!(rolling.label(), "LinearViscoelasticSlidingFrictionRollingSpecies");
+        let torsion = lin.clone().with_torsion_friction(1.0, 0.0, 0.1).unwrap();
+        assert_eq!(torsion.label(), "LinearViscoelasticSlidingFrictionTorsionSpecies");
+        let both = rolling.with_torsion_friction(1.0, 0.0, 0.1).unwrap();
+        assert_eq!(both.label(), "LinearViscoelasticFrictionSpecies");
+        assert_eq!(lin.label(), lin.kind());
         let wb = Species::walton_braun(1.0, 1.0, 2.0, 0.0, 0.1, 0.0).unwrap().with_jkr_adhesion(0.1, 1e-6).unwrap();
         assert_eq!(wb.kind(), "LinearPlasticViscoelasticJKRAdhesiveSpecies");
     }

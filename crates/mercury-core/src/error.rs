@@ -40,7 +40,8 @@ pub enum CoreError {
         limit: f64,
         /// The species pair that sets the limit.
         pair: String,
-        /// Integrator, law, contact time, dt/t_c, measured critical ratio and safety factor.
+        /// Integrator, what sets the limit (the normal contact or a friction spring or dashpot,
+        /// with its contact time or damping rate and critical ratio) and dt over the limit.
         detail: String,
     },
     /// A setting required to run was missing.

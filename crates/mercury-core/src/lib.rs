@@ -52,7 +52,7 @@ pub use solve::{
 };
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
-    RAYLEIGH_FRACTION, TimeStepAnalysis, rayleigh_time_of,
+    RAYLEIGH_FRACTION, TimeStepAnalysis, dashpot_limit, rayleigh_time_of,
 };
 
 pub use glam::{DQuat, DVec3};

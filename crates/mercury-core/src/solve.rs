@@ -296,14 +296,10 @@ impl Simulation {
                 limit: p.limit,
                 pair: p.pair.clone(),
                 detail: format!(
-                    "{}, {} contact with e = {:.3}, t_c = {:e}, dt/t_c = {:.3}; measured critical dt/t_c = {:.4}, \
-                     safety factor {}",
+                    "{}, set by the {}; dt is {:.3} times the limit (safety factor {} included)",
                     self.integrator.name(),
-                    p.law,
-                    p.restitution,
-                    p.stiffness_time,
-                    self.dt / p.stiffness_time,
-                    self.integrator.critical_ratio(p.restitution),
+                    p.binding,
+                    self.dt / p.limit,
                     crate::integrate::STABILITY_SAFETY
                 ),
             }),

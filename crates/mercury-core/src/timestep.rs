@@ -25,6 +25,25 @@
 //!
 //! The impact speed is the largest of: any particle's speed, any wall's speed and the speed
 //! of a free fall across the domain along gravity, `sqrt(2 |g| H)`.
+//!
+//! Besides the normal law, every friction part of a pair is an oscillator of its own degree
+//! of freedom, integrated by the same scheme, and is checked the same way (the stiffest of
+//! all sets the pair's limit, [`PairTimeStep::binding`]):
+//!
+//! * sliding: the contact point's tangential motion, effective inverse mass
+//!   `(1 + 1/c) / m*` (`c = I / (m r^2)`: 2/5 for spheres, 1/2 for disks; 3.5/m* for spheres),
+//!   so `omega^2 = k_t (1 + 1/c)/m*`, damping rate `beta = gamma_t (1 + 1/c)/m*` (Mindlin:
+//!   `k_t = 8 G* sqrt(R* delta_max)`, `gamma_t = d_t sqrt(m* k_t)`);
+//! * rolling and torsion: the relative rotation, lever `2R*`, so `omega^2 = k (2R*)^2 (1/I_i +
+//!   1/I_j)` and `beta = gamma (2R*)^2 (1/I_i + 1/I_j)` (a sphere on a wall: `10 k/m`,
+//!   `10 gamma/m`); torsion only in 3D (a planar scene spins about z only).
+//!
+//! An underdamped oscillator (`omega^2 > beta^2/4`) is limited like a linear contact with the
+//! same `t_c` and `e` (the measured [`Integrator::critical_ratio`]); every dashpot, with or
+//! without a spring, also by `beta dt <= ` [`dashpot_limit`] (times the safety factor): the
+//! stability bound of a damped degree of freedom alone, which is what limits strong damping
+//! (e below 0.01, overdamped, or a dashpot without a spring, such as a viscous rolling
+//! resistance).
 
 use std::f64::consts::PI;
 
@@ -32,7 +51,7 @@ use mercury_contact::NormalModel;
 
 use crate::Simulation;
 use crate::integrate::{Integrator, STABILITY_SAFETY};
-use crate::simulation::particle_mass;
+use crate::simulation::{particle_inertia, particle_mass};
 
 /// Steps per contact time chosen by `dt auto` (MercuryDPM's recommendation, t_c / 50).
 pub const AUTO_STEPS_PER_CONTACT: f64 = 50.0;
@@ -53,11 +72,66 @@ pub const RAYLEIGH_BOUND_LABEL: &str = ", a lower bound: nu = 0, the Hertz speci
 /// with 12 contacts per sphere blows up at `dt ~ 0.26 t_c` (performance-anchors.md 6.3).
 pub const DENSE_PACKING_RATIO: f64 = 0.26;
 
+/// Forest-Ruth's [`dashpot_limit`]: the root of `(1 + a (1 - w1)/2)^2 (1 - a w1) = -1`.
+const FOREST_RUTH_DASHPOT: f64 = 1.2392574650055397;
+
+/// The largest stable `beta dt` of a degree of freedom damped at rate `beta` (a dashpot, no
+/// spring) under `integrator`, derived from its update of the damped velocity and checked
+/// on the engine (`tests/dashpot_stability.rs`: a sphere spinning on a floor with a viscous
+/// rolling resistance decays at 0.97 times this and grows at 1.03 times it):
+///
+/// * velocity Verlet, the dashpot seeing the predicted velocity `v + dt F/m`: the state
+///   `(v, dt a)` maps by `[[1 - x/2, (1 - x)/2], [-x, -x]]`, `x = beta dt`, whose eigenvalues
+///   stay inside the unit circle for `x < 1`;
+/// * MercuryDPM's half-step velocity Verlet and symplectic Euler, the dashpot seeing the
+///   half-step (or current) velocity: `u -> (1 - x) u`, stable for `x < 2`;
+/// * Forest-Ruth (half-step velocities in three sub-steps `w1, w0, w1`): `u -> (1 - x (w1 +
+///   w0)/2)^2 (1 - x w1) u` per step, stable for `x < 1.2393`.
+pub fn dashpot_limit(integrator: Integrator) -> f64 {
+    match integrator {
+        Integrator::VelocityVerlet => 1.0,
+        Integrator::VelocityVerletHalfStep | Integrator::SymplecticEuler => 2.0,
+        Integrator::ForestRuth => FOREST_RUTH_DASHPOT,
+    }
+}
+
+/// The stability limit of one oscillator `x'' + beta x' + omega^2 x = 0` under `integrator`
+/// (see the module documentation), with a description naming `what` it is.
+fn oscillator_limit(integrator: Integrator, what: &str, omega2: f64, beta: f64) -> Option<(f64, String)> {
+    let mut best: Option<(f64, String)> = None;
+    let mut consider = |limit: f64, why: String| {
+        if limit.is_finite() && limit > 0.0 && best.as_ref().is_none_or(|b| limit < b.0) {
+            best = Some((limit, why));
+        }
+    };
+    let w2d = omega2 - 0.25 * beta * beta;
+    if omega2 > 0.0 && w2d > 0.0 {
+        let tc = PI / w2d.sqrt();
+        let e = (-0.5 * beta * tc).exp();
+        let ratio = integrator.critical_ratio(e);
+        consider(
+            STABILITY_SAFETY * ratio * tc,
+            format!("{what} spring: t_c = {tc:e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}"),
+        );
+    }
+    if beta > 0.0 {
+        let d = dashpot_limit(integrator);
+        consider(
+            STABILITY_SAFETY * d / beta,
+            format!("{what} dashpot: damping rate beta = {beta:e}, critical beta dt = {d:.4}"),
+        );
+    }
+    best
+}
+
 /// One species pair's contact time and stability limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PairTimeStep {
     /// The pair, e.g. `species 0 - species 1` or `species 0 - wall (species 2)`.
     pub pair: String,
+    /// The pair's species indices (the particle species first) and whether the second is a
+    /// wall's.
+    pub species: (usize, usize, bool),
     /// Normal law name.
     pub law: &'static str,
     /// Effective (reduced) mass of the lightest particles of the pair.
@@ -70,7 +144,9 @@ pub struct PairTimeStep {
     /// Restitution coefficient of the pair (0 for the elasto-plastic law: the most
     /// conservative limit).
     pub restitution: f64,
-    /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio(e) * stiffness_time`.
+    /// Largest time step accepted: `STABILITY_SAFETY * critical_ratio(e) * stiffness_time` of
+    /// the normal contact, or less where a dashpot or a friction spring of the pair needs it
+    /// (see the module documentation and [`Self::binding`]).
     pub limit: f64,
     /// Rayleigh time `pi R sqrt(rho/G) / (0.1631 nu + 0.8766)` of the pair's smaller
     /// particle, for Hertz-Mindlin laws (whose `E*` and `G*` give `nu` and `G`); `None` for
@@ -79,6 +155,10 @@ pub struct PairTimeStep {
     /// Whether [`Self::rayleigh_time`] is the `nu = 0` lower bound of a plain Hertz species
     /// (which holds `E*` only, so no Poisson ratio) rather than the material's own value.
     pub rayleigh_lower_bound: bool,
+    /// What sets [`Self::limit`]: the normal contact, or a friction spring or dashpot, with
+    /// the numbers behind it (e.g. `rolling dashpot: damping rate beta = 10 gamma_r/m =
+    /// 400, limit 0.8 x 1 / beta`).
+    pub binding: String,
 }
 
 /// Contact times of every species pair a scene can form, and what they imply for `dt`.
@@ -158,6 +238,67 @@ impl TimeStepAnalysis {
     }
 }
 
+/// The two bodies of a pair as the friction oscillators see them: masses and radii (a wall:
+/// infinite), the inertia factor `c = I/(m r^2)` and whether torsion can act (3D).
+#[derive(Debug, Clone, Copy)]
+struct Bodies {
+    m_a: f64,
+    m_b: f64,
+    r_a: f64,
+    r_b: f64,
+    /// Reduced mass m* and effective radius R* of the pair (as the normal law sees them).
+    m: f64,
+    r: f64,
+    inertia: f64,
+    torsion: bool,
+}
+
+impl Bodies {
+    /// `(2R*)^2 (1/I_a + 1/I_b)`: a rolling or torsion spring's `omega^2` per stiffness.
+    fn spin_factor(&self) -> f64 {
+        let lever = 2.0 * self.r;
+        let inv_i = |m: f64, r: f64| if m.is_finite() { 1.0 / (self.inertia * m * r * r) } else { 0.0 };
+        lever * lever * (inv_i(self.m_a, self.r_a) + inv_i(self.m_b, self.r_b))
+    }
+}
+
+/// The smallest stability limit of the friction parts of `law` (sliding, rolling, torsion)
+/// and what sets it; `overlap` is the largest overlap (for Mindlin's stiffness).
+fn friction_limit(
+    integrator: Integrator,
+    law: &mercury_contact::PairLaw,
+    b: &Bodies,
+    overlap: Option<f64>,
+) -> Option<(f64, String)> {
+    let f = &law.friction;
+    let m = b.m;
+    let slide = (1.0 + 1.0 / b.inertia) / m;
+    let mut parts: Vec<(&str, f64, f64)> = Vec::new();
+    match &f.tangential {
+        mercury_contact::TangentialModel::Sliding(s) if f.tangential_active() => {
+            parts.push(("sliding", s.stiffness * slide, s.dissipation * slide));
+        }
+        mercury_contact::TangentialModel::Mindlin(mi) if f.tangential_active() => {
+            if let Some(d) = overlap {
+                let k = mi.stiffness(d, b.r);
+                parts.push(("sliding (Mindlin)", k * slide, mi.dissipation * (m * k).sqrt() * slide));
+            }
+        }
+        _ => {}
+    }
+    let spin = b.spin_factor();
+    if let Some(r) = f.rolling.filter(|r| r.friction_coefficient_static > 0.0) {
+        parts.push(("rolling", r.stiffness * spin, r.dissipation * spin));
+    }
+    if let Some(t) = f.torsion.filter(|t| t.friction_coefficient_static > 0.0 && b.torsion) {
+        parts.push(("torsion", t.stiffness * spin, t.dissipation * spin));
+    }
+    parts
+        .into_iter()
+        .filter_map(|(what, w2, beta)| oscillator_limit(integrator, what, w2, beta))
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+}
+
 /// Contact time, stiffness time and restitution of a normal law for reduced mass `m`,
 /// effective radius `r` and impact speed `v` (`None` when the law needs a speed and there is
 /// none).
@@ -182,6 +323,19 @@ fn law_times(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<(f64, f64, 
             let stiff = 0.5 * PI * h.critical_time_step(m, r, v).ok()?;
             Some((tc, stiff, h.restitution().unwrap_or(0.0)))
         }
+    }
+}
+
+/// The largest overlap of a collision at speed `v` (undamped bound for the linear laws; `None`
+/// without a speed), for the overlap-dependent Mindlin stiffness.
+fn max_overlap(normal: &NormalModel, m: f64, r: f64, v: f64) -> Option<f64> {
+    if !(v > 0.0 && v.is_finite()) {
+        return None;
+    }
+    match normal {
+        NormalModel::HertzianViscoelastic(h) => h.collision(m, r, v).ok().map(|c| c.max_overlap),
+        NormalModel::LinearViscoelastic(l) => Some(v * (m / l.stiffness).sqrt()),
+        NormalModel::LinearPlasticViscoelastic(p) => Some(v * (m / p.loading_stiffness).sqrt()),
     }
 }
 
@@ -269,21 +423,55 @@ impl Simulation {
         let density = |s: usize| self.species.get(s).map_or(0.0, |x| x.density);
         // Rayleigh time of a species' own smallest particle (a material property).
         let rayleigh = |s: usize| rayleigh_time(self.species.pair(s, s), rmin[s], density(s), self.poisson_ratio(s));
-        let mut push = |pair: String, normal: &NormalModel, m: f64, r: f64, rayleigh: Option<(f64, bool)>| {
+        let integrator = self.integrator;
+        let inertia = particle_inertia(1.0, 1.0, self.particle_dim);
+        let torsion = self.system_dim == crate::Dimension::Three;
+        let mut push = |pair: String,
+                        species: (usize, usize, bool),
+                        law: &mercury_contact::PairLaw,
+                        b: Bodies,
+                        rayleigh: Option<(f64, bool)>| {
+            let (m, r) = (b.m, b.r);
             if !(m.is_finite() && m > 0.0) {
                 return;
             }
+            let normal = &law.normal;
             if let Some((tc, stiff, e)) = law_times(normal, m, r, v) {
+                let ratio = integrator.critical_ratio(e);
+                let mut limit = STABILITY_SAFETY * ratio * stiff;
+                let mut binding = format!(
+                    "normal contact: {} law, t_c = {stiff:e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}",
+                    law_name(normal)
+                );
+                // The normal dashpot alone (strong damping), then the friction parts.
+                let beta_n = match normal {
+                    NormalModel::LinearViscoelastic(l) => l.dissipation / m,
+                    NormalModel::LinearPlasticViscoelastic(l) => l.dissipation / m,
+                    NormalModel::HertzianViscoelastic(_) => 0.0,
+                };
+                for other in [
+                    oscillator_limit(integrator, "normal", 0.0, beta_n),
+                    friction_limit(integrator, law, &b, max_overlap(normal, m, r, v)),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    if other.0 < limit {
+                        (limit, binding) = other;
+                    }
+                }
                 pairs.push(PairTimeStep {
                     pair,
+                    species,
                     law: law_name(normal),
                     reduced_mass: m,
                     contact_time: tc,
                     stiffness_time: stiff,
                     restitution: e,
-                    limit: STABILITY_SAFETY * self.integrator.critical_ratio(e) * stiff,
+                    limit,
                     rayleigh_time: rayleigh.map(|x| x.0),
                     rayleigh_lower_bound: rayleigh.is_some_and(|x| x.1),
+                    binding,
                 });
             }
         };
@@ -303,20 +491,26 @@ impl Simulation {
                     (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
                     (x, y) => x.or(y),
                 };
-                push(format!("species {a} - species {b}"), &self.species.pair(a, b).normal, m, r, tr);
+                let bodies = Bodies { m_a: ma, m_b: mb, r_a: rmin[a], r_b: rmin[b], m, r, inertia, torsion };
+                push(format!("species {a} - species {b}"), (a, b, false), self.species.pair(a, b), bodies, tr);
             }
             let mut seen = Vec::new();
             for w in &self.walls {
                 if w.species < ns && !seen.contains(&w.species) {
                     seen.push(w.species);
                     let ws = w.species;
-                    push(
-                        format!("species {a} - wall (species {ws})"),
-                        &self.species.pair(a, ws).normal,
-                        mass(a),
-                        rmin[a],
-                        rayleigh(a),
-                    );
+                    let bodies = Bodies {
+                        m_a: mass(a),
+                        m_b: f64::INFINITY,
+                        r_a: rmin[a],
+                        r_b: f64::INFINITY,
+                        m: mass(a),
+                        r: rmin[a],
+                        inertia,
+                        torsion,
+                    };
+                    let label = format!("species {a} - wall (species {ws})");
+                    push(label, (a, ws, true), self.species.pair(a, ws), bodies, rayleigh(a));
                 }
             }
         }
