@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use mercury_core::contact::NormalModel;
+use mercury_core::contact::{NormalModel, TangentialModel};
 use mercury_core::{DVec3, Hooks, Simulation};
 use mercury_io::scene::BuiltScene;
 use mercury_io::{FileKind, parse_scene};
@@ -531,4 +531,191 @@ fn a_2d_scene_refuses_out_of_plane_components_naming_field_and_line() {
         let line = e.split(':').nth(1).and_then(|l| l.parse::<usize>().ok());
         assert!(e.starts_with("t.toml:") && line.is_some(), "names the file and line: {e}");
     }
+}
+
+/// Two species with every part (linear + sliding + rolling), a wall of the second, and a
+/// `[[pair]]` table `pair` for them.
+fn two_species(pair: &str) -> String {
+    format!(
+        r#"
+name = "t"
+dimension = 3
+time_step = 1e-5
+tmax = 0.001
+[domain]
+min = [0, 0, 0]
+max = [0.1, 0.1, 0.1]
+[[species]]
+name = "grain"
+density = 2500
+normal = {{ law = "linear", collision_time = 1e-3, restitution = 0.94, radius = 0.005 }}
+friction = {{ law = "sliding", stiffness = 500, dissipation = 0.01, coefficient = 0.5, static_coefficient = 0.6 }}
+rolling = {{ stiffness = 100, coefficient = 0.1 }}
+[[species]]
+name = "steel"
+density = 7800
+normal = {{ law = "linear", collision_time = 1e-3, restitution = 0.94, radius = 0.005 }}
+friction = {{ law = "sliding", stiffness = 800, coefficient = 0.3 }}
+rolling = {{ stiffness = 200, coefficient = 0.2 }}
+{pair}
+"#
+    )
+}
+
+fn linear(law: &mercury_core::contact::PairLaw) -> mercury_core::contact::LinearViscoelastic {
+    match law.normal {
+        NormalModel::LinearViscoelastic(l) => l,
+        n => panic!("{n:?}"),
+    }
+}
+
+#[test]
+fn a_pair_table_changes_only_what_it_names() {
+    let mixed = *build(&two_species("")).sim.species().pair(0, 1);
+    // Nothing named: the mixed law, bit for bit.
+    let same = *build(&two_species("[[pair]]\nspecies = [\"grain\", \"steel\"]\n")).sim.species().pair(0, 1);
+    assert_eq!(same, mixed);
+    // Only the restitution against steel, for a particle of radius 5 mm on a steel wall (the
+    // wall is infinitely heavy: the reduced mass is the particle's mass).
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3);
+    let pair =
+        format!("[[pair]]\nspecies = [\"grain\", \"steel\"]\nnormal = {{ restitution = 0.90, reduced_mass = {m} }}\n");
+    let sim = build(&two_species(&pair)).sim;
+    let law = *sim.species().pair(0, 1);
+    assert!((linear(&law).restitution(m).unwrap() - 0.90).abs() < 1e-12);
+    // The collision time is the mixed law's for that mass; friction and rolling are the mix's.
+    let tc = linear(&mixed).collision_time(m).unwrap();
+    assert!((linear(&law).collision_time(m).unwrap() / tc - 1.0).abs() < 1e-12);
+    assert_eq!(law.friction, mixed.friction);
+    assert_eq!(law.adhesion, mixed.adhesion);
+    // Both orders of the pair, and the other pairs untouched.
+    assert_eq!(sim.species().pair(1, 0), &law);
+    assert_eq!(sim.species().pair(0, 0), build(&two_species("")).sim.species().pair(0, 0));
+    // One parameter of the spring-dashpot: the mixed stiffness stays.
+    let pair = "[[pair]]\nspecies = [\"steel\", \"grain\"]\nnormal = { dissipation = 0.25 }\n";
+    let law = *build(&two_species(pair)).sim.species().pair(0, 1);
+    assert_eq!((linear(&law).stiffness, linear(&law).dissipation), (linear(&mixed).stiffness, 0.25));
+    assert_eq!(law.friction, mixed.friction);
+    // One friction coefficient: the mixed spring and dashpot stay, static = dynamic = 0.8.
+    let pair = "[[pair]]\nspecies = [\"grain\", \"steel\"]\nfriction = { coefficient = 0.8 }\n";
+    let law = *build(&two_species(pair)).sim.species().pair(0, 1);
+    let (TangentialModel::Sliding(s), TangentialModel::Sliding(ms)) =
+        (law.friction.tangential, mixed.friction.tangential)
+    else {
+        panic!("{law:?}")
+    };
+    assert_eq!((s.stiffness, s.dissipation), (ms.stiffness, ms.dissipation));
+    assert_eq!((s.friction_coefficient, s.friction_coefficient_static), (0.8, 0.8));
+    assert_eq!(law.normal, mixed.normal);
+    assert_eq!(law.friction.rolling, mixed.friction.rolling);
+    // Rolling switched off for the pair, sliding friction removed.
+    let pair =
+        "[[pair]]\nspecies = [\"grain\", \"steel\"]\nrolling = { coefficient = 0 }\nfriction = { law = \"none\" }\n";
+    let law = *build(&two_species(pair)).sim.species().pair(0, 1);
+    assert_eq!(law.friction.rolling, None);
+    assert_eq!(law.friction.tangential, TangentialModel::None);
+    assert_eq!(law.normal, mixed.normal);
+    // A part given with another law replaces it whole (the old behaviour of a pair table).
+    let pair = "[[pair]]\nspecies = [\"grain\", \"steel\"]\nfriction = { law = \"viscous\", dissipation = 0.2, coefficient = 0.4 }\n";
+    let law = *build(&two_species(pair)).sim.species().pair(0, 1);
+    let TangentialModel::Sliding(s) = law.friction.tangential else { panic!("{law:?}") };
+    assert_eq!((s.stiffness, s.dissipation, s.friction_coefficient), (0.0, 0.2, 0.4));
+}
+
+#[test]
+fn a_hertz_pair_changes_its_restitution_alone() {
+    let head = r#"
+name = "t"
+dimension = 3
+time_step = 1e-6
+tmax = 0.001
+[domain]
+min = [0, 0, 0]
+max = [0.1, 0.1, 0.1]
+[[species]]
+name = "glass"
+density = 2500
+normal = { law = "hertz", youngs_modulus = 6e10, poisson_ratio = 0.25, restitution = 0.94 }
+friction = { law = "mindlin", coefficient = 0.3 }
+rolling = { stiffness = 0, dissipation = 1e-3, coefficient = 0.05 }
+[[species]]
+name = "steel"
+density = 7800
+normal = { law = "hertz", youngs_modulus = 2e11, poisson_ratio = 0.3, restitution = 0.94 }
+friction = { law = "mindlin", coefficient = 0.2 }
+rolling = { stiffness = 0, dissipation = 1e-3, coefficient = 0.05 }
+"#;
+    let mixed = *build(head).sim.species().pair(0, 1);
+    let text = format!("{head}[[pair]]\nspecies = [\"glass\", \"steel\"]\nnormal = {{ restitution = 0.90 }}\n");
+    let law = *build(&text).sim.species().pair(0, 1);
+    let (NormalModel::HertzianViscoelastic(h), NormalModel::HertzianViscoelastic(hm)) = (law.normal, mixed.normal)
+    else {
+        panic!("{law:?}")
+    };
+    assert_eq!(h.elastic_modulus, hm.elastic_modulus);
+    assert!((h.restitution().unwrap() - 0.90).abs() < 1e-12, "{h:?}");
+    assert_eq!(law.friction, mixed.friction);
+    // The Mindlin friction coefficient alone.
+    let text = format!("{head}[[pair]]\nspecies = [\"glass\", \"steel\"]\nfriction = {{ coefficient = 0.1 }}\n");
+    let law = *build(&text).sim.species().pair(0, 1);
+    let (TangentialModel::Mindlin(m), TangentialModel::Mindlin(mm)) =
+        (law.friction.tangential, mixed.friction.tangential)
+    else {
+        panic!("{law:?}")
+    };
+    assert_eq!((m.shear_modulus, m.dissipation, m.friction_coefficient), (mm.shear_modulus, mm.dissipation, 0.1));
+    assert_eq!(law.normal, mixed.normal);
+}
+
+#[test]
+fn pair_keys_that_do_not_apply_are_refused_by_name() {
+    let pair = |body: &str| two_species(&format!("[[pair]]\nspecies = [\"grain\", \"steel\"]\n{body}\n"));
+    let e = build_err(&pair("normal = { youngs_modulus = 1e9 }"));
+    assert!(e.contains("pair[0].normal.youngs_modulus"), "{e}");
+    assert!(e.contains("does not apply to law \"linear\" (the mixed law of \"grain\" and \"steel\")"), "{e}");
+    assert!(e.contains("`stiffness` and `dissipation`"), "{e}");
+    let e = build_err(&pair("friction = { shear_modulus = 1e9 }"));
+    assert!(e.contains("pair[0].friction.shear_modulus") && e.contains("does not apply to law \"sliding\""), "{e}");
+    let e = build_err(&pair("normal = { restitution = 0.9 }"));
+    assert!(e.contains("pair[0].normal") && e.contains("exactly one of `radius`"), "{e}");
+    let e = build_err(&pair("normal = { radius = 0.005 }"));
+    assert!(e.contains("calibrate `collision_time` or `restitution`"), "{e}");
+    let e = build_err(&pair("normal = { stiffness = 100, restitution = 0.9, reduced_mass = 1e-3 }"));
+    assert!(e.contains("pair[0].normal.stiffness") && e.contains("does not apply"), "{e}");
+    let e = build_err(&pair("friction = { law = \"none\", coefficient = 0.3 }"));
+    assert!(e.contains("pair[0].friction.coefficient") && e.contains("law \"none\""), "{e}");
+    let twice = two_species("[[pair]]\nspecies = [\"grain\", \"steel\"]\n[[pair]]\nspecies = [\"steel\", \"grain\"]\n");
+    let e = build_err(&twice);
+    assert!(e.contains("pair[1].species") && e.contains("already set by pair[0]"), "{e}");
+    // Parts the mix does not have need their law (or coefficient).
+    let frictionless = format!(
+        "{HEAD}[[species]]\nname = \"b\"\ndensity = 1000\nnormal = {{ law = \"linear\", stiffness = 50 }}\n\
+         friction = {{ law = \"sliding\", stiffness = 1, coefficient = 0.5 }}\n[[pair]]\nspecies = [\"a\", \"b\"]\n"
+    );
+    let e = build_err(&format!("{frictionless}friction = {{ coefficient = 0.3 }}\n"));
+    assert!(e.contains("pair[0].friction") && e.contains("has no sliding friction") && e.contains("give `law`"), "{e}");
+    let e = build_err(&format!("{frictionless}rolling = {{ stiffness = 1 }}\n"));
+    assert!(e.contains("pair[0].rolling") && e.contains("give `coefficient`"), "{e}");
+    // A species still needs its law and coefficients.
+    let e = build_err(&HEAD.replace("law = \"linear\", ", ""));
+    assert!(e.contains("species[0].normal") && e.contains("missing field `law`"), "{e}");
+    let e = build_err(&format!("{HEAD}friction = {{ law = \"sliding\", stiffness = 1 }}\n"));
+    assert!(e.contains("species[0].friction") && e.contains("missing field `coefficient`"), "{e}");
+}
+
+#[test]
+fn unmixable_parts_must_be_given_by_the_pair_table() {
+    let mindlin = "[[species]]\nname = \"b\"\ndensity = 1000\nnormal = { law = \"linear\", stiffness = 50 }\n\
+                   friction = { law = \"mindlin\", shear_modulus = 1e6, dissipation = 0.1, coefficient = 0.3 }\n";
+    let sliding = "friction = { law = \"sliding\", stiffness = 1, coefficient = 0.5 }\n";
+    let text = format!("{HEAD}{sliding}{mindlin}[[pair]]\nspecies = [\"a\", \"b\"]\nnormal = {{ stiffness = 60 }}\n");
+    let e = build_err(&text);
+    assert!(e.contains("pair[0]") && e.contains("tangential friction laws of different kinds"), "{e}");
+    assert!(e.contains("give `friction` with its `law`"), "{e}");
+    let law = *build(&format!("{text}friction = {{ law = \"viscous\", dissipation = 0.1, coefficient = 0.2 }}\n"))
+        .sim
+        .species()
+        .pair(0, 1);
+    assert_eq!(linear(&law).stiffness, 60.0);
+    assert!(matches!(law.friction.tangential, TangentialModel::Sliding(s) if s.dissipation == 0.1));
 }

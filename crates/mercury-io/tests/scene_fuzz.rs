@@ -69,6 +69,7 @@ adhesion = { law = "reversible", max_force = 1e-3, stiffness = 10 }
 [[pair]]
 species = ["glass", "rubber"]
 normal = { law = "linear", stiffness = 1e3 }
+friction = { law = "none" }
 
 [[pair]]
 species = ["glass", "clay"]

@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec2, DVec3};
 use mercury_core::boundaries::core_bulk_density;
-use mercury_core::contact::{LinearViscoelastic, NormalModel, Species, reduced_mass};
+use mercury_core::contact::{
+    AdhesionModel, FrictionModel, HertzViscoelastic, JkrAdhesion, LinearAdhesion, LinearPlasticViscoelastic,
+    LinearViscoelastic, MindlinFriction, NormalModel, PairLaw, RollingFriction, SlidingFriction, Species,
+    TangentialModel, TorsionFriction, reduced_mass,
+};
 use mercury_core::geometry::HalfPlane;
 use mercury_core::geometry::{
     AxisymmetricIntersectionOfWalls, GeometryError, InfiniteWall, IntersectionOfWalls, Profile, Wall, WallMotion,
@@ -476,11 +480,50 @@ impl Scene {
 /// The law tables of a species or a pair.
 #[derive(Clone, Copy)]
 struct Laws<'a> {
-    normal: &'a NormalDef,
-    friction: &'a Option<FrictionDef>,
-    rolling: &'a Option<SpinDef>,
-    torsion: &'a Option<SpinDef>,
-    adhesion: &'a Option<AdhesionDef>,
+    normal: Option<&'a NormalDef>,
+    friction: Option<&'a FrictionDef>,
+    rolling: Option<&'a SpinDef>,
+    torsion: Option<&'a SpinDef>,
+    adhesion: Option<&'a AdhesionDef>,
+}
+
+/// What a `[[pair]]` table starts from: the mixed law of its two species (MercuryDPM's
+/// harmonic means), part by part; a part whose laws are of different kinds has no mix
+/// (`Err((kind_a, kind_b))`).
+struct MixedParts {
+    /// The species' names, for messages.
+    names: (String, String),
+    normal: Result<NormalModel, (&'static str, &'static str)>,
+    tangential: Result<TangentialModel, (&'static str, &'static str)>,
+    rolling: Option<RollingFriction>,
+    torsion: Option<TorsionFriction>,
+    adhesion: Result<AdhesionModel, (&'static str, &'static str)>,
+}
+
+impl MixedParts {
+    fn new(a: &Species, b: &Species, names: (String, String)) -> Self {
+        // Rolling and torsion mix whatever the sliding parts are.
+        let spin = |f: &FrictionModel| FrictionModel { tangential: TangentialModel::None, ..*f };
+        let spin = spin(&a.friction).mix(&spin(&b.friction)).unwrap_or_default();
+        Self {
+            names,
+            normal: a.normal.mix(&b.normal),
+            tangential: a.friction.mix(&b.friction).map(|f| f.tangential),
+            rolling: spin.rolling,
+            torsion: spin.torsion,
+            adhesion: a.adhesion.mix(&b.adhesion),
+        }
+    }
+}
+
+/// The scene-file name of a normal law.
+fn normal_law_of(m: &NormalModel) -> NormalLaw {
+    match m {
+        NormalModel::LinearViscoelastic(_) => NormalLaw::Linear,
+        NormalModel::HertzianViscoelastic(_) => NormalLaw::Hertz,
+        NormalModel::LinearPlasticViscoelastic(l) if l.constant_unloading_stiffness => NormalLaw::WaltonBraun,
+        NormalModel::LinearPlasticViscoelastic(_) => NormalLaw::LinearPlastic,
+    }
 }
 
 struct Builder<'a> {
@@ -581,34 +624,46 @@ impl<'a> Builder<'a> {
                 reduced_mass(m, m)
             };
             let laws = Laws {
-                normal: &s.normal,
-                friction: &s.friction,
-                rolling: &s.rolling,
-                torsion: &s.torsion,
-                adhesion: &s.adhesion,
+                normal: Some(&s.normal),
+                friction: s.friction.as_ref(),
+                rolling: s.rolling.as_ref(),
+                torsion: s.torsion.as_ref(),
+                adhesion: s.adhesion.as_ref(),
             };
             let species = self.species(&p, density, laws, &calibrate)?;
             let index = sim.add_species(species);
-            if let (NormalLaw::Hertz, Some(nu)) = (s.normal.law, s.normal.poisson_ratio) {
+            if let (Some(NormalLaw::Hertz), Some(nu)) = (s.normal.law, s.normal.poisson_ratio) {
                 // The material's own Rayleigh time (the species keeps E* only).
                 sim.set_poisson_ratio(index, nu)
                     .map_err(|e| self.cx.err(&p.key("normal").key("poisson_ratio"), e.to_string()))?;
             }
         }
+        let mut pairs_set: HashMap<(usize, usize), usize> = HashMap::new();
         for (i, d) in f.pair.iter().enumerate() {
             let p = root.key("pair").index(i);
             let a = self.species_index(&p.key("species"), Some(&d.species[0]))?;
             let b = self.species_index(&p.key("species"), Some(&d.species[1]))?;
+            if let Some(first) = pairs_set.insert((a.min(b), a.max(b)), i) {
+                return Err(self.cx.err(
+                    &p.key("species"),
+                    format!("the pair \"{}\" - \"{}\" is already set by pair[{first}]", d.species[0], d.species[1]),
+                ));
+            }
             let (da, db) = (f.species[a].density, f.species[b].density);
             let calibrate = |r: f64| reduced_mass(particle_mass(da, r, pdim), particle_mass(db, r, pdim));
             let laws = Laws {
-                normal: &d.normal,
-                friction: &d.friction,
-                rolling: &d.rolling,
-                torsion: &d.torsion,
-                adhesion: &d.adhesion,
+                normal: d.normal.as_ref(),
+                friction: d.friction.as_ref(),
+                rolling: d.rolling.as_ref(),
+                torsion: d.torsion.as_ref(),
+                adhesion: d.adhesion.as_ref(),
             };
-            let law = self.species(&p, 1.0, laws, &calibrate)?.pair_law();
+            let (Some(sa), Some(sb)) = (sim.species().get(a), sim.species().get(b)) else {
+                return Err(self.cx.err(&p.key("species"), "species index out of range"));
+            };
+            let mixed = MixedParts::new(sa, sb, (d.species[0].clone(), d.species[1].clone()));
+            // Starts from the mixed law and changes what the table names.
+            let law = self.law_parts(&p, laws, Some(&mixed), &calibrate)?;
             sim.species_mut().set_mixed(a, b, law).map_err(|e| self.cx.err(&p, e.to_string()))?;
         }
         if let Err(e) = sim.species().check() {
@@ -745,12 +800,117 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    /// The laws of a species (or, with density 1, of a pair); `calibrate` gives the reduced
-    /// mass of a calibration pair of particles of the given radius.
+    /// The laws of a species; `calibrate` gives the reduced mass of a calibration pair of
+    /// particles of the given radius.
     fn species(&self, p: &FieldPath, density: f64, s: Laws<'_>, calibrate: &dyn Fn(f64) -> f64) -> R<Species> {
+        let law = self.law_parts(p, s, None, calibrate)?;
+        let species = Species::new(density, law.normal).map_err(|e| self.cx.err(&p.key("normal"), e.to_string()))?;
+        Ok(species.with_friction(law.friction).with_adhesion(law.adhesion))
+    }
+
+    /// The law of a species (`base` None: every part as given, `normal` required) or of a
+    /// `[[pair]]` table (`base`: the mixed law of its two species, which every part not
+    /// given keeps and every part given without `law`, or with the mixed part's own law,
+    /// changes only in the keys it lists).
+    fn law_parts(
+        &self,
+        p: &FieldPath,
+        s: Laws<'_>,
+        base: Option<&MixedParts>,
+        calibrate: &dyn Fn(f64) -> f64,
+    ) -> R<PairLaw> {
+        let normal = self.normal_law(p, s.normal, base, calibrate)?;
+        let tangential = self.tangential_law(p, s.friction, base, s.normal, &normal)?;
+        // Rolling and torsion as [k, gamma, mu, mu_s] (one code path for both).
+        let rolling_base = base.map(|b| {
+            b.rolling.map(|r| [r.stiffness, r.dissipation, r.friction_coefficient, r.friction_coefficient_static])
+        });
+        let torsion_base = base.map(|b| {
+            b.torsion.map(|t| [t.stiffness, t.dissipation, t.friction_coefficient, t.friction_coefficient_static])
+        });
+        let rolling = self.spin_law(p, "rolling", s.rolling, rolling_base)?.map(|[k, g, mu, mu_s]| RollingFriction {
+            stiffness: k,
+            dissipation: g,
+            friction_coefficient: mu,
+            friction_coefficient_static: mu_s,
+        });
+        let torsion = self.spin_law(p, "torsion", s.torsion, torsion_base)?.map(|[k, g, mu, mu_s]| TorsionFriction {
+            stiffness: k,
+            dissipation: g,
+            friction_coefficient: mu,
+            friction_coefficient_static: mu_s,
+        });
+        let adhesion = self.adhesion_law(p, s.adhesion, base)?;
+        let mut friction = FrictionModel { tangential, rolling, torsion };
+        if base.is_some() {
+            // In a pair table `coefficient = 0` removes the part, as mixing with a species
+            // without it does.
+            let off = |mu_s: f64| mu_s <= 0.0;
+            friction.rolling = friction.rolling.filter(|r| !off(r.friction_coefficient_static));
+            friction.torsion = friction.torsion.filter(|t| !off(t.friction_coefficient_static));
+            friction.tangential = match friction.tangential {
+                TangentialModel::Sliding(s) if off(s.friction_coefficient_static) => TangentialModel::None,
+                TangentialModel::Mindlin(m) if off(m.friction_coefficient_static) => TangentialModel::None,
+                t => t,
+            };
+        }
+        Ok(PairLaw { normal, friction, adhesion })
+    }
+
+    /// The error for a part a `[[pair]]` table must give because its species' laws of that
+    /// part are of different kinds.
+    fn unmixed(&self, f: &FieldPath, base: &MixedParts, part: &str, kinds: (&str, &str), key: &str) -> IoError {
+        self.cx.err(
+            f,
+            format!(
+                "species \"{}\" and \"{}\" have {part} laws of different kinds ({} vs {}), which do not mix: give \
+                 `{key}` with its `law` and parameters",
+                base.names.0, base.names.1, kinds.0, kinds.1
+            ),
+        )
+    }
+
+    fn normal_law(
+        &self,
+        p: &FieldPath,
+        n: Option<&NormalDef>,
+        base: Option<&MixedParts>,
+        calibrate: &dyn Fn(f64) -> f64,
+    ) -> R<NormalModel> {
         let cx = &self.cx;
-        let n = s.normal;
         let np = p.key("normal");
+        let mixed = match base.map(|b| (b, &b.normal)) {
+            None => None,
+            Some((_, Ok(m))) => Some(*m),
+            Some((b, Err(kinds))) => {
+                if n.and_then(|n| n.law).is_none() {
+                    return Err(self.unmixed(if n.is_some() { &np } else { p }, b, "normal", *kinds, "normal"));
+                }
+                None
+            }
+        };
+        let Some(n) = n else {
+            return match mixed {
+                Some(m) => Ok(m),
+                None => Err(cx.err(p, "missing field `normal`")),
+            };
+        };
+        let law = match (n.law, &mixed) {
+            (Some(l), _) => l,
+            (None, Some(m)) => normal_law_of(m),
+            (None, None) => {
+                return Err(cx.err(
+                    &np,
+                    "missing field `law`, expected one of `linear`, `hertz`, `linear-plastic`, `walton-braun`",
+                ));
+            }
+        };
+        // The mixed law this table changes, if it is of the law given.
+        let from = mixed.filter(|m| normal_law_of(m) == law);
+        let of_pair = |what: &str| match (&from, base) {
+            (Some(_), Some(b)) => format!("{what} (the mixed law of \"{}\" and \"{}\")", b.names.0, b.names.1),
+            _ => what.to_string(),
+        };
         let given = [
             ("stiffness", n.stiffness.is_some()),
             ("dissipation", n.dissipation.is_some()),
@@ -766,66 +926,135 @@ impl<'a> Builder<'a> {
             ("max_penetration", n.max_penetration.is_some()),
         ];
         let contact = |e: mercury_core::contact::ContactError| cx.err(&np, e.to_string());
-        let mindlin_from_material = matches!(
-            s.friction,
-            Some(FrictionDef { law: FrictionLaw::Mindlin, shear_modulus: None, dissipation: None, .. })
-        );
-        let mut species = match n.law {
+        Ok(match law {
             NormalLaw::Linear => {
-                let what = "law \"linear\"";
-                if n.collision_time.is_some() {
+                let what = of_pair("law \"linear\"");
+                let base_law = match from {
+                    Some(NormalModel::LinearViscoelastic(l)) => Some(l),
+                    _ => None,
+                };
+                let calibration = n.collision_time.is_some()
+                    || n.restitution.is_some()
+                    || n.radius.is_some()
+                    || n.reduced_mass.is_some();
+                // A species (or a pair replacing the part) calibrates with `collision_time`; a
+                // pair changing the mixed law may give either of `collision_time` and
+                // `restitution`, the other taken from the mixed law for the same pair.
+                if n.collision_time.is_some() || (base_law.is_some() && calibration) {
+                    let with = if base_law.is_some() {
+                        "with `collision_time` or `restitution`"
+                    } else {
+                        "with `collision_time`"
+                    };
+                    let what = format!("{what} {with}");
                     cx.only(
                         &np,
                         &given,
                         &["collision_time", "restitution", "radius", "reduced_mass"],
-                        "law \"linear\" with `collision_time`",
+                        &what,
                         LINEAR_TAKES,
                     )?;
-                    let tc = cx.positive(&np.key("collision_time"), n.collision_time.unwrap_or(f64::NAN))?;
-                    let e = cx.required(&np, "restitution", n.restitution, what, LINEAR_TAKES)?;
-                    let e = cx.restitution(&np.key("restitution"), e)?;
+                    if n.collision_time.is_none() && n.restitution.is_none() {
+                        return Err(cx.err(
+                            &np,
+                            "`radius` and `reduced_mass` calibrate `collision_time` or `restitution`: give one of them",
+                        ));
+                    }
+                    let tc = n.collision_time.map(|tc| cx.positive(&np.key("collision_time"), tc)).transpose()?;
+                    let e = match (n.restitution, base_law) {
+                        (Some(e), _) => Some(cx.restitution(&np.key("restitution"), e)?),
+                        (None, Some(_)) => None,
+                        (None, None) => Some(cx.restitution(
+                            &np.key("restitution"),
+                            cx.required(&np, "restitution", None, "law \"linear\"", LINEAR_TAKES)?,
+                        )?),
+                    };
                     let m = match (n.radius, n.reduced_mass) {
                         (Some(r), None) => calibrate(cx.positive(&np.key("radius"), r)?),
                         (None, Some(m)) => cx.positive(&np.key("reduced_mass"), m)?,
                         _ => {
+                            let pair = if base.is_some() {
+                                "two particles of that radius, one of each species"
+                            } else {
+                                "two equal particles of this species"
+                            };
                             return Err(cx.err(
                                 &np,
-                                "law \"linear\" with `collision_time` needs exactly one of `radius` (two equal \
-                                 particles of this species) and `reduced_mass`",
+                                format!("{what} needs exactly one of `radius` ({pair}) and `reduced_mass`"),
                             ));
                         }
                     };
-                    let law = LinearViscoelastic::from_collision_time_and_restitution(tc, e, m).map_err(contact)?;
-                    Species::new(density, law.into()).map_err(contact)?
+                    // The missing one from the mixed law, for the same pair.
+                    let tc = match (tc, base_law) {
+                        (Some(tc), _) => tc,
+                        (None, Some(l)) => l.collision_time(m).map_err(contact)?,
+                        (None, None) => cx.required(&np, "collision_time", None, &what, LINEAR_TAKES)?,
+                    };
+                    let e = match (e, base_law) {
+                        (Some(e), _) => e,
+                        (None, Some(l)) => l.restitution(m).map_err(contact)?,
+                        (None, None) => cx.required(&np, "restitution", None, &what, LINEAR_TAKES)?,
+                    };
+                    LinearViscoelastic::from_collision_time_and_restitution(tc, e, m).map_err(contact)?.into()
                 } else {
-                    cx.only(&np, &given, &["stiffness", "dissipation"], what, LINEAR_TAKES)?;
-                    let k = cx.required(&np, "stiffness", n.stiffness, what, LINEAR_TAKES)?;
+                    cx.only(&np, &given, &["stiffness", "dissipation"], &what, LINEAR_TAKES)?;
+                    let k = match (n.stiffness, base_law) {
+                        (Some(k), _) => k,
+                        (None, Some(l)) => l.stiffness,
+                        (None, None) => cx.required(&np, "stiffness", None, &what, LINEAR_TAKES)?,
+                    };
                     let k = cx.positive(&np.key("stiffness"), k)?;
-                    let g = cx.non_negative(&np.key("dissipation"), n.dissipation.unwrap_or(0.0))?;
-                    Species::linear(density, k, g).map_err(contact)?
+                    let g = n.dissipation.or(base_law.map(|l| l.dissipation)).unwrap_or(0.0);
+                    let g = cx.non_negative(&np.key("dissipation"), g)?;
+                    LinearViscoelastic::new(k, g).map_err(contact)?.into()
                 }
             }
             NormalLaw::Hertz => {
-                let what = "law \"hertz\"";
-                cx.only(&np, &given, &["youngs_modulus", "poisson_ratio", "restitution"], what, HERTZ_TAKES)?;
-                let ym = cx.required(&np, "youngs_modulus", n.youngs_modulus, what, HERTZ_TAKES)?;
-                let ym = cx.positive(&np.key("youngs_modulus"), ym)?;
-                let nu = cx.required(&np, "poisson_ratio", n.poisson_ratio, what, HERTZ_TAKES)?;
-                let nu = cx.finite(&np.key("poisson_ratio"), nu)?;
-                let e = cx.required(&np, "restitution", n.restitution, what, HERTZ_TAKES)?;
-                let e = cx.restitution(&np.key("restitution"), e)?;
-                if mindlin_from_material {
-                    let fr = s.friction.as_ref().map_or(0.0, |f| f.coefficient);
-                    let fp = p.key("friction");
-                    let mu = cx.non_negative(&fp.key("coefficient"), fr)?;
-                    Species::hertz_mindlin(density, ym, nu, e, mu).map_err(|e| cx.err(&fp, e.to_string()))?
-                } else {
-                    Species::hertz(density, ym, nu, e).map_err(contact)?
+                let what = of_pair("law \"hertz\"");
+                cx.only(&np, &given, &["youngs_modulus", "poisson_ratio", "restitution"], &what, HERTZ_TAKES)?;
+                let base_law = match from {
+                    Some(NormalModel::HertzianViscoelastic(h)) => Some(h),
+                    _ => None,
+                };
+                let modulus = match (n.youngs_modulus, n.poisson_ratio, base_law) {
+                    (None, None, Some(h)) => h.elastic_modulus,
+                    (ym, nu, _) => {
+                        let ym = cx.required(&np, "youngs_modulus", ym, &what, HERTZ_TAKES)?;
+                        let ym = cx.positive(&np.key("youngs_modulus"), ym)?;
+                        let nu = cx.required(&np, "poisson_ratio", nu, &what, HERTZ_TAKES)?;
+                        let nu = cx.finite(&np.key("poisson_ratio"), nu)?;
+                        // E* of two bodies of this material, E / (2 (1 - nu^2)) (checks nu).
+                        HertzViscoelastic::from_material(ym, nu, 1.0).map_err(contact)?.elastic_modulus
+                    }
+                };
+                let no_tension = base_law.is_some_and(|h| h.no_tension);
+                let e = match (n.restitution, base_law) {
+                    (Some(e), _) => Some(cx.restitution(&np.key("restitution"), e)?),
+                    (None, Some(_)) => None,
+                    (None, None) => {
+                        let e = cx.required(&np, "restitution", None, &what, HERTZ_TAKES)?;
+                        Some(cx.restitution(&np.key("restitution"), e)?)
+                    }
+                };
+                match (e, base_law) {
+                    (Some(e), _) if no_tension => HertzViscoelastic::from_restitution_without_tension(modulus, e),
+                    (Some(e), _) => HertzViscoelastic::from_restitution(modulus, e),
+                    (None, Some(h)) => {
+                        HertzViscoelastic::new(modulus, h.dissipation).map(|l| l.with_no_tension(no_tension))
+                    }
+                    (None, None) => {
+                        return Err(cx.err(&np, format!("{what} needs `restitution` (it takes {HERTZ_TAKES})")));
+                    }
                 }
+                .map_err(contact)?
+                .into()
             }
             NormalLaw::LinearPlastic | NormalLaw::WaltonBraun => {
-                let what =
-                    if n.law == NormalLaw::LinearPlastic { "law \"linear-plastic\"" } else { "law \"walton-braun\"" };
+                let what = of_pair(if law == NormalLaw::LinearPlastic {
+                    "law \"linear-plastic\""
+                } else {
+                    "law \"walton-braun\""
+                });
                 let allowed = [
                     "loading_stiffness",
                     "unloading_stiffness",
@@ -833,136 +1062,365 @@ impl<'a> Builder<'a> {
                     "max_penetration",
                     "dissipation",
                 ];
-                cx.only(&np, &given, &allowed, what, PLASTIC_TAKES)?;
-                let k1 = cx.required(&np, "loading_stiffness", n.loading_stiffness, what, PLASTIC_TAKES)?;
-                let k1 = cx.positive(&np.key("loading_stiffness"), k1)?;
-                let k2 = cx.required(&np, "unloading_stiffness", n.unloading_stiffness, what, PLASTIC_TAKES)?;
-                let k2 = cx.positive(&np.key("unloading_stiffness"), k2)?;
-                let kc = cx.non_negative(&np.key("cohesion_stiffness"), n.cohesion_stiffness.unwrap_or(0.0))?;
-                let phi = cx.required(&np, "max_penetration", n.max_penetration, what, PLASTIC_TAKES)?;
-                let phi = cx.positive(&np.key("max_penetration"), phi)?;
-                let g = cx.non_negative(&np.key("dissipation"), n.dissipation.unwrap_or(0.0))?;
-                if n.law == NormalLaw::LinearPlastic {
-                    Species::linear_plastic(density, k1, k2, kc, phi, g).map_err(contact)?
+                cx.only(&np, &given, &allowed, &what, PLASTIC_TAKES)?;
+                let b = match from {
+                    Some(NormalModel::LinearPlasticViscoelastic(l)) => Some(l),
+                    _ => None,
+                };
+                let pick = |key: &str, v: Option<f64>, from_base: Option<f64>| -> R<f64> {
+                    match (v, from_base) {
+                        (Some(x), _) | (None, Some(x)) => Ok(x),
+                        (None, None) => cx.required(&np, key, None, &what, PLASTIC_TAKES),
+                    }
+                };
+                let k1 = cx.positive(
+                    &np.key("loading_stiffness"),
+                    pick("loading_stiffness", n.loading_stiffness, b.map(|l| l.loading_stiffness))?,
+                )?;
+                let k2 = cx.positive(
+                    &np.key("unloading_stiffness"),
+                    pick("unloading_stiffness", n.unloading_stiffness, b.map(|l| l.max_unloading_stiffness))?,
+                )?;
+                let kc = n.cohesion_stiffness.or(b.map(|l| l.cohesion_stiffness)).unwrap_or(0.0);
+                let kc = cx.non_negative(&np.key("cohesion_stiffness"), kc)?;
+                let phi = cx.positive(
+                    &np.key("max_penetration"),
+                    pick("max_penetration", n.max_penetration, b.map(|l| l.max_penetration))?,
+                )?;
+                let g = n.dissipation.or(b.map(|l| l.dissipation)).unwrap_or(0.0);
+                let g = cx.non_negative(&np.key("dissipation"), g)?;
+                if law == NormalLaw::LinearPlastic {
+                    LinearPlasticViscoelastic::new(k1, k2, kc, phi, g)
                 } else {
-                    Species::walton_braun(density, k1, k2, kc, phi, g).map_err(contact)?
+                    LinearPlasticViscoelastic::walton_braun(k1, k2, kc, phi, g)
                 }
+                .map_err(contact)?
+                .into()
+            }
+        })
+    }
+
+    /// The sliding part: `friction` as given, or the mixed one changed in the keys given.
+    fn tangential_law(
+        &self,
+        p: &FieldPath,
+        fr: Option<&FrictionDef>,
+        base: Option<&MixedParts>,
+        normal_def: Option<&NormalDef>,
+        normal: &NormalModel,
+    ) -> R<TangentialModel> {
+        let cx = &self.cx;
+        let fp = p.key("friction");
+        let mixed = match base.map(|b| (b, &b.tangential)) {
+            None => None,
+            Some((_, Ok(m))) => Some(*m),
+            Some((b, Err(kinds))) => {
+                if fr.and_then(|f| f.law).is_none() {
+                    return Err(self.unmixed(
+                        if fr.is_some() { &fp } else { p },
+                        b,
+                        "tangential friction",
+                        *kinds,
+                        "friction",
+                    ));
+                }
+                None
             }
         };
-        if let Some(fr) = s.friction {
-            let fp = p.key("friction");
-            let err = |e: mercury_core::contact::ContactError| cx.err(&fp, e.to_string());
-            let given = [
-                ("stiffness", fr.stiffness.is_some()),
-                ("stiffness_ratio", fr.stiffness_ratio.is_some()),
-                ("dissipation", fr.dissipation.is_some()),
-                ("shear_modulus", fr.shear_modulus.is_some()),
-            ];
-            let mu = cx.non_negative(&fp.key("coefficient"), fr.coefficient)?;
-            match fr.law {
-                FrictionLaw::Sliding => {
-                    let takes = "`stiffness` or `stiffness_ratio`, `dissipation` (each default 0, not both 0), \
-                                 `coefficient`, `static_coefficient`";
-                    cx.only(&fp, &given, &["stiffness", "stiffness_ratio", "dissipation"], "law \"sliding\"", takes)?;
-                    let k = match (fr.stiffness, fr.stiffness_ratio) {
-                        (Some(_), Some(_)) => {
+        let Some(fr) = fr else { return Ok(mixed.unwrap_or(TangentialModel::None)) };
+        let mixed_law = match mixed {
+            Some(TangentialModel::Sliding(s)) => {
+                Some(if s.stiffness > 0.0 { FrictionLaw::Sliding } else { FrictionLaw::Viscous })
+            }
+            Some(TangentialModel::Mindlin(_)) => Some(FrictionLaw::Mindlin),
+            _ => None,
+        };
+        let law = match (fr.law, mixed_law) {
+            (Some(l), _) => l,
+            (None, Some(l)) => l,
+            (None, None) => {
+                let why = match base {
+                    Some(b) => format!(
+                        "the mixed law of \"{}\" and \"{}\" has no sliding friction (the harmonic mean with a frictionless \
+                         species is 0): give `law`",
+                        b.names.0, b.names.1
+                    ),
+                    None => "missing field `law`".to_string(),
+                };
+                return Err(cx.err(&fp, format!("{why}, expected one of `sliding`, `viscous`, `mindlin`, `none`")));
+            }
+        };
+        // The mixed part this table changes, if it is of the law given (sliding and viscous are
+        // one law, with and without a spring).
+        let from = mixed.filter(|m| {
+            matches!(
+                (m, law),
+                (TangentialModel::Sliding(_), FrictionLaw::Sliding | FrictionLaw::Viscous)
+                    | (TangentialModel::Mindlin(_), FrictionLaw::Mindlin)
+            )
+        });
+        let of_pair = |what: &str| match (&from, base) {
+            (Some(_), Some(b)) => format!("{what} (the mixed law of \"{}\" and \"{}\")", b.names.0, b.names.1),
+            _ => what.to_string(),
+        };
+        let given = [
+            ("stiffness", fr.stiffness.is_some()),
+            ("stiffness_ratio", fr.stiffness_ratio.is_some()),
+            ("dissipation", fr.dissipation.is_some()),
+            ("shear_modulus", fr.shear_modulus.is_some()),
+            ("coefficient", fr.coefficient.is_some()),
+            ("static_coefficient", fr.static_coefficient.is_some()),
+        ];
+        let err = |e: mercury_core::contact::ContactError| cx.err(&fp, e.to_string());
+        // The coefficients: given, or the mixed part's (a new dynamic coefficient without a
+        // static one makes both equal, as for a species).
+        let coefficients = |mixed: Option<(f64, f64)>| -> R<(f64, f64)> {
+            let mu = match (fr.coefficient, mixed) {
+                (Some(mu), _) => cx.non_negative(&fp.key("coefficient"), mu)?,
+                (None, Some((mu, _))) => mu,
+                (None, None) => return Err(cx.err(&fp, "missing field `coefficient`")),
+            };
+            let mu_s = match (fr.static_coefficient, fr.coefficient, mixed) {
+                (Some(ms), _, _) => cx.non_negative(&fp.key("static_coefficient"), ms)?,
+                (None, None, Some((_, ms))) => ms,
+                _ => mu,
+            };
+            Ok((mu, mu_s))
+        };
+        Ok(match law {
+            FrictionLaw::None => {
+                cx.only(&fp, &given, &[], "law \"none\"", "no other key")?;
+                TangentialModel::None
+            }
+            FrictionLaw::Sliding | FrictionLaw::Viscous => {
+                let b = match from {
+                    Some(TangentialModel::Sliding(s)) => Some(s),
+                    _ => None,
+                };
+                let (what, takes, keys): (_, _, &[&str]) = if law == FrictionLaw::Sliding {
+                    (
+                        of_pair("law \"sliding\""),
+                        "`stiffness` or `stiffness_ratio`, `dissipation` (each default 0, not both 0), `coefficient`, \
+                         `static_coefficient`",
+                        &["stiffness", "stiffness_ratio", "dissipation", "coefficient", "static_coefficient"],
+                    )
+                } else {
+                    (
+                        of_pair("law \"viscous\""),
+                        "`dissipation`, `coefficient`, `static_coefficient`",
+                        &["dissipation", "coefficient", "static_coefficient"],
+                    )
+                };
+                cx.only(&fp, &given, keys, &what, takes)?;
+                let k = match (fr.stiffness, fr.stiffness_ratio) {
+                    (Some(_), Some(_)) => {
+                        return Err(
+                            cx.err(&fp.key("stiffness_ratio"), "`stiffness` and `stiffness_ratio` exclude each other")
+                        );
+                    }
+                    (None, Some(ratio)) => {
+                        let ratio = cx.positive(&fp.key("stiffness_ratio"), ratio)?;
+                        let NormalModel::LinearViscoelastic(l) = normal else {
                             return Err(cx.err(
                                 &fp.key("stiffness_ratio"),
-                                "`stiffness` and `stiffness_ratio` exclude each other",
+                                "`stiffness_ratio` needs a normal law \"linear\" (use `stiffness`)",
                             ));
-                        }
-                        (None, Some(ratio)) => {
-                            let ratio = cx.positive(&fp.key("stiffness_ratio"), ratio)?;
-                            let NormalModel::LinearViscoelastic(l) = species.normal else {
-                                return Err(cx.err(
-                                    &fp.key("stiffness_ratio"),
-                                    "`stiffness_ratio` needs a normal law \"linear\" (use `stiffness`)",
-                                ));
-                            };
-                            ratio * l.stiffness
-                        }
-                        (k, None) => cx.non_negative(&fp.key("stiffness"), k.unwrap_or(0.0))?,
-                    };
-                    let g = cx.non_negative(&fp.key("dissipation"), fr.dissipation.unwrap_or(0.0))?;
-                    species = species.with_sliding_friction(k, g, mu).map_err(err)?;
-                }
-                FrictionLaw::Viscous => {
-                    let takes = "`dissipation`, `coefficient`, `static_coefficient`";
-                    cx.only(&fp, &given, &["dissipation"], "law \"viscous\"", takes)?;
-                    let g = cx.required(&fp, "dissipation", fr.dissipation, "law \"viscous\"", takes)?;
-                    let g = cx.positive(&fp.key("dissipation"), g)?;
-                    species = species.with_viscous_friction(g, mu).map_err(err)?;
-                }
-                FrictionLaw::Mindlin => {
-                    let takes = "`coefficient` (with a \"hertz\" normal law: G* and the dashpot from its material), \
-                                 or `shear_modulus`, `dissipation` and `coefficient`";
-                    cx.only(&fp, &given, &["shear_modulus", "dissipation"], "law \"mindlin\"", takes)?;
-                    match (fr.shear_modulus, fr.dissipation) {
-                        (None, None) if n.law == NormalLaw::Hertz => {}
-                        (Some(gs), Some(d)) => {
-                            let gs = cx.positive(&fp.key("shear_modulus"), gs)?;
-                            let d = cx.non_negative(&fp.key("dissipation"), d)?;
-                            species = species.with_mindlin_friction(gs, d, mu).map_err(err)?;
-                        }
-                        _ => return Err(cx.err(&fp, format!("law \"mindlin\" takes {takes}"))),
+                        };
+                        ratio * l.stiffness
                     }
-                }
-            }
-            if let Some(ms) = fr.static_coefficient {
-                let ms = cx.non_negative(&fp.key("static_coefficient"), ms)?;
-                species = species.with_static_friction(ms).map_err(err)?;
-            }
-        }
-        for (key, spin) in [("rolling", s.rolling), ("torsion", s.torsion)] {
-            let Some(sp) = spin else { continue };
-            let sp_path = p.key(key);
-            let k = cx.non_negative(&sp_path.key("stiffness"), sp.stiffness.unwrap_or(0.0))?;
-            let g = cx.non_negative(&sp_path.key("dissipation"), sp.dissipation.unwrap_or(0.0))?;
-            let mu = cx.non_negative(&sp_path.key("coefficient"), sp.coefficient)?;
-            let r = if key == "rolling" {
-                species.with_rolling_friction(k, g, mu)
-            } else {
-                species.with_torsion_friction(k, g, mu)
-            };
-            species = r.map_err(|e| cx.err(&sp_path, e.to_string()))?;
-        }
-        if let Some(a) = s.adhesion {
-            let ap = p.key("adhesion");
-            let err = |e: mercury_core::contact::ContactError| cx.err(&ap, e.to_string());
-            let given = [
-                ("max_force", a.max_force.is_some()),
-                ("stiffness", a.stiffness.is_some()),
-                ("surface_energy", a.surface_energy.is_some()),
-                ("reach", a.reach.is_some()),
-            ];
-            match a.law {
-                AdhesionLaw::Reversible | AdhesionLaw::Irreversible => {
-                    let takes = "`max_force` and `stiffness`";
-                    let what = "a linear adhesion law";
-                    cx.only(&ap, &given, &["max_force", "stiffness"], what, takes)?;
-                    let f = cx.required(&ap, "max_force", a.max_force, what, takes)?;
-                    let f = cx.positive(&ap.key("max_force"), f)?;
-                    let k = cx.required(&ap, "stiffness", a.stiffness, what, takes)?;
-                    let k = cx.positive(&ap.key("stiffness"), k)?;
-                    species = if a.law == AdhesionLaw::Reversible {
-                        species.with_reversible_adhesion(f, k)
-                    } else {
-                        species.with_irreversible_adhesion(f, k)
+                    (Some(k), None) => cx.non_negative(&fp.key("stiffness"), k)?,
+                    (None, None) if law == FrictionLaw::Viscous => 0.0,
+                    (None, None) => b.map_or(0.0, |s| s.stiffness),
+                };
+                let g = match (fr.dissipation, b) {
+                    (Some(g), _) => cx.non_negative(&fp.key("dissipation"), g)?,
+                    (None, Some(s)) => s.dissipation,
+                    (None, None) if law == FrictionLaw::Viscous => {
+                        cx.required(&fp, "dissipation", None, &what, takes)?
                     }
-                    .map_err(err)?;
+                    (None, None) => 0.0,
+                };
+                if law == FrictionLaw::Viscous {
+                    cx.positive(&fp.key("dissipation"), g)?;
                 }
-                AdhesionLaw::Jkr => {
-                    let takes = "`surface_energy` and `reach`";
-                    cx.only(&ap, &given, &["surface_energy", "reach"], "law \"jkr\"", takes)?;
-                    let w = cx.required(&ap, "surface_energy", a.surface_energy, "law \"jkr\"", takes)?;
-                    let w = cx.positive(&ap.key("surface_energy"), w)?;
-                    let d = cx.required(&ap, "reach", a.reach, "law \"jkr\"", takes)?;
-                    let d = cx.positive(&ap.key("reach"), d)?;
-                    species = species.with_jkr_adhesion(w, d).map_err(err)?;
+                let (mu, mu_s) = coefficients(b.map(|s| (s.friction_coefficient, s.friction_coefficient_static)))?;
+                let s = if law == FrictionLaw::Viscous {
+                    SlidingFriction::viscous(g, mu)
+                } else {
+                    SlidingFriction::new(k, g, mu)
+                };
+                TangentialModel::Sliding(s.and_then(|s| s.with_static_coefficient(mu_s)).map_err(err)?)
+            }
+            FrictionLaw::Mindlin => {
+                let what = of_pair("law \"mindlin\"");
+                let takes = "`coefficient` (with a \"hertz\" normal law: G* and the dashpot from its material), or \
+                             `shear_modulus`, `dissipation` and `coefficient`";
+                cx.only(
+                    &fp,
+                    &given,
+                    &["shear_modulus", "dissipation", "coefficient", "static_coefficient"],
+                    &what,
+                    takes,
+                )?;
+                let b = match from {
+                    Some(TangentialModel::Mindlin(m)) => Some(m),
+                    _ => None,
+                };
+                let (mu, mu_s) = coefficients(b.map(|m| (m.friction_coefficient, m.friction_coefficient_static)))?;
+                // G* and d_t from the Hertz material of this table's normal law (a species,
+                // or a pair table giving `youngs_modulus` and `poisson_ratio`).
+                let material = match (normal_def, normal) {
+                    (
+                        Some(NormalDef { youngs_modulus: Some(ym), poisson_ratio: Some(nu), .. }),
+                        NormalModel::HertzianViscoelastic(h),
+                    ) => Some((*ym, *nu, h.dissipation)),
+                    _ => None,
+                };
+                let m = match (fr.shear_modulus, fr.dissipation, b, material) {
+                    (None, None, None, Some((ym, nu, d))) => {
+                        // As Species::hertz_mindlin: d_t = sqrt(2/3) d.
+                        let d_t = (2.0f64 / 3.0).sqrt() * d;
+                        MindlinFriction::from_material(ym, nu, d_t, mu).map_err(err)?
+                    }
+                    (gs, d, Some(b), _) => {
+                        let gs = cx.positive(&fp.key("shear_modulus"), gs.unwrap_or(b.shear_modulus))?;
+                        let d = cx.non_negative(&fp.key("dissipation"), d.unwrap_or(b.dissipation))?;
+                        MindlinFriction::new(gs, d, mu).map_err(err)?
+                    }
+                    (Some(gs), Some(d), None, _) => {
+                        let gs = cx.positive(&fp.key("shear_modulus"), gs)?;
+                        let d = cx.non_negative(&fp.key("dissipation"), d)?;
+                        MindlinFriction::new(gs, d, mu).map_err(err)?
+                    }
+                    _ => return Err(cx.err(&fp, format!("{what} takes {takes}"))),
+                };
+                TangentialModel::Mindlin(m.with_static_coefficient(mu_s).map_err(err)?)
+            }
+        })
+    }
+
+    /// A rolling or torsion part, `[stiffness, dissipation, coefficient, static coefficient]`:
+    /// as given, or the mixed one (`base`: `Some(mixed)` for a pair, whose mix may lack the
+    /// part) changed in the keys given. `None`: no such part.
+    fn spin_law(
+        &self,
+        p: &FieldPath,
+        key: &str,
+        sp: Option<&SpinDef>,
+        base: Option<Option<[f64; 4]>>,
+    ) -> R<Option<[f64; 4]>> {
+        let cx = &self.cx;
+        let sp_path = p.key(key);
+        let mixed = base.flatten();
+        let Some(sp) = sp else { return Ok(mixed) };
+        let k = cx.non_negative(&sp_path.key("stiffness"), sp.stiffness.or(mixed.map(|m| m[0])).unwrap_or(0.0))?;
+        let g = cx.non_negative(&sp_path.key("dissipation"), sp.dissipation.or(mixed.map(|m| m[1])).unwrap_or(0.0))?;
+        let (mu, mu_s) = match (sp.coefficient, mixed) {
+            (Some(mu), _) => {
+                let mu = cx.non_negative(&sp_path.key("coefficient"), mu)?;
+                (mu, mu)
+            }
+            (None, Some(m)) => (m[2], m[3]),
+            (None, None) => {
+                let why = match base {
+                    Some(_) => format!(
+                        "the mixed law has no {key} resistance (a species without it mixes to none): give `coefficient`"
+                    ),
+                    None => "missing field `coefficient`".to_string(),
+                };
+                return Err(cx.err(&sp_path, why));
+            }
+        };
+        // The checks of Species::with_rolling_friction (torsion has the same ranges).
+        RollingFriction::new(k, g, mu).map_err(|e| cx.err(&sp_path, e.to_string()))?;
+        Ok(Some([k, g, mu, mu_s]))
+    }
+
+    /// The adhesive part: as given, or the mixed one changed in the keys given.
+    fn adhesion_law(&self, p: &FieldPath, a: Option<&AdhesionDef>, base: Option<&MixedParts>) -> R<AdhesionModel> {
+        let cx = &self.cx;
+        let ap = p.key("adhesion");
+        let mixed = match base.map(|b| (b, &b.adhesion)) {
+            None => None,
+            Some((_, Ok(m))) => Some(*m),
+            Some((b, Err(kinds))) => {
+                if a.and_then(|a| a.law).is_none() {
+                    return Err(self.unmixed(if a.is_some() { &ap } else { p }, b, "adhesion", *kinds, "adhesion"));
+                }
+                None
+            }
+        };
+        let Some(a) = a else { return Ok(mixed.unwrap_or(AdhesionModel::None)) };
+        let mixed_law = match mixed {
+            Some(AdhesionModel::Reversible(_)) => Some(AdhesionLaw::Reversible),
+            Some(AdhesionModel::Irreversible(_)) => Some(AdhesionLaw::Irreversible),
+            Some(AdhesionModel::Jkr(_)) => Some(AdhesionLaw::Jkr),
+            _ => None,
+        };
+        let law = match (a.law, mixed_law) {
+            (Some(l), _) | (None, Some(l)) => l,
+            (None, None) => {
+                let why = match base {
+                    Some(b) => {
+                        format!("the mixed law of \"{}\" and \"{}\" has no adhesion: give `law`", b.names.0, b.names.1)
+                    }
+                    None => "missing field `law`".to_string(),
+                };
+                return Err(cx.err(&ap, format!("{why}, expected one of `reversible`, `irreversible`, `jkr`, `none`")));
+            }
+        };
+        let from = mixed.filter(|_| mixed_law == Some(law));
+        let what = |w: &str| match (&from, base) {
+            (Some(_), Some(b)) => format!("{w} (the mixed law of \"{}\" and \"{}\")", b.names.0, b.names.1),
+            _ => w.to_string(),
+        };
+        let err = |e: mercury_core::contact::ContactError| cx.err(&ap, e.to_string());
+        let given = [
+            ("max_force", a.max_force.is_some()),
+            ("stiffness", a.stiffness.is_some()),
+            ("surface_energy", a.surface_energy.is_some()),
+            ("reach", a.reach.is_some()),
+        ];
+        Ok(match law {
+            AdhesionLaw::None => {
+                cx.only(&ap, &given, &[], "law \"none\"", "no other key")?;
+                AdhesionModel::None
+            }
+            AdhesionLaw::Reversible | AdhesionLaw::Irreversible => {
+                let takes = "`max_force` and `stiffness`";
+                let what = what("a linear adhesion law");
+                cx.only(&ap, &given, &["max_force", "stiffness"], &what, takes)?;
+                let b = match from {
+                    Some(AdhesionModel::Reversible(l) | AdhesionModel::Irreversible(l)) => Some(l),
+                    _ => None,
+                };
+                let f = cx.required(&ap, "max_force", a.max_force.or(b.map(|l| l.max_force)), &what, takes)?;
+                let f = cx.positive(&ap.key("max_force"), f)?;
+                let k = cx.required(&ap, "stiffness", a.stiffness.or(b.map(|l| l.stiffness)), &what, takes)?;
+                let k = cx.positive(&ap.key("stiffness"), k)?;
+                let l = LinearAdhesion::new(f, k).map_err(err)?;
+                if law == AdhesionLaw::Reversible {
+                    AdhesionModel::Reversible(l)
+                } else {
+                    AdhesionModel::Irreversible(l)
                 }
             }
-        }
-        Ok(species)
+            AdhesionLaw::Jkr => {
+                let takes = "`surface_energy` and `reach`";
+                let what = what("law \"jkr\"");
+                cx.only(&ap, &given, &["surface_energy", "reach"], &what, takes)?;
+                let b = match from {
+                    Some(AdhesionModel::Jkr(j)) => Some(j),
+                    _ => None,
+                };
+                let w =
+                    cx.required(&ap, "surface_energy", a.surface_energy.or(b.map(|j| j.surface_energy)), &what, takes)?;
+                let w = cx.positive(&ap.key("surface_energy"), w)?;
+                let d = cx.required(&ap, "reach", a.reach.or(b.map(|j| j.reach)), &what, takes)?;
+                let d = cx.positive(&ap.key("reach"), d)?;
+                AdhesionModel::Jkr(JkrAdhesion::new(w, d).map_err(err)?)
+            }
+        })
     }
 
     fn species_index(&self, f: &FieldPath, name: Option<&str>) -> R<usize> {

@@ -273,23 +273,26 @@ pub struct SpeciesDef {
     pub adhesion: Option<AdhesionDef>,
 }
 
-/// `[[pair]]`: the law between two species, instead of the harmonic means of theirs (needed
-/// when their laws are of different kinds).
+/// `[[pair]]`: the law between two species. It starts from the mixed law of the two (the
+/// harmonic means of their parameters) and changes what it names: a part given without
+/// `law` (or with the mixed part's own law) changes only the keys it lists, a part given
+/// with another law replaces that part (and needs its keys), a part not given keeps the
+/// mixed one. Parts whose laws are of different kinds do not mix and must be given.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PairDef {
     /// The two species' names.
     pub species: [String; 2],
     /// The normal contact law (`radius` calibrates for two particles of that radius, one of
-    /// each species).
-    pub normal: NormalDef,
-    /// Sliding friction (default none).
+    /// each species); default the mixed one.
+    pub normal: Option<NormalDef>,
+    /// Sliding friction (default the mixed one; `law = "none"` for none).
     pub friction: Option<FrictionDef>,
-    /// Rolling resistance (default none).
+    /// Rolling resistance (default the mixed one; `coefficient = 0` for none).
     pub rolling: Option<SpinDef>,
-    /// Torsion resistance (default none).
+    /// Torsion resistance (default the mixed one; `coefficient = 0` for none).
     pub torsion: Option<SpinDef>,
-    /// Adhesion (default none).
+    /// Adhesion (default the mixed one; `law = "none"` for none).
     pub adhesion: Option<AdhesionDef>,
 }
 
@@ -311,8 +314,8 @@ pub enum NormalLaw {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NormalDef {
-    /// The law.
-    pub law: NormalLaw,
+    /// The law (required for a species; a `[[pair]]` table without it changes the mixed law).
+    pub law: Option<NormalLaw>,
     /// Linear: spring constant k.
     pub stiffness: Option<f64>,
     /// Linear, plastic: dashpot constant gamma.
@@ -344,6 +347,8 @@ pub struct NormalDef {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FrictionLaw {
+    /// No sliding friction (a `[[pair]]` table switching the mixed friction off).
+    None,
     /// Cundall-Strack: a tangential spring and dashpot capped by Coulomb.
     Sliding,
     /// A tangential dashpot capped by Coulomb (no spring).
@@ -356,8 +361,8 @@ pub enum FrictionLaw {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionDef {
-    /// The law.
-    pub law: FrictionLaw,
+    /// The law (required for a species; a `[[pair]]` table without it changes the mixed law).
+    pub law: Option<FrictionLaw>,
     /// Sliding: tangential spring constant k_t.
     pub stiffness: Option<f64>,
     /// Sliding, with a linear normal law: k_t as this multiple of its stiffness k (instead of
@@ -368,9 +373,9 @@ pub struct FrictionDef {
     /// Mindlin: effective shear modulus G* (omit it and `dissipation` to derive both from the
     /// Hertz material).
     pub shear_modulus: Option<f64>,
-    /// Coulomb coefficient mu.
-    pub coefficient: f64,
-    /// Static coefficient (>= `coefficient`).
+    /// Coulomb coefficient mu (required for a species).
+    pub coefficient: Option<f64>,
+    /// Static coefficient (>= `coefficient`; default `coefficient`).
     pub static_coefficient: Option<f64>,
 }
 
@@ -382,14 +387,16 @@ pub struct SpinDef {
     pub stiffness: Option<f64>,
     /// Dashpot constant (default 0).
     pub dissipation: Option<f64>,
-    /// Coulomb-like coefficient.
-    pub coefficient: f64,
+    /// Coulomb-like coefficient (required for a species).
+    pub coefficient: Option<f64>,
 }
 
 /// Adhesion laws by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AdhesionLaw {
+    /// No adhesion (a `[[pair]]` table switching the mixed adhesion off).
+    None,
     /// Linear, reversible.
     Reversible,
     /// Linear, acting after first contact.
@@ -402,8 +409,8 @@ pub enum AdhesionLaw {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdhesionDef {
-    /// The law.
-    pub law: AdhesionLaw,
+    /// The law (required for a species; a `[[pair]]` table without it changes the mixed law).
+    pub law: Option<AdhesionLaw>,
     /// Linear: maximum adhesive force.
     pub max_force: Option<f64>,
     /// Linear: adhesive stiffness.
