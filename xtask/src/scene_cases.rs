@@ -423,10 +423,16 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
             doubled == 0 && bottom >= 40,
         ));
         checks.push(
-            Check::at_most(g, format!("{side}: floor contact force = weight share W_i"), worst_force, FLOOR_TOL, "of m_i g")
-                .with_detail(format!(
-                    "two coplanar walls would give W_i / 2 per contact (0.5 W_i off, W_i >= m_i g); {worst_at}"
-                )),
+            Check::at_most(
+                g,
+                format!("{side}: floor contact force = weight share W_i"),
+                worst_force,
+                FLOOR_TOL,
+                "of m_i g",
+            )
+            .with_detail(format!(
+                "two coplanar walls would give W_i / 2 per contact (0.5 W_i off, W_i >= m_i g); {worst_at}"
+            )),
         );
         checks.push(
             Check::at_most(g, format!("{side}: floor overlap = W_i / k"), worst_overlap, FLOOR_TOL, "of m_i g")

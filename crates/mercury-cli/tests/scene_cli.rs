@@ -365,3 +365,26 @@ fn run_continues_from_a_restart_identically() {
         assert!(without == a, ".{ext} differs after the restart");
     }
 }
+
+#[test]
+fn check_and_run_cover_the_rolling_dashpot() {
+    let dir = fresh_dir("rolling_dashpot");
+    // A viscous rolling resistance on sand: beta = 10 gamma_r / m on the wall, beta dt = 0.9,
+    // above 0.8 x the velocity Verlet limit beta dt = 1 (the normal spring alone is stable).
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
+    let gamma = 0.9 / 1e-5 * m / 10.0;
+    let from = "normal = { law = \"linear\", stiffness = 1e3, dissipation = 0.01 }\n";
+    let to = format!("{from}rolling = {{ dissipation = {gamma}, coefficient = 0.1 }}\n");
+    let out = ok(&check_edited(&dir, from, &to));
+    // Rolling without torsion: labelled by its parts (MercuryDPM's class would be
+    // LinearViscoelasticFrictionSpecies, with torsion zero).
+    assert!(out.contains("\"sand\": LinearViscoelasticRollingSpecies"), "{out}");
+    let line = out.lines().find(|l| l.contains("sand-wall(sand):")).unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains("set by the rolling dashpot"), "{line}");
+    assert!(out.contains("UNSTABLE: dt exceeds the limit"), "{out}");
+    let scene = dir.join("edited.toml");
+    fails_with(
+        &mercury(&[&"run", &scene, &"--quiet", &"--out", &dir.join("out")]),
+        &["stability limit", "rolling dashpot"],
+    );
+}

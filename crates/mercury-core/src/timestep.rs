@@ -111,14 +111,14 @@ fn oscillator_limit(integrator: Integrator, what: &str, omega2: f64, beta: f64) 
         let ratio = integrator.critical_ratio(e);
         consider(
             STABILITY_SAFETY * ratio * tc,
-            format!("{what} spring: t_c = {tc:e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}"),
+            format!("{what} spring: t_c = {tc:.4e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}"),
         );
     }
     if beta > 0.0 {
         let d = dashpot_limit(integrator);
         consider(
             STABILITY_SAFETY * d / beta,
-            format!("{what} dashpot: damping rate beta = {beta:e}, critical beta dt = {d:.4}"),
+            format!("{what} dashpot: damping rate beta = {beta:.4e}, critical beta dt = {d:.4}"),
         );
     }
     best
@@ -156,8 +156,8 @@ pub struct PairTimeStep {
     /// (which holds `E*` only, so no Poisson ratio) rather than the material's own value.
     pub rayleigh_lower_bound: bool,
     /// What sets [`Self::limit`]: the normal contact, or a friction spring or dashpot, with
-    /// the numbers behind it (e.g. `rolling dashpot: damping rate beta = 10 gamma_r/m =
-    /// 400, limit 0.8 x 1 / beta`).
+    /// the numbers behind it (e.g. `rolling dashpot: damping rate beta = 4.0000e2, critical
+    /// beta dt = 1.0000`: the limit is `STABILITY_SAFETY` times `1 / beta`).
     pub binding: String,
 }
 
@@ -440,7 +440,7 @@ impl Simulation {
                 let ratio = integrator.critical_ratio(e);
                 let mut limit = STABILITY_SAFETY * ratio * stiff;
                 let mut binding = format!(
-                    "normal contact: {} law, t_c = {stiff:e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}",
+                    "normal contact: {} law, t_c = {stiff:.4e}, e = {e:.3}, measured critical dt/t_c = {ratio:.4}",
                     law_name(normal)
                 );
                 // The normal dashpot alone (strong damping), then the friction parts.
