@@ -27,11 +27,15 @@ use glam::DVec3;
 /// would change the overlap by 1e-9 r (soft-sphere overlaps are 1e-3 to 1e-2 r).
 pub const COINCIDENT_TOLERANCE: f64 = 1e-9;
 
-/// The wall contacts the pass has kept for the particle it is processing.
+/// The wall contacts the pass has kept for the particle it is processing, and the
+/// coincidences found in the pass (one scratch value, so the hot loop carries one pointer).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct SeenContacts {
     /// `(wall, unit normal into the wall, distance)`.
     kept: Vec<(u32, DVec3, f64)>,
+    /// Contacts skipped because they coincide with one kept: `(kept wall, skipped wall,
+    /// particle index)`.
+    found: Vec<(u32, u32, usize)>,
 }
 
 impl SeenContacts {
@@ -41,31 +45,45 @@ impl SeenContacts {
         self.kept.clear();
     }
 
-    /// The kept contact (its wall) that the contact with `wall` coincides with, or `None`
-    /// after keeping this one.
+    /// Whether the contact of particle `i` with `wall` coincides with one already kept (then
+    /// recorded in the coincidences found); otherwise keeps it.
     #[inline]
-    pub(crate) fn coincident_or_keep(&mut self, wall: u32, normal: DVec3, distance: f64, radius: f64) -> Option<u32> {
-        let tol_d = COINCIDENT_TOLERANCE * radius;
-        const TOL_N2: f64 = COINCIDENT_TOLERANCE * COINCIDENT_TOLERANCE;
-        for &(w, n, d) in &self.kept {
-            if (d - distance).abs() <= tol_d && (n - normal).length_squared() <= TOL_N2 {
-                return Some(w);
-            }
+    pub(crate) fn coincides(&mut self, wall: u32, normal: DVec3, distance: f64, radius: f64, i: usize) -> bool {
+        if !self.kept.is_empty()
+            && let Some(kept) = self.coincident_with(normal, distance, radius)
+        {
+            self.found.push((kept, wall, i));
+            return true;
         }
         self.kept.push((wall, normal, distance));
-        None
+        false
+    }
+
+    /// The kept contact (its wall) that `(normal, distance)` coincides with.
+    #[cold]
+    #[inline(never)]
+    fn coincident_with(&self, normal: DVec3, distance: f64, radius: f64) -> Option<u32> {
+        let tol_d = COINCIDENT_TOLERANCE * radius;
+        const TOL_N2: f64 = COINCIDENT_TOLERANCE * COINCIDENT_TOLERANCE;
+        self.kept
+            .iter()
+            .find(|&&(_, n, d)| (d - distance).abs() <= tol_d && (n - normal).length_squared() <= TOL_N2)
+            .map(|&(w, _, _)| w)
+    }
+
+    /// Whether the pass found a coincidence.
+    #[inline]
+    pub(crate) fn found_any(&self) -> bool {
+        !self.found.is_empty()
     }
 }
 
-/// A contact skipped because it coincides with one kept: `(kept wall, skipped wall,
-/// particle index)`.
-pub(crate) type Coincidence = (u32, u32, usize);
-
 impl crate::Simulation {
-    /// Notes the first coincidence of each wall pair (a warning the drivers print after the
-    /// step, [`crate::Simulation::take_late_notes`]).
-    pub(crate) fn note_coincident_walls(&mut self, found: &[Coincidence]) {
-        for &(kept, skipped, i) in found {
+    /// Notes the first coincidence of each wall pair found by the pass (a warning the drivers
+    /// print after the step, [`crate::Simulation::take_late_notes`]) and clears the list.
+    pub(crate) fn note_coincident_walls(&mut self) {
+        let found = std::mem::take(&mut self.seen_wall_contacts.found);
+        for &(kept, skipped, i) in &found {
             if self.coincident_walls.contains(&(kept, skipped)) {
                 continue;
             }
@@ -88,15 +106,17 @@ mod tests {
     #[test]
     fn only_equal_normals_and_distances_coincide() {
         let mut s = SeenContacts::default();
-        assert_eq!(s.coincident_or_keep(0, DVec3::NEG_Z, 0.499, 0.5), None);
+        assert!(!s.coincides(0, DVec3::NEG_Z, 0.499, 0.5, 7));
         // The same plane computed another way.
-        assert_eq!(s.coincident_or_keep(3, DVec3::new(1e-17, 0.0, -1.0), 0.499 + 1e-16, 0.5), Some(0));
+        assert!(s.coincides(3, DVec3::new(1e-17, 0.0, -1.0), 0.499 + 1e-16, 0.5, 7));
         // A concave corner: the other normal.
-        assert_eq!(s.coincident_or_keep(1, DVec3::X, 0.499, 0.5), None);
+        assert!(!s.coincides(1, DVec3::X, 0.499, 0.5, 7));
         // A parallel surface 1e-6 r further: a distinct surface.
-        assert_eq!(s.coincident_or_keep(2, DVec3::NEG_Z, 0.499 + 5e-7, 0.5), None);
-        assert_eq!(s.coincident_or_keep(4, DVec3::X, 0.499, 0.5), Some(1));
+        assert!(!s.coincides(2, DVec3::NEG_Z, 0.499 + 5e-7, 0.5, 7));
+        assert!(s.coincides(4, DVec3::X, 0.499, 0.5, 7));
+        assert_eq!(s.found, vec![(0, 3, 7), (1, 4, 7)]);
         s.clear();
-        assert_eq!(s.coincident_or_keep(3, DVec3::NEG_Z, 0.499, 0.5), None);
+        assert!(!s.coincides(3, DVec3::NEG_Z, 0.499, 0.5, 8));
+        assert!(s.found_any());
     }
 }

@@ -285,8 +285,7 @@ impl Simulation {
         let mut states = Vec::with_capacity(old.len());
         let mut cursor = 0;
         // Coincident contacts (two walls, one surface) count once: crate::coincident.
-        let mut seen = std::mem::take(&mut self.seen_wall_contacts);
-        let mut coincident = Vec::new();
+        let seen = &mut self.seen_wall_contacts;
         for i in 0..p.len() {
             if p.fixed[i] {
                 continue;
@@ -294,8 +293,7 @@ impl Simulation {
             seen.clear();
             for (w, wall) in self.walls.iter().enumerate() {
                 let Some(c) = wall.contact_within(p.position[i], p.radius[i], ks.reach) else { continue };
-                if let Some(kept) = seen.coincident_or_keep(w as u32, c.normal, c.distance, p.radius[i]) {
-                    coincident.push((kept, w as u32, i));
+                if seen.coincides(w as u32, c.normal, c.distance, p.radius[i], i) {
                     continue;
                 }
                 let overlap = p.radius[i] - c.distance;
@@ -360,9 +358,8 @@ impl Simulation {
             }
         }
         self.wall_states = states;
-        self.seen_wall_contacts = seen;
-        if !coincident.is_empty() {
-            self.note_coincident_walls(&coincident);
+        if self.seen_wall_contacts.found_any() {
+            self.note_coincident_walls();
         }
     }
 
