@@ -168,10 +168,17 @@ impl Real for f64 {
 #[repr(transparent)]
 pub struct Lanes<const W: usize>(pub [f64; W]);
 
-/// `W` lane flags.
+/// `W` lane flags, each all ones (set) or zero: the form vector comparisons produce and
+/// blends consume, so masks never go through `bool`s inside a formula.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(transparent)]
-pub struct LaneMask<const W: usize>(pub [bool; W]);
+pub struct LaneMask<const W: usize>(pub [u64; W]);
+
+/// A lane flag from a `bool`.
+#[inline(always)]
+const fn flag(b: bool) -> u64 {
+    if b { u64::MAX } else { 0 }
+}
 
 impl<const W: usize> BitAnd for LaneMask<W> {
     type Output = Self;
@@ -200,23 +207,23 @@ impl<const W: usize> Not for LaneMask<W> {
 impl<const W: usize> Mask for LaneMask<W> {
     #[inline(always)]
     fn splat(b: bool) -> Self {
-        Self([b; W])
+        Self([flag(b); W])
     }
     #[inline(always)]
     fn lane(self, l: usize) -> bool {
-        self.0[l]
+        self.0[l] != 0
     }
     #[inline(always)]
     fn any(self) -> bool {
-        self.0.iter().fold(false, |a, &b| a | b)
+        self.0.iter().fold(0, |a, &b| a | b) != 0
     }
     #[inline(always)]
     fn all(self) -> bool {
-        self.0.iter().fold(true, |a, &b| a & b)
+        self.0.iter().fold(u64::MAX, |a, &b| a & b) != 0
     }
     #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> bool) -> Self {
-        Self(std::array::from_fn(f))
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        Self(std::array::from_fn(|l| flag(f(l))))
     }
 }
 
@@ -282,27 +289,27 @@ impl<const W: usize> Real for Lanes<W> {
     }
     #[inline(always)]
     fn lt(self, o: Self) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|l| self.0[l] < o.0[l]))
+        LaneMask(std::array::from_fn(|l| flag(self.0[l] < o.0[l])))
     }
     #[inline(always)]
     fn le(self, o: Self) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|l| self.0[l] <= o.0[l]))
+        LaneMask(std::array::from_fn(|l| flag(self.0[l] <= o.0[l])))
     }
     #[inline(always)]
     fn gt(self, o: Self) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|l| self.0[l] > o.0[l]))
+        LaneMask(std::array::from_fn(|l| flag(self.0[l] > o.0[l])))
     }
     #[inline(always)]
     fn ge(self, o: Self) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|l| self.0[l] >= o.0[l]))
+        LaneMask(std::array::from_fn(|l| flag(self.0[l] >= o.0[l])))
     }
     #[inline(always)]
     fn eq_(self, o: Self) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|l| self.0[l] == o.0[l]))
+        LaneMask(std::array::from_fn(|l| flag(self.0[l] == o.0[l])))
     }
     #[inline(always)]
     fn select(m: LaneMask<W>, a: Self, b: Self) -> Self {
-        Self(std::array::from_fn(|l| if m.0[l] { a.0[l] } else { b.0[l] }))
+        Self(std::array::from_fn(|l| if m.0[l] != 0 { a.0[l] } else { b.0[l] }))
     }
 }
 
@@ -512,7 +519,7 @@ mod tests {
             assert_eq!(r.0[l].to_bits(), s.to_bits(), "lane {l}");
         }
         let m = la.gt(lb);
-        assert_eq!(m.0, [true, false, false, false]);
+        assert_eq!(m.0, [u64::MAX, 0, 0, 0]);
         assert_eq!(Lanes::select(m, la, lb).0, [1.5, 7.0, -0.0, 1.0e300]);
     }
 

@@ -11,7 +11,10 @@ use rayon::prelude::*;
 use crate::Simulation;
 use crate::integrate::Integrator;
 use crate::neighbors::{CarriedContact, PairList, WallState};
-use crate::pairs::{EntryState, PAIR_CHUNK, PairCtx, Sink, gather_slots, pieces};
+use crate::pairs::{
+    AnyShape, EntryState, HertzMindlin, HertzMindlinRollingTorsion, Linear, LinearSliding, PAIR_CHUNK, PairCtx, Shape, Sink,
+    gather_slots, pieces,
+};
 use crate::simd::{SimdLevel, WithReal, dispatch};
 
 /// Unit vector from `b` to `a` and the distance, with a fixed fallback direction when the
@@ -334,26 +337,40 @@ fn predict(out: &mut Vec<DVec3>, v: &[DVec3], f: &[DVec3], inv_m: &[f64], half: 
     }
 }
 
-/// One run of the pair kernel over a range of entries, for [`dispatch`].
-struct KernelRun<'a, 'b> {
+/// One run of the pair kernel over a range of entries, for [`dispatch`], compiled for the
+/// law composition `S`.
+struct KernelRun<'a, 'b, S> {
     ctx: &'a PairCtx<'b>,
     lists: (&'a [u32], &'a [u32], &'a [u8]),
     state: EntryState<'a>,
     sink: Sink<'a>,
+    shape: std::marker::PhantomData<S>,
 }
 
-impl WithReal for KernelRun<'_, '_> {
+impl<S: Shape> WithReal for KernelRun<'_, '_, S> {
     type Output = ();
     #[inline(always)]
     fn run<R: mercury_contact::Real>(self) {
-        crate::pairs::run::<R>(self.ctx, self.lists, self.state, self.sink);
+        crate::pairs::run::<R, S>(self.ctx, self.lists, self.state, self.sink);
     }
 }
 
-/// The one place the kernel is instantiated (once per SIMD level, not once per caller).
+/// The one place the kernel is instantiated: once per SIMD level and law composition (the
+/// common compositions of a uniform law get their own code; anything else the general one).
 #[inline(never)]
-fn run_range(level: SimdLevel, run: KernelRun) {
-    dispatch(level, run);
+fn run_range(level: SimdLevel, ctx: &PairCtx, lists: (&[u32], &[u32], &[u8]), state: EntryState, sink: Sink) {
+    fn go<S: Shape>(level: SimdLevel, ctx: &PairCtx, lists: (&[u32], &[u32], &[u8]), state: EntryState, sink: Sink) {
+        dispatch(level, KernelRun::<S> { ctx, lists, state, sink, shape: std::marker::PhantomData });
+    }
+    match ctx.uniform.as_ref() {
+        Some(l) if Linear::matches(l) => go::<Linear>(level, ctx, lists, state, sink),
+        Some(l) if LinearSliding::matches(l) => go::<LinearSliding>(level, ctx, lists, state, sink),
+        Some(l) if HertzMindlin::matches(l) => go::<HertzMindlin>(level, ctx, lists, state, sink),
+        Some(l) if HertzMindlinRollingTorsion::matches(l) => {
+            go::<HertzMindlinRollingTorsion>(level, ctx, lists, state, sink)
+        }
+        _ => go::<AnyShape>(level, ctx, lists, state, sink),
+    }
 }
 
 /// Runs the pair kernel on one or several threads.
@@ -379,15 +396,7 @@ fn run_pairs(
             max_overlap: &mut h.max_overlap,
             bonded: &mut h.bonded,
         };
-        run_range(
-            level,
-            KernelRun {
-                ctx: c,
-                lists,
-                state,
-                sink: Sink::Direct { force, torque, row: (usize::MAX, DVec3::ZERO, DVec3::ZERO) },
-            },
-        );
+        run_range(level, c, lists, state, Sink::Direct { force, torque, row: (usize::MAX, DVec3::ZERO, DVec3::ZERO) });
         return;
     }
     let m = list.i.len();
@@ -427,7 +436,7 @@ fn run_pairs(
             };
             // Dispatched per task: the target features do not cross into rayon's closures.
             let sink = Sink::Slots { force: sf, torque_i: ti, torque_j: tj };
-            run_range(level, KernelRun { ctx: c, lists, state, sink });
+            run_range(level, c, lists, state, sink);
         });
     }
     gather_slots(list, force, torque, rotation);

@@ -18,7 +18,10 @@
 //! results are bit-identical for any thread count.
 
 use glam::DVec3;
-use mercury_contact::{ContactHistory, Forces, Kinematics, MAX_LANES, Mask, PairLaw, Real, SpeciesTable, Springs, V3};
+use mercury_contact::{
+    AdhesionModel, ContactHistory, FrictionModel, Forces, Kinematics, MAX_LANES, Mask, NormalModel, PairLaw, Real,
+    SpeciesTable, Springs, TangentialModel, V3,
+};
 use rayon::prelude::*;
 
 use crate::forces::{KernelSettings, PARTICLE_CHUNK};
@@ -75,48 +78,6 @@ impl EntryState<'_> {
         }
     }
 
-    /// The history of a group of lanes (parts not stored are zero).
-    #[inline(always)]
-    fn load_springs<R: Real>(&self, lanes: &[Lane; MAX_LANES]) -> Springs<R> {
-        let mut s = Springs::<R>::default();
-        if !self.sliding.is_empty() {
-            s.sliding = V3::from_fn(|l| self.sliding[lanes[l].r]);
-        }
-        if !self.rolling.is_empty() {
-            s.rolling = V3::from_fn(|l| self.rolling[lanes[l].r]);
-        }
-        if !self.torsion.is_empty() {
-            s.torsion = V3::from_fn(|l| self.torsion[lanes[l].r]);
-        }
-        if !self.max_overlap.is_empty() {
-            s.max_overlap = R::from_fn(|l| self.max_overlap[lanes[l].r]);
-        }
-        if !self.bonded.is_empty() {
-            s.bonded = <R::Bool as Mask>::from_fn(|l| self.bonded[lanes[l].r]);
-        }
-        s
-    }
-
-    /// Stores lane `l` of `s` into entry `r` (the parts stored).
-    #[inline(always)]
-    fn store_springs<R: Real>(&mut self, r: usize, s: &Springs<R>, l: usize) {
-        if !self.sliding.is_empty() {
-            self.sliding[r] = s.sliding.lane(l);
-        }
-        if !self.rolling.is_empty() {
-            self.rolling[r] = s.rolling.lane(l);
-        }
-        if !self.torsion.is_empty() {
-            self.torsion[r] = s.torsion.lane(l);
-        }
-        if !self.max_overlap.is_empty() {
-            self.max_overlap[r] = s.max_overlap.lane(l);
-        }
-        if !self.bonded.is_empty() {
-            self.bonded[r] = s.bonded.lane(l);
-        }
-    }
-
     #[inline(always)]
     fn store_history(&mut self, r: usize, h: &ContactHistory) {
         if let Some(s) = self.sliding.get_mut(r) {
@@ -154,26 +115,164 @@ pub(crate) enum Sink<'a> {
     },
 }
 
-/// One contact candidate within reach: its entry and the vector between the centres.
-#[derive(Clone, Copy, Default)]
-struct Lane {
-    /// Entry, relative to the run's first one.
-    r: usize,
-    i: usize,
-    j: usize,
-    code: u8,
-    d: DVec3,
+/// Contacts per block: the gather stage fills this many lanes (a multiple of every lane
+/// width) before the compute stage runs over them.
+const BLOCK: usize = 32;
+
+/// Three components of a block of lane values.
+type B3 = [[f64; BLOCK]; 3];
+
+/// One block of contact candidates within reach, structure of arrays: the gather stage
+/// writes the lanes' inputs (plain loads and stores, one contact at a time), the compute
+/// stage reads them `R::LANES` at a time with vector loads and writes the results back, the
+/// scatter stage stores them in list order. The stages are small loops, so little has to
+/// live in registers at once.
+struct Block {
+    /// Entry (relative to the run's first one) and particles of each lane.
+    r: [usize; BLOCK],
+    i: [usize; BLOCK],
+    j: [usize; BLOCK],
+    /// Vector from `j` (its image) to `i`.
+    d: B3,
+    ri: [f64; BLOCK],
+    rj: [f64; BLOCK],
+    /// `1/m_i + 1/m_j`.
+    inv_mass: [f64; BLOCK],
+    /// `v_i - v_j - image velocity` (velocities seen by the dashpots).
+    v: B3,
+    wi: B3,
+    wj: B3,
+    /// The same with the half-step velocities (advance the springs).
+    vs: B3,
+    hi: B3,
+    hj: B3,
+    // History in, history out.
+    sliding: B3,
+    rolling: B3,
+    torsion: B3,
+    max_overlap: [f64; BLOCK],
+    bonded: [bool; BLOCK],
+    // Results.
+    idle: [bool; BLOCK],
+    normal_force: [f64; BLOCK],
+    tangential_force: B3,
+    force: B3,
+    torque_i: B3,
+    torque_j: B3,
 }
 
-/// The kinematics of a group of lanes and the lever arms `a_i`, `a_j` (centre to contact
-/// point).
+impl Block {
+    fn new() -> Box<Self> {
+        let z = [0.0; BLOCK];
+        let z3 = [z; 3];
+        Box::new(Self {
+            r: [0; BLOCK],
+            i: [0; BLOCK],
+            j: [0; BLOCK],
+            d: z3,
+            ri: z,
+            rj: z,
+            inv_mass: z,
+            v: z3,
+            wi: z3,
+            wj: z3,
+            vs: z3,
+            hi: z3,
+            hj: z3,
+            sliding: z3,
+            rolling: z3,
+            torsion: z3,
+            max_overlap: z,
+            bonded: [false; BLOCK],
+            idle: [false; BLOCK],
+            normal_force: z,
+            tangential_force: z3,
+            force: z3,
+            torque_i: z3,
+            torque_j: z3,
+        })
+    }
+
+    /// Copies lane `n - 1` into lanes `n..to` (the padding of a last, partial group: padded
+    /// lanes compute a real contact's values, which are then discarded).
+    fn pad(&mut self, n: usize, to: usize) {
+        let l = n - 1;
+        for p in n..to {
+            self.r[p] = self.r[l];
+            self.i[p] = self.i[l];
+            self.j[p] = self.j[l];
+            self.ri[p] = self.ri[l];
+            self.rj[p] = self.rj[l];
+            self.inv_mass[p] = self.inv_mass[l];
+            self.max_overlap[p] = self.max_overlap[l];
+            self.bonded[p] = self.bonded[l];
+            for a in [
+                &mut self.d,
+                &mut self.v,
+                &mut self.wi,
+                &mut self.wj,
+                &mut self.vs,
+                &mut self.hi,
+                &mut self.hj,
+                &mut self.sliding,
+                &mut self.rolling,
+                &mut self.torsion,
+            ] {
+                for c in a.iter_mut() {
+                    c[p] = c[l];
+                }
+            }
+        }
+    }
+}
+
+/// Lanes `k..k + R::LANES` of `a` (one vector load).
 #[inline(always)]
-fn kinematics<R: Real>(c: &PairCtx, lanes: &[Lane; MAX_LANES]) -> (Kinematics<R>, R, R) {
+fn load<R: Real>(a: &[f64; BLOCK], k: usize) -> R {
+    let s = &a[k..k + R::LANES];
+    R::from_fn(|l| s[l])
+}
+
+#[inline(always)]
+fn load3<R: Real>(a: &B3, k: usize) -> V3<R> {
+    V3::new(load(&a[0], k), load(&a[1], k), load(&a[2], k))
+}
+
+/// Stores `x` into lanes `k..k + R::LANES` of `a`.
+#[inline(always)]
+fn store<R: Real>(a: &mut [f64; BLOCK], k: usize, x: R) {
+    let s = &mut a[k..k + R::LANES];
+    for (l, o) in s.iter_mut().enumerate() {
+        *o = x.lane(l);
+    }
+}
+
+#[inline(always)]
+fn store3<R: Real>(a: &mut B3, k: usize, x: V3<R>) {
+    store(&mut a[0], k, x.x);
+    store(&mut a[1], k, x.y);
+    store(&mut a[2], k, x.z);
+}
+
+/// Which history parts are stored, for the stages.
+#[derive(Clone, Copy)]
+struct Parts {
+    sliding: bool,
+    rolling: bool,
+    torsion: bool,
+    max_overlap: bool,
+    bonded: bool,
+}
+
+/// The kinematics of lanes `k..k + R::LANES` of a block and the lever arms `a_i`, `a_j`
+/// (centre to contact point).
+#[inline(always)]
+fn kinematics<R: Real>(c: &PairCtx, b: &Block, k: usize) -> (Kinematics<R>, R, R) {
     let z = R::zero();
-    let d = V3::<R>::from_fn(|l| lanes[l].d);
+    let d = load3::<R>(&b.d, k);
     let dist2 = d.length_squared();
-    let ri = R::from_fn(|l| c.radius[lanes[l].i]);
-    let rj = R::from_fn(|l| c.radius[lanes[l].j]);
+    let ri = load::<R>(&b.ri, k);
+    let rj = load::<R>(&b.rj, k);
     let rsum = ri + rj;
     // The unit normal from j to i (a fixed direction when the centres coincide).
     let dist = dist2.sqrt();
@@ -183,32 +282,32 @@ fn kinematics<R: Real>(c: &PairCtx, lanes: &[Lane; MAX_LANES]) -> (Kinematics<R>
     let overlap = rsum - dist;
     let half = R::splat(0.5);
     let (a_i, a_j) = (ri - half * overlap, rj - half * overlap);
-    let image_velocity = |l: usize| c.images.velocity[lanes[l].code as usize];
-    let mut v_rel = V3::<R>::from_fn(|l| c.vc[lanes[l].i] - c.vc[lanes[l].j] - image_velocity(l));
+    let mut v_rel = load3::<R>(&b.v, k);
     let rotation = c.ks.rotation;
+    let (mut w_rel, mut w_spring) = (V3::zero(), V3::zero());
     if rotation {
-        let wi = V3::<R>::from_fn(|l| c.wc[lanes[l].i]);
-        let wj = V3::<R>::from_fn(|l| c.wc[lanes[l].j]);
+        let wi = load3::<R>(&b.wi, k);
+        let wj = load3::<R>(&b.wj, k);
         v_rel -= (wi * a_i + wj * a_j).cross(normal);
+        w_rel = wi - wj;
+        w_spring = load3::<R>(&b.hi, k) - load3::<R>(&b.hj, k);
     }
     let v_n = v_rel.dot(normal);
-    let w_rel = if rotation { V3::from_fn(|l| c.wc[lanes[l].i] - c.wc[lanes[l].j]) } else { V3::zero() };
-    let w_spring = if rotation { V3::from_fn(|l| c.wh[lanes[l].i] - c.wh[lanes[l].j]) } else { V3::zero() };
     // The springs advance with the half-step velocities: the contact points' displacement
     // over the step (only friction laws read it).
     let v_spring = if c.ks.features.needs_rotation() {
-        let mut v = V3::<R>::from_fn(|l| c.vh[lanes[l].i] - c.vh[lanes[l].j] - image_velocity(l));
+        let mut v = load3::<R>(&b.vs, k);
         if rotation {
-            let hi = V3::<R>::from_fn(|l| c.wh[lanes[l].i]);
-            let hj = V3::<R>::from_fn(|l| c.wh[lanes[l].j]);
+            let hi = load3::<R>(&b.hi, k);
+            let hj = load3::<R>(&b.hj, k);
             v -= (hi * a_i + hj * a_j).cross(normal);
         }
         v - normal * v.dot(normal)
     } else {
         V3::zero()
     };
-    let inv_mass = R::from_fn(|l| c.inv_mass[lanes[l].i]) + R::from_fn(|l| c.inv_mass[lanes[l].j]);
-    let k = Kinematics {
+    let inv_mass = load::<R>(&b.inv_mass, k);
+    let kin = Kinematics {
         overlap,
         normal,
         normal_velocity: v_n,
@@ -221,89 +320,225 @@ fn kinematics<R: Real>(c: &PairCtx, lanes: &[Lane; MAX_LANES]) -> (Kinematics<R>
         dt: R::splat(c.ks.dt),
         window: c.ks.window,
     };
-    (k, a_i, a_j)
+    (kin, a_i, a_j)
 }
 
-/// Computes one group of `R::LANES` lanes (the first `n` real, the rest copies of lane
-/// `n - 1`) and writes their results.
-#[inline(always)]
-fn group<R: Real>(
-    c: &PairCtx,
-    uniform: Option<&PairLaw<R>>,
-    lanes: &[Lane; MAX_LANES],
-    n: usize,
-    state: &mut EntryState,
-    sink: &mut Sink,
-) {
-    let (k, a_i, a_j) = kinematics::<R>(c, lanes);
-    let mut springs = state.load_springs::<R>(lanes);
-    let law_of = |l: usize| c.table.pair(c.species[lanes[l].i] as usize, c.species[lanes[l].j] as usize);
-    let f: Forces<R> = match uniform {
-        Some(law) => law.forces(&k, &mut springs),
-        None => {
-            let first = law_of(0);
-            if (1..R::LANES).all(|l| law_of(l).same_shape(first)) {
-                PairLaw::gather::<R>(law_of).forces(&k, &mut springs)
-            } else {
-                // Laws of different kinds: lane by lane, with the same formulas.
-                let mut out =
-                    [Forces::<f64> { normal_force: 0.0, tangential_force: V3::zero(), torque: V3::zero() }; MAX_LANES];
-                let mut hist = [Springs::<f64>::default(); MAX_LANES];
-                for l in 0..R::LANES {
-                    hist[l] = springs.lane(l);
-                    out[l] = law_of(l).forces(&k.lane(l), &mut hist[l]);
-                }
-                springs = Springs::from_lanes(|l| hist[l]);
-                Forces::from_lanes(|l| out[l])
+/// A law composition the kernel is compiled for ([`Shape::narrow`] fixes which parts a
+/// uniform law has, so that its instantiation has no branch or select for absent parts); the
+/// formulas are the laws' own ([`PairLaw::forces`]).
+pub(crate) trait Shape {
+    /// Whether `law` has this composition.
+    fn matches(law: &PairLaw) -> bool;
+    /// `law` with its parts' kinds fixed at compile time (`law` must [`Self::matches`]).
+    fn narrow<R: Real>(law: &PairLaw<R>) -> PairLaw<R>;
+}
+
+/// Any composition (laws resolved per group).
+pub(crate) struct AnyShape;
+
+impl Shape for AnyShape {
+    fn matches(_: &PairLaw) -> bool {
+        true
+    }
+    #[inline(always)]
+    fn narrow<R: Real>(law: &PairLaw<R>) -> PairLaw<R> {
+        *law
+    }
+}
+
+/// Declares a [`Shape`]: a normal law, a tangential law (or `None`), rolling and torsion
+/// present or not, no adhesion.
+macro_rules! shape {
+    ($(#[$m:meta])* $name:ident, $normal:ident, $tangential:ident, $rolling:literal, $torsion:literal) => {
+        $(#[$m])*
+        pub(crate) struct $name;
+        impl Shape for $name {
+            fn matches(law: &PairLaw) -> bool {
+                matches!(law.normal, NormalModel::$normal(_))
+                    && shape!(@t law.friction.tangential, $tangential)
+                    && law.friction.rolling.is_some() == $rolling
+                    && law.friction.torsion.is_some() == $torsion
+                    && matches!(law.adhesion, AdhesionModel::None)
+            }
+            #[inline(always)]
+            fn narrow<R: Real>(law: &PairLaw<R>) -> PairLaw<R> {
+                let normal = match law.normal {
+                    NormalModel::$normal(x) => NormalModel::$normal(x),
+                    _ => unreachable!("law of another shape"),
+                };
+                let tangential = shape!(@n law.friction.tangential, $tangential);
+                let rolling = if $rolling { Some(law.friction.rolling.expect("law of another shape")) } else { None };
+                let torsion = if $torsion { Some(law.friction.torsion.expect("law of another shape")) } else { None };
+                PairLaw { normal, friction: FrictionModel { tangential, rolling, torsion }, adhesion: AdhesionModel::None }
             }
         }
     };
-    let z = R::zero();
-    let idle = f.normal_force.eq_(z) & f.tangential_force.is_zero() & f.torque.is_zero() & k.overlap.le(z);
-    let force = k.normal * f.normal_force + f.tangential_force;
-    let (torque_i, torque_j) = if c.ks.rotation {
-        let nxt = k.normal.cross(f.tangential_force);
-        (f.torque - nxt * a_i, -f.torque - nxt * a_j)
-    } else {
-        (V3::zero(), V3::zero())
+    (@t $e:expr, None) => { matches!($e, TangentialModel::None) };
+    (@t $e:expr, $t:ident) => { matches!($e, TangentialModel::$t(_)) };
+    (@n $e:expr, None) => { TangentialModel::None };
+    (@n $e:expr, $t:ident) => {
+        match $e {
+            TangentialModel::$t(x) => TangentialModel::$t(x),
+            _ => unreachable!("law of another shape"),
+        }
     };
+}
+
+shape!(
+    /// Linear spring-dashpot, frictionless.
+    Linear, LinearViscoelastic, None, false, false
+);
+shape!(
+    /// Linear spring-dashpot with sliding friction.
+    LinearSliding, LinearViscoelastic, Sliding, false, false
+);
+shape!(
+    /// Hertz with Mindlin friction.
+    HertzMindlin, HertzianViscoelastic, Mindlin, false, false
+);
+shape!(
+    /// Hertz with Mindlin, rolling and torsion friction.
+    HertzMindlinRollingTorsion, HertzianViscoelastic, Mindlin, true, true
+);
+
+/// Computes the lanes `0..n` of a block (`n` a multiple of `R::LANES`, padded) and writes
+/// their results into it.
+#[inline(always)]
+fn compute<R: Real>(c: &PairCtx, uniform: Option<&PairLaw<R>>, b: &mut Block, n: usize, parts: Parts) {
+    let mut k = 0;
+    while k < n {
+        let (kin, a_i, a_j) = kinematics::<R>(c, b, k);
+        let mut springs = Springs::<R>::default();
+        if parts.sliding {
+            springs.sliding = load3(&b.sliding, k);
+        }
+        if parts.rolling {
+            springs.rolling = load3(&b.rolling, k);
+        }
+        if parts.torsion {
+            springs.torsion = load3(&b.torsion, k);
+        }
+        if parts.max_overlap {
+            springs.max_overlap = load(&b.max_overlap, k);
+        }
+        if parts.bonded {
+            springs.bonded = <R::Bool as Mask>::from_fn(|l| b.bonded[k + l]);
+        }
+        let law_of = |l: usize| c.table.pair(c.species[b.i[k + l]] as usize, c.species[b.j[k + l]] as usize);
+        let f: Forces<R> = match uniform {
+            Some(law) => law.forces(&kin, &mut springs),
+            None => {
+                let first = law_of(0);
+                if (1..R::LANES).all(|l| law_of(l).same_shape(first)) {
+                    PairLaw::gather::<R>(law_of).forces(&kin, &mut springs)
+                } else {
+                    // Laws of different kinds: lane by lane, with the same formulas.
+                    let mut out = [Forces::<f64> { normal_force: 0.0, tangential_force: V3::zero(), torque: V3::zero() };
+                        MAX_LANES];
+                    let mut hist = [Springs::<f64>::default(); MAX_LANES];
+                    for l in 0..R::LANES {
+                        hist[l] = springs.lane(l);
+                        out[l] = law_of(l).forces(&kin.lane(l), &mut hist[l]);
+                    }
+                    springs = Springs::from_lanes(|l| hist[l]);
+                    Forces::from_lanes(|l| out[l])
+                }
+            }
+        };
+        let z = R::zero();
+        let idle = f.normal_force.eq_(z) & f.tangential_force.is_zero() & f.torque.is_zero() & kin.overlap.le(z);
+        for l in 0..R::LANES {
+            b.idle[k + l] = idle.lane(l);
+        }
+        store(&mut b.normal_force, k, f.normal_force);
+        store3(&mut b.tangential_force, k, f.tangential_force);
+        store3(&mut b.force, k, kin.normal * f.normal_force + f.tangential_force);
+        if c.ks.rotation {
+            let nxt = kin.normal.cross(f.tangential_force);
+            store3(&mut b.torque_i, k, f.torque - nxt * a_i);
+            store3(&mut b.torque_j, k, -f.torque - nxt * a_j);
+        }
+        if parts.sliding {
+            store3(&mut b.sliding, k, springs.sliding);
+        }
+        if parts.rolling {
+            store3(&mut b.rolling, k, springs.rolling);
+        }
+        if parts.torsion {
+            store3(&mut b.torsion, k, springs.torsion);
+        }
+        if parts.max_overlap {
+            store(&mut b.max_overlap, k, springs.max_overlap);
+        }
+        if parts.bonded {
+            for l in 0..R::LANES {
+                b.bonded[k + l] = springs.bonded.lane(l);
+            }
+        }
+        k += R::LANES;
+    }
+}
+
+#[inline(always)]
+fn lane3(a: &B3, l: usize) -> DVec3 {
+    DVec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+/// Writes the results of lanes `0..n` of a block, in list order.
+#[inline(always)]
+fn scatter(c: &PairCtx, b: &Block, n: usize, parts: Parts, state: &mut EntryState, sink: &mut Sink) {
     let keep_tangential = !state.tangential_force.is_empty();
-    for (l, lane) in lanes.iter().enumerate().take(n) {
-        let r = lane.r;
-        if idle.lane(l) {
+    for l in 0..n {
+        let r = b.r[l];
+        if b.idle[l] {
             state.deactivate(r);
             continue;
         }
         state.active[r] = true;
-        state.normal_force[r] = f.normal_force.lane(l);
+        state.normal_force[r] = b.normal_force[l];
         if keep_tangential {
-            state.tangential_force[r] = f.tangential_force.lane(l);
+            state.tangential_force[r] = lane3(&b.tangential_force, l);
         }
-        state.store_springs(r, &springs, l);
-        let fl = force.lane(l);
+        if parts.sliding {
+            state.sliding[r] = lane3(&b.sliding, l);
+        }
+        if parts.rolling {
+            state.rolling[r] = lane3(&b.rolling, l);
+        }
+        if parts.torsion {
+            state.torsion[r] = lane3(&b.torsion, l);
+        }
+        if parts.max_overlap {
+            state.max_overlap[r] = b.max_overlap[l];
+        }
+        if parts.bonded {
+            state.bonded[r] = b.bonded[l];
+        }
+        let fl = lane3(&b.force, l);
+        let (i, j) = (b.i[l], b.j[l]);
         match sink {
             Sink::Direct { force, torque, row } => {
                 // The row's particle `i` is summed in registers along the row: the same
                 // additions in the same order as adding to memory (`j > i` never writes to it).
-                if row.0 != lane.i {
+                if row.0 != i {
                     if row.0 != usize::MAX {
                         force[row.0] = row.1;
                         torque[row.0] = row.2;
                     }
-                    *row = (lane.i, force[lane.i], torque[lane.i]);
+                    *row = (i, force[i], torque[i]);
                 }
                 row.1 += fl;
-                force[lane.j] -= fl;
+                force[j] -= fl;
                 if c.ks.rotation {
-                    row.2 += torque_i.lane(l);
-                    torque[lane.j] += torque_j.lane(l);
+                    row.2 += lane3(&b.torque_i, l);
+                    torque[j] += lane3(&b.torque_j, l);
                 }
             }
             Sink::Slots { force, torque_i: ti, torque_j: tj } => {
                 force[r] = fl;
                 if c.ks.rotation {
-                    ti[r] = torque_i.lane(l);
-                    tj[r] = torque_j.lane(l);
+                    ti[r] = lane3(&b.torque_i, l);
+                    tj[r] = lane3(&b.torque_j, l);
                 }
             }
         }
@@ -311,39 +546,96 @@ fn group<R: Real>(
 }
 
 /// The kernel over the entries `state.offset..state.offset + state.active.len()` of the
-/// list `(i, j, image)`, `R::LANES` contacts at a time.
+/// list `(i, j, image)`, in blocks of [`BLOCK`] candidates within reach, `R::LANES` contacts
+/// at a time, for laws of shape `S` (every pair's, when [`PairCtx::uniform`] is set).
 #[inline(always)]
-pub(crate) fn run<R: Real>(c: &PairCtx, lists: (&[u32], &[u32], &[u8]), mut state: EntryState, mut sink: Sink) {
+pub(crate) fn run<R: Real, S: Shape>(
+    c: &PairCtx,
+    lists: (&[u32], &[u32], &[u8]),
+    mut state: EntryState,
+    mut sink: Sink,
+) {
     let (li, lj, limage) = lists;
     let start = state.offset;
-    let uniform = c.uniform.as_ref().map(|l| l.splat::<R>());
-    let mut lanes = [Lane::default(); MAX_LANES];
+    let uniform = c.uniform.as_ref().map(|l| S::narrow(&l.splat::<R>()));
+    let parts = Parts {
+        sliding: !state.sliding.is_empty(),
+        rolling: !state.rolling.is_empty(),
+        torsion: !state.torsion.is_empty(),
+        max_overlap: !state.max_overlap.is_empty(),
+        bonded: !state.bonded.is_empty(),
+    };
+    let rotation = c.ks.rotation;
+    let springs = c.ks.features.needs_rotation();
+    let mut b = Block::new();
     let mut n = 0;
     for r in 0..state.active.len() {
         let k = start + r;
-        let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k]);
+        let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k] as usize);
         if c.any_fixed && c.fixed[i] && c.fixed[j] {
             state.deactivate(r);
             continue;
         }
-        let d = c.pos[i] - (c.pos[j] + c.images.shift[code as usize]);
-        let cut = c.radius[i] + c.radius[j] + c.ks.reach;
+        let d = c.pos[i] - (c.pos[j] + c.images.shift[code]);
+        let (ri, rj) = (c.radius[i], c.radius[j]);
+        let cut = ri + rj + c.ks.reach;
         if d.length_squared() >= cut * cut {
             state.deactivate(r);
             continue;
         }
-        lanes[n] = Lane { r, i, j, code, d };
+        b.r[n] = r;
+        b.i[n] = i;
+        b.j[n] = j;
+        b.d[0][n] = d.x;
+        b.d[1][n] = d.y;
+        b.d[2][n] = d.z;
+        b.ri[n] = ri;
+        b.rj[n] = rj;
+        b.inv_mass[n] = c.inv_mass[i] + c.inv_mass[j];
+        let image_velocity = c.images.velocity[code];
+        let v = c.vc[i] - c.vc[j] - image_velocity;
+        (b.v[0][n], b.v[1][n], b.v[2][n]) = (v.x, v.y, v.z);
+        if rotation {
+            let (wi, wj, hi, hj) = (c.wc[i], c.wc[j], c.wh[i], c.wh[j]);
+            (b.wi[0][n], b.wi[1][n], b.wi[2][n]) = (wi.x, wi.y, wi.z);
+            (b.wj[0][n], b.wj[1][n], b.wj[2][n]) = (wj.x, wj.y, wj.z);
+            (b.hi[0][n], b.hi[1][n], b.hi[2][n]) = (hi.x, hi.y, hi.z);
+            (b.hj[0][n], b.hj[1][n], b.hj[2][n]) = (hj.x, hj.y, hj.z);
+        }
+        if springs {
+            let v = c.vh[i] - c.vh[j] - image_velocity;
+            (b.vs[0][n], b.vs[1][n], b.vs[2][n]) = (v.x, v.y, v.z);
+        }
+        if parts.sliding {
+            let s = state.sliding[r];
+            (b.sliding[0][n], b.sliding[1][n], b.sliding[2][n]) = (s.x, s.y, s.z);
+        }
+        if parts.rolling {
+            let s = state.rolling[r];
+            (b.rolling[0][n], b.rolling[1][n], b.rolling[2][n]) = (s.x, s.y, s.z);
+        }
+        if parts.torsion {
+            let s = state.torsion[r];
+            (b.torsion[0][n], b.torsion[1][n], b.torsion[2][n]) = (s.x, s.y, s.z);
+        }
+        if parts.max_overlap {
+            b.max_overlap[n] = state.max_overlap[r];
+        }
+        if parts.bonded {
+            b.bonded[n] = state.bonded[r];
+        }
         n += 1;
-        if n == R::LANES {
-            group::<R>(c, uniform.as_ref(), &lanes, n, &mut state, &mut sink);
+        if n == BLOCK {
+            compute::<R>(c, uniform.as_ref(), &mut b, n, parts);
+            scatter(c, &b, n, parts, &mut state, &mut sink);
             n = 0;
         }
     }
     if n > 0 {
-        for l in n..R::LANES {
-            lanes[l] = lanes[n - 1];
-        }
-        group::<R>(c, uniform.as_ref(), &lanes, n, &mut state, &mut sink);
+        let padded = n.div_ceil(R::LANES) * R::LANES;
+        b.pad(n, padded);
+        compute::<R>(c, uniform.as_ref(), &mut b, padded, parts);
+        scatter(c, &b, n, parts, &mut state, &mut sink);
     }
     if let Sink::Direct { force, torque, row } = &mut sink
         && row.0 != usize::MAX
