@@ -15,7 +15,7 @@ use crate::pairs::{
     AnyShape, EntryState, HertzMindlin, HertzMindlinRollingTorsion, Linear, LinearSliding, PAIR_CHUNK, PairCtx, Shape, Sink,
     gather_slots, pieces,
 };
-use crate::simd::{SimdLevel, WithReal, dispatch};
+use crate::simd::{SimdLevel, WithReal};
 
 /// Unit vector from `b` to `a` and the distance, with a fixed fallback direction when the
 /// centres coincide.
@@ -355,14 +355,18 @@ impl<S: Shape> WithReal for KernelRun<'_, '_, S> {
     }
 }
 
-/// The one place the kernel is instantiated: once per SIMD level and law composition (the
-/// common compositions of a uniform law get their own code; anything else the general one).
+/// The one place the kernel is instantiated: once per SIMD level with the general law
+/// composition, and on the AVX2 x4 and AVX-512 levels once more per common composition of a
+/// uniform law (the scalar and AVX2 x8 levels, for machines without AVX2 and for tests, run
+/// the general code: the same formulas, so the same bits).
 #[inline(never)]
 fn run_range(level: SimdLevel, ctx: &PairCtx, lists: (&[u32], &[u32], &[u8]), state: EntryState, sink: Sink) {
     fn go<S: Shape>(level: SimdLevel, ctx: &PairCtx, lists: (&[u32], &[u32], &[u8]), state: EntryState, sink: Sink) {
-        dispatch(level, KernelRun::<S> { ctx, lists, state, sink, shape: std::marker::PhantomData });
+        let run = KernelRun::<S> { ctx, lists, state, sink, shape: std::marker::PhantomData };
+        S::dispatch(level, run);
     }
-    match ctx.uniform.as_ref() {
+    let specialised = cfg!(target_arch = "x86_64") && matches!(level, SimdLevel::Avx2 | SimdLevel::Avx512);
+    match ctx.uniform.as_ref().filter(|_| specialised) {
         Some(l) if Linear::matches(l) => go::<Linear>(level, ctx, lists, state, sink),
         Some(l) if LinearSliding::matches(l) => go::<LinearSliding>(level, ctx, lists, state, sink),
         Some(l) if HertzMindlin::matches(l) => go::<HertzMindlin>(level, ctx, lists, state, sink),

@@ -26,6 +26,7 @@ use rayon::prelude::*;
 
 use crate::forces::{KernelSettings, PARTICLE_CHUNK};
 use crate::periodic::ImageTable;
+use crate::simd::{SimdLevel, WithReal};
 
 /// Entries per parallel task (fixed: results never depend on it).
 pub(crate) const PAIR_CHUNK: usize = 4096;
@@ -327,22 +328,35 @@ fn kinematics<R: Real>(c: &PairCtx, b: &Block, k: usize) -> (Kinematics<R>, R, R
 /// uniform law has, so that its instantiation has no branch or select for absent parts); the
 /// formulas are the laws' own ([`PairLaw::forces`]).
 pub(crate) trait Shape {
+    /// Whether the instantiation serves a uniform law only (no per-group law look-up).
+    const UNIFORM: bool = true;
     /// Whether `law` has this composition.
     fn matches(law: &PairLaw) -> bool;
     /// `law` with its parts' kinds fixed at compile time (`law` must [`Self::matches`]).
     fn narrow<R: Real>(law: &PairLaw<R>) -> PairLaw<R>;
+    /// Runs `op` at `level`, among the widths this composition is compiled for (AVX2 x4 and
+    /// AVX-512; the general composition: every level).
+    #[inline(always)]
+    fn dispatch<Op: WithReal>(level: SimdLevel, op: Op) -> Op::Output {
+        crate::simd::dispatch_wide(level, op)
+    }
 }
 
 /// Any composition (laws resolved per group).
 pub(crate) struct AnyShape;
 
 impl Shape for AnyShape {
+    const UNIFORM: bool = false;
     fn matches(_: &PairLaw) -> bool {
         true
     }
     #[inline(always)]
     fn narrow<R: Real>(law: &PairLaw<R>) -> PairLaw<R> {
         *law
+    }
+    #[inline(always)]
+    fn dispatch<Op: WithReal>(level: SimdLevel, op: Op) -> Op::Output {
+        crate::simd::dispatch(level, op)
     }
 }
 
@@ -404,7 +418,7 @@ shape!(
 /// Computes the lanes `0..n` of a block (`n` a multiple of `R::LANES`, padded) and writes
 /// their results into it.
 #[inline(always)]
-fn compute<R: Real>(c: &PairCtx, uniform: Option<&PairLaw<R>>, b: &mut Block, n: usize, parts: Parts) {
+fn compute<R: Real, S: Shape>(c: &PairCtx, uniform: Option<&PairLaw<R>>, b: &mut Block, n: usize, parts: Parts) {
     let mut k = 0;
     while k < n {
         let (kin, a_i, a_j) = kinematics::<R>(c, b, k);
@@ -427,6 +441,7 @@ fn compute<R: Real>(c: &PairCtx, uniform: Option<&PairLaw<R>>, b: &mut Block, n:
         let law_of = |l: usize| c.table.pair(c.species[b.i[k + l]] as usize, c.species[b.j[k + l]] as usize);
         let f: Forces<R> = match uniform {
             Some(law) => law.forces(&kin, &mut springs),
+            None if S::UNIFORM => unreachable!("a composition's kernel runs a uniform law"),
             None => {
                 let first = law_of(0);
                 if (1..R::LANES).all(|l| law_of(l).same_shape(first)) {
@@ -626,7 +641,7 @@ pub(crate) fn run<R: Real, S: Shape>(
         }
         n += 1;
         if n == BLOCK {
-            compute::<R>(c, uniform.as_ref(), &mut b, n, parts);
+            compute::<R, S>(c, uniform.as_ref(), &mut b, n, parts);
             scatter(c, &b, n, parts, &mut state, &mut sink);
             n = 0;
         }
@@ -634,7 +649,7 @@ pub(crate) fn run<R: Real, S: Shape>(
     if n > 0 {
         let padded = n.div_ceil(R::LANES) * R::LANES;
         b.pad(n, padded);
-        compute::<R>(c, uniform.as_ref(), &mut b, padded, parts);
+        compute::<R, S>(c, uniform.as_ref(), &mut b, padded, parts);
         scatter(c, &b, n, parts, &mut state, &mut sink);
     }
     if let Sink::Direct { force, torque, row } = &mut sink

@@ -125,3 +125,30 @@ pub(crate) fn with_avx2<T>(f: impl FnOnce() -> T) -> T {
     }
     f()
 }
+
+/// Runs `op` at the AVX2 x4 or AVX-512 level only (for code compiled at no other width);
+/// `level` must be one of the two and available.
+#[inline(always)]
+pub(crate) fn dispatch_wide<Op: WithReal>(level: SimdLevel, op: Op) -> Op::Output {
+    #[cfg(target_arch = "x86_64")]
+    match level {
+        SimdLevel::Avx2 => {
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                return simd.vectorize(
+                    #[inline(always)]
+                    || op.run::<Lanes<4>>(),
+                );
+            }
+        }
+        SimdLevel::Avx512 => {
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                return simd.vectorize(
+                    #[inline(always)]
+                    || op.run::<Lanes<8>>(),
+                );
+            }
+        }
+        _ => {}
+    }
+    unreachable!("no wide kernel at {level:?}")
+}
