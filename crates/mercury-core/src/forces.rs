@@ -12,8 +12,8 @@ use crate::Simulation;
 use crate::integrate::Integrator;
 use crate::neighbors::{CarriedContact, PairList, WallState};
 use crate::pairs::{
-    AnyShape, EntryState, HertzMindlin, HertzMindlinRollingTorsion, Linear, LinearSliding, PAIR_CHUNK, PairCtx, Shape, Sink,
-    gather_slots, pieces,
+    AnyShape, EntryState, HertzMindlin, HertzMindlinRollingTorsion, Linear, LinearSliding, PAIR_CHUNK, PairCtx, Shape,
+    Sink, gather_slots, pieces,
 };
 use crate::simd::{SimdLevel, WithReal};
 

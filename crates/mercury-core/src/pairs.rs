@@ -19,7 +19,7 @@
 
 use glam::DVec3;
 use mercury_contact::{
-    AdhesionModel, ContactHistory, FrictionModel, Forces, Kinematics, MAX_LANES, Mask, NormalModel, PairLaw, Real,
+    AdhesionModel, ContactHistory, Forces, FrictionModel, Kinematics, MAX_LANES, Mask, NormalModel, PairLaw, Real,
     SpeciesTable, Springs, TangentialModel, V3,
 };
 use rayon::prelude::*;
@@ -448,8 +448,9 @@ fn compute<R: Real, S: Shape>(c: &PairCtx, uniform: Option<&PairLaw<R>>, b: &mut
                     PairLaw::gather::<R>(law_of).forces(&kin, &mut springs)
                 } else {
                     // Laws of different kinds: lane by lane, with the same formulas.
-                    let mut out = [Forces::<f64> { normal_force: 0.0, tangential_force: V3::zero(), torque: V3::zero() };
-                        MAX_LANES];
+                    let mut out =
+                        [Forces::<f64> { normal_force: 0.0, tangential_force: V3::zero(), torque: V3::zero() };
+                            MAX_LANES];
                     let mut hist = [Springs::<f64>::default(); MAX_LANES];
                     for l in 0..R::LANES {
                         hist[l] = springs.lane(l);
