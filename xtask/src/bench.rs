@@ -73,7 +73,7 @@ pub fn fcc_scene(o: &FccOptions) -> anyhow::Result<Simulation> {
 
 fn with_benchmark_friction(s: Species) -> anyhow::Result<Species> {
     // Tangential history spring 2/7 k_n, dashpot 7.5, Coulomb mu = 0.5.
-    Ok(s.with_sliding_friction(57142.857, 7.5, 0.5)?)
+    Ok(s.with_sliding_friction(Friction { stiffness: 57142.857, dissipation: 7.5, coefficient: 0.5 })?)
 }
 
 /// Runs the fcc benchmark; returns particle-steps per second.
@@ -208,7 +208,11 @@ pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulati
     let mut sim = Simulation::new("scaling");
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true, true, true])?;
-    sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(3e3, 2.0, 0.5)?);
+    sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(Friction {
+        stiffness: 3e3,
+        dissipation: 2.0,
+        coefficient: 0.5,
+    })?);
     let m_small = 4.0 / 3.0 * std::f64::consts::PI * rmin.powi(3);
     let tc = Species::linear(1.0, 1e4, 5.0)?.normal.collision_time(0.5 * m_small)?;
     sim.set_time_step(tc / 50.0)?;
@@ -332,7 +336,7 @@ pub fn reduced(steps: u64) -> anyhow::Result<()> {
         rows.push(("fcc, reduced model", reduced.model_summary(), time_steps(&mut reduced, steps)?));
         let mut full = fcc_scene(&o)?;
         let s = full.species().get(0).cloned().ok_or_else(|| anyhow::anyhow!("no species"))?;
-        let inert = s.with_sliding_friction(57142.857, 7.5, 0.0)?;
+        let inert = s.with_sliding_friction(Friction { stiffness: 57142.857, dissipation: 7.5, coefficient: 0.0 })?;
         full.species_mut().update(0, |x| *x = inert)?;
         full.set_full_model(true);
         rows.push(("fcc, full model (mu = 0)", full.model_summary(), time_steps(&mut full, steps)?));

@@ -288,7 +288,7 @@ pub fn cooling_tau(k: f64) -> anyhow::Result<f64> {
     let m_red = 0.5;
     let law = LinearViscoelastic::new(k, 0.0)?;
     let tc0 = law.collision_time(m_red)?;
-    let law = LinearViscoelastic::from_collision_time_and_restitution(tc0, 0.9, m_red)?;
+    let law = LinearViscoelastic::for_reduced_mass(tc0, 0.9, m_red)?;
     sim.add_species(Species::linear(rho, law.stiffness, law.dissipation)?);
     let tc = law.collision_time(m_red)?;
     sim.set_time_step(tc / 50.0)?;
@@ -324,7 +324,7 @@ pub fn bed_height(k: f64) -> anyhow::Result<f64> {
     let m = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let law = LinearViscoelastic::new(k, 0.0)?;
     let tc0 = law.collision_time(0.5 * m)?;
-    let law = LinearViscoelastic::from_collision_time_and_restitution(tc0, 0.5, 0.5 * m)?;
+    let law = LinearViscoelastic::for_reduced_mass(tc0, 0.5, 0.5 * m)?;
     sim.add_species(Species::linear(1.0, law.stiffness, law.dissipation)?);
     sim.set_time_step(law.collision_time(0.5 * m)? / 50.0)?;
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;

@@ -189,7 +189,11 @@ impl Material {
             return Ok(s);
         }
         let g_species = self.e / (2.0 * (1.0 + self.nu)) / (2.0 * (2.0 - self.nu));
-        Ok(s.with_mindlin_friction(g_species, (2.0f64 / 3.0).sqrt() * d, mu)?)
+        Ok(s.with_mindlin_friction(Mindlin {
+            shear_modulus: g_species,
+            dissipation: (2.0f64 / 3.0).sqrt() * d,
+            coefficient: mu,
+        })?)
     }
 }
 
@@ -981,11 +985,11 @@ fn law_sliding_to_rolling(_: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "law_sliding_to_rolling";
     let (r, k, mu, v0, dt) = (5e-3, 1e5, 0.3, 0.5, 1e-6);
     let m = sphere_mass(RHO, r);
-    let species = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())?.with_sliding_friction(
-        2.0 / 7.0 * k,
-        2.0 * 0.2 * (2.0 / 7.0 * k * m / 3.5).sqrt(),
-        mu,
-    )?;
+    let species = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())?.with_sliding_friction(Friction {
+        stiffness: 2.0 / 7.0 * k,
+        dissipation: 2.0 * 0.2 * (2.0 / 7.0 * k * m / 3.5).sqrt(),
+        coefficient: mu,
+    })?;
     let t_roll = 2.0 * v0 / (7.0 * mu * G);
     let mut sim = resting_sphere(species, r, k, DVec3::new(v0, 0.0, 0.0), DVec3::ZERO, dt, 4.0 * t_roll)?;
     let t_half = 0.5 * t_roll;
@@ -1024,7 +1028,11 @@ fn plane_species(r: f64, k: f64, mu: f64) -> anyhow::Result<(Species, f64)> {
     let m = sphere_mass(RHO, r);
     let s = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())?;
     let s = if mu > 0.0 {
-        s.with_sliding_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 3.5).sqrt(), mu)?
+        s.with_sliding_friction(Friction {
+            stiffness: 2.0 / 7.0 * k,
+            dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 3.5).sqrt(),
+            coefficient: mu,
+        })?
     } else {
         s
     };
@@ -1054,7 +1062,11 @@ fn law_rolling_friction(_: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "law_rolling_friction";
     let (r, k, mu, mu_r, v0, dt) = (5e-3, 1e5, 0.5, 0.05, 0.1, 1e-6);
     let (s, m) = plane_species(r, k, mu)?;
-    let s = s.with_rolling_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(), mu_r)?;
+    let s = s.with_rolling_friction(Friction {
+        stiffness: 2.0 / 7.0 * k,
+        dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(),
+        coefficient: mu_r,
+    })?;
     let a = r - 0.5 * m * G / k;
     let inertia = 0.4 * m * r * r;
     let t_stop = (v0 / a) * (inertia + m * a * a) / (mu_r * 2.0 * r * m * G);
@@ -1086,7 +1098,11 @@ fn law_torsion_friction(_: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "law_torsion_friction";
     let (r, k, mu_o, w0, dt) = (5e-3, 1e5, 0.05, 20.0, 1e-6);
     let (s, m) = plane_species(r, k, 0.0)?;
-    let s = s.with_torsion_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(), mu_o)?;
+    let s = s.with_torsion_friction(Friction {
+        stiffness: 2.0 / 7.0 * k,
+        dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(),
+        coefficient: mu_o,
+    })?;
     let t_stop = 0.4 * m * r * r * w0 / (2.0 * r * mu_o * m * G);
     let mut sim = resting_sphere(s, r, k, DVec3::ZERO, DVec3::new(0.0, 0.0, w0), dt, 1.2 * t_stop)?;
     let mut trace = Vec::new();
@@ -1132,7 +1148,11 @@ fn law_adhesion(_: &Path) -> anyhow::Result<Vec<Check>> {
     let mut checks = Vec::new();
     for irreversible in [false, true] {
         let s = Species::linear(RHO, k, 0.0)?;
-        let s = if irreversible { s.with_irreversible_adhesion(fa, ka)? } else { s.with_reversible_adhesion(fa, ka)? };
+        let s = if irreversible {
+            s.with_irreversible_adhesion(Adhesion { max_force: fa, stiffness: ka })?
+        } else {
+            s.with_reversible_adhesion(Adhesion { max_force: fa, stiffness: ka })?
+        };
         let mut sim = Simulation::new("adhesion");
         sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01))?;
         sim.set_time_step(dt)?;
@@ -1236,7 +1256,7 @@ fn law_jkr(_: &Path) -> anyhow::Result<Vec<Check>> {
         }
     }
     let pull = |factor: f64| -> anyhow::Result<Pull> {
-        let s = Species::hertz(RHO, e_mod, nu, 0.5)?.with_jkr_adhesion(w, reach)?;
+        let s = Species::hertz(RHO, e_mod, nu, 0.5)?.with_jkr_adhesion(Jkr { surface_energy: w, reach })?;
         let mut sim = Simulation::new("jkr");
         sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01))?;
         sim.set_time_step(period / 100.0)?;
@@ -1398,7 +1418,11 @@ fn sticking_spring(dir: &Path, pair: bool) -> anyhow::Result<Vec<Check>> {
     let (r, k, kick, dt) = (5e-3, 1e5, 1e-3, 2e-7);
     let kt = 2.0 / 7.0 * k;
     let m = sphere_mass(RHO, r);
-    let species = Species::linear(RHO, k, 0.0)?.with_sliding_friction(kt, 0.0, 0.8)?;
+    let species = Species::linear(RHO, k, 0.0)?.with_sliding_friction(Friction {
+        stiffness: kt,
+        dissipation: 0.0,
+        coefficient: 0.8,
+    })?;
     let delta = m * G / k;
     let a = r - 0.5 * delta;
     let m_eff = 1.0 / (1.0 / m + a * a / (0.4 * m * r * r));

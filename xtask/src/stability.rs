@@ -84,7 +84,7 @@ pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyho
                 // Stiffness k with restitution e: t_c from k and e.
                 let ln = -e.ln();
                 let tc = tc0 * (1.0 + (ln / PI).powi(2)).sqrt();
-                LinearViscoelastic::from_collision_time_and_restitution(tc, e, 1.0)?
+                LinearViscoelastic::for_reduced_mass(tc, e, 1.0)?
             };
             let tc = l.collision_time(1.0)?;
             (Species::linear(unit_density(), l.stiffness, l.dissipation)?, tc, l.stiffness)
@@ -261,7 +261,7 @@ pub fn collision(law: CollisionLaw, integrator: Integrator, ratio: f64) -> anyho
     let m_red = 0.5 * m;
     let (species, exact_tc) = match law {
         CollisionLaw::Linear => {
-            let l = LinearViscoelastic::from_collision_time_and_restitution(tc, 1.0, m_red)?;
+            let l = LinearViscoelastic::for_reduced_mass(tc, 1.0, m_red)?;
             (Species::linear(1.0, l.stiffness, l.dissipation)?, tc)
         }
         CollisionLaw::Hertz => {
@@ -347,4 +347,106 @@ pub fn k_independence(
         runs.push((ki, o, start.elapsed().as_secs_f64()));
     }
     Ok(KIndependence { runs })
+}
+
+// ----- accuracy of the restitution against the time step -----
+
+/// The normal law of [`worst_restitution_error`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AccuracyLaw {
+    /// Linear spring-dashpot set from `(t_c, e)`; reference: the closed form `e`.
+    Linear,
+    /// Hertz with MercuryDPM's dashpot (`HertzViscoelastic::from_restitution`), `E*` chosen for
+    /// the elastic contact time `t_c` at the approach speed; reference: the same collision at
+    /// 2000 steps per collision.
+    Hertz,
+}
+
+/// One head-on collision of two equal spheres (radius 1, density 1, approach speed 1) at
+/// `dt = t_c / steps`, the contact starting `phase` of a step after a step boundary: the
+/// measured restitution (relative velocity after over before).
+fn collision_restitution(
+    law: AccuracyLaw,
+    e: f64,
+    steps: f64,
+    integrator: Integrator,
+    phase: f64,
+) -> anyhow::Result<f64> {
+    let (r, v0, tc) = (1.0, 1.0, 1e-2);
+    let m_red = 0.5 * 4.0 / 3.0 * PI * r * r * r;
+    let mut sim = Simulation::new("collision");
+    sim.set_domain(DVec3::splat(-4.0), DVec3::splat(4.0))?;
+    let species = match law {
+        AccuracyLaw::Linear => {
+            let l = LinearViscoelastic::for_reduced_mass(tc, e, m_red)?;
+            Species::linear(1.0, l.stiffness, l.dissipation)?
+        }
+        AccuracyLaw::Hertz => {
+            let t1 = HertzViscoelastic::new(1.0, 0.0)?.collision(m_red, 0.5 * r, v0)?.time;
+            let h = HertzViscoelastic::from_restitution((t1 / tc).powf(2.5), e)?;
+            Species::new(1.0, NormalModel::HertzianViscoelastic(h))?
+        }
+    };
+    sim.add_species(species);
+    let dt = tc / steps;
+    sim.set_time_step(dt)?;
+    sim.set_integrator(integrator);
+    let gap0 = v0 * dt * (3.0 + phase);
+    let x = r + 0.5 * gap0;
+    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0)))?;
+    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0)))?;
+    sim.set_time_max(gap0 / v0 + 3.0 * tc + 5.0 * dt)?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let p = sim.particles();
+    Ok((p.velocity()[1].x - p.velocity()[0].x) / v0)
+}
+
+/// The worst relative restitution error `|e(dt) / e_ref - 1|` of the collision of
+/// [`collision_restitution`] at `dt = t_c / steps_per_collision`, over `phases` contact
+/// onsets spread over one step (in a real scene a collision starts anywhere within a step).
+/// A NaN is returned as such, never lost in the maximum.
+pub fn worst_restitution_error(
+    law: AccuracyLaw,
+    e: f64,
+    steps_per_collision: f64,
+    integrator: Integrator,
+    phases: usize,
+) -> anyhow::Result<f64> {
+    let e_ref = match law {
+        AccuracyLaw::Linear => e,
+        AccuracyLaw::Hertz => collision_restitution(law, e, 2000.0, Integrator::VelocityVerlet, 0.37)?,
+    };
+    let mut worst = 0.0f64;
+    for k in 0..phases {
+        let phase = (k as f64 + 0.37) / phases as f64;
+        let e_out = collision_restitution(law, e, steps_per_collision, integrator, phase)?;
+        let err = (e_out / e_ref - 1.0).abs();
+        worst = if err.is_nan() || worst.is_nan() { f64::NAN } else { worst.max(err) };
+    }
+    Ok(worst)
+}
+
+#[cfg(test)]
+mod accuracy_probe {
+    #[test]
+    #[ignore]
+    fn probe() {
+        use super::AccuracyLaw;
+        use mercury::core::Integrator;
+        for (law, integ) in [
+            (AccuracyLaw::Linear, Integrator::VelocityVerlet),
+            (AccuracyLaw::Hertz, Integrator::VelocityVerlet),
+            (AccuracyLaw::Linear, Integrator::SymplecticEuler),
+            (AccuracyLaw::Linear, Integrator::ForestRuth),
+        ] {
+            for e in [1.0, 0.88, 0.5, 0.3, 0.1] {
+                let mut line = format!("{law:?} {} e={e}:", integ.name());
+                for n in [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0] {
+                    let w = super::worst_restitution_error(law, e, n + 0.13, integ, 16).unwrap();
+                    line += &format!(" {n}:{w:.2e}");
+                }
+                println!("{line}");
+            }
+        }
+    }
 }

@@ -21,6 +21,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "stability_limits", gold: false, long: false, run: limits },
         Case { name: "stability_overlap_fault", gold: false, long: false, run: overlap_fault },
         Case { name: "stability_rayleigh_check", gold: false, long: false, run: rayleigh_check },
+        Case { name: "stability_accuracy", gold: false, long: false, run: accuracy },
     ]
 }
 
@@ -355,4 +356,26 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
         ok && line(&text).contains("a lower bound: nu = 0"),
     ));
     Ok(checks)
+}
+
+/// Worst restitution error against steps per collision (table).
+fn accuracy(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let mut t = String::from("# integrator e steps worst_rel_error\n");
+    for integ in [Integrator::VelocityVerlet, Integrator::VelocityVerletHalfStep] {
+        for e in [1.0, 0.95, 0.88, 0.8, 0.5] {
+            for n in [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0] {
+                let w = crate::stability::worst_restitution_error(
+                    crate::stability::AccuracyLaw::Linear,
+                    e,
+                    n + 0.13,
+                    integ,
+                    16,
+                )?;
+                t += &format!("{} {e} {n} {w:.4e}\n", integ.name());
+            }
+        }
+    }
+    std::fs::write(dir.join("accuracy.txt"), &t)?;
+    println!("{t}");
+    Ok(vec![Check::pass("stability_accuracy", "table", "written", "-")])
 }

@@ -3,14 +3,17 @@
 use std::path::Path;
 
 use anyhow::bail;
+use mercury::Dimension;
+use mercury::fmt::{count, sig};
+use mercury::io::flows::{read_discharge, read_profile};
 use mercury::io::vtk::{read_pvd, read_vtu_summary};
-use mercury::io::{EneRecord, fmt_g, read_data, read_ene, read_restart, read_text};
-use mercury::{Dimension, WallShape};
+use mercury::io::{EneRecord, read_data, read_ene, read_restart, read_text, read_track};
 
 use crate::fstat::summarize_fstat;
 
+/// Six significant digits: a summary that a physicist can compare between runs.
 fn g(x: f64) -> String {
-    fmt_g(x, 6)
+    sig(x, 6)
 }
 
 fn range(a: f64, b: f64) -> String {
@@ -92,30 +95,102 @@ fn restart_info(path: &Path) -> anyhow::Result<Vec<String>> {
         Dimension::Two => "2D",
         Dimension::Three => "3D",
     };
-    let walls: Vec<&str> = sim
-        .walls()
-        .iter()
-        .map(|w| match w.shape {
-            WallShape::Infinite(_) => "infinite",
-            WallShape::Intersection(_) => "intersection",
-            WallShape::Axisymmetric(_) => "axisymmetric",
-        })
-        .collect();
     let n_int = sim.pair_contacts().len() + sim.wall_contacts().len();
-    Ok(vec![
+    let mut lines = vec![
         format!("{}: mercury restart file", path.display()),
         format!("name: {}", sim.name()),
         format!("time: {} of {} (step {}, dt = {})", g(sim.time()), g(sim.time_max()), sim.steps(), g(sim.time_step())),
         format!("dimension: {dim}"),
         format!("particles: {}", sim.particles().len()),
         format!("species: {}", sim.species().len()),
-        format!(
-            "walls: {}{}",
-            walls.len(),
-            if walls.is_empty() { String::new() } else { format!(" ({})", walls.join(", ")) }
-        ),
-        format!("interactions: {n_int}"),
-    ])
+        format!("walls: {}", sim.walls().len()),
+    ];
+    for (i, w) in sim.walls().iter().enumerate() {
+        lines.push(format!("  wall {i}: {}", w.shape.describe()));
+    }
+    lines.push(format!("interactions: {n_int}"));
+    Ok(lines)
+}
+
+fn profile_info(path: &Path) -> anyhow::Result<Vec<String>> {
+    let rows = read_profile(path)?;
+    let mut out = vec![format!("{}: time-averaged depth profile", path.display())];
+    // The comment line: `# samples N axis A area S`.
+    if let Some(head) = read_text(path)?.lines().find(|l| l.starts_with('#')) {
+        let t: Vec<&str> = head.trim_start_matches('#').split_whitespace().collect();
+        let get = |k: &str| t.iter().position(|w| *w == k).and_then(|i| t.get(i + 1)).copied().unwrap_or("?");
+        let axis = match get("axis") {
+            "0" => "x",
+            "1" => "y",
+            "2" => "z",
+            a => a,
+        };
+        out.push(format!("samples: {}, depth axis {axis}, cross-section {}", get("samples"), get("area")));
+    }
+    out.push(format!("bins: {}", rows.len()));
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else { return Ok(out) };
+    out.push(format!("depth: {} (bin centres)", range(first.z, last.z)));
+    let dense = rows.iter().max_by(|a, b| a.solid_fraction.total_cmp(&b.solid_fraction)).unwrap_or(first);
+    out.push(format!("largest solid fraction: {} at {}", g(dense.solid_fraction), g(dense.z)));
+    let fast = rows.iter().max_by(|a, b| a.velocity[0].abs().total_cmp(&b.velocity[0].abs())).unwrap_or(first);
+    out.push(format!("largest |vx|: {} at {}", g(fast.velocity[0]), g(fast.z)));
+    // Where the bed ends: the highest bin above half the largest solid fraction.
+    if let Some(top) =
+        rows.iter().filter(|r| r.solid_fraction > 0.5 * dense.solid_fraction).map(|r| r.z).reduce(f64::max)
+    {
+        out.push(format!("flow height (solid fraction above half its largest): {}", g(top)));
+    }
+    Ok(out)
+}
+
+fn discharge_info(path: &Path) -> anyhow::Result<Vec<String>> {
+    let d = read_discharge(path)?;
+    let mut out = vec![format!("{}: discharge curve (mass through the outlet against time)", path.display())];
+    for (k, v) in &d.meta {
+        out.push(format!("{k}: {}", g(*v)));
+    }
+    out.push(format!("records: {}", d.records.len()));
+    let (Some(first), Some(last)) = (d.records.first(), d.records.last()) else {
+        out.push("no particle left through the outlet".into());
+        return Ok(out);
+    };
+    out.push(format!("time: {}", range(first.time, last.time)));
+    out.push(format!("discharged: {}, mass {}", count(last.count, "particle"), g(last.mass)));
+    if last.time > first.time {
+        out.push(format!(
+            "mean rate over the records: {} mass per unit time",
+            g((last.mass - first.mass) / (last.time - first.time))
+        ));
+    }
+    Ok(out)
+}
+
+fn track_info(path: &Path) -> anyhow::Result<Vec<String>> {
+    let rows = read_track(path)?;
+    let mut out = vec![format!("{}: particle track", path.display())];
+    let mut ids: Vec<u64> = rows.iter().map(|r| r.id).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let list: Vec<String> = ids.iter().map(u64::to_string).collect();
+    out.push(format!("particles: {} (id {})", ids.len(), list.join(", ")));
+    out.push(format!("lines: {}", rows.len()));
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else { return Ok(out) };
+    out.push(format!("time: {}", range(first.time, last.time)));
+    for id in &ids {
+        let mine: Vec<_> = rows.iter().filter(|r| r.id == *id).collect();
+        if let (Some(a), Some(b)) = (mine.first(), mine.last()) {
+            let v = |x: mercury::DVec3| format!("({}, {}, {})", g(x.x), g(x.y), g(x.z));
+            out.push(format!(
+                "id {id}: {}, from {} at t = {} to {} at t = {}",
+                count(mine.len(), "record"),
+                v(a.position),
+                g(a.time),
+                v(b.position),
+                g(b.time)
+            ));
+        }
+    }
+    Ok(out)
 }
 
 fn vtu_info(path: &Path) -> anyhow::Result<Vec<String>> {
@@ -174,8 +249,11 @@ pub(crate) fn info_command(path: &Path) -> anyhow::Result<()> {
         Some("restart") => restart_info(path)?,
         Some("vtu") => vtu_info(path)?,
         Some("pvd") => pvd_info(path)?,
+        Some("profile") => profile_info(path)?,
+        Some("discharge") => discharge_info(path)?,
+        Some("track") => track_info(path)?,
         other => bail!(
-            "{}: unknown kind of file{}; expected .data, .ene, .fstat, .restart, .vtu or .pvd",
+            "{}: unknown kind of file{}; expected .data, .ene, .fstat, .restart, .profile, .discharge, .track, .vtu or .pvd",
             path.display(),
             other.map(|e| format!(" '.{e}'")).unwrap_or_default()
         ),

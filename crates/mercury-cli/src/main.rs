@@ -1,16 +1,19 @@
 //! `mercury`: the command-line front door to mercury's runs and files.
 //!
-//! - `mercury plot NAME.ene [--out FILE.svg|.png]`: energies against time.
+//! - `mercury plot FILE [--x COLUMN] [--y COLUMNS] [--out FILE.svg|.png]`: energies,
+//!   profiles, discharge curves, a `.data` record or particle tracks.
 //! - `mercury info FILE`: a summary of any output file (`.data`, `.ene`, `.fstat`,
-//!   `.restart`, `.vtu`, `.pvd`).
+//!   `.restart`, `.profile`, `.discharge`, `.track`, `.vtu`, `.pvd`).
 //! - `mercury convert NAME.data --to vtk [--out DIR] [--binary]`: ParaView files from a
 //!   `.data` file.
 //! - `mercury resume FILE.restart [--tmax T] [--out DIR]`: continue a run, with a progress
 //!   bar on stderr.
 //!
-//! - `mercury run SCENE.toml [--out DIR] [--tmax T] [--quiet]`: run a scene file, with a
-//!   progress bar on stderr.
-//! - `mercury check SCENE.toml`: validate a scene file and print what will be simulated.
+//! - `mercury run SCENE.toml [--set KEY=VALUE]... [options]`: run a scene file, with a
+//!   progress bar on stderr; every option of the drivers (`--tmax`, `--dt`, `--integrator`,
+//!   `--escape`, `--vtk-format`, ...: one definition, `mercury::driver::DriverArgs`).
+//! - `mercury check SCENE.toml [--set KEY=VALUE]... [--tmax T] [--dt DT] [--integrator NAME]`:
+//!   validate a scene file and print what will be simulated.
 //!
 //! Every error is one line `error: ...` naming the file, with exit code 1.
 
@@ -42,19 +45,14 @@ enum Command {
     /// Run a scene file (TOML): build the simulation, run it, write its files
     Run(scene::RunArgs),
     /// Validate a scene file and print what will be simulated
-    Check {
-        /// The scene file
-        scene: PathBuf,
-    },
-    /// Plot the energies of a run (NAME.ene) against time, as SVG or PNG
-    Plot {
-        /// The energy file
-        ene: PathBuf,
-        /// Output image (.svg or .png) [default: NAME.png beside the .ene file]
-        #[arg(long, value_name = "FILE")]
-        out: Option<PathBuf>,
-    },
-    /// Summarise an output file: .data, .ene, .fstat, .restart, .vtu or .pvd
+    Check(scene::CheckArgs),
+    /// Plot a run's file as SVG or PNG: energies (.ene), a depth profile (.profile), a
+    /// discharge curve (.discharge), a record's particles (.data) or particle tracks (.track);
+    /// --x and --y pick any columns
+    #[command(long_about = PLOT_HELP)]
+    Plot(plot::PlotArgs),
+    /// Summarise an output file: .data, .ene, .fstat, .restart, .profile, .discharge, .track,
+    /// .vtu or .pvd
     Info {
         /// The file
         file: PathBuf,
@@ -69,13 +67,33 @@ enum Command {
         /// Output folder [default: a folder `vtk` beside the .data file]
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Write base64 binary arrays instead of ASCII
-        #[arg(long)]
+        /// Encoding of the arrays (the drivers' --vtk-format)
+        #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
+        vtk_format: mercury::driver::VtkFormatArg,
+        /// The same as --vtk-format binary
+        #[arg(long, hide = true)]
         binary: bool,
     },
     /// Continue a run from its restart file, writing its files on (with a progress bar)
     Resume(resume::ResumeArgs),
 }
+
+/// `mercury plot --help`: the columns and defaults of each kind of file.
+const PLOT_HELP: &str = "Plot a run's file as SVG or PNG. --x and --y pick columns (--y a,b draws several).
+
+Defaults and columns:
+  .ene        the five energies against time; time gravitational kinetic rotational elastic total comx comy comz
+  .profile    vx against z (depth up); z solidFraction density vx vy vz sxx syy szz sxy sxz syz kxx kyy kzz kxz
+  .discharge  mass against time; time mass count
+  .data       one record's particles, z against x (2D: y against x); --record N (negative: from the end) or
+              --time T [default: the last]; x y z vx vy vz r alpha beta gamma wx wy wz info index
+              (2D: x y vx vy r theta neg_wz info index)
+  .track      z against time, a curve per particle (--id to choose); time id x y z vx vy vz wx wy wz fx fy fz
+
+Examples:
+  mercury plot out/chute/chute.profile --x solidFraction
+  mercury plot out/hopper/hopper.discharge --y count
+  mercury plot out/free_fall/free_fall.data --x vx --y y --time 0.5";
 
 /// Conversion targets.
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,32 +119,54 @@ pub(crate) fn stem(path: &Path) -> anyhow::Result<String> {
         .with_context(|| format!("{}: cannot take a run name from this file name", path.display()))
 }
 
-fn convert(data: &Path, out: Option<PathBuf>, binary: bool) -> anyhow::Result<()> {
+fn convert(data: &Path, out: Option<PathBuf>, format: VtkFormat) -> anyhow::Result<()> {
     expect_extension(data, "data", "a data file")?;
     let name = stem(data)?;
     let records = read_data(data)?;
     let dir = out.unwrap_or_else(|| data.parent().unwrap_or(Path::new(".")).join("vtk"));
-    let format = if binary { VtkFormat::Binary } else { VtkFormat::Ascii };
     let pvd = write_data_series(&records, data, &dir, &name, format)?;
     let n = records.len();
     let files = match n {
-        0 => "no records".to_string(),
         1 => format!("{name}_0.vtu"),
         _ => format!("{name}_0.vtu .. {name}_{}.vtu", n - 1),
     };
-    println!("{}: {n} records -> {} ({files}) in {}", data.display(), pvd.display(), dir.display());
+    println!(
+        "{}: {} -> {} ({files}) in {}",
+        data.display(),
+        mercury::fmt::count(n, "record"),
+        pvd.display(),
+        dir.display()
+    );
     Ok(())
 }
 
 fn run(cli: Cli) -> anyhow::Result<Option<u8>> {
     match cli.command {
         Command::Run(args) => scene::run_command(&args),
-        Command::Check { scene } => scene::check_command(&scene).map(|()| None),
-        Command::Plot { ene, out } => plot::plot_command(&ene, out).map(|()| None),
+        Command::Check(args) => scene::check_command(&args).map(|()| None),
+        Command::Plot(args) => plot::plot_command(&args).map(|()| None),
         Command::Info { file } => info::info_command(&file).map(|()| None),
-        Command::Convert { data, to: Target::Vtk, out, binary } => convert(&data, out, binary).map(|()| None),
+        Command::Convert { data, to: Target::Vtk, out, vtk_format, binary } => {
+            let format = if binary { VtkFormat::Binary } else { vtk_format.into() };
+            convert(&data, out, format).map(|()| None)
+        }
         Command::Resume(args) => resume::resume_command(&args),
     }
+}
+
+/// The error and its causes, each cause only when the text so far does not already say it
+/// (an OS error is part of the message of the error that wraps it; printing the chain would
+/// repeat it).
+fn message(e: &anyhow::Error) -> String {
+    let mut s = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !s.contains(&c) {
+            s.push_str(": ");
+            s.push_str(&c);
+        }
+    }
+    s
 }
 
 fn main() -> ExitCode {
@@ -135,7 +175,7 @@ fn main() -> ExitCode {
         Ok(None) => ExitCode::SUCCESS,
         Ok(Some(code)) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }

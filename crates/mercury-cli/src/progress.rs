@@ -93,7 +93,12 @@ impl<'a> Progress<'a> {
         let steps = sim.steps() - self.first_step.unwrap_or(sim.steps());
         let secs = now.duration_since(self.started).as_secs_f64();
         let rate = if secs > 0.0 { steps as f64 * sim.particles().len() as f64 / secs } else { 0.0 };
-        self.bar.set_message(format!("t = {:.4e} / {:.4e}, {rate:.2e} particle-steps/s", sim.time(), self.t_end));
+        self.bar.set_message(format!(
+            "t = {} / {}, {} particle-steps/s",
+            mercury::fmt::sig(sim.time(), 5),
+            mercury::fmt::num(self.t_end),
+            mercury::fmt::sig(rate, 3)
+        ));
         self.bar.set_position((fraction * TICKS as f64) as u64);
         self.last_draw = Some(now);
     }

@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, VtkFormatArg, non_negative_f64};
+use mercury::driver::{Announce, ThreadsArg, VtkArgs, non_negative_f64, summary_line};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
+use mercury::fmt::{Num, count};
 use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
 use mercury::{NoHooks, Output};
 
@@ -18,18 +19,16 @@ pub(crate) struct ResumeArgs {
     /// The restart file (NAME.restart) of an earlier run
     pub restart: PathBuf,
     /// Final simulated time [default: the one stored in the restart file]
-    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    #[arg(long, value_name = "T", value_parser = non_negative_f64, allow_negative_numbers = true)]
     pub tmax: Option<f64>,
     /// Folder for the output files; the run's files there are continued [default: the
     /// restart file's folder]
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
-    #[arg(long)]
-    pub vtk: bool,
-    /// Encoding of the ParaView files' arrays
-    #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
-    pub vtk_format: VtkFormatArg,
+    #[command(flatten)]
+    pub vtk: VtkArgs,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// Print nothing but errors (no progress bar)
     #[arg(long, short)]
     pub quiet: bool,
@@ -41,26 +40,29 @@ pub(crate) struct ResumeArgs {
 pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let path = &args.restart;
     expect_extension(path, "restart", "a restart file")?;
+    args.threads.apply().map_err(anyhow::Error::from_boxed)?;
     let restart = read_restart(path)?;
     let (mut sim, settings, lengths) = (restart.sim, restart.settings, restart.file_lengths);
     if let Some(t) = args.tmax {
-        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+        sim.set_time_max(t).with_context(|| format!("--tmax {}", Num(t)))?;
     }
     let dir = args.out.clone().unwrap_or_else(|| path.parent().unwrap_or(Path::new(".")).to_path_buf());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     let name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
-    let mut vtk =
-        if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
+    let mut vtk = match args.vtk.format() {
+        Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
+        None => None,
+    };
     if !args.quiet {
         eprintln!(
-            "{name}: continuing from t = {} (step {}) to t = {} with dt = {}, {} particles",
-            sim.time(),
+            "{name}: continuing from t = {} (step {}) to t = {} with dt = {}, {}",
+            Num(sim.time()),
             sim.steps(),
-            sim.time_max(),
-            sim.time_step(),
-            sim.particles().len()
+            Num(sim.time_max()),
+            Num(sim.time_step()),
+            count(sim.particles().len(), "particle")
         );
         eprintln!("{name}: output: {}", files.settings().describe(vtk.is_some()));
     }
@@ -78,7 +80,7 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
         sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
     let restart_path = files.path("restart");
-    let resume = || vec![faults::mercury_resume_command(&restart_path, &dir, args.vtk)];
+    let resume = || vec![faults::mercury_resume_command(&restart_path, &dir, vtk.is_some())];
     let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume())
         .map_err(anyhow::Error::from_boxed)?
     {
@@ -86,10 +88,7 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
         faults::RunEnd::Stopped(code) => return Ok(Some(code)),
     };
     if !args.quiet {
-        eprintln!(
-            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
-            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
-        );
+        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
         eprintln!("{name}: {}", mercury::driver::wrote_line(&dir, &name, files.settings(), vtk.is_some()));
     }
     Ok(None)

@@ -6,126 +6,136 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, OutputFile, non_negative_f64, select_files, wrote_line};
+use mercury::driver::{
+    Announce, DriverArgs, OutputFile, SimArgs, add_file, start_line, summary_line, track_line, wrote_line,
+};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
+use mercury::fmt::{Num, count, num, sig, vector};
 use mercury::io::scene::BuiltScene;
-use mercury::io::{FileOutput, FileSpec, VtkFormat, VtkOutput, read_restart, read_scene};
+use mercury::io::scene::read_scene_with;
+use mercury::io::{FileOutput, FileSpec, TrackOutput, VtkOutput, read_restart};
 use mercury::{Dimension, Output, Simulation};
 
 use crate::expect_extension;
 use crate::progress::Progress;
 
-/// Options of `mercury run`.
+/// `--set KEY=VALUE`, shared by `mercury run` and `mercury check`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub(crate) struct SetArgs {
+    /// Override a scene key, checked as if the file said so (repeatable): a dotted path
+    /// (`species.grain.friction.coefficient`, `wall[2].position`; a [[table]] entry by name
+    /// or index) and a TOML value (`0.3`, `[0, 0, -9.81]`, `auto`)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Options of `mercury run`: the scene, every option the drivers take (one definition,
+/// `mercury::driver::DriverArgs`) and `--set`.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct RunArgs {
     /// The scene file (TOML, see the README's "Scene files")
     pub scene: PathBuf,
-    /// Folder for the output files (created if missing) [default: out/NAME]
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Final simulated time, overriding the scene's `tmax`
-    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
-    pub tmax: Option<f64>,
-    /// Save every N steps (all files), overriding the scene's intervals
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub save_count: Option<u64>,
-    /// Also write ParaView files (NAME_N.vtu, NAME.pvd), whatever the scene's `[output]` says
-    #[arg(long)]
-    pub vtk: bool,
-    /// Continue from this restart file (written by an earlier run of the same scene, or
-    /// after a fault or a signal); the scene file supplies its actions still to come
-    #[arg(long, value_name = "FILE")]
-    pub restart: Option<PathBuf>,
-    /// Write only these files, overriding the scene's `[output] files`: a comma-separated
-    /// list of `data`, `fstat`, `ene`, `restart`, `profile`, `discharge` (the last two when
-    /// the scene has them), or `none`
-    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
-    pub files: Option<Vec<OutputFile>>,
-    /// Print nothing but errors (no progress bar)
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub common: DriverArgs,
+    #[command(flatten)]
+    pub set: SetArgs,
 }
 
-fn load(path: &Path) -> anyhow::Result<BuiltScene> {
+/// Options of `mercury check`: the scene, what changes the analysis (`--tmax`, `--dt`,
+/// `--integrator`, `--escape`: the drivers' definitions) and `--set`.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct CheckArgs {
+    /// The scene file
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub set: SetArgs,
+}
+
+fn load(path: &Path, set: &SetArgs) -> anyhow::Result<BuiltScene> {
     expect_extension(path, "toml", "a scene file")?;
     // The messages are complete: no error chain (it would repeat the OS error).
-    let scene = read_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let scene = read_scene_with(path, &set.set).map_err(|e| anyhow::anyhow!("{e}"))?;
     scene.build().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--restart FILE]
-/// [--quiet]`. Faults are handled as the drivers handle them: SIGINT/SIGTERM finish the
-/// step and write a restart; a run-time error (blow-up, escaping particle, full disk) leaves
-/// a restart of the last good state and says how to continue. Returns the exit code of a
-/// stopped run.
+/// `mercury run SCENE.toml [--set KEY=VALUE]... [driver options]`: every option of the
+/// drivers ([`DriverArgs`]), applied in the same way. Faults are handled as the drivers
+/// handle them: SIGINT/SIGTERM finish the step and write a restart; a run-time error
+/// (blow-up, escaping particle, full disk) leaves a restart of the last good state and says
+/// how to continue. Returns the exit code of a stopped run.
 pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
-    let BuiltScene { sim, settings, vtk, mut hooks, .. } = load(&args.scene)?;
+    let common = &args.common;
+    common.threads.apply().map_err(anyhow::Error::from_boxed)?;
+    let BuiltScene { sim, settings, vtk, mut hooks, track: scene_track, .. } = load(&args.scene, &args.set)?;
     // `--restart`: the state comes from the restart file, the scene's actions (species
     // changes still to come) from the scene file.
     // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
     // that wrote it, which a `--tmax` may have shortened).
     let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let (mut sim, mut settings, lengths) = match &common.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
-            r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
+            r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {}", Num(scene_tmax)))?;
             (r.sim, r.settings, r.file_lengths)
         }
         None => (sim, settings, None),
     };
-    if let Some(t) = args.tmax {
-        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+    let mut extras = Vec::new();
+    if hooks.has_profile() {
+        extras.push(OutputFile::Profile);
     }
-    if let Some(n) = args.save_count {
-        for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
-            f.save_count = n;
-        }
+    if hooks.has_discharge() {
+        extras.push(OutputFile::Discharge);
     }
-    if let Some(list) = &args.files {
-        let mut extras = Vec::new();
-        if hooks.has_profile() {
-            extras.push(OutputFile::Profile);
-        }
-        if hooks.has_discharge() {
-            extras.push(OutputFile::Discharge);
-        }
-        select_files(list, &extras, &mut settings).map_err(anyhow::Error::msg)?;
-        // Not written, not computed: no profile samples, no bulk density at the opening.
-        if !list.contains(&OutputFile::Profile) {
-            hooks.without_profile();
-        }
-        if !list.contains(&OutputFile::Discharge) {
-            hooks.without_discharge();
-        }
+    if scene_track.is_some() || common.track.is_some() {
+        extras.push(OutputFile::Track);
+    }
+    common.apply(&mut sim, &mut settings, &extras).map_err(anyhow::Error::from_boxed)?;
+    // Not written, not computed: no profile samples, no bulk density at the opening.
+    if !common.writes(OutputFile::Profile) {
+        hooks.without_profile();
+    }
+    if !common.writes(OutputFile::Discharge) {
+        hooks.without_discharge();
     }
     let name = sim.name().to_string();
-    let dir = match (&args.out, &args.restart) {
+    let dir = match (&common.out, &common.restart) {
         (Some(d), _) => d.clone(),
         (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
         (None, None) => PathBuf::from("out").join(&name),
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
-    let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
+    // The command line's `--vtk` / `--vtk-format` win over the scene's `[output]`.
+    let vtk = common.vtk.format().or(vtk);
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
     };
-    if !args.quiet {
-        let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
+    let mut track = match common.track_request(scene_track, files.settings().data.save_count) {
+        Some((ids, every)) => Some(TrackOutput::new(&dir, &name, ids, every)?),
+        None => None,
+    };
+    if !common.quiet {
         eprintln!(
-            "{name}: {} particles, {} walls, {what}, running to t = {} with dt = {}",
-            sim.particles().len(),
-            sim.walls().len(),
-            sim.time_max(),
-            if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
+            "{name}: {}, {}, {}",
+            count(sim.particles().len(), "particle"),
+            count(sim.walls().len(), "wall"),
+            start_line(&sim)
         );
+        for o in &args.set.set {
+            eprintln!("{name}: --set {o}");
+        }
         let mut files = files.settings().describe(vtk_out.is_some());
         for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
             if on {
-                files = if files == "no files" { String::new() } else { files + ", " };
-                files.push_str(&format!(".{ext} at the end"));
+                add_file(&mut files, &format!(".{ext} at the end"));
             }
+        }
+        if let Some(t) = &track {
+            add_file(&mut files, &track_line(t));
         }
         eprintln!("{name}: output: {files}");
     }
@@ -135,17 +145,22 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         if let Some(v) = vtk_out.as_mut() {
             outputs.push(v);
         }
+        if let Some(t) = track.as_mut() {
+            outputs.push(t);
+        }
         let mut sinks = Outputs(outputs);
-        let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
-        let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };
+        let mut progress = Progress::new(&mut sinks, &sim, common.quiet);
+        let mut announce = Announce { name: &name, quiet: common.quiet, inner: &mut hooks };
         let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
         sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
     let restart_path = files.path("restart");
     let resume = || {
         let vtk = if vtk_out.is_some() { " --vtk" } else { "" };
+        // The same overrides, so that the scene's actions still to come are the same.
+        let sets: String = args.set.set.iter().map(|o| format!(" --set '{o}'")).collect();
         vec![format!(
-            "mercury run {} --restart {} --out {}{vtk}",
+            "mercury run {}{sets} --restart {} --out {}{vtk}",
             args.scene.display(),
             restart_path.display(),
             dir.display()
@@ -159,59 +174,44 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     };
     let discharge = hooks.write_discharge(&dir, &name)?;
     let profile = hooks.write_profile(&dir, &name)?;
-    if !args.quiet {
+    if !common.quiet {
         let (inserted, removed, mass) = hooks.boundary_totals();
         if inserted > 0 || removed > 0 {
-            eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {mass:.6e})");
+            eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {})", Num(mass));
         }
         if let Some(p) = &discharge {
             eprintln!("{name}: wrote {}", p.display());
         }
         match &profile {
-            Some((p, n)) => eprintln!("{name}: wrote {} ({n} samples)", p.display()),
+            Some((p, n)) => eprintln!("{name}: wrote {} ({})", p.display(), count(*n, "sample")),
             None if hooks.has_profile() => {
                 eprintln!("{name}: the run ended before the profile's `from`: no profile written")
             }
             None => {}
         }
-        eprintln!(
-            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
-            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
-        );
+        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
         eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+        if let Some(t) = &track {
+            eprintln!("{name}: wrote {}", t.path().display());
+        }
     }
     Ok(None)
 }
 
-/// `mercury check SCENE.toml`: validates the scene and prints what will be simulated.
-pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
-    let built = load(path)?;
-    print!("{}", describe(path, &built));
+/// `mercury check SCENE.toml [--set KEY=VALUE]... [--tmax T] [--dt DT] [--integrator NAME]
+/// [--escape POLICY]`: validates the scene (with the options applied as `mercury run` would)
+/// and prints what will be simulated.
+pub(crate) fn check_command(args: &CheckArgs) -> anyhow::Result<()> {
+    let mut built = load(&args.scene, &args.set)?;
+    args.sim.apply(&mut built.sim).map_err(anyhow::Error::from_boxed)?;
+    print!("{}", describe(&args.scene, &args.set.set, &built));
     Ok(())
-}
-
-/// `VelocityVerletHalfStep` -> `velocity-verlet-half-step` (the scene file's spelling).
-fn kebab(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_ascii_uppercase() && i > 0 {
-            out.push('-');
-        }
-        out.push(c.to_ascii_lowercase());
-    }
-    out
-}
-
-/// A number in plain notation when that is short, otherwise in scientific notation.
-fn num(x: f64) -> String {
-    let plain = format!("{x}");
-    if plain.len() <= 8 { plain } else { format!("{x:e}") }
 }
 
 fn fmt_vec(v: mercury::DVec3, dim: Dimension) -> String {
     match dim {
-        Dimension::Two => format!("({}, {})", v.x, v.y),
-        Dimension::Three => format!("({}, {}, {})", v.x, v.y, v.z),
+        Dimension::Two => vector(&[v.x, v.y]),
+        Dimension::Three => vector(&[v.x, v.y, v.z]),
     }
 }
 
@@ -242,11 +242,14 @@ fn impact_speed(sim: &Simulation) -> f64 {
     (2.0 * vmax).max(fall)
 }
 
-fn describe(path: &Path, b: &BuiltScene) -> String {
+fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     let sim = &b.sim;
     let dim = sim.dimension();
     let mut s = String::new();
     let _ = writeln!(s, "{}: valid scene \"{}\"", path.display(), sim.name());
+    for o in sets {
+        let _ = writeln!(s, "  --set {o}");
+    }
     let (lo, hi) = (sim.domain_min(), sim.domain_max());
     let shape = match (dim, sim.particle_dimension()) {
         (Dimension::Two, Dimension::Two) => "2D, disks",
@@ -264,7 +267,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     let auto = sim.time_step_is_auto();
     let dt = if auto { sim.time_step_analysis().recommended().unwrap_or(f64::NAN) } else { sim.time_step() };
-    let steps = (sim.time_max() / dt).ceil();
+    let steps = (sim.time_max() / dt).ceil() as u64;
     let _ = writeln!(
         s,
         "  gravity {}; dt = {}{}; tmax = {} ({steps} steps); integrator {}",
@@ -272,7 +275,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         num(dt),
         if auto { " (auto: t_c/50 of the shortest contact)" } else { "" },
         num(sim.time_max()),
-        kebab(sim.integrator().name())
+        sim.integrator().option_name()
     );
     let p = sim.particles();
     let n_fixed = p.fixed().iter().filter(|&&f| f).count();
@@ -280,17 +283,25 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     if p.is_empty() {
         let _ = writeln!(s, "  particles: 0");
     } else {
-        let _ = writeln!(s, "  particles: {} ({} fixed), radius {rmin} .. {rmax}", p.len(), n_fixed);
+        let radius = if rmin == rmax { num(rmin) } else { format!("{} .. {}", num(rmin), num(rmax)) };
+        let _ = writeln!(s, "  particles: {} ({n_fixed} fixed), radius {radius}", p.len());
     }
     let _ = writeln!(s, "  walls: {}", sim.walls().len());
     let name = |i: usize| b.species_names.get(i).map_or("?", String::as_str);
     for (i, w) in sim.walls().iter().enumerate() {
-        let _ = writeln!(s, "    wall {i}: {}, species \"{}\"", w.shape.name(), name(w.species));
+        let _ = writeln!(s, "    wall {i}: {}; species \"{}\"", w.shape.describe(), name(w.species));
     }
     let _ = writeln!(s, "  species: {}", sim.species().len());
     for (i, sp) in sim.species().iter().enumerate() {
-        let count = p.species().iter().filter(|&&x| x as usize == i).count();
-        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.kind(), sp.density);
+        let n = p.species().iter().filter(|&&x| x as usize == i).count();
+        let _ = writeln!(
+            s,
+            "    {i} \"{}\": {}, density {}, {}",
+            name(i),
+            sp.kind(),
+            num(sp.density),
+            count(n, "particle")
+        );
     }
     // Pairs that can touch: particle species with each other and with wall species.
     let smallest = smallest_by_species(sim);
@@ -317,7 +328,8 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     }
     let _ = writeln!(
         s,
-        "  contacts (species pairs, for the smallest free particles; impact speed {v:.3e} where it matters):"
+        "  contacts (species pairs, for the smallest free particles; impact speed {} where it matters):",
+        num(v)
     );
     let mut tc_min = f64::INFINITY;
     let mut crit_min = f64::INFINITY;
@@ -327,16 +339,16 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
         let crit = if v > 0.0 { law.critical_time_step_at(*m, *r, v) } else { law.critical_time_step(*m) };
         let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
-            Ok(x) => format!("{x:.4e}"),
+            Ok(x) => num(*x),
             Err(e) => format!("n/a ({e})"),
         };
-        let ratio = tc.as_ref().map_or(String::from("n/a"), |tc| format!("{:.1}", tc / dt));
+        let ratio = tc.as_ref().map_or(String::from("n/a"), |tc| sig(tc / dt, 3));
         let _ = writeln!(
             s,
             "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
             law.kind(),
             show(&tc),
-            e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| format!("{e:.6}")),
+            e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| num(*e)),
             show(&crit)
         );
         if let Ok(tc) = tc {
@@ -346,19 +358,31 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             crit_min = crit_min.min(c);
         }
     }
+    // Accuracy: the same bound and threshold as the warning a run prints.
+    let mut analysis = sim.time_step_analysis();
+    analysis.dt = dt;
     if tc_min.is_finite() {
-        let verdict = if tc_min / dt < 10.0 {
-            "WARNING: fewer than 10 steps per collision"
-        } else if tc_min / dt < 50.0 {
-            "below MercuryDPM's recommended 50"
-        } else {
-            "ok (MercuryDPM recommends >= 50)"
-        };
-        let _ = writeln!(s, "  time step: shortest t_c / dt = {:.1}: {verdict}", tc_min / dt);
+        let _ = writeln!(s, "  time step: shortest t_c / dt = {}", sig(tc_min / dt, 3));
+    }
+    if let Some((p, bound)) = analysis.worst_restitution_error() {
+        let tol = mercury::core::RESTITUTION_TOLERANCE;
+        let verdict = if bound > tol { "WARNING: above the tolerance" } else { "ok" };
+        let _ = writeln!(
+            s,
+            "  time step: restitution error at most {} % ({}, t_c/{}; measured bound for {}, tolerance {} %): {verdict}",
+            num(100.0 * bound),
+            p.pair,
+            sig(p.contact_time / dt, 3),
+            sim.integrator().option_name(),
+            num(100.0 * tol)
+        );
+    }
+    for w in analysis.warnings() {
+        let _ = writeln!(s, "  {w}");
     }
     if crit_min.is_finite() {
         let verdict = if dt >= crit_min { "UNSTABLE: dt exceeds the limit" } else { "stable" };
-        let _ = writeln!(s, "  time step: dt / stability limit = {:.3e}: {verdict}", dt / crit_min);
+        let _ = writeln!(s, "  time step: dt / stability limit = {}: {verdict}", sig(dt / crit_min, 3));
     }
     for p in sim.time_step_analysis().pairs.iter() {
         if let Some(tr) = p.rayleigh_time {
@@ -369,11 +393,11 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             };
             let _ = writeln!(
                 s,
-                "  time step: {}: Rayleigh time t_R = {:.4e}{}, dt / t_R = {:.3}: {verdict}",
+                "  time step: {}: Rayleigh time t_R = {}{}, dt / t_R = {}: {verdict}",
                 p.pair,
-                tr,
+                num(tr),
                 if p.rayleigh_lower_bound { " (lower bound: nu = 0, the Hertz species holds E* only)" } else { "" },
-                dt / tr
+                sig(dt / tr, 3)
             );
         }
     }
@@ -386,6 +410,10 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     for c in b.hooks.describe() {
         let _ = writeln!(s, "  {c}");
+    }
+    if let Some((ids, every)) = &b.track {
+        let ids: Vec<String> = ids.iter().map(u64::to_string).collect();
+        let _ = writeln!(s, "  track: particles id {} every {every} steps, written to NAME.track", ids.join(", "));
     }
     let _ = writeln!(s, "  output: {}", b.settings.describe(b.vtk.is_some()));
     s

@@ -73,22 +73,31 @@ fn main() {
     time_law("linear, frictionless", lin.pair_law(), &inputs);
     time_law(
         "linear + sliding friction",
-        lin.clone().with_sliding_friction(300.0, 0.01, 0.5).unwrap().pair_law(),
+        lin.clone()
+            .with_sliding_friction(mercury_contact::Friction { stiffness: 300.0, dissipation: 0.01, coefficient: 0.5 })
+            .unwrap()
+            .pair_law(),
         &inputs,
     );
     time_law(
         "linear + sliding + rolling + torsion",
         lin.clone()
-            .with_sliding_friction(300.0, 0.01, 0.5)
+            .with_sliding_friction(mercury_contact::Friction { stiffness: 300.0, dissipation: 0.01, coefficient: 0.5 })
             .unwrap()
-            .with_rolling_friction(300.0, 0.0, 0.1)
+            .with_rolling_friction(mercury_contact::Friction { stiffness: 300.0, dissipation: 0.0, coefficient: 0.1 })
             .unwrap()
-            .with_torsion_friction(300.0, 0.0, 0.1)
+            .with_torsion_friction(mercury_contact::Friction { stiffness: 300.0, dissipation: 0.0, coefficient: 0.1 })
             .unwrap()
             .pair_law(),
         &inputs,
     );
-    time_law("linear + reversible adhesion", lin.with_reversible_adhesion(1e-4, 10.0).unwrap().pair_law(), &inputs);
+    time_law(
+        "linear + reversible adhesion",
+        lin.with_reversible_adhesion(mercury_contact::Adhesion { max_force: 1e-4, stiffness: 10.0 })
+            .unwrap()
+            .pair_law(),
+        &inputs,
+    );
     time_law("Hertz, frictionless", hertz.pair_law(), &inputs);
     time_law("Hertz-Mindlin", Species::hertz_mindlin(2000.0, 1e8, 0.3, 0.8, 0.5).unwrap().pair_law(), &inputs);
     time_law(

@@ -53,13 +53,15 @@ pub use hertz::{
 pub use interaction::{ContactHistory, ContactInput, ContactOutput, LawFeatures};
 pub use linear::LinearViscoelastic;
 pub use plastic::LinearPlasticViscoelastic;
-pub use species::{NormalModel, PairLaw, Species, SpeciesTable, harmonic_mean};
+pub use species::{
+    Adhesion, Friction, Jkr, Mindlin, NormalModel, PairLaw, Species, SpeciesTable, ViscousFriction, harmonic_mean,
+};
 
 /// Errors raised for invalid contact-law parameters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ContactError {
     /// A parameter was out of its accepted range.
-    #[error("{name} = {value} is out of range: expected {expected}")]
+    #[error("{name} = {} is out of range: expected {expected}", mercury_fmt::exact(*.value))]
     OutOfRange {
         /// Parameter name.
         name: &'static str,
@@ -70,7 +72,8 @@ pub enum ContactError {
     },
     /// The dashpot is so strong that the contact is overdamped: no collision time exists.
     #[error(
-        "contact is overdamped (dissipation {dissipation} >= 2 sqrt(k m) = {critical}): no collision time or restitution"
+        "contact is overdamped (dissipation {} >= 2 sqrt(k m) = {}): no collision time or restitution",
+        mercury_fmt::exact(*.dissipation), mercury_fmt::num(*.critical)
     )]
     Overdamped {
         /// Dissipation given.

@@ -30,14 +30,11 @@ impl LinearViscoelastic {
         })
     }
 
-    /// The law with collision time `tc` and restitution `e` for a pair of reduced mass
-    /// `reduced_mass` (`m1 m2/(m1+m2)`; half the particle mass for two equal particles):
-    /// `gamma = -2 m ln(e) / tc`, `k = m ((pi/tc)^2 + (ln(e)/tc)^2)`.
-    pub fn from_collision_time_and_restitution(
-        tc: f64,
-        restitution: f64,
-        reduced_mass: f64,
-    ) -> Result<Self, ContactError> {
+    /// The law that gives a pair of **reduced mass** `m* = m1 m2 / (m1 + m2)` the collision
+    /// time `tc` and restitution `e`: `gamma = -2 m* ln(e) / tc`, `k = m* ((pi/tc)^2 +
+    /// (ln(e)/tc)^2)`. For two equal particles of mass `m`, `m* = m/2`: use
+    /// [`Self::for_equal_particles`] with `m` itself rather than halving by hand.
+    pub fn for_reduced_mass(tc: f64, restitution: f64, reduced_mass: f64) -> Result<Self, ContactError> {
         let tc = positive("collision time", tc)?;
         let m = positive("reduced mass", reduced_mass)?;
         if !(restitution > 0.0 && restitution <= 1.0) {
@@ -53,14 +50,35 @@ impl LinearViscoelastic {
         Self::new(k, gamma)
     }
 
-    /// MercuryDPM's `setCollisionTimeAndRestitutionCoefficient(tc, e, mass)`, where `mass` is
-    /// the harmonic-mean mass `2 m1 m2/(m1+m2)` (the particle mass for equal particles).
+    /// The law that gives **two equal particles of mass `particle_mass`** the collision time
+    /// `tc` and restitution `e` (reduced mass `particle_mass / 2`, [`Self::for_reduced_mass`]).
+    /// This is MercuryDPM's `setCollisionTimeAndRestitutionCoefficient(tc, e, mass)`, whose
+    /// `mass` is the harmonic-mean mass `2 m1 m2 / (m1 + m2)`: the particle mass for equal
+    /// particles, twice the reduced mass in general.
+    pub fn for_equal_particles(tc: f64, restitution: f64, particle_mass: f64) -> Result<Self, ContactError> {
+        let m = positive("particle mass", particle_mass)?;
+        Self::for_reduced_mass(tc, restitution, 0.5 * m)
+    }
+
+    /// [`Self::for_reduced_mass`] under its old name, which did not say which mass it takes.
+    #[deprecated(note = "use `for_reduced_mass` (same arguments) or `for_equal_particles` (the particle mass)")]
+    pub fn from_collision_time_and_restitution(
+        tc: f64,
+        restitution: f64,
+        reduced_mass: f64,
+    ) -> Result<Self, ContactError> {
+        Self::for_reduced_mass(tc, restitution, reduced_mass)
+    }
+
+    /// [`Self::for_equal_particles`] under its old name, which hid the factor two between its
+    /// mass and [`Self::for_reduced_mass`]'s.
+    #[deprecated(note = "use `for_equal_particles` (same arguments)")]
     pub fn from_collision_time_restitution_and_mass(
         tc: f64,
         restitution: f64,
         mass: f64,
     ) -> Result<Self, ContactError> {
-        Self::from_collision_time_and_restitution(tc, restitution, 0.5 * mass)
+        Self::for_equal_particles(tc, restitution, mass)
     }
 
     /// Damped angular frequency `omega` for reduced mass `m`, or an error when overdamped.
@@ -178,10 +196,10 @@ mod tests {
 
     #[test]
     fn helpers_round_trip() {
-        let law = LinearViscoelastic::from_collision_time_and_restitution(1e-3, 0.8, 0.25).unwrap();
+        let law = LinearViscoelastic::for_reduced_mass(1e-3, 0.8, 0.25).unwrap();
         assert!(rel(law.collision_time(0.25).unwrap(), 1e-3) < 1e-12);
         assert!(rel(law.restitution(0.25).unwrap(), 0.8) < 1e-12);
-        let mdpm = LinearViscoelastic::from_collision_time_restitution_and_mass(1e-3, 0.8, 0.5).unwrap();
+        let mdpm = LinearViscoelastic::for_equal_particles(1e-3, 0.8, 0.5).unwrap();
         assert_eq!(law, mdpm);
     }
 
@@ -190,7 +208,7 @@ mod tests {
     #[test]
     fn chute_demo_parameters() {
         let m = 2000.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
-        let law = LinearViscoelastic::from_collision_time_restitution_and_mass(2.5e-3, 0.8, m).unwrap();
+        let law = LinearViscoelastic::for_equal_particles(2.5e-3, 0.8, m).unwrap();
         assert!(rel(law.stiffness, 6.648) < 1e-3, "{}", law.stiffness);
         assert!(rel(law.dissipation, 7.48e-4) < 1e-3, "{}", law.dissipation);
     }
@@ -222,8 +240,8 @@ mod tests {
         assert!(LinearViscoelastic::new(0.0, 0.0).is_err());
         assert!(LinearViscoelastic::new(1.0, -1.0).is_err());
         assert!(LinearViscoelastic::new(f64::NAN, 0.0).is_err());
-        assert!(LinearViscoelastic::from_collision_time_and_restitution(1e-3, 0.0, 1.0).is_err());
-        assert!(LinearViscoelastic::from_collision_time_and_restitution(1e-3, 1.5, 1.0).is_err());
+        assert!(LinearViscoelastic::for_reduced_mass(1e-3, 0.0, 1.0).is_err());
+        assert!(LinearViscoelastic::for_reduced_mass(1e-3, 1.5, 1.0).is_err());
         let over = LinearViscoelastic::new(1.0, 10.0).unwrap();
         assert!(matches!(over.collision_time(1.0), Err(ContactError::Overdamped { .. })));
     }

@@ -175,17 +175,71 @@ impl NormalModel {
     }
 }
 
+/// Parameters of a spring-dashpot friction law with a Coulomb cap, by name (sliding, rolling
+/// and torsion friction: [`Species::with_sliding_friction`], [`Species::with_rolling_friction`],
+/// [`Species::with_torsion_friction`]). Fields left out with `..Friction::default()` are zero.
+/// For rolling and torsion the coefficient uses MercuryDPM's lever arm `2R*` (half the
+/// coefficient of a `torque / (R* F_n)` definition).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Friction {
+    /// Spring constant (sliding: N/m; rolling and torsion: N/m of the lever-arm displacement).
+    pub stiffness: f64,
+    /// Dashpot constant (N s/m).
+    pub dissipation: f64,
+    /// Coulomb coefficient `mu` (`>= 0`).
+    pub coefficient: f64,
+}
+
+/// Parameters of viscous-Coulomb sliding friction ([`Species::with_viscous_friction`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ViscousFriction {
+    /// Dashpot constant (N s/m, `> 0`).
+    pub dissipation: f64,
+    /// Coulomb coefficient `mu` (`>= 0`).
+    pub coefficient: f64,
+}
+
+/// Parameters of Hertz-Mindlin no-slip friction ([`Species::with_mindlin_friction`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Mindlin {
+    /// Effective shear modulus `G*` (Pa, `> 0`).
+    pub shear_modulus: f64,
+    /// Tangential dissipation (`>= 0`).
+    pub dissipation: f64,
+    /// Coulomb coefficient `mu` (`>= 0`).
+    pub coefficient: f64,
+}
+
+/// Parameters of linear adhesion ([`Species::with_reversible_adhesion`],
+/// [`Species::with_irreversible_adhesion`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Adhesion {
+    /// Largest attractive force `f_max` (N, `> 0`), reached at contact.
+    pub max_force: f64,
+    /// Stiffness `k_a` of the attraction's decay with the gap (N/m, `> 0`).
+    pub stiffness: f64,
+}
+
+/// Parameters of linear JKR adhesion ([`Species::with_jkr_adhesion`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Jkr {
+    /// Surface energy `w` (J/m^2, `> 0`).
+    pub surface_energy: f64,
+    /// Reach `delta_c` (m, `> 0`): the gap at which the attraction vanishes.
+    pub reach: f64,
+}
+
 /// A material: density and the three parts of its contact law.
 ///
 /// Build one with [`Species::linear`], [`Species::hertz`], [`Species::hertz_mindlin`],
 /// [`Species::linear_plastic`] or [`Species::walton_braun`], then add friction and adhesion:
 ///
 /// ```
-/// use mercury_contact::Species;
+/// use mercury_contact::{Friction, Species};
 /// let s = Species::linear(2000.0, 1e5, 0.63)?
-///     .with_sliding_friction(1.2e4, 0.16, 0.5)?
-///     .with_rolling_friction(1.2e4, 6.3e-2, 0.2)?
-///     .with_torsion_friction(1.2e4, 0.0, 0.1)?;
+///     .with_sliding_friction(Friction { stiffness: 1.2e4, dissipation: 0.16, coefficient: 0.5 })?
+///     .with_rolling_friction(Friction { stiffness: 1.2e4, dissipation: 6.3e-2, coefficient: 0.2 })?
+///     .with_torsion_friction(Friction { stiffness: 1.2e4, dissipation: 0.0, coefficient: 0.1 })?;
 /// assert_eq!(s.kind(), "LinearViscoelasticFrictionSpecies");
 /// # Ok::<(), mercury_contact::ContactError>(())
 /// ```
@@ -302,21 +356,32 @@ impl Species {
         self
     }
 
-    /// Adds Cundall-Strack sliding friction ([`SlidingFriction::new`]: `k_t >= 0` N/m,
-    /// `gamma_t >= 0` N s/m, not both zero, `mu >= 0`).
-    pub fn with_sliding_friction(self, stiffness: f64, dissipation: f64, mu: f64) -> Result<Self, ContactError> {
-        Ok(self.with_tangential(TangentialModel::Sliding(SlidingFriction::new(stiffness, dissipation, mu)?)))
+    /// Adds Cundall-Strack sliding friction ([`SlidingFriction::new`]): a tangential spring
+    /// `k_t >= 0` (N/m) and dashpot `gamma_t >= 0` (N s/m), not both zero, capped by Coulomb's
+    /// `mu F_n`, `mu >= 0`:
+    ///
+    /// ```
+    /// # use mercury_contact::{Species, Friction};
+    /// let s = Species::linear(2500.0, 1e4, 0.5)?
+    ///     .with_sliding_friction(Friction { stiffness: 2e3, coefficient: 0.5, ..Friction::default() })?;
+    /// # Ok::<(), mercury_contact::ContactError>(())
+    /// ```
+    pub fn with_sliding_friction(self, f: Friction) -> Result<Self, ContactError> {
+        let law = SlidingFriction::new(f.stiffness, f.dissipation, f.coefficient)?;
+        Ok(self.with_tangential(TangentialModel::Sliding(law)))
     }
 
-    /// Adds viscous-Coulomb sliding friction (no spring, [`SlidingFriction::viscous`]).
-    pub fn with_viscous_friction(self, dissipation: f64, mu: f64) -> Result<Self, ContactError> {
-        Ok(self.with_tangential(TangentialModel::Sliding(SlidingFriction::viscous(dissipation, mu)?)))
+    /// Adds viscous-Coulomb sliding friction (no spring, [`SlidingFriction::viscous`]): the
+    /// dashpot `gamma_t > 0` (N s/m) capped by `mu F_n`.
+    pub fn with_viscous_friction(self, f: ViscousFriction) -> Result<Self, ContactError> {
+        Ok(self.with_tangential(TangentialModel::Sliding(SlidingFriction::viscous(f.dissipation, f.coefficient)?)))
     }
 
     /// Adds Hertz-Mindlin no-slip friction ([`MindlinFriction::new`]: `G* > 0` Pa, `d_t >= 0`,
     /// `mu >= 0`).
-    pub fn with_mindlin_friction(self, shear_modulus: f64, dissipation: f64, mu: f64) -> Result<Self, ContactError> {
-        Ok(self.with_tangential(TangentialModel::Mindlin(MindlinFriction::new(shear_modulus, dissipation, mu)?)))
+    pub fn with_mindlin_friction(self, f: Mindlin) -> Result<Self, ContactError> {
+        let law = MindlinFriction::new(f.shear_modulus, f.dissipation, f.coefficient)?;
+        Ok(self.with_tangential(TangentialModel::Mindlin(law)))
     }
 
     /// Sets the static sliding friction coefficient (`>=` the dynamic one) of the sliding or
@@ -337,15 +402,25 @@ impl Species {
     }
 
     /// Adds rolling resistance ([`RollingFriction::new`]: `k_r >= 0` N/m, `gamma_r >= 0`
-    /// N s/m, not both zero, `mu_r >= 0`; lever arm 2R*).
-    pub fn with_rolling_friction(mut self, stiffness: f64, dissipation: f64, mu: f64) -> Result<Self, ContactError> {
-        self.friction.rolling = Some(RollingFriction::new(stiffness, dissipation, mu)?);
+    /// N s/m, not both zero, `mu_r >= 0`).
+    ///
+    /// **Lever arm 2R\*:** the coefficient caps the rolling torque at `mu_r F_n 2R*`, with the
+    /// effective radius `R* = R1 R2 / (R1 + R2)` (`R` against a wall), as MercuryDPM's
+    /// `FrictionInteraction` does (its "effective diameter"). The common definition `mu_r =
+    /// torque / (R F_n)` with the rolling radius `R = R*` (LIGGGHTS' rolling models, Ai et al.
+    /// 2011) gives the same torque with twice the coefficient: `mu_r` here is half of theirs.
+    /// (A sphere on a wall: `R* = R`, their coefficient is `2 mu_r`; two equal spheres with `R`
+    /// the particle radius: `2R* = R`, the two agree.)
+    pub fn with_rolling_friction(mut self, f: Friction) -> Result<Self, ContactError> {
+        self.friction.rolling = Some(RollingFriction::new(f.stiffness, f.dissipation, f.coefficient)?);
         Ok(self)
     }
 
-    /// Adds torsion resistance ([`TorsionFriction::new`], same ranges as rolling).
-    pub fn with_torsion_friction(mut self, stiffness: f64, dissipation: f64, mu: f64) -> Result<Self, ContactError> {
-        self.friction.torsion = Some(TorsionFriction::new(stiffness, dissipation, mu)?);
+    /// Adds torsion resistance ([`TorsionFriction::new`], same ranges as rolling). **Lever arm
+    /// 2R\*** as for [`Self::with_rolling_friction`]: the torque about the normal is capped at
+    /// `mu_o F_n 2R*`, half the coefficient of a `torque / (R* F_n)` definition.
+    pub fn with_torsion_friction(mut self, f: Friction) -> Result<Self, ContactError> {
+        self.friction.torsion = Some(TorsionFriction::new(f.stiffness, f.dissipation, f.coefficient)?);
         Ok(self)
     }
 
@@ -357,19 +432,19 @@ impl Species {
     }
 
     /// Adds reversible linear adhesion ([`LinearAdhesion::new`]: `f_max > 0` N, `k_a > 0` N/m).
-    pub fn with_reversible_adhesion(self, max_force: f64, stiffness: f64) -> Result<Self, ContactError> {
-        Ok(self.with_adhesion(AdhesionModel::Reversible(LinearAdhesion::new(max_force, stiffness)?)))
+    pub fn with_reversible_adhesion(self, a: Adhesion) -> Result<Self, ContactError> {
+        Ok(self.with_adhesion(AdhesionModel::Reversible(LinearAdhesion::new(a.max_force, a.stiffness)?)))
     }
 
-    /// Adds irreversible linear adhesion (acts after first contact).
-    pub fn with_irreversible_adhesion(self, max_force: f64, stiffness: f64) -> Result<Self, ContactError> {
-        Ok(self.with_adhesion(AdhesionModel::Irreversible(LinearAdhesion::new(max_force, stiffness)?)))
+    /// Adds irreversible linear adhesion (acts after first contact; same parameters).
+    pub fn with_irreversible_adhesion(self, a: Adhesion) -> Result<Self, ContactError> {
+        Ok(self.with_adhesion(AdhesionModel::Irreversible(LinearAdhesion::new(a.max_force, a.stiffness)?)))
     }
 
     /// Adds linear JKR adhesion ([`JkrAdhesion::new`]: surface energy `w > 0` J/m^2, reach
     /// `delta_c > 0` m; pull-off force `(3/2) pi w R*`).
-    pub fn with_jkr_adhesion(self, surface_energy: f64, reach: f64) -> Result<Self, ContactError> {
-        Ok(self.with_adhesion(AdhesionModel::Jkr(JkrAdhesion::new(surface_energy, reach)?)))
+    pub fn with_jkr_adhesion(self, a: Jkr) -> Result<Self, ContactError> {
+        Ok(self.with_adhesion(AdhesionModel::Jkr(JkrAdhesion::new(a.surface_energy, a.reach)?)))
     }
 
     /// The law between two particles of this species.
@@ -901,23 +976,26 @@ mod tests {
     fn features_are_truthful() {
         let lin = Species::linear(1.0, 1.0, 0.0).unwrap();
         assert_eq!(lin.pair_law().features(), LawFeatures::default());
-        let fr = lin.clone().with_sliding_friction(1.0, 0.0, 0.5).unwrap();
+        let fr =
+            lin.clone().with_sliding_friction(Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.5 }).unwrap();
         let f = fr.pair_law().features();
         assert!(f.tangential && f.history && !f.rolling_or_torsion);
-        let visc = lin.clone().with_viscous_friction(1.0, 0.5).unwrap();
+        let visc = lin.clone().with_viscous_friction(ViscousFriction { dissipation: 1.0, coefficient: 0.5 }).unwrap();
         let f = visc.pair_law().features();
         assert!(f.tangential && !f.history);
-        let zero_mu = lin.clone().with_sliding_friction(1.0, 0.0, 0.0).unwrap();
+        let zero_mu =
+            lin.clone().with_sliding_friction(Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.0 }).unwrap();
         assert_eq!(zero_mu.pair_law().features(), LawFeatures::default());
-        let roll = lin.clone().with_rolling_friction(1.0, 0.0, 0.1).unwrap();
+        let roll =
+            lin.clone().with_rolling_friction(Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.1 }).unwrap();
         let f = roll.pair_law().features();
         assert!(!f.tangential && f.rolling_or_torsion && f.history && f.needs_rotation());
         let plastic = Species::linear_plastic(1.0, 1.0, 2.0, 0.0, 0.1, 0.0).unwrap();
         assert!(plastic.pair_law().features().history);
-        let irr = lin.clone().with_irreversible_adhesion(1.0, 10.0).unwrap();
+        let irr = lin.clone().with_irreversible_adhesion(Adhesion { max_force: 1.0, stiffness: 10.0 }).unwrap();
         assert!(irr.pair_law().features().history);
         assert_eq!(irr.pair_law().range(), 0.1);
-        let rev = lin.with_reversible_adhesion(1.0, 10.0).unwrap();
+        let rev = lin.with_reversible_adhesion(Adhesion { max_force: 1.0, stiffness: 10.0 }).unwrap();
         assert!(!rev.pair_law().features().history);
         // A frictionless species mixed with a frictional one: frictionless (harmonic mean 0).
         let mut t = SpeciesTable::new();
@@ -931,17 +1009,30 @@ mod tests {
     fn species_names_follow_mercurydpm() {
         let s = Species::linear(1.0, 1.0, 0.0).unwrap();
         assert_eq!(s.kind(), "LinearViscoelasticSpecies");
-        let s = s.with_sliding_friction(1.0, 0.0, 0.5).unwrap().with_reversible_adhesion(1.0, 1.0).unwrap();
+        let s = s
+            .with_sliding_friction(Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.5 })
+            .unwrap()
+            .with_reversible_adhesion(Adhesion { max_force: 1.0, stiffness: 1.0 })
+            .unwrap();
         assert_eq!(s.kind(), "LinearViscoelasticSlidingFrictionReversibleAdhesiveSpecies");
-        let hm = Species::hertz_mindlin(1.0, 1e9, 0.3, 0.9, 0.3).unwrap().with_rolling_friction(1.0, 0.0, 0.1).unwrap();
+        let hm = Species::hertz_mindlin(1.0, 1e9, 0.3, 0.9, 0.3)
+            .unwrap()
+            .with_rolling_friction(Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.1 })
+            .unwrap();
         assert_eq!(hm.kind(), "HertzianViscoelasticMindlinRollingTorsionSpecies");
-        let wb = Species::walton_braun(1.0, 1.0, 2.0, 0.0, 0.1, 0.0).unwrap().with_jkr_adhesion(0.1, 1e-6).unwrap();
+        let wb = Species::walton_braun(1.0, 1.0, 2.0, 0.0, 0.1, 0.0)
+            .unwrap()
+            .with_jkr_adhesion(Jkr { surface_energy: 0.1, reach: 1e-6 })
+            .unwrap();
         assert_eq!(wb.kind(), "LinearPlasticViscoelasticJKRAdhesiveSpecies");
     }
 
     #[test]
     fn elastic_energy_includes_springs_and_needs_radius_where_it_must() {
-        let s = Species::linear(1.0, 100.0, 0.0).unwrap().with_sliding_friction(10.0, 0.0, 0.5).unwrap();
+        let s = Species::linear(1.0, 100.0, 0.0)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 10.0, dissipation: 0.0, coefficient: 0.5 })
+            .unwrap();
         let law = s.pair_law();
         let h = ContactHistory { sliding: DVec3::new(0.1, 0.0, 0.0), ..ContactHistory::default() };
         assert!((law.elastic_energy(0.2, &h) - (0.5 * 100.0 * 0.04 + 0.5 * 10.0 * 0.01)).abs() < 1e-15);
@@ -966,7 +1057,11 @@ mod tests {
         let lin = Species::linear(1.0, 1e4, 0.0).unwrap().pair_law();
         let m = 1e-3;
         assert_eq!(lin.critical_time_step(m).unwrap(), 2.0 * (m / 1e4f64).sqrt());
-        let fr = Species::linear(1.0, 1e4, 0.0).unwrap().with_sliding_friction(1e4, 0.0, 0.5).unwrap().pair_law();
+        let fr = Species::linear(1.0, 1e4, 0.0)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 1e4, dissipation: 0.0, coefficient: 0.5 })
+            .unwrap()
+            .pair_law();
         assert!((fr.critical_time_step(m).unwrap() - 2.0 * (m / 3.5e4f64).sqrt()).abs() < 1e-15);
         let hz = Species::hertz_mindlin(2800.0, 4.8e10, 0.2, 0.9, 0.35).unwrap().pair_law();
         assert!(hz.collision_time(m).is_err());

@@ -43,7 +43,7 @@ fn linear_law_closed_forms() {
     let r = 1e-3;
     let m_star = 0.5 * sphere_mass(r);
     for e in [1.0, 0.8, 0.5] {
-        let law = LinearViscoelastic::from_collision_time_and_restitution(1e-4, e, m_star).unwrap();
+        let law = LinearViscoelastic::for_reduced_mass(1e-4, e, m_star).unwrap();
         let (tc, dmax) = (law.collision_time(m_star).unwrap(), law.max_overlap(0.2, m_star).unwrap());
         let (mut w_tc, mut w_e, mut w_d) = (0.0f64, 0.0f64, 0.0f64);
         for phase in [2.0, 2.25, 2.5, 2.75] {
@@ -114,7 +114,11 @@ fn sliding_turns_into_rolling_at_five_sevenths() {
     let m = sphere_mass(r);
     let law = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())
         .unwrap()
-        .with_sliding_friction(2.0 / 7.0 * k, 2.0 * 0.2 * (2.0 / 7.0 * k * m / 3.5).sqrt(), mu)
+        .with_sliding_friction(mercury_contact::Friction {
+            stiffness: 2.0 / 7.0 * k,
+            dissipation: 2.0 * 0.2 * (2.0 / 7.0 * k * m / 3.5).sqrt(),
+            coefficient: mu,
+        })
         .unwrap()
         .pair_law();
     let dt = 1e-6;
@@ -149,9 +153,17 @@ fn rolling_friction_stops_a_rolling_sphere() {
     let m = sphere_mass(r);
     let law = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())
         .unwrap()
-        .with_sliding_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 3.5).sqrt(), mu)
+        .with_sliding_friction(mercury_contact::Friction {
+            stiffness: 2.0 / 7.0 * k,
+            dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 3.5).sqrt(),
+            coefficient: mu,
+        })
         .unwrap()
-        .with_rolling_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(), mu_r)
+        .with_rolling_friction(mercury_contact::Friction {
+            stiffness: 2.0 / 7.0 * k,
+            dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(),
+            coefficient: mu_r,
+        })
         .unwrap()
         .pair_law();
     let dt = 1e-6;
@@ -178,7 +190,11 @@ fn torsion_friction_stops_a_spinning_sphere() {
     let m = sphere_mass(r);
     let law = Species::linear(RHO, k, 2.0 * 0.3 * (k * m).sqrt())
         .unwrap()
-        .with_torsion_friction(2.0 / 7.0 * k, 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(), mu_o)
+        .with_torsion_friction(mercury_contact::Friction {
+            stiffness: 2.0 / 7.0 * k,
+            dissipation: 2.0 * 0.3 * (2.0 / 7.0 * k * m / 10.0).sqrt(),
+            coefficient: mu_o,
+        })
         .unwrap()
         .pair_law();
     let dt = 1e-6;
@@ -203,7 +219,11 @@ fn tangential_spring_energy_is_part_of_the_elastic_energy() {
     let (r, k) = (5e-3, 1e5);
     let m = sphere_mass(r);
     let kt = 2.0 / 7.0 * k;
-    let law = Species::linear(RHO, k, 0.0).unwrap().with_sliding_friction(kt, 0.0, 0.8).unwrap().pair_law();
+    let law = Species::linear(RHO, k, 0.0)
+        .unwrap()
+        .with_sliding_friction(mercury_contact::Friction { stiffness: kt, dissipation: 0.0, coefficient: 0.8 })
+        .unwrap()
+        .pair_law();
     let dt = 2e-7;
     let mut c = resting_sphere(law, r, k, DVec3::new(1e-4, 0.0, 0.0), DVec3::ZERO, dt);
     let energy = |c: &Contact, h: &ContactHistory| {
@@ -272,7 +292,11 @@ fn adhesion_energy_balance() {
 #[test]
 fn jkr_pull_off_force() {
     let (w, reach, r) = (0.05, 1e-6, 2e-3);
-    let law = Species::hertz(RHO, 1e9, 0.3, 1.0).unwrap().with_jkr_adhesion(w, reach).unwrap().pair_law();
+    let law = Species::hertz(RHO, 1e9, 0.3, 1.0)
+        .unwrap()
+        .with_jkr_adhesion(mercury_contact::Jkr { surface_energy: w, reach })
+        .unwrap()
+        .pair_law();
     let mut worst = 0.0f64;
     for i in 0..=4000 {
         let overlap = -2e-6 + i as f64 * 1e-9;

@@ -135,7 +135,7 @@ impl InsertionRegion {
             }
             Self::Hopper { centre, bottom_radius, top_radius, height } => {
                 if !centre.is_finite() {
-                    return Err(CoreError::range("hopper region centre", centre, "a finite vector"));
+                    return Err(CoreError::range("hopper region centre", centre.to_array(), "a finite vector"));
                 }
                 for (name, v) in [("bottom_radius", bottom_radius), ("top_radius", top_radius), ("height", height)] {
                     if !(v.is_finite() && v > 0.0) {
@@ -257,7 +257,7 @@ impl InsertionBoundary {
     /// Initial velocity of inserted particles (finite).
     pub fn with_velocity(mut self, velocity: DVec3) -> Result<Self, CoreError> {
         if !velocity.is_finite() {
-            return Err(CoreError::range("insertion velocity", velocity, "a finite vector"));
+            return Err(CoreError::range("insertion velocity", velocity.to_array(), "a finite vector"));
         }
         self.velocity = velocity;
         Ok(self)
@@ -483,7 +483,7 @@ impl DeletionBoundary {
     pub fn plane(normal: DVec3, position: f64) -> Result<Self, CoreError> {
         let len = normal.length();
         if !(normal.is_finite() && len > 0.0) {
-            return Err(CoreError::range("deletion plane normal", normal, "a finite non-zero vector"));
+            return Err(CoreError::range("deletion plane normal", normal.to_array(), "a finite non-zero vector"));
         }
         if !position.is_finite() {
             return Err(CoreError::range("deletion plane position", position, "a finite number"));

@@ -31,7 +31,8 @@ pub enum CoreError {
     },
     /// The time step exceeds the integrator's stability limit for a species pair.
     #[error(
-        "time step {dt:e} is above the stability limit {limit:e} for {pair} ({detail}): use a time step <= {limit:e} (for example --dt auto)"
+        "time step {} is above the stability limit {} for {pair} ({detail}): use a time step <= {} (for example --dt auto)",
+        mercury_fmt::exact(*.dt), mercury_fmt::num(*.limit), mercury_fmt::num(*.limit)
     )]
     TimeStepTooLarge {
         /// The time step asked for.
@@ -55,8 +56,10 @@ pub enum CoreError {
 }
 
 impl CoreError {
-    pub(crate) fn range(field: impl Into<String>, value: impl std::fmt::Display, expected: &str) -> Self {
-        Self::OutOfRange { field: field.into(), value: value.to_string(), expected: expected.into() }
+    /// `value` is echoed as given ([`mercury_fmt::Echo`]: the shortest digits that read back
+    /// to it, scientific when long).
+    pub(crate) fn range(field: impl Into<String>, value: impl mercury_fmt::Echo, expected: &str) -> Self {
+        Self::OutOfRange { field: field.into(), value: value.echo(), expected: expected.into() }
     }
 }
 
@@ -70,7 +73,11 @@ pub enum SolveError {
     #[error("setting up the initial conditions failed: {0}")]
     Setup(BoxError),
     /// The run blew up: non-finite state, or particles moving more than their radius per step.
-    #[error("the run blew up at t = {time:e} (step {step}), particles {particles:?}: {cause}")]
+    #[error(
+        "the run blew up at t = {} (step {step}), particles {}: {cause}",
+        mercury_fmt::num(*.time),
+        .particles.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", ")
+    )]
     BlowUp {
         /// Simulated time at detection.
         time: f64,
@@ -82,7 +89,7 @@ pub enum SolveError {
         cause: String,
     },
     /// The output sink failed (disk full, unwritable folder...).
-    #[error("writing output failed at t = {time}: {source}")]
+    #[error("writing output failed at t = {}: {source}", mercury_fmt::num(*.time))]
     Output {
         /// Simulated time of the failure.
         time: f64,
@@ -92,8 +99,11 @@ pub enum SolveError {
     /// A particle left the domain along an axis with no wall or boundary to hold it
     /// ([`crate::EscapePolicy::Error`]).
     #[error(
-        "particle id {id} (index {index}) left the domain at t = {time}: position ({}, {}, {}) is outside [{}, {}] x [{}, {}] x [{}, {}] (no wall or boundary holds it; set the escape policy to delete to let particles leave)",
-        .position.x, .position.y, .position.z, .min.x, .max.x, .min.y, .max.y, .min.z, .max.z
+        "particle id {id} (index {index}) left the domain at t = {}: position {} is outside [{}, {}] x [{}, {}] x [{}, {}] (no wall or boundary holds it; set the escape policy to delete to let particles leave)",
+        mercury_fmt::num(*.time),
+        mercury_fmt::vector_sig(&[.position.x, .position.y, .position.z], 10),
+        mercury_fmt::exact(.min.x), mercury_fmt::exact(.max.x), mercury_fmt::exact(.min.y),
+        mercury_fmt::exact(.max.y), mercury_fmt::exact(.min.z), mercury_fmt::exact(.max.z)
     )]
     Escape {
         /// Simulated time at the end of the step in which it left.

@@ -50,7 +50,8 @@ pub use solve::{
 };
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
-    RAYLEIGH_FRACTION, TimeStepAnalysis, rayleigh_time_of,
+    RAYLEIGH_FRACTION, RESTITUTION_TOLERANCE, TimeStepAnalysis, rayleigh_time_of, restitution_error_bound,
+    steps_for_restitution_error,
 };
 
 pub use glam::{DQuat, DVec3};

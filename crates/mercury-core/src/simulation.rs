@@ -274,7 +274,7 @@ impl Simulation {
     /// Sets gravity (any vector; acceleration units).
     pub fn set_gravity(&mut self, g: DVec3) -> Result<(), CoreError> {
         if !mercury_geometry::is_finite_vec(g) {
-            return Err(CoreError::range("gravity", format!("{g}"), "a finite vector"));
+            return Err(CoreError::range("gravity", g.to_array(), "a finite vector"));
         }
         self.gravity = g;
         Ok(())
@@ -608,7 +608,7 @@ impl Simulation {
         for (name, v) in [("position", p.position), ("velocity", p.velocity), ("angular velocity", p.angular_velocity)]
         {
             if !mercury_geometry::is_finite_vec(v) {
-                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+                return Err(CoreError::range(what(name), v.to_array(), "a finite vector"));
             }
         }
         if !p.xi.is_finite() {
@@ -713,7 +713,7 @@ impl Simulation {
             ("torque", s.torque),
         ] {
             if !mercury_geometry::is_finite_vec(v) {
-                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+                return Err(CoreError::range(what(name), v.to_array(), "a finite vector"));
             }
         }
         for (name, v) in [("invMass", s.inv_mass), ("invInertia", s.inv_inertia)] {
@@ -725,7 +725,7 @@ impl Simulation {
             return Err(CoreError::range(what("orientation"), format!("{}", s.orientation), "a unit quaternion"));
         }
         if self.particles.id.contains(&s.id) {
-            return Err(CoreError::range(what("id"), s.id, "an id not used by another particle"));
+            return Err(CoreError::range("particle id", s.id, "an id not used by another particle"));
         }
         self.check_species(&format!("particle id {}", s.id), s.species as usize)?;
         self.particles.push_state(s);

@@ -3,6 +3,7 @@
 use crate::Simulation;
 use crate::error::{BoxError, CoreError, SolveError};
 use crate::integrate::Integrator;
+use mercury_fmt::{Num, sig};
 
 /// Default overlap blow-up criterion: a contact whose overlap exceeds this fraction of the
 /// smaller radius stops the run ([`Simulation::set_overlap_limit`]). Soft-sphere DEM keeps
@@ -176,7 +177,7 @@ impl Simulation {
             // t += dt would stop advancing before tmax: the loop would never end.
             return Err(CoreError::OutOfRange {
                 field: "time step".into(),
-                value: format!("{} at tmax = {}", self.dt, self.time_max),
+                value: format!("{} at tmax = {}", mercury_fmt::exact(self.dt), mercury_fmt::exact(self.time_max)),
                 expected: "a step large enough to advance the time up to tmax".into(),
             }
             .into());
@@ -237,11 +238,12 @@ impl Simulation {
             };
             self.dt = dt;
             self.run_notes.push(format!(
-                "dt auto: dt = {dt:e} (t_c/{} of {}, {} contact, t_c = {:e})",
+                "dt auto: dt = {} (t_c/{} of {}, {} contact, t_c = {})",
+                Num(dt),
                 crate::timestep::AUTO_STEPS_PER_CONTACT,
                 p.pair,
                 p.law,
-                p.contact_time
+                Num(p.contact_time)
             ));
         }
         let a = crate::timestep::TimeStepAnalysis { dt: self.dt, ..a };
@@ -259,7 +261,7 @@ impl Simulation {
         let a = self.time_step_analysis();
         for w in a.warnings() {
             if !self.run_notes.contains(&w) {
-                self.late_notes.push(format!("at t = {:e}, after inserting smaller particles: {w}", self.time));
+                self.late_notes.push(format!("at t = {}, after inserting smaller particles: {w}", Num(self.time)));
                 self.run_notes.push(w);
             }
         }
@@ -269,9 +271,9 @@ impl Simulation {
                 limit,
                 pair,
                 detail: format!(
-                    "{detail}; particles inserted at t = {:e}, smaller than any the analysis at the start saw \
+                    "{detail}; particles inserted at t = {}, smaller than any the analysis at the start saw \
                      (Simulation::expect_particles declares them before the run)",
-                    self.time
+                    Num(self.time)
                 ),
             },
             e => e,
@@ -291,14 +293,14 @@ impl Simulation {
                 limit: p.limit,
                 pair: p.pair.clone(),
                 detail: format!(
-                    "{}, {} contact with e = {:.3}, t_c = {:e}, dt/t_c = {:.3}; measured critical dt/t_c = {:.4}, \
+                    "{}, {} contact with e = {}, t_c = {}, dt/t_c = {}; measured critical dt/t_c = {}, \
                      safety factor {}",
-                    self.integrator.name(),
+                    self.integrator.option_name(),
                     p.law,
-                    p.restitution,
-                    p.stiffness_time,
-                    self.dt / p.stiffness_time,
-                    self.integrator.critical_ratio(p.restitution),
+                    Num(p.restitution),
+                    Num(p.stiffness_time),
+                    sig(self.dt / p.stiffness_time, 3),
+                    Num(self.integrator.critical_ratio(p.restitution)),
                     crate::integrate::STABILITY_SAFETY
                 ),
             }),
@@ -325,10 +327,10 @@ impl Simulation {
                 fast.sort_by(|&a, &b| v[b].length_squared().total_cmp(&v[a].length_squared()));
                 fast.truncate(10);
                 let what = format!(
-                    "speed {:e} moves a particle {:e} per step, more than the smallest radius {:e}",
-                    p.vmax,
-                    p.vmax * dt,
-                    self.blow_up_travel
+                    "speed {} moves a particle {} per step, more than the smallest radius {}",
+                    Num(p.vmax),
+                    Num(p.vmax * dt),
+                    Num(self.blow_up_travel)
                 );
                 (fast, what)
             }
@@ -345,28 +347,28 @@ impl Simulation {
         match self.time_step_analysis().stiffest() {
             Some(s) if overlap && self.dt <= s.limit && self.dt > dense * s.stiffness_time => format!(
                 "likely cause: time step too large for particles in several contacts at once ({}, {} contact: \
-                 dt = {:.3} t_c; dense packings become unstable near {dense} t_c, an isolated pair at {:.3} t_c)",
+                 dt = {} t_c; dense packings become unstable near {dense} t_c, an isolated pair at {} t_c)",
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             Some(s) if overlap && self.dt <= s.limit => format!(
-                "likely cause: a contact law too soft for the impact speed {:e} (or particles placed overlapping); \
-                 the time step is within the stability limit of the stiffest pair ({}, {} contact: dt = {:.3} t_c, \
-                 limit {:.3} t_c)",
-                self.impact_speed(),
+                "likely cause: a contact law too soft for the impact speed {} (or particles placed overlapping); \
+                 the time step is within the stability limit of the stiffest pair ({}, {} contact: dt = {} t_c, \
+                 limit {} t_c)",
+                Num(self.impact_speed()),
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             Some(s) => format!(
-                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {:.3} t_c, limit {:.3} t_c)",
+                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {} t_c, limit {} t_c)",
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             None => "likely cause: time step too large or an unbounded force".into(),
         }
@@ -433,18 +435,20 @@ impl Simulation {
             crate::Partner::Particle(j) => (
                 vec![i, j as usize],
                 format!(
-                    "particles id {} and id {} (indices {i}, {j}) overlap by {:.3} of the smaller radius {:e}",
+                    "particles id {} and id {} (indices {i}, {j}) overlap by {} of the smaller radius {}",
                     p.id[i],
                     p.id[j as usize],
-                    f,
-                    p.radius[i].min(p.radius[j as usize])
+                    sig(f, 3),
+                    Num(p.radius[i].min(p.radius[j as usize]))
                 ),
             ),
             crate::Partner::Wall(w) => (
                 vec![i],
                 format!(
-                    "particle id {} (index {i}) overlaps wall {w} by {:.3} of its radius {:e}",
-                    p.id[i], f, p.radius[i]
+                    "particle id {} (index {i}) overlaps wall {w} by {} of its radius {}",
+                    p.id[i],
+                    sig(f, 3),
+                    Num(p.radius[i])
                 ),
             ),
         };

@@ -30,6 +30,8 @@ use std::f64::consts::PI;
 
 use mercury_contact::NormalModel;
 
+use mercury_fmt::{Num, sig};
+
 use crate::Simulation;
 use crate::integrate::{Integrator, STABILITY_SAFETY};
 use crate::simulation::particle_mass;
@@ -37,10 +39,50 @@ use crate::simulation::particle_mass;
 /// Steps per contact time chosen by `dt auto` (MercuryDPM's recommendation, t_c / 50).
 pub const AUTO_STEPS_PER_CONTACT: f64 = 50.0;
 
-/// Above this many contact times per step accuracy suffers (restitution errors of a few
-/// tenths of a percent at t_c/50 grow to several percent at t_c/10, performance-anchors.md
-/// 6.2): `dt > t_c / ACCURACY_STEPS_PER_CONTACT` draws a warning.
+/// For laws without a measured accuracy bound (the elasto-plastic laws): fewer steps per
+/// contact than this draw a warning (MercuryDPM's recommendation, t_c/50).
 pub const ACCURACY_STEPS_PER_CONTACT: f64 = 50.0;
+
+/// The accuracy warning's threshold: a time step whose measured bound on the restitution
+/// error ([`restitution_error_bound`]) exceeds this relative error (1 %) draws a warning.
+pub const RESTITUTION_TOLERANCE: f64 = 0.01;
+
+/// An upper bound on the relative error of the restitution coefficient of one collision at
+/// `steps_per_contact = t_c / dt` (the worst over where in a step the contact starts), for a
+/// pair with restitution `e` (in (0, 1]) under `law` (`"linear"` or `"Hertz"`, as
+/// [`PairTimeStep::law`]); `None` for laws without a measured bound.
+///
+/// The bound is `(c1 (-ln e) + c0) / N^p` with `N = t_c / dt`, fitted as the smallest
+/// constants above the worst error over 16 onset phases of a head-on collision of two equal
+/// spheres measured at N = 8 .. 100 and e = 1, 0.88, 0.5, 0.3, 0.1 wherever that error is
+/// above 1e-3 (`cargo xtask cases stability_accuracy` measures it again and fails if any
+/// point exceeds the bound). Velocity Verlet is second order (`p = 2`): linear `c1 = 7.2`,
+/// `c0 = 0.07` (the bound is 1.0-1.8 times the measured error), Hertz `c1 = 8.4`, `c0 = 0.3`
+/// (1.0-2.0 times); the other schemes are first order with damping (`p = 1`): half-step
+/// velocity Verlet and symplectic Euler `c1 = 2.7`, `c0 = 0.05`, Forest-Ruth `c1 = 5.6`, `c0
+/// = 0.1`. For the shipped scenes' defaults (velocity Verlet, linear): the chute's t_c/20 at
+/// e = 0.88 gives 0.25 % (measured 0.14 %), the hopper's t_c/17.1 at e = 0.861 0.39 %
+/// (measured at e = 0.88 and t_c/17: 0.20 %), free cooling's t_c/49.8 at e = 1 0.003 %.
+pub fn restitution_error_bound(integrator: Integrator, law: &str, e: f64, steps_per_contact: f64) -> Option<f64> {
+    if !(e > 0.0 && e <= 1.0 && steps_per_contact > 0.0) {
+        return None;
+    }
+    let (c1, c0, p) = match (integrator, law) {
+        (Integrator::VelocityVerlet, "linear") => (7.2, 0.07, 2),
+        (Integrator::VelocityVerlet, "Hertz") => (8.4, 0.3, 2),
+        (Integrator::VelocityVerletHalfStep | Integrator::SymplecticEuler, "linear" | "Hertz") => (2.7, 0.05, 1),
+        (Integrator::ForestRuth, "linear" | "Hertz") => (5.6, 0.1, 1),
+        _ => return None,
+    };
+    Some((c1 * -e.ln() + c0) / steps_per_contact.powi(p))
+}
+
+/// The fewest steps per contact at which [`restitution_error_bound`] is at most `tolerance`.
+pub fn steps_for_restitution_error(integrator: Integrator, law: &str, e: f64, tolerance: f64) -> Option<f64> {
+    let at_one = restitution_error_bound(integrator, law, e, 1.0)?;
+    let p = if integrator == Integrator::VelocityVerlet { 2.0 } else { 1.0 };
+    Some((at_one / tolerance).powf(1.0 / p))
+}
 
 /// LIGGGHTS' and EDEM's rule for Hertz-Mindlin: `dt <= 0.2 t_R` (the Rayleigh time); above it
 /// a warning.
@@ -81,6 +123,27 @@ pub struct PairTimeStep {
     pub rayleigh_lower_bound: bool,
 }
 
+impl Integrator {
+    /// The name a user types (`--integrator`, a scene's `integrator`): `velocity-verlet`,
+    /// `velocity-verlet-half-step`, `symplectic-euler`, `forest-ruth`.
+    pub fn option_name(self) -> &'static str {
+        match self {
+            Self::VelocityVerlet => "velocity-verlet",
+            Self::VelocityVerletHalfStep => "velocity-verlet-half-step",
+            Self::SymplecticEuler => "symplectic-euler",
+            Self::ForestRuth => "forest-ruth",
+        }
+    }
+}
+
+impl PairTimeStep {
+    /// The bound on the relative error of this pair's restitution at time step `dt`
+    /// ([`restitution_error_bound`]); `None` for laws without a measured bound.
+    pub fn restitution_error(&self, dt: f64, integrator: Integrator) -> Option<f64> {
+        restitution_error_bound(integrator, self.law, self.restitution, self.contact_time / dt)
+    }
+}
+
 /// Contact times of every species pair a scene can form, and what they imply for `dt`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeStepAnalysis {
@@ -113,18 +176,55 @@ impl TimeStepAnalysis {
         Some(tc.min(self.stiffest()?.limit))
     }
 
+    /// The pair whose restitution the time step resolves worst, with the bound on its
+    /// relative error ([`restitution_error_bound`]); `None` when no pair has a measured bound.
+    pub fn worst_restitution_error(&self) -> Option<(&PairTimeStep, f64)> {
+        self.pairs
+            .iter()
+            .filter_map(|p| p.restitution_error(self.dt, self.integrator).map(|b| (p, b)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     /// Accuracy warnings for [`Self::dt`] (empty when none applies).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
-        if let Some(p) = self.shortest()
+        if let Some((p, bound)) = self.worst_restitution_error()
+            && bound > RESTITUTION_TOLERANCE
+        {
+            let ok = steps_for_restitution_error(self.integrator, p.law, p.restitution, RESTITUTION_TOLERANCE);
+            w.push(format!(
+                "warning: dt = {} is t_c/{} of {} (t_c = {}, e = {}): its restitution may be off by up to {} % \
+                 (measured bound for {}){}",
+                Num(self.dt),
+                sig(p.contact_time / self.dt, 3),
+                p.pair,
+                Num(p.contact_time),
+                Num(p.restitution),
+                Num(100.0 * bound),
+                self.integrator.option_name(),
+                ok.map_or(String::new(), |n| format!(
+                    "; within {} % from dt <= t_c/{}",
+                    Num(100.0 * RESTITUTION_TOLERANCE),
+                    n.ceil()
+                ))
+            ));
+        }
+        // Laws without a measured bound keep MercuryDPM's rule of thumb.
+        if let Some(p) = self
+            .pairs
+            .iter()
+            .filter(|p| p.restitution_error(self.dt, self.integrator).is_none())
+            .min_by(|a, b| a.contact_time.total_cmp(&b.contact_time))
             && self.dt > p.contact_time / ACCURACY_STEPS_PER_CONTACT
         {
             w.push(format!(
-                "warning: dt = {:e} is t_c/{:.1} of {} (t_c = {:e}); accuracy suffers above t_c/{}",
-                self.dt,
-                p.contact_time / self.dt,
+                "warning: dt = {} is t_c/{} of {} (t_c = {}, {} law, no measured accuracy bound); MercuryDPM \
+                 recommends dt <= t_c/{}",
+                Num(self.dt),
+                sig(p.contact_time / self.dt, 3),
                 p.pair,
-                p.contact_time,
+                Num(p.contact_time),
+                p.law,
                 ACCURACY_STEPS_PER_CONTACT
             ));
         }
@@ -133,11 +233,11 @@ impl TimeStepAnalysis {
             && self.dt > RAYLEIGH_FRACTION * tr
         {
             w.push(format!(
-                "warning: dt = {:e} is {:.3} t_R of {} (Rayleigh time t_R = {:e}{}); LIGGGHTS and EDEM keep dt <= {} t_R",
-                self.dt,
-                self.dt / tr,
+                "warning: dt = {} is {} t_R of {} (Rayleigh time t_R = {}{}); LIGGGHTS and EDEM keep dt <= {} t_R",
+                Num(self.dt),
+                sig(self.dt / tr, 3),
                 p.pair,
-                tr,
+                Num(tr),
                 if p.rayleigh_lower_bound { RAYLEIGH_BOUND_LABEL } else { "" },
                 RAYLEIGH_FRACTION
             ));
@@ -146,10 +246,10 @@ impl TimeStepAnalysis {
             && self.dt > DENSE_PACKING_RATIO * p.stiffness_time
         {
             w.push(format!(
-                "warning: dt = {:e} is {:.3} t_c of {}: dense packings (12 contacts per particle) become \
+                "warning: dt = {} is {} t_c of {}: dense packings (12 contacts per particle) become \
                      unstable near {} t_c",
-                self.dt,
-                self.dt / p.stiffness_time,
+                Num(self.dt),
+                sig(self.dt / p.stiffness_time, 3),
                 p.pair,
                 DENSE_PACKING_RATIO
             ));
@@ -354,7 +454,7 @@ impl Simulation {
             crate::Dimension::Two => "2D: two translational DOF, one rotational",
             crate::Dimension::Three => "3D",
         };
-        format!("model: {dof}, {rotation}, {history}, {kernel}, integrator {}", self.integrator.name())
+        format!("model: {dof}, {rotation}, {history}, {kernel}, integrator {}", self.integrator.option_name())
     }
 }
 

@@ -37,7 +37,7 @@ fn collide(law: LinearViscoelastic, dt: f64, phase: f64, integrator: Integrator)
 
 fn law_for(tc: f64, e: f64) -> (LinearViscoelastic, f64) {
     let m = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
-    (LinearViscoelastic::from_collision_time_and_restitution(tc, e, 0.5 * m).unwrap(), 0.5 * m)
+    (LinearViscoelastic::for_reduced_mass(tc, e, 0.5 * m).unwrap(), 0.5 * m)
 }
 
 /// At dt = t_c/50 (any fraction of a step at contact onset, any non-integer t_c/dt), contact

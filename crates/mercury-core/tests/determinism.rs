@@ -22,7 +22,13 @@ fn scene_with(friction: bool) -> Simulation {
     // kernels' order of additions, not a physical scene): no overlap blow-up criterion.
     sim.set_overlap_limit(f64::INFINITY).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
-    let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
+    let species = if friction {
+        species
+            .with_sliding_friction(mercury_contact::Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
+            .unwrap()
+    } else {
+        species
+    };
     sim.add_species(species);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
     for _ in 0..3000 {

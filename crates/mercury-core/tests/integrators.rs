@@ -196,7 +196,7 @@ fn model_summary_reports_the_reduced_model() {
     sim.add_species(
         Species::new(unit_density(), NormalModel::LinearViscoelastic(law))
             .unwrap()
-            .with_sliding_friction(K, 0.0, 0.5)
+            .with_sliding_friction(mercury_contact::Friction { stiffness: K, dissipation: 0.0, coefficient: 0.5 })
             .unwrap(),
     );
     let s = sim.model_summary();

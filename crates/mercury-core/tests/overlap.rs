@@ -145,8 +145,7 @@ fn a_dense_settling_run_never_triggers_the_overlap_criterion() {
     let k = n_high as f64 * g / (0.01 * R);
     let mut sim = Simulation::new("stack");
     sim.set_domain(DVec3::new(0.0, 0.0, 0.0), DVec3::new(4.0, 4.0, 10.0)).unwrap();
-    let law = mercury_contact::LinearViscoelastic::from_collision_time_and_restitution(PI * (0.5 / k).sqrt(), 0.1, 0.5)
-        .unwrap();
+    let law = mercury_contact::LinearViscoelastic::for_reduced_mass(PI * (0.5 / k).sqrt(), 0.1, 0.5).unwrap();
     sim.add_species(Species::linear(unit_density(), law.stiffness, law.dissipation).unwrap());
     sim.set_gravity(DVec3::new(0.0, 0.0, -g)).unwrap();
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();

@@ -113,7 +113,7 @@ fn disk_collision_matches_the_closed_form() {
     let m = rho * std::f64::consts::PI * r * r;
     let m_red = 0.5 * m;
     let (tc0, e0) = (1e-4, 0.8);
-    let law = LinearViscoelastic::from_collision_time_and_restitution(tc0, e0, m_red).unwrap();
+    let law = LinearViscoelastic::for_reduced_mass(tc0, e0, m_red).unwrap();
     let (tc, e) = (law.collision_time(m_red).unwrap(), law.restitution(m_red).unwrap());
     let mut sim = Simulation::new("disks");
     sim.set_dimension(Dimension::Two);
@@ -150,10 +150,14 @@ fn sliding_disk_rolls_at_two_thirds_of_its_launch_speed() {
     let (r, rho, v0, mu, g) = (1e-3, 2000.0, 0.1, 0.5, 9.81);
     let m = rho * std::f64::consts::PI * r * r;
     // Contact time 1e-4 s (e = 0.9) for the disk on the wall (reduced mass m).
-    let law = LinearViscoelastic::from_collision_time_and_restitution(1e-4, 0.9, m).unwrap();
+    let law = LinearViscoelastic::for_reduced_mass(1e-4, 0.9, m).unwrap();
     let species = Species::linear(rho, law.stiffness, law.dissipation)
         .unwrap()
-        .with_sliding_friction(2.0 / 7.0 * law.stiffness, 2.0 / 7.0 * law.dissipation, mu)
+        .with_sliding_friction(mercury_contact::Friction {
+            stiffness: 2.0 / 7.0 * law.stiffness,
+            dissipation: 2.0 / 7.0 * law.dissipation,
+            coefficient: mu,
+        })
         .unwrap();
     let mut sim = Simulation::new("rolling");
     sim.set_dimension(Dimension::Two);
@@ -203,7 +207,13 @@ fn packing(friction: bool, dim_path: Dimension) -> Simulation {
     sim.set_overlap_limit(f64::INFINITY).unwrap();
     sim.set_time_max(0.04).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
-    let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
+    let species = if friction {
+        species
+            .with_sliding_friction(mercury_contact::Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
+            .unwrap()
+    } else {
+        species
+    };
     sim.add_species(species);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
     for _ in 0..2500 {

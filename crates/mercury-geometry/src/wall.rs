@@ -61,6 +61,63 @@ impl WallShape {
         }
     }
 
+    /// The shape in words and values, for people (`mercury check`, `mercury info`): `plane
+    /// n . r = 2 with n = (0, 0, -1) pointing into the wall`, `convex polyhedron of 6 planes,
+    /// corners (0, 0, 0) .. (1, 1, 1)`, `revolved about (0, 0, 1) through (0.05, 0.05, 0):
+    /// profile (r, z) (0.05, 0.35) -> (0.025, 0.3) -> (0.05, 0.25)`.
+    pub fn describe(&self) -> String {
+        use mercury_fmt::{count, num, vector};
+        let v = |x: DVec3| vector(&[x.x, x.y, x.z]);
+        match self {
+            Self::Infinite(w) => {
+                format!("plane n . r = {} with n = {} pointing into the wall", num(w.position()), v(w.normal()))
+            }
+            Self::Intersection(w) => {
+                let mut s = format!("convex polyhedron of {}", count(w.planes().len(), "plane"));
+                let pts = w.vertices();
+                if let Some(first) = pts.first() {
+                    let (lo, hi) = pts.iter().fold((*first, *first), |(a, b), p| (a.min(*p), b.max(*p)));
+                    s.push_str(&format!(", corners within {} .. {}", v(lo), v(hi)));
+                } else {
+                    s.push_str(" (unbounded)");
+                }
+                s
+            }
+            Self::Axisymmetric(w) => {
+                let pts = w.profile().vertices();
+                let profile = if pts.len() >= 2 {
+                    let list: Vec<String> = pts.iter().map(|q| vector(&[q.x, q.y])).collect();
+                    format!("profile (r, z) {}", list.join(" -> "))
+                } else {
+                    let hp: Vec<String> = w
+                        .profile()
+                        .half_planes()
+                        .iter()
+                        .map(|h| {
+                            let n = h.normal();
+                            let term = |c: f64, x: &str| match c {
+                                0.0 => String::new(),
+                                1.0 => x.to_string(),
+                                -1.0 => format!("-{x}"),
+                                c => format!("{} {x}", num(c)),
+                            };
+                            let (a, b) = (term(n.x, "r"), term(n.y, "z"));
+                            let lhs = match (a.is_empty(), b.is_empty()) {
+                                (false, false) if b.starts_with('-') => format!("{a} - {}", &b[1..]),
+                                (false, false) => format!("{a} + {b}"),
+                                (false, true) => a,
+                                _ => b,
+                            };
+                            format!("{lhs} >= {}", num(h.position()))
+                        })
+                        .collect();
+                    format!("the wall where {}", hp.join(" and "))
+                };
+                format!("revolved about {} through {}: {profile}", v(w.axis()), v(w.origin()))
+            }
+        }
+    }
+
     /// Checks that the shape has a surface (an intersection of walls needs at least one plane).
     pub fn validate(&self) -> Result<(), GeometryError> {
         match self {

@@ -27,6 +27,19 @@ pub enum IoError {
         /// What was expected and what was found.
         message: String,
     },
+    /// A scene key overridden on the command line (`--set KEY=VALUE`) is wrong: the error
+    /// names the override instead of a line.
+    #[error("{path}: --set {set}: {field}{message}")]
+    Override {
+        /// The scene file.
+        path: PathBuf,
+        /// The override as given (`species.grain.friction.coefficient=-1`).
+        set: String,
+        /// The field concerned, followed by `: ` (empty when the override itself is malformed).
+        field: String,
+        /// What was expected and what was found.
+        message: String,
+    },
     /// A resumed run found an output file shorter than when its restart file was written.
     #[error(
         "{path} has {found} bytes, fewer than the {expected} it had when the restart file was written: it is not this run's file (move it away, or resume with --out into another folder)"

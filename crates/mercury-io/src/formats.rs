@@ -233,6 +233,25 @@ pub struct DataRecord {
     pub rows: Vec<Vec<f64>>,
 }
 
+/// Column names of a 3D `.data` particle line (README "Output files"): position, velocity,
+/// radius, orientation (Euler angles), angular velocity and the user value.
+pub const DATA_COLUMNS_3D: [&str; 14] =
+    ["x", "y", "z", "vx", "vy", "vz", "r", "alpha", "beta", "gamma", "wx", "wy", "wz", "info"];
+
+/// Column names of a 2D `.data` particle line: `neg_wz` is `-w_z`, as MercuryDPM writes it.
+pub const DATA_COLUMNS_2D: [&str; 8] = ["x", "y", "vx", "vy", "r", "theta", "neg_wz", "info"];
+
+impl DataRecord {
+    /// The column names of this record's particle lines ([`DATA_COLUMNS_3D`] or
+    /// [`DATA_COLUMNS_2D`], by the number of columns).
+    pub fn columns(&self) -> &'static [&'static str] {
+        match self.rows.first().map(Vec::len) {
+            Some(8) => &DATA_COLUMNS_2D,
+            _ => &DATA_COLUMNS_3D,
+        }
+    }
+}
+
 /// One line of a `.ene` file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EneRecord {

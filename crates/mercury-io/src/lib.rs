@@ -12,6 +12,7 @@
 //! - [`read_scene`] ([`scene`]): TOML scene files, validated and built into a `Simulation`.
 //! - [`flows`]: the discharge curve (`NAME.discharge`) and depth profiles (`NAME.profile`)
 //!   of the flow drivers.
+//! - [`TrackOutput`] ([`track`]): chosen particles' state every N steps (`NAME.track`).
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //!
@@ -30,11 +31,12 @@ mod read;
 mod restart;
 pub mod scene;
 mod species_io;
+pub mod track;
 pub mod vtk;
 mod wall_io;
 
 pub use error::IoError;
-pub use formats::{DataRecord, EneRecord};
+pub use formats::{DATA_COLUMNS_2D, DATA_COLUMNS_3D, DataRecord, EneRecord};
 pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
@@ -42,9 +44,21 @@ pub use restart::{
     FileLengths, Restart, WRITER, parse_restart, read_restart, write_restart, write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
+pub use track::{TrackOutput, read_track};
 pub use vtk::{VtkFormat, VtkOutput};
 
-/// Reads a whole text file, naming it in the error.
+/// Reads a whole text file, naming it in the error; a file that is not UTF-8 text is a format
+/// error naming the line of the first invalid byte.
 pub fn read_text(path: &std::path::Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::os("cannot read", path, e))
+    let bytes = std::fs::read(path).map_err(|e| IoError::os("cannot read", path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "text".into(),
+            message: format!("not UTF-8 text (byte {} is not; a binary file?)", good + 1),
+        }
+    })
 }

@@ -15,8 +15,17 @@ pub fn read_data(path: &Path) -> Result<Vec<DataRecord>, IoError> {
     parse_data(path, &text)
 }
 
-/// Parses `.data` text.
+/// Parses `.data` text. A file without a record (empty, or only blank lines) is an error:
+/// there is nothing to read, and reading nothing as a valid run hides a run that wrote none.
 pub fn parse_data(path: &Path, text: &str) -> Result<Vec<DataRecord>, IoError> {
+    if text.trim().is_empty() {
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line: 1,
+            field: "header".into(),
+            message: "the file is empty: no records (expected a header `N t xmin ymin zmin xmax ymax zmax`)".into(),
+        });
+    }
     let mut lines = Lines::new(path, text);
     let mut out = Vec::new();
     while !lines.is_done() {

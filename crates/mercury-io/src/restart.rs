@@ -399,8 +399,24 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut t = lines.next_tokens("Particles")?;
     let n_particles = count(&mut t, "Particles")?;
     let mut index_of_id = std::collections::HashMap::with_capacity(n_particles.min(1 << 16));
-    for _ in 0..n_particles {
-        let mut t = lines.next_tokens("particle")?;
+    for k in 0..n_particles {
+        // A count that does not match the lines is named as such, not as a stray keyword.
+        let short = |found: &str| {
+            format!(
+                "the Particles line says {n_particles} particles, but the file holds {k}: expected particle {} \
+                 (a 'BaseParticle' line), found {found}",
+                k + 1
+            )
+        };
+        let mut t = lines.next_tokens("particle").map_err(|e| match e {
+            IoError::Format { path, line, .. } => {
+                IoError::Format { path, line, field: "Particles".into(), message: short("the end of the file") }
+            }
+            e => e,
+        })?;
+        if let Some(w) = t.peek().filter(|w| *w != "BaseParticle") {
+            return Err(t.err("Particles", short(&format!("'{w}'"))));
+        }
         t.key("BaseParticle")?;
         let id = t.kv_u64("id")?;
         let species = t.kv_u64("indSpecies")?;
@@ -447,11 +463,23 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                 ),
             ));
         }
+        if let Some(&first) = index_of_id.get(&id) {
+            return Err(t.err(
+                "id",
+                format!("particle id {id} appears twice (particles {} and {}): ids must be unique", first + 1, k + 1),
+            ));
+        }
         let idx = sim.restore_particle(state).map_err(|e| t.err("particle", e.to_string()))?;
         index_of_id.insert(id, idx as u32);
     }
 
     let mut t = lines.next_tokens("Interactions")?;
+    if t.peek() == Some("BaseParticle") {
+        return Err(t.err(
+            "Particles",
+            format!("the Particles line says {n_particles} particles, but more 'BaseParticle' lines follow"),
+        ));
+    }
     let n_int = count(&mut t, "Interactions")?;
     let mut pairs = Vec::new();
     let mut walls = Vec::new();
@@ -484,8 +512,19 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                 let history = read_history(&mut t)?;
                 t.expect_end()?;
                 let (i, j) = (lookup(&t, a)?, lookup(&t, b)?);
-                if i >= j {
-                    return Err(t.err("particleIds", "expected the particle written first to be written first"));
+                if a == b {
+                    return Err(t.err("particleIds", format!("particle id {a} cannot be in contact with itself")));
+                }
+                if i > j {
+                    return Err(t.err(
+                        "particleIds",
+                        format!(
+                            "expected the particle that comes first in the Particles list first: id {b} (particle {}) \
+                             before id {a} (particle {})",
+                            j + 1,
+                            i + 1
+                        ),
+                    ));
                 }
                 pairs.push(PairContact { i, j, image, normal_force, tangential_force, history });
             }

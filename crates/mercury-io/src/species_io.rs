@@ -461,11 +461,23 @@ mod tests {
     fn mercurydpm_names_and_keys() {
         let s = Species::linear(2000.0, 1e5, 0.63)
             .unwrap()
-            .with_sliding_friction(1.2e4, 0.16, 0.5)
+            .with_sliding_friction(mercury_core::contact::Friction {
+                stiffness: 1.2e4,
+                dissipation: 0.16,
+                coefficient: 0.5,
+            })
             .unwrap()
-            .with_rolling_friction(1.2e4, 6.3e-2, 0.2)
+            .with_rolling_friction(mercury_core::contact::Friction {
+                stiffness: 1.2e4,
+                dissipation: 6.3e-2,
+                coefficient: 0.2,
+            })
             .unwrap()
-            .with_torsion_friction(1.2e4, 0.0, 0.1)
+            .with_torsion_friction(mercury_core::contact::Friction {
+                stiffness: 1.2e4,
+                dissipation: 0.0,
+                coefficient: 0.1,
+            })
             .unwrap();
         assert_eq!(
             species_line(0, &s),

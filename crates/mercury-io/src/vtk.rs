@@ -410,6 +410,218 @@ pub fn wall_mesh(mesh: &mut WallMesh, index: usize, wall: &Wall, lo: DVec3, hi: 
     }
 }
 
+/// The walls' cells where they act: every wall's cells ([`wall_mesh`]) without the parts that
+/// lie inside another active wall, where no particle can reach them (the hourglass neck's
+/// cones beyond the cylinder, the cylinder behind the neck, a plane outside a silo). A cell
+/// that crosses another wall's surface is split (its triangles bisected down to a fiftieth of
+/// the box) and cut where the other wall's signed distance changes sign.
+pub fn walls_mesh(walls: &[Wall], lo: DVec3, hi: DVec3) -> WallMesh {
+    let scale = (hi - lo).length().max(lo.abs().max_element()).max(hi.abs().max_element()).max(f64::MIN_POSITIVE);
+    let cut = Cut { h: scale / 50.0, tol: 1e-9 * scale };
+    let mut mesh = WallMesh::default();
+    for (i, wall) in walls.iter().enumerate() {
+        let others: Vec<&WallShape> =
+            walls.iter().enumerate().filter(|(j, w)| *j != i && w.is_active()).map(|(_, w)| &w.shape).collect();
+        let mut own = WallMesh::default();
+        wall_mesh(&mut own, i, wall, lo, hi);
+        for (t, vs) in &own.cells {
+            let poly: Vec<DVec3> = vs.iter().map(|&k| own.points[k]).collect();
+            let mut kept = Vec::new();
+            cut.keep_outside(poly, &others, &mut kept);
+            for p in kept {
+                let cell_type = if p.len() == 2 { VTK_LINE } else { *t };
+                mesh.push(i, cell_type, &p);
+            }
+        }
+    }
+    mesh
+}
+
+/// Resolution and tolerance of [`walls_mesh`]'s cuts.
+struct Cut {
+    /// Cells crossing another wall are split until their size is below this.
+    h: f64,
+    /// A point counts as outside a wall down to this signed distance.
+    tol: f64,
+}
+
+impl Cut {
+    /// Appends to `out` the parts of the convex polygon (or segment) `poly` outside every wall
+    /// of `others`: exactly for planes (a convex clip), by splitting and cutting for the
+    /// other shapes. A cell nothing cuts is kept whole.
+    fn keep_outside(&self, poly: Vec<DVec3>, others: &[&WallShape], out: &mut Vec<Vec<DVec3>>) {
+        let mut p = poly;
+        let mut curved = Vec::new();
+        for w in others {
+            match w {
+                WallShape::Infinite(plane) => {
+                    // The plane's solid is `n . x > position`.
+                    let (n, pos) = (plane.normal(), plane.position());
+                    if p.iter().any(|&v| n.dot(v) - pos > self.tol) {
+                        p = clip_half_space(&p, -n, -pos, self.tol);
+                    }
+                    if p.len() < 2 {
+                        return;
+                    }
+                }
+                _ => curved.push(*w),
+            }
+        }
+        let (pieces, _) = self.cut(p, &curved);
+        out.extend(pieces);
+    }
+
+    /// The parts of `poly` outside every wall of `others`, and whether anything was cut.
+    /// Signed distances are 1-Lipschitz, so a cell whose centre is farther from a wall than
+    /// its radius lies wholly on one side of it.
+    fn cut(&self, poly: Vec<DVec3>, others: &[&WallShape]) -> (Vec<Vec<DVec3>>, bool) {
+        if poly.len() < 2 {
+            return (Vec::new(), true);
+        }
+        let c = poly.iter().copied().sum::<DVec3>() / poly.len() as f64;
+        let radius = poly.iter().map(|&v| (v - c).length()).fold(0.0, f64::max);
+        let mut near = Vec::new();
+        for w in others {
+            let d = w.distance(c);
+            if d < -radius - self.tol {
+                return (Vec::new(), true);
+            }
+            if d <= radius + self.tol {
+                near.push(*w);
+            }
+        }
+        if near.is_empty() {
+            return (vec![poly], false);
+        }
+        if radius > self.h {
+            let mut pieces = Vec::new();
+            let mut touched = false;
+            for piece in split(&poly) {
+                let (p, t) = self.cut(piece, &near);
+                pieces.extend(p);
+                touched |= t;
+            }
+            // Nothing cut: the cell as it was, not its pieces.
+            return if touched { (pieces, true) } else { (vec![poly], false) };
+        }
+        let mut p = poly.clone();
+        for w in &near {
+            p = self.clip(&p, w);
+            if p.len() < 2 {
+                return (Vec::new(), true);
+            }
+        }
+        let touched = p != poly;
+        (vec![p], touched)
+    }
+
+    /// The part of a small convex polygon (or segment) where `w`'s signed distance is at least
+    /// `-tol` (Sutherland-Hodgman, crossings by bisection along the edges).
+    fn clip(&self, poly: &[DVec3], w: &WallShape) -> Vec<DVec3> {
+        let inside = |x: DVec3| w.distance(x) >= -self.tol;
+        if poly.iter().all(|&v| inside(v)) {
+            return poly.to_vec();
+        }
+        let crossing = |a: DVec3, b: DVec3| {
+            // `a` kept, `b` not: the last kept point along a -> b.
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..40 {
+                let m = 0.5 * (lo + hi);
+                if inside(a + (b - a) * m) {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            a + (b - a) * lo
+        };
+        if poly.len() == 2 {
+            let (a, b) = (poly[0], poly[1]);
+            return match (inside(a), inside(b)) {
+                (true, true) => vec![a, b],
+                (true, false) => vec![a, crossing(a, b)],
+                (false, true) => vec![crossing(b, a), b],
+                (false, false) => Vec::new(),
+            };
+        }
+        let mut out = Vec::with_capacity(poly.len() + 1);
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (ia, ib) = (inside(a), inside(b));
+            if ia {
+                out.push(a);
+            }
+            if ia && !ib {
+                out.push(crossing(a, b));
+            } else if !ia && ib {
+                out.push(crossing(b, a));
+            }
+        }
+        if out.len() < 3 { Vec::new() } else { out }
+    }
+}
+
+/// The part of a convex polygon (or segment) where `n . x >= p - tol`, cut at the plane
+/// `n . x = p` itself; vertices closer than `tol` are merged.
+fn clip_half_space(poly: &[DVec3], n: DVec3, p: f64, tol: f64) -> Vec<DVec3> {
+    let keep = |x: DVec3| n.dot(x) - p >= -tol;
+    let at = |a: DVec3, b: DVec3| {
+        let (sa, sb) = (n.dot(a) - p, n.dot(b) - p);
+        a + (b - a) * (sa / (sa - sb)).clamp(0.0, 1.0)
+    };
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    if poly.len() == 2 {
+        let (a, b) = (poly[0], poly[1]);
+        match (keep(a), keep(b)) {
+            (true, true) => out.extend([a, b]),
+            (true, false) => out.extend([a, at(a, b)]),
+            (false, true) => out.extend([at(a, b), b]),
+            (false, false) => {}
+        }
+    } else {
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            if keep(a) {
+                out.push(a);
+            }
+            if keep(a) != keep(b) {
+                out.push(at(a, b));
+            }
+        }
+    }
+    // A vertex on the plane is kept and also the cut there: one point, not two.
+    let mut merged: Vec<DVec3> = Vec::with_capacity(out.len());
+    for x in out {
+        if merged.last().is_none_or(|&y: &DVec3| (x - y).length() > tol) {
+            merged.push(x);
+        }
+    }
+    while merged.len() > 2 && (merged[0] - merged[merged.len() - 1]).length() <= tol {
+        merged.pop();
+    }
+    let least = if poly.len() == 2 { 2 } else { 3 };
+    if merged.len() < least { Vec::new() } else { merged }
+}
+
+/// Splits a polygon into triangles (a fan), a triangle at the midpoint of its longest edge,
+/// a segment at its midpoint; the winding is kept.
+fn split(poly: &[DVec3]) -> Vec<Vec<DVec3>> {
+    match poly.len() {
+        2 => {
+            let m = 0.5 * (poly[0] + poly[1]);
+            vec![vec![poly[0], m], vec![m, poly[1]]]
+        }
+        3 => {
+            let e = |k: usize| (poly[(k + 1) % 3] - poly[k]).length_squared();
+            let k = (0..3).max_by(|&a, &b| e(a).total_cmp(&e(b))).unwrap_or(0);
+            let (a, b, c) = (poly[k], poly[(k + 1) % 3], poly[(k + 2) % 3]);
+            let m = 0.5 * (a + b);
+            vec![vec![a, m, c], vec![m, b, c]]
+        }
+        n => (1..n - 1).map(|k| vec![poly[0], poly[k], poly[k + 1]]).collect(),
+    }
+}
+
 /// The part of an infinite wall's plane inside the box `[lo, hi]`: a polygon with its
 /// vertices in order, a segment when the box is flat (2D), or `None` when the plane misses
 /// the box.
@@ -485,10 +697,7 @@ fn view_box(sim: &Simulation) -> (DVec3, DVec3) {
 
 fn write_walls(w: &mut XmlWriter, sim: &Simulation) {
     let (lo, hi) = view_box(sim);
-    let mut mesh = WallMesh::default();
-    for (i, wall) in sim.walls().iter().enumerate() {
-        wall_mesh(&mut mesh, i, wall, lo, hi);
-    }
+    let mesh = walls_mesh(sim.walls(), lo, hi);
     let mut connectivity = Vec::new();
     let mut offsets = Vec::with_capacity(mesh.cells.len());
     let mut types = Vec::with_capacity(mesh.cells.len());
@@ -886,6 +1095,15 @@ pub fn write_data_series(
     name: &str,
     format: VtkFormat,
 ) -> Result<PathBuf, IoError> {
+    if records.is_empty() {
+        // An empty collection would open in ParaView as nothing at all.
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line: 1,
+            field: "records".into(),
+            message: "no records to convert: no .pvd written".into(),
+        });
+    }
     std::fs::create_dir_all(dir).map_err(|e| IoError::os("cannot create output folder", dir, e))?;
     let mut series = Series::new(dir, name.to_string());
     let mut writer = XmlWriter::new(format);

@@ -27,7 +27,16 @@ fn scene_3d() -> Simulation {
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     sim.set_time_step(1e-6).unwrap();
     sim.set_time_max(2e-5).unwrap();
-    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap().with_sliding_friction(500.0, 0.0, 0.5).unwrap());
+    sim.add_species(
+        Species::linear(2500.0, 1e3, 0.01)
+            .unwrap()
+            .with_sliding_friction(mercury_core::contact::Friction {
+                stiffness: 500.0,
+                dissipation: 0.0,
+                coefficient: 0.5,
+            })
+            .unwrap(),
+    );
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
     sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
         .unwrap();

@@ -166,7 +166,9 @@ fn restart_errors_name_line_and_field() {
         (text.replace("timeStep 1e-6", "timeStep -1"), ":7: timeStep"),
         (text.replace("density 2500", "density 0"), ":11: density"),
         (text.replace("saveCount 500", "saveCount x"), ":2: saveCount"),
-        (text.replace("Particles 3", "Particles 4"), "expected keyword 'BaseParticle', found 'Interactions'"),
+        (text.replace("Particles 3", "Particles 4"), "the Particles line says 4 particles, but the file holds 3"),
+        (text.replace("Particles 3", "Particles 2"), "says 2 particles, but more 'BaseParticle' lines follow"),
+        (text.replace("BaseParticle id 1 ", "BaseParticle id 0 "), "particle id 0 appears twice (particles 1 and 2)"),
         (text.replace("indSpecies 1 position", "indSpecies 9 position"), "species 9"),
         (text.replace("fileType ONE_FILE", "fileType MANY"), "expected NO_FILE or ONE_FILE"),
         (text.lines().take(5).collect::<Vec<_>>().join("\n"), "bad.restart:"),
@@ -177,5 +179,17 @@ fn restart_errors_name_line_and_field() {
         let err = parse_restart(p, &bad).unwrap_err().to_string();
         assert!(err.contains(expect), "expected '{expect}' in: {err}");
         assert!(err.starts_with("bad.restart"), "the file is named: {err}");
+    }
+    // An interaction with itself, and one written in the wrong order.
+    let ids = text.split("particleIds ").nth(1).unwrap();
+    let ids: Vec<&str> = ids.split_whitespace().take(2).collect();
+    let (a, b) = (ids[0], ids[1]);
+    let pair = format!("particleIds {a} {b} ");
+    for (with, expect) in [
+        (format!("particleIds {a} {a} "), format!("particle id {a} cannot be in contact with itself")),
+        (format!("particleIds {b} {a} "), format!("the Particles list first: id {a}")),
+    ] {
+        let err = parse_restart(p, &text.replacen(&pair, &with, 1)).unwrap_err().to_string();
+        assert!(err.contains(&expect), "expected '{expect}' in: {err}");
     }
 }

@@ -6,12 +6,14 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use glam::DVec2;
 use glam::{DQuat, DVec3};
 use mercury_core::contact::Species;
 use mercury_core::geometry::Wall;
 use mercury_core::{BoxError, Dimension, NoHooks, Output, OutputEvent, Outputs, Particle, Simulation};
 use mercury_io::vtk::{
-    PvdEntry, VTK_LINE, VTK_POLYGON, VTK_VERTEX, WallMesh, read_pvd, read_vtu_summary, wall_mesh, write_data_series,
+    PvdEntry, VTK_LINE, VTK_POLYGON, VTK_VERTEX, WallMesh, read_pvd, read_vtu_summary, wall_mesh, walls_mesh,
+    write_data_series,
 };
 use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_data, read_restart};
 use serde_json::{Value, json};
@@ -120,10 +122,7 @@ impl Saved {
         if flat {
             (lo.z, hi.z) = (0.0, 0.0);
         }
-        let mut mesh = WallMesh::default();
-        for (i, w) in sim.walls().iter().enumerate() {
-            wall_mesh(&mut mesh, i, w, lo, hi);
-        }
+        let mesh = walls_mesh(sim.walls(), lo, hi);
         let walls = sim.walls();
         let c = mesh.cells.len();
         let walls = json!({
@@ -526,4 +525,65 @@ fn ascii_files_snapshot() {
     insta::assert_snapshot!("snap_0.vtu", std::fs::read_to_string(dir.join("snap_0.vtu")).unwrap());
     insta::assert_snapshot!("snap_walls_0.vtu", std::fs::read_to_string(dir.join("snap_walls_0.vtu")).unwrap());
     insta::assert_snapshot!("snap.pvd", std::fs::read_to_string(dir.join("snap.pvd")).unwrap());
+}
+
+/// The seed's 3D hourglass (examples/hourglass_3d.toml): a cylinder of radius 0.05 and a neck
+/// revolved from (0.05, 0.35) -> (0.025, 0.3) -> (0.05, 0.25) in a 0.1 x 0.1 x 0.6 box. Drawn
+/// alone, the neck's cones reach the box's corners (r = 0.0707); drawn where the walls act,
+/// nothing lies inside another wall: the cones end at the cylinder, the cylinder has a gap
+/// behind the neck, and the bottom at the neck (z = 0.3, solid below) is a disk of the
+/// neck's radius there, 0.025.
+#[test]
+fn walls_are_drawn_where_they_act() {
+    use mercury_core::geometry::{AxisymmetricIntersectionOfWalls, Profile};
+    let c = DVec3::new(0.05, 0.05, 0.0);
+    let cylinder = AxisymmetricIntersectionOfWalls::outer_cylinder(c, DVec3::Z, 0.05).unwrap();
+    let profile =
+        Profile::open_prism(&[DVec2::new(0.05, 0.35), DVec2::new(0.025, 0.3), DVec2::new(0.05, 0.25)]).unwrap();
+    let neck = AxisymmetricIntersectionOfWalls::new(c, DVec3::Z, profile).unwrap();
+    let walls =
+        vec![Wall::new(cylinder).unwrap(), Wall::new(neck).unwrap(), Wall::infinite(DVec3::NEG_Z, -0.3).unwrap()];
+    let (lo, hi) = (DVec3::ZERO, DVec3::new(0.1, 0.1, 0.6));
+    let r = |x: DVec3| ((x.x - 0.05).powi(2) + (x.y - 0.05).powi(2)).sqrt();
+    // Alone, the neck reaches the corners.
+    let mut alone = WallMesh::default();
+    wall_mesh(&mut alone, 1, &walls[1], lo, hi);
+    let widest = alone.points.iter().map(|&x| r(x)).fold(0.0, f64::max);
+    assert!(widest > 0.07, "the neck alone reaches r = {widest}");
+    let mesh = walls_mesh(&walls, lo, hi);
+    let tol = 1e-6;
+    for (k, (_, cell)) in mesh.cells.iter().enumerate() {
+        let own = mesh.wall[k];
+        // Every vertex, and every cell's centre, lies outside every other wall.
+        let centre = cell.iter().map(|&v| mesh.points[v]).sum::<DVec3>() / cell.len() as f64;
+        for x in cell.iter().map(|&v| mesh.points[v]).chain([centre]) {
+            for (j, w) in walls.iter().enumerate().filter(|(j, _)| *j != own) {
+                let d = w.shape.distance(x);
+                assert!(d >= -tol, "wall {own}'s cell {k} has a point {x} inside wall {j} (distance {d})");
+            }
+        }
+    }
+    let of = |w: usize| -> Vec<DVec3> {
+        mesh.cells
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| mesh.wall[*k] == w)
+            .flat_map(|(_, (_, c))| c.iter().map(|&v| mesh.points[v]))
+            .collect()
+    };
+    let neck_r = of(1).into_iter().map(r).fold(0.0, f64::max);
+    assert!((neck_r - 0.05).abs() < 1e-3, "the neck ends at the cylinder: r <= {neck_r}");
+    // The neck's lower cone is below the closed bottom: only the upper half is drawn.
+    let neck_z = of(1).into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.z), b.max(x.z)));
+    assert!((neck_z.0 - 0.3).abs() < 1e-3 && (neck_z.1 - 0.35).abs() < 1e-3, "neck z range {neck_z:?}");
+    let bottom_r = of(2).into_iter().map(r).fold(0.0, f64::max);
+    assert!((bottom_r - 0.025).abs() < 2e-3, "the bottom is the neck's opening: r <= {bottom_r}");
+    // The cylinder is drawn above the neck only (below the bottom nothing acts).
+    let cyl_z: Vec<f64> = of(0).into_iter().map(|x| x.z).collect();
+    assert!(
+        cyl_z.iter().all(|&z| z >= 0.35 - 1e-3),
+        "cylinder below the neck: {:?}",
+        cyl_z.iter().copied().fold(f64::INFINITY, f64::min)
+    );
+    assert!(cyl_z.iter().any(|&z| (z - 0.6).abs() < 1e-9), "cylinder up to the top");
 }

@@ -44,8 +44,8 @@ pub enum PostError {
     NotEnoughData(String),
 }
 
-fn range(field: &'static str, value: impl std::fmt::Display, expected: &'static str) -> PostError {
-    PostError::OutOfRange { field, value: value.to_string(), expected }
+fn range(field: &'static str, value: impl mercury_fmt::Echo, expected: &'static str) -> PostError {
+    PostError::OutOfRange { field, value: value.echo(), expected }
 }
 
 /// Where and how finely a depth profile is taken.

@@ -4,15 +4,16 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
+use mercury_fmt::Num;
 
 use crate::faults;
-use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
+use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, TrackOutput, VtkFormat, VtkOutput, read_restart};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        Ok(x) => Err(format!("expected a finite number >= 0, got {x}")),
+        Ok(x) => Err(format!("must be zero or positive (expected a finite number >= 0), got {}", Num(x))),
         Err(_) => Err(format!("expected a number, got '{s}'")),
     }
 }
@@ -21,8 +22,17 @@ pub fn non_negative_f64(s: &str) -> Result<f64, String> {
 pub fn positive_f64(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Ok(x) => Err(format!("expected a finite number > 0, got {x}")),
+        Ok(x) => Err(format!("must be positive (expected a finite number > 0), got {}", Num(x))),
         Err(_) => Err(format!("expected a number, got '{s}'")),
+    }
+}
+
+/// Parses a whole number `>= 1` (a save interval, a thread count).
+pub fn positive_count(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err("must be at least 1".into()),
+        Err(_) => Err(format!("expected a whole number >= 1, got '{s}'")),
     }
 }
 
@@ -30,7 +40,7 @@ pub fn positive_f64(s: &str) -> Result<f64, String> {
 pub fn unit_fraction(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
-        Ok(x) => Err(format!("expected a number in (0, 1], got {x}")),
+        Ok(x) => Err(format!("expected a number in (0, 1], got {}", Num(x))),
         Err(_) => Err(format!("expected a number, got '{s}'")),
     }
 }
@@ -39,7 +49,7 @@ pub fn unit_fraction(s: &str) -> Result<f64, String> {
 pub fn angle_below_90(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(a) if a.is_finite() && (0.0..90.0).contains(&a) => Ok(a),
-        Ok(a) => Err(format!("expected an angle in [0, 90) degrees, got {a}")),
+        Ok(a) => Err(format!("expected an angle in [0, 90) degrees, got {}", Num(a))),
         Err(_) => Err(format!("expected a number, got '{s}'")),
     }
 }
@@ -61,54 +71,177 @@ pub fn dt_arg(s: &str) -> Result<DtArg, String> {
     positive_f64(s).map(DtArg::Value).map_err(|e| format!("{e} (or 'auto')"))
 }
 
-/// Options every driver accepts. Flatten it into the driver's own `clap::Parser`.
+/// The options that change what is simulated (the time axis, the integrator, what happens to
+/// escaping particles): every driver, `mercury run` and `mercury check` flatten this one
+/// definition. [`SimArgs::apply`] sets them on a simulation.
 #[derive(clap::Args, Debug, Clone, Default)]
-pub struct DriverArgs {
-    /// Folder for the output files (created if missing) [default: out/NAME]
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+pub struct SimArgs {
     /// Final simulated time, overriding the scene's
-    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    #[arg(long, value_name = "T", value_parser = non_negative_f64, allow_negative_numbers = true)]
     pub tmax: Option<f64>,
-    /// Continue the run stored in this restart file (written by an earlier run)
-    #[arg(long, value_name = "FILE")]
-    pub restart: Option<PathBuf>,
     /// Time integrator [default: the scene's, normally velocity-verlet]
     #[arg(long, value_enum, value_name = "NAME")]
     pub integrator: Option<IntegratorArg>,
     /// Time step, overriding the scene's: a number, or `auto` (the shortest contact time of
     /// any species pair over 50; printed when the run starts)
-    #[arg(long, value_name = "DT|auto", value_parser = dt_arg)]
+    #[arg(long, value_name = "DT|auto", value_parser = dt_arg, allow_negative_numbers = true)]
     pub dt: Option<DtArg>,
-    /// Save every N steps (all files), overriding the scene's intervals
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub save_count: Option<u64>,
-    /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`
-    /// and the driver's own (`profile`: chute, `discharge`: hopper), or `none` [default: the
-    /// driver's set, printed when the run starts]
-    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
-    pub files: Option<Vec<OutputFile>>,
-    /// Print nothing but errors
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
-    #[arg(long)]
-    pub vtk: bool,
-    /// Encoding of the ParaView files' arrays
-    #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
-    pub vtk_format: VtkFormatArg,
     /// What happens to a particle leaving the domain with no wall to hold it [default: the
     /// scene's, normally error]
     #[arg(long, value_enum, value_name = "POLICY")]
     pub escape: Option<EscapeArg>,
 }
 
+impl SimArgs {
+    /// Sets the options given on `sim`; an error names the option.
+    pub fn apply(&self, sim: &mut Simulation) -> Result<(), BoxError> {
+        if let Some(t) = self.tmax {
+            sim.set_time_max(t).map_err(|e| format!("--tmax {}: {e}", Num(t)))?;
+        }
+        if let Some(i) = self.integrator {
+            sim.set_integrator(i.into());
+        }
+        if let Some(e) = self.escape {
+            sim.set_escape_policy(e.into());
+        }
+        match self.dt {
+            Some(DtArg::Auto) => sim.set_time_step_auto(),
+            Some(DtArg::Value(dt)) => sim.set_time_step(dt).map_err(|e| format!("--dt {}: {e}", Num(dt)))?,
+            None => {}
+        }
+        Ok(())
+    }
+}
+
+/// ParaView output: `--vtk` and `--vtk-format`, one definition for the drivers, `mercury run`
+/// and `mercury resume`.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct VtkArgs {
+    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
+    #[arg(long)]
+    pub vtk: bool,
+    /// Encoding of the ParaView files' arrays (implies --vtk when given)
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub vtk_format: Option<VtkFormatArg>,
+}
+
+impl VtkArgs {
+    /// The ParaView format asked for on the command line, if any (`--vtk-format` alone
+    /// implies `--vtk`).
+    pub fn format(&self) -> Option<VtkFormat> {
+        match (self.vtk, self.vtk_format) {
+            (_, Some(f)) => Some(f.into()),
+            (true, None) => Some(VtkFormat::Ascii),
+            (false, None) => None,
+        }
+    }
+}
+
+/// `--threads N`: the size of the thread pool (default: rayon's, `RAYON_NUM_THREADS` or one
+/// per CPU). Results are bit-identical for any thread count.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct ThreadsArg {
+    /// Worker threads [default: RAYON_NUM_THREADS, or one per CPU]; results do not depend on it
+    #[arg(long, value_name = "N", value_parser = positive_count)]
+    pub threads: Option<u64>,
+}
+
+impl ThreadsArg {
+    /// Sizes the global thread pool when `--threads` is given (once per process; a second
+    /// call, or a pool already in use, is an error naming the option).
+    pub fn apply(&self) -> Result<(), BoxError> {
+        if let Some(n) = self.threads {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n as usize)
+                .build_global()
+                .map_err(|e| format!("--threads {n}: cannot set up the thread pool: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Options every driver accepts (and `mercury run`, which flattens this same struct).
+/// Flatten it into the driver's own `clap::Parser`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct DriverArgs {
+    /// Folder for the output files (created if missing) [default: out/NAME]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Final time, time step, integrator, escape policy.
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// Continue the run stored in this restart file (written by an earlier run, or after a
+    /// fault or a signal)
+    #[arg(long, value_name = "FILE")]
+    pub restart: Option<PathBuf>,
+    /// Save every N steps (all files), overriding the scene's intervals
+    #[arg(long, value_name = "N", value_parser = positive_count, allow_negative_numbers = true)]
+    pub save_count: Option<u64>,
+    /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`
+    /// and the run's own (`profile`: chute and scenes with `[profile]`, `discharge`: hopper
+    /// and scenes with a `discharge`), or `none` [default: the run's set, printed when it
+    /// starts]
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
+    pub files: Option<Vec<OutputFile>>,
+    /// ParaView files.
+    #[command(flatten)]
+    pub vtk: VtkArgs,
+    /// Record these particles (ids, comma-separated: `0,17`) every --track-every steps to
+    /// NAME.track: time, position, velocity, angular velocity, force
+    #[arg(long, value_delimiter = ',', value_name = "IDS")]
+    pub track: Option<Vec<u64>>,
+    /// Steps between records of NAME.track [default: the scene's `[track] every`, else the
+    /// .data file's interval]
+    #[arg(long, value_name = "N", value_parser = positive_count, allow_negative_numbers = true)]
+    pub track_every: Option<u64>,
+    /// Thread count.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// Print nothing but errors
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
 impl DriverArgs {
+    /// The track asked for: `--track` ids (or `scene`'s, a scene file's `[track]`) and the
+    /// steps between records (`--track-every`, else the scene's, else `data_every`); `None`
+    /// without ids or when `--files` leaves out `track`.
+    pub fn track_request(&self, scene: Option<(Vec<u64>, u64)>, data_every: u64) -> Option<(Vec<u64>, u64)> {
+        let (ids, every) = match (&self.track, scene) {
+            (Some(ids), scene) => (ids.clone(), scene.map_or(data_every, |s| s.1)),
+            (None, Some(s)) => s,
+            (None, None) => return None,
+        };
+        let every = self.track_every.unwrap_or(every);
+        (self.writes(OutputFile::Track) && !ids.is_empty()).then_some((ids, every))
+    }
+
     /// Whether `--files` leaves `file` on: true without `--files`, otherwise whether the list
     /// names it. For a driver's own files (`profile`, `discharge`), which are on by default;
     /// the four MercuryDPM files follow the driver's settings ([`select_files`]).
     pub fn writes(&self, file: OutputFile) -> bool {
         self.files.as_ref().is_none_or(|list| list.contains(&file))
+    }
+
+    /// Applies the options to a built (or restored) run: [`SimArgs::apply`], then
+    /// `--save-count` and `--files` (with `extras`, the run's own files, see
+    /// [`select_files`]) on its output settings. The same for every driver and `mercury run`.
+    pub fn apply(
+        &self,
+        sim: &mut Simulation,
+        settings: &mut OutputSettings,
+        extras: &[OutputFile],
+    ) -> Result<(), BoxError> {
+        self.sim.apply(sim)?;
+        if let Some(n) = self.save_count {
+            for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
+                f.save_count = n;
+            }
+        }
+        if let Some(list) = &self.files {
+            select_files(list, extras, settings)?;
+        }
+        Ok(())
     }
 }
 
@@ -128,6 +261,8 @@ pub enum OutputFile {
     /// `NAME.discharge` (mass against time through an outlet: hopper, scenes with a
     /// `discharge`)
     Discharge,
+    /// `NAME.track` (chosen particles every N steps: `--track`, scenes with `[track]`)
+    Track,
     /// No file
     None,
 }
@@ -142,6 +277,7 @@ impl OutputFile {
             Self::Restart => "restart",
             Self::Profile => "profile",
             Self::Discharge => "discharge",
+            Self::Track => "track",
             Self::None => "none",
         }
     }
@@ -307,6 +443,7 @@ fn try_run(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> Result<ExitCode, BoxError> {
+    args.threads.apply()?;
     let (mut sim, mut settings, lengths) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
@@ -317,85 +454,110 @@ fn try_run(
             (sim, settings, None)
         }
     };
-    if let Some(t) = args.tmax {
-        sim.set_time_max(t)?;
+    let mut extras = extras.to_vec();
+    if args.track.is_some() {
+        extras.push(OutputFile::Track);
     }
-    if let Some(i) = args.integrator {
-        sim.set_integrator(i.into());
-    }
-    if let Some(e) = args.escape {
-        sim.set_escape_policy(e.into());
-    }
-    match args.dt {
-        Some(DtArg::Auto) => sim.set_time_step_auto(),
-        Some(DtArg::Value(dt)) => sim.set_time_step(dt)?,
-        None => {}
-    }
-    if let Some(n) = args.save_count {
-        for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
-            f.save_count = n;
-        }
-    }
-    if let Some(list) = &args.files {
-        select_files(list, extras, &mut settings)?;
-    }
+    args.apply(&mut sim, &mut settings, &extras)?;
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut out = FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?;
-    let mut vtk = if args.vtk {
-        Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(args.vtk_format.into()))
-    } else {
-        None
+    let mut vtk = match args.vtk.format() {
+        Some(format) => Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(format)),
+        None => None,
+    };
+    let mut track = match args.track_request(None, settings.data.save_count) {
+        Some((ids, every)) => Some(TrackOutput::new(&dir, &file_name, ids, every)?),
+        None => None,
     };
     let interrupt = faults::Interrupt::install()?;
     if !args.quiet {
-        let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
-        let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
-        eprintln!("{name}: {what}, running to t = {} with dt = {dt}", sim.time_max());
-        let mut files = settings.describe(args.vtk);
-        for e in extras.iter().filter(|e| args.writes(**e)) {
-            if files == "no files" {
-                files.clear();
-            } else {
-                files.push_str(", ");
-            }
-            files.push_str(&format!(".{} at the end", e.extension()));
+        eprintln!("{name}: {}", start_line(&sim));
+        let mut files = settings.describe(vtk.is_some());
+        for e in extras.iter().filter(|e| args.writes(**e) && **e != OutputFile::Track) {
+            add_file(&mut files, &format!(".{} at the end", e.extension()));
+        }
+        if let Some(t) = &track {
+            add_file(&mut files, &track_line(t));
         }
         eprintln!("{name}: output: {files}");
     }
     let mut announce = Announce { name, quiet: args.quiet, inner: hooks };
     let result = {
         let mut guarded = faults::StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
-        match vtk.as_mut() {
-            Some(vtk) => {
-                let mut both = Outputs(vec![&mut out, vtk]);
-                sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut both, interrupt: &interrupt })
-            }
-            None => sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt }),
+        let mut sinks: Vec<&mut dyn mercury_core::Output> = vec![&mut out];
+        if let Some(v) = vtk.as_mut() {
+            sinks.push(v);
         }
+        if let Some(t) = track.as_mut() {
+            sinks.push(t);
+        }
+        let mut all = Outputs(sinks);
+        sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut all, interrupt: &interrupt })
     };
     let restart_path = out.path("restart");
     let resume = [
         faults::driver_resume_command(name, &restart_path),
-        format!("{}   (without this driver's hooks)", faults::mercury_resume_command(&restart_path, &dir, args.vtk)),
+        format!(
+            "{}   (without this driver's hooks)",
+            faults::mercury_resume_command(&restart_path, &dir, vtk.is_some())
+        ),
     ];
     let summary = match faults::finish_run(name, result, &interrupt, &sim, &mut out, &resume)? {
         faults::RunEnd::Completed(s) => s,
         faults::RunEnd::Stopped(code) => return Ok(ExitCode::from(code)),
     };
     if !args.quiet {
-        eprintln!(
-            "{name}: {} steps, t = {}, {} particles, {:.2} s ({:.3e} particle-steps/s)",
-            summary.steps,
-            sim.time(),
-            sim.particles().len(),
-            summary.wall_seconds,
-            summary.particle_steps_per_second
-        );
+        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
         eprintln!("{name}: {}", wrote_line(&dir, &file_name, out.settings(), vtk.is_some()));
+        if let Some(t) = &track {
+            eprintln!("{name}: wrote {}", t.path().display());
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `starting, running to t = 1 with dt = 1e-6` or `continuing from t = 0.5 (step 500000),
+/// running to t = 1 with dt = 1e-6` (`dt = auto` before the analysis has chosen it).
+pub fn start_line(sim: &Simulation) -> String {
+    let what = if sim.is_restarted() {
+        format!("continuing from t = {} (step {})", Num(sim.time()), sim.steps())
+    } else {
+        "starting".into()
+    };
+    let dt = if sim.time_step_is_auto() { "auto".to_string() } else { Num(sim.time_step()).to_string() };
+    format!("{what}, running to t = {} with dt = {dt}", Num(sim.time_max()))
+}
+
+/// `10000 steps, t = 0.01, 1 particle, 0.11 s (9.19e4 particle-steps/s)`: the line printed
+/// when a run ends (`particles`: how many there are at the end).
+pub fn summary_line(summary: &mercury_core::RunSummary, particles: usize) -> String {
+    format!(
+        "{} steps, t = {}, {}, {} ({} particle-steps/s)",
+        summary.steps,
+        Num(summary.time),
+        mercury_fmt::count(particles, "particle"),
+        mercury_fmt::seconds(summary.wall_seconds),
+        Num(summary.particle_steps_per_second)
+    )
+}
+
+/// Appends `part` to the list of files a run writes (`no files` is replaced).
+pub fn add_file(files: &mut String, part: &str) {
+    if files == "no files" {
+        files.clear();
+    } else {
+        files.push_str(", ");
+    }
+    files.push_str(part);
+}
+
+/// `.track every 100 steps (particles id 0, 5)`: a track's part of the line printed when a
+/// run starts.
+pub fn track_line(t: &TrackOutput) -> String {
+    let ids: Vec<String> = t.ids().iter().map(u64::to_string).collect();
+    format!(".track every {} steps (particles id {})", t.every(), ids.join(", "))
 }
 
 /// `wrote DIR/NAME.data, .ene, .restart and NAME.pvd (ParaView)`, the files a finished run

@@ -259,7 +259,7 @@ pub fn finish_run(
         files.write_restart_now(sim)?;
         eprintln!(
             "{name}: stopped by {sig} at t = {} (step {}) after finishing the step; wrote {}\n{name}: to continue, run\n    {}",
-            sim.time(),
+            mercury_fmt::Num(sim.time()),
             sim.steps(),
             files.path("restart").display(),
             resume_commands.join("\n    ")

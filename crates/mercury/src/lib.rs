@@ -11,6 +11,7 @@
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
+//! - [`fmt`]: numbers for people (four significant digits, no `-0`), used by every message.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //!
@@ -37,6 +38,7 @@ pub mod plot;
 
 pub use mercury_contact as contact;
 pub use mercury_core as core;
+pub use mercury_fmt as fmt;
 pub use mercury_geometry as geometry;
 pub use mercury_hgrid as broad_phase;
 pub use mercury_io as io;
@@ -57,9 +59,13 @@ pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, Vt
 /// Everything a driver usually needs, in one `use mercury::prelude::*;`.
 pub mod prelude {
     pub use crate::driver::{self, DriverArgs, OutputFile};
-    pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
+    pub use crate::fmt::Num;
+    pub use mercury_contact::{
+        Adhesion, Friction, Jkr, LinearViscoelastic, Mindlin, NormalModel, PairLaw, Species, ViscousFriction,
+        reduced_mass,
+    };
     pub use mercury_core::{
-        BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
+        BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, NoOutput, Particle, Simulation, particle_mass,
     };
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
     pub use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput};

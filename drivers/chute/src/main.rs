@@ -35,35 +35,50 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Inclination theta in degrees
-    #[arg(long, default_value_t = 24.0, value_parser = driver::angle_below_90)]
+    #[arg(long, default_value_t = 24.0, value_parser = driver::angle_below_90, allow_negative_numbers = true)]
     angle: f64,
     /// Height of the flowing layer, in particle diameters
-    #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     height: f64,
     /// Sliding friction coefficient mu
-    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
     /// Length of the periodic box in the flow direction (x), in d
-    #[arg(long, default_value_t = 10.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 10.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     length: f64,
     /// Width of the periodic box (y), in d
-    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     width: f64,
-    /// Contact duration t_c in sqrt(d/g) (Silbert et al.: 5e-3)
-    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
+    /// Contact duration t_c in sqrt(d/g) (Silbert et al.: 5e-3); --stiffness sets it instead
+    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     collision_time: f64,
+    /// Normal spring constant k_n in m g / d, as Silbert et al. state it (2e5): the contact
+    /// duration follows from k_n and e = 0.88 (k_n = 2e3 is t_c = 0.05)
+    #[arg(long, value_parser = driver::positive_f64, conflicts_with = "collision_time", allow_negative_numbers = true)]
+    stiffness: Option<f64>,
     /// Start of the time average of the depth profile
-    #[arg(long, default_value_t = 200.0, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 200.0, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     average_from: f64,
     /// Interval between profile samples
-    #[arg(long, default_value_t = 0.5, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     sample_interval: f64,
     /// Seed of the base and of the initial positions
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
 const DENSITY: f64 = 6.0 / std::f64::consts::PI;
+const RESTITUTION: f64 = 0.88;
+
+/// The contact duration: `--collision-time`, or the one `--stiffness` gives two particles of
+/// mass `m` at restitution 0.88: `t_c = sqrt(m* (pi^2 + ln^2 e) / k_n)`, `m* = m/2` (the
+/// inverse of `LinearViscoelastic::for_reduced_mass`).
+fn contact_time(a: &Args, m: f64) -> f64 {
+    match a.stiffness {
+        Some(k) => (0.5 * m * (std::f64::consts::PI.powi(2) + RESTITUTION.ln().powi(2)) / k).sqrt(),
+        None => a.collision_time,
+    }
+}
 const SOLID_FRACTION: f64 = 0.6;
 
 fn flowing_count(a: &Args) -> u64 {
@@ -126,15 +141,16 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_domain(DVec3::new(0.0, 0.0, -0.5), DVec3::new(a.length, a.width, 0.5 + 2.5 * a.height))?;
     sim.set_periodic([true, true, false])?;
     let m = particle_mass(DENSITY, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
-    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
-        2.0 / 7.0 * law.stiffness,
-        0.0,
-        a.friction,
-    )?;
+    let tc = contact_time(a, m);
+    let law = LinearViscoelastic::for_equal_particles(tc, RESTITUTION, m)?;
+    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(Friction {
+        stiffness: 2.0 / 7.0 * law.stiffness,
+        dissipation: 0.0,
+        coefficient: a.friction,
+    })?;
     sim.add_species(species);
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
-    sim.set_time_step(a.collision_time / 20.0)?;
+    sim.set_time_step(tc / 20.0)?;
     sim.set_time_max(300.0)?;
     let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
     let mut settings = OutputSettings::every(10 * steps_per_unit);
@@ -169,7 +185,7 @@ fn main() -> ExitCode {
     }
     if hooks.acc.samples() == 0 {
         if !args.common.quiet {
-            eprintln!("chute: the run ended before --average-from {}: no profile written", args.average_from);
+            eprintln!("chute: the run ended before --average-from {}: no profile written", Num(args.average_from));
         }
         return ExitCode::SUCCESS;
     }
@@ -195,8 +211,12 @@ fn main() -> ExitCode {
             profile.bins.iter().filter(|b| b.z > 1.5 && b.z < h - 1.0).map(|b| (b.z - 0.5, b.velocity.x)).collect();
         match fit_bagnold(&pts, h - 0.5) {
             Ok(f) => eprintln!(
-                "chute: {} samples, flow height {:.2}, Bagnold fit u = {:.3} + {:.4} (H^a - (H - z)^a), a = {:.3}",
-                profile.samples, h, f.slip, f.prefactor, f.exponent
+                "chute: {} samples, flow height {}, Bagnold fit u = {} + {} (H^a - (H - z)^a), a = {}",
+                profile.samples,
+                Num(h),
+                Num(f.slip),
+                Num(f.prefactor),
+                Num(f.exponent)
             ),
             Err(e) => eprintln!("chute: no Bagnold fit: {e}"),
         }

@@ -17,13 +17,13 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Restitution coefficient, in (0, 1]
-    #[arg(long, default_value_t = 1.0, value_parser = driver::unit_fraction)]
+    #[arg(long, default_value_t = 1.0, value_parser = driver::unit_fraction, allow_negative_numbers = true)]
     restitution: f64,
     /// Collision time t_c in seconds
-    #[arg(long, default_value_t = 2e-5, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 2e-5, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     collision_time: f64,
     /// Time steps per collision: dt = t_c / N
-    #[arg(long, default_value_t = 50.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 50.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     steps_per_collision: f64,
 }
 
@@ -47,11 +47,7 @@ fn build(args: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     let mut sim = Simulation::new("elastic_collision");
     sim.set_domain(DVec3::splat(-2e-3), DVec3::splat(2e-3))?;
     let mass = particle_mass(DENSITY, RADIUS, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_and_restitution(
-        args.collision_time,
-        args.restitution,
-        reduced_mass(mass, mass),
-    )?;
+    let law = LinearViscoelastic::for_reduced_mass(args.collision_time, args.restitution, reduced_mass(mass, mass))?;
     sim.add_species(Species::linear(DENSITY, law.stiffness, law.dissipation)?);
     sim.set_time_step(args.collision_time / args.steps_per_collision)?;
     sim.set_time_max(5e-5 + 5.0 * args.collision_time)?;

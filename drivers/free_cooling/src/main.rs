@@ -26,19 +26,19 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Dimension of the demo: 2 (disks) or 3 (spheres)
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3), allow_negative_numbers = true)]
     dim: u8,
     /// Number of particles [default: the demo's, 2000 in 2D, 1000 in 3D]
-    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..), allow_negative_numbers = true)]
     particles: Option<u32>,
     /// Restitution after the switch [default: the demo's dashpot, e = 0.61 in 2D, 0.20 in 3D]
-    #[arg(long, value_parser = driver::unit_fraction)]
+    #[arg(long, value_parser = driver::unit_fraction, allow_negative_numbers = true)]
     restitution: Option<f64>,
     /// Time at which the dashpot is switched on [default: 20]
-    #[arg(long, value_parser = driver::non_negative_f64)]
+    #[arg(long, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     switch_time: Option<f64>,
     /// Seed of the initial velocities
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 

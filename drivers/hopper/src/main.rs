@@ -45,31 +45,31 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Outlet diameter D, in mean particle diameters
-    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     outlet: f64,
     /// Silo radius, in mean particle diameters
-    #[arg(long, default_value_t = 6.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 6.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     radius: f64,
     /// Number of particles inserted
-    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
     particles: u64,
     /// Sliding friction coefficient mu
-    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
     /// Rolling friction coefficient mu_r (0: none; rolling stiffness 2/7 k_n, no dashpot)
-    #[arg(long, default_value_t = 0.0, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.0, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     rolling_friction: f64,
     /// Time at which the outlet opens
-    #[arg(long, default_value_t = 25.0, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 25.0, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     open_time: f64,
     /// Stop once this fraction of the particles has left
-    #[arg(long, default_value_t = 0.8, value_parser = driver::unit_fraction)]
+    #[arg(long, default_value_t = 0.8, value_parser = driver::unit_fraction, allow_negative_numbers = true)]
     drain_fraction: f64,
     /// Contact duration t_c in sqrt(d/g)
-    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     collision_time: f64,
     /// Seed of the radii and positions
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
@@ -146,13 +146,20 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_domain(DVec3::new(-a.radius, -a.radius, -3.0), DVec3::new(a.radius, a.radius, top))?;
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
     let m = particle_mass(DENSITY, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
+    let law = LinearViscoelastic::for_equal_particles(a.collision_time, 0.88, m)?;
     // Sliding and rolling springs: 2/7 of the normal stiffness.
     let k_t = 2.0 / 7.0 * law.stiffness;
-    let mut species =
-        Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(k_t, 0.0, a.friction)?;
+    let mut species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(Friction {
+        stiffness: k_t,
+        dissipation: 0.0,
+        coefficient: a.friction,
+    })?;
     if a.rolling_friction > 0.0 {
-        species = species.with_rolling_friction(k_t, 0.0, a.rolling_friction)?;
+        species = species.with_rolling_friction(Friction {
+            stiffness: k_t,
+            dissipation: 0.0,
+            coefficient: a.rolling_friction,
+        })?;
     }
     sim.add_species(species);
     if 0.5 * a.outlet >= a.radius {
@@ -223,15 +230,19 @@ fn main() -> ExitCode {
     }
     if !args.common.quiet {
         let h = hooks.drain.history();
-        eprintln!(
-            "hopper: {} inserted, {} removed (mass {:.1}) by t = {:.2}; bulk density {:.4}; wrote {}",
-            hooks.fill.inserted(),
-            hooks.drain.removed_count(),
-            hooks.drain.removed_mass(),
-            h.last().map_or(0.0, |r| r.time),
-            hooks.bulk_density.unwrap_or(f64::NAN),
-            path.display()
-        );
+        let removed = match (hooks.drain.removed_count(), h.last()) {
+            (0, _) | (_, None) => "none removed".to_string(),
+            (n, Some(last)) => {
+                format!("{n} removed (mass {}) by t = {}", Num(hooks.drain.removed_mass()), Num(last.time))
+            }
+        };
+        let density = match hooks.bulk_density {
+            Some(x) if x.is_finite() => format!("bulk density {}", Num(x)),
+            Some(_) if hooks.opening.is_none() => "bulk density not measured (opened before the restart)".into(),
+            Some(_) => "bulk density not measured (no particles in the silo's core at the opening)".into(),
+            None => format!("bulk density not measured (the outlet opens at t = {})", Num(args.open_time)),
+        };
+        eprintln!("hopper: {} inserted, {removed}; {density}; wrote {}", hooks.fill.inserted(), path.display());
     }
     ExitCode::SUCCESS
 }

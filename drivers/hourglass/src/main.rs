@@ -38,22 +38,22 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// 2 (HourGlass2D, a planar scene) or 3 (HourGlass3D)
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3), allow_negative_numbers = true)]
     dim: u8,
     /// Sliding friction coefficient (0: frictionless, no rolling or torsion friction either)
-    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
     /// Rolling friction coefficient
-    #[arg(long, default_value_t = 0.2, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.2, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     rolling_friction: f64,
     /// Time at which the bottom opens
-    #[arg(long, default_value_t = 0.9, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.9, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     open_time: f64,
     /// Stop filling once more than this many particles are placed [default: 100 in 2D, 600 in 3D]
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), allow_negative_numbers = true)]
     particles: Option<u32>,
     /// Seed of the radii and initial velocities
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
@@ -138,11 +138,15 @@ fn species(a: &Args) -> Result<Species, BoxError> {
     if a.friction == 0.0 {
         return Ok(s);
     }
-    let mut s = s.with_sliding_friction(1.2e4, 0.063, a.friction)?;
+    let mut s = s.with_sliding_friction(Friction { stiffness: 1.2e4, dissipation: 0.063, coefficient: a.friction })?;
     if a.rolling_friction > 0.0 {
-        s = s.with_rolling_friction(1.2e4, 0.063, a.rolling_friction)?;
+        s = s.with_rolling_friction(Friction {
+            stiffness: 1.2e4,
+            dissipation: 0.063,
+            coefficient: a.rolling_friction,
+        })?;
     }
-    Ok(s.with_torsion_friction(1.2e4, 0.0, 0.1)?)
+    Ok(s.with_torsion_friction(Friction { stiffness: 1.2e4, dissipation: 0.0, coefficient: 0.1 })?)
 }
 
 fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {

@@ -21,6 +21,7 @@ use mercury_core::{
 use rand::{RngExt, SeedableRng};
 
 use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
+use super::overrides::{self, Override};
 use super::schema::*;
 use crate::{FileSpec, IoError, OutputSettings, VtkFormat};
 
@@ -30,10 +31,13 @@ const IN_PLANE: &str = "expected 0 in a 2D scene (motion in the x-y plane; dimen
 /// A parsed scene file: its content, where it came from, and its text (for error lines).
 #[derive(Debug, Clone)]
 pub struct Scene {
-    /// The parsed content.
+    /// The parsed content (overrides applied).
     pub file: SceneFile,
     path: PathBuf,
+    /// The file's own text (errors name its lines).
     text: String,
+    /// `--set` overrides, in order (errors in their values name them).
+    overrides: Vec<Override>,
 }
 
 /// A scene turned into a simulation, ready to `solve`.
@@ -49,28 +53,91 @@ pub struct BuiltScene {
     pub hooks: SceneHooks,
     /// The species' names, by index.
     pub species_names: Vec<String>,
+    /// `[track]`: particle ids and steps between records (`NAME.track`, [`crate::TrackOutput`]).
+    pub track: Option<(Vec<u64>, u64)>,
 }
 
 /// Reads and parses a scene file (see [`parse_scene`]).
 pub fn read_scene(path: &Path) -> Result<Scene, IoError> {
+    read_scene_with(path, &[])
+}
+
+/// Reads and parses a scene file with `--set KEY=VALUE` overrides (see [`parse_scene_with`]).
+pub fn read_scene_with(path: &Path, sets: &[String]) -> Result<Scene, IoError> {
     let text = crate::read_text(path)?;
-    parse_scene(&text, path)
+    parse_scene_with(&text, path, sets)
 }
 
 /// Parses scene text; `path` names the file in errors. Unknown keys, wrong types and
 /// unknown names are errors naming the line, the field and the accepted keys or values.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, IoError> {
-    match toml::from_str::<SceneFile>(text) {
-        Ok(file) => Ok(Scene { file, path: path.to_path_buf(), text: text.to_string() }),
-        Err(e) => {
-            let (line, field) = match e.span() {
-                Some(s) => (line_of(text, s.start), path_at(text, s.start, s.end)),
-                None => (1, FieldPath::root()),
-            };
-            let message = e.message().trim().replace('\n', " ");
-            Err(IoError::Format { path: path.to_path_buf(), line, field: field.to_string(), message })
-        }
+    parse_scene_with(text, path, &[])
+}
+
+/// [`parse_scene`] with `--set KEY=VALUE` overrides applied to the text first, in order
+/// ([`Override`]): the result is checked exactly as a file saying so; errors in overridden
+/// values name the override, errors elsewhere the file's line.
+pub fn parse_scene_with(text: &str, path: &Path, sets: &[String]) -> Result<Scene, IoError> {
+    // The file's own mistakes first, with their lines.
+    let file = deserialize(text, path, text, &[])?;
+    if sets.is_empty() {
+        return Ok(Scene { file, path: path.to_path_buf(), text: text.to_string(), overrides: Vec::new() });
     }
+    let malformed = |set: &str, message: String| IoError::Override {
+        path: path.to_path_buf(),
+        set: set.to_string(),
+        field: String::new(),
+        message,
+    };
+    let mut list = Vec::with_capacity(sets.len());
+    for s in sets {
+        // `Override::parse` names the argument itself: keep only what follows it.
+        let o =
+            Override::parse(s).map_err(|e| malformed(s, e.trim_start_matches(&format!("--set {s}: ")).to_string()))?;
+        list.push(o);
+    }
+    let changed = overrides::apply(text, &mut list).map_err(|(k, e)| match list.get(k) {
+        Some(o) => malformed(&o.text, e),
+        None => malformed(sets.join(" ").as_str(), e),
+    })?;
+    let file = deserialize(&changed, path, text, &list)?;
+    Ok(Scene { file, path: path.to_path_buf(), text: text.to_string(), overrides: list })
+}
+
+/// Deserialises `parsed` (the file's text `original` with `overrides` applied); an error is
+/// placed by [`locate`].
+fn deserialize(parsed: &str, path: &Path, original: &str, overrides: &[Override]) -> Result<SceneFile, IoError> {
+    toml::from_str::<SceneFile>(parsed).map_err(|e| {
+        let field = match e.span() {
+            Some(s) => path_at(parsed, s.start, s.end),
+            None => FieldPath::root(),
+        };
+        let message = e.message().trim().replace('\n', " ");
+        if overrides.is_empty() {
+            let line = e.span().map_or(1, |s| line_of(parsed, s.start));
+            return IoError::Format { path: path.to_path_buf(), line, field: field.to_string(), message };
+        }
+        locate(path, original, overrides, &field, message)
+    })
+}
+
+/// An error about `field`: naming the override that set it (or one under it), else the line
+/// of the field in the file's own text, mentioning an override below it (`species[0].normal`
+/// when `species[0].normal.law` was overridden).
+fn locate(path: &Path, text: &str, overrides: &[Override], field: &FieldPath, message: String) -> IoError {
+    let starts =
+        |long: &FieldPath, short: &FieldPath| long.0.len() >= short.0.len() && long.0[..short.0.len()] == short.0[..];
+    if let Some(o) = overrides.iter().rev().find(|o| starts(field, &o.path)) {
+        return IoError::Override {
+            path: path.to_path_buf(),
+            set: o.text.clone(),
+            field: format!("{field}: "),
+            message,
+        };
+    }
+    let below: Vec<&str> = overrides.iter().filter(|o| starts(&o.path, field)).map(|o| o.text.as_str()).collect();
+    let message = if below.is_empty() { message } else { format!("{message} (with --set {})", below.join(", --set ")) };
+    IoError::Format { path: path.to_path_buf(), line: line_of_path(text, field), field: field.to_string(), message }
 }
 
 /// A change of a species' linear law at a given time.
@@ -375,18 +442,14 @@ impl Hooks for SceneHooks {
 struct Ctx<'a> {
     path: &'a Path,
     text: &'a str,
+    overrides: &'a [Override],
 }
 
 type R<T> = Result<T, IoError>;
 
 impl Ctx<'_> {
     fn err(&self, field: &FieldPath, message: impl Into<String>) -> IoError {
-        IoError::Format {
-            path: self.path.to_path_buf(),
-            line: line_of_path(self.text, field),
-            field: field.to_string(),
-            message: message.into(),
-        }
+        locate(self.path, self.text, self.overrides, field, message.into())
     }
 
     fn positive(&self, f: &FieldPath, x: f64) -> R<f64> {
@@ -462,6 +525,11 @@ impl Scene {
         &self.path
     }
 
+    /// The `--set` overrides applied, in order.
+    pub fn overrides(&self) -> &[Override] {
+        &self.overrides
+    }
+
     /// The line of a field (for messages about it).
     pub fn line_of(&self, field: &FieldPath) -> Option<usize> {
         span_of(&self.text, field).map(|s| line_of(&self.text, s.start))
@@ -469,7 +537,8 @@ impl Scene {
 
     /// Validates the scene and builds the simulation.
     pub fn build(&self) -> Result<BuiltScene, IoError> {
-        Builder { cx: Ctx { path: &self.path, text: &self.text }, f: &self.file, names: HashMap::new() }.build()
+        let cx = Ctx { path: &self.path, text: &self.text, overrides: &self.overrides };
+        Builder { cx, f: &self.file, names: HashMap::new() }.build()
     }
 }
 
@@ -698,8 +767,12 @@ impl<'a> Builder<'a> {
             Some(d) => Some(self.profile(&sim, &root.key("profile"), d)?),
             None => None,
         };
+        let track = match &f.track {
+            Some(t) => Some(self.track(&sim, &root.key("track"), t, settings.data.save_count)?),
+            None => None,
+        };
         let hooks = SceneHooks { changes, insertions, deletions, wall_changes, profile };
-        Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
+        Ok(BuiltScene { sim, settings, vtk, hooks, species_names, track })
     }
 
     fn domain(&self, sim: &mut Simulation) -> R<()> {
@@ -795,7 +868,7 @@ impl<'a> Builder<'a> {
                             ));
                         }
                     };
-                    let law = LinearViscoelastic::from_collision_time_and_restitution(tc, e, m).map_err(contact)?;
+                    let law = LinearViscoelastic::for_reduced_mass(tc, e, m).map_err(contact)?;
                     Species::new(density, law.into()).map_err(contact)?
                 } else {
                     cx.only(&np, &given, &["stiffness", "dissipation"], what, LINEAR_TAKES)?;
@@ -884,14 +957,25 @@ impl<'a> Builder<'a> {
                         (k, None) => cx.non_negative(&fp.key("stiffness"), k.unwrap_or(0.0))?,
                     };
                     let g = cx.non_negative(&fp.key("dissipation"), fr.dissipation.unwrap_or(0.0))?;
-                    species = species.with_sliding_friction(k, g, mu).map_err(err)?;
+                    species = species
+                        .with_sliding_friction(mercury_core::contact::Friction {
+                            stiffness: k,
+                            dissipation: g,
+                            coefficient: mu,
+                        })
+                        .map_err(err)?;
                 }
                 FrictionLaw::Viscous => {
                     let takes = "`dissipation`, `coefficient`, `static_coefficient`";
                     cx.only(&fp, &given, &["dissipation"], "law \"viscous\"", takes)?;
                     let g = cx.required(&fp, "dissipation", fr.dissipation, "law \"viscous\"", takes)?;
                     let g = cx.positive(&fp.key("dissipation"), g)?;
-                    species = species.with_viscous_friction(g, mu).map_err(err)?;
+                    species = species
+                        .with_viscous_friction(mercury_core::contact::ViscousFriction {
+                            dissipation: g,
+                            coefficient: mu,
+                        })
+                        .map_err(err)?;
                 }
                 FrictionLaw::Mindlin => {
                     let takes = "`coefficient` (with a \"hertz\" normal law: G* and the dashpot from its material), \
@@ -902,7 +986,13 @@ impl<'a> Builder<'a> {
                         (Some(gs), Some(d)) => {
                             let gs = cx.positive(&fp.key("shear_modulus"), gs)?;
                             let d = cx.non_negative(&fp.key("dissipation"), d)?;
-                            species = species.with_mindlin_friction(gs, d, mu).map_err(err)?;
+                            species = species
+                                .with_mindlin_friction(mercury_core::contact::Mindlin {
+                                    shear_modulus: gs,
+                                    dissipation: d,
+                                    coefficient: mu,
+                                })
+                                .map_err(err)?;
                         }
                         _ => return Err(cx.err(&fp, format!("law \"mindlin\" takes {takes}"))),
                     }
@@ -920,9 +1010,17 @@ impl<'a> Builder<'a> {
             let g = cx.non_negative(&sp_path.key("dissipation"), sp.dissipation.unwrap_or(0.0))?;
             let mu = cx.non_negative(&sp_path.key("coefficient"), sp.coefficient)?;
             let r = if key == "rolling" {
-                species.with_rolling_friction(k, g, mu)
+                species.with_rolling_friction(mercury_core::contact::Friction {
+                    stiffness: k,
+                    dissipation: g,
+                    coefficient: mu,
+                })
             } else {
-                species.with_torsion_friction(k, g, mu)
+                species.with_torsion_friction(mercury_core::contact::Friction {
+                    stiffness: k,
+                    dissipation: g,
+                    coefficient: mu,
+                })
             };
             species = r.map_err(|e| cx.err(&sp_path, e.to_string()))?;
         }
@@ -945,9 +1043,10 @@ impl<'a> Builder<'a> {
                     let k = cx.required(&ap, "stiffness", a.stiffness, what, takes)?;
                     let k = cx.positive(&ap.key("stiffness"), k)?;
                     species = if a.law == AdhesionLaw::Reversible {
-                        species.with_reversible_adhesion(f, k)
+                        species.with_reversible_adhesion(mercury_core::contact::Adhesion { max_force: f, stiffness: k })
                     } else {
-                        species.with_irreversible_adhesion(f, k)
+                        species
+                            .with_irreversible_adhesion(mercury_core::contact::Adhesion { max_force: f, stiffness: k })
                     }
                     .map_err(err)?;
                 }
@@ -958,7 +1057,9 @@ impl<'a> Builder<'a> {
                     let w = cx.positive(&ap.key("surface_energy"), w)?;
                     let d = cx.required(&ap, "reach", a.reach, "law \"jkr\"", takes)?;
                     let d = cx.positive(&ap.key("reach"), d)?;
-                    species = species.with_jkr_adhesion(w, d).map_err(err)?;
+                    species = species
+                        .with_jkr_adhesion(mercury_core::contact::Jkr { surface_energy: w, reach: d })
+                        .map_err(err)?;
                 }
             }
         }
@@ -1850,6 +1951,32 @@ impl<'a> Builder<'a> {
         let stiffness = c.stiffness.map(|k| cx.positive(&p.key("stiffness"), k)).transpose()?;
         let dissipation = c.dissipation.map(|g| cx.non_negative(&p.key("dissipation"), g)).transpose()?;
         Ok(Change { time, species, stiffness, dissipation })
+    }
+
+    /// `[track]`: ids that name particles present at the start (or, with an `[[insertion]]`,
+    /// any id: inserted particles get the next ids), at least one; `every >= 1`.
+    fn track(&self, sim: &Simulation, p: &FieldPath, t: &TrackDef, data_every: u64) -> R<(Vec<u64>, u64)> {
+        let cx = &self.cx;
+        if t.ids.is_empty() {
+            return Err(cx.err(&p.key("ids"), "expected at least one particle id"));
+        }
+        if self.f.insertion.is_empty() {
+            let present = sim.particles().id();
+            for (k, id) in t.ids.iter().enumerate() {
+                if !present.contains(id) {
+                    return Err(cx.err(
+                        &p.key("ids").index(k),
+                        format!(
+                            "no particle has id {id}: the scene's {} have ids 0 .. {}",
+                            mercury_fmt::count(present.len(), "particle"),
+                            present.len().saturating_sub(1)
+                        ),
+                    ));
+                }
+            }
+        }
+        let every = cx.save_count(&p.key("every"), t.every.unwrap_or(data_every))?;
+        Ok((t.ids.clone(), every))
     }
 
     fn output(&self) -> R<(OutputSettings, Option<VtkFormat>)> {

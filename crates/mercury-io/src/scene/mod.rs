@@ -66,10 +66,17 @@
 //!
 //! Errors name the file, the line, the field and what is accepted, e.g.
 //! `scene.toml:12: species[0].normal.restitution: expected a number in (0, 1], got 1.5`.
+//!
+//! [`read_scene_with`] applies `--set KEY=VALUE` overrides first (see [`Override`]); an error
+//! in an overridden value names the override:
+//! `scene.toml: --set species.grain.normal.restitution=1.5: species[0].normal.restitution:
+//! expected a number in (0, 1], got 1.5`.
 
 mod build;
 mod locate;
+mod overrides;
 pub mod schema;
 
-pub use build::{BuiltScene, Scene, SceneHooks, parse_scene, read_scene};
+pub use build::{BuiltScene, Scene, SceneHooks, parse_scene, parse_scene_with, read_scene, read_scene_with};
 pub use locate::{FieldPath, Seg};
+pub use overrides::Override;

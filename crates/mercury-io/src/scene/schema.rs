@@ -97,6 +97,20 @@ pub struct SceneFile {
     pub output: OutputDef,
     /// A time-averaged depth profile written to `NAME.profile` (the `chute` driver's).
     pub profile: Option<ProfileDef>,
+    /// Chosen particles' state every N steps, written to `NAME.track`.
+    pub track: Option<TrackDef>,
+}
+
+/// `[track]`: the particles with these `ids` (position, velocity, angular velocity, force)
+/// every `every` steps (default: the `.data` interval) and at the end, to `NAME.track`
+/// (`mercury_io::track`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackDef {
+    /// Particle ids (in the order the scene adds particles, from 0).
+    pub ids: Vec<u64>,
+    /// Steps between records (>= 1).
+    pub every: Option<u64>,
 }
 
 /// `[profile]`: from `from` on, every `interval` (at the end of the first step at or after
