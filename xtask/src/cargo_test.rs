@@ -18,7 +18,7 @@ use std::ffi::OsStr;
 use std::process::Command;
 
 use crate::report::Check;
-use crate::util::{TAIL_LINES, describe_status, run_streaming, tail, workspace_root};
+use crate::util::{TAIL_LINES, describe_status, run_streaming_some, tail, workspace_root};
 
 pub use crate::util::run_tool;
 
@@ -216,7 +216,9 @@ pub fn checks_from_output(group: &str, summary: &TestSummary, success: bool, sta
 pub fn run_tests<S: AsRef<OsStr>>(group: &str, cmd: &str, args: &[S]) -> Vec<Check> {
     let mut command = Command::new(cmd);
     command.args(args).current_dir(workspace_root());
-    match run_streaming(command) {
+    // One line per passing test would be hundreds of lines: the terminal gets the binaries,
+    // their totals and whatever fails (the log file and the report get everything).
+    match run_streaming_some(command, show_test_line) {
         Ok(cap) => {
             let summary = parse_test_output(&cap.output);
             checks_from_output(group, &summary, cap.status.success(), &describe_status(&cap.status), &cap.output)
@@ -225,9 +227,28 @@ pub fn run_tests<S: AsRef<OsStr>>(group: &str, cmd: &str, args: &[S]) -> Vec<Che
     }
 }
 
+/// Whether a line of `cargo test`'s output is echoed: not a passing or ignored test, not
+/// `running N tests`, not blank.
+pub fn show_test_line(line: &str) -> bool {
+    let t = line.trim();
+    !(t.is_empty()
+        || t.starts_with("running ")
+        || t.starts_with("test ") && (t.ends_with(" ... ok") || t.ends_with(" ... ignored")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn passing_tests_are_not_echoed() {
+        assert!(!show_test_line("test a::ok ... ok"));
+        assert!(!show_test_line("test crates/x/src/lib.rs - (line 16) ... ok"));
+        assert!(!show_test_line("running 3 tests"));
+        assert!(show_test_line("test a::bad ... FAILED"));
+        assert!(show_test_line("test result: ok. 3 passed; 0 failed; 0 ignored"));
+        assert!(show_test_line("     Running unittests src/lib.rs (target/release/deps/x-0123)"));
+    }
 
     const SAMPLE: &str = "\
    Compiling mercury-core v0.0.0 (/work/main/crates/mercury-core)

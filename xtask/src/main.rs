@@ -181,6 +181,12 @@ fn main() -> ExitCode {
 fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
     let cargo = util::cargo();
     let mut report = Report::new();
+    let started = std::time::Instant::now();
+    let log = util::fulltest_dir("log.txt");
+    if let Err(e) = util::start_log(&log) {
+        eprintln!("warning: no log file: {e:#}");
+    }
+    println!("fulltest: the tools' full output goes to {}", log.display());
 
     if !skip_lint {
         banner("cargo fmt --all --check");
@@ -203,7 +209,8 @@ fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
     }
 
     println!();
-    report.print();
+    println!("fulltest: {}", mercury::fmt::seconds(started.elapsed().as_secs_f64()));
+    report.print_short(&util::fulltest_dir("report.txt"));
     if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 

@@ -84,7 +84,7 @@ impl Check {
         Self::new(
             group,
             name,
-            format!("{value:.2e}{suffix}"),
+            format!("{}{suffix}", mercury::fmt::sig(value, 3)),
             format!("<= {}{suffix}", short_sci(limit)),
             value <= limit,
         )
@@ -96,7 +96,7 @@ impl Check {
         Self::new(
             group,
             name,
-            format!("{value:.2e}{suffix}"),
+            format!("{}{suffix}", mercury::fmt::sig(value, 3)),
             format!(">= {}{suffix}", short_sci(limit)),
             value >= limit,
         )
@@ -234,6 +234,106 @@ impl Report {
     pub fn print(&self) {
         print!("{}", self.render());
     }
+
+    /// Writes the full table ([`Report::render`]) to `path` and prints the short summary
+    /// ([`Report::render_short`]), which fits a terminal of [`WIDTH`] columns.
+    pub fn print_short(&self, path: &std::path::Path) {
+        let full = self.render();
+        let shown = match std::fs::write(path, &full) {
+            Ok(()) => path.display().to_string(),
+            Err(e) => format!("(not written: {e})"),
+        };
+        print!("{}", self.render_short(&shown));
+    }
+
+    /// The summary for a terminal: every line at most [`WIDTH`] columns. Failed checks with
+    /// their measurement and limit (and a few lines of detail), the groups that passed as a
+    /// wrapped list with their check counts, where the full table is, and the last line
+    /// `N passed, M failed`.
+    pub fn render_short(&self, full_table: &str) -> String {
+        let mut out = String::new();
+        let failed: Vec<&Check> = self.checks.iter().filter(|c| !c.passed).collect();
+        if !failed.is_empty() {
+            out.push_str(&wrap(&format!("{} failed checks:", failed.len()), ""));
+            for c in &failed {
+                out.push_str(&wrap(
+                    &format!("FAIL [{}] {}: {} (limit {})", c.group, c.name, c.measured, c.limit),
+                    "    ",
+                ));
+                if let Some(d) = &c.detail {
+                    for line in d.lines().filter(|l| !l.trim().is_empty()).take(4) {
+                        out.push_str(&wrap(line.trim(), "    | "));
+                    }
+                }
+            }
+        }
+        // Groups in order of first appearance, with their counts.
+        let mut groups: Vec<(&str, usize, usize)> = Vec::new();
+        for c in &self.checks {
+            match groups.iter_mut().find(|g| g.0 == c.group) {
+                Some(g) => {
+                    g.1 += 1;
+                    g.2 += usize::from(!c.passed);
+                }
+                None => groups.push((c.group.as_str(), 1, usize::from(!c.passed))),
+            }
+        }
+        let list: Vec<String> = groups.iter().filter(|g| g.2 == 0).map(|g| format!("{} ({})", g.0, g.1)).collect();
+        if !list.is_empty() {
+            out.push_str(&wrap(&format!("passed: {}", list.join(", ")), "  "));
+        }
+        let soft: Vec<&Check> = self.checks.iter().filter(|c| c.soft).collect();
+        if !soft.is_empty() {
+            let outside = soft.iter().filter(|c| !c.within).count();
+            out.push_str(&wrap(
+                &format!(
+                    "{} soft checks (reported, never failing; counted as passed): {} within their limit, {} outside",
+                    soft.len(),
+                    soft.len() - outside,
+                    outside
+                ),
+                "  ",
+            ));
+        }
+        out.push_str(&wrap(&format!("every check with its measurement and limit: {full_table}"), "  "));
+        let _ = writeln!(out, "{} passed, {} failed", self.n_passed(), self.n_failed());
+        out
+    }
+}
+
+/// Columns of the terminal summary ([`Report::render_short`]).
+pub const WIDTH: usize = 100;
+
+/// `text` wrapped at word boundaries to [`WIDTH`] columns, continuation lines indented by
+/// `indent`; a word longer than a line is cut.
+fn wrap(text: &str, indent: &str) -> String {
+    let mut out = String::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let cont = if out.is_empty() && line.is_empty() { "" } else { indent };
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > WIDTH {
+            out.push_str(&line);
+            out.push('\n');
+            line = indent.to_string();
+        } else if !line.is_empty() {
+            line.push(' ');
+        } else {
+            line.push_str(cont);
+        }
+        line.push_str(word);
+        while line.chars().count() > WIDTH {
+            let head: String = line.chars().take(WIDTH).collect();
+            let rest: String = line.chars().skip(WIDTH).collect();
+            out.push_str(&head);
+            out.push('\n');
+            line = format!("{indent}{rest}");
+        }
+    }
+    if !line.trim().is_empty() {
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
 }
 
 /// Appends one table row, left-aligned, columns separated by two spaces,
@@ -250,16 +350,9 @@ fn push_row(out: &mut String, cells: &[&str; 5], widths: &[usize; 5]) {
     out.push('\n');
 }
 
-/// `limit` in scientific notation with at most three significant digits (`1e-8`, `1.67e-6`).
+/// `limit` with at most three significant digits (`1e-8`, `1.67e-6`, `0.25`).
 fn short_sci(limit: f64) -> String {
-    let s = format!("{limit:.2e}");
-    match s.split_once('e') {
-        Some((m, e)) => {
-            let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
-            format!("{m}e{e}")
-        }
-        None => s,
-    }
+    mercury::fmt::sig(limit, 3)
 }
 
 #[cfg(test)]
@@ -319,6 +412,26 @@ mod tests {
         assert_eq!(text.lines().last(), Some("3 passed, 0 failed"));
         // Soft checks outside their limit are not listed among the failures.
         assert!(!text.contains("failure details"));
+    }
+
+    #[test]
+    fn the_short_summary_fits_a_terminal() {
+        let mut r = Report::new();
+        let long = "x".repeat(300);
+        for k in 0..40 {
+            r.push(Check::pass(format!("case_{k}"), format!("check {k} {long}"), "1.00e-3", "<= 1e-2"));
+        }
+        r.push(Check::fail("wide", format!("a failing check {long}"), "2", "<= 1").with_detail(long.clone()));
+        r.push(Check::soft("t5", "stick", 1.5, 0.3, ""));
+        let text = r.render_short("target/fulltest/report.txt");
+        for line in text.lines() {
+            assert!(line.chars().count() <= WIDTH, "{} columns: {line}", line.chars().count());
+        }
+        assert!(text.contains("FAIL [wide]"), "{text}");
+        assert!(text.contains("case_39 (1)") && text.contains("target/fulltest/report.txt"), "{text}");
+        assert_eq!(text.lines().last(), Some("41 passed, 1 failed"));
+        // The full table is as wide as it needs to be.
+        assert!(r.render().lines().any(|l| l.chars().count() > WIDTH));
     }
 
     #[test]

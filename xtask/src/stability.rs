@@ -425,28 +425,3 @@ pub fn worst_restitution_error(
     }
     Ok(worst)
 }
-
-#[cfg(test)]
-mod accuracy_probe {
-    #[test]
-    #[ignore]
-    fn probe() {
-        use super::AccuracyLaw;
-        use mercury::core::Integrator;
-        for (law, integ) in [
-            (AccuracyLaw::Linear, Integrator::VelocityVerlet),
-            (AccuracyLaw::Hertz, Integrator::VelocityVerlet),
-            (AccuracyLaw::Linear, Integrator::SymplecticEuler),
-            (AccuracyLaw::Linear, Integrator::ForestRuth),
-        ] {
-            for e in [1.0, 0.88, 0.5, 0.3, 0.1] {
-                let mut line = format!("{law:?} {} e={e}:", integ.name());
-                for n in [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0] {
-                    let w = super::worst_restitution_error(law, e, n + 0.13, integ, 16).unwrap();
-                    line += &format!(" {n}:{w:.2e}");
-                }
-                println!("{line}");
-            }
-        }
-    }
-}

@@ -58,12 +58,14 @@ fn dt_refusal(dir: &Path) -> anyhow::Result<Vec<Check>> {
             !ok && names && !err.contains("panicked"),
         )
         .with_detail(err.clone()),
-        Check::at_most(
+        // The message prints four significant digits (mercury::fmt::num): it must be the
+        // closed form's, digit for digit.
+        Check::new(
             g,
-            "limit in message vs 0.8 x 0.636 x t_c (rel.)",
-            ((limit - expected) / expected).abs(),
-            1e-9,
-            "",
+            "limit in message vs 0.8 x 0.636 x t_c",
+            mercury::fmt::num(limit),
+            format!("{} (4 digits)", mercury::fmt::num(expected)),
+            mercury::fmt::num(limit) == mercury::fmt::num(expected),
         ),
     ])
 }
@@ -78,7 +80,13 @@ fn dt_auto(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let expected_model = "model: 3D, rotation off (no law produces torque), no contact history";
     Ok(vec![
         Check::new(g, "run succeeds", format!("exit ok = {ok}"), "success", ok).with_detail(err.clone()),
-        Check::at_most(g, "dt auto vs t_c/50 (rel.)", ((dt - DRIVER_TC / 50.0) / (DRIVER_TC / 50.0)).abs(), 1e-9, ""),
+        Check::new(
+            g,
+            "dt auto vs t_c/50 (4 digits as printed)",
+            mercury::fmt::num(dt),
+            mercury::fmt::num(DRIVER_TC / 50.0),
+            mercury::fmt::num(dt) == mercury::fmt::num(DRIVER_TC / 50.0),
+        ),
         Check::new(g, "reduced model reported", model.clone(), expected_model, model.contains(expected_model)),
     ])
 }
@@ -358,24 +366,65 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(checks)
 }
 
-/// Worst restitution error against steps per collision (table).
+/// The measured accuracy behind the time-step warning (`restitution_error_bound`): the worst
+/// restitution error over 16 contact onsets of a head-on collision, at 8 .. 100 steps per
+/// collision and e = 1 .. 0.1, for every integrator (linear law; Hertz for the default). The
+/// bound must hold at every point where the error exceeds 1e-3 and, for the default
+/// integrator, be at most 2.5 times the measured error there (not vacuous); the shipped scenes'
+/// steps (chute t_c/20 at e = 0.88, hopper t_c/17.1 at e = 0.861, free cooling t_c/49.8 at
+/// e = 1) must be within the warning's tolerance, measured and bounded. Table: accuracy.txt.
 fn accuracy(dir: &Path) -> anyhow::Result<Vec<Check>> {
-    let mut t = String::from("# integrator e steps worst_rel_error\n");
-    for integ in [Integrator::VelocityVerlet, Integrator::VelocityVerletHalfStep] {
-        for e in [1.0, 0.95, 0.88, 0.8, 0.5] {
-            for n in [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0] {
-                let w = crate::stability::worst_restitution_error(
-                    crate::stability::AccuracyLaw::Linear,
-                    e,
-                    n + 0.13,
-                    integ,
-                    16,
-                )?;
-                t += &format!("{} {e} {n} {w:.4e}\n", integ.name());
+    use crate::stability::{AccuracyLaw, worst_restitution_error};
+    use mercury::core::{RESTITUTION_TOLERANCE, restitution_error_bound};
+    let g = "stability_accuracy";
+    let steps = [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0];
+    let restitutions = [1.0, 0.88, 0.5, 0.3, 0.1];
+    let runs = [
+        (AccuracyLaw::Linear, Integrator::VelocityVerlet, "linear"),
+        (AccuracyLaw::Hertz, Integrator::VelocityVerlet, "Hertz"),
+        (AccuracyLaw::Linear, Integrator::VelocityVerletHalfStep, "linear"),
+        (AccuracyLaw::Linear, Integrator::SymplecticEuler, "linear"),
+        (AccuracyLaw::Linear, Integrator::ForestRuth, "linear"),
+    ];
+    let mut table = String::from("# law integrator e steps_per_collision worst_error bound\n");
+    let mut checks = Vec::new();
+    for (law, integ, name) in runs {
+        let (mut over, mut loose) = (0.0f64, 0.0f64);
+        for e in restitutions {
+            for n in steps {
+                // Off the integers: the collision lasts a non-whole number of steps.
+                let n = n + 0.13;
+                let w = worst_restitution_error(law, e, n, integ, 16)?;
+                let b = restitution_error_bound(integ, name, e, n).unwrap_or(f64::NAN);
+                table += &format!("{name} {} {e} {n} {w:.4e} {b:.4e}\n", integ.option_name());
+                if !(w < 1e-3) {
+                    // NaN-safe: a NaN error or bound counts as a violation.
+                    let ratio = w / b;
+                    over = if ratio.is_nan() || over.is_nan() { f64::NAN } else { over.max(ratio) };
+                    let slack = b / w;
+                    loose = if slack.is_nan() || loose.is_nan() { f64::NAN } else { loose.max(slack) };
+                }
             }
         }
+        let what = format!("{name}, {}", integ.option_name());
+        checks.push(Check::at_most(g, format!("{what}: worst error / bound (error >= 1e-3)"), over, 1.0, ""));
+        if integ == Integrator::VelocityVerlet {
+            checks.push(Check::at_most(g, format!("{what}: bound / worst error (not vacuous)"), loose, 2.5, ""));
+        }
     }
-    std::fs::write(dir.join("accuracy.txt"), &t)?;
-    println!("{t}");
-    Ok(vec![Check::pass("stability_accuracy", "table", "written", "-")])
+    for (scene, e, n) in [("chute", 0.88, 20.0), ("hopper", 0.861, 17.1), ("free_cooling", 1.0, 49.8)] {
+        let w = worst_restitution_error(AccuracyLaw::Linear, e, n, Integrator::VelocityVerlet, 16)?;
+        let b = restitution_error_bound(Integrator::VelocityVerlet, "linear", e, n).unwrap_or(f64::NAN);
+        table += &format!("# {scene}: e = {e}, t_c/dt = {n}: worst error {w:.4e}, bound {b:.4e}\n");
+        checks.push(Check::at_most(
+            g,
+            format!("{scene} (e = {e}, t_c/{n}): worst error"),
+            w,
+            RESTITUTION_TOLERANCE,
+            "",
+        ));
+        checks.push(Check::at_most(g, format!("{scene}: bound (no warning)"), b, RESTITUTION_TOLERANCE, ""));
+    }
+    std::fs::write(dir.join("accuracy.txt"), &table)?;
+    Ok(checks)
 }

@@ -116,7 +116,14 @@ pub struct Captured {
 /// Runs `command` with stdout and stderr merged into one pipe, echoing every
 /// line to our stdout as it arrives (so the user sees progress) while
 /// capturing it. Stdin is inherited.
-pub fn run_streaming(mut command: Command) -> anyhow::Result<Captured> {
+pub fn run_streaming(command: Command) -> anyhow::Result<Captured> {
+    run_streaming_some(command, |_| true)
+}
+
+/// [`run_streaming`] echoing only the lines `show` accepts (each cut to [`ECHO_WIDTH`]
+/// columns), capturing all of them; every line also goes to the log file
+/// `target/fulltest/log.txt` when [`start_log`] opened it.
+pub fn run_streaming_some(mut command: Command, show: impl Fn(&str) -> bool) -> anyhow::Result<Captured> {
     let shown = display_command(&command);
     let (reader, writer) = std::io::pipe().context("creating pipe")?;
     let writer_err = writer.try_clone().context("cloning pipe")?;
@@ -135,11 +142,53 @@ pub fn run_streaming(mut command: Command) -> anyhow::Result<Captured> {
         if n == 0 {
             break;
         }
-        echo(&buf);
-        output.push_str(&strip_ansi(&String::from_utf8_lossy(&buf)));
+        let line = strip_ansi(&String::from_utf8_lossy(&buf));
+        log(&line);
+        if show(line.trim_end()) {
+            echo(fit(&line).as_bytes());
+        }
+        output.push_str(&line);
     }
     let status = child.wait().with_context(|| format!("waiting for `{shown}`"))?;
     Ok(Captured { status, output })
+}
+
+/// Terminal width the streamed output is cut to (the full lines are in the log and the
+/// captured output).
+pub const ECHO_WIDTH: usize = 100;
+
+/// `line` cut to [`ECHO_WIDTH`] characters (with `...`), keeping its newline.
+pub fn fit(line: &str) -> String {
+    let body = line.trim_end_matches(['\n', '\r']);
+    if body.chars().count() <= ECHO_WIDTH {
+        return format!("{body}\n");
+    }
+    let cut: String = body.chars().take(ECHO_WIDTH - 3).collect();
+    format!("{cut}...\n")
+}
+
+static LOG: std::sync::Mutex<Option<std::fs::File>> = std::sync::Mutex::new(None);
+
+/// Opens (truncating) the log of everything fulltest's tools print, `path`.
+pub fn start_log(path: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    if let Ok(mut l) = LOG.lock() {
+        *l = Some(f);
+    }
+    Ok(())
+}
+
+/// Appends `text` to the log opened by [`start_log`] (nothing without one).
+pub fn log(text: &str) {
+    use std::io::Write as _;
+    if let Ok(mut l) = LOG.lock()
+        && let Some(f) = l.as_mut()
+    {
+        let _ = f.write_all(text.as_bytes());
+    }
 }
 
 /// Echoes child output to our stdout. Write errors (e.g. a closed pipe) are

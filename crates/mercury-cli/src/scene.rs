@@ -208,6 +208,33 @@ pub(crate) fn check_command(args: &CheckArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `; sliding mu = 0.5, rolling mu_r = 0.2 (lever arm 2R*)`: the friction coefficients of a
+/// species, the values a sweep changes.
+fn coefficients(f: &mercury::contact::FrictionModel) -> String {
+    use mercury::contact::TangentialModel;
+    let mut parts = Vec::new();
+    let mu = |d: f64, s: f64| if s == d { num(d) } else { format!("{} (static {})", num(d), num(s)) };
+    match &f.tangential {
+        TangentialModel::Sliding(t) => {
+            parts.push(format!("sliding mu = {}", mu(t.friction_coefficient, t.friction_coefficient_static)))
+        }
+        TangentialModel::Mindlin(t) => {
+            parts.push(format!("Mindlin mu = {}", mu(t.friction_coefficient, t.friction_coefficient_static)))
+        }
+        TangentialModel::None => {}
+    }
+    if let Some(r) = &f.rolling {
+        parts.push(format!("rolling mu_r = {}", mu(r.friction_coefficient, r.friction_coefficient_static)));
+    }
+    if let Some(t) = &f.torsion {
+        parts.push(format!("torsion mu_o = {}", mu(t.friction_coefficient, t.friction_coefficient_static)));
+    }
+    if f.rolling.is_some() || f.torsion.is_some() {
+        parts.push("(lever arm 2R*)".into());
+    }
+    if parts.is_empty() { String::new() } else { format!("; {}", parts.join(", ")) }
+}
+
 fn fmt_vec(v: mercury::DVec3, dim: Dimension) -> String {
     match dim {
         Dimension::Two => vector(&[v.x, v.y]),
@@ -267,7 +294,9 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     );
     let auto = sim.time_step_is_auto();
     let dt = if auto { sim.time_step_analysis().recommended().unwrap_or(f64::NAN) } else { sim.time_step() };
-    let steps = (sim.time_max() / dt).ceil() as u64;
+    // Steps to tmax (a ratio a rounding away from a whole number is that number).
+    let ratio = sim.time_max() / dt;
+    let steps = if (ratio - ratio.round()).abs() <= 1e-9 * ratio { ratio.round() } else { ratio.ceil() } as u64;
     let _ = writeln!(
         s,
         "  gravity {}; dt = {}{}; tmax = {} ({steps} steps); integrator {}",
@@ -296,11 +325,12 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
         let n = p.species().iter().filter(|&&x| x as usize == i).count();
         let _ = writeln!(
             s,
-            "    {i} \"{}\": {}, density {}, {}",
+            "    {i} \"{}\": {}, density {}, {}{}",
             name(i),
             sp.kind(),
             num(sp.density),
-            count(n, "particle")
+            count(n, "particle"),
+            coefficients(&sp.friction)
         );
     }
     // Pairs that can touch: particle species with each other and with wall species.

@@ -62,7 +62,12 @@ fn plot_errors_name_the_file() {
     write_run(&dir, 5e-5);
     let missing = dir.join("nothing.ene");
     fails_with(&mercury(&[&"plot", &missing]), &["nothing.ene"]);
-    fails_with(&mercury(&[&"plot", &dir.join("pile.data")]), &["expected an energy file (.ene), found a .data file"]);
+    let txt = dir.join("notes.txt");
+    std::fs::write(&txt, "hello").unwrap();
+    fails_with(&mercury(&[&"plot", &txt]), &["cannot plot a .txt file; expected .ene, .profile, .discharge, .data"]);
+    fails_with(&mercury(&[&"plot", &dir.join("pile.data"), &"--y", &"speed"]), &["no column `speed`", "x, y, z, vx"]);
+    fails_with(&mercury(&[&"plot", &dir.join("pile.data"), &"--record", &"99"]), &["--record 99", "0 .. 5"]);
+    fails_with(&mercury(&[&"plot", &dir.join("pile.ene"), &"--record", &"1"]), &["choose a record of a .data file"]);
     let bad = dir.join("bad.ene");
     std::fs::write(&bad, "time gravitEnergy\n0 1 2 3\n").unwrap();
     fails_with(&mercury(&[&"plot", &bad]), &["bad.ene:2:"]);
@@ -97,7 +102,14 @@ fn info_summarises_every_kind_of_file() {
     assert!(max >= 3, "{out}");
 
     let out = ok(&mercury(&[&"info", &dir.join("pile.restart")]));
-    for line in ["name: pile", "particles: 4", "species: 2", "walls: 1 (infinite)", "dimension: 3D"] {
+    for line in [
+        "name: pile",
+        "particles: 4",
+        "species: 2",
+        "walls: 1",
+        "wall 0: plane n . r = 0 with n = (0, 0, -1) pointing into the wall",
+        "dimension: 3D",
+    ] {
         assert!(out.contains(line), "{line} missing: {out}");
     }
     assert!(out.contains(&format!("step {}", sim.steps())), "{out}");
@@ -241,4 +253,82 @@ fn the_help_lists_the_subcommands() {
     for cmd in ["plot", "info", "convert", "resume", "run", "check"] {
         assert!(out.contains(cmd), "{cmd} missing: {out}");
     }
+}
+
+/// `plot` draws every file a run writes: a `.data` record (by number or time), a profile, a
+/// discharge curve, a track; `--x`/`--y` pick columns.
+#[test]
+fn plot_draws_records_profiles_discharges_and_tracks() {
+    let dir = fresh_dir("plot-kinds");
+    write_run(&dir, 2e-4);
+    let svg = dir.join("rec.svg");
+    let out = ok(&mercury(&[
+        &"plot",
+        &dir.join("pile.data"),
+        &"--time",
+        &"1e-4",
+        &"--x",
+        &"x",
+        &"--y",
+        &"vz",
+        &"--out",
+        &svg,
+    ]));
+    assert!(out.contains("record 10 (t = 0.0001), 4 particles"), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains(">\nvz\n</text>") && text.contains(">\nx\n</text>"), "axis labels");
+    assert_eq!(text.matches("<circle").count(), 4, "one marker per particle");
+    let out = ok(&mercury(&[&"plot", &dir.join("pile.data"), &"--record", &"-1", &"--out", &svg]));
+    assert!(out.contains("record 20 (t = 0.0002)"), "{out}");
+
+    let profile = dir.join("run.profile");
+    std::fs::write(
+        &profile,
+        format!(
+            "# samples 3 axis 2 area 50\n{}\n0.25 0.6 1.1 0.5 0 0 1 1 1 0 0.2 0 0 0 0 0\n0.75 0.5 1 0.9 0 0 1 1 1 0 0.2 0 0 0 0 0\n",
+            mercury::io::flows::PROFILE_HEADER
+        ),
+    )
+    .unwrap();
+    let out = ok(&mercury(&[&"plot", &profile, &"--out", &svg]));
+    assert!(out.contains("2 bins"), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("run: depth profile") && text.contains(">\nvx\n</text>") && text.contains(">\nz\n</text>"));
+    let out = ok(&mercury(&[&"info", &profile]));
+    assert!(out.contains("samples: 3, depth axis z") && out.contains("largest solid fraction: 0.6 at 0.25"), "{out}");
+
+    let discharge = dir.join("run.discharge");
+    mercury::io::flows::write_discharge(
+        &discharge,
+        &[("outlet", 5.0)],
+        &[
+            mercury::DischargeRecord { time: 1.0, mass: 0.5, count: 1 },
+            mercury::DischargeRecord { time: 3.0, mass: 2.5, count: 5 },
+        ],
+    )
+    .unwrap();
+    let out = ok(&mercury(&[&"plot", &discharge, &"--y", &"count", &"--out", &svg]));
+    assert!(out.contains("2 records, t = 1 .. 3"), "{out}");
+    let out = ok(&mercury(&[&"info", &discharge]));
+    assert!(out.contains("outlet: 5") && out.contains("discharged: 5 particles, mass 2.5"), "{out}");
+    assert!(out.contains("mean rate over the records: 1 mass per unit time"), "{out}");
+}
+
+/// An empty `.data` file is an error (not 0 records), and `convert` writes no `.pvd` for it;
+/// a binary file is named as not text, once (not the OS's text twice).
+#[test]
+fn empty_and_binary_files_are_errors_said_once() {
+    let dir = fresh_dir("empty");
+    let empty = dir.join("empty.data");
+    std::fs::write(&empty, "").unwrap();
+    fails_with(&mercury(&[&"info", &empty]), &["empty.data:1: header: the file is empty: no records"]);
+    fails_with(&mercury(&[&"convert", &empty, &"--to", &"vtk"]), &["the file is empty"]);
+    assert!(!dir.join("vtk").join("empty.pvd").exists(), "no empty collection");
+    let bin = dir.join("bin.ene");
+    std::fs::write(&bin, b"time\n\xff\xfe\x00").unwrap();
+    let line = fails_with(&mercury(&[&"info", &bin]), &["bin.ene:2: text: not UTF-8 text (byte 6 is not"]);
+    assert_eq!(line.matches("UTF-8").count(), 1, "{line}");
+    let missing = dir.join("nothing.ene");
+    let line = fails_with(&mercury(&[&"plot", &missing]), &["nothing.ene"]);
+    assert_eq!(line.matches("No such file").count() + line.matches("no such file").count(), 1, "{line}");
 }

@@ -76,7 +76,7 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     let o = mercury(&[&"run", &scene, &"--out", &dir.join("toml")]);
     ok(&o);
     let err = stderr(&o);
-    assert!(err.contains("pile: 3 particles, 1 walls, starting, running to t = 0.0002"), "{err}");
+    assert!(err.contains("pile: 3 particles, 1 wall, starting, running to t = 0.0002"), "{err}");
     assert!(err.contains("steps, t = ") && err.contains("particle-steps/s"), "{err}");
     assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
     let rust = dir.join("rust");
@@ -186,12 +186,13 @@ fn check_prints_what_will_be_simulated() {
     let tc = std::f64::consts::PI / w;
     let e = (-g / (2.0 * m) * tc).exp();
     let line = out.lines().find(|l| l.contains("sand-sand:")).unwrap_or_else(|| panic!("{out}"));
-    assert!(line.contains(&format!("t_c = {tc:.4e}")), "{tc:.4e}: {line}");
-    assert!(line.contains(&format!("e = {e:.6}")), "{e:.6}: {line}");
-    assert!(line.contains(&format!("t_c/dt = {:.1}", tc / 1e-5)), "{line}");
+    // As printed: four significant digits (three for t_c/dt), the helper every message uses.
+    let (tc_s, e_s, r_s) = (mercury::fmt::num(tc), mercury::fmt::num(e), mercury::fmt::sig(tc / 1e-5, 3));
+    assert!(line.contains(&format!("t_c = {tc_s}, e = {e_s}, t_c/dt = {r_s};")), "{tc_s} {e_s} {r_s}: {line}");
+    assert_eq!((tc_s.as_str(), e_s.as_str(), r_s.as_str()), ("0.0002279", "0.8044", "22.8"), "{line}");
     // Species 1 is elastic.
     let line = out.lines().find(|l| l.contains("light-light:")).unwrap_or_else(|| panic!("{out}"));
-    assert!(line.contains("e = 1.000000"), "{line}");
+    assert!(line.contains("e = 1,"), "{line}");
     assert!(out.contains("sand-wall(sand):"), "{out}");
     assert!(out.contains("output: .data every 1 steps"), "{out}");
 }
@@ -213,7 +214,7 @@ fn every_example_checks() {
     assert!(out.contains("periodic: x, y"), "{out}");
     let out = ok(&mercury(&[&"check", &examples().join("elastic_collision.toml")]));
     // t_c = 2e-5 by construction, dt = t_c / 50.
-    assert!(out.contains("t_c = 2.0000e-5") && out.contains("t_c/dt = 50.0"), "{out}");
+    assert!(out.contains("t_c = 2e-5") && out.contains("t_c/dt = 50;"), "{out}");
 }
 
 /// Writes `PILE` with `from` replaced by `to` and runs `mercury check` on it.
@@ -364,4 +365,139 @@ fn run_continues_from_a_restart_identically() {
         let without: Vec<&str> = b[..at].iter().chain(&b[at + record_lines..]).copied().collect();
         assert!(without == a, ".{ext} differs after the restart");
     }
+}
+
+/// `--set KEY=VALUE` overrides a scene key and is checked exactly like the file: the run
+/// writes the same bytes as a copy of the file saying so, and errors in an overridden value
+/// name the override (not a line of the file).
+#[test]
+fn set_overrides_keys_and_errors_name_the_override() {
+    let dir = fresh_dir("set");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let out = ok(&mercury(&[&"check", &scene, &"--set", &"species.sand.density=3000", &"--set", &"tmax=1e-4"]));
+    assert!(out.contains("--set species.sand.density=3000") && out.contains("density 3000"), "{out}");
+    assert!(out.contains("tmax = 0.0001 (10 steps)"), "{out}");
+    // The same as the edited file, byte for byte.
+    let a = dir.join("set");
+    ok(&mercury(&[
+        &"run",
+        &scene,
+        &"--quiet",
+        &"--out",
+        &a,
+        &"--set",
+        &"species[0].density=3000",
+        &"--set",
+        &"wall.0.position=-1e-4",
+    ]));
+    let edited = dir.join("edited.toml");
+    std::fs::write(
+        &edited,
+        PILE.replacen("density = 2500", "density = 3000", 1).replacen("position = 0\n", "position = -1e-4\n", 1),
+    )
+    .unwrap();
+    let b = dir.join("edited");
+    ok(&mercury(&[&"run", &edited, &"--quiet", &"--out", &b]));
+    for ext in ["data", "fstat", "ene"] {
+        let read = |d: &Path| std::fs::read(d.join(format!("pile.{ext}"))).unwrap();
+        assert!(read(&a) == read(&b), ".{ext} differs between --set and the edited file");
+    }
+    // Errors name the override, the field and what is accepted.
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.sand.normal.stiffness=-1"]),
+        &[
+            "pile.toml: --set species.sand.normal.stiffness=-1: species[0].normal.stiffness:",
+            "expected a finite number > 0, got -1",
+        ],
+    );
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.rock.density=1"]),
+        &["--set species.rock.density=1", "species has no entry named `rock`; its names are `sand`, `light`"],
+    );
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"densty=1"]),
+        &["--set densty=1: densty: unknown field `densty`"],
+    );
+    fails_with(&mercury(&[&"check", &scene, &"--set", &"tmax"]), &["--set tmax: expected KEY=VALUE"]);
+    fails_with(&mercury(&[&"check", &scene, &"--set", &"tmax=\"long\""]), &["--set tmax=\"long\": tmax: invalid type"]);
+    // A table's missing key that the override caused is still reported at the file's line,
+    // with the override named.
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.sand.normal.law=hertz"]),
+        &["--set species.sand.normal.law=hertz"],
+    );
+}
+
+/// `mercury run` takes the drivers' options (`--dt`, `--integrator`, `--escape`,
+/// `--vtk-format`, `--track`, `--threads`) and `check` the ones that change the analysis.
+#[test]
+fn run_and_check_take_the_drivers_options() {
+    let dir = fresh_dir("options");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let out = ok(&mercury(&[&"check", &scene, &"--tmax", &"1e-4", &"--dt", &"2e-6", &"--integrator", &"forest-ruth"]));
+    assert!(out.contains("dt = 2e-6; tmax = 0.0001 (50 steps); integrator forest-ruth"), "{out}");
+    let o = mercury(&[
+        &"run",
+        &scene,
+        &"--out",
+        &dir.join("a"),
+        &"--dt",
+        &"auto",
+        &"--integrator",
+        &"velocity-verlet-half-step",
+        &"--escape",
+        &"delete",
+        &"--vtk-format",
+        &"binary",
+        &"--track",
+        &"0,2",
+        &"--track-every",
+        &"5",
+        &"--threads",
+        &"1",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("dt auto: dt = "), "{err}");
+    assert!(err.contains(".track every 5 steps (particles id 0, 2)"), "{err}");
+    assert!(err.contains("integrator velocity-verlet-half-step"), "{err}");
+    let vtu = std::fs::read_to_string(dir.join("a").join("pile_0.vtu")).unwrap();
+    assert!(vtu.contains("format=\"binary\""), "--vtk-format binary implies --vtk");
+    let track = mercury::io::read_track(&dir.join("a").join("pile.track")).unwrap();
+    assert!(track.len() >= 4 && track.iter().all(|r| r.id == 0 || r.id == 2), "{track:?}");
+    assert_eq!(track[0].position, DVec3::new(0.0, 0.0, 0.00099), "particle 0 at the start");
+    // Negative numbers are read as numbers and refused as such.
+    let o = mercury(&[&"run", &scene, &"--tmax", &"-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("invalid value '-1' for '--tmax <T>': must be zero or positive"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("-- -1"), "no clap tip about '--': {}", stderr(&o));
+}
+
+/// A scene's `[track]`: ids checked against the particles, records every N steps.
+#[test]
+fn scene_tracks_particles() {
+    let dir = fresh_dir("track");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [1]\nevery = 4\n")).unwrap();
+    let out = ok(&mercury(&[&"check", &scene]));
+    assert!(out.contains("track: particles id 1 every 4 steps"), "{out}");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &dir]));
+    let rows = mercury::io::read_track(&dir.join("pile.track")).unwrap();
+    // Steps 0, 4, ..., 20: six records of particle 1.
+    assert_eq!(rows.len(), 6, "{rows:?}");
+    assert!(rows.iter().all(|r| r.id == 1));
+    let info = ok(&mercury(&[&"info", &dir.join("pile.track")]));
+    assert!(info.contains("particles: 1 (id 1)") && info.contains("id 1: 6 records"), "{info}");
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [7]\n")).unwrap();
+    fails_with(
+        &mercury(&[&"check", &scene]),
+        &["track.ids[0]: no particle has id 7: the scene's 3 particles have ids 0 .. 2"],
+    );
+    // `--files` leaves it out like any other file.
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [1]\n")).unwrap();
+    let d2 = dir.join("none");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &d2, &"--files", &"ene"]));
+    assert!(!d2.join("pile.track").exists());
 }

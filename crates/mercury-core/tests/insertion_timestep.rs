@@ -78,7 +78,7 @@ fn undeclared_insertions_are_refused_when_they_appear() {
     let SolveError::Settings(CoreError::TimeStepTooLarge { limit, pair, detail, .. }) = &err else { panic!("{err}") };
     assert_eq!(pair, "species 1 - species 1");
     assert!((limit / small_limit() - 1.0).abs() < 1e-12, "{limit} vs {}", small_limit());
-    assert!(detail.contains(&format!("particles inserted at t = {:e}", sim.time())), "{detail}");
+    assert!(detail.contains(&format!("particles inserted at t = {}", mercury_fmt::num(sim.time()))), "{detail}");
     // Stopped after the step that inserted them (the 11th, starting at t = 10 dt, or the
     // 12th when the summed time falls short of 10 dt by a rounding).
     assert!((11..=12).contains(&sim.steps()), "{}", sim.steps());
@@ -87,9 +87,10 @@ fn undeclared_insertions_are_refused_when_they_appear() {
 
 #[test]
 fn undeclared_insertions_draw_the_accuracy_warning_when_they_appear() {
-    // dt = t_c/20 of the small pair: stable, but above t_c/50; the large pair alone is at
-    // t_c/632, no warning at the start.
-    let dt = tc(R_SMALL) / 20.0;
+    // dt = 0.3 t_c of the small pair: stable (below 0.8 x 0.6365), but above the dense-packing
+    // ratio 0.26; the large pair alone is at 0.3 / 31.6 t_c, no warning at the start. (The
+    // accuracy warning needs dissipation: these contacts are elastic.)
+    let dt = 0.3 * tc(R_SMALL);
     let (mut sim, b) = scene(dt);
     struct Notes(Insert, Vec<String>);
     impl Hooks for Notes {
@@ -105,9 +106,9 @@ fn undeclared_insertions_draw_the_accuracy_warning_when_they_appear() {
     assert!(!sim.run_notes().is_empty());
     println!("{:?}", h.1);
     assert_eq!(h.1.len(), 1, "{:?}", h.1);
-    assert!(h.1[0].contains("after inserting smaller particles") && h.1[0].contains("t_c/20.0"), "{:?}", h.1);
+    assert!(h.1[0].contains("after inserting smaller particles") && h.1[0].contains("is 0.3 t_c of"), "{:?}", h.1);
     assert!(h.1[0].contains("species 1 - species 1"), "{:?}", h.1);
-    assert!(sim.run_notes().iter().any(|n| n.contains("t_c/20.0")), "{:?}", sim.run_notes());
+    assert!(sim.run_notes().iter().any(|n| n.contains("is 0.3 t_c of")), "{:?}", sim.run_notes());
     // Continuing with two more of the same size: warned at the start (they are present
     // now), nothing new during the run.
     let (_, b2) = scene(dt);
@@ -115,7 +116,7 @@ fn undeclared_insertions_draw_the_accuracy_warning_when_they_appear() {
     let mut h2 = Notes(Insert(b2.with_inserted(2).up_to(4)), Vec::new());
     sim.solve(&mut h2, &mut NoOutput).unwrap();
     assert_eq!(sim.particles().len(), 6);
-    assert!(sim.run_notes().iter().any(|n| n.contains("t_c/20.0")), "{:?}", sim.run_notes());
+    assert!(sim.run_notes().iter().any(|n| n.contains("is 0.3 t_c of")), "{:?}", sim.run_notes());
     assert!(h2.1.is_empty(), "{:?}", h2.1);
 }
 

@@ -137,7 +137,8 @@ fn too_large_a_time_step_is_refused_with_value_limit_and_pair() {
     assert!(*limit < *dt && pair.contains("species 0 - wall"));
     let msg = err.to_string();
     println!("{msg}");
-    assert!(msg.contains(&format!("{dt:e}")) && msg.contains(&format!("{limit:e}")) && msg.contains("species 0"));
+    let (dt_s, limit_s) = (mercury_fmt::exact(*dt), mercury_fmt::num(*limit));
+    assert!(msg.contains(&dt_s) && msg.contains(&limit_s) && msg.contains("species 0"), "{msg}");
 }
 
 #[test]
@@ -151,16 +152,28 @@ fn dt_auto_picks_a_fiftieth_of_the_contact_time_and_says_so() {
     assert!(sim.run_notes().iter().any(|n| n.contains("rotation off")), "{:?}", sim.run_notes());
 }
 
+/// The accuracy warning follows the measured bound on the restitution error
+/// (`restitution_error_bound`), not a fixed t_c/50: e = 0.5 at t_c/10 (bound 5 %) warns and
+/// says which step keeps the error within 1 %; e = 0.88 at t_c/20 (the chute's default,
+/// bound 0.25 %) and e = 1 at t_c/20 do not.
 #[test]
-fn accuracy_warning_above_a_fiftieth_of_the_contact_time() {
-    let tc = std::f64::consts::PI / K.sqrt();
-    let mut sim = oscillator(Integrator::VelocityVerlet, tc / 20.0, 0.01);
-    sim.solve(&mut mercury_core::NoHooks, &mut NoOutput).unwrap();
-    assert!(
-        sim.run_notes().iter().any(|n| n.starts_with("warning") && n.contains("t_c/20.0")),
-        "{:?}",
-        sim.run_notes()
-    );
+fn accuracy_warning_follows_the_measured_restitution_bound() {
+    let notes = |e: f64, steps: f64| {
+        let tc = 0.01;
+        // The sphere's mass is 1 (unit density), a wall contact's reduced mass too.
+        let law = LinearViscoelastic::for_reduced_mass(tc, e, 1.0).unwrap();
+        let mut sim = oscillator(Integrator::VelocityVerlet, tc / steps, 0.01);
+        sim.species_mut().update(0, |s| s.normal = NormalModel::LinearViscoelastic(law)).unwrap();
+        sim.solve(&mut mercury_core::NoHooks, &mut NoOutput).unwrap();
+        sim.run_notes().iter().filter(|n| n.starts_with("warning")).cloned().collect::<Vec<_>>()
+    };
+    let w = notes(0.5, 10.0);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("t_c/10") && w[0].contains("e = 0.5") && w[0].contains("off by up to 5.061 %"), "{w:?}");
+    // (7.2 ln 2 + 0.07) / 0.01 = 506: the fewest whole steps per contact within 1 % are 23.
+    assert!(w[0].contains("within 1 % from dt <= t_c/23"), "{w:?}");
+    assert!(notes(0.88, 20.0).is_empty(), "{:?}", notes(0.88, 20.0));
+    assert!(notes(1.0, 20.0).is_empty(), "{:?}", notes(1.0, 20.0));
 }
 
 #[test]

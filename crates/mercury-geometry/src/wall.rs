@@ -81,14 +81,22 @@ impl WallShape {
                 } else {
                     s.push_str(" (unbounded)");
                 }
+                if w.planes().len() <= 6 {
+                    let planes: Vec<String> =
+                        w.planes().iter().map(|p| format!("{} . r >= {}", v(p.normal()), num(p.position()))).collect();
+                    s.push_str(&format!(": the wall where {}", planes.join(" and ")));
+                }
                 s
             }
             Self::Axisymmetric(w) => {
                 let pts = w.profile().vertices();
-                let profile = if pts.len() >= 2 {
-                    let list: Vec<String> = pts.iter().map(|q| vector(&[q.x, q.y])).collect();
-                    format!("profile (r, z) {}", list.join(" -> "))
+                let corners = if pts.is_empty() {
+                    String::new()
                 } else {
+                    let list: Vec<String> = pts.iter().map(|q| vector(&[q.x, q.y])).collect();
+                    format!("; profile corners (r, z) {}", list.join(", "))
+                };
+                let profile = {
                     let hp: Vec<String> = w
                         .profile()
                         .half_planes()
@@ -113,7 +121,7 @@ impl WallShape {
                         .collect();
                     format!("the wall where {}", hp.join(" and "))
                 };
-                format!("revolved about {} through {}: {profile}", v(w.axis()), v(w.origin()))
+                format!("revolved about {} through {}: {profile}{corners}", v(w.axis()), v(w.origin()))
             }
         }
     }

@@ -29,6 +29,20 @@
 //! sim.solve(&mut NoHooks, &mut out).unwrap();
 //! ```
 
+//!
+//! Contact laws take their parameters by name, and a law from a contact time names the mass
+//! it is for (the README's example):
+//!
+//! ```
+//! use mercury::prelude::*;
+//! let law = LinearViscoelastic::for_equal_particles(1e-3, 0.8, particle_mass(2500.0, 5e-3, Dimension::Three))?;
+//! let grain = Species::new(2500.0, NormalModel::LinearViscoelastic(law))?
+//!     .with_sliding_friction(Friction { stiffness: 2.0 / 7.0 * law.stiffness, coefficient: 0.5, ..Friction::default() })?
+//!     .with_rolling_friction(Friction { stiffness: 2.0 / 7.0 * law.stiffness, coefficient: 0.1, ..Friction::default() })?;
+//! assert_eq!(grain.kind(), "LinearViscoelasticFrictionSpecies");
+//! # Ok::<(), mercury::contact::ContactError>(())
+//! ```
+
 #![deny(missing_docs)]
 
 pub mod driver;

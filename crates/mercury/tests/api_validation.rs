@@ -1,8 +1,8 @@
 //! Bad values through the Rust API: every constructor and setter returns a typed error that
 //! names the field and what was expected; nothing panics.
 
+use mercury::SolveError;
 use mercury::prelude::*;
-use mercury::{NoOutput, SolveError};
 
 fn message<T: std::fmt::Debug, E: std::fmt::Display>(r: Result<T, E>) -> String {
     match r {
@@ -60,4 +60,28 @@ fn a_particle_outside_the_domain_is_rejected_before_the_run() {
     assert!(err.to_string().contains("inside the domain"), "{err}");
     sim.set_escape_policy(EscapePolicy::Ignore);
     sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+}
+
+/// The prelude has the sink that writes nothing next to the hooks that do nothing, and the
+/// two linear-law constructors agree once their masses are read as named: for two equal
+/// particles of mass m, `for_equal_particles(m)` is `for_reduced_mass(m / 2)`.
+#[test]
+fn prelude_and_named_masses() {
+    let mut sim = Simulation::new("quiet");
+    sim.set_time_step(1e-3).unwrap();
+    sim.set_time_max(1e-2).unwrap();
+    sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
+    let m = particle_mass(2500.0, 1e-3, Dimension::Three);
+    let a = LinearViscoelastic::for_equal_particles(1e-4, 0.7, m).unwrap();
+    let b = LinearViscoelastic::for_reduced_mass(1e-4, 0.7, 0.5 * m).unwrap();
+    assert_eq!(a, b);
+    assert!((a.collision_time(reduced_mass(m, m)).unwrap() / 1e-4 - 1.0).abs() < 1e-12);
+    // Named parameters: leaving out the dashpot leaves it zero.
+    let s = Species::linear(2500.0, 1e3, 0.0)
+        .unwrap()
+        .with_sliding_friction(Friction { stiffness: 300.0, coefficient: 0.4, ..Friction::default() })
+        .unwrap();
+    let e = Species::linear(2500.0, 1e3, 0.0).unwrap().with_sliding_friction(Friction::default()).unwrap_err();
+    assert!(e.to_string().contains("stiffness") || e.to_string().contains("dissipation"), "{e}");
+    assert_eq!(s.kind(), "LinearViscoelasticSlidingFrictionSpecies");
 }

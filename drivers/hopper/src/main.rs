@@ -56,7 +56,8 @@ struct Args {
     /// Sliding friction coefficient mu
     #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
-    /// Rolling friction coefficient mu_r (0: none; rolling stiffness 2/7 k_n, no dashpot)
+    /// Rolling friction coefficient mu_r (0: none; rolling stiffness 2/7 k_n, no dashpot);
+    /// lever arm 2R* (MercuryDPM's): half of a torque / (R* F_n) coefficient
     #[arg(long, default_value_t = 0.0, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     rolling_friction: f64,
     /// Time at which the outlet opens

@@ -6,7 +6,8 @@
 //! container by 0.025 on each side over a height of 0.05 above and below z_c = 0.3; radii
 //! U(6e-3, 10e-3); gravity 9.8 down z; rho = 2000, k = 1e5, gamma = 0.63; sliding friction
 //! mu = `--friction` (seed 0.5), k_t = 1.2e4, gamma_t = 0.063; rolling friction
-//! mu_r = `--rolling-friction` (seed 0.2), k_r = 1.2e4, gamma_r = 0.063; torsion mu_o = 0.1,
+//! mu_r = `--rolling-friction` (seed 0.2; lever arm 2R*, half of a `torque / (R* F_n)`
+//! coefficient), k_r = 1.2e4, gamma_r = 0.063; torsion mu_o = 0.1 (same lever arm),
 //! k_o = 1.2e4 (both dropped when `--friction 0`); dt = t_c(m_min) / 50.
 //!
 //! The bottom is the 3D demo's: an `InfiniteWall` at the neck (z = 0.3) that moves to the
@@ -43,7 +44,8 @@ struct Args {
     /// Sliding friction coefficient (0: frictionless, no rolling or torsion friction either)
     #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
-    /// Rolling friction coefficient
+    /// Rolling friction coefficient mu_r; lever arm 2R* (MercuryDPM's): half of a
+    /// torque / (R* F_n) coefficient
     #[arg(long, default_value_t = 0.2, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     rolling_friction: f64,
     /// Time at which the bottom opens

@@ -20,6 +20,8 @@ use mercury_core::{
 };
 use rand::{RngExt, SeedableRng};
 
+use mercury_fmt::Num;
+
 use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
 use super::overrides::{self, Override};
 use super::schema::*;
@@ -123,7 +125,8 @@ fn deserialize(parsed: &str, path: &Path, original: &str, overrides: &[Override]
 
 /// An error about `field`: naming the override that set it (or one under it), else the line
 /// of the field in the file's own text, mentioning an override below it (`species[0].normal`
-/// when `species[0].normal.law` was overridden).
+/// when `species[0].normal.law` was overridden) or beside it (`species[0].normal.stiffness`
+/// no longer applies once `species[0].normal.law` changed).
 fn locate(path: &Path, text: &str, overrides: &[Override], field: &FieldPath, message: String) -> IoError {
     let starts =
         |long: &FieldPath, short: &FieldPath| long.0.len() >= short.0.len() && long.0[..short.0.len()] == short.0[..];
@@ -135,7 +138,14 @@ fn locate(path: &Path, text: &str, overrides: &[Override], field: &FieldPath, me
             message,
         };
     }
-    let below: Vec<&str> = overrides.iter().filter(|o| starts(&o.path, field)).map(|o| o.text.as_str()).collect();
+    // Overrides that can have caused it: below the field (a table whose key was set) or in
+    // the same table (a law changed, so that a key of the file no longer applies).
+    let parent = FieldPath(field.0[..field.0.len().saturating_sub(1)].to_vec());
+    let below: Vec<&str> = overrides
+        .iter()
+        .filter(|o| starts(&o.path, field) || (!parent.0.is_empty() && starts(&o.path, &parent)))
+        .map(|o| o.text.as_str())
+        .collect();
     let message = if below.is_empty() { message } else { format!("{message} (with --set {})", below.join(", --set ")) };
     IoError::Format { path: path.to_path_buf(), line: line_of_path(text, field), field: field.to_string(), message }
 }
@@ -214,12 +224,12 @@ impl SceneHooks {
             .map(|c| {
                 let mut parts = Vec::new();
                 if let Some(k) = c.stiffness {
-                    parts.push(format!("stiffness {k}"));
+                    parts.push(format!("stiffness {}", Num(k)));
                 }
                 if let Some(g) = c.dissipation {
-                    parts.push(format!("dissipation {g}"));
+                    parts.push(format!("dissipation {}", Num(g)));
                 }
-                format!("species change: t >= {}: species {}: {}", c.time, c.species, parts.join(", "))
+                format!("species change: t >= {}: species {}: {}", Num(c.time), c.species, parts.join(", "))
             })
             .chain(self.insertions.iter().enumerate().map(|(i, b)| {
                 format!(
@@ -227,9 +237,9 @@ impl SceneHooks {
                     b.boundary.inserted(),
                     if b.during_run {
                         match (b.count, b.until) {
-                            (Some(n), Some(u)) => format!(", up to {n} during the run before t = {u}"),
+                            (Some(n), Some(u)) => format!(", up to {n} during the run before t = {}", Num(u)),
                             (Some(n), None) => format!(", up to {n} during the run"),
-                            (None, Some(u)) => format!(", at its rate during the run before t = {u}"),
+                            (None, Some(u)) => format!(", at its rate during the run before t = {}", Num(u)),
                             (None, None) => ", at its rate during the run".to_string(),
                         }
                     } else {
@@ -238,7 +248,16 @@ impl SceneHooks {
                 )
             }))
             .chain(self.deletions.iter().enumerate().map(|(i, d)| {
-                let mut s = format!("deletion {i}: {:?} from t = {}", d.boundary.region(), d.active_from);
+                let v = |x: DVec3| mercury_fmt::vector(&x.to_array());
+                let region = match d.boundary.region() {
+                    mercury_core::DeletionRegion::Plane { normal, position } => {
+                        format!("particles beyond the plane n . r = {} with n = {}", Num(*position), v(*normal))
+                    }
+                    mercury_core::DeletionRegion::Box { min, max } => {
+                        format!("particles inside the box {} .. {}", v(*min), v(*max))
+                    }
+                };
+                let mut s = format!("deletion {i}: {region} from t = {}", Num(d.active_from));
                 if d.discharge.is_some() {
                     s.push_str(", writes NAME.discharge");
                 }
@@ -246,19 +265,20 @@ impl SceneHooks {
                     s.push_str(&format!(", stops the run after {n} removed"));
                 }
                 if let Some(t) = d.stop_idle {
-                    s.push_str(&format!(", stops the run after {t} without removal"));
+                    s.push_str(&format!(", stops the run after {} without removal", Num(t)));
                 }
                 s
             }))
-            .chain(
-                self.profile
-                    .iter()
-                    .map(|p| format!("profile: from t = {}, every {}, written to NAME.profile", p.from, p.interval)),
-            )
+            .chain(self.profile.iter().map(|p| {
+                format!("profile: from t = {}, every {}, written to NAME.profile", Num(p.from), Num(p.interval))
+            }))
             .chain(self.wall_changes.iter().map(|w| {
                 format!(
-                    "wall change: t = {}: wall {} -> infinite, normal {}, position {}",
-                    w.time, w.wall, w.normal, w.position
+                    "wall change: t = {}: wall {} becomes the plane n . r = {} with n = {}",
+                    Num(w.time),
+                    w.wall,
+                    Num(w.position),
+                    mercury_fmt::vector(&w.normal.to_array())
                 )
             }))
             .collect()

@@ -279,9 +279,10 @@ pub struct SpeciesDef {
     pub normal: NormalDef,
     /// Sliding friction (default none).
     pub friction: Option<FrictionDef>,
-    /// Rolling resistance (default none).
+    /// Rolling resistance (default none); its coefficient uses the lever arm 2R* (see
+    /// [`SpinDef::coefficient`]).
     pub rolling: Option<SpinDef>,
-    /// Torsion resistance (default none).
+    /// Torsion resistance (default none); lever arm 2R* as rolling.
     pub torsion: Option<SpinDef>,
     /// Adhesion (default none).
     pub adhesion: Option<AdhesionDef>,
@@ -299,9 +300,10 @@ pub struct PairDef {
     pub normal: NormalDef,
     /// Sliding friction (default none).
     pub friction: Option<FrictionDef>,
-    /// Rolling resistance (default none).
+    /// Rolling resistance (default none); its coefficient uses the lever arm 2R* (see
+    /// [`SpinDef::coefficient`]).
     pub rolling: Option<SpinDef>,
-    /// Torsion resistance (default none).
+    /// Torsion resistance (default none); lever arm 2R* as rolling.
     pub torsion: Option<SpinDef>,
     /// Adhesion (default none).
     pub adhesion: Option<AdhesionDef>,
@@ -396,7 +398,11 @@ pub struct SpinDef {
     pub stiffness: Option<f64>,
     /// Dashpot constant (default 0).
     pub dissipation: Option<f64>,
-    /// Coulomb-like coefficient.
+    /// Coulomb-like coefficient. **Lever arm 2R\*** (`R* = R1 R2 / (R1 + R2)`, `R` on a
+    /// wall), as MercuryDPM's `FrictionInteraction`: the torque is capped at `coefficient F_n
+    /// 2R*`, half the coefficient of the common `torque / (R F_n)` definition with the
+    /// rolling radius `R = R*` (twice this value for a sphere on a wall; the same for two equal
+    /// spheres with `R` their radius).
     pub coefficient: f64,
 }
 
