@@ -41,6 +41,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "elastic_collision", gold: true, long: false, run: elastic_collision },
         Case { name: "inelastic_collision", gold: true, long: false, run: inelastic_collision },
         Case { name: "restart_free_fall", gold: false, long: false, run: restart_free_fall },
+        Case { name: "driver_options", gold: false, long: false, run: driver_options },
         Case { name: "restart_collision", gold: false, long: false, run: restart_collision },
         Case { name: "cli_errors", gold: false, long: false, run: cli_errors },
         Case { name: "free_cooling", gold: false, long: false, run: free_cooling },
@@ -528,6 +529,10 @@ fn cli_errors(dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(vec![
         expect_error("free_fall", dir, &["--tmax", "abc"], "invalid value")?,
         expect_error("free_fall", dir, &["--tmax=-1"], "expected a finite number >= 0")?,
+        // Without `=` too: a negative number is a value, not an option.
+        expect_error("free_fall", dir, &["--tmax", "-1"], "must be zero or positive")?,
+        expect_error("chute", dir, &["--friction", "-0.5"], "must be zero or positive")?,
+        expect_error("chute", dir, &["--stiffness", "2e3", "--collision-time", "0.05"], "cannot be used with")?,
         expect_error("free_fall", dir, &["--no-such-option"], "unexpected argument")?,
         expect_error("free_fall", dir, &["--restart", "missing.restart"], "missing.restart")?,
         expect_error("free_fall", dir, &["--restart", "truncated.restart"], "truncated.restart:")?,
@@ -535,6 +540,64 @@ fn cli_errors(dir: &Path) -> anyhow::Result<Vec<Check>> {
         expect_error("free_fall", dir, &["--restart", "bad_number.restart"], "timeStep")?,
         expect_error("elastic_collision", dir, &["--restitution", "1.5"], "(0, 1]")?,
         expect_error("free_fall", dir, &["--out", "/proc/forbidden"], "/proc/forbidden")?,
+    ])
+}
+
+// ----- driver options -----
+
+/// The options every driver shares, on the drivers: `--track` writes the chosen particle's
+/// state every N steps (the free fall's disk, against the `.data` file's own record at the
+/// same step), `--vtk-format binary` alone writes ParaView files, `--threads 1` runs, and the
+/// chute's `--stiffness` sets k_n (Silbert's 2e5: t_c = sqrt(m* (pi^2 + ln^2 0.88) / k_n),
+/// dt = t_c / 20, as printed).
+fn driver_options(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "driver_options";
+    run(
+        "free_fall",
+        dir,
+        &["--tmax", "0.01", "--track", "0", "--track-every", "500", "--vtk-format", "binary", "--threads", "1"],
+    )?;
+    let track = mercury::io::read_track(&dir.join("free_fall.track"))?;
+    let data = read_data(&dir.join("free_fall.data"))?;
+    // Records at steps 0, 500, ..., 10000 and the final one, as the .data file's.
+    let same = track.len() == data.len()
+        && track.iter().zip(&data).all(|(t, d)| {
+            let row = &d.rows[0];
+            t.time == d.time && (t.position.x - row[0]).abs() <= 1e-14 && (t.position.y - row[1]).abs() <= 1e-14
+        });
+    let vtu = std::fs::read_to_string(dir.join("free_fall_0.vtu")).unwrap_or_default();
+    let out = Command::new(release_binary("chute"))
+        .args(["--stiffness", "2e5", "--tmax", "0", "--files", "none", "--out", "chute"])
+        .current_dir(dir)
+        .output()?;
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    let m_red = 0.5; // unit particle mass
+    let e: f64 = 0.88;
+    let tc = (m_red * (std::f64::consts::PI.powi(2) + e.ln().powi(2)) / 2e5).sqrt();
+    let want = format!("with dt = {}", mercury::fmt::num(tc / 20.0));
+    Ok(vec![
+        Check::new(
+            g,
+            "--track 0 every 500 steps = the .data records",
+            format!("{} track rows, {} records", track.len(), data.len()),
+            "same times and positions",
+            same,
+        ),
+        Check::new(
+            g,
+            "--vtk-format binary alone writes ParaView files",
+            vtu.contains("format=\"binary\"").to_string(),
+            "true",
+            vtu.contains("format=\"binary\""),
+        ),
+        Check::new(
+            g,
+            "chute --stiffness 2e5: dt = t_c/20",
+            err.lines().next().unwrap_or("").to_string(),
+            want.clone(),
+            out.status.success() && err.contains(&want),
+        )
+        .with_detail(err),
     ])
 }
 
