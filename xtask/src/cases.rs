@@ -563,7 +563,10 @@ fn driver_options(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let same = track.len() == data.len()
         && track.iter().zip(&data).all(|(t, d)| {
             let row = &d.rows[0];
-            t.time == d.time && (t.position.x - row[0]).abs() <= 1e-14 && (t.position.y - row[1]).abs() <= 1e-14
+            // .data writes times with 10 digits, positions with 15; the track exactly.
+            (t.time - d.time).abs() <= 1e-9 * t.time.abs().max(1e-300)
+                && (t.position.x - row[0]).abs() <= 1e-14
+                && (t.position.y - row[1]).abs() <= 1e-14
         });
     let vtu = std::fs::read_to_string(dir.join("free_fall_0.vtu")).unwrap_or_default();
     let out = Command::new(release_binary("chute"))

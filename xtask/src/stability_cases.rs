@@ -351,9 +351,12 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
         "--out".as_ref(),
         "resumed".as_ref(),
     ])?;
+    // The message prints four significant digits (mercury::fmt::num): the bound's, digit for
+    // digit (the material's own value differs in the second digit).
     let tr = number_after(&line(&text), "Rayleigh time t_R =").unwrap_or(f64::NAN);
+    let (shown, want) = (mercury::fmt::num(tr), mercury::fmt::num(bound));
     checks.push(
-        Check::at_most(g, "resume (E* only): warned, t_R vs nu = 0 bound (rel.)", (tr / bound - 1.0).abs(), 1e-6, "")
+        Check::new(g, "resume (E* only): warned, t_R = nu = 0 bound (4 digits)", shown.clone(), want.clone(), shown == want)
             .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
     );
     checks.push(Check::new(

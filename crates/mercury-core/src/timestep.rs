@@ -52,26 +52,27 @@ pub const RESTITUTION_TOLERANCE: f64 = 0.01;
 /// pair with restitution `e` (in (0, 1]) under `law` (`"linear"` or `"Hertz"`, as
 /// [`PairTimeStep::law`]); `None` for laws without a measured bound.
 ///
-/// The bound is `(c1 (-ln e) + c0) / N^p` with `N = t_c / dt`, fitted as the smallest
-/// constants above the worst error over 16 onset phases of a head-on collision of two equal
-/// spheres measured at N = 8 .. 100 and e = 1, 0.88, 0.5, 0.3, 0.1 wherever that error is
-/// above 1e-3 (`cargo xtask cases stability_accuracy` measures it again and fails if any
-/// point exceeds the bound). Velocity Verlet is second order (`p = 2`): linear `c1 = 7.2`,
-/// `c0 = 0.07` (the bound is 1.0-1.8 times the measured error), Hertz `c1 = 8.4`, `c0 = 0.3`
-/// (1.0-2.0 times); the other schemes are first order with damping (`p = 1`): half-step
-/// velocity Verlet and symplectic Euler `c1 = 2.7`, `c0 = 0.05`, Forest-Ruth `c1 = 5.6`, `c0
-/// = 0.1`. For the shipped scenes' defaults (velocity Verlet, linear): the chute's t_c/20 at
-/// e = 0.88 gives 0.25 % (measured 0.14 %), the hopper's t_c/17.1 at e = 0.861 0.39 %
-/// (measured at e = 0.88 and t_c/17: 0.20 %), free cooling's t_c/49.8 at e = 1 0.003 %.
+/// The bound is `(c1 (-ln e) + c0) / N^p` with `N = t_c / dt`: the smallest constants above
+/// the worst error over 16 onset phases of a head-on collision of two equal spheres measured
+/// at N = 8 .. 100 and e = 1, 0.88, 0.5, 0.3, 0.1 wherever that error is above 1e-3, raised by
+/// 1-2 % so that a last-digit change elsewhere does not cross it (`cargo xtask cases
+/// stability_accuracy` measures it again and fails if any point exceeds the bound).
+/// Velocity Verlet is second order (`p = 2`): linear `c1 = 7.3`, `c0 = 0.07` (the bound is
+/// 1.0-1.8 times the measured error), Hertz `c1 = 8.5`, `c0 = 0.3` (1.0-2.0 times); the other
+/// schemes are first order with damping (`p = 1`): half-step velocity Verlet and symplectic
+/// Euler `c1 = 2.7`, `c0 = 0.05`, Forest-Ruth `c1 = 5.8`, `c0 = 0.1`. For the shipped scenes'
+/// defaults (velocity Verlet, linear): the chute's t_c/20 at e = 0.88 gives 0.25 % (measured
+/// 0.145 %), the hopper's t_c/17.1 at e = 0.861 0.40 % (measured 0.233 %), free cooling's
+/// t_c/49.8 at e = 1 0.003 % (measured 7e-5 %).
 pub fn restitution_error_bound(integrator: Integrator, law: &str, e: f64, steps_per_contact: f64) -> Option<f64> {
     if !(e > 0.0 && e <= 1.0 && steps_per_contact > 0.0) {
         return None;
     }
     let (c1, c0, p) = match (integrator, law) {
-        (Integrator::VelocityVerlet, "linear") => (7.2, 0.07, 2),
-        (Integrator::VelocityVerlet, "Hertz") => (8.4, 0.3, 2),
+        (Integrator::VelocityVerlet, "linear") => (7.3, 0.07, 2),
+        (Integrator::VelocityVerlet, "Hertz") => (8.5, 0.3, 2),
         (Integrator::VelocityVerletHalfStep | Integrator::SymplecticEuler, "linear" | "Hertz") => (2.7, 0.05, 1),
-        (Integrator::ForestRuth, "linear" | "Hertz") => (5.6, 0.1, 1),
+        (Integrator::ForestRuth, "linear" | "Hertz") => (5.8, 0.1, 1),
         _ => return None,
     };
     Some((c1 * -e.ln() + c0) / steps_per_contact.powi(p))

@@ -153,7 +153,7 @@ fn dt_auto_picks_a_fiftieth_of_the_contact_time_and_says_so() {
 }
 
 /// The accuracy warning follows the measured bound on the restitution error
-/// (`restitution_error_bound`), not a fixed t_c/50: e = 0.5 at t_c/10 (bound 5 %) warns and
+/// (`restitution_error_bound`), not a fixed t_c/50: e = 0.5 at t_c/10 (bound 5.1 %) warns and
 /// says which step keeps the error within 1 %; e = 0.88 at t_c/20 (the chute's default,
 /// bound 0.25 %) and e = 1 at t_c/20 do not.
 #[test]
@@ -169,8 +169,8 @@ fn accuracy_warning_follows_the_measured_restitution_bound() {
     };
     let w = notes(0.5, 10.0);
     assert_eq!(w.len(), 1, "{w:?}");
-    assert!(w[0].contains("t_c/10") && w[0].contains("e = 0.5") && w[0].contains("off by up to 5.061 %"), "{w:?}");
-    // (7.2 ln 2 + 0.07) / 0.01 = 506: the fewest whole steps per contact within 1 % are 23.
+    assert!(w[0].contains("t_c/10") && w[0].contains("e = 0.5") && w[0].contains("off by up to 5.13 %"), "{w:?}");
+    // (7.3 ln 2 + 0.07) / 0.01 = 513: the fewest whole steps per contact within 1 % are 23.
     assert!(w[0].contains("within 1 % from dt <= t_c/23"), "{w:?}");
     assert!(notes(0.88, 20.0).is_empty(), "{:?}", notes(0.88, 20.0));
     assert!(notes(1.0, 20.0).is_empty(), "{:?}", notes(1.0, 20.0));

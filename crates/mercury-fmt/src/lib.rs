@@ -147,9 +147,10 @@ pub fn seconds(s: f64) -> String {
     }
 }
 
-/// `x` with the shortest digits that read back to the same `f64`: plain when that takes at
-/// most 12 characters (`-0.0005`, `1.0000001`, `300`), scientific otherwise (`1e-300`,
-/// `5.9798366367547794e-6`); `0` for both zeros, `NaN`, `inf`, `-inf`.
+/// `x` with the shortest digits that read back to the same `f64`: plain in [`num`]'s range
+/// (`1e-4 <= |x| < 1e6`) when that takes at most 12 characters (`-0.0005`, `1.0000001`,
+/// `300`), scientific otherwise (`1.5e-5`, `1e-300`, `5.9798366367547794e-6`); `0` for both
+/// zeros, `NaN`, `inf`, `-inf`.
 pub fn exact(x: f64) -> String {
     if x.is_nan() {
         return "NaN".into();
@@ -161,7 +162,7 @@ pub fn exact(x: f64) -> String {
         return "0".into();
     }
     let plain = format!("{x}");
-    if plain.len() <= 12 { plain } else { format!("{x:e}") }
+    if (1e-4..1e6).contains(&x.abs()) && plain.len() <= 12 { plain } else { format!("{x:e}") }
 }
 
 /// A value echoed back in an error message ([`exact`] for numbers).
@@ -274,6 +275,8 @@ mod tests {
         }
         assert_eq!(exact(-0.0005), "-0.0005");
         assert_eq!(exact(1e-300), "1e-300");
+        assert_eq!(exact(1.5e-5), "1.5e-5");
+        assert_eq!(exact(2e6), "2e6");
         assert_eq!(exact(-0.0), "0");
         assert_eq!(exact(f64::NAN), "NaN");
         assert_eq!(1.5f64.echo(), "1.5");
