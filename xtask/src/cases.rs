@@ -574,6 +574,43 @@ fn driver_options(dir: &Path) -> anyhow::Result<Vec<Check>> {
         .current_dir(dir)
         .output()?;
     let err = String::from_utf8_lossy(&out.stderr).to_string();
+    // Every driver at its own defaults (the run notes print before the first step, so
+    // `--tmax 0` is enough): no warning about its own time step. A run that must warn (e = 0.1
+    // at t_c/10: bound 17 %) shows that the check sees one.
+    let mut warned = Vec::new();
+    let mut silent_negative = true;
+    let defaults: [(&str, &[&str]); 10] = [
+        ("free_fall", &[]),
+        ("free_fall", &["--mercurydpm-selftest"]),
+        ("free_fall_fixed_particle", &[]),
+        ("elastic_collision", &[]),
+        ("free_cooling", &["--dim", "2"]),
+        ("free_cooling", &["--dim", "3"]),
+        ("chute", &[]),
+        ("hopper", &[]),
+        ("hourglass", &["--dim", "2"]),
+        ("hourglass", &["--dim", "3"]),
+    ];
+    let mut notes = String::new();
+    for (bin, extra) in defaults
+        .iter()
+        .map(|(b, a)| (*b, a.to_vec()))
+        .chain([("elastic_collision", vec!["--restitution", "0.1", "--steps-per-collision", "10"])])
+    {
+        let o = Command::new(release_binary(bin))
+            .args(&extra)
+            .args(["--tmax", "0", "--files", "none", "--out", "defaults"])
+            .current_dir(dir)
+            .output()?;
+        let text = String::from_utf8_lossy(&o.stderr).to_string();
+        let warns = !o.status.success() || !text.contains("starting") || text.contains("warning");
+        notes.push_str(&format!("$ {bin} {}\n{text}\n", extra.join(" ")));
+        if extra.contains(&"--steps-per-collision") {
+            silent_negative = !text.contains("warning");
+        } else if warns {
+            warned.push(format!("{bin} {}", extra.join(" ")).trim().to_string());
+        }
+    }
     let m_red = 0.5; // unit particle mass
     let e: f64 = 0.88;
     let tc = (m_red * (std::f64::consts::PI.powi(2) + e.ln().powi(2)) / 2e5).sqrt();
@@ -601,6 +638,14 @@ fn driver_options(dir: &Path) -> anyhow::Result<Vec<Check>> {
             out.status.success() && err.contains(&want),
         )
         .with_detail(err),
+        Check::new(
+            g,
+            "every driver at its defaults: no accuracy warning",
+            if warned.is_empty() { "none warned".to_string() } else { format!("warned: {}", warned.join("; ")) },
+            "none warned (e = 0.1 at t_c/10 does)",
+            warned.is_empty() && !silent_negative,
+        )
+        .with_detail(notes),
     ])
 }
 

@@ -356,8 +356,14 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let tr = number_after(&line(&text), "Rayleigh time t_R =").unwrap_or(f64::NAN);
     let (shown, want) = (mercury::fmt::num(tr), mercury::fmt::num(bound));
     checks.push(
-        Check::new(g, "resume (E* only): warned, t_R = nu = 0 bound (4 digits)", shown.clone(), want.clone(), shown == want)
-            .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
+        Check::new(
+            g,
+            "resume (E* only): warned, t_R = nu = 0 bound (4 digits)",
+            shown.clone(),
+            want.clone(),
+            shown == want,
+        )
+        .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
     );
     checks.push(Check::new(
         g,

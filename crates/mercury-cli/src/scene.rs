@@ -229,10 +229,8 @@ fn coefficients(f: &mercury::contact::FrictionModel) -> String {
     if let Some(t) = &f.torsion {
         parts.push(format!("torsion mu_o = {}", mu(t.friction_coefficient, t.friction_coefficient_static)));
     }
-    if f.rolling.is_some() || f.torsion.is_some() {
-        parts.push("(lever arm 2R*)".into());
-    }
-    if parts.is_empty() { String::new() } else { format!("; {}", parts.join(", ")) }
+    let lever = if f.rolling.is_some() || f.torsion.is_some() { " (lever arm 2R*)" } else { "" };
+    if parts.is_empty() { String::new() } else { format!("; {}{lever}", parts.join(", ")) }
 }
 
 fn fmt_vec(v: mercury::DVec3, dim: Dimension) -> String {
@@ -394,6 +392,25 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     if tc_min.is_finite() {
         let _ = writeln!(s, "  time step: shortest t_c / dt = {}", sig(tc_min / dt, 3));
     }
+    // The core labels pairs by species index (`species 0 - wall (species 0)`); this summary
+    // names them as the contact lines above do (`grain-wall(grain)`). Longest labels first, so
+    // that `species 1 - species 1` never rewrites part of `species 1 - species 10`.
+    let mut labels: Vec<(String, String)> = analysis
+        .pairs
+        .iter()
+        .filter_map(|p| {
+            let (a, rest) = p.pair.strip_prefix("species ")?.split_once(" - ")?;
+            let a: usize = a.parse().ok()?;
+            let named = if let Some(w) = rest.strip_prefix("wall (species ").and_then(|w| w.strip_suffix(')')) {
+                format!("{}-wall({})", name(a), name(w.parse().ok()?))
+            } else {
+                format!("{}-{}", name(a), name(rest.strip_prefix("species ")?.parse().ok()?))
+            };
+            Some((p.pair.clone(), named))
+        })
+        .collect();
+    labels.sort_by_key(|(core, _)| std::cmp::Reverse(core.len()));
+    let named = |text: &str| labels.iter().fold(text.to_string(), |t, (core, named)| t.replace(core.as_str(), named));
     if let Some((p, bound)) = analysis.worst_restitution_error() {
         let tol = mercury::core::RESTITUTION_TOLERANCE;
         let verdict = if bound > tol { "WARNING: above the tolerance" } else { "ok" };
@@ -401,14 +418,14 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
             s,
             "  time step: restitution error at most {} % ({}, t_c/{}; measured bound for {}, tolerance {} %): {verdict}",
             num(100.0 * bound),
-            p.pair,
+            named(&p.pair),
             sig(p.contact_time / dt, 3),
             sim.integrator().option_name(),
             num(100.0 * tol)
         );
     }
     for w in analysis.warnings() {
-        let _ = writeln!(s, "  {w}");
+        let _ = writeln!(s, "  {}", named(&w));
     }
     if crit_min.is_finite() {
         let verdict = if dt >= crit_min { "UNSTABLE: dt exceeds the limit" } else { "stable" };
@@ -424,7 +441,7 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
             let _ = writeln!(
                 s,
                 "  time step: {}: Rayleigh time t_R = {}{}, dt / t_R = {}: {verdict}",
-                p.pair,
+                named(&p.pair),
                 num(tr),
                 if p.rayleigh_lower_bound { " (lower bound: nu = 0, the Hertz species holds E* only)" } else { "" },
                 sig(dt / tr, 3)

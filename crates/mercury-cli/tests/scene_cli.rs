@@ -203,15 +203,25 @@ fn every_example_checks() {
     for entry in std::fs::read_dir(examples()).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let out = ok(&mercury(&[&"check", &path]));
+            let o = mercury(&[&"check", &path]);
+            let out = ok(&o);
             assert!(out.contains("valid scene"), "{}: {out}", path.display());
+            // A shipped scene never warns about itself at its own defaults: its restitution
+            // error bound is within the tolerance, named by species as the contact lines are.
+            let all = format!("{out}{}", stderr(&o));
+            assert!(!all.to_lowercase().contains("warning"), "{}: {all}", path.display());
+            let acc = out.lines().find(|l| l.contains("restitution error at most")).unwrap_or("");
+            assert!(acc.ends_with("tolerance 1 %): ok") && !acc.contains("species 0"), "{}: {out}", path.display());
             n += 1;
         }
     }
-    assert!(n >= 4, "the four drivers' scenes at least: {n}");
+    assert!(n >= 8, "the seven drivers' scenes (hourglass in 2D and 3D) at least: {n}");
     let out = ok(&mercury(&[&"check", &examples().join("free_cooling.toml")]));
     assert!(out.contains("particles: 2000 (0 fixed)"), "{out}");
     assert!(out.contains("periodic: x, y"), "{out}");
+    let out = ok(&mercury(&[&"check", &examples().join("hourglass.toml")]));
+    assert!(out.contains("rolling mu_r = 0.2, torsion mu_o = 0.1 (lever arm 2R*)"), "{out}");
+    assert!(out.contains("(grain-grain, t_c/50.4;"), "{out}");
     let out = ok(&mercury(&[&"check", &examples().join("elastic_collision.toml")]));
     // t_c = 2e-5 by construction, dt = t_c / 50.
     assert!(out.contains("t_c = 2e-5") && out.contains("t_c/dt = 50;"), "{out}");
