@@ -406,7 +406,7 @@ fn accuracy(dir: &Path) -> anyhow::Result<Vec<Check>> {
                 let w = worst_restitution_error(law, e, n, integ, 16)?;
                 let b = restitution_error_bound(integ, name, e, n).unwrap_or(f64::NAN);
                 table += &format!("{name} {} {e} {n} {w:.4e} {b:.4e}\n", integ.option_name());
-                if !(w < 1e-3) {
+                if w >= 1e-3 || w.is_nan() {
                     // NaN-safe: a NaN error or bound counts as a violation.
                     let ratio = w / b;
                     over = if ratio.is_nan() || over.is_nan() { f64::NAN } else { over.max(ratio) };

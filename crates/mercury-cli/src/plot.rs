@@ -336,9 +336,21 @@ fn figure(args: &PlotArgs) -> anyhow::Result<Figure> {
             if rows.is_empty() {
                 bail!("{}: no profile bins to plot", path.display());
             }
+            // Depth up: the quantity against z.
+            let (x, ys) = (x_of("vx"), ys(&["z"]));
+            // A bin no particle reached has no velocity or stress (the file writes 0 there):
+            // drawn at 0 it would look like a flow at rest above the surface. Empty bins stay
+            // where a zero is a measurement (solid fraction, density against depth).
+            let mass_only =
+                std::iter::once(&x).chain(&ys).all(|c| ["z", "solidFraction", "density"].contains(&c.as_str()));
+            let shown: Vec<_> = rows.iter().filter(|r| mass_only || r.solid_fraction > 0.0).collect();
+            if shown.is_empty() {
+                bail!("{}: every profile bin is empty (no particle reached them)", path.display());
+            }
+            let empty = rows.len() - shown.len();
             let t = Table {
                 columns: PROFILE_HEADER.split(' ').map(str::to_string).collect(),
-                rows: rows
+                rows: shown
                     .iter()
                     .map(|r| {
                         let mut v = vec![r.z, r.solid_fraction, r.density];
@@ -349,14 +361,17 @@ fn figure(args: &PlotArgs) -> anyhow::Result<Figure> {
                     })
                     .collect(),
             };
-            // Depth up: the quantity against z.
-            let (x, ys) = (x_of("vx"), ys(&["z"]));
+            let summary = if empty > 0 {
+                format!("{} ({empty} empty, not drawn)", count(rows.len(), "bin"))
+            } else {
+                count(rows.len(), "bin")
+            };
             Figure {
                 title: format!("{name}: depth profile"),
                 curves: curves(path, &t, &x, &ys, Style::LinePoints)?,
                 y_label: y_label(&ys, "z"),
                 x_label: x,
-                summary: count(rows.len(), "bin"),
+                summary,
             }
         }
         "discharge" => {

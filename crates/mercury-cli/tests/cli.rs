@@ -285,13 +285,17 @@ fn plot_draws_records_profiles_discharges_and_tracks() {
     std::fs::write(
         &profile,
         format!(
-            "# samples 3 axis 2 area 50\n{}\n0.25 0.6 1.1 0.5 0 0 1 1 1 0 0.2 0 0 0 0 0\n0.75 0.5 1 0.9 0 0 1 1 1 0 0.2 0 0 0 0 0\n",
+            "# samples 3 axis 2 area 50\n{}\n0.25 0.6 1.1 0.5 0 0 1 1 1 0 0.2 0 0 0 0 0\n0.75 0.5 1 0.9 0 0 1 1 1 0 0.2 0 0 0 0 0\n\
+             1.25 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n",
             mercury::io::flows::PROFILE_HEADER
         ),
     )
     .unwrap();
+    // The empty top bin has no velocity: not drawn at vx = 0, but its solid fraction 0 is.
     let out = ok(&mercury(&[&"plot", &profile, &"--out", &svg]));
-    assert!(out.contains("2 bins"), "{out}");
+    assert!(out.contains("3 bins (1 empty, not drawn)"), "{out}");
+    let out = ok(&mercury(&[&"plot", &profile, &"--x", &"solidFraction", &"--out", &dir.join("phi.svg")]));
+    assert!(out.contains("3 bins") && !out.contains("empty"), "{out}");
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("run: depth profile") && text.contains(">\nvx\n</text>") && text.contains(">\nz\n</text>"));
     let out = ok(&mercury(&[&"info", &profile]));
