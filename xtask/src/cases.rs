@@ -52,6 +52,7 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::stability_cases::cases());
     all.extend(crate::flow_cases::cases());
     all.extend(crate::output_cases::cases());
+    all.extend(crate::restart_cases::cases());
     all
 }
 
@@ -446,18 +447,34 @@ fn inelastic_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
 
 // ----- restart -----
 
-/// Bit-identical files; for restart files from the second line on (the first holds the
-/// lengths of the other files, longer in a run that stopped off the save interval and wrote
-/// an extra final record).
+/// Bit-identical files; for restart files without the `fileLengths` line (the lengths of the
+/// other files, longer in a run that stopped off the save interval and wrote an extra final
+/// record) and the record counters of the file lines.
 fn exact_check(g: &str, name: &str, a: &Path, b: &Path) -> anyhow::Result<Check> {
     let body = |p: &Path| -> anyhow::Result<Vec<u8>> {
         let bytes = std::fs::read(p).with_context(|| format!("reading {}", p.display()))?;
-        let skip = if p.extension().is_some_and(|e| e == "restart") {
-            bytes.iter().position(|&c| c == b'\n').map_or(0, |i| i + 1)
-        } else {
-            0
-        };
-        Ok(bytes[skip..].to_vec())
+        if p.extension().is_none_or(|e| e != "restart") {
+            return Ok(bytes);
+        }
+        let text = String::from_utf8_lossy(&bytes);
+        let mut out = String::new();
+        for line in text.lines() {
+            if line.starts_with("fileLengths ") {
+                continue;
+            }
+            // `counter N` of a file line counts the records written, one more in the run that
+            // stopped (its final record).
+            let toks: Vec<&str> = line.split_whitespace().collect();
+            if toks.first().is_some_and(|w| w.ends_with("File")) {
+                let k = toks.iter().position(|w| *w == "counter").map_or(toks.len(), |k| k + 1);
+                let kept: Vec<&str> = toks.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, w)| *w).collect();
+                out.push_str(&kept.join(" "));
+            } else {
+                out.push_str(line);
+            }
+            out.push('\n');
+        }
+        Ok(out.into_bytes())
     };
     Ok(match fpdiff::compare_exact(&body(a)?, &body(b)?) {
         None => Check::pass(g, name, "identical", "bit-identical"),

@@ -20,6 +20,8 @@
 //! * [`output_cases`] — runs with every file switched off write nothing, default runs the
 //!   documented files.
 //! * [`scene_cases`] — every `examples/*.toml` scene file against its driver (`mercury run`).
+//! * [`restart_grammar`] — an independent checker of restart files against MercuryDPM 1.0's
+//!   reader rules; [`restart_cases`] runs it on mercury's restarts.
 
 pub mod bench;
 pub mod cargo_test;
@@ -32,6 +34,8 @@ pub mod fpdiff;
 pub mod output_cases;
 pub mod physics;
 pub mod report;
+pub mod restart_cases;
+pub mod restart_grammar;
 pub mod scene_cases;
 pub mod stability;
 pub mod stability_cases;

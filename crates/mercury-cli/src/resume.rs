@@ -43,6 +43,11 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     expect_extension(path, "restart", "a restart file")?;
     let restart = read_restart(path)?;
     let (mut sim, settings, lengths) = (restart.sim, restart.settings, restart.file_lengths);
+    if !args.quiet {
+        for note in &restart.notes {
+            eprintln!("{}: {note}", path.display());
+        }
+    }
     if let Some(t) = args.tmax {
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
     }
@@ -50,7 +55,8 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     let name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
+    let mut files =
+        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart.extras);
     let mut vtk =
         if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
     if !args.quiet {

@@ -65,13 +65,13 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
     // that wrote it, which a `--tmax` may have shortened).
     let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let (mut sim, mut settings, lengths, restart_extras) = match &args.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
             r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
-            (r.sim, r.settings, r.file_lengths)
+            (r.sim, r.settings, r.file_lengths, r.extras)
         }
-        None => (sim, settings, None),
+        None => (sim, settings, None, Default::default()),
     };
     if let Some(t) = args.tmax {
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
@@ -105,7 +105,8 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, None) => PathBuf::from("out").join(&name),
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
+    let mut files =
+        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
     let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),

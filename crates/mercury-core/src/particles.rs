@@ -22,8 +22,9 @@ pub struct Particle {
     /// Fixed particles have infinite mass: no force moves them (they keep their velocity,
     /// zero by default), yet they exert forces on others.
     pub fixed: bool,
-    /// Free user value (written as the last `.data` column).
-    pub xi: f64,
+    /// Free user value, written as the last `.data` column (MercuryDPM's `info`) instead of
+    /// the species index when set.
+    pub xi: Option<f64>,
 }
 
 impl Particle {
@@ -37,7 +38,7 @@ impl Particle {
             orientation: DQuat::IDENTITY,
             angular_velocity: DVec3::ZERO,
             fixed: false,
-            xi: 0.0,
+            xi: None,
         }
     }
 
@@ -65,9 +66,10 @@ impl Particle {
         self
     }
 
-    /// Sets the user value (builder style).
+    /// Sets the user value (builder style), written in the `.data` info column in place of
+    /// the species index.
     pub fn with_xi(mut self, xi: f64) -> Self {
-        self.xi = xi;
+        self.xi = Some(xi);
         self
     }
 }
@@ -99,8 +101,8 @@ pub struct ParticleState {
     pub inv_inertia: f64,
     /// Whether the particle is fixed.
     pub fixed: bool,
-    /// User value.
-    pub xi: f64,
+    /// User value (`None`: not set, the `.data` info column holds the species index).
+    pub xi: Option<f64>,
 }
 
 /// All particles, stored as parallel arrays indexed by particle index.
@@ -121,7 +123,7 @@ pub struct Particles {
     pub(crate) inv_mass: Vec<f64>,
     pub(crate) inv_inertia: Vec<f64>,
     pub(crate) fixed: Vec<bool>,
-    pub(crate) xi: Vec<f64>,
+    pub(crate) xi: Vec<Option<f64>>,
     pub(crate) next_id: u64,
 }
 
@@ -150,7 +152,7 @@ impl Particles {
         angular_velocity, angular_velocity_mut: DVec3, "angular velocities";
         force, force_mut: DVec3, "forces of the last force computation";
         torque, torque_mut: DVec3, "torques of the last force computation";
-        xi, xi_mut: f64, "user values";
+        xi, xi_mut: Option<f64>, "user values (`None` where not set)";
     }
 
     /// Radii by index.
@@ -187,6 +189,13 @@ impl Particles {
     #[inline]
     pub fn fixed(&self) -> &[bool] {
         &self.fixed
+    }
+
+    /// The `.data` info value of particle `i` (MercuryDPM's `BaseParticle::getInfo`): its
+    /// user value where set, otherwise its species index.
+    #[inline]
+    pub fn info(&self, i: usize) -> f64 {
+        self.xi[i].unwrap_or(f64::from(self.species[i]))
     }
 
     /// Number of particles.

@@ -611,8 +611,8 @@ impl Simulation {
                 return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
             }
         }
-        if !p.xi.is_finite() {
-            return Err(CoreError::range(what("xi"), p.xi, "a finite number"));
+        if let Some(xi) = p.xi.filter(|x| !x.is_finite()) {
+            return Err(CoreError::range(what("xi"), xi, "a finite number"));
         }
         let q = p.orientation;
         if !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9) {

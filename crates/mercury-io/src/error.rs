@@ -39,6 +39,14 @@ pub enum IoError {
         /// Its length at the restart point.
         expected: u64,
     },
+    /// A section of a restart file's trailing block was given an invalid name or line.
+    #[error("restart section [{section}]: {message}")]
+    Section {
+        /// The section's name.
+        section: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The file parsed, but the values describe an invalid simulation.
     #[error("{path}: {source}")]
     Invalid {

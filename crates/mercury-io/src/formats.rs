@@ -38,8 +38,12 @@ fn gp(x: f64) -> String {
 /// Appends one `.data` record (header line plus one line per particle) for the current state.
 ///
 /// - 3D: header `N t xmin ymin zmin xmax ymax zmax`; lines
-///   `x y z vx vy vz r alpha beta gamma wx wy wz xi` (14 columns, Euler angles).
-/// - 2D: header `N t xmin ymin xmax ymax`; lines `x y vx vy r theta_z -w_z xi` (8 columns).
+///   `x y z vx vy vz r alpha beta gamma wx wy wz info` (14 columns, Euler angles).
+/// - 2D: header `N t xmin ymin xmax ymax`; lines `x y vx vy r theta_z -w_z info` (8 columns).
+///
+/// `info` is MercuryDPM's `BaseParticle::getInfo`: the particle's user value where a driver or
+/// scene set one ([`mercury_core::Particle::with_xi`]), otherwise its species index (so
+/// `data2pvd`'s `Species` array tells the species apart).
 pub fn write_data_record(out: &mut String, sim: &Simulation) {
     let p = sim.particles();
     let (lo, hi) = (sim.domain_min(), sim.domain_max());
@@ -76,7 +80,7 @@ pub fn write_data_record(out: &mut String, sim: &Simulation) {
                     g(w.x),
                     g(w.y),
                     g(w.z),
-                    g(p.xi()[i])
+                    g(p.info(i))
                 );
             }
         }
@@ -95,7 +99,7 @@ pub fn write_data_record(out: &mut String, sim: &Simulation) {
                     g(p.radius()[i]),
                     g(theta),
                     g(-w.z),
-                    g(p.xi()[i])
+                    g(p.info(i))
                 );
             }
         }

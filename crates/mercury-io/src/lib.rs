@@ -5,8 +5,9 @@
 //! - [`FileOutput`]: implements the core's `Output` trait; writes `NAME.data`, `NAME.fstat`,
 //!   `NAME.ene`, `NAME.restart` into a folder, each with its own [`FileSpec`].
 //! - [`formats`]: the record writers (and [`DataRecord`] / [`EneRecord`] for reading back).
-//! - [`read_restart`]: turns a restart file back into a `Simulation` that continues the run
-//!   bit for bit.
+//! - [`read_restart`] / [`write_restart`]: restart files in MercuryDPM 1.0's layout (which
+//!   MercuryDPM reads as they are) plus a trailing block with mercury's exact state, so a run
+//!   continues bit for bit; MercuryDPM's own restart files read too.
 //! - [`VtkOutput`] ([`vtk`]): ParaView files (`NAME_N.vtu` per saved step, `NAME.pvd`),
 //!   and [`vtk::write_data_series`] to convert a `.data` file.
 //! - [`read_scene`] ([`scene`]): TOML scene files, validated and built into a `Simulation`.
@@ -23,6 +24,7 @@
 mod error;
 pub mod flows;
 pub mod formats;
+mod interaction_io;
 mod num;
 mod output;
 mod parse;
@@ -39,7 +41,9 @@ pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
 pub use restart::{
-    FileLengths, Restart, WRITER, parse_restart, read_restart, write_restart, write_restart_with_lengths,
+    FileLengths, MercuryDpmExtras, RESERVED_SECTIONS, RESTART_LAYOUT, Restart, RestartExtras, RestartSection,
+    RestartSource, SectionLine, WRITER, parse_restart, read_restart, write_restart, write_restart_with,
+    write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
 pub use vtk::{VtkFormat, VtkOutput};

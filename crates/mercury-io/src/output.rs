@@ -9,7 +9,7 @@ use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 
 use crate::IoError;
 use crate::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
-use crate::restart::{FileLengths, write_restart_with_lengths};
+use crate::restart::{FileLengths, RestartExtras, write_restart_with};
 
 /// Whether a file is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,17 +50,25 @@ pub struct FileSpec {
     /// Step of the last record written (a step is never written twice, also across a
     /// restart).
     pub last_saved: Option<u64>,
+    /// Records written so far (MercuryDPM's `counter`; for the restart file, the restart
+    /// points written on schedule).
+    pub counter: u64,
 }
 
 impl FileSpec {
     /// Written every `save_count` steps.
     pub fn every(save_count: u64) -> Self {
-        Self { kind: FileKind::OneFile, save_count: save_count.max(1), last_saved: None }
+        Self { kind: FileKind::OneFile, save_count: save_count.max(1), last_saved: None, counter: 0 }
     }
 
     /// Not written.
     pub fn none() -> Self {
-        Self { kind: FileKind::NoFile, save_count: 1, last_saved: None }
+        Self { kind: FileKind::NoFile, save_count: 1, last_saved: None, counter: 0 }
+    }
+
+    fn record(&mut self, nsteps: u64) {
+        self.last_saved = Some(nsteps);
+        self.counter += 1;
     }
 
     fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
@@ -125,6 +133,25 @@ impl OutputSettings {
             parts.push(format!(".vtu/.pvd every {} steps", self.data.save_count));
         }
         if parts.is_empty() { "no files".into() } else { parts.join(", ") }
+    }
+
+    /// Whether `.fstat` records are written at the `.data` records' steps: both files on,
+    /// the same interval. MercuryCG's `fstatistics` pairs the two files' records by their order,
+    /// so [`FileOutput`] writes an `.fstat` record with every `.data` record ([`Self::aligned`]).
+    pub fn fstat_matches_data(&self) -> bool {
+        self.data.kind != FileKind::OneFile
+            || self.fstat.kind != FileKind::OneFile
+            || self.fstat.save_count == self.data.save_count
+    }
+
+    /// These settings with `.fstat` written at `.data`'s interval when both are on (a
+    /// different `.fstat` interval would pair MercuryDPM's `fstatistics` forces with positions
+    /// of other times).
+    pub fn aligned(mut self) -> Self {
+        if self.data.kind == FileKind::OneFile && self.fstat.kind == FileKind::OneFile {
+            self.fstat.save_count = self.data.save_count;
+        }
+        self
     }
 
     fn named(&self) -> [(&'static str, &FileSpec); 4] {
@@ -196,6 +223,10 @@ impl Appender {
 /// At each restart point the other files are flushed first and the restart file is written
 /// to `NAME.restart.tmp` and renamed, so the restart on disk is always complete and agrees
 /// with the other files up to that time.
+///
+/// When `.data` and `.fstat` are both written, `.fstat` is written with every `.data` record
+/// (its own interval is replaced by `.data`'s, [`OutputSettings::aligned`]): MercuryCG's
+/// `fstatistics` pairs the records of the two files by their order.
 pub struct FileOutput {
     dir: PathBuf,
     name: String,
@@ -204,6 +235,7 @@ pub struct FileOutput {
     fstat: Appender,
     ene: Appender,
     buf: String,
+    extras: RestartExtras,
 }
 
 impl std::fmt::Debug for FileOutput {
@@ -218,8 +250,10 @@ impl std::fmt::Debug for FileOutput {
 
 impl FileOutput {
     /// Output into `dir` (created if missing) with file names `NAME.*`. Fails at once if the
-    /// folder cannot be created or written.
+    /// folder cannot be created or written. `.fstat` follows `.data`'s interval when both
+    /// are on ([`OutputSettings::aligned`]).
     pub fn new(dir: impl Into<PathBuf>, name: &str, settings: OutputSettings) -> Result<Self, IoError> {
+        let settings = settings.aligned();
         let dir = dir.into();
         std::fs::create_dir_all(&dir).map_err(|e| IoError::os("cannot create output folder", &dir, e))?;
         let probe = dir.join(format!(".{name}.write-test"));
@@ -234,7 +268,22 @@ impl FileOutput {
             name: name.to_string(),
             settings,
             buf: String::new(),
+            extras: RestartExtras::default(),
         })
+    }
+
+    /// What restart files carry besides the state (other code's sections of the trailing
+    /// block, MercuryDPM content kept from the restart a run continues: [`crate::Restart`]'s
+    /// `extras`).
+    pub fn with_restart_extras(mut self, extras: RestartExtras) -> Self {
+        self.extras = extras;
+        self
+    }
+
+    /// The extras written with every restart file; change them between restart points to
+    /// update sections.
+    pub fn restart_extras_mut(&mut self) -> &mut RestartExtras {
+        &mut self.extras
     }
 
     /// The output folder.
@@ -301,7 +350,7 @@ impl FileOutput {
     /// it records).
     pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
         let lengths = self.flushed_lengths(sim.is_restarted())?;
-        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
+        let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         write_atomic(&path, text.as_bytes())
     }
@@ -313,7 +362,7 @@ impl FileOutput {
     /// flushed either way.
     pub fn write_restart_if_valid(&mut self, sim: &Simulation) -> Result<Result<(), IoError>, IoError> {
         let lengths = self.flushed_lengths(sim.is_restarted())?;
-        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
+        let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         if let Err(e) = crate::restart::parse_restart(&path, &text) {
             return Ok(Err(e));
@@ -329,7 +378,7 @@ impl FileOutput {
             self.buf.clear();
             write_fstat_record(&mut self.buf, sim);
             self.fstat.write(&self.buf)?;
-            self.settings.fstat.last_saved = Some(n);
+            self.settings.fstat.record(n);
         }
         if self.settings.ene.due(n, event) {
             self.ene.open(append)?;
@@ -339,17 +388,17 @@ impl FileOutput {
             }
             write_ene_record(&mut self.buf, sim);
             self.ene.write(&self.buf)?;
-            self.settings.ene.last_saved = Some(n);
+            self.settings.ene.record(n);
         }
         if self.settings.data.due(n, event) {
             self.data.open(append)?;
             self.buf.clear();
             write_data_record(&mut self.buf, sim);
             self.data.write(&self.buf)?;
-            self.settings.data.last_saved = Some(n);
+            self.settings.data.record(n);
         }
         if self.settings.restart.due(n, event) {
-            self.settings.restart.last_saved = Some(n);
+            self.settings.restart.record(n);
             self.write_restart_now(sim)?;
         }
         if event == OutputEvent::Final {

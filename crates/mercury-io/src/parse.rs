@@ -10,13 +10,37 @@ use crate::IoError;
 pub(crate) struct Tokens<'a> {
     path: &'a Path,
     line: usize,
+    text: &'a str,
     toks: Vec<&'a str>,
     pos: usize,
 }
 
 impl<'a> Tokens<'a> {
     pub(crate) fn new(path: &'a Path, line: usize, text: &'a str) -> Self {
-        Self { path, line, toks: text.split_whitespace().collect(), pos: 0 }
+        Self { path, line, text, toks: text.split_whitespace().collect(), pos: 0 }
+    }
+
+    /// The whole line, without surrounding white space.
+    pub(crate) fn text(&self) -> &'a str {
+        self.text.trim()
+    }
+
+    /// The rest of the line from the next token on, as written (`None` at the end).
+    pub(crate) fn rest_raw(&self) -> Option<&'a str> {
+        let t = self.toks.get(self.pos)?;
+        // Every token is a subslice of `text`: its offset is the pointer difference.
+        let offset = t.as_ptr() as usize - self.text.as_ptr() as usize;
+        Some(self.text[offset..].trim_end())
+    }
+
+    /// Consumes the rest of the line.
+    pub(crate) fn skip_rest(&mut self) {
+        self.pos = self.toks.len();
+    }
+
+    /// The tokens not read yet.
+    pub(crate) fn remaining(&self) -> &[&'a str] {
+        &self.toks[self.pos.min(self.toks.len())..]
     }
 
     pub(crate) fn line(&self) -> usize {
@@ -78,6 +102,19 @@ impl<'a> Tokens<'a> {
     pub(crate) fn kv_word(&mut self, key: &str) -> Result<&'a str, IoError> {
         self.key(key)?;
         self.word(key)
+    }
+
+    /// An unsigned step count that may be written as a floating-point number (MercuryDPM reads
+    /// interaction time stamps as `double`).
+    pub(crate) fn step_count(&mut self, field: &str) -> Result<u64, IoError> {
+        let t = self.word(field)?;
+        if let Ok(n) = t.parse::<u64>() {
+            return Ok(n);
+        }
+        match t.parse::<f64>() {
+            Ok(x) if x.is_finite() && x >= 0.0 && x.fract() == 0.0 && x < 1.8e19 => Ok(x as u64),
+            _ => Err(self.err(field, format!("expected a non-negative integer, found '{t}'"))),
+        }
     }
 
     /// `key value`.
@@ -148,5 +185,15 @@ impl<'a> Lines<'a> {
 
     pub(crate) fn is_done(&self) -> bool {
         self.pos >= self.lines.len()
+    }
+
+    /// The next non-empty line with its number, not consumed.
+    pub(crate) fn peek_line(&self) -> Option<(usize, &'a str)> {
+        self.lines.get(self.pos).copied()
+    }
+
+    /// Consumes the next non-empty line (after [`Self::peek_line`]).
+    pub(crate) fn skip_line(&mut self) {
+        self.pos += 1;
     }
 }

@@ -1,17 +1,58 @@
-//! `.restart` files: the complete state of a run, in MercuryDPM 1.0's key-value layout.
+//! `.restart` files: the complete state of a run.
 //!
-//! Every number is written with the fewest digits that read back to the identical `f64`, so a
-//! run continued from a restart file is bit-identical to an uninterrupted one.
+//! A restart file is MercuryDPM 1.0's restart file, which MercuryDPM's own reader
+//! (`DPMBase::read`, `MercuryBase::read`) accepts as it is, followed by a *trailing block* with
+//! what only mercury has:
+//!
+//! ```text
+//! MercuryDPM 1.0 name NAME revision mercury-X repository mercury
+//! dataFile    fileType ONE_FILE saveCount 500 counter 3 lastSavedTimeStep 1000
+//! fStatFile   ...   eneFile ...   restartFile ...
+//! statFile    fileType NO_FILE saveCount 500 counter 0
+//! interactionFile fileType NO_FILE saveCount 0 counter 0
+//! xMin .. xMax .. yMin .. yMax .. zMin .. zMax ..
+//! timeStep dt time t ntimeSteps n timeMax T
+//! systemDimensions 3 particleDimensions 3 gravity gx gy gz backgroundDrag 0
+//! Species N            (each species, then its mixed species with every lower one)
+//! Walls N              (position + orientation layout, see `wall_io`)
+//! Boundaries N         (PeriodicBoundary per periodic axis, or a LeesEdwardsBoundary)
+//! Particles N          (BaseParticle ... radius r invMass m timeStamp 0; fixed: invMass 0)
+//! Interactions N       (typed interactions, see `interaction_io`)
+//! mercury restart 2    (the trailing block: MercuryDPM stops reading before it)
+//! [settings]           integrator, random generator state, skin, escape policy, overlap
+//!                      limit, fileLengths
+//! [species]            the species with mercury's exact keys (Hertz `noTension`, JKR reach)
+//! [walls]              the walls exactly (n . r = p planes, motion, activity window, clock)
+//! [particles]          what a particle line cannot say: invInertia, xi, fixed (exceptions)
+//! [interactions]       per interaction: the normal/tangential force split, image, history
+//! [NAME]               sections added by other code ([`RestartSection`])
+//! ```
+//!
+//! Every number is written with the fewest digits that read back to the identical `f64`
+//! (MercuryDPM writes 15 digits; its `operator>>` reads the longer numbers to the same
+//! doubles), so a run continued from a restart file is bit-identical to an uninterrupted one.
+//! MercuryDPM reads the first line after the interactions and parses it only when it starts
+//! with `hGrid`, then stops: the trailing block is never seen by it.
+//!
+//! A restart written by MercuryDPM has no trailing block; mercury reads it with MercuryDPM's
+//! meaning (masses from the species density, `invMass 0` fixed, the force split from the
+//! contact geometry, particles outside the domain left alone) and keeps what it does not model
+//! (the statFile and interactionFile lines, the VTK, random and xballs settings, boundaries
+//! other than periodic ones, the hGrid and driver lines) to write it back unchanged
+//! ([`MercuryDpmExtras`]).
 
+use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::DVec3;
-use mercury_core::contact::ContactHistory;
+use mercury_core::contact::PairLaw;
 use mercury_core::{
     Dimension, EscapePolicy, Integrator, PairContact, ParticleState, Pcg64, Simulation, WallContactRecord,
+    particle_inertia, particle_mass,
 };
 
+use crate::interaction_io::{self, BodyInteraction, BodyPartner, Exact};
 use crate::num::fmt_exact as x;
 use crate::output::{FileKind, FileSpec, OutputSettings};
 use crate::parse::{Lines, Tokens};
@@ -22,22 +63,26 @@ use crate::{IoError, read_text};
 /// Version tag written after `revision` on the first line.
 pub const WRITER: &str = concat!("mercury-", env!("CARGO_PKG_VERSION"));
 
+/// Layout of mercury's restart files: 2 is MercuryDPM's layout plus the trailing block. Layout
+/// 1 (mercury before MercuryDPM-compatible restarts: four file lines, `integrator` on the
+/// dimension line, a `periodic` line) is refused with a message naming it.
+pub const RESTART_LAYOUT: u32 = 2;
+
+/// The first line of the trailing block.
+const MARKER_WORDS: [&str; 2] = ["mercury", "restart"];
+
+/// The trailing block's sections that this crate writes and reads itself; other code cannot
+/// use these names.
+pub const RESERVED_SECTIONS: [&str; 5] = ["settings", "species", "walls", "particles", "interactions"];
+
 fn v3(v: DVec3) -> String {
     format!("{} {} {}", x(v.x), x(v.y), x(v.z))
 }
 
-fn file_line(out: &mut String, key: &str, spec: &FileSpec) {
-    let _ = write!(out, "{key:<11} fileType {} saveCount {}", spec.kind.name(), spec.save_count);
-    if let Some(s) = spec.last_saved {
-        let _ = write!(out, " lastSavedTimeStep {s}");
-    }
-    out.push('\n');
-}
-
 /// Lengths in bytes of the `.data`, `.fstat` and `.ene` files when a restart file was written
-/// (after flushing them), stored on the restart file's first line as `fileLengths D F E`. A
-/// resumed run cuts the files back to these lengths, so records written after the restart
-/// point by a run that was then killed do not appear twice.
+/// (after flushing them), stored in the trailing block as `fileLengths D F E`. A resumed run
+/// cuts the files back to these lengths, so records written after the restart point by a run
+/// that was then killed do not appear twice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FileLengths {
     /// `NAME.data`.
@@ -48,24 +93,236 @@ pub struct FileLengths {
     pub ene: u64,
 }
 
+/// One line of a [`RestartSection`]: its text and, when it was read from a file, its line
+/// number (0 otherwise), for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SectionLine {
+    /// Line number in the file (1-based; 0 when not read from a file).
+    pub line: usize,
+    /// The text, without the newline.
+    pub text: String,
+}
+
+/// A named section of the restart's trailing block, `[name]` followed by its lines, for state
+/// other code (drivers, the scene runtime) keeps across a restart. Names are letters, digits,
+/// `_`, `-` and `.`, other than [`RESERVED_SECTIONS`]; lines are single, non-empty lines that do
+/// not start with `[`. The content is free: each section's owner writes and parses it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RestartSection {
+    name: String,
+    lines: Vec<SectionLine>,
+}
+
+fn section_error(section: &str, message: impl Into<String>) -> IoError {
+    IoError::Section { section: section.to_string(), message: message.into() }
+}
+
+impl RestartSection {
+    /// An empty section called `name` (see the type for the rules).
+    pub fn new(name: impl Into<String>) -> Result<Self, IoError> {
+        let name = name.into();
+        let valid = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+        if !valid {
+            return Err(section_error(&name, "a section name is letters, digits, '_', '-' and '.'"));
+        }
+        if RESERVED_SECTIONS.contains(&name.as_str()) {
+            return Err(section_error(&name, format!("the names {} are mercury's own", RESERVED_SECTIONS.join(", "))));
+        }
+        Ok(Self { name, lines: Vec::new() })
+    }
+
+    /// Appends a line.
+    pub fn push(&mut self, text: impl Into<String>) -> Result<(), IoError> {
+        let text = text.into();
+        let t = text.trim();
+        if t.is_empty() || t.starts_with('[') || text.contains(['\n', '\r']) {
+            return Err(section_error(
+                &self.name,
+                format!("a line must be one non-empty line not starting with '[', found {text:?}"),
+            ));
+        }
+        self.lines.push(SectionLine { line: 0, text: t.to_string() });
+        Ok(())
+    }
+
+    /// The name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The lines, in order.
+    pub fn lines(&self) -> &[SectionLine] {
+        &self.lines
+    }
+
+    /// A format error at `line` of this section in the file `path`, naming `field` (for the
+    /// section's owner, when it parses the lines).
+    pub fn error(&self, path: &Path, line: &SectionLine, field: &str, message: impl Into<String>) -> IoError {
+        IoError::Format { path: path.to_path_buf(), line: line.line, field: field.to_string(), message: message.into() }
+    }
+}
+
+/// MercuryDPM content mercury does not model, kept from a restart file to be written back
+/// unchanged (so MercuryDPM continuing mercury's file finds its own settings again). Empty for
+/// runs that mercury started.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MercuryDpmExtras {
+    /// The `statFile` line, where it differs from mercury's (`NO_FILE`).
+    pub stat_file: Option<String>,
+    /// The `interactionFile` line, where it differs from mercury's (`NO_FILE`) or is absent
+    /// (`Some("")`).
+    pub interaction_file: Option<String>,
+    /// The dimension line after `backgroundDrag b`: MercuryDPM's `writeVTK`, `random`,
+    /// `xBallsArguments` groups.
+    pub dimension_tail: Option<String>,
+    /// Boundary lines other than periodic and Lees-Edwards ones (insertion boundaries, ...),
+    /// written after mercury's own.
+    pub boundaries: Vec<String>,
+    /// Lines after the interactions: the `hGrid` line, a driver's own line (`Chute::write`).
+    pub tail: Vec<String>,
+}
+
+impl MercuryDpmExtras {
+    /// Whether there is nothing to keep.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// What a restart file holds beyond the simulation and the output settings.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RestartExtras {
+    /// Sections of the trailing block added by other code, in the order they are written.
+    pub sections: Vec<RestartSection>,
+    /// MercuryDPM content kept from the file the run was read from.
+    pub mercurydpm: MercuryDpmExtras,
+}
+
+impl RestartExtras {
+    /// The section called `name`, if any.
+    pub fn section(&self, name: &str) -> Option<&RestartSection> {
+        self.sections.iter().find(|s| s.name == name)
+    }
+
+    /// Sets a section: replaces the one of the same name, or appends it.
+    pub fn set_section(&mut self, section: RestartSection) {
+        match self.sections.iter_mut().find(|s| s.name == section.name) {
+            Some(s) => *s = section,
+            None => self.sections.push(section),
+        }
+    }
+}
+
+/// Who wrote a restart file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RestartSource {
+    /// Mercury (the file has the trailing block).
+    Mercury,
+    /// MercuryDPM (no trailing block): read with MercuryDPM's meaning.
+    MercuryDpm,
+}
+
+/// A run read back from a restart file.
+#[derive(Debug)]
+pub struct Restart {
+    /// The simulation, marked as restarted.
+    pub sim: Simulation,
+    /// The output settings it was written with.
+    pub settings: OutputSettings,
+    /// The lengths of the other output files when it was written (absent in MercuryDPM's
+    /// restart files).
+    pub file_lengths: Option<FileLengths>,
+    /// Other code's sections and the MercuryDPM content kept for writing back.
+    pub extras: RestartExtras,
+    /// Who wrote the file.
+    pub source: RestartSource,
+    /// What was read but is not modelled (a MercuryDPM boundary mercury does not run, ...),
+    /// one sentence each, for the user.
+    pub notes: Vec<String>,
+}
+
+// ----- writing -----
+
 /// Serialises the complete state of `sim` and the output settings.
 pub fn write_restart(sim: &Simulation, settings: &OutputSettings) -> String {
-    write_restart_with_lengths(sim, settings, None)
+    write_restart_with(sim, settings, None, &RestartExtras::default())
 }
 
 /// Serialises the complete state of `sim`, the output settings and (if given) the lengths of
 /// the other output files at this point.
 pub fn write_restart_with_lengths(sim: &Simulation, settings: &OutputSettings, lengths: Option<FileLengths>) -> String {
-    let mut o = String::new();
-    let _ = write!(o, "MercuryDPM 1.0 name {} revision {WRITER} repository mercury", sim.name());
-    if let Some(l) = lengths {
-        let _ = write!(o, " fileLengths {} {} {}", l.data, l.fstat, l.ene);
+    write_restart_with(sim, settings, lengths, &RestartExtras::default())
+}
+
+fn file_line(out: &mut String, key: &str, spec: &FileSpec) {
+    let _ =
+        write!(out, "{key:<11} fileType {} saveCount {} counter {}", spec.kind.name(), spec.save_count, spec.counter);
+    if let Some(s) = spec.last_saved {
+        let _ = write!(out, " lastSavedTimeStep {s}");
     }
-    o.push('\n');
+    out.push('\n');
+}
+
+/// Mercury's own `statFile` and `interactionFile` lines (it writes neither file).
+fn default_stat_line(save_count: u64) -> String {
+    format!("statFile    fileType NO_FILE saveCount {save_count} counter 0")
+}
+
+const DEFAULT_INTERACTION_LINE: &str = "interactionFile fileType NO_FILE saveCount 0 counter 0";
+
+/// Inverse mass and inertia a particle of `species` and `radius` gets from its species (as
+/// `Simulation::add_particle` computes them; both 0 when fixed).
+fn default_inverse_mass(sim: &Simulation, species: usize, radius: f64, fixed: bool) -> (f64, f64) {
+    if fixed {
+        return (0.0, 0.0);
+    }
+    let rho = sim.species().get(species).map_or(0.0, |s| s.density);
+    let m = particle_mass(rho, radius, sim.particle_dimension());
+    (1.0 / m, 1.0 / particle_inertia(m, radius, sim.particle_dimension()))
+}
+
+/// The shift of periodic image `s` (as the core's `Periodicity::shift`).
+fn image_shift(sim: &Simulation, s: [i8; 3]) -> DVec3 {
+    let per = sim.periodicity();
+    let l = per.lengths();
+    let mut d = DVec3::new(f64::from(s[0]) * l.x, f64::from(s[1]) * l.y, f64::from(s[2]) * l.z);
+    if let Some(le) = &per.lees_edwards {
+        d.x += f64::from(s[1]) * le.shift;
+    }
+    d
+}
+
+fn unit_or_zero(d: DVec3) -> (DVec3, f64) {
+    let dist = d.length();
+    if dist > 0.0 { (d / dist, dist) } else { (DVec3::ZERO, 0.0) }
+}
+
+/// Serialises the complete state of `sim`, the output settings, the lengths of the other
+/// output files (if given) and `extras` (other code's sections, MercuryDPM content kept).
+pub fn write_restart_with(
+    sim: &Simulation,
+    settings: &OutputSettings,
+    lengths: Option<FileLengths>,
+    extras: &RestartExtras,
+) -> String {
+    let p = sim.particles();
+    let mdpm = &extras.mercurydpm;
+    let mut o = String::with_capacity(1024 + 400 * p.len());
+    let _ = writeln!(o, "MercuryDPM 1.0 name {} revision {WRITER} repository mercury", sim.name());
     file_line(&mut o, "dataFile", &settings.data);
     file_line(&mut o, "fStatFile", &settings.fstat);
     file_line(&mut o, "eneFile", &settings.ene);
     file_line(&mut o, "restartFile", &settings.restart);
+    let _ = writeln!(o, "{}", mdpm.stat_file.clone().unwrap_or_else(|| default_stat_line(settings.data.save_count)));
+    match mdpm.interaction_file.as_deref() {
+        None => {
+            let _ = writeln!(o, "{DEFAULT_INTERACTION_LINE}");
+        }
+        Some("") => {}
+        Some(line) => {
+            let _ = writeln!(o, "{line}");
+        }
+    }
     let (lo, hi) = (sim.domain_min(), sim.domain_max());
     let _ = writeln!(
         o,
@@ -85,46 +342,42 @@ pub fn write_restart_with_lengths(sim: &Simulation, settings: &OutputSettings, l
         sim.steps(),
         x(sim.time_max())
     );
-    let rng = serde_json::to_string(sim.rng_state()).expect("PCG state serialises");
-    let _ = writeln!(
+    let _ = write!(
         o,
-        "systemDimensions {} particleDimensions {} gravity {} integrator {} random pcg64 {rng}",
+        "systemDimensions {} particleDimensions {} gravity {} backgroundDrag 0",
         sim.dimension().as_u8(),
         sim.particle_dimension().as_u8(),
-        v3(sim.gravity()),
-        sim.integrator().name()
+        v3(sim.gravity())
     );
-    let per = sim.periodicity();
-    let flag = |a: usize| u8::from(per.periodic[a]);
-    let _ = write!(o, "periodic {} {} {} skin {}", flag(0), flag(1), flag(2), x(sim.skin()));
-    if let Some(le) = &per.lees_edwards {
-        let _ = write!(o, " leesEdwardsVelocity {} leesEdwardsShift {}", x(le.velocity), x(le.shift));
-    }
-    if sim.escape_policy() != EscapePolicy::Error {
-        let _ = write!(o, " escape {}", sim.escape_policy().name());
-    }
-    // Written only when not the default, so restart files of runs that never set it keep
-    // their layout; `off` is the check switched off (infinity).
-    let limit = sim.overlap_limit();
-    if limit.to_bits() != mercury_core::OVERLAP_LIMIT.to_bits() {
-        let value = if limit.is_finite() { x(limit) } else { "off".to_string() };
-        let _ = write!(o, " overlapLimit {value}");
+    if let Some(tail) = &mdpm.dimension_tail {
+        let _ = write!(o, " {tail}");
     }
     o.push('\n');
-    species_io::write_species(&mut o, sim.species());
+
+    // A JKR law's MercuryDPM stiffness is given at the effective radius of two particles of
+    // the mean radius.
+    let mean_radius = if p.is_empty() { 1.0 } else { p.radius().iter().sum::<f64>() / p.len() as f64 };
+    species_io::write_species_mdpm(&mut o, sim.species(), 0.5 * mean_radius);
+
     let _ = writeln!(o, "Walls {}", sim.walls().len());
     for (i, w) in sim.walls().iter().enumerate() {
-        wall_io::write_wall(&mut o, i, w, sim.wall_forces()[i], sim.time());
+        wall_io::write_wall_mdpm(&mut o, i, w, sim.wall_forces()[i]);
     }
-    let _ = writeln!(o, "Boundaries 0");
-    let p = sim.particles();
+
+    let boundaries = boundary_lines(sim);
+    let _ = writeln!(o, "Boundaries {}", boundaries.len() + mdpm.boundaries.len());
+    for line in boundaries.iter().chain(&mdpm.boundaries) {
+        let _ = writeln!(o, "{line}");
+    }
+
     let _ = writeln!(o, "Particles {}", p.len());
+    let mut particle_extras = String::new();
     for i in 0..p.len() {
         let s = p.state(i);
         let q = s.orientation;
         let _ = writeln!(
             o,
-            "BaseParticle id {} indSpecies {} position {} orientation {} {} {} {} velocity {} angularVelocity {} force {} torque {} radius {} invMass {} invInertia {} fixed {} xi {}",
+            "BaseParticle id {} indSpecies {} position {} orientation {} {} {} {} velocity {} angularVelocity {} force {} torque {} radius {} invMass {} timeStamp 0",
             s.id,
             s.species,
             v3(s.position),
@@ -138,92 +391,382 @@ pub fn write_restart_with_lengths(sim: &Simulation, settings: &OutputSettings, l
             v3(s.torque),
             x(s.radius),
             x(s.inv_mass),
-            x(s.inv_inertia),
-            u8::from(s.fixed),
-            x(s.xi)
         );
+        // What the body line does not say exactly: the inverse inertia where it is not the
+        // species' (a hook changed the density), the user value, a fixed flag other than
+        // invMass 0.
+        let (_, ii) = default_inverse_mass(sim, s.species as usize, s.radius, s.fixed);
+        let mut e = String::new();
+        if s.inv_inertia.to_bits() != ii.to_bits() {
+            let _ = write!(e, " invInertia {}", x(s.inv_inertia));
+        }
+        if let Some(xi) = s.xi {
+            let _ = write!(e, " xi {}", x(xi));
+        }
+        if s.fixed != (s.inv_mass == 0.0) {
+            let _ = write!(e, " fixed {}", u8::from(s.fixed));
+        }
+        if !e.is_empty() {
+            let _ = writeln!(particle_extras, "id {}{e}", s.id);
+        }
     }
-    let ids = p.id();
-    let (pairs, walls) = (sim.pair_contacts(), sim.wall_contacts());
-    let _ = writeln!(o, "Interactions {}", pairs.len() + walls.len());
-    for c in &pairs {
-        let s = c.image;
-        let _ = writeln!(
-            o,
-            "Interaction particleIds {} {} image {} {} {} normalForce {} tangentialForce {} {}",
-            ids[c.i as usize],
-            ids[c.j as usize],
-            s[0],
-            s[1],
-            s[2],
-            x(c.normal_force),
-            v3(c.tangential_force),
-            history_text(&c.history)
-        );
+
+    let exact_interactions = write_interactions(&mut o, sim);
+    for line in &mdpm.tail {
+        let _ = writeln!(o, "{line}");
     }
-    for c in &walls {
-        let _ = writeln!(
-            o,
-            "Interaction particleWallIds {} {} normalForce {} tangentialForce {} {}",
-            ids[c.particle as usize],
-            c.wall,
-            x(c.normal_force),
-            v3(c.tangential_force),
-            history_text(&c.history)
-        );
+
+    // The trailing block.
+    let _ = writeln!(o, "{} {} {RESTART_LAYOUT}", MARKER_WORDS[0], MARKER_WORDS[1]);
+    o.push_str("[settings]\n");
+    let rng = serde_json::to_string(sim.rng_state()).expect("PCG state serialises");
+    let _ = writeln!(o, "integrator {}", sim.integrator().name());
+    let _ = writeln!(o, "random pcg64 {rng}");
+    let _ = writeln!(o, "skin {}", x(sim.skin()));
+    if sim.escape_policy() != EscapePolicy::Error {
+        let _ = writeln!(o, "escape {}", sim.escape_policy().name());
+    }
+    // Written only when not the default; `off` is the check switched off (infinity).
+    let limit = sim.overlap_limit();
+    if limit.to_bits() != mercury_core::OVERLAP_LIMIT.to_bits() {
+        let value = if limit.is_finite() { x(limit) } else { "off".to_string() };
+        let _ = writeln!(o, "overlapLimit {value}");
+    }
+    if let Some(l) = lengths {
+        let _ = writeln!(o, "fileLengths {} {} {}", l.data, l.fstat, l.ene);
+    }
+    o.push_str("[species]\n");
+    species_io::write_species(&mut o, sim.species());
+    o.push_str("[walls]\n");
+    for (i, w) in sim.walls().iter().enumerate() {
+        wall_io::write_wall(&mut o, i, w, sim.wall_forces()[i], sim.time());
+    }
+    o.push_str("[particles]\n");
+    o.push_str(&particle_extras);
+    o.push_str("[interactions]\n");
+    o.push_str(&exact_interactions);
+    for s in &extras.sections {
+        let _ = writeln!(o, "[{}]", s.name);
+        for l in &s.lines {
+            let _ = writeln!(o, "{}", l.text);
+        }
     }
     o
 }
 
-fn history_text(h: &ContactHistory) -> String {
-    format!(
-        "slidingSpring {} rollingSpring {} torsionSpring {} maxOverlap {} bonded {}",
-        v3(h.sliding),
-        v3(h.rolling),
-        v3(h.torsion),
-        x(h.max_overlap),
-        u8::from(h.bonded)
-    )
+/// MercuryDPM's boundary lines of the periodic cell: a `PeriodicBoundary` per periodic axis,
+/// or a `LeesEdwardsBoundary` (x and y) and a `PeriodicBoundary` for z.
+fn boundary_lines(sim: &Simulation) -> Vec<String> {
+    let per = sim.periodicity();
+    let (lo, hi) = (per.min, per.max);
+    let mut lines = Vec::new();
+    let mut axes: Vec<usize> = (0..3).filter(|&a| per.periodic[a]).collect();
+    if let Some(le) = &per.lees_edwards {
+        lines.push(format!(
+            "LeesEdwardsBoundary id 0 left {} right {} down {} up {} shift {} vel {}",
+            x(lo.x),
+            x(hi.x),
+            x(lo.y),
+            x(hi.y),
+            x(le.shift),
+            x(le.velocity)
+        ));
+        axes.retain(|&a| a == 2);
+    }
+    for a in axes {
+        let mut n = DVec3::ZERO;
+        n[a] = 1.0;
+        let id = lines.len();
+        lines.push(format!(
+            "PeriodicBoundary id {id} normal {} scaleFactor 1 distanceLeft {} distanceRight {} shift {}",
+            v3(n),
+            x(lo[a]),
+            x(hi[a]),
+            v3(n * (hi[a] - lo[a]))
+        ));
+    }
+    lines
 }
 
-fn read_history(t: &mut Tokens) -> Result<ContactHistory, IoError> {
-    let sliding = t.kv_vec3("slidingSpring")?;
-    let rolling = t.kv_vec3("rollingSpring")?;
-    let torsion = t.kv_vec3("torsionSpring")?;
-    let max_overlap = t.kv_f64("maxOverlap")?;
-    let bonded = match t.kv_u64("bonded")? {
-        0 => false,
-        1 => true,
-        b => return Err(t.err("bonded", format!("expected 0 or 1, found {b}"))),
+/// Writes the `Interactions` block and returns the trailing block's lines for it. Each pair
+/// is written from the side of the particle with the lower id (MercuryDPM's `P`).
+fn write_interactions(o: &mut String, sim: &Simulation) -> String {
+    let p = sim.particles();
+    let (ids, x_, r, sp) = (p.id(), p.position(), p.radius(), p.species());
+    let (pairs, walls) = (sim.pair_contacts(), sim.wall_contacts());
+    let _ = writeln!(o, "Interactions {}", pairs.len() + walls.len());
+    let mut exact = String::new();
+    for c in &pairs {
+        let (i, j) = (c.i as usize, c.j as usize);
+        let law = sim.species().pair(sp[i] as usize, sp[j] as usize);
+        let (n, dist) = unit_or_zero(x_[i] - (x_[j] + image_shift(sim, c.image)));
+        let half = 0.5 * (r[i] + r[j] - dist);
+        let f = n * c.normal_force + c.tangential_force;
+        let (body, e, history) = if ids[i] < ids[j] {
+            let body = BodyInteraction {
+                p: ids[i],
+                partner: BodyPartner::Particle(ids[j]),
+                contact_point: Some(x_[i] - n * (r[i] - half)),
+                force: f,
+                torque: DVec3::ZERO,
+                history: c.history,
+            };
+            (
+                body,
+                Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: c.image },
+                c.history,
+            )
+        } else {
+            // Seen from j: the normal and the force change sign, i is at the opposite image.
+            let h = c.history.reversed();
+            let body = BodyInteraction {
+                p: ids[j],
+                partner: BodyPartner::Particle(ids[i]),
+                contact_point: Some(x_[j] + n * (r[j] - half)),
+                force: -f,
+                torque: DVec3::ZERO,
+                history: h,
+            };
+            let image = c.image.map(|s| -s);
+            (body, Exact { normal_force: c.normal_force, tangential_force: -c.tangential_force, image }, h)
+        };
+        interaction_io::write_body(o, law, sim.steps(), &body);
+        interaction_io::write_exact(&mut exact, law, &e, &history);
+    }
+    for c in &walls {
+        let i = c.particle as usize;
+        let wall = &sim.walls()[c.wall as usize];
+        let law = sim.species().pair(sp[i] as usize, wall.species);
+        // The normal from the wall to the particle, at any distance (as `contact_details`).
+        let (n, overlap) = match wall.shape.contact(x_[i], f64::INFINITY) {
+            Some(wc) => (-wc.normal, r[i] - wc.distance),
+            None => (DVec3::ZERO, 0.0),
+        };
+        let body = BodyInteraction {
+            p: ids[i],
+            partner: BodyPartner::Wall(u64::from(c.wall)),
+            contact_point: Some(x_[i] - n * (r[i] - 0.5 * overlap)),
+            force: n * c.normal_force + c.tangential_force,
+            torque: DVec3::ZERO,
+            history: c.history,
+        };
+        interaction_io::write_body(o, law, sim.steps(), &body);
+        let e = Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3] };
+        interaction_io::write_exact(&mut exact, law, &e, &c.history);
+    }
+    exact
+}
+
+// ----- reading -----
+
+/// The trailing block: its own sections and the others.
+#[derive(Default)]
+struct Trailing<'a> {
+    own: HashMap<&'static str, Vec<(usize, &'a str)>>,
+    foreign: Vec<RestartSection>,
+}
+
+impl<'a> Trailing<'a> {
+    fn get(&self, name: &str) -> Option<&Vec<(usize, &'a str)>> {
+        self.own.get(name)
+    }
+}
+
+/// Splits the trailing block (starting with its marker line at 1-based line `first`).
+fn parse_trailing<'a>(path: &Path, text: &'a str, first: usize) -> Result<Trailing<'a>, IoError> {
+    let err = |line: usize, field: &str, message: String| IoError::Format {
+        path: path.to_path_buf(),
+        line,
+        field: field.to_string(),
+        message,
     };
-    Ok(ContactHistory { sliding, rolling, torsion, max_overlap, bonded })
+    let mut t = Trailing::default();
+    let mut current: Option<(String, usize, Vec<(usize, &'a str)>)> = None;
+    let mut seen = HashSet::new();
+    let finish = |t: &mut Trailing<'a>, c: Option<(String, usize, Vec<(usize, &'a str)>)>| {
+        if let Some((name, _, lines)) = c {
+            match RESERVED_SECTIONS.iter().find(|r| **r == name) {
+                Some(r) => {
+                    t.own.insert(r, lines);
+                }
+                None => t.foreign.push(RestartSection {
+                    name,
+                    lines: lines.into_iter().map(|(line, s)| SectionLine { line, text: s.to_string() }).collect(),
+                }),
+            }
+        }
+    };
+    for (k, raw) in text.lines().enumerate().skip(1) {
+        let n = first + k;
+        let line = raw.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(name) = line.strip_prefix('[') {
+            let name =
+                name.strip_suffix(']').ok_or_else(|| err(n, "section", format!("expected [name], found '{line}'")))?;
+            let valid = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+            if !valid {
+                return Err(err(n, "section", format!("invalid section name '{name}'")));
+            }
+            if !seen.insert(name.to_string()) {
+                return Err(err(n, "section", format!("section [{name}] appears twice")));
+            }
+            finish(&mut t, current.take());
+            current = Some((name.to_string(), n, Vec::new()));
+        } else {
+            match current.as_mut() {
+                Some((_, _, lines)) => lines.push((n, line)),
+                None => return Err(err(n, "section", format!("expected a [section] line, found '{line}'"))),
+            }
+        }
+    }
+    finish(&mut t, current.take());
+    Ok(t)
 }
 
-/// A run read back from a restart file.
-#[derive(Debug)]
-pub struct Restart {
-    /// The simulation, marked as restarted.
-    pub sim: Simulation,
-    /// The output settings it was written with.
-    pub settings: OutputSettings,
-    /// The lengths of the other output files when it was written (absent in MercuryDPM's
-    /// restart files and older mercury ones).
-    pub file_lengths: Option<FileLengths>,
+/// The `[settings]` section.
+#[derive(Default)]
+struct Settings {
+    integrator: Option<Integrator>,
+    rng: Option<Pcg64>,
+    skin: Option<f64>,
+    escape: Option<EscapePolicy>,
+    overlap_limit: Option<f64>,
+    file_lengths: Option<FileLengths>,
+}
+
+fn parse_settings(path: &Path, lines: &[(usize, &str)]) -> Result<Settings, IoError> {
+    let mut s = Settings::default();
+    let mut seen = HashSet::new();
+    for &(n, line) in lines {
+        let mut t = Tokens::new(path, n, line);
+        let key = t.word("settings")?;
+        if !seen.insert(key) {
+            return Err(t.err(key, "given twice"));
+        }
+        match key {
+            "integrator" => {
+                let name = t.word(key)?;
+                s.integrator = Some(Integrator::from_name(name).ok_or_else(|| {
+                    t.err(
+                        key,
+                        format!(
+                            "unknown integrator '{name}' (VelocityVerlet, VelocityVerletHalfStep, SymplecticEuler, ForestRuth)"
+                        ),
+                    )
+                })?);
+            }
+            "random" => {
+                t.key("pcg64")?;
+                let json = t.word(key)?;
+                s.rng = Some(serde_json::from_str(json).map_err(|e| t.err(key, format!("invalid PCG64 state: {e}")))?);
+            }
+            "skin" => s.skin = Some(t.f64(key)?),
+            "escape" => {
+                let w = t.word(key)?;
+                s.escape = Some(
+                    EscapePolicy::from_name(w)
+                        .ok_or_else(|| t.err(key, format!("expected error, delete or ignore, found '{w}'")))?,
+                );
+            }
+            "overlapLimit" => {
+                s.overlap_limit = Some(if t.peek() == Some("off") {
+                    t.word(key)?;
+                    f64::INFINITY
+                } else {
+                    t.f64(key)?
+                });
+            }
+            "fileLengths" => {
+                s.file_lengths = Some(FileLengths { data: t.u64(key)?, fstat: t.u64(key)?, ene: t.u64(key)? });
+            }
+            other => {
+                return Err(t.err(
+                    "settings",
+                    format!("unknown setting '{other}' (integrator, random, skin, escape, overlapLimit, fileLengths)"),
+                ));
+            }
+        }
+        t.expect_end()?;
+    }
+    Ok(s)
+}
+
+/// Per-particle exceptions of `[particles]`: id -> (invInertia, xi, fixed).
+type ParticleExtras = HashMap<u64, (Option<f64>, Option<f64>, Option<bool>)>;
+
+fn parse_particle_extras(path: &Path, lines: &[(usize, &str)]) -> Result<ParticleExtras, IoError> {
+    let mut m = ParticleExtras::new();
+    for &(n, line) in lines {
+        let mut t = Tokens::new(path, n, line);
+        let id = t.kv_u64("id")?;
+        let mut e = (None, None, None);
+        while let Some(key) = t.peek() {
+            match key {
+                "invInertia" => e.0 = Some(t.kv_f64(key)?),
+                "xi" => e.1 = Some(t.kv_f64(key)?),
+                "fixed" => {
+                    e.2 = Some(match t.kv_u64(key)? {
+                        0 => false,
+                        1 => true,
+                        f => return Err(t.err(key, format!("expected 0 or 1, found {f}"))),
+                    })
+                }
+                other => {
+                    return Err(t.err("particles", format!("unexpected '{other}' (expected invInertia, xi or fixed)")));
+                }
+            }
+        }
+        if m.insert(id, e).is_some() {
+            return Err(t.err("id", format!("particle id {id} listed twice")));
+        }
+    }
+    Ok(m)
 }
 
 fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
     t.key(key)?;
+    if t.peek() == Some("name") {
+        t.kv_word("name")?;
+    }
     t.key("fileType")?;
     let kind_word = t.word("fileType")?;
-    let kind = FileKind::from_name(kind_word)
-        .ok_or_else(|| t.err("fileType", format!("expected NO_FILE or ONE_FILE, found '{kind_word}'")))?;
+    let kind = match kind_word {
+        "MULTIPLE_FILES" | "MULTIPLE_FILES_PADDED" => {
+            return Err(t.err("fileType", format!("{kind_word} is not supported: expected NO_FILE or ONE_FILE")));
+        }
+        w => FileKind::from_name(w)
+            .ok_or_else(|| t.err("fileType", format!("expected NO_FILE or ONE_FILE, found '{kind_word}'")))?,
+    };
     let save_count = t.kv_u64("saveCount")?;
     if save_count == 0 {
         return Err(t.err("saveCount", "expected an integer >= 1, found 0"));
     }
+    let counter = t.kv_u64("counter")?;
     let last_saved = if t.peek() == Some("lastSavedTimeStep") { Some(t.kv_u64("lastSavedTimeStep")?) } else { None };
     t.expect_end()?;
-    Ok(FileSpec { kind, save_count, last_saved })
+    Ok(FileSpec { kind, save_count, last_saved, counter })
+}
+
+/// Checks a file line mercury does not write itself (`statFile`, `interactionFile`) against
+/// MercuryDPM's grammar (`File::read`).
+fn check_other_file_line(t: &mut Tokens, key: &str) -> Result<(), IoError> {
+    t.key(key)?;
+    if t.peek() == Some("name") {
+        t.kv_word("name")?;
+    }
+    t.key("fileType")?;
+    let w = t.word("fileType")?;
+    if !["NO_FILE", "ONE_FILE", "MULTIPLE_FILES", "MULTIPLE_FILES_PADDED"].contains(&w) {
+        return Err(t.err("fileType", format!("expected a MercuryDPM file type, found '{w}'")));
+    }
+    t.kv_u64("saveCount")?;
+    let counter = t.kv_u64("counter")?;
+    if counter != 0 {
+        t.kv_u64("lastSavedTimeStep")?;
+    }
+    t.expect_end()
 }
 
 fn count(t: &mut Tokens, key: &str) -> Result<usize, IoError> {
@@ -232,21 +775,148 @@ fn count(t: &mut Tokens, key: &str) -> Result<usize, IoError> {
     usize::try_from(n).map_err(|_| t.err(key, "count too large"))
 }
 
+fn layout_one(t: &Tokens, field: &str, revision: &str) -> IoError {
+    t.err(
+        field,
+        format!(
+            "this is a restart file of mercury's layout 1 (written by {revision}, before mercury wrote \
+             MercuryDPM-compatible restarts); {WRITER} reads layout {RESTART_LAYOUT} and MercuryDPM's files: \
+             finish the run with the version that wrote it"
+        ),
+    )
+}
+
+/// The periodicity read from the `Boundaries` block.
+#[derive(Default)]
+struct Boundaries {
+    axes: [bool; 3],
+    lees_edwards: Option<(f64, f64)>,
+}
+
+/// Reads a `PeriodicBoundary` or `LeesEdwardsBoundary` line into `b`; returns `false` for
+/// other boundary types.
+fn parse_boundary(t: &mut Tokens, sim: &Simulation, b: &mut Boundaries) -> Result<bool, IoError> {
+    let kind = t.word("boundary type")?;
+    if kind != "PeriodicBoundary" && kind != "LeesEdwardsBoundary" {
+        return Ok(false);
+    }
+    t.kv_u64("id")?;
+    if t.peek() == Some("groupID") {
+        t.kv_u64("groupID")?;
+    }
+    let (lo, hi) = (sim.domain_min(), sim.domain_max());
+    // The periodic cell is the domain in mercury.
+    let matches = |a: usize, left: f64, right: f64| {
+        let tol = 1e-9 * (hi[a] - lo[a]).abs().max(f64::MIN_POSITIVE);
+        (left - lo[a]).abs() <= tol && (right - hi[a]).abs() <= tol
+    };
+    let axis_name = ["x", "y", "z"];
+    if kind == "LeesEdwardsBoundary" {
+        let (left, right) = (t.kv_f64("left")?, t.kv_f64("right")?);
+        let (down, up) = (t.kv_f64("down")?, t.kv_f64("up")?);
+        let shift = t.kv_f64("shift")?;
+        let vel = t.kv_f64("vel")?;
+        t.expect_end()?;
+        if !matches(0, left, right) || !matches(1, down, up) {
+            return Err(t.err(
+                "left",
+                format!(
+                    "the Lees-Edwards cell [{left}, {right}] x [{down}, {up}] is not the domain's x and y range: \
+                     mercury's periodic cell is the domain"
+                ),
+            ));
+        }
+        b.axes[0] = true;
+        b.axes[1] = true;
+        b.lees_edwards = Some((vel, shift));
+        return Ok(true);
+    }
+    let n = t.kv_vec3("normal")?;
+    let scale = t.kv_f64("scaleFactor")?;
+    let (left, right) = (t.kv_f64("distanceLeft")?, t.kv_f64("distanceRight")?);
+    t.kv_vec3("shift")?;
+    t.expect_end()?;
+    let axis = (0..3).find(|&a| n[a].abs() > 0.0 && (0..3).all(|c| c == a || n[c] == 0.0));
+    let Some(a) = axis else {
+        return Err(
+            t.err("normal", format!("({}, {}, {}): mercury's periodic boundaries are along x, y or z", n.x, n.y, n.z))
+        );
+    };
+    // The planes are n . x = distance with n scaled to unit length (scaleFactor = 1/|n|).
+    let unit = n[a] * scale;
+    if !((unit.abs() - 1.0).abs() < 1e-9) {
+        return Err(t.err("scaleFactor", format!("{scale}: expected 1/|normal|")));
+    }
+    let (l, r) = if unit > 0.0 { (left, right) } else { (-right, -left) };
+    if !matches(a, l, r) {
+        return Err(t.err(
+            "distanceLeft",
+            format!(
+                "the periodic interval [{l}, {r}] in {} is not the domain's [{}, {}]: mercury's periodic cell is the domain",
+                axis_name[a], lo[a], hi[a]
+            ),
+        ));
+    }
+    b.axes[a] = true;
+    Ok(true)
+}
+
 /// Parses restart text (`path` is used in error messages only).
 pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let invalid = |source| IoError::Invalid { path: path.to_path_buf(), source };
-    let mut lines = Lines::new(path, text);
+    // The trailing block starts at its marker line.
+    let mut body_text = text;
+    let mut trailing = None;
+    let mut offset = 0;
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        let mut w = line.split_whitespace();
+        if w.next() == Some(MARKER_WORDS[0]) && w.next() == Some(MARKER_WORDS[1]) {
+            let layout = w.next().unwrap_or("");
+            if layout != RESTART_LAYOUT.to_string() || w.next().is_some() {
+                return Err(IoError::Format {
+                    path: path.to_path_buf(),
+                    line: k + 1,
+                    field: "layout".into(),
+                    message: format!(
+                        "unknown restart layout '{}' ({WRITER} reads layout {RESTART_LAYOUT})",
+                        line.trim()
+                    ),
+                });
+            }
+            body_text = &text[..offset];
+            trailing = Some(parse_trailing(path, &text[offset..], k + 1)?);
+            break;
+        }
+        offset += line.len();
+    }
+    let source = if trailing.is_some() { RestartSource::Mercury } else { RestartSource::MercuryDpm };
+    let trailing = trailing.unwrap_or_default();
+    let settings_block = match trailing.get("settings") {
+        Some(lines) => parse_settings(path, lines)?,
+        None => Settings::default(),
+    };
+    let mut notes = Vec::new();
+    let mut mdpm = MercuryDpmExtras::default();
+
+    let mut lines = Lines::new(path, body_text);
     let mut t = lines.next_tokens("header")?;
-    t.key("MercuryDPM")?;
-    t.word("version")?;
+    match t.peek() {
+        Some("restart_version") => t.key("restart_version")?,
+        _ => t.key("MercuryDPM")?,
+    }
+    let version = t.word("version")?;
+    if version != "1.0" && version != "0.14" {
+        return Err(t.err("version", format!("expected MercuryDPM's restart version 1.0 or 0.14, found '{version}'")));
+    }
+    if t.peek() == Some("runNumber") {
+        t.kv_u64("runNumber")?;
+    }
     let name = t.kv_word("name")?.to_string();
-    let mut file_lengths = None;
+    let mut revision = "an earlier mercury";
     while let Some(w) = t.peek() {
         t.word("header")?;
-        if w == "fileLengths" {
-            let l =
-                FileLengths { data: t.u64("fileLengths")?, fstat: t.u64("fileLengths")?, ene: t.u64("fileLengths")? };
-            file_lengths = Some(l);
+        if w == "revision" {
+            revision = t.word("revision")?;
         }
     }
     let mut sim = Simulation::new(name);
@@ -256,6 +926,27 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile")?;
     let restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile")?;
     let settings = OutputSettings { data, fstat, ene, restart };
+    let mut t = lines.next_tokens("statFile")?;
+    if t.peek() == Some("xMin") {
+        return Err(layout_one(&t, "statFile", revision));
+    }
+    check_other_file_line(&mut t, "statFile")?;
+    let stat_text = t.text().to_string();
+    if stat_text != default_stat_line(settings.data.save_count) {
+        mdpm.stat_file = Some(stat_text);
+    }
+    match lines.peek_line() {
+        Some((n, l)) if l.split_whitespace().next() == Some("interactionFile") => {
+            lines.skip_line();
+            let mut t = Tokens::new(path, n, l);
+            check_other_file_line(&mut t, "interactionFile")?;
+            let text = t.text().to_string();
+            if text != DEFAULT_INTERACTION_LINE {
+                mdpm.interaction_file = Some(text);
+            }
+        }
+        _ => mdpm.interaction_file = Some(String::new()),
+    }
 
     let mut t = lines.next_tokens("domain")?;
     let (x0, x1) = (t.kv_f64("xMin")?, t.kv_f64("xMax")?);
@@ -288,154 +979,152 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     sim.set_particle_dimension(pd);
     let g = t.kv_vec3("gravity")?;
     sim.set_gravity(g).map_err(|e| t.err("gravity", e.to_string()))?;
-    let iname = t.kv_word("integrator")?;
-    let integrator = Integrator::from_name(iname).ok_or_else(|| {
-        t.err(
-            "integrator",
-            format!(
-                "unknown integrator '{iname}' (VelocityVerlet, VelocityVerletHalfStep, SymplecticEuler, ForestRuth)"
-            ),
-        )
-    })?;
-    sim.set_integrator(integrator);
-    t.key("random")?;
-    t.key("pcg64")?;
-    let json = t.word("random")?;
-    let rng: Pcg64 = serde_json::from_str(json).map_err(|e| t.err("random", format!("invalid PCG64 state: {e}")))?;
-    sim.set_rng(rng);
-    t.expect_end()?;
+    if t.peek() == Some("integrator") {
+        return Err(layout_one(&t, "integrator", revision));
+    }
+    if t.peek() == Some("backgroundDrag") {
+        let drag = t.kv_f64("backgroundDrag")?;
+        if drag != 0.0 {
+            return Err(t.err("backgroundDrag", format!("{drag}: mercury has no background drag (expected 0)")));
+        }
+    }
+    if let Some(rest) = t.rest_raw() {
+        mdpm.dimension_tail = Some(rest.to_string());
+        // MercuryDPM's generator state is its seed: it seeds mercury's generator for files
+        // without mercury's own state.
+        let words = t.remaining();
+        if let Some(k) = words.iter().position(|w| *w == "random") {
+            if let Some(seed) = words.get(k + 7).and_then(|w| w.parse::<u64>().ok()) {
+                sim.seed_rng(seed);
+            }
+        }
+        t.skip_rest();
+    }
 
-    let mut t = lines.next_tokens("periodic")?;
-    t.key("periodic")?;
-    let mut axes = [false; 3];
-    for a in &mut axes {
-        *a = match t.u64("periodic")? {
-            0 => false,
-            1 => true,
-            v => return Err(t.err("periodic", format!("expected 0 or 1, found {v}"))),
-        };
+    // Settings of the trailing block (the escape policy decides which particles may lie
+    // outside the domain).
+    if let Some(i) = settings_block.integrator {
+        sim.set_integrator(i);
     }
-    let skin = t.kv_f64("skin")?;
-    sim.set_skin(skin).map_err(|e| t.err("skin", e.to_string()))?;
-    if t.peek() == Some("leesEdwardsVelocity") {
-        let v = t.kv_f64("leesEdwardsVelocity")?;
-        let s = t.kv_f64("leesEdwardsShift")?;
-        sim.set_periodic(axes).map_err(|e| t.err("periodic", e.to_string()))?;
-        sim.set_lees_edwards(v).map_err(|e| t.err("leesEdwardsVelocity", e.to_string()))?;
-        sim.restore_lees_edwards_shift(s).map_err(|e| t.err("leesEdwardsShift", e.to_string()))?;
-    } else if axes.iter().any(|&a| a) {
-        sim.set_periodic(axes).map_err(|e| t.err("periodic", e.to_string()))?;
+    if let Some(rng) = settings_block.rng {
+        sim.set_rng(rng);
     }
-    if t.peek() == Some("escape") {
-        let w = t.kv_word("escape")?;
-        let policy = EscapePolicy::from_name(w)
-            .ok_or_else(|| t.err("escape", format!("expected error, delete or ignore, found '{w}'")))?;
-        sim.set_escape_policy(policy);
+    let settings_err = |key: &str, e: mercury_core::CoreError| {
+        let line = trailing.get("settings").and_then(|l| l.iter().find(|(_, s)| s.starts_with(key))).map_or(0, |l| l.0);
+        IoError::Format { path: path.to_path_buf(), line, field: key.to_string(), message: e.to_string() }
+    };
+    if let Some(skin) = settings_block.skin {
+        sim.set_skin(skin).map_err(|e| settings_err("skin", e))?;
     }
-    if t.peek() == Some("overlapLimit") {
-        t.key("overlapLimit")?;
-        let limit = if t.peek() == Some("off") {
-            t.word("overlapLimit")?;
-            f64::INFINITY
-        } else {
-            t.f64("overlapLimit")?
-        };
-        sim.set_overlap_limit(limit).map_err(|e| t.err("overlapLimit", e.to_string()))?;
+    // MercuryDPM leaves particles outside the domain alone.
+    let escape = match source {
+        RestartSource::Mercury => settings_block.escape.unwrap_or(EscapePolicy::Error),
+        RestartSource::MercuryDpm => EscapePolicy::Ignore,
+    };
+    sim.set_escape_policy(escape);
+    if let Some(limit) = settings_block.overlap_limit {
+        sim.set_overlap_limit(limit).map_err(|e| settings_err("overlapLimit", e))?;
     }
-    t.expect_end()?;
 
+    // Species.
     let mut t = lines.next_tokens("Species")?;
     let n_species = count(&mut t, "Species")?;
-    let mut mixed = Vec::new();
-    let mut seen = 0;
-    while seen < n_species {
-        let mut t = lines.next_tokens("species")?;
-        match species_io::parse_species_line(&mut t)? {
-            SpeciesLine::Mixed(a, b, law) => mixed.push((t.line(), a, b, law)),
-            SpeciesLine::Species(id, s) => {
-                if id != seen {
-                    return Err(t.err("id", format!("expected species id {seen}, found {id}")));
+    match trailing.get("species") {
+        Some(exact) => {
+            // The body's species lines (MercuryDPM's view) are checked for their shape; the
+            // exact section is what mercury reads.
+            for k in 0..n_species {
+                let t = lines.next_tokens("species")?;
+                let w = t.peek().unwrap_or("");
+                if !w.ends_with("Species") || w.ends_with("MixedSpecies") {
+                    return Err(t.err("species", format!("expected species {k}, found '{w}'")));
                 }
-                sim.add_species(s);
-                seen += 1;
+                for _ in 0..k {
+                    let t = lines.next_tokens("mixed species")?;
+                    if !t.peek().unwrap_or("").ends_with("MixedSpecies") {
+                        return Err(t.err("species", format!("expected a mixed species of species {k}")));
+                    }
+                }
             }
+            read_exact_species(path, exact, n_species, &mut sim)?;
         }
-    }
-    // Mixed lines written after the last species.
-    let mut t = lines.next_tokens("Walls")?;
-    while t.peek().is_some_and(species_io::is_species_word) {
-        match species_io::parse_species_line(&mut t)? {
-            SpeciesLine::Mixed(a, b, law) => mixed.push((t.line(), a, b, law)),
-            SpeciesLine::Species(..) => {
-                return Err(t.err("species", format!("more than the {n_species} species announced")));
-            }
+        None => {
+            let table = species_io::parse_species_mdpm(&mut lines, n_species)?;
+            *sim.species_mut() = table;
+            sim.compute_all_masses();
         }
-        t = lines.next_tokens("Walls")?;
-    }
-    for (line, a, b, law) in mixed {
-        sim.species_mut().set_mixed(a, b, law).map_err(|e| IoError::Format {
-            path: path.to_path_buf(),
-            line,
-            field: "idA/idB".into(),
-            message: e.to_string(),
-        })?;
     }
 
+    // Walls.
+    let mut t = lines.next_tokens("Walls")?;
     let n_walls = count(&mut t, "Walls")?;
     let mut wall_forces = Vec::with_capacity(n_walls.min(1 << 12));
+    let exact_walls = trailing.get("walls");
+    if let Some(exact) = exact_walls
+        && exact.len() != n_walls
+    {
+        return Err(t.err("Walls", format!("{n_walls} walls, but {} in the [walls] section", exact.len())));
+    }
     for i in 0..n_walls {
         let mut t = lines.next_tokens("wall")?;
-        let (wall, force) = wall_io::parse_wall(&mut t, i, time)?;
+        let (wall, force) = match exact_walls {
+            Some(exact) => {
+                let (n, line) = exact[i];
+                let kind = t.peek().unwrap_or("");
+                let mut e = Tokens::new(path, n, line);
+                if e.peek() != Some(kind) {
+                    return Err(e.err("wall type", format!("expected '{kind}' as wall {i} in the body")));
+                }
+                wall_io::parse_wall(&mut e, i, time)?
+            }
+            None => {
+                let (w, f) = wall_io::parse_wall_mdpm(&mut t, i)?;
+                (w.with_time(time).map_err(|e| t.err("wall", e.to_string()))?, f)
+            }
+        };
         sim.add_wall(wall).map_err(|e| t.err("indSpecies", e.to_string()))?;
         wall_forces.push(force);
     }
 
+    // Boundaries.
     let mut t = lines.next_tokens("Boundaries")?;
-    let nb = count(&mut t, "Boundaries")?;
-    if nb != 0 {
-        return Err(t.err("Boundaries", format!("this version reads no boundaries, found {nb}")));
+    let n_boundaries = count(&mut t, "Boundaries")?;
+    let mut periodic = Boundaries::default();
+    for _ in 0..n_boundaries {
+        let mut t = lines.next_tokens("boundary")?;
+        if !parse_boundary(&mut t, &sim, &mut periodic)? {
+            let line = t.text().to_string();
+            let kind = line.split_whitespace().next().unwrap_or("").to_string();
+            notes.push(format!(
+                "{kind} (line {}) is MercuryDPM's; mercury does not run it (it is kept in the restart files it writes)",
+                t.line()
+            ));
+            mdpm.boundaries.push(line);
+        }
+    }
+    if periodic.axes.iter().any(|&a| a) {
+        sim.set_periodic(periodic.axes).map_err(invalid)?;
+    }
+    if let Some((velocity, shift)) = periodic.lees_edwards {
+        sim.set_lees_edwards(velocity).map_err(invalid)?;
+        // MercuryDPM's shift may lie outside [0, Lx): the same images.
+        let lx = sim.periodicity().lengths().x;
+        let s = shift.rem_euclid(lx);
+        sim.restore_lees_edwards_shift(if s < lx { s } else { 0.0 }).map_err(invalid)?;
     }
 
+    // Particles.
+    let particle_extras = match trailing.get("particles") {
+        Some(l) => parse_particle_extras(path, l)?,
+        None => ParticleExtras::new(),
+    };
     let mut t = lines.next_tokens("Particles")?;
     let n_particles = count(&mut t, "Particles")?;
-    let mut index_of_id = std::collections::HashMap::with_capacity(n_particles.min(1 << 16));
+    let mut index_of_id = HashMap::with_capacity(n_particles.min(1 << 16));
     for _ in 0..n_particles {
         let mut t = lines.next_tokens("particle")?;
-        t.key("BaseParticle")?;
-        let id = t.kv_u64("id")?;
-        let species = t.kv_u64("indSpecies")?;
-        let position = t.kv_vec3("position")?;
-        let orientation = t.kv_quat("orientation")?;
-        let velocity = t.kv_vec3("velocity")?;
-        let angular_velocity = t.kv_vec3("angularVelocity")?;
-        let force = t.kv_vec3("force")?;
-        let torque = t.kv_vec3("torque")?;
-        let radius = t.kv_f64("radius")?;
-        let inv_mass = t.kv_f64("invMass")?;
-        let inv_inertia = t.kv_f64("invInertia")?;
-        let fixed = match t.kv_u64("fixed")? {
-            0 => false,
-            1 => true,
-            f => return Err(t.err("fixed", format!("expected 0 or 1, found {f}"))),
-        };
-        let xi = t.kv_f64("xi")?;
-        t.expect_end()?;
-        let species = u32::try_from(species).map_err(|_| t.err("indSpecies", "index too large"))?;
-        let state = ParticleState {
-            id,
-            species,
-            position,
-            orientation,
-            velocity,
-            angular_velocity,
-            force,
-            torque,
-            radius,
-            inv_mass,
-            inv_inertia,
-            fixed,
-            xi,
-        };
+        let state = parse_particle(&mut t, &sim, source, &particle_extras)?;
+        let (id, position, fixed) = (state.id, state.position, state.fixed);
         let strict = !fixed && sim.escape_policy() == EscapePolicy::Error;
         if sim.is_outside_periodic_cell(position) || (strict && sim.is_outside_domain(position)) {
             let (lo, hi) = (sim.domain_min(), sim.domain_max());
@@ -450,67 +1139,267 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         let idx = sim.restore_particle(state).map_err(|e| t.err("particle", e.to_string()))?;
         index_of_id.insert(id, idx as u32);
     }
+    if let Some(id) = particle_extras.keys().find(|id| !index_of_id.contains_key(id)) {
+        let line = trailing.get("particles").and_then(|l| l.first()).map_or(0, |l| l.0);
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "id".into(),
+            message: format!("[particles] names particle id {id}, which the body does not have"),
+        });
+    }
 
+    // Interactions.
     let mut t = lines.next_tokens("Interactions")?;
     let n_int = count(&mut t, "Interactions")?;
+    let exact_int = trailing.get("interactions");
+    if let Some(e) = exact_int
+        && e.len() != n_int
+    {
+        return Err(
+            t.err("Interactions", format!("{n_int} interactions, but {} in the [interactions] section", e.len()))
+        );
+    }
     let mut pairs = Vec::new();
     let mut walls = Vec::new();
-    for _ in 0..n_int {
+    let (mut seen_pairs, mut seen_walls) = (HashSet::new(), HashSet::new());
+    for k in 0..n_int {
         let mut t = lines.next_tokens("interaction")?;
-        let head = t.word("interaction")?;
-        if !head.ends_with("Interaction") {
-            return Err(t.err("interaction", format!("expected an interaction line, found '{head}'")));
-        }
-        let lookup = |t: &Tokens, id: u64| {
-            index_of_id.get(&id).copied().ok_or_else(|| t.err("particleIds", format!("no particle has id {id}")))
-        };
-        match t.word("particleIds or particleWallIds")? {
-            "particleIds" => {
-                let a = t.u64("particleIds")?;
-                let b = t.u64("particleIds")?;
-                t.key("image")?;
-                let mut image = [0i8; 3];
-                for s in &mut image {
-                    let w = t.word("image")?;
-                    *s = match w {
-                        "-1" => -1,
-                        "0" => 0,
-                        "1" => 1,
-                        _ => return Err(t.err("image", format!("expected -1, 0 or 1, found '{w}'"))),
-                    };
+        let exact = exact_int.map(|e| e[k]);
+        match read_interaction(&mut t, path, &sim, &index_of_id, exact)? {
+            Contact::Pair(c) => {
+                if !seen_pairs.insert((c.i, c.j, c.image)) {
+                    return Err(t.err("particleIds", "this interaction is listed twice"));
                 }
-                let normal_force = t.kv_f64("normalForce")?;
-                let tangential_force = t.kv_vec3("tangentialForce")?;
-                let history = read_history(&mut t)?;
-                t.expect_end()?;
-                let (i, j) = (lookup(&t, a)?, lookup(&t, b)?);
-                if i >= j {
-                    return Err(t.err("particleIds", "expected the particle written first to be written first"));
+                pairs.push(c);
+            }
+            Contact::Wall(c) => {
+                if !seen_walls.insert((c.particle, c.wall)) {
+                    return Err(t.err("particleWallIds", "this interaction is listed twice"));
                 }
-                pairs.push(PairContact { i, j, image, normal_force, tangential_force, history });
-            }
-            "particleWallIds" => {
-                let a = t.u64("particleWallIds")?;
-                let w = t.u64("particleWallIds")?;
-                let normal_force = t.kv_f64("normalForce")?;
-                let tangential_force = t.kv_vec3("tangentialForce")?;
-                let history = read_history(&mut t)?;
-                t.expect_end()?;
-                let particle = lookup(&t, a)?;
-                let wall = u32::try_from(w).map_err(|_| t.err("particleWallIds", "wall index too large"))?;
-                walls.push(WallContactRecord { particle, wall, normal_force, tangential_force, history });
-            }
-            other => {
-                return Err(t.err("interaction", format!("expected particleIds or particleWallIds, found '{other}'")));
+                walls.push(c);
             }
         }
     }
-    if !lines.is_done() {
-        let t = lines.next_tokens("end")?;
-        return Err(t.err("end of file", "unexpected content after the interactions"));
+    // What follows the interactions (MercuryDPM's hGrid line, a driver's line) is kept.
+    while let Some((_, l)) = lines.peek_line() {
+        mdpm.tail.push(l.trim_end().to_string());
+        lines.skip_line();
     }
     sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
-    Ok(Restart { sim, settings, file_lengths })
+    let extras = RestartExtras { sections: trailing.foreign, mercurydpm: mdpm };
+    Ok(Restart { sim, settings, file_lengths: settings_block.file_lengths, extras, source, notes })
+}
+
+fn read_exact_species(path: &Path, exact: &[(usize, &str)], n: usize, sim: &mut Simulation) -> Result<(), IoError> {
+    let mut seen = 0;
+    let mut mixed = Vec::new();
+    for &(line, text) in exact {
+        let mut t = Tokens::new(path, line, text);
+        match species_io::parse_species_line(&mut t)? {
+            SpeciesLine::Mixed(a, b, law) => mixed.push((line, a, b, law)),
+            SpeciesLine::Species(id, s) => {
+                if id != seen {
+                    return Err(t.err("id", format!("expected species id {seen}, found {id}")));
+                }
+                sim.add_species(s);
+                seen += 1;
+            }
+        }
+    }
+    if seen != n {
+        let line = exact.last().map_or(0, |l| l.0);
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "species".into(),
+            message: format!("{seen} species in [species], but the body has {n}"),
+        });
+    }
+    for (line, a, b, law) in mixed {
+        sim.species_mut().set_mixed(a, b, law).map_err(|e| IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "idA/idB".into(),
+            message: e.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
+fn parse_particle(
+    t: &mut Tokens,
+    sim: &Simulation,
+    source: RestartSource,
+    extras: &ParticleExtras,
+) -> Result<ParticleState, IoError> {
+    let kind = t.word("particle type")?;
+    if kind != "BaseParticle" && kind != "SphericalParticle" {
+        return Err(t.err("particle type", format!("expected BaseParticle or SphericalParticle, found '{kind}'")));
+    }
+    let id = t.kv_u64("id")?;
+    if t.peek() == Some("groupID") {
+        t.kv_u64("groupID")?;
+    }
+    let species = t.kv_u64("indSpecies")?;
+    let position = t.kv_vec3("position")?;
+    if t.peek() == Some("positionAbsolute") {
+        t.kv_vec3("positionAbsolute")?;
+    }
+    let orientation = t.kv_quat("orientation")?;
+    let velocity = t.kv_vec3("velocity")?;
+    let angular_velocity = t.kv_vec3("angularVelocity")?;
+    let force = t.kv_vec3("force")?;
+    let torque = t.kv_vec3("torque")?;
+    let radius = t.kv_f64("radius")?;
+    let inv_mass = t.kv_f64("invMass")?;
+    if t.peek() == Some("timeStamp") {
+        t.key("timeStamp")?;
+        t.step_count("timeStamp")?;
+    }
+    if t.peek() == Some("invInertia") {
+        return Err(layout_one(t, "invInertia", "an earlier mercury"));
+    }
+    t.expect_end()?;
+    let species = u32::try_from(species).map_err(|_| t.err("indSpecies", "index too large"))?;
+    if sim.species().get(species as usize).is_none() {
+        return Err(t.err("indSpecies", format!("no species {species} (there are {})", sim.species().len())));
+    }
+    let (inv_inertia_x, xi, fixed_x) = extras.get(&id).copied().unwrap_or_default();
+    let fixed = fixed_x.unwrap_or(inv_mass == 0.0);
+    let (default_mass, default_inertia) = default_inverse_mass(sim, species as usize, radius.abs(), fixed);
+    let inv_mass = match source {
+        RestartSource::Mercury => inv_mass,
+        // MercuryDPM recomputes the mass from the species unless the particle is fixed.
+        RestartSource::MercuryDpm => default_mass,
+    };
+    let inv_inertia = inv_inertia_x.unwrap_or(default_inertia);
+    Ok(ParticleState {
+        id,
+        species,
+        position,
+        orientation,
+        velocity,
+        angular_velocity,
+        force,
+        torque,
+        radius,
+        inv_mass,
+        inv_inertia,
+        fixed,
+        xi,
+    })
+}
+
+enum Contact {
+    Pair(PairContact),
+    Wall(WallContactRecord),
+}
+
+/// Reads one interaction: the body line `t` and, for mercury's files, its trailing line
+/// `exact`; returns it in mercury's convention (`i < j` by index, forces and springs of `i`).
+fn read_interaction(
+    t: &mut Tokens,
+    path: &Path,
+    sim: &Simulation,
+    index_of_id: &HashMap<u64, u32>,
+    exact: Option<(usize, &str)>,
+) -> Result<Contact, IoError> {
+    let (p_id, partner) = interaction_io::parse_head(t)?;
+    let lookup = |t: &Tokens, id: u64| {
+        index_of_id.get(&id).copied().ok_or_else(|| t.err("particleIds", format!("no particle has id {id}")))
+    };
+    let pi = lookup(t, p_id)?;
+    let particles = sim.particles();
+    let sp = particles.species();
+    let (law, partner_index): (&PairLaw, Result<u32, u32>) = match partner {
+        BodyPartner::Particle(id) => {
+            let j = lookup(t, id)?;
+            if j == pi {
+                return Err(t.err("particleIds", format!("particle id {id} in contact with itself")));
+            }
+            (sim.species().pair(sp[pi as usize] as usize, sp[j as usize] as usize), Ok(j))
+        }
+        BodyPartner::Wall(w) => {
+            let wall = usize::try_from(w).ok().and_then(|w| sim.walls().get(w)).ok_or_else(|| {
+                t.err("particleWallIds", format!("no wall has id {w} (there are {})", sim.walls().len()))
+            })?;
+            (sim.species().pair(sp[pi as usize] as usize, wall.species), Err(w as u32))
+        }
+    };
+    let body = interaction_io::parse_tail(t, p_id, partner, law)?;
+    let mut history = body.history;
+    let x_ = particles.position();
+    // Exact values from the trailing block, or MercuryDPM's force split by the geometry.
+    let e = match exact {
+        Some((n, line)) => {
+            let mut et = Tokens::new(path, n, line);
+            let e = interaction_io::parse_exact(&mut et, &mut history)?;
+            if e.image != [0; 3] && partner_index.is_err() {
+                return Err(et.err("image", "a wall contact has no periodic image"));
+            }
+            e
+        }
+        None => {
+            let (normal, image) = match partner_index {
+                Ok(j) => {
+                    let image = nearest_image(sim, x_[pi as usize], x_[j as usize]);
+                    (unit_or_zero(x_[pi as usize] - (x_[j as usize] + image_shift(sim, image))).0, image)
+                }
+                Err(w) => {
+                    let wall = &sim.walls()[w as usize];
+                    let n = wall.shape.contact(x_[pi as usize], f64::INFINITY).map_or(DVec3::ZERO, |wc| -wc.normal);
+                    (n, [0; 3])
+                }
+            };
+            let fnorm = body.force.dot(normal);
+            Exact { normal_force: fnorm, tangential_force: body.force - normal * fnorm, image }
+        }
+    };
+    Ok(match partner_index {
+        Ok(j) if pi < j => Contact::Pair(PairContact {
+            i: pi,
+            j,
+            image: e.image,
+            normal_force: e.normal_force,
+            tangential_force: e.tangential_force,
+            history,
+        }),
+        Ok(j) => Contact::Pair(PairContact {
+            i: j,
+            j: pi,
+            image: e.image.map(|s| -s),
+            normal_force: e.normal_force,
+            tangential_force: -e.tangential_force,
+            history: history.reversed(),
+        }),
+        Err(w) => Contact::Wall(WallContactRecord {
+            particle: pi,
+            wall: w,
+            normal_force: e.normal_force,
+            tangential_force: e.tangential_force,
+            history,
+        }),
+    })
+}
+
+/// The periodic image of `b` nearest to `a` (`[0; 3]` without periodicity).
+fn nearest_image(sim: &Simulation, a: DVec3, b: DVec3) -> [i8; 3] {
+    let per = sim.periodicity();
+    let range = |axis: usize| if per.periodic[axis] { -1..=1 } else { 0..=0 };
+    let mut best = ([0i8; 3], f64::INFINITY);
+    for sx in range(0) {
+        for sy in range(1) {
+            for sz in range(2) {
+                let s = [sx, sy, sz];
+                let d = (a - (b + image_shift(sim, s))).length_squared();
+                if d < best.1 {
+                    best = (s, d);
+                }
+            }
+        }
+    }
+    best.0
 }
 
 /// Reads a restart file.

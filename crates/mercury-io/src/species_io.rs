@@ -1,4 +1,7 @@
-//! Restart-file lines for species and overridden species pairs.
+//! Restart-file lines for species and species pairs, in two layouts: MercuryDPM 1.0's (the
+//! restart body, every pair after the higher of its two species, as `SpeciesHandler::write`
+//! writes and `SpeciesHandler::readAndAddObject` reads them) and mercury's exact one (the
+//! `[species]` section of the trailing block: overridden pairs only, and mercury's own keys).
 //!
 //! One line per species, in MercuryDPM's style: the class name is the composition
 //! normal + friction + adhesion + `Species` (`LinearViscoelasticSlidingFrictionSpecies`,
@@ -30,6 +33,12 @@
 //!   adhesionStiffness`), `JKRAdhesive` (`surfaceEnergy adhesionReach`; MercuryDPM's JKR keeps a
 //!   stiffness instead of a reach, see `mercury_contact::JkrAdhesion`).
 //!
+//! In MercuryDPM's layout (read in pure stream mode, so a token MercuryDPM does not expect is
+//! fatal) the two mercury extensions are left out: a Hertz law's `noTension` flag, and JKR
+//! adhesion is written with MercuryDPM's keys `adhesionStiffness k surfaceEnergy w`, `k` the
+//! tail stiffness mercury's law has at a representative effective radius (MercuryDPM keeps the
+//! stiffness fixed, mercury the reach). The exact layout keeps both.
+//!
 //! Numbers are exact ([`crate::fmt_exact`]), so writing, reading and writing again gives the
 //! same text; every value is validated by the law's constructor on reading, and errors name the
 //! file, the line and the key.
@@ -44,7 +53,7 @@ use mercury_core::contact::{
 
 use crate::IoError;
 use crate::num::fmt_exact as x;
-use crate::parse::Tokens;
+use crate::parse::{Lines, Tokens};
 
 /// Writes `key value` pairs.
 fn kv(out: &mut String, pairs: &[(&str, f64)]) {
@@ -53,12 +62,22 @@ fn kv(out: &mut String, pairs: &[(&str, f64)]) {
     }
 }
 
-fn normal_text(out: &mut String, n: &NormalModel) {
+/// Which layout a line is written or read in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Layout {
+    /// Mercury's exact layout (trailing block).
+    Exact,
+    /// MercuryDPM's layout (restart body); for writing, the effective radius at which a JKR
+    /// law's tail stiffness is given.
+    MercuryDpm { jkr_radius: f64 },
+}
+
+fn normal_text(out: &mut String, n: &NormalModel, layout: Layout) {
     match n {
         NormalModel::LinearViscoelastic(l) => kv(out, &[("stiffness", l.stiffness), ("dissipation", l.dissipation)]),
         NormalModel::HertzianViscoelastic(h) => {
             kv(out, &[("elasticModulus", h.elastic_modulus), ("dissipation", h.dissipation)]);
-            if h.no_tension {
+            if h.no_tension && layout == Layout::Exact {
                 out.push_str(" noTension 1");
             }
         }
@@ -141,48 +160,107 @@ fn friction_text(out: &mut String, f: &FrictionModel) {
     }
 }
 
-fn adhesion_text(out: &mut String, a: &AdhesionModel) {
+fn adhesion_text(out: &mut String, a: &AdhesionModel, layout: Layout) {
     match a {
         AdhesionModel::None => {}
         AdhesionModel::Reversible(l) | AdhesionModel::Irreversible(l) => {
             kv(out, &[("adhesionForceMax", l.max_force), ("adhesionStiffness", l.stiffness)])
         }
-        AdhesionModel::Jkr(j) => kv(out, &[("surfaceEnergy", j.surface_energy), ("adhesionReach", j.reach)]),
+        AdhesionModel::Jkr(j) => match layout {
+            Layout::Exact => kv(out, &[("surfaceEnergy", j.surface_energy), ("adhesionReach", j.reach)]),
+            Layout::MercuryDpm { jkr_radius } => kv(
+                out,
+                &[("adhesionStiffness", j.pull_off_force(jkr_radius) / j.reach), ("surfaceEnergy", j.surface_energy)],
+            ),
+        },
     }
 }
 
-fn law_text(out: &mut String, law: &PairLaw) {
-    normal_text(out, &law.normal);
+fn law_text(out: &mut String, law: &PairLaw, layout: Layout) {
+    normal_text(out, &law.normal, layout);
     friction_text(out, &law.friction);
-    adhesion_text(out, &law.adhesion);
+    adhesion_text(out, &law.adhesion, layout);
 }
 
 /// The restart line of species `id` (without newline).
-pub(crate) fn species_line(id: usize, s: &Species) -> String {
+pub(crate) fn species_line(id: usize, s: &Species, layout: Layout) -> String {
     let mut o = format!("{} id {id} density {}", s.kind(), x(s.density));
-    law_text(&mut o, &s.pair_law());
+    law_text(&mut o, &s.pair_law(), layout);
     o
 }
 
-/// The restart line of the overridden pair `(a, b)` (without newline).
-pub(crate) fn mixed_line(a: usize, b: usize, law: &PairLaw) -> String {
+/// The restart line of the pair `(a, b)`, `a > b` (without newline).
+pub(crate) fn mixed_line(a: usize, b: usize, law: &PairLaw, layout: Layout) -> String {
     let mut o = format!("{}MixedSpecies idA {a} idB {b}", law.kind());
-    law_text(&mut o, law);
+    law_text(&mut o, law, layout);
     o
 }
 
-/// Writes the species section: `Species N`, then each species followed by its overridden
-/// pairs with lower-index species.
+/// Writes mercury's exact species lines (the trailing block's `[species]` section): each
+/// species followed by its overridden pairs with lower-index species.
 pub(crate) fn write_species(out: &mut String, table: &SpeciesTable) {
-    let _ = writeln!(out, "Species {}", table.len());
     for (i, s) in table.iter().enumerate() {
-        let _ = writeln!(out, "{}", species_line(i, s));
+        let _ = writeln!(out, "{}", species_line(i, s, Layout::Exact));
         for b in 0..i {
             if table.is_overridden(i, b) {
-                let _ = writeln!(out, "{}", mixed_line(i, b, table.pair(i, b)));
+                let _ = writeln!(out, "{}", mixed_line(i, b, table.pair(i, b), Layout::Exact));
             }
         }
     }
+}
+
+/// Writes MercuryDPM's species block (the restart body): `Species N`, then each species `k`
+/// followed by its `k` mixed species with species `0 .. k-1` (`idA k idB b`), overridden or
+/// not: MercuryDPM's reader takes exactly `k` mixed species after species `k`. A JKR law's
+/// stiffness is given at the effective radius `jkr_radius`.
+pub(crate) fn write_species_mdpm(out: &mut String, table: &SpeciesTable, jkr_radius: f64) {
+    let layout = Layout::MercuryDpm { jkr_radius };
+    let _ = writeln!(out, "Species {}", table.len());
+    for (i, s) in table.iter().enumerate() {
+        let _ = writeln!(out, "{}", species_line(i, s, layout));
+        for b in 0..i {
+            let _ = writeln!(out, "{}", mixed_line(i, b, table.pair(i, b), layout));
+        }
+    }
+}
+
+/// Reads MercuryDPM's species block after its `Species N` line: `n` species, each followed by
+/// its mixed species with every lower-index species (in order `idB = 0 .. k-1`). A mixed
+/// species that differs from mercury's own mix of the two species overrides the pair.
+pub(crate) fn parse_species_mdpm(lines: &mut Lines, n: usize) -> Result<SpeciesTable, IoError> {
+    let mut table = SpeciesTable::new();
+    for k in 0..n {
+        let mut t = lines.next_tokens("species")?;
+        match parse_line(&mut t, Layout::MercuryDpm { jkr_radius: 0.0 })? {
+            SpeciesLine::Species(id, s) if id == k => {
+                table.add(s);
+            }
+            SpeciesLine::Species(id, _) => return Err(t.err("id", format!("expected species id {k}, found {id}"))),
+            SpeciesLine::Mixed(..) => {
+                return Err(t.err("species", format!("expected species {k}, found a mixed species")));
+            }
+        }
+        for b in 0..k {
+            let mut t = lines.next_tokens("mixed species")?;
+            match parse_line(&mut t, Layout::MercuryDpm { jkr_radius: 0.0 })? {
+                SpeciesLine::Mixed(ia, ib, law) if ia == k && ib == b => {
+                    if law != *table.pair(k, b) {
+                        table.set_mixed(k, b, law).map_err(|e| invalid(&t, e))?;
+                    }
+                }
+                _ => {
+                    return Err(t.err(
+                        "species",
+                        format!(
+                            "expected the mixed species of species {k} and {b} (…MixedSpecies idA {k} idB {b}): \
+                             MercuryDPM writes species {k}'s {k} mixed species right after it"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(table)
 }
 
 /// One parsed line of the species section.
@@ -192,11 +270,6 @@ pub(crate) enum SpeciesLine {
     Species(usize, Species),
     /// An overridden pair.
     Mixed(usize, usize, PairLaw),
-}
-
-/// Whether a line's first word starts a species or mixed-species line.
-pub(crate) fn is_species_word(word: &str) -> bool {
-    word.ends_with("Species")
 }
 
 const NORMAL_KINDS: [&str; 3] = ["LinearPlasticViscoelastic", "LinearViscoelastic", "HertzianViscoelastic"];
@@ -247,7 +320,7 @@ fn optional_flag(t: &mut Tokens, key: &str) -> Result<bool, IoError> {
     }
 }
 
-fn read_normal(t: &mut Tokens, kind: &str) -> Result<NormalModel, IoError> {
+fn read_normal(t: &mut Tokens, kind: &str, layout: Layout) -> Result<NormalModel, IoError> {
     Ok(match kind {
         "LinearViscoelastic" => {
             let k = t.kv_f64("stiffness")?;
@@ -257,7 +330,7 @@ fn read_normal(t: &mut Tokens, kind: &str) -> Result<NormalModel, IoError> {
         "HertzianViscoelastic" => {
             let e = t.kv_f64("elasticModulus")?;
             let d = t.kv_f64("dissipation")?;
-            let no_tension = optional_flag(t, "noTension")?;
+            let no_tension = layout == Layout::Exact && optional_flag(t, "noTension")?;
             HertzViscoelastic::new(e, d).map_err(|e| invalid(t, e))?.with_no_tension(no_tension).into()
         }
         _ => {
@@ -341,9 +414,16 @@ fn read_friction(t: &mut Tokens, kind: &str) -> Result<FrictionModel, IoError> {
     Ok(f)
 }
 
-fn read_adhesion(t: &mut Tokens, kind: &str) -> Result<AdhesionModel, IoError> {
+fn read_adhesion(t: &mut Tokens, kind: &str, layout: Layout) -> Result<AdhesionModel, IoError> {
     Ok(match kind {
         "" => AdhesionModel::None,
+        "JKRAdhesive" if layout != Layout::Exact => {
+            return Err(t.err(
+                "adhesionStiffness",
+                "MercuryDPM's JKRAdhesive keeps a fixed tail stiffness, mercury's a fixed reach: \
+                 such a species is not converted",
+            ));
+        }
         "JKRAdhesive" => {
             let w = t.kv_f64("surfaceEnergy")?;
             let reach = t.kv_f64("adhesionReach")?;
@@ -358,29 +438,44 @@ fn read_adhesion(t: &mut Tokens, kind: &str) -> Result<AdhesionModel, IoError> {
     })
 }
 
-fn read_law(t: &mut Tokens, name: &str) -> Result<PairLaw, IoError> {
+fn read_law(t: &mut Tokens, name: &str, layout: Layout) -> Result<PairLaw, IoError> {
     let (n, f, a) = split_kind(t, name)?;
-    let normal = read_normal(t, n)?;
+    let normal = read_normal(t, n, layout)?;
     let friction = read_friction(t, f)?;
-    let adhesion = read_adhesion(t, a)?;
+    let adhesion = read_adhesion(t, a, layout)?;
     t.expect_end()?;
     Ok(PairLaw { normal, friction, adhesion })
 }
 
-/// Parses one species or mixed-species line (the whole line).
+/// Parses one species or mixed-species line of mercury's exact layout (the whole line).
 pub(crate) fn parse_species_line(t: &mut Tokens) -> Result<SpeciesLine, IoError> {
+    parse_line(t, Layout::Exact)
+}
+
+fn parse_line(t: &mut Tokens, layout: Layout) -> Result<SpeciesLine, IoError> {
     let head = t.word("species")?;
     if let Some(name) = head.strip_suffix("MixedSpecies") {
         let a = usize::try_from(t.kv_u64("idA")?).map_err(|_| t.err("idA", "index too large"))?;
         let b = usize::try_from(t.kv_u64("idB")?).map_err(|_| t.err("idB", "index too large"))?;
-        return Ok(SpeciesLine::Mixed(a, b, read_law(t, name)?));
+        return Ok(SpeciesLine::Mixed(a, b, read_law(t, name, layout)?));
     }
     let name = head
         .strip_suffix("Species")
         .ok_or_else(|| t.err("species", format!("expected a species line, found '{head}'")))?;
     let id = usize::try_from(t.kv_u64("id")?).map_err(|_| t.err("id", "index too large"))?;
+    if layout != Layout::Exact && t.peek() == Some("groupID") {
+        t.kv_u64("groupID")?;
+    }
     let density = t.kv_f64("density")?;
-    let law = read_law(t, name)?;
+    if layout != Layout::Exact && t.peek() == Some("constantRestitution") {
+        if optional_flag(t, "constantRestitution")? {
+            return Err(t.err(
+                "constantRestitution",
+                "species with constant restitution (forces per unit mass) are not supported",
+            ));
+        }
+    }
+    let law = read_law(t, name, layout)?;
     let s = Species::new(density, law.normal).map_err(|e| invalid(t, e))?;
     Ok(SpeciesLine::Species(id, s.with_friction(law.friction).with_adhesion(law.adhesion)))
 }
@@ -446,13 +541,13 @@ mod tests {
         let all = all_species();
         assert_eq!(all.len(), 5 * 16 * 4);
         for (i, s) in all.iter().enumerate() {
-            let line = species_line(i, s);
+            let line = species_line(i, s, Layout::Exact);
             let SpeciesLine::Species(id, back) = parse(&line) else { panic!("species line expected: {line}") };
             assert_eq!(id, i);
             assert_eq!(&back, s, "{line}");
-            assert_eq!(species_line(id, &back), line);
+            assert_eq!(species_line(id, &back, Layout::Exact), line);
             let law = s.pair_law();
-            let mixed = mixed_line(3, 1, &law);
+            let mixed = mixed_line(3, 1, &law, Layout::Exact);
             assert_eq!(parse(&mixed), SpeciesLine::Mixed(3, 1, law), "{mixed}");
         }
     }
@@ -468,7 +563,7 @@ mod tests {
             .with_torsion_friction(1.2e4, 0.0, 0.1)
             .unwrap();
         assert_eq!(
-            species_line(0, &s),
+            species_line(0, &s, Layout::Exact),
             "LinearViscoelasticFrictionSpecies id 0 density 2000 stiffness 100000 dissipation 0.63 \
              slidingStiffness 12000 slidingDissipation 0.16 slidingFrictionCoefficient 0.5 \
              slidingFrictionCoefficientStatic 0.5 rollingStiffness 12000 rollingDissipation 0.063 \
@@ -476,10 +571,13 @@ mod tests {
              torsionDissipation 0 torsionFrictionCoefficient 0.1 torsionFrictionCoefficientStatic 0.1"
         );
         let l = Species::linear(2000.0, 1e4, 0.0).unwrap();
-        assert_eq!(species_line(0, &l), "LinearViscoelasticSpecies id 0 density 2000 stiffness 10000 dissipation 0");
+        assert_eq!(
+            species_line(0, &l, Layout::Exact),
+            "LinearViscoelasticSpecies id 0 density 2000 stiffness 10000 dissipation 0"
+        );
         let wb = Species::walton_braun(1.0, 1.0, 2.0, 0.5, 0.25, 0.0).unwrap();
         assert_eq!(
-            species_line(1, &wb),
+            species_line(1, &wb, Layout::Exact),
             "LinearPlasticViscoelasticSpecies id 1 density 1 loadingStiffness 1 maxUnloadingStiffness 2 \
              doConstantUnloadingStiffness 1 cohesionStiffness 0.5 maxPenetration 0.25 dissipation 0"
         );

@@ -303,7 +303,7 @@ impl ParticleFrame {
         self.radius.extend_from_slice(p.radius());
         self.species = Some(p.species().iter().map(|&s| i64::from(s)).collect());
         self.id.extend(p.id().iter().map(|&i| i64::try_from(i).unwrap_or(i64::MAX)));
-        self.xi.extend_from_slice(p.xi());
+        self.xi.extend((0..p.len()).map(|i| p.info(i)));
         self.fixed = Some(p.fixed().iter().map(|&f| u8::from(f)).collect());
     }
 

@@ -1,4 +1,24 @@
-//! Restart lines for walls: one line per wall, in MercuryDPM 1.0's key-value style.
+//! Restart lines for walls, in two layouts.
+//!
+//! **MercuryDPM 1.0's layout** (the restart body, `BaseWall::write`, read by MercuryDPM):
+//!
+//! ```text
+//! InfiniteWall id 0 indSpecies 0 position px py pz orientation q0 q1 q2 q3 velocity vx vy vz
+//!     angularVelocity wx wy wz force fx fy fz torque 0 0 0
+//! IntersectionOfWalls id 1 indSpecies 0 position 0 0 0 orientation 1 0 0 0 velocity .. angularVelocity ..
+//!     force .. torque .. numIntersectionOfWalls k (position px py pz orientation q0 q1 q2 q3){k}
+//! AxisymmetricIntersectionOfWalls id 2 indSpecies 0 position (origin) orientation (axis) velocity ..
+//!     angularVelocity .. force .. torque .. numIntersectionOfWalls k (position r 0 z orientation q){k}
+//! ```
+//!
+//! A plane is a point on it (`position`) and its normal into the wall as the quaternion that
+//! turns the x axis onto it (`Quaternion::setOrientationViaNormal`, see [`normal_quaternion`]).
+//! An axisymmetric wall's `position` is a point on its axis and its `orientation` the axis;
+//! its planes live in the (r, -, z) frame of the profile. Mercury writes an intersection's own
+//! pose as the identity, so its planes are absolute.
+//!
+//! **Mercury's exact layout** (the `[walls]` section of the restart's trailing block, which
+//! MercuryDPM never reads):
 //!
 //! ```text
 //! InfiniteWall id 0 indSpecies 0 normal nx ny nz position p velocity vx vy vz force fx fy fz [tail]
@@ -20,13 +40,12 @@
 //! time t          (the wall's clock, when it differs from the restart's time)
 //! ```
 //!
-//! A wall at rest without options is written exactly as before the tail existed. Numbers use
-//! [`fmt_exact`](crate::fmt_exact), and the derived geometry (edges, segments) is rebuilt from
-//! the planes deterministically, so a restarted run continues bit for bit.
+//! Numbers use [`fmt_exact`](crate::fmt_exact), and the derived geometry (edges, segments) is
+//! rebuilt from the planes deterministically, so a restarted run continues bit for bit.
 
 use std::fmt::Write as _;
 
-use glam::{DVec2, DVec3};
+use glam::{DQuat, DVec2, DVec3};
 use mercury_core::geometry::{
     AxisymmetricIntersectionOfWalls, HalfPlane, InfiniteWall, IntersectionOfWalls, Profile, Wall, WallMotion, WallShape,
 };
@@ -43,8 +62,191 @@ fn v2(v: DVec2) -> String {
     format!("{} {}", x(v.x), x(v.y))
 }
 
-/// Appends the restart line of wall `id` (with the total force on it) to `out`; `sim_time` is
-/// the restart's time, against which the wall's clock is compared.
+/// MercuryDPM's orientation of a plane with unit normal `n`: the rotation that turns the x
+/// axis onto `n` (`Quaternion::setOrientationViaNormal`), `[q0, q1, q2, q3]` with the scalar
+/// part first: `(1 + nx, 0, -nz, ny)` normalised, and `(0, 0, 1, 0)` for `n = -x`.
+pub(crate) fn normal_quaternion(n: DVec3) -> [f64; 4] {
+    if n.x <= -1.0 + 1e-14 {
+        return [0.0, 0.0, 1.0, 0.0];
+    }
+    let q = [1.0 + n.x, 0.0, -n.z, n.y];
+    let len = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    q.map(|c| c / len)
+}
+
+/// The normal a MercuryDPM orientation encodes (`Quaternion::getAxis`): the image of the x
+/// axis, `(q0^2 + q1^2 - q2^2 - q3^2, 2 (q1 q2 + q0 q3), 2 (q1 q3 - q0 q2))`.
+pub(crate) fn quaternion_normal(q: [f64; 4]) -> DVec3 {
+    let [q0, q1, q2, q3] = q;
+    DVec3::new(q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3, 2.0 * (q1 * q2 + q0 * q3), 2.0 * (q1 * q3 - q0 * q2))
+}
+
+fn q4(q: [f64; 4]) -> String {
+    format!("{} {} {} {}", x(q[0]), x(q[1]), x(q[2]), x(q[3]))
+}
+
+/// A plane in MercuryDPM's layout: a point on it and the orientation of its normal.
+fn plane_text(out: &mut String, point: DVec3, normal: DVec3) {
+    let _ = write!(out, " position {} orientation {}", v3(point), q4(normal_quaternion(normal)));
+}
+
+/// Appends the MercuryDPM-layout line of wall `id` with the total force on it (the restart
+/// body). MercuryDPM keeps no wall torque in mercury's sense: `torque` is written as zero.
+pub(crate) fn write_wall_mdpm(out: &mut String, id: usize, wall: &Wall, force: DVec3) {
+    let _ = write!(out, "{} id {id} indSpecies {}", wall.shape.name(), wall.species);
+    let (position, orientation) = match &wall.shape {
+        WallShape::Infinite(w) => (w.normal() * w.position(), normal_quaternion(w.normal())),
+        WallShape::Intersection(_) => (DVec3::ZERO, [1.0, 0.0, 0.0, 0.0]),
+        WallShape::Axisymmetric(w) => (w.origin(), normal_quaternion(w.axis())),
+    };
+    let _ = write!(
+        out,
+        " position {} orientation {} velocity {} angularVelocity {} force {} torque 0 0 0",
+        v3(position),
+        q4(orientation),
+        v3(wall.velocity),
+        v3(wall.angular_velocity()),
+        v3(force)
+    );
+    match &wall.shape {
+        WallShape::Infinite(_) => {}
+        WallShape::Intersection(w) => {
+            let _ = write!(out, " numIntersectionOfWalls {}", w.planes().len());
+            for p in w.planes() {
+                plane_text(out, p.normal() * p.position(), p.normal());
+            }
+        }
+        WallShape::Axisymmetric(w) => {
+            let lines = w.profile().half_planes();
+            let _ = write!(out, " numIntersectionOfWalls {}", lines.len());
+            for h in lines {
+                let (n, p) = (h.normal(), h.position());
+                plane_text(out, DVec3::new(n.x * p, 0.0, n.y * p), DVec3::new(n.x, 0.0, n.y));
+            }
+        }
+    }
+    out.push('\n');
+}
+
+fn kv_quat4(t: &mut Tokens, key: &str) -> Result<[f64; 4], IoError> {
+    t.key(key)?;
+    Ok([t.f64(key)?, t.f64(key)?, t.f64(key)?, t.f64(key)?])
+}
+
+/// A unit normal from a MercuryDPM orientation; errors name `field`.
+fn normal_of(t: &Tokens, field: &str, q: [f64; 4]) -> Result<DVec3, IoError> {
+    let n = quaternion_normal(q);
+    let len = n.length();
+    if !(len.is_finite() && len > 1e-6) {
+        return Err(t.err(field, format!("orientation {} {} {} {} encodes no direction", q[0], q[1], q[2], q[3])));
+    }
+    Ok(n / len)
+}
+
+/// Parses a wall line in MercuryDPM's layout (the tokens of the whole line), the wall at index
+/// `id`; returns the wall and the force stored with it. Follows `BaseInteractable::read` and
+/// the walls' own `read` (optional `groupID`, `positionAbsolute`, `vtkVisibility`, an
+/// `InfiniteWall`'s optional `normal`, intersections' older `normal n position p` groups).
+/// Angular velocity turns the wall about its `position`, as in MercuryDPM.
+pub(crate) fn parse_wall_mdpm(t: &mut Tokens, id: usize) -> Result<(Wall, DVec3), IoError> {
+    let kind = t.word("wall type")?;
+    if !matches!(kind, "InfiniteWall" | "IntersectionOfWalls" | "AxisymmetricIntersectionOfWalls") {
+        return Err(t.err(
+            "wall type",
+            format!("expected InfiniteWall, IntersectionOfWalls or AxisymmetricIntersectionOfWalls, found '{kind}'"),
+        ));
+    }
+    let read_id = t.kv_u64("id")?;
+    if read_id != id as u64 {
+        return Err(t.err("id", format!("expected wall id {id}, found {read_id}")));
+    }
+    if t.peek() == Some("groupID") {
+        t.kv_u64("groupID")?;
+    }
+    let species = t.kv_u64("indSpecies")?;
+    let species = usize::try_from(species).map_err(|_| t.err("indSpecies", "index too large"))?;
+    let position = t.kv_vec3("position")?;
+    if t.peek() == Some("positionAbsolute") {
+        t.kv_vec3("positionAbsolute")?;
+    }
+    let orientation = kv_quat4(t, "orientation")?;
+    let velocity = t.kv_vec3("velocity")?;
+    let angular_velocity = t.kv_vec3("angularVelocity")?;
+    let force = t.kv_vec3("force")?;
+    t.kv_vec3("torque")?;
+    if t.peek() == Some("vtkVisibility") {
+        t.kv_u64("vtkVisibility")?;
+    }
+    if t.peek() == Some("renderedWalls") {
+        return Err(t.err("renderedWalls", "walls drawn by other walls (renderedWalls) are not supported"));
+    }
+    let geo = |t: &Tokens, field: &str, e: mercury_core::geometry::GeometryError| t.err(field, e.to_string());
+    let shape: WallShape = match kind {
+        "InfiniteWall" => {
+            let n = if t.peek() == Some("normal") {
+                t.kv_vec3("normal")?
+            } else {
+                normal_of(t, "orientation", orientation)?
+            };
+            InfiniteWall::through_point(n, position).map_err(|e| geo(t, "orientation", e))?.into()
+        }
+        _ => {
+            let k = t.kv_u64("numIntersectionOfWalls")?;
+            let pose = DQuat::from_xyzw(orientation[1], orientation[2], orientation[3], orientation[0]);
+            if !(pose.is_finite() && (pose.length() - 1.0).abs() < 1e-6) {
+                return Err(t.err("orientation", "expected a unit quaternion"));
+            }
+            let mut planes = Vec::new();
+            for _ in 0..k {
+                let (point, normal) = if t.peek() == Some("normal") {
+                    let n = t.kv_vec3("normal")?;
+                    (t.kv_vec3("position")?, n)
+                } else {
+                    let p = t.kv_vec3("position")?;
+                    let q = kv_quat4(t, "orientation")?;
+                    (p, normal_of(t, "orientation", q)?)
+                };
+                planes.push((point, normal));
+            }
+            if kind == "IntersectionOfWalls" {
+                // The planes are given relative to the intersection's own pose.
+                let walls = planes
+                    .into_iter()
+                    .map(|(p, n)| InfiniteWall::through_point(pose * n, position + pose * p))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| geo(t, "numIntersectionOfWalls", e))?;
+                IntersectionOfWalls::from_planes(walls).map_err(|e| geo(t, "numIntersectionOfWalls", e))?.into()
+            } else {
+                let mut lines = Vec::new();
+                for (p, n) in planes {
+                    if n.y.abs() > 1e-9 {
+                        return Err(t.err(
+                            "numIntersectionOfWalls",
+                            format!("a profile plane's normal has a component {} out of the (r, z) plane", n.y),
+                        ));
+                    }
+                    let n2 = DVec2::new(n.x, n.z);
+                    lines.push(
+                        HalfPlane::through_point(n2, DVec2::new(p.x, p.z)).map_err(|e| geo(t, "orientation", e))?,
+                    );
+                }
+                let profile = Profile::from_half_planes(lines).map_err(|e| geo(t, "numIntersectionOfWalls", e))?;
+                let axis = normal_of(t, "orientation", orientation)?;
+                AxisymmetricIntersectionOfWalls::new(position, axis, profile).map_err(|e| geo(t, "position", e))?.into()
+            }
+        }
+    };
+    t.expect_end()?;
+    let mut wall = Wall::new(shape).map_err(|e| geo(t, kind, e))?.with_species(species);
+    wall = wall.with_velocity(velocity).map_err(|e| geo(t, "velocity", e))?;
+    if angular_velocity != DVec3::ZERO {
+        wall = wall.with_angular_velocity(angular_velocity, position).map_err(|e| geo(t, "angularVelocity", e))?;
+    }
+    Ok((wall, force))
+}
+
+/// Appends the exact (trailing-block) line of wall `id` (with the total force on it) to
+/// `out`; `sim_time` is the restart's time, against which the wall's clock is compared.
 pub(crate) fn write_wall(out: &mut String, id: usize, wall: &Wall, force: DVec3, sim_time: f64) {
     let _ = write!(out, "{} id {id} indSpecies {}", wall.shape.name(), wall.species);
     match &wall.shape {
@@ -106,8 +308,8 @@ fn kv_vec2(t: &mut Tokens, key: &str) -> Result<DVec2, IoError> {
     Ok(DVec2::new(t.f64(key)?, t.f64(key)?))
 }
 
-/// Parses the restart line of wall `id` (the tokens of the whole line); returns the wall and
-/// the force stored with it. `sim_time` is the restart's time, the wall's clock unless the line
+/// Parses the exact (trailing-block) line of wall `id` (the tokens of the whole line); returns
+/// the wall and the force stored with it. `sim_time` is the restart's time, the wall's clock unless the line
 /// says otherwise.
 pub(crate) fn parse_wall(t: &mut Tokens, id: usize, sim_time: f64) -> Result<(Wall, DVec3), IoError> {
     let kind = t.word("wall type")?;

@@ -163,10 +163,13 @@ fn restart_errors_name_line_and_field() {
     let text = write_restart(&scene(), &OutputSettings::default());
     let p = Path::new("bad.restart");
     let cases = [
-        (text.replace("timeStep 1e-6", "timeStep -1"), ":7: timeStep"),
-        (text.replace("density 2500", "density 0"), ":11: density"),
+        (text.replace("timeStep 1e-6", "timeStep -1"), ":9: timeStep"),
+        (text.replace("density 2500", "density 0"), ": density: "),
         (text.replace("saveCount 500", "saveCount x"), ":2: saveCount"),
-        (text.replace("Particles 3", "Particles 4"), "expected keyword 'BaseParticle', found 'Interactions'"),
+        (
+            text.replace("Particles 3", "Particles 4"),
+            "expected BaseParticle or SphericalParticle, found 'Interactions'",
+        ),
         (text.replace("indSpecies 1 position", "indSpecies 9 position"), "species 9"),
         (text.replace("fileType ONE_FILE", "fileType MANY"), "expected NO_FILE or ONE_FILE"),
         (text.lines().take(5).collect::<Vec<_>>().join("\n"), "bad.restart:"),

@@ -110,7 +110,7 @@ impl Saved {
                 ["AngularVelocity", array(3, vec3s(p.angular_velocity()))],
                 ["Species", array(1, p.species().iter().map(|&s| f64::from(s)).collect())],
                 ["ID", array(1, p.id().iter().map(|&i| i as f64).collect())],
-                ["Xi", array(1, p.xi().to_vec())],
+                ["Xi", array(1, (0..n).map(|i| p.info(i)).collect())],
                 ["Fixed", array(1, p.fixed().iter().map(|&f| f64::from(u8::from(f))).collect())],
             ],
             "cell_arrays": [],

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
 
 use crate::faults;
-use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
+use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, RestartExtras, VtkFormat, VtkOutput, read_restart};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
@@ -307,14 +307,19 @@ fn try_run(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> Result<ExitCode, BoxError> {
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let (mut sim, mut settings, lengths, restart_extras) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
-            (r.sim, r.settings, r.file_lengths)
+            if !args.quiet {
+                for note in &r.notes {
+                    eprintln!("{name}: {}: {note}", path.display());
+                }
+            }
+            (r.sim, r.settings, r.file_lengths, r.extras)
         }
         None => {
             let (sim, settings) = build()?;
-            (sim, settings, None)
+            (sim, settings, None, RestartExtras::default())
         }
     };
     if let Some(t) = args.tmax {
@@ -342,7 +347,9 @@ fn try_run(
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut out = FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?;
+    let mut out =
+        FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
+    let settings = *out.settings();
     let mut vtk = if args.vtk {
         Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(args.vtk_format.into()))
     } else {

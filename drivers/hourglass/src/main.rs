@@ -175,9 +175,9 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, -NECK_Z)?)?;
     sim.set_time_step(tc / 50.0)?;
     sim.set_time_max(if a.dim == 2 { 2.0 } else { 10.0 })?;
-    let mut settings = OutputSettings::every(500);
-    settings.fstat = FileSpec::every(5000);
-    Ok((sim, settings))
+    // .fstat with every .data record: MercuryCG's fstatistics pairs the two files' records by
+    // their order.
+    Ok((sim, OutputSettings::every(500)))
 }
 
 fn main() -> ExitCode {

@@ -1872,6 +1872,18 @@ impl<'a> Builder<'a> {
             ene: spec(FileName::Ene, "ene_save_count", o.ene_save_count)?,
             restart: spec(FileName::Restart, "restart_save_count", o.restart_save_count)?,
         };
+        if !settings.fstat_matches_data() {
+            let key = if o.fstat_save_count.is_some() { "fstat_save_count" } else { "data_save_count" };
+            return Err(cx.err(
+                &p.key(key),
+                format!(
+                    "the .fstat interval ({}) differs from the .data interval ({}): MercuryCG's fstatistics pairs \
+                     the records of the two files by their order, so .fstat is written with every .data record; \
+                     give both the same interval, or leave one file out",
+                    settings.fstat.save_count, settings.data.save_count
+                ),
+            ));
+        }
         let vtk = match (o.vtk.unwrap_or(false), o.vtk_format) {
             (true, f) => Some(match f.unwrap_or(VtkFormatName::Ascii) {
                 VtkFormatName::Ascii => VtkFormat::Ascii,

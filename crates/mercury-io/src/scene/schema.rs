@@ -562,7 +562,7 @@ pub struct ParticleDef {
     pub angular_velocity: Option<Vector>,
     /// Fixed in space (default false).
     pub fixed: Option<bool>,
-    /// User value written in the `.data` file's info column (default 0).
+    /// User value written in the `.data` file's info column (default: the species index).
     pub xi: Option<f64>,
 }
 
@@ -905,7 +905,8 @@ pub struct OutputDef {
     pub files: Option<Vec<FileName>>,
     /// `.data` interval, overriding `save_count`.
     pub data_save_count: Option<u64>,
-    /// `.fstat` interval.
+    /// `.fstat` interval: with `.data` written, it must equal `.data`'s (MercuryCG's
+    /// `fstatistics` pairs the two files' records by their order).
     pub fstat_save_count: Option<u64>,
     /// `.ene` interval.
     pub ene_save_count: Option<u64>,
