@@ -301,8 +301,8 @@ fn restart_mercurydpm(dir: &Path) -> anyhow::Result<Vec<Check>> {
     // mercury's own restarts.
     let runs: [(&str, &str, &[&str], &str); 4] = [
         ("free fall (in wall contact)", "free_fall", &["--tmax", "0.101"], "free_fall"),
-        ("chute", "chute", &["--tmax", "0.02"], "chute"),
-        ("hourglass 2D", "hourglass", &["--dim", "2", "--tmax", "0.02"], "hourglass_2d"),
+        ("chute", "chute", &["--tmax", "3"], "chute"),
+        ("hourglass 2D", "hourglass", &["--dim", "2", "--tmax", "0.3"], "hourglass_2d"),
         ("hourglass 3D", "hourglass", &["--dim", "3", "--tmax", "0.005"], "hourglass_3d"),
     ];
     for (what, bin, args, name) in runs {
@@ -373,4 +373,33 @@ fn restart_mercurydpm(dir: &Path) -> anyhow::Result<Vec<Check>> {
         ));
     }
     Ok(checks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The comparison sees a pair written from the wrong side and a wall turned around.
+    #[test]
+    fn the_comparison_finds_swapped_ids_and_a_turned_wall() {
+        let path = testdata_dir("mercurydpm").join("samples/HourGlass2D.restart");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let r = parse_restart(&path, &text).unwrap();
+        let back = write_restart_with(&r.sim, &r.settings, None, &r.extras);
+        assert!(compare(&check(&back).0, &r.sim).is_empty());
+        let line = back.lines().find(|l| l.contains("Interaction particleIds")).unwrap();
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let swapped =
+            line.replacen(&format!("particleIds {} {}", t[2], t[3]), &format!("particleIds {} {}", t[3], t[2]), 1);
+        let bad = compare(&check(&back.replacen(line, &swapped, 1)).0, &r.sim);
+        assert!(
+            bad.iter().any(|b| b.contains("not below")) && bad.iter().any(|b| b.contains("gravity + interactions")),
+            "{bad:?}"
+        );
+        let wall = back.lines().find(|l| l.starts_with("InfiniteWall id 1 ")).unwrap();
+        let turned = wall.replacen("orientation 1 0 -0 0", "orientation 0 0 1 0", 1);
+        assert_ne!(turned, wall);
+        let bad = compare(&check(&back.replacen(wall, &turned, 1)).0, &r.sim);
+        assert!(bad.iter().any(|b| b.starts_with("wall 1: plane")), "{bad:?}");
+    }
 }

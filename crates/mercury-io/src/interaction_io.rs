@@ -34,6 +34,7 @@ use mercury_core::contact::{AdhesionModel, ContactHistory, NormalModel, PairLaw}
 use crate::IoError;
 use crate::num::fmt_exact as x;
 use crate::parse::Tokens;
+use crate::species_io::friction_kind;
 
 fn v3(v: DVec3) -> String {
     format!("{} {} {}", x(v.x), x(v.y), x(v.z))
@@ -52,9 +53,10 @@ pub(crate) struct Parts {
     pub was_in_contact: bool,
 }
 
-/// The parts MercuryDPM's interaction class for `law` writes and reads.
-pub(crate) fn parts(law: &PairLaw) -> Parts {
-    let friction = law.friction.kind();
+/// The parts MercuryDPM's interaction class for `law` writes and reads; `spin`: the pair's
+/// MercuryDPM class is the full friction one (`species_io::friction_kind`).
+pub(crate) fn parts(law: &PairLaw, spin: bool) -> Parts {
+    let friction = friction_kind(&law.friction, spin);
     Parts {
         max_overlap: matches!(law.normal, NormalModel::LinearPlasticViscoelastic(_)),
         sliding: !friction.is_empty(),
@@ -66,8 +68,8 @@ pub(crate) fn parts(law: &PairLaw) -> Parts {
 /// MercuryDPM's class name of the interaction of `law` (`Interaction<...>::getName`): normal,
 /// friction and adhesive part + `Interaction`. The Mindlin rolling-torsion interaction calls
 /// its friction part `Friction` (`MindlinRollingTorsionInteraction::getBaseName`).
-pub(crate) fn interaction_name(law: &PairLaw) -> String {
-    let friction = match law.friction.kind() {
+pub(crate) fn interaction_name(law: &PairLaw, spin: bool) -> String {
+    let friction = match friction_kind(&law.friction, spin) {
         "MindlinRollingTorsion" => "Friction",
         k => k,
     };
@@ -100,18 +102,19 @@ pub(crate) struct BodyInteraction {
     pub history: ContactHistory,
 }
 
-/// Appends the body line of `c` for a contact governed by `law` at step `steps`.
-pub(crate) fn write_body(out: &mut String, law: &PairLaw, steps: u64, c: &BodyInteraction) {
+/// Appends the body line of `c` for a contact governed by `law` (in the full friction class
+/// with `spin`) at step `steps`.
+pub(crate) fn write_body(out: &mut String, law: &PairLaw, spin: bool, steps: u64, c: &BodyInteraction) {
     let (key, i) = match c.partner {
         BodyPartner::Particle(i) => ("particleIds", i),
         BodyPartner::Wall(w) => ("particleWallIds", w),
     };
-    let _ = write!(out, "{} {key} {} {i} timeStamp {steps}", interaction_name(law), c.p);
+    let _ = write!(out, "{} {key} {} {i} timeStamp {steps}", interaction_name(law, spin), c.p);
     if let Some(cp) = c.contact_point {
         let _ = write!(out, " contactPoint {}", v3(cp));
     }
     let _ = write!(out, " force {} torque {}", v3(c.force), v3(c.torque));
-    let p = parts(law);
+    let p = parts(law, spin);
     let h = &c.history;
     if p.max_overlap {
         let _ = write!(out, " maxOverlap {}", x(h.max_overlap));
@@ -157,19 +160,21 @@ fn flag(t: &mut Tokens, key: &str) -> Result<bool, IoError> {
     }
 }
 
-/// Reads the rest of a body line after [`parse_head`], with the parts of the pair's `law`.
+/// Reads the rest of a body line after [`parse_head`], with the parts of the pair's `law`
+/// (`spin`: in the full friction class).
 pub(crate) fn parse_tail(
     t: &mut Tokens,
     p_id: u64,
     partner: BodyPartner,
     law: &PairLaw,
+    spin: bool,
 ) -> Result<BodyInteraction, IoError> {
     t.key("timeStamp")?;
     t.step_count("timeStamp")?;
     let contact_point = if t.peek() == Some("contactPoint") { Some(t.kv_vec3("contactPoint")?) } else { None };
     let force = t.kv_vec3("force")?;
     let torque = t.kv_vec3("torque")?;
-    let p = parts(law);
+    let p = parts(law, spin);
     let mut history = ContactHistory::default();
     if p.max_overlap {
         history.max_overlap = t.kv_f64("maxOverlap")?;
@@ -200,13 +205,13 @@ pub(crate) struct Exact {
 }
 
 /// Appends the trailing line of a contact: the exact forces, the image (if any) and the
-/// history parts `law`'s body line does not carry (where not zero).
-pub(crate) fn write_exact(out: &mut String, law: &PairLaw, e: &Exact, history: &ContactHistory) {
+/// history parts `law`'s body line (with `spin`) does not carry (where not zero).
+pub(crate) fn write_exact(out: &mut String, law: &PairLaw, spin: bool, e: &Exact, history: &ContactHistory) {
     let _ = write!(out, "normalForce {} tangentialForce {}", x(e.normal_force), v3(e.tangential_force));
     if e.image != [0; 3] {
         let _ = write!(out, " image {} {} {}", e.image[0], e.image[1], e.image[2]);
     }
-    let p = parts(law);
+    let p = parts(law, spin);
     if !p.sliding && history.sliding != DVec3::ZERO {
         let _ = write!(out, " slidingSpring {}", v3(history.sliding));
     }
@@ -281,7 +286,7 @@ mod tests {
 
     #[test]
     fn names_and_parts_follow_mercurydpm() {
-        let names: Vec<String> = laws().iter().map(interaction_name).collect();
+        let names: Vec<String> = laws().iter().map(|l| interaction_name(l, false)).collect();
         assert_eq!(
             names,
             [
@@ -309,7 +314,7 @@ mod tests {
                 torque: DVec3::ZERO,
                 history: h,
             };
-            write_body(&mut s, law, 77, &c);
+            write_body(&mut s, law, false, 77, &c);
             s
         };
         let all = laws();
@@ -331,9 +336,9 @@ mod tests {
             let text = line(law);
             let mut t = Tokens::new(Path::new("x.restart"), 3, text.trim_end());
             let (p, partner) = parse_head(&mut t).unwrap();
-            let back = parse_tail(&mut t, p, partner, law).unwrap();
+            let back = parse_tail(&mut t, p, partner, law, false).unwrap();
             let mut again = String::new();
-            write_body(&mut again, law, 77, &back);
+            write_body(&mut again, law, false, 77, &back);
             assert_eq!(again, text);
         }
     }
@@ -344,14 +349,14 @@ mod tests {
         let h = ContactHistory { sliding: DVec3::new(1.0, 2.0, 3.0), max_overlap: 0.5, ..Default::default() };
         let e = Exact { normal_force: 0.25, tangential_force: DVec3::new(0.0, -1.0, 0.0), image: [1, 0, -1] };
         let mut s = String::new();
-        write_exact(&mut s, &all[0], &e, &h);
+        write_exact(&mut s, &all[0], false, &e, &h);
         assert_eq!(s, "normalForce 0.25 tangentialForce 0 -1 0 image 1 0 -1 slidingSpring 1 2 3 maxOverlap 0.5\n");
         let mut back = ContactHistory::default();
         let mut t = Tokens::new(Path::new("x.restart"), 9, s.trim_end());
         assert_eq!(parse_exact(&mut t, &mut back).unwrap(), e);
         assert_eq!(back, h);
         let mut s = String::new();
-        write_exact(&mut s, &all[1], &e, &h);
+        write_exact(&mut s, &all[1], false, &e, &h);
         assert!(!s.contains("slidingSpring"), "{s}");
         let mut t = Tokens::new(Path::new("x.restart"), 9, "normalForce 1 tangentialForce 0 0 0 spring 1");
         let err = parse_exact(&mut t, &mut back).unwrap_err().to_string();

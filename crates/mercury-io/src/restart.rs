@@ -180,6 +180,10 @@ pub struct MercuryDpmExtras {
     pub boundaries: Vec<String>,
     /// Lines after the interactions: the `hGrid` line, a driver's own line (`Chute::write`).
     pub tail: Vec<String>,
+    /// Species given in MercuryDPM's full friction class (`...FrictionSpecies`) with zero
+    /// rolling and torsion parts, which mercury holds as sliding laws: written back in that
+    /// class (with zero parts, and rolling and torsion springs in their interactions).
+    pub full_friction: Vec<usize>,
 }
 
 impl MercuryDpmExtras {
@@ -357,7 +361,7 @@ pub fn write_restart_with(
     // A JKR law's MercuryDPM stiffness is given at the effective radius of two particles of
     // the mean radius.
     let mean_radius = if p.is_empty() { 1.0 } else { p.radius().iter().sum::<f64>() / p.len() as f64 };
-    species_io::write_species_mdpm(&mut o, sim.species(), 0.5 * mean_radius);
+    species_io::write_species_mdpm(&mut o, sim.species(), 0.5 * mean_radius, &mdpm.full_friction);
 
     let _ = writeln!(o, "Walls {}", sim.walls().len());
     for (i, w) in sim.walls().iter().enumerate() {
@@ -411,7 +415,7 @@ pub fn write_restart_with(
         }
     }
 
-    let exact_interactions = write_interactions(&mut o, sim);
+    let exact_interactions = write_interactions(&mut o, sim, &mdpm.full_friction);
     for line in &mdpm.tail {
         let _ = writeln!(o, "{line}");
     }
@@ -490,7 +494,9 @@ fn boundary_lines(sim: &Simulation) -> Vec<String> {
 
 /// Writes the `Interactions` block and returns the trailing block's lines for it. Each pair
 /// is written from the side of the particle with the lower id (MercuryDPM's `P`).
-fn write_interactions(o: &mut String, sim: &Simulation) -> String {
+fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize]) -> String {
+    // The class of a pair is that of its mixed species: the higher species index's.
+    let spin = |a: u32, b: usize| full_friction.contains(&(a as usize).max(b));
     let p = sim.particles();
     let (ids, x_, r, sp) = (p.id(), p.position(), p.radius(), p.species());
     let (pairs, walls) = (sim.pair_contacts(), sim.wall_contacts());
@@ -499,6 +505,7 @@ fn write_interactions(o: &mut String, sim: &Simulation) -> String {
     for c in &pairs {
         let (i, j) = (c.i as usize, c.j as usize);
         let law = sim.species().pair(sp[i] as usize, sp[j] as usize);
+        let spin = spin(sp[i], sp[j] as usize);
         let (n, dist) = unit_or_zero(x_[i] - (x_[j] + image_shift(sim, c.image)));
         let half = 0.5 * (r[i] + r[j] - dist);
         let f = n * c.normal_force + c.tangential_force;
@@ -530,13 +537,14 @@ fn write_interactions(o: &mut String, sim: &Simulation) -> String {
             let image = c.image.map(|s| -s);
             (body, Exact { normal_force: c.normal_force, tangential_force: -c.tangential_force, image }, h)
         };
-        interaction_io::write_body(o, law, sim.steps(), &body);
-        interaction_io::write_exact(&mut exact, law, &e, &history);
+        interaction_io::write_body(o, law, spin, sim.steps(), &body);
+        interaction_io::write_exact(&mut exact, law, spin, &e, &history);
     }
     for c in &walls {
         let i = c.particle as usize;
         let wall = &sim.walls()[c.wall as usize];
         let law = sim.species().pair(sp[i] as usize, wall.species);
+        let spin = spin(sp[i], wall.species);
         // The normal from the wall to the particle, at any distance (as `contact_details`).
         let (n, overlap) = match wall.shape.contact(x_[i], f64::INFINITY) {
             Some(wc) => (-wc.normal, r[i] - wc.distance),
@@ -550,9 +558,9 @@ fn write_interactions(o: &mut String, sim: &Simulation) -> String {
             torque: DVec3::ZERO,
             history: c.history,
         };
-        interaction_io::write_body(o, law, sim.steps(), &body);
+        interaction_io::write_body(o, law, spin, sim.steps(), &body);
         let e = Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3] };
-        interaction_io::write_exact(&mut exact, law, &e, &c.history);
+        interaction_io::write_exact(&mut exact, law, spin, &e, &c.history);
     }
     exact
 }
@@ -725,7 +733,7 @@ fn parse_particle_extras(path: &Path, lines: &[(usize, &str)]) -> Result<Particl
     Ok(m)
 }
 
-fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
+fn read_file_line(t: &mut Tokens, key: &str, revision: &str) -> Result<FileSpec, IoError> {
     t.key(key)?;
     if t.peek() == Some("name") {
         t.kv_word("name")?;
@@ -742,6 +750,10 @@ fn read_file_line(t: &mut Tokens, key: &str) -> Result<FileSpec, IoError> {
     let save_count = t.kv_u64("saveCount")?;
     if save_count == 0 {
         return Err(t.err("saveCount", "expected an integer >= 1, found 0"));
+    }
+    // MercuryDPM always writes the counter; mercury's layout 1 did not.
+    if t.peek() != Some("counter") && revision.starts_with("mercury") {
+        return Err(layout_one(t, "counter", revision));
     }
     let counter = t.kv_u64("counter")?;
     let last_saved = if t.peek() == Some("lastSavedTimeStep") { Some(t.kv_u64("lastSavedTimeStep")?) } else { None };
@@ -776,6 +788,7 @@ fn count(t: &mut Tokens, key: &str) -> Result<usize, IoError> {
 }
 
 fn layout_one(t: &Tokens, field: &str, revision: &str) -> IoError {
+    let revision = if revision.is_empty() { "an earlier mercury" } else { revision };
     t.err(
         field,
         format!(
@@ -912,7 +925,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         t.kv_u64("runNumber")?;
     }
     let name = t.kv_word("name")?.to_string();
-    let mut revision = "an earlier mercury";
+    let mut revision = "";
     while let Some(w) = t.peek() {
         t.word("header")?;
         if w == "revision" {
@@ -921,10 +934,10 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     }
     let mut sim = Simulation::new(name);
 
-    let data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile")?;
-    let fstat = read_file_line(&mut lines.next_tokens("fStatFile")?, "fStatFile")?;
-    let ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile")?;
-    let restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile")?;
+    let data = read_file_line(&mut lines.next_tokens("dataFile")?, "dataFile", revision)?;
+    let fstat = read_file_line(&mut lines.next_tokens("fStatFile")?, "fStatFile", revision)?;
+    let ene = read_file_line(&mut lines.next_tokens("eneFile")?, "eneFile", revision)?;
+    let restart = read_file_line(&mut lines.next_tokens("restartFile")?, "restartFile", revision)?;
     let settings = OutputSettings { data, fstat, ene, restart };
     let mut t = lines.next_tokens("statFile")?;
     if t.peek() == Some("xMin") {
@@ -1033,12 +1046,14 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         Some(exact) => {
             // The body's species lines (MercuryDPM's view) are checked for their shape; the
             // exact section is what mercury reads.
+            let mut words = Vec::new();
             for k in 0..n_species {
                 let t = lines.next_tokens("species")?;
                 let w = t.peek().unwrap_or("");
                 if !w.ends_with("Species") || w.ends_with("MixedSpecies") {
                     return Err(t.err("species", format!("expected species {k}, found '{w}'")));
                 }
+                words.push(w);
                 for _ in 0..k {
                     let t = lines.next_tokens("mixed species")?;
                     if !t.peek().unwrap_or("").ends_with("MixedSpecies") {
@@ -1047,11 +1062,17 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                 }
             }
             read_exact_species(path, exact, n_species, &mut sim)?;
+            for (k, w) in words.iter().enumerate() {
+                if sim.species().get(k).is_some_and(|s| species_io::is_full_friction_without_spin(w, s)) {
+                    mdpm.full_friction.push(k);
+                }
+            }
         }
         None => {
-            let table = species_io::parse_species_mdpm(&mut lines, n_species)?;
+            let (table, full) = species_io::parse_species_mdpm(&mut lines, n_species)?;
             *sim.species_mut() = table;
             sim.compute_all_masses();
+            mdpm.full_friction = full;
         }
     }
 
@@ -1166,7 +1187,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     for k in 0..n_int {
         let mut t = lines.next_tokens("interaction")?;
         let exact = exact_int.map(|e| e[k]);
-        match read_interaction(&mut t, path, &sim, &index_of_id, exact)? {
+        match read_interaction(&mut t, path, &sim, &index_of_id, exact, &mdpm.full_friction)? {
             Contact::Pair(c) => {
                 if !seen_pairs.insert((c.i, c.j, c.image)) {
                     return Err(t.err("particleIds", "this interaction is listed twice"));
@@ -1258,7 +1279,7 @@ fn parse_particle(
         t.step_count("timeStamp")?;
     }
     if t.peek() == Some("invInertia") {
-        return Err(layout_one(t, "invInertia", "an earlier mercury"));
+        return Err(layout_one(t, "invInertia", ""));
     }
     t.expect_end()?;
     let species = u32::try_from(species).map_err(|_| t.err("indSpecies", "index too large"))?;
@@ -1304,6 +1325,7 @@ fn read_interaction(
     sim: &Simulation,
     index_of_id: &HashMap<u64, u32>,
     exact: Option<(usize, &str)>,
+    full_friction: &[usize],
 ) -> Result<Contact, IoError> {
     let (p_id, partner) = interaction_io::parse_head(t)?;
     let lookup = |t: &Tokens, id: u64| {
@@ -1312,22 +1334,24 @@ fn read_interaction(
     let pi = lookup(t, p_id)?;
     let particles = sim.particles();
     let sp = particles.species();
-    let (law, partner_index): (&PairLaw, Result<u32, u32>) = match partner {
+    let (law, partner_index, other): (&PairLaw, Result<u32, u32>, usize) = match partner {
         BodyPartner::Particle(id) => {
             let j = lookup(t, id)?;
             if j == pi {
                 return Err(t.err("particleIds", format!("particle id {id} in contact with itself")));
             }
-            (sim.species().pair(sp[pi as usize] as usize, sp[j as usize] as usize), Ok(j))
+            let sj = sp[j as usize] as usize;
+            (sim.species().pair(sp[pi as usize] as usize, sj), Ok(j), sj)
         }
         BodyPartner::Wall(w) => {
             let wall = usize::try_from(w).ok().and_then(|w| sim.walls().get(w)).ok_or_else(|| {
                 t.err("particleWallIds", format!("no wall has id {w} (there are {})", sim.walls().len()))
             })?;
-            (sim.species().pair(sp[pi as usize] as usize, wall.species), Err(w as u32))
+            (sim.species().pair(sp[pi as usize] as usize, wall.species), Err(w as u32), wall.species)
         }
     };
-    let body = interaction_io::parse_tail(t, p_id, partner, law)?;
+    let spin = full_friction.contains(&(sp[pi as usize] as usize).max(other));
+    let body = interaction_io::parse_tail(t, p_id, partner, law, spin)?;
     let mut history = body.history;
     let x_ = particles.position();
     // Exact values from the trailing block, or MercuryDPM's force split by the geometry.

@@ -132,8 +132,25 @@ fn spin_text(out: &mut String, f: &FrictionModel) {
     four_text(out, "torsion", o);
 }
 
-fn friction_text(out: &mut String, f: &FrictionModel) {
-    match f.kind() {
+/// MercuryDPM's friction class of `f`: [`FrictionModel::kind`], or with `spin` the full
+/// `Friction` (`MindlinRollingTorsion`) class with zero rolling and torsion parts. A MercuryDPM
+/// species of a full class whose rolling and torsion coefficients are zero is a sliding law
+/// in mercury (zero parts are absent); `spin` writes it back in its class.
+pub(crate) fn friction_kind(f: &FrictionModel, spin: bool) -> &'static str {
+    match (f.kind(), spin) {
+        ("" | "SlidingFriction", true) => "Friction",
+        ("Mindlin", true) => "MindlinRollingTorsion",
+        (k, _) => k,
+    }
+}
+
+/// MercuryDPM's class of a law without the `Species` suffix (see [`friction_kind`]).
+fn class(law: &PairLaw, spin: bool) -> String {
+    format!("{}{}{}", law.normal.kind(), friction_kind(&law.friction, spin), law.adhesion.kind())
+}
+
+fn friction_text(out: &mut String, f: &FrictionModel, kind: &str) {
+    match kind {
         "" => {}
         "SlidingFriction" => four_text(out, "sliding", sliding_four(&f.tangential)),
         "Friction" => {
@@ -152,7 +169,7 @@ fn friction_text(out: &mut String, f: &FrictionModel) {
                     ],
                 );
             }
-            if f.kind() == "MindlinRollingTorsion" {
+            if kind == "MindlinRollingTorsion" {
                 spin_text(out, f);
             }
         }
@@ -176,23 +193,32 @@ fn adhesion_text(out: &mut String, a: &AdhesionModel, layout: Layout) {
     }
 }
 
-fn law_text(out: &mut String, law: &PairLaw, layout: Layout) {
+fn law_text(out: &mut String, law: &PairLaw, layout: Layout, spin: bool) {
     normal_text(out, &law.normal, layout);
-    friction_text(out, &law.friction);
+    friction_text(out, &law.friction, friction_kind(&law.friction, spin));
     adhesion_text(out, &law.adhesion, layout);
 }
 
 /// The restart line of species `id` (without newline).
 pub(crate) fn species_line(id: usize, s: &Species, layout: Layout) -> String {
-    let mut o = format!("{} id {id} density {}", s.kind(), x(s.density));
-    law_text(&mut o, &s.pair_law(), layout);
+    species_line_in(id, s, layout, false)
+}
+
+fn species_line_in(id: usize, s: &Species, layout: Layout, spin: bool) -> String {
+    let law = s.pair_law();
+    let mut o = format!("{}Species id {id} density {}", class(&law, spin), x(s.density));
+    law_text(&mut o, &law, layout, spin);
     o
 }
 
 /// The restart line of the pair `(a, b)`, `a > b` (without newline).
 pub(crate) fn mixed_line(a: usize, b: usize, law: &PairLaw, layout: Layout) -> String {
-    let mut o = format!("{}MixedSpecies idA {a} idB {b}", law.kind());
-    law_text(&mut o, law, layout);
+    mixed_line_in(a, b, law, layout, false)
+}
+
+fn mixed_line_in(a: usize, b: usize, law: &PairLaw, layout: Layout, spin: bool) -> String {
+    let mut o = format!("{}MixedSpecies idA {a} idB {b}", class(law, spin));
+    law_text(&mut o, law, layout, spin);
     o
 }
 
@@ -212,27 +238,50 @@ pub(crate) fn write_species(out: &mut String, table: &SpeciesTable) {
 /// Writes MercuryDPM's species block (the restart body): `Species N`, then each species `k`
 /// followed by its `k` mixed species with species `0 .. k-1` (`idA k idB b`), overridden or
 /// not: MercuryDPM's reader takes exactly `k` mixed species after species `k`. A JKR law's
-/// stiffness is given at the effective radius `jkr_radius`.
-pub(crate) fn write_species_mdpm(out: &mut String, table: &SpeciesTable, jkr_radius: f64) {
+/// stiffness is given at the effective radius `jkr_radius`. The species in `full_friction`
+/// (and their mixed species) are written in the full friction class (see [`friction_kind`]).
+pub(crate) fn write_species_mdpm(out: &mut String, table: &SpeciesTable, jkr_radius: f64, full_friction: &[usize]) {
     let layout = Layout::MercuryDpm { jkr_radius };
     let _ = writeln!(out, "Species {}", table.len());
     for (i, s) in table.iter().enumerate() {
-        let _ = writeln!(out, "{}", species_line(i, s, layout));
+        let spin = full_friction.contains(&i);
+        let _ = writeln!(out, "{}", species_line_in(i, s, layout, spin));
         for b in 0..i {
-            let _ = writeln!(out, "{}", mixed_line(i, b, table.pair(i, b), layout));
+            let _ = writeln!(out, "{}", mixed_line_in(i, b, table.pair(i, b), layout, spin));
         }
     }
 }
 
+/// Whether a body species line of type `word` is a full friction class that mercury's law
+/// `s` holds without rolling and torsion parts (zero in the file).
+pub(crate) fn is_full_friction_without_spin(word: &str, s: &Species) -> bool {
+    let full = word
+        .strip_suffix("Species")
+        .and_then(|name| {
+            let normal = NORMAL_KINDS.iter().find(|k| name.starts_with(**k))?;
+            let rest = &name[normal.len()..];
+            Some(rest.starts_with("Friction") || rest.starts_with("MindlinRollingTorsion"))
+        })
+        .unwrap_or(false);
+    full && !matches!(s.friction.kind(), "Friction" | "MindlinRollingTorsion")
+}
+
 /// Reads MercuryDPM's species block after its `Species N` line: `n` species, each followed by
 /// its mixed species with every lower-index species (in order `idB = 0 .. k-1`). A mixed
-/// species that differs from mercury's own mix of the two species overrides the pair.
-pub(crate) fn parse_species_mdpm(lines: &mut Lines, n: usize) -> Result<SpeciesTable, IoError> {
+/// species that differs from mercury's own mix of the two species overrides the pair. Also
+/// returns the species of a full friction class without rolling and torsion parts
+/// ([`is_full_friction_without_spin`]).
+pub(crate) fn parse_species_mdpm(lines: &mut Lines, n: usize) -> Result<(SpeciesTable, Vec<usize>), IoError> {
     let mut table = SpeciesTable::new();
+    let mut full = Vec::new();
     for k in 0..n {
         let mut t = lines.next_tokens("species")?;
+        let word = t.peek().unwrap_or("");
         match parse_line(&mut t, Layout::MercuryDpm { jkr_radius: 0.0 })? {
             SpeciesLine::Species(id, s) if id == k => {
+                if is_full_friction_without_spin(word, &s) {
+                    full.push(k);
+                }
                 table.add(s);
             }
             SpeciesLine::Species(id, _) => return Err(t.err("id", format!("expected species id {k}, found {id}"))),
@@ -260,7 +309,7 @@ pub(crate) fn parse_species_mdpm(lines: &mut Lines, n: usize) -> Result<SpeciesT
             }
         }
     }
-    Ok(table)
+    Ok((table, full))
 }
 
 /// One parsed line of the species section.

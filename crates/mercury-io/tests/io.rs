@@ -7,7 +7,7 @@ use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
 use mercury_core::geometry::Wall;
 use mercury_core::{Dimension, NoHooks, NoOutput, Particle, Simulation};
 use mercury_io::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
-use mercury_io::{OutputSettings, parse_data, parse_ene, parse_restart, write_restart};
+use mercury_io::{FileOutput, FileSpec, OutputSettings, parse_data, parse_ene, parse_restart, write_restart};
 
 /// A small 3D scene with two species (one mixed pair overridden), a wall, three particles in
 /// contact (one fixed), run for a few steps so that forces and contacts exist.
@@ -181,4 +181,39 @@ fn restart_errors_name_line_and_field() {
         assert!(err.contains(expect), "expected '{expect}' in: {err}");
         assert!(err.starts_with("bad.restart"), "the file is named: {err}");
     }
+}
+
+/// With `.data` and `.fstat` both on, `.fstat` is written with every `.data` record (MercuryCG's
+/// `fstatistics` pairs the two files' records by order), whatever interval it was given.
+#[test]
+fn fstat_records_coincide_with_data_records() {
+    let mut s = OutputSettings::every(4);
+    s.fstat = FileSpec::every(10);
+    assert!(!s.fstat_matches_data());
+    assert_eq!(s.aligned().fstat.save_count, 4);
+    let mut no_data = s;
+    no_data.data = FileSpec::none();
+    assert_eq!(no_data.aligned().fstat.save_count, 10, "alone, .fstat keeps its interval");
+    let dir = std::env::temp_dir().join(format!("mercury-io-fstat-{}", std::process::id()));
+    let mut out = FileOutput::new(&dir, "scene", s).unwrap();
+    assert_eq!(out.settings().fstat.save_count, 4);
+    let mut sim = scene();
+    sim.set_time_max(sim.time() + 2.1e-5).unwrap();
+    sim.solve(&mut NoHooks, &mut out).unwrap();
+    let data = parse_data(&dir.join("scene.data"), &std::fs::read_to_string(dir.join("scene.data")).unwrap()).unwrap();
+    let fstat = std::fs::read_to_string(dir.join("scene.fstat")).unwrap();
+    let fstat_times: Vec<f64> = fstat
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .step_by(3)
+        .map(|l| l[2..].split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    let data_times: Vec<f64> = data.iter().map(|d| d.time).collect();
+    assert!(data_times.len() > 3);
+    assert_eq!(fstat_times, data_times);
+    assert_eq!(
+        (out.settings().data.counter, out.settings().fstat.counter),
+        (data_times.len() as u64, data_times.len() as u64)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -245,6 +245,13 @@ fn output_files_and_intervals() {
     assert!(e.contains("output.save_count") && e.contains("expected a whole number >= 1"), "{e}");
     let e = build_err(&format!("{HEAD}[output]\nfiles = [\"data\", \"log\"]\n"));
     assert!(e.contains("output.files") && e.contains("unknown variant `log`") && e.contains("`restart`"), "{e}");
+    // .fstat must coincide with .data (MercuryCG pairs the records by order) when both are on.
+    let e = build_err(&format!("{HEAD}[output]\nsave_count = 500\nfstat_save_count = 5000\n"));
+    assert!(e.contains("output.fstat_save_count") && e.contains("fstatistics pairs"), "{e}");
+    let e = build_err(&format!("{HEAD}[output]\nfstat_save_count = 500\ndata_save_count = 50\n"));
+    assert!(e.contains("output.fstat_save_count") && e.contains("(500) differs from the .data interval (50)"), "{e}");
+    let b = build(&format!("{HEAD}[output]\nfiles = [\"fstat\"]\nfstat_save_count = 5000\ndata_save_count = 50\n"));
+    assert_eq!(b.settings.fstat.save_count, 5000, "without .data, .fstat keeps its own interval");
 }
 
 // ----- flow tables: insertion, deletion, rough_base, row_fill, wall_change, gravity, escape -----
