@@ -1218,6 +1218,26 @@ mod tests {
         }
     }
 
+    /// mercury's gold restart files (testdata/<case>/) pass the checker: MercuryDPM reads them
+    /// as written (the check beside `cargo xtask bless` for their format).
+    #[test]
+    fn mercurys_gold_restarts_have_no_findings() {
+        let root = crate::util::testdata_dir("");
+        let mut n = 0;
+        for case in ["free_fall", "free_fall_fixed_particle", "elastic_collision", "inelastic_collision"] {
+            for e in std::fs::read_dir(root.join(case)).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "restart") {
+                    let (v, findings) = check(&std::fs::read_to_string(&p).unwrap());
+                    assert!(findings.is_empty(), "{}: {findings:?}", p.display());
+                    assert!(!v.particles.is_empty() && !v.hgrid, "{}", p.display());
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 4);
+    }
+
     /// The 0.14 gold file (an older revision) has no backgroundDrag: MercuryDPM 1.0 reads its
     /// writeVTK key as the drag's and drops the rest of that line, and nothing else.
     #[test]
