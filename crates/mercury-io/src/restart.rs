@@ -580,6 +580,9 @@ impl<'a> Trailing<'a> {
     }
 }
 
+/// A section being read: its name, the line of its header and its lines.
+type OpenSection<'a> = (String, usize, Vec<(usize, &'a str)>);
+
 /// Splits the trailing block (starting with its marker line at 1-based line `first`).
 fn parse_trailing<'a>(path: &Path, text: &'a str, first: usize) -> Result<Trailing<'a>, IoError> {
     let err = |line: usize, field: &str, message: String| IoError::Format {
@@ -589,9 +592,9 @@ fn parse_trailing<'a>(path: &Path, text: &'a str, first: usize) -> Result<Traili
         message,
     };
     let mut t = Trailing::default();
-    let mut current: Option<(String, usize, Vec<(usize, &'a str)>)> = None;
+    let mut current: Option<OpenSection<'a>> = None;
     let mut seen = HashSet::new();
-    let finish = |t: &mut Trailing<'a>, c: Option<(String, usize, Vec<(usize, &'a str)>)>| {
+    let finish = |t: &mut Trailing<'a>, c: Option<OpenSection<'a>>| {
         if let Some((name, _, lines)) = c {
             match RESERVED_SECTIONS.iter().find(|r| **r == name) {
                 Some(r) => {
@@ -857,7 +860,7 @@ fn parse_boundary(t: &mut Tokens, sim: &Simulation, b: &mut Boundaries) -> Resul
     };
     // The planes are n . x = distance with n scaled to unit length (scaleFactor = 1/|n|).
     let unit = n[a] * scale;
-    if !((unit.abs() - 1.0).abs() < 1e-9) {
+    if (unit.abs() - 1.0).abs().is_nan() || (unit.abs() - 1.0).abs() >= 1e-9 {
         return Err(t.err("scaleFactor", format!("{scale}: expected 1/|normal|")));
     }
     let (l, r) = if unit > 0.0 { (left, right) } else { (-right, -left) };
@@ -1006,10 +1009,10 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         // MercuryDPM's generator state is its seed: it seeds mercury's generator for files
         // without mercury's own state.
         let words = t.remaining();
-        if let Some(k) = words.iter().position(|w| *w == "random") {
-            if let Some(seed) = words.get(k + 7).and_then(|w| w.parse::<u64>().ok()) {
-                sim.seed_rng(seed);
-            }
+        if let Some(k) = words.iter().position(|w| *w == "random")
+            && let Some(seed) = words.get(k + 7).and_then(|w| w.parse::<u64>().ok())
+        {
+            sim.seed_rng(seed);
         }
         t.skip_rest();
     }

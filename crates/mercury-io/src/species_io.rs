@@ -516,13 +516,10 @@ fn parse_line(t: &mut Tokens, layout: Layout) -> Result<SpeciesLine, IoError> {
         t.kv_u64("groupID")?;
     }
     let density = t.kv_f64("density")?;
-    if layout != Layout::Exact && t.peek() == Some("constantRestitution") {
-        if optional_flag(t, "constantRestitution")? {
-            return Err(t.err(
-                "constantRestitution",
-                "species with constant restitution (forces per unit mass) are not supported",
-            ));
-        }
+    if layout != Layout::Exact && t.peek() == Some("constantRestitution") && optional_flag(t, "constantRestitution")? {
+        return Err(
+            t.err("constantRestitution", "species with constant restitution (forces per unit mass) are not supported")
+        );
     }
     let law = read_law(t, name, layout)?;
     let s = Species::new(density, law.normal).map_err(|e| invalid(t, e))?;
