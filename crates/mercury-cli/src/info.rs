@@ -87,7 +87,12 @@ fn fstat_info(path: &Path) -> anyhow::Result<Vec<String>> {
 }
 
 fn restart_info(path: &Path) -> anyhow::Result<Vec<String>> {
-    let sim = read_restart(path)?.sim;
+    let r = read_restart(path)?;
+    let writer = match r.source {
+        mercury::io::RestartSource::Mercury => "mercury",
+        mercury::io::RestartSource::MercuryDpm => "MercuryDPM",
+    };
+    let sim = r.sim;
     let dim = match sim.dimension() {
         Dimension::Two => "2D",
         Dimension::Three => "3D",
@@ -103,7 +108,7 @@ fn restart_info(path: &Path) -> anyhow::Result<Vec<String>> {
         .collect();
     let n_int = sim.pair_contacts().len() + sim.wall_contacts().len();
     Ok(vec![
-        format!("{}: mercury restart file", path.display()),
+        format!("{}: {writer} restart file", path.display()),
         format!("name: {}", sim.name()),
         format!("time: {} of {} (step {}, dt = {})", g(sim.time()), g(sim.time_max()), sim.steps(), g(sim.time_step())),
         format!("dimension: {dim}"),

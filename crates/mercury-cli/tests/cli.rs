@@ -127,7 +127,7 @@ fn info_errors_name_the_file() {
     let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
     let bad = dir.join("bad.restart");
     std::fs::write(&bad, text.replace("timeStep", "timeStap")).unwrap();
-    fails_with(&mercury(&[&"info", &bad]), &["bad.restart:7: timeStep"]);
+    fails_with(&mercury(&[&"info", &bad]), &["bad.restart:9: timeStep"]);
     let bad = dir.join("bad.vtu");
     std::fs::write(&bad, "<VTKFile type=\"UnstructuredGrid\">\n<UnstructuredGrid>").unwrap();
     fails_with(&mercury(&[&"info", &bad]), &["bad.vtu:2:"]);

@@ -7,6 +7,7 @@
 use std::fmt::Write as _;
 
 use glam::{DQuat, DVec3};
+use mercury_core::contact::TangentialModel;
 use mercury_core::{Dimension, Partner, Simulation};
 
 use crate::num::fmt_g;
@@ -140,7 +141,9 @@ pub fn write_ene_record(out: &mut String, sim: &Simulation) {
 
 /// Appends one `.fstat` record: three header lines
 /// (`# t 1`, `# xmin ymin zmin xmax ymax zmax`, `# rmin rmax 0 0 0 0`) and one line per
-/// contact side `t i j cx cy cz delta deltat fn ft nx ny nz tx ty tz`.
+/// contact side `t i j cx cy cz delta deltat fn ft nx ny nz tx ty tz`. `deltat` is the length
+/// of the tangential spring, negative for spring-dashpot sliding friction as MercuryDPM writes
+/// it.
 ///
 /// A particle pair gives two lines, `(i, j, n)` and `(j, i, -n)`, with `n` pointing from the
 /// second index to the first; a side whose first particle is fixed is skipped. A wall contact
@@ -154,6 +157,19 @@ pub fn write_fstat_record(out: &mut String, sim: &Simulation) {
     let _ = writeln!(out, "# {} {} {} {} {} {}", g(lo.x), g(lo.y), g(lo.z), g(hi.x), g(hi.y), g(hi.z));
     let _ = writeln!(out, "# {} {} 0 0 0 0", g(rmin), g(rmax));
     let fixed = sim.particles().fixed();
+    let species = sim.particles().species();
+    // MercuryDPM's `SlidingFrictionInteraction::getTangentialOverlap` is minus the spring's
+    // length ("should be positive", a todo there); the other laws write their value as it is.
+    let deltat = |i: u32, partner: Partner, length: f64| {
+        let other = match partner {
+            Partner::Particle(j) => species[j as usize] as usize,
+            Partner::Wall(w) => sim.walls()[w as usize].species,
+        };
+        match sim.species().pair(species[i as usize] as usize, other).friction.tangential {
+            TangentialModel::Sliding(_) => -length,
+            _ => length,
+        }
+    };
     let mut line = |i: i64, j: i64, c: DVec3, delta: f64, dt: f64, fnorm: f64, ft: f64, n: DVec3, tdir: DVec3| {
         let _ = writeln!(
             out,
@@ -174,6 +190,7 @@ pub fn write_fstat_record(out: &mut String, sim: &Simulation) {
         );
     };
     for d in sim.contact_details() {
+        let dt = deltat(d.i, d.partner, d.tangential_overlap);
         let fnorm = d.normal_force;
         let ftv = d.tangential_force;
         let ft = ftv.length();
@@ -181,44 +198,14 @@ pub fn write_fstat_record(out: &mut String, sim: &Simulation) {
         match d.partner {
             Partner::Particle(j) => {
                 if !fixed[d.i as usize] {
-                    line(
-                        d.i as i64,
-                        j as i64,
-                        d.contact_point,
-                        d.overlap,
-                        d.tangential_overlap,
-                        fnorm,
-                        ft,
-                        d.normal,
-                        tdir,
-                    );
+                    line(d.i as i64, j as i64, d.contact_point, d.overlap, dt, fnorm, ft, d.normal, tdir);
                 }
                 if !fixed[j as usize] {
-                    line(
-                        j as i64,
-                        d.i as i64,
-                        d.contact_point,
-                        d.overlap,
-                        d.tangential_overlap,
-                        fnorm,
-                        ft,
-                        -d.normal,
-                        -tdir,
-                    );
+                    line(j as i64, d.i as i64, d.contact_point, d.overlap, dt, fnorm, ft, -d.normal, -tdir);
                 }
             }
             Partner::Wall(w) => {
-                line(
-                    d.i as i64,
-                    -(w as i64) - 1,
-                    d.contact_point,
-                    d.overlap,
-                    d.tangential_overlap,
-                    fnorm,
-                    ft,
-                    -d.normal,
-                    -tdir,
-                );
+                line(d.i as i64, -(w as i64) - 1, d.contact_point, d.overlap, dt, fnorm, ft, -d.normal, -tdir);
             }
         }
     }

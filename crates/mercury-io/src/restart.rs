@@ -1042,7 +1042,11 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         sim.set_overlap_limit(limit).map_err(|e| settings_err("overlapLimit", e))?;
     }
 
-    // Species.
+    // Species. For mercury's files the body's species and wall lines must be what mercury's
+    // exact sections give (checked at the end): an edit in one place only is refused, not
+    // ignored.
+    let mut body_species = Vec::new();
+    let mut body_walls = Vec::new();
     let mut t = lines.next_tokens("Species")?;
     let n_species = count(&mut t, "Species")?;
     match trailing.get("species") {
@@ -1057,11 +1061,13 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                     return Err(t.err("species", format!("expected species {k}, found '{w}'")));
                 }
                 words.push(w);
+                body_species.push((t.line(), t.text()));
                 for _ in 0..k {
                     let t = lines.next_tokens("mixed species")?;
                     if !t.peek().unwrap_or("").ends_with("MixedSpecies") {
                         return Err(t.err("species", format!("expected a mixed species of species {k}")));
                     }
+                    body_species.push((t.line(), t.text()));
                 }
             }
             read_exact_species(path, exact, n_species, &mut sim)?;
@@ -1094,11 +1100,8 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         let (wall, force) = match exact_walls {
             Some(exact) => {
                 let (n, line) = exact[i];
-                let kind = t.peek().unwrap_or("");
+                body_walls.push((t.line(), t.text()));
                 let mut e = Tokens::new(path, n, line);
-                if e.peek() != Some(kind) {
-                    return Err(e.err("wall type", format!("expected '{kind}' as wall {i} in the body")));
-                }
                 wall_io::parse_wall(&mut e, i, time)?
             }
             None => {
@@ -1119,6 +1122,9 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         if !parse_boundary(&mut t, &sim, &mut periodic)? {
             let line = t.text().to_string();
             let kind = line.split_whitespace().next().unwrap_or("").to_string();
+            if !kind.ends_with("Boundary") {
+                return Err(t.err("boundary type", format!("expected a boundary line (…Boundary), found '{kind}'")));
+            }
             notes.push(format!(
                 "{kind} (line {}) is MercuryDPM's; mercury does not run it (it is kept in the restart files it writes)",
                 t.line()
@@ -1177,19 +1183,18 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut t = lines.next_tokens("Interactions")?;
     let n_int = count(&mut t, "Interactions")?;
     let exact_int = trailing.get("interactions");
-    if let Some(e) = exact_int
-        && e.len() != n_int
-    {
-        return Err(
-            t.err("Interactions", format!("{n_int} interactions, but {} in the [interactions] section", e.len()))
-        );
-    }
+    let count_line = t.line();
     let mut pairs = Vec::new();
     let mut walls = Vec::new();
     let (mut seen_pairs, mut seen_walls) = (HashSet::new(), HashSet::new());
     for k in 0..n_int {
         let mut t = lines.next_tokens("interaction")?;
-        let exact = exact_int.map(|e| e[k]);
+        let exact = match exact_int {
+            Some(e) => Some(*e.get(k).ok_or_else(|| {
+                t.err("Interactions", format!("interaction {k} has no line in the [interactions] section"))
+            })?),
+            None => None,
+        };
         match read_interaction(&mut t, path, &sim, &index_of_id, exact, &mdpm.full_friction)? {
             Contact::Pair(c) => {
                 if !seen_pairs.insert((c.i, c.j, c.image)) {
@@ -1205,14 +1210,82 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             }
         }
     }
-    // What follows the interactions (MercuryDPM's hGrid line, a driver's line) is kept.
-    while let Some((_, l)) = lines.peek_line() {
+    if let Some(e) = exact_int
+        && e.len() != n_int
+    {
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line: count_line,
+            field: "Interactions".into(),
+            message: format!("{n_int} interactions, but {} in the [interactions] section", e.len()),
+        });
+    }
+    // What follows the interactions (MercuryDPM's hGrid line, a driver's line) is kept; an
+    // object line there means a count above is too small.
+    while let Some((n, l)) = lines.peek_line() {
+        let w = l.split_whitespace().next().unwrap_or("");
+        let object = ["BaseParticle", "SphericalParticle", "Particles", "Interactions", "Walls", "Boundaries"]
+            .contains(&w)
+            || ["Interaction", "Species", "Wall", "Walls", "Boundary"].iter().any(|s| w.ends_with(s));
+        if object {
+            return Err(Tokens::new(path, n, l).err(
+                "end of file",
+                format!("unexpected content after the interactions ('{w}'): is a count above too small?"),
+            ));
+        }
         mdpm.tail.push(l.trim_end().to_string());
         lines.skip_line();
     }
     sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
+    if source == RestartSource::Mercury {
+        // The body must be what the exact sections give.
+        let p = sim.particles();
+        let mean_radius = if p.is_empty() { 1.0 } else { p.radius().iter().sum::<f64>() / p.len() as f64 };
+        if trailing.get("species").is_some() {
+            let mut expected = String::new();
+            species_io::write_species_mdpm(&mut expected, sim.species(), 0.5 * mean_radius, &mdpm.full_friction);
+            same_lines(path, &body_species, expected.lines().skip(1), "[species]")?;
+        }
+        if trailing.get("walls").is_some() {
+            let mut expected = String::new();
+            for (i, w) in sim.walls().iter().enumerate() {
+                wall_io::write_wall_mdpm(&mut expected, i, w, sim.wall_forces()[i]);
+            }
+            same_lines(path, &body_walls, expected.lines(), "[walls]")?;
+        }
+    }
     let extras = RestartExtras { sections: trailing.foreign, mercurydpm: mdpm };
     Ok(Restart { sim, settings, file_lengths: settings_block.file_lengths, extras, source, notes })
+}
+
+/// Checks that the body lines `body` are the lines `expected` (written from the exact
+/// section `section`); names the first token that differs.
+fn same_lines<'a>(
+    path: &Path,
+    body: &[(usize, &str)],
+    expected: impl Iterator<Item = &'a str>,
+    section: &str,
+) -> Result<(), IoError> {
+    for (&(n, line), want) in body.iter().zip(expected) {
+        let (a, b): (Vec<&str>, Vec<&str>) = (line.split_whitespace().collect(), want.split_whitespace().collect());
+        if a == b {
+            continue;
+        }
+        let k = a.iter().zip(&b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+        let field = a[..k.min(a.len())].iter().rev().find(|w| w.parse::<f64>().is_err()).copied().unwrap_or("line");
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            line: n,
+            field: field.to_string(),
+            message: format!(
+                "the body says '{}' where the {section} section gives '{}': the file was edited in one place only \
+                 (edit both, or delete the trailing block from 'mercury restart' on to read the body alone)",
+                a.get(k).copied().unwrap_or("(end of line)"),
+                b.get(k).copied().unwrap_or("(end of line)")
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn read_exact_species(path: &Path, exact: &[(usize, &str)], n: usize, sim: &mut Simulation) -> Result<(), IoError> {

@@ -476,3 +476,33 @@ xMin 0 xMax 0.01 yMin 0 yMax 0.1 zMin 0 zMax 0\n";
     let e = parse_restart(Path::new("new.restart"), &text).unwrap_err().to_string();
     assert!(e.contains("unknown restart layout 'mercury restart 3'"), "{e}");
 }
+
+/// For mercury's files the body must agree with the exact sections: an edit of one place is
+/// refused with the file, line and key, not ignored.
+#[test]
+fn a_body_edited_in_one_place_only_is_refused() {
+    let text = write_restart(&scene(), &OutputSettings::every(7));
+    let edited = text.replacen("stiffness 1000 ", "stiffness 2000 ", 1);
+    assert_ne!(edited, text);
+    let e = parse_restart(Path::new("e.restart"), &edited).unwrap_err().to_string();
+    let line = text.lines().position(|l| l.contains("stiffness 1000 ")).unwrap() + 1;
+    assert!(e.starts_with(&format!("e.restart:{line}: stiffness: the body says '2000'")), "{e}");
+    let wall = text.lines().find(|l| l.starts_with("IntersectionOfWalls id 1")).unwrap();
+    let moved = wall.replacen("velocity 0 0 0", "velocity 1 0 0", 1);
+    let e = parse_restart(Path::new("e.restart"), &text.replacen(wall, &moved, 1)).unwrap_err().to_string();
+    assert!(e.contains("velocity: the body says '1' where the [walls] section gives"), "{e}");
+}
+
+/// `.fstat`'s `deltat` is minus the sliding spring's length, as MercuryDPM writes it.
+#[test]
+fn fstat_tangential_overlap_has_mercurydpms_sign() {
+    let sim = scene();
+    let mut s = String::new();
+    mercury_io::formats::write_fstat_record(&mut s, &sim);
+    let deltat: Vec<f64> = s
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().nth(7).unwrap().parse().unwrap())
+        .collect();
+    assert!(!deltat.is_empty() && deltat.iter().all(|d| *d <= 0.0) && deltat.iter().any(|d| *d < 0.0), "{deltat:?}");
+}
