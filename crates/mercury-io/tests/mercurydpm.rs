@@ -488,7 +488,12 @@ fn a_body_edited_in_one_place_only_is_refused() {
     let line = text.lines().position(|l| l.contains("stiffness 1000 ")).unwrap() + 1;
     assert!(e.starts_with(&format!("e.restart:{line}: stiffness: the body says '2000'")), "{e}");
     let wall = text.lines().find(|l| l.starts_with("IntersectionOfWalls id 1")).unwrap();
-    let moved = wall.replacen("velocity 0 0 0", "velocity 1 0 0", 1);
+    // The cuboid oscillates: change the first component of its velocity, whatever it is.
+    let mut words: Vec<&str> = wall.split_whitespace().collect();
+    let v = words.iter().position(|w| *w == "velocity").unwrap() + 1;
+    assert_ne!(words[v], "1");
+    words[v] = "1";
+    let moved = words.join(" ");
     let e = parse_restart(Path::new("e.restart"), &text.replacen(wall, &moved, 1)).unwrap_err().to_string();
     assert!(e.contains("velocity: the body says '1' where the [walls] section gives"), "{e}");
 }
