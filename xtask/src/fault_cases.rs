@@ -528,6 +528,14 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
     let r = good_restart;
     let first_lines = |n: usize| -> String { r.lines().take(n).map(|l| format!("{l}\n")).collect() };
     let particle_line = r.lines().find(|l| l.starts_with("BaseParticle")).unwrap_or("").to_string();
+    let missing_from = r.find("Interactions 0\n").map_or_else(|| "Interactions 0\n".into(), |k| r[k..].to_string());
+    let missing_to = missing_from
+        .replacen(
+            "Interactions 0\n",
+            "Interactions 1\nLinearViscoelasticInteraction particleIds 0 5 timeStamp 0 contactPoint 0 0 0 force 0 0 0 torque 0 0 0\n",
+            1,
+        )
+        .replacen("[interactions]\n", "[interactions]\nnormalForce 0 tangentialForce 0 0 0\n", 1);
     let rs = |what: &str, from: &str, to: &str, expect: &'static str| -> anyhow::Result<Bad> {
         let name = format!("{}.restart", what.replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
         bad_file(what, r, from, to, &name, "free_fall", &["--restart", "{}", "--out", "out_bad", "--quiet"], expect)
@@ -723,11 +731,13 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
             &format!("Particles 2\n{particle_line}\n{particle_line}"),
             "an id not used by another particle",
         )?,
+        // A typed interaction in the body and its line in the [interactions] section, so the
+        // file is consistent but for the id.
         rs(
             "restart: interaction with a missing particle",
-            "Interactions 0",
-            "Interactions 1\nInteraction particleIds 0 5 image 0 0 0 normalForce 0 tangentialForce 0 0 0 slidingSpring 0 0 0 rollingSpring 0 0 0 torsionSpring 0 0 0 maxOverlap 0 bonded 0",
-            "no particle has id 5",
+            &missing_from,
+            &missing_to,
+            "particleIds: no particle has id 5",
         )?,
         rs(
             "restart: content after the end",
