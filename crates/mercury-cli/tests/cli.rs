@@ -101,6 +101,14 @@ fn info_summarises_every_kind_of_file() {
         assert!(out.contains(line), "{line} missing: {out}");
     }
     assert!(out.contains(&format!("step {}", sim.steps())), "{out}");
+    assert!(out.contains("pile.restart: mercury restart file"), "{out}");
+    // A restart MercuryDPM wrote is named as MercuryDPM's.
+    let chute =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/mercurydpm/samples/ChutePeriodicDemo.restart");
+    let out = ok(&mercury(&[&"info", &chute]));
+    for line in ["ChutePeriodicDemo.restart: MercuryDPM restart file", "particles: 267", "interactions: 46"] {
+        assert!(out.contains(line), "{line} missing: {out}");
+    }
 
     ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk"]));
     let out = ok(&mercury(&[&"info", &dir.join("vtk/pile.pvd")]));
