@@ -528,6 +528,14 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
     let r = good_restart;
     let first_lines = |n: usize| -> String { r.lines().take(n).map(|l| format!("{l}\n")).collect() };
     let particle_line = r.lines().find(|l| l.starts_with("BaseParticle")).unwrap_or("").to_string();
+    let missing_from = r.find("Interactions 0\n").map_or_else(|| "Interactions 0\n".into(), |k| r[k..].to_string());
+    let missing_to = missing_from
+        .replacen(
+            "Interactions 0\n",
+            "Interactions 1\nLinearViscoelasticInteraction particleIds 0 5 timeStamp 0 contactPoint 0 0 0 force 0 0 0 torque 0 0 0\n",
+            1,
+        )
+        .replacen("[interactions]\n", "[interactions]\nnormalForce 0 tangentialForce 0 0 0\n", 1);
     let rs = |what: &str, from: &str, to: &str, expect: &'static str| -> anyhow::Result<Bad> {
         let name = format!("{}.restart", what.replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
         bad_file(what, r, from, to, &name, "free_fall", &["--restart", "{}", "--out", "out_bad", "--quiet"], expect)
@@ -603,33 +611,76 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
             "random pcg64 {\"state\":x",
             "invalid PCG64 state",
         )?,
-        rs("restart: periodic flag 5", "periodic 0 0 0", "periodic 0 0 5", "expected 0 or 1, found 5")?,
+        rs(
+            "restart: periodic boundary not along an axis",
+            "Boundaries 0",
+            "Boundaries 1\nPeriodicBoundary id 0 normal 1 1 0 scaleFactor 1 distanceLeft 0 distanceRight 0.01 shift 0.01 0 0",
+            "periodic boundaries are along x, y or z",
+        )?,
         rs("restart: skin negative", "skin 0.0001", "skin -1", "skin")?,
         rs(
             "restart: escape policy unknown",
             "skin 0.0001",
-            "skin 0.0001 escape maybe",
+            "skin 0.0001\nescape maybe",
             "expected error, delete or ignore",
         )?,
-        rs("restart: species count too high", "Species 1", "Species 2", "expected a species line, found 'Walls'")?,
-        rs("restart: density negative", "density 2000", "density -2000", "density")?,
-        rs("restart: stiffness negative", "stiffness 10000", "stiffness -1", "stiffness")?,
-        rs("restart: dissipation negative", "dissipation 0", "dissipation -5", "dissipation")?,
-        rs("restart: unknown species kind", "LinearViscoelasticSpecies", "GooSpecies", "GooSpecies")?,
+        rs("restart: species count too high", "Species 1", "Species 2", "expected species 1, found 'Walls'")?,
+        // The [species] section is what mercury reads (the body must agree with it).
+        rs(
+            "restart: density negative",
+            "[species]\nLinearViscoelasticSpecies id 0 density 2000",
+            "[species]\nLinearViscoelasticSpecies id 0 density -2000",
+            "density = -2000 is out of range",
+        )?,
+        rs(
+            "restart: stiffness negative",
+            "density 2000 stiffness 10000 dissipation 0\n[walls]",
+            "density 2000 stiffness -1 dissipation 0\n[walls]",
+            "stiffness = -1 is out of range",
+        )?,
+        rs(
+            "restart: dissipation negative",
+            "stiffness 10000 dissipation 0\n[walls]",
+            "stiffness 10000 dissipation -5\n[walls]",
+            "dissipation = -5 is out of range",
+        )?,
+        rs(
+            "restart: unknown species kind",
+            "[species]\nLinearViscoelasticSpecies",
+            "[species]\nGooSpecies",
+            "unknown species 'GooSpecies'",
+        )?,
+        rs(
+            "restart: unknown species kind in the body",
+            "LinearViscoelasticSpecies",
+            "GooSpecies",
+            "the body says 'GooSpecies'",
+        )?,
         rs("restart: wall normal zero", "normal -1 0 0", "normal 0 0 0", "normal")?,
         rs(
             "restart: wall species missing",
-            "InfiniteWall id 0 indSpecies 0",
-            "InfiniteWall id 0 indSpecies 5",
+            "[walls]\nInfiniteWall id 0 indSpecies 0",
+            "[walls]\nInfiniteWall id 0 indSpecies 5",
             "species 5",
         )?,
+        rs(
+            "restart: body wall edited, not the [walls] section",
+            "InfiniteWall id 0 indSpecies 0",
+            "InfiniteWall id 0 indSpecies 5",
+            "indSpecies: the body says '5' where the [walls] section gives '0'",
+        )?,
         rs("restart: wall count too high", "Walls 4", "Walls 5", "wall")?,
-        rs("restart: boundaries", "Boundaries 0", "Boundaries 1", "reads no boundaries")?,
+        rs(
+            "restart: boundaries",
+            "Boundaries 0",
+            "Boundaries 1",
+            "expected a boundary line (…Boundary), found 'Particles'",
+        )?,
         rs(
             "restart: particle count too high",
             "Particles 1",
             "Particles 2",
-            "expected keyword 'BaseParticle', found 'Interactions'",
+            "expected BaseParticle or SphericalParticle, found 'Interactions'",
         )?,
         rs(
             "restart: particle species missing",
@@ -646,12 +697,22 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
         rs("restart: radius zero", "radius 0.0005", "radius 0", "expected a finite number > 0")?,
         rs("restart: radius NaN", "radius 0.0005", "radius NaN", "radius: expected a finite number, found 'NaN'")?,
         rs("restart: position outside the domain", "position 0.005 ", "position 0.5 ", "outside the domain")?,
-        rs("restart: wall velocity infinite", "velocity 0 ", "velocity inf ", "velocity: expected a finite number")?,
-        rs("restart: wall velocity huge", "velocity 0 ", "velocity 1e999 ", "velocity: expected a finite number")?,
+        rs(
+            "restart: wall velocity infinite",
+            "velocity 0 0 0 force",
+            "velocity inf 0 0 force",
+            "velocity: expected a finite number",
+        )?,
+        rs(
+            "restart: wall velocity huge",
+            "velocity 0 0 0 force",
+            "velocity 1e999 0 0 force",
+            "velocity: expected a finite number",
+        )?,
         rs(
             "restart: particle angular velocity NaN",
-            "angularVelocity 0 0 0",
-            "angularVelocity 0 NaN 0",
+            "angularVelocity 0 0 0 force 0 -",
+            "angularVelocity 0 NaN 0 force 0 -",
             "angularVelocity: expected a finite number",
         )?,
         rs(
@@ -662,19 +723,21 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
         )?,
         rs("restart: orientation not unit", "orientation 1 0 0 0", "orientation 2 0 0 0", "unit quaternion")?,
         rs("restart: invMass negative", "invMass 6", "invMass -6", "invMass")?,
-        rs("restart: fixed 2", "fixed 0", "fixed 2", "fixed: expected 0 or 1, found 2")?,
-        rs("restart: extra token", "xi 0\n", "xi 0 extra\n", "unexpected extra token 'extra'")?,
+        rs("restart: fixed 2", "[particles]\n", "[particles]\nid 0 fixed 2\n", "fixed: expected 0 or 1, found 2")?,
+        rs("restart: extra token", "timeStamp 0\n", "timeStamp 0 extra\n", "unexpected extra token 'extra'")?,
         rs(
             "restart: duplicate particle",
             &format!("Particles 1\n{particle_line}"),
             &format!("Particles 2\n{particle_line}\n{particle_line}"),
             "an id not used by another particle",
         )?,
+        // A typed interaction in the body and its line in the [interactions] section, so the
+        // file is consistent but for the id.
         rs(
             "restart: interaction with a missing particle",
-            "Interactions 0",
-            "Interactions 1\nInteraction particleIds 0 5 image 0 0 0 normalForce 0 tangentialForce 0 0 0 slidingSpring 0 0 0 rollingSpring 0 0 0 torsionSpring 0 0 0 maxOverlap 0 bonded 0",
-            "no particle has id 5",
+            &missing_from,
+            &missing_to,
+            "particleIds: no particle has id 5",
         )?,
         rs(
             "restart: content after the end",
@@ -684,9 +747,29 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
         )?,
         rs(
             "restart: file lengths not numbers",
-            "repository mercury",
-            "repository mercury fileLengths a b c",
+            "\nfileLengths ",
+            "\nfileLengths a ",
             "fileLengths: expected a non-negative integer",
+        )?,
+        rs(
+            "restart: statFile type unknown",
+            "statFile    fileType NO_FILE",
+            "statFile    fileType TWO",
+            "expected a MercuryDPM file type",
+        )?,
+        rs(
+            "restart: four file lines (mercury's layout 1)",
+            "statFile    fileType NO_FILE saveCount 500 counter 0\ninteractionFile fileType NO_FILE saveCount 0 counter 0\n",
+            "",
+            "restart file of mercury's layout 1",
+        )?,
+        rs("restart: background drag", "backgroundDrag 0", "backgroundDrag 0.5", "mercury has no background drag")?,
+        rs("restart: trailing layout unknown", "mercury restart 2", "mercury restart 9", "unknown restart layout")?,
+        rs(
+            "restart: body species edited, not the [species] section",
+            "dissipation 0\nWalls",
+            "dissipation 0.5\nWalls",
+            "dissipation: the body says '0.5' where the [species] section gives '0'",
         )?,
         bad("restart: missing file", "free_fall", &["--restart", "missing.restart"], "cannot read missing.restart")?,
         bad("restart: a folder", "free_fall", &["--restart", "."], "cannot read")?,

@@ -74,13 +74,13 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
     // that wrote it, which a `--tmax` may have shortened).
     let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths) = match &common.restart {
+    let (mut sim, mut settings, lengths, restart_extras) = match &common.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
             r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {}", Num(scene_tmax)))?;
-            (r.sim, r.settings, r.file_lengths)
+            (r.sim, r.settings, r.file_lengths, r.extras)
         }
-        None => (sim, settings, None),
+        None => (sim, settings, None, Default::default()),
     };
     let mut extras = Vec::new();
     if hooks.has_profile() {
@@ -107,7 +107,8 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, None) => PathBuf::from("out").join(&name),
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
+    let mut files =
+        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
     // The command line's `--vtk` / `--vtk-format` win over the scene's `[output]`.
     let vtk = common.vtk.format().or(vtk);
     let mut vtk_out = match vtk {
@@ -325,7 +326,7 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
             s,
             "    {i} \"{}\": {}, density {}, {}{}",
             name(i),
-            sp.kind(),
+            sp.label(),
             num(sp.density),
             count(n, "particle"),
             coefficients(&sp.friction)
@@ -338,7 +339,7 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     wall_species.sort_unstable();
     wall_species.dedup();
     let v = impact_speed(sim);
-    let mut pairs: Vec<(String, usize, usize, f64, f64)> = Vec::new();
+    let mut pairs: Vec<(String, usize, usize, f64, f64, bool)> = Vec::new();
     for (k, &a) in used.iter().enumerate() {
         let (ma, ra) = smallest[a].unwrap_or((f64::INFINITY, 0.0));
         for &bb in &used[k..] {
@@ -346,11 +347,11 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
             if ma.is_infinite() && mb.is_infinite() {
                 continue;
             }
-            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb)));
+            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb), false));
         }
         for &w in &wall_species {
             if ma.is_finite() {
-                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra));
+                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra, true));
             }
         }
     }
@@ -361,11 +362,13 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     );
     let mut tc_min = f64::INFINITY;
     let mut crit_min = f64::INFINITY;
-    for (label, a, bb, m, r) in &pairs {
+    // The limits `mercury run` enforces: every spring and dashpot of the pair's law.
+    let engine = sim.time_step_analysis();
+    for (label, a, bb, m, r, wall) in &pairs {
         let law = sim.species().pair(*a, *bb);
         let tc = if v > 0.0 { law.collision_time_at(*m, *r, v) } else { law.collision_time(*m) };
         let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
-        let crit = if v > 0.0 { law.critical_time_step_at(*m, *r, v) } else { law.critical_time_step(*m) };
+        let crit = engine.pairs.iter().find(|p| p.species == (*a, *bb, *wall));
         let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
             Ok(x) => num(*x),
             Err(e) => format!("n/a ({e})"),
@@ -374,16 +377,16 @@ fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
         let _ = writeln!(
             s,
             "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
-            law.kind(),
+            law.label(),
             show(&tc),
             e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| num(*e)),
-            show(&crit)
+            crit.map_or_else(|| "n/a".to_string(), |p| format!("{} (set by the {})", num(p.limit), p.binding))
         );
         if let Ok(tc) = tc {
             tc_min = tc_min.min(tc);
         }
-        if let Ok(c) = crit {
-            crit_min = crit_min.min(c);
+        if let Some(p) = crit {
+            crit_min = crit_min.min(p.limit);
         }
     }
     // Accuracy: the same bound and threshold as the warning a run prints.

@@ -113,6 +113,14 @@ fn info_summarises_every_kind_of_file() {
         assert!(out.contains(line), "{line} missing: {out}");
     }
     assert!(out.contains(&format!("step {}", sim.steps())), "{out}");
+    assert!(out.contains("pile.restart: mercury restart file"), "{out}");
+    // A restart MercuryDPM wrote is named as MercuryDPM's.
+    let chute =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/mercurydpm/samples/ChutePeriodicDemo.restart");
+    let out = ok(&mercury(&[&"info", &chute]));
+    for line in ["ChutePeriodicDemo.restart: MercuryDPM restart file", "particles: 267", "interactions: 46"] {
+        assert!(out.contains(line), "{line} missing: {out}");
+    }
 
     ok(&mercury(&[&"convert", &dir.join("pile.data"), &"--to", &"vtk"]));
     let out = ok(&mercury(&[&"info", &dir.join("vtk/pile.pvd")]));
@@ -139,7 +147,7 @@ fn info_errors_name_the_file() {
     let text = std::fs::read_to_string(dir.join("pile.restart")).unwrap();
     let bad = dir.join("bad.restart");
     std::fs::write(&bad, text.replace("timeStep", "timeStap")).unwrap();
-    fails_with(&mercury(&[&"info", &bad]), &["bad.restart:7: timeStep"]);
+    fails_with(&mercury(&[&"info", &bad]), &["bad.restart:9: timeStep"]);
     let bad = dir.join("bad.vtu");
     std::fs::write(&bad, "<VTKFile type=\"UnstructuredGrid\">\n<UnstructuredGrid>").unwrap();
     fails_with(&mercury(&[&"info", &bad]), &["bad.vtu:2:"]);

@@ -284,12 +284,18 @@ impl Simulation {
         let wc = &self.contact_angular_velocity;
         let mut states = Vec::with_capacity(old.len());
         let mut cursor = 0;
+        // Coincident contacts (two walls, one surface) count once: crate::coincident.
+        let seen = &mut self.seen_wall_contacts;
         for i in 0..p.len() {
             if p.fixed[i] {
                 continue;
             }
+            seen.clear();
             for (w, wall) in self.walls.iter().enumerate() {
                 let Some(c) = wall.contact_within(p.position[i], p.radius[i], ks.reach) else { continue };
+                if seen.coincides(w as u32, c.normal, c.distance, p.radius[i], i) {
+                    continue;
+                }
                 let overlap = p.radius[i] - c.distance;
                 let normal = -c.normal;
                 let a_i = p.radius[i] - 0.5 * overlap;
@@ -352,6 +358,9 @@ impl Simulation {
             }
         }
         self.wall_states = states;
+        if self.seen_wall_contacts.found_any() {
+            self.note_coincident_walls();
+        }
     }
 
     /// Active pair contacts as carried state (used by restart and removal).

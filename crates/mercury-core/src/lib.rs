@@ -17,6 +17,7 @@
 
 mod block;
 pub mod boundaries;
+mod coincident;
 mod contacts;
 mod describe;
 mod error;
@@ -37,6 +38,7 @@ pub use boundaries::{
     DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, OpeningSnapshot,
     RadiusDistribution,
 };
+pub use coincident::COINCIDENT_TOLERANCE;
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;
@@ -50,8 +52,8 @@ pub use solve::{
 };
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
-    RAYLEIGH_FRACTION, RESTITUTION_TOLERANCE, TimeStepAnalysis, rayleigh_time_of, restitution_error_bound,
-    steps_for_restitution_error,
+    RAYLEIGH_FRACTION, RESTITUTION_TOLERANCE, TimeStepAnalysis, dashpot_limit, rayleigh_time_of,
+    restitution_error_bound, steps_for_restitution_error,
 };
 
 pub use glam::{DQuat, DVec3};

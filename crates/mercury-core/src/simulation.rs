@@ -76,6 +76,13 @@ pub struct Simulation {
     pub(crate) time: f64,
     pub(crate) time_max: f64,
     pub(crate) nsteps: u64,
+    /// Particle-steps taken since this value was built or read: the sum over steps of the
+    /// particles each step integrated (throughput figures; not saved in restart files).
+    pub(crate) particle_steps: u64,
+    /// Wall pairs already reported as coincident at a particle (`crate::coincident`).
+    pub(crate) coincident_walls: Vec<(u32, u32)>,
+    /// Scratch of the wall-contact pass: the contacts kept for the current particle.
+    pub(crate) seen_wall_contacts: crate::coincident::SeenContacts,
     pub(crate) species: SpeciesTable,
     pub(crate) particles: Particles,
     pub(crate) walls: Vec<Wall>,
@@ -162,6 +169,9 @@ impl Simulation {
             time: 0.0,
             time_max: 0.0,
             nsteps: 0,
+            particle_steps: 0,
+            coincident_walls: Vec::new(),
+            seen_wall_contacts: Default::default(),
             species: SpeciesTable::new(),
             particles: Particles::default(),
             walls: Vec::new(),
@@ -378,6 +388,14 @@ impl Simulation {
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.nsteps
+    }
+
+    /// Particle-steps taken by this value since it was built or read from a restart file:
+    /// the sum over the steps of the number of particles each step integrated (insertions
+    /// and deletions included as they happen). Throughput figures divide differences of it by
+    /// the wall time; it is not saved in restart files.
+    pub fn particle_steps(&self) -> u64 {
+        self.particle_steps
     }
 
     /// Sets the integrator.
@@ -611,8 +629,8 @@ impl Simulation {
                 return Err(CoreError::range(what(name), v.to_array(), "a finite vector"));
             }
         }
-        if !p.xi.is_finite() {
-            return Err(CoreError::range(what("xi"), p.xi, "a finite number"));
+        if let Some(xi) = p.xi.filter(|x| !x.is_finite()) {
+            return Err(CoreError::range(what("xi"), xi, "a finite number"));
         }
         let q = p.orientation;
         if !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9) {

@@ -7,7 +7,9 @@ use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulatio
 use mercury_fmt::Num;
 
 use crate::faults;
-use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, TrackOutput, VtkFormat, VtkOutput, read_restart};
+use mercury_io::{
+    FileKind, FileOutput, FileSpec, OutputSettings, RestartExtras, TrackOutput, VtkFormat, VtkOutput, read_restart,
+};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
@@ -444,14 +446,19 @@ fn try_run(
     hooks: &mut dyn Hooks,
 ) -> Result<ExitCode, BoxError> {
     args.threads.apply()?;
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let (mut sim, mut settings, lengths, restart_extras) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
-            (r.sim, r.settings, r.file_lengths)
+            if !args.quiet {
+                for note in &r.notes {
+                    eprintln!("{name}: {}: {note}", path.display());
+                }
+            }
+            (r.sim, r.settings, r.file_lengths, r.extras)
         }
         None => {
             let (sim, settings) = build()?;
-            (sim, settings, None)
+            (sim, settings, None, RestartExtras::default())
         }
     };
     let mut extras = extras.to_vec();
@@ -462,7 +469,9 @@ fn try_run(
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut out = FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?;
+    let mut out =
+        FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
+    let settings = *out.settings();
     let mut vtk = match args.vtk.format() {
         Some(format) => Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(format)),
         None => None,
