@@ -180,18 +180,17 @@ fn restart_errors_name_line_and_field() {
         assert!(err.contains(expect), "expected '{expect}' in: {err}");
         assert!(err.starts_with("bad.restart"), "the file is named: {err}");
     }
-    // An interaction with itself, and one written in the wrong order.
+    // An interaction with itself is refused; the two ids in either order are read (MercuryDPM
+    // may write the later particle first), to the same contacts.
     let ids = text.split("particleIds ").nth(1).unwrap();
     let ids: Vec<&str> = ids.split_whitespace().take(2).collect();
     let (a, b) = (ids[0], ids[1]);
     let pair = format!("particleIds {a} {b} ");
-    for (with, expect) in [
-        (format!("particleIds {a} {a} "), format!("particle id {a} cannot be in contact with itself")),
-        (format!("particleIds {b} {a} "), format!("the Particles list first: id {a}")),
-    ] {
-        let err = parse_restart(p, &text.replacen(&pair, &with, 1)).unwrap_err().to_string();
-        assert!(err.contains(&expect), "expected '{expect}' in: {err}");
-    }
+    let err = parse_restart(p, &text.replacen(&pair, &format!("particleIds {a} {a} "), 1)).unwrap_err().to_string();
+    assert!(err.contains(&format!("particle id {a} cannot be in contact with itself")), "{err}");
+    let swapped = parse_restart(p, &text.replacen(&pair, &format!("particleIds {b} {a} "), 1)).unwrap();
+    let straight = parse_restart(p, &text).unwrap();
+    assert_eq!(swapped.sim.pair_contacts().len(), straight.sim.pair_contacts().len());
 }
 
 /// With `.data` and `.fstat` both on, `.fstat` is written with every `.data` record (MercuryCG's
