@@ -680,7 +680,7 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
             "restart: particle count too high",
             "Particles 1",
             "Particles 2",
-            "expected BaseParticle or SphericalParticle, found 'Interactions'",
+            "the Particles line says 2 particles, but the file holds 1: expected particle 2",
         )?,
         rs(
             "restart: particle species missing",
@@ -729,7 +729,7 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
             "restart: duplicate particle",
             &format!("Particles 1\n{particle_line}"),
             &format!("Particles 2\n{particle_line}\n{particle_line}"),
-            "an id not used by another particle",
+            "particle id 0 appears twice (particles 1 and 2): ids must be unique",
         )?,
         // A typed interaction in the body and its line in the [interactions] section, so the
         // file is consistent but for the id.
@@ -800,7 +800,7 @@ fn bad_inputs_list(good_restart: &str, good_data: &str, good_ene: &str) -> anyho
         bad("--tmax not a number", "free_fall", &["--tmax", "abc"], "expected a number, got 'abc'")?,
         bad("--tmax negative", "free_fall", &["--tmax=-1"], "expected a finite number >= 0")?,
         bad("--tmax infinite", "free_fall", &["--tmax", "inf"], "expected a finite number >= 0")?,
-        bad("--save-count 0", "free_fall", &["--save-count", "0"], "0 is not in 1..")?,
+        bad("--save-count 0", "free_fall", &["--save-count", "0"], "'--save-count <N>': must be at least 1")?,
         bad("--integrator unknown", "free_fall", &["--integrator", "euler"], "invalid value 'euler'")?,
         bad("--escape unknown", "free_fall", &["--escape", "sometimes"], "invalid value 'sometimes'")?,
         bad("unknown option", "free_fall", &["--no-such-option"], "unexpected argument")?,
