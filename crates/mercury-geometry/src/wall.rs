@@ -116,7 +116,11 @@ impl WallShape {
                                 (false, true) => a,
                                 _ => b,
                             };
-                            format!("{lhs} >= {}", num(h.position()))
+                            // `-z >= 0.2` reads as `z <= -0.2`.
+                            match lhs.strip_prefix('-').filter(|x| *x == "r" || *x == "z") {
+                                Some(x) => format!("{x} <= {}", num(-h.position())),
+                                None => format!("{lhs} >= {}", num(h.position())),
+                            }
                         })
                         .collect();
                     format!("the wall where {}", hp.join(" and "))
@@ -514,6 +518,22 @@ impl Wall {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_revolved_disc_reads_as_bounds() {
+        use crate::{AxisymmetricIntersectionOfWalls, HalfPlane, Profile};
+        use glam::DVec2;
+        // The hopper's gate: r <= 3.5, -0.4 <= z <= -0.2.
+        let gate = Profile::from_half_planes([
+            HalfPlane::through_point(DVec2::NEG_X, DVec2::new(3.5, 0.0)).unwrap(),
+            HalfPlane::through_point(DVec2::NEG_Y, DVec2::new(0.0, -0.2)).unwrap(),
+            HalfPlane::through_point(DVec2::Y, DVec2::new(0.0, -0.4)).unwrap(),
+        ])
+        .unwrap();
+        let w = WallShape::Axisymmetric(AxisymmetricIntersectionOfWalls::new(DVec3::ZERO, DVec3::Z, gate).unwrap());
+        let d = w.describe();
+        assert!(d.contains("the wall where r <= 3.5 and z <= -0.2 and z >= -0.4"), "{d}");
+    }
 
     #[test]
     fn seed_walls_bound_the_domain() {
