@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, bail};
+use mercury::check::{nan_max, worst};
 use mercury::io::{read_data, read_ene, read_restart};
 
 use crate::fpdiff::{self, Options};
@@ -181,11 +182,20 @@ fn final_state(path: &Path, index: usize) -> anyhow::Result<(f64, f64, f64)> {
 ///   exactly for a linear spring, so the energy may differ from the initial one by
 ///   `(w dt)^2/4` of the elastic energy; we allow 5 % above that.
 fn energy_checks(g: &str, path: &Path, w_dt: f64, in_flight: impl Fn(f64) -> bool) -> anyhow::Result<Vec<Check>> {
-    let ene = read_ene(path)?;
+    energy_checks_of(g, &read_ene(path)?, w_dt, in_flight)
+}
+
+/// [`energy_checks`] of records already read.
+fn energy_checks_of(
+    g: &str,
+    ene: &[mercury::io::EneRecord],
+    w_dt: f64,
+    in_flight: impl Fn(f64) -> bool,
+) -> anyhow::Result<Vec<Check>> {
     let e0 = ene.first().context("empty .ene")?.total();
     let dev = |r: &mercury::io::EneRecord| ((r.total() - e0) / e0).abs();
-    let flight = ene.iter().filter(|r| in_flight(r.time)).map(dev).fold(0.0, f64::max);
-    let all = ene.iter().map(dev).fold(0.0, f64::max);
+    let flight = worst(ene.iter().filter(|r| in_flight(r.time)).map(dev));
+    let all = worst(ene.iter().map(dev));
     Ok(vec![
         Check::at_most(g, "energy conserved between contacts", flight, w_dt.powi(3) / 20.0, "rel"),
         Check::at_most(g, "energy within Verlet's (w dt)^2/4 during contact", all, 1.05 * w_dt * w_dt / 4.0, "rel"),
@@ -209,7 +219,7 @@ fn free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
     for rec in data.iter().filter(|d| d.time < t_contact) {
         let n = (rec.time / dt).round();
         let t = n * dt;
-        worst = worst.max((rec.rows[0][1] - (y0 - 0.5 * G * t * t)).abs() / y0);
+        worst = nan_max(worst, (rec.rows[0][1] - (y0 - 0.5 * G * t * t)).abs() / y0);
         n_rec += 1;
     }
     checks.push(
@@ -288,66 +298,70 @@ fn mercurydpm_particle_state(path: &Path) -> anyhow::Result<(f64, f64)> {
 }
 
 /// MercuryDPM's FreeFallSelfTest, against its gold files and the exact solution.
+///
+/// `--mercurydpm-selftest` alone selects MercuryDPM's integrator (velocity-verlet-half-step)
+/// and must reproduce MercuryDPM's `FreeFallSelfTest.ene` and the final state of its restart
+/// file to 1e-6 (fpdiff's relative difference; measured 9.1e-7 for the kinetic energy, 3e-7
+/// for the height, 4.6e-7 for the final velocity). With `--integrator velocity-verlet`
+/// (mercury's scheme) the gold file is not the reference, the exact solution is.
 fn free_fall_mercurydpm(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "free_fall_mercurydpm";
     let gold_dir = testdata_dir("mercurydpm");
     let gold_ene = std::fs::read_to_string(gold_dir.join("FreeFallSelfTest.ene"))?;
     let gold_restart = mercurydpm_particle_state(&gold_dir.join("FreeFallSelfTest.restart"))?;
     let m = 2000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3);
+    let tol = 1e-6;
     let mut checks = Vec::new();
-    for (sub, args, tol) in [
-        ("default", vec!["--mercurydpm-selftest"], 0.0),
-        ("half-step", vec!["--mercurydpm-selftest", "--integrator", "velocity-verlet-half-step"], 1e-5),
+    for (sub, args) in [
+        ("selftest", vec!["--mercurydpm-selftest"]),
+        ("velocity-verlet", vec!["--mercurydpm-selftest", "--integrator", "velocity-verlet"]),
     ] {
         let d = dir.join(sub);
         run("free_fall", &d, &args)?;
         let ours = std::fs::read_to_string(d.join("FreeFallSelfTest.ene"))?;
         let ours = matching_lines(&gold_ene, &ours);
-        if sub == "default" {
-            // mercury's default scheme is more accurate than MercuryDPM's, so the gold file
-            // is not the reference: the exact solution is. Compare both against it at the
-            // gold file's times (centre of mass y).
+        let (t, y, v) = final_state(&d.join("FreeFallSelfTest.restart"), 0)?;
+        if sub == "selftest" {
+            let rep = fpdiff::compare_str(&gold_ene, &ours, &Options::default().rel_tol(tol));
+            checks.push(rep.to_check(
+                g,
+                format!("--mercurydpm-selftest alone: .ene vs MercuryDPM gold ({} lines)", rep.lines_compared),
+            ));
+            checks.push(Check::at_most(
+                g,
+                "--mercurydpm-selftest: final y vs MercuryDPM gold",
+                rel(y, gold_restart.0),
+                tol,
+                "rel",
+            ));
+            checks.push(Check::at_most(
+                g,
+                "--mercurydpm-selftest: final v vs MercuryDPM gold",
+                rel(v, gold_restart.1),
+                tol,
+                "rel",
+            ));
+        } else {
+            // Compare ours and the gold file against the exact solution at the gold file's
+            // times (centre of mass y).
             let err = |text: &str| -> f64 {
-                text.lines()
-                    .filter_map(|l| {
-                        let c: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
-                        (c.len() == 8).then(|| (c[6] - bouncing_ball(0.095, 0.005, 8e6, m, G, c[0]).0).abs())
-                    })
-                    .fold(0.0, f64::max)
+                worst(text.lines().filter_map(|l| {
+                    let c: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                    (c.len() == 8).then(|| (c[6] - bouncing_ball(0.095, 0.005, 8e6, m, G, c[0]).0).abs())
+                }))
             };
             let (e_ours, e_gold) = (err(&ours), err(&gold_ene));
             checks.push(Check::new(
                 g,
-                "default: max |y - exact| below MercuryDPM's gold",
+                "velocity-verlet: max |y - exact| below MercuryDPM's gold",
                 format!("{e_ours:.2e} m"),
                 format!("< {e_gold:.2e} m (MercuryDPM)"),
                 e_ours < e_gold,
             ));
-        } else {
-            let rep = fpdiff::compare_str(&gold_ene, &ours, &Options::default().rel_tol(tol));
-            checks.push(rep.to_check(g, format!("{sub}: .ene vs MercuryDPM gold ({} lines)", rep.lines_compared)));
-        }
-        let (t, y, v) = final_state(&d.join("FreeFallSelfTest.restart"), 0)?;
-        let (ye, ve) = bouncing_ball(0.095, 0.005, 8e6, m, G, t);
-        if sub == "default" {
+            let (ye, ve) = bouncing_ball(0.095, 0.005, 8e6, m, G, t);
             // MercuryDPM's own error against the exact solution: 4.7e-4 (y), 1.3e-4 (v).
-            checks.push(Check::at_most(g, "default: final y vs exact solution", rel(y, ye), 1e-4, "rel"));
-            checks.push(Check::at_most(g, "default: final v vs exact solution", rel(v, ve), 1e-4, "rel"));
-        } else {
-            checks.push(Check::at_most(
-                g,
-                "half-step: final y vs MercuryDPM gold",
-                rel(y, gold_restart.0),
-                1e-5,
-                "rel",
-            ));
-            checks.push(Check::at_most(
-                g,
-                "half-step: final v vs MercuryDPM gold",
-                rel(v, gold_restart.1),
-                1e-5,
-                "rel",
-            ));
+            checks.push(Check::at_most(g, "velocity-verlet: final y vs exact solution", rel(y, ye), 1e-4, "rel"));
+            checks.push(Check::at_most(g, "velocity-verlet: final v vs exact solution", rel(v, ve), 1e-4, "rel"));
         }
     }
     Ok(checks)
@@ -594,7 +608,7 @@ fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
         ratios.push((b / a) / theory);
         for w in after.windows(2) {
             let (e1, e2) = (w[0].kinetic + w[0].elastic, w[1].kinetic + w[1].elastic);
-            worst_rise = worst_rise.max((e2 - e1) / e1);
+            worst_rise = nan_max(worst_rise, (e2 - e1) / e1);
         }
     }
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
@@ -602,7 +616,7 @@ fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(vec![
         Check::at_most(g, "Haff 1/tau vs Enskog (e = 0.9, 3 seeds, first tau/2)", (mean - 1.0).abs(), 0.05, "rel")
             .with_detail(detail),
-        Check::at_most(g, "energy decays monotonically after the switch", worst_rise.max(0.0), 0.0, "rel rise"),
+        Check::at_most(g, "energy decays monotonically after the switch", nan_max(worst_rise, 0.0), 0.0, "rel rise"),
     ])
 }
 
@@ -662,4 +676,34 @@ fn threads_identical_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
             .with_detail(format!("{} files compared; differing: {:?}", names.len(), differing)),
         Check::at_least(g, "energy dissipated in the run (contacts happened)", lost, 1e-3, "rel"),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run that blew up to NaN fails its checks: the energy checks of records whose third
+    /// one is NaN report NaN and fail (an accumulation with `f64::max` reported the other
+    /// records' error, 0, and passed). (`read_ene` itself refuses a NaN in a file.)
+    #[test]
+    fn a_nan_error_fails_its_check() {
+        let rec = |time: f64, gravitational: f64| mercury::io::EneRecord {
+            time,
+            gravitational,
+            kinetic: 0.0,
+            rotational: 0.0,
+            elastic: 0.0,
+            center_of_mass: mercury::DVec3::ZERO,
+        };
+        let mut ene = vec![rec(0.0, 1.0), rec(0.1, 1.0), rec(0.2, f64::NAN), rec(0.3, 1.0)];
+        let checks = energy_checks_of("g", &ene, 0.01, |_| true).unwrap();
+        assert_eq!(checks.len(), 2);
+        for c in &checks {
+            assert!(!c.passed, "{c:?}");
+            assert!(c.measured.contains("NaN"), "{c:?}");
+        }
+        // The same records without the NaN pass both.
+        ene[2].gravitational = 1.0;
+        assert!(energy_checks_of("g", &ene, 0.01, |_| true).unwrap().iter().all(|c| c.passed));
+    }
 }

@@ -42,6 +42,8 @@ use mercury::core::{Hooks, NoOutput};
 use mercury::io::{FileSpec, read_ene};
 use mercury::prelude::*;
 
+use mercury::check::{min_from, nan_max, worst};
+
 use crate::cases::Case;
 use crate::physics::{
     HertzImpact, effective_modulus, hertz_impact, linear_collision, luding_restitution, oblique_sliding,
@@ -409,17 +411,16 @@ fn elastic_impact_checks(
         .find(|w| w[0].overlap <= 0.0 && w[1].overlap > 0.0)
         .map(|w| w[0].t + (w[1].t - w[0].t) * w[0].overlap / (w[0].overlap - w[1].overlap))
         .context("no contact start")?;
-    let sim_t: Vec<(f64, f64)> = s.iter().map(|p| ((p.t - t0) * 1e6, p.normal_force.max(0.0) * 1e-3)).collect();
+    let sim_t: Vec<(f64, f64)> = s.iter().map(|p| ((p.t - t0) * 1e6, nan_max(p.normal_force, 0.0) * 1e-3)).collect();
     let worst_at = |shift: f64| {
-        f_of_t.iter().filter_map(|&(t, f)| interpolate(&sim_t, t + shift).map(|fs| (fs - f).abs())).fold(0.0, f64::max)
-            * 1e3
+        worst(f_of_t.iter().filter_map(|&(t, f)| interpolate(&sim_t, t + shift).map(|fs| (fs - f).abs()))) * 1e3
             / cf.max_force
     };
     // The digitised time axes may be offset by a fraction of a microsecond (the PySPH limestone
     // curve lags the exact solution by about 0.55 us, 1 % of t_c, also against the closed
     // form): the hard check registers the axis within +-1 % of t_c, the raw comparison is soft.
     let span = 0.01 * cf.contact_time * 1e6;
-    let registered = (-50..=50).map(|k| worst_at(span * k as f64 / 50.0)).fold(f64::INFINITY, f64::min);
+    let registered = min_from(f64::INFINITY, (-50..=50).map(|k| worst_at(span * k as f64 / 50.0)));
     c.push(Check::soft(g, format!("{label}: digitised F(t), raw time axis: max |dF|/F_max"), worst_at(0.0), 0.03, ""));
     c.push(Check::at_most(
         g,
@@ -431,8 +432,7 @@ fn elastic_impact_checks(
     if !f_of_d.is_empty() {
         let imax = (0..s.len()).max_by(|&a, &b| s[a].overlap.total_cmp(&s[b].overlap)).unwrap_or(0);
         let loading: Vec<(f64, f64)> = s[..=imax].iter().map(|p| (p.overlap * 1e6, p.normal_force * 1e-3)).collect();
-        let worst =
-            f_of_d.iter().filter_map(|&(d, f)| interpolate(&loading, d).map(|fs| (fs - f).abs())).fold(0.0, f64::max);
+        let worst = worst(f_of_d.iter().filter_map(|&(d, f)| interpolate(&loading, d).map(|fs| (fs - f).abs())));
         c.push(Check::at_most(
             g,
             format!("{label}: digitised F(delta): max |dF|/F_max"),
@@ -514,7 +514,7 @@ fn chung_ooi_t3(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let (sim, _) = wall_impact(m.species(d, 0.0)?, wall, r, DVec3::new(0.0, 0.0, -v), DVec3::ZERO, dt)?;
             let e_out = sim.particles().velocity()[0].z / v;
             let _ = writeln!(table, "{} {e} {e_out:.6}", m.name);
-            worst = worst.max((e_out - e).abs());
+            worst = nan_max(worst, (e_out - e).abs());
         }
         checks.push(Check::at_most(g, format!("{}: max |e_out - e_in| over e = 0.2..1", m.name), worst, 0.01, ""));
     }
@@ -593,9 +593,9 @@ fn chung_ooi_t4(dir: &Path) -> anyhow::Result<Vec<Check>> {
         for theta in (8..=17).map(|i| 5.0 * i as f64) {
             let (e_t, omega, theta_r) = impact(m, theta)?;
             let (et_cf, om_cf, th_cf) = oblique_sliding(theta.to_radians(), speed, r, mu, e, 1.0);
-            w_et = w_et.max((e_t - et_cf).abs());
-            w_om = w_om.max(rel(omega, om_cf));
-            w_th = w_th.max((theta_r - th_cf).abs());
+            w_et = nan_max(w_et, (e_t - et_cf).abs());
+            w_om = nan_max(w_om, rel(omega, om_cf));
+            w_th = nan_max(w_th, (theta_r - th_cf).abs());
         }
         checks.push(Check::at_most(g, format!("{n}: theta >= 40: max |e_t - closed form|"), w_et, 0.01, ""));
         checks.push(Check::at_most(
@@ -615,17 +615,17 @@ fn chung_ooi_t4(dir: &Path) -> anyhow::Result<Vec<Check>> {
         let stick = |c: &[(f64, f64)]| c.iter().copied().filter(|p| p.0 <= 35.5).collect::<Vec<_>>();
         let mut d_et = 0.0f64;
         for (theta, et_d) in stick(et_ref) {
-            d_et = d_et.max((impact(m, theta)?.0 - et_d).abs());
+            d_et = nan_max(d_et, (impact(m, theta)?.0 - et_d).abs());
         }
         checks.push(Check::at_most(g, format!("{n}: theta <= 35: max |e_t - digitised|"), d_et, 0.04, ""));
         if m.name == "Al oxide" {
             let (mut d_om, mut d_om5, mut d_th) = (0.0f64, 0.0f64, 0.0f64);
             for (theta, om_d) in stick(&om_oxide) {
                 let err = rel(impact(m, theta)?.1, om_d.abs());
-                if theta < 7.5 { d_om5 = d_om5.max(err) } else { d_om = d_om.max(err) }
+                if theta < 7.5 { d_om5 = nan_max(d_om5, err) } else { d_om = nan_max(d_om, err) }
             }
             for (theta, th_d) in stick(&rebound) {
-                d_th = d_th.max((impact(m, theta)?.2 - th_d).abs());
+                d_th = nan_max(d_th, (impact(m, theta)?.2 - th_d).abs());
             }
             checks.push(Check::at_most(
                 g,
@@ -685,15 +685,15 @@ fn chung_ooi_t5(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let y2 = r * -o.w.y / (mu * v_n);
             let _ = writeln!(table, "{} {x:.4} {y1:.5} {y2:.5}", m.name);
             if x >= 6.0 {
-                w1 = w1.max((y1 - (x - 3.5 * (1.0 + e))).abs());
-                w2_raw = w2_raw.max((y2 + 2.5 * (1.0 + e)).abs());
-                w2 = w2.max((y2 + 2.5 * (1.0 + e) * lever).abs());
+                w1 = nan_max(w1, (y1 - (x - 3.5 * (1.0 + e))).abs());
+                w2_raw = nan_max(w2_raw, (y2 + 2.5 * (1.0 + e)).abs());
+                w2 = nan_max(w2, (y2 + 2.5 * (1.0 + e) * lever).abs());
             } else {
                 if let Some(y) = interpolate(&recoil, x) {
-                    d1 = d1.max((y1 - y).abs());
+                    d1 = nan_max(d1, (y1 - y).abs());
                 }
                 if let Some(y) = interpolate(&omega, x) {
-                    d2 = d2.max((y2 - y).abs());
+                    d2 = nan_max(d2, (y2 - y).abs());
                 }
             }
         }
@@ -755,14 +755,14 @@ fn chung_ooi_t6(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let (chi, beta, recoil) = test6_case(m, d, w0)?;
             let _ = writeln!(table, "{} {w0:.4} {chi:.4} {beta:.5} {recoil:.5}", m.name);
             if chi < 0.95 {
-                w_beta = w_beta.max((beta - (chi - 1.0)).abs());
+                w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
                 let tan_in = r * w0 / v_n;
-                w_recoil = w_recoil.max(rel(recoil, (tan_in - 3.5 * mu * (1.0 + e)) / e));
+                w_recoil = nan_max(w_recoil, rel(recoil, (tan_in - 3.5 * mu * (1.0 + e)) / e));
             } else if chi > 1.0
                 && m.name == "Al alloy"
                 && let Some(b) = interpolate(&stick, chi)
             {
-                d_beta = d_beta.max((beta - b).abs());
+                d_beta = nan_max(d_beta, (beta - b).abs());
             }
         }
         let n = m.name;
@@ -797,12 +797,12 @@ fn chung_ooi_t7(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let p = sim.particles();
             let (wa, wb) = (p.angular_velocity()[0], p.angular_velocity()[1]);
             let (va, vb) = (p.velocity()[0], p.velocity()[1]);
-            let vt = va.y.abs().max(va.z.abs()).max(vb.y.abs()).max(vb.z.abs());
+            let vt = worst([va.y.abs(), va.z.abs(), vb.y.abs(), vb.z.abs()]);
             let e_out = (vb.x - va.x) / (2.0 * v);
             let _ = writeln!(table, "{} {w0:.4} {:.12} {:.12} {vt:e} {e_out:.6}", m.name, wa.y, wb.y);
-            w_om = w_om.max((wa.y / w0 - 1.0).abs()).max((wb.y / -w0 - 1.0).abs()).max(wa.x.abs().max(wa.z.abs()) / w0);
-            w_vt = w_vt.max(vt);
-            w_e = w_e.max((e_out - e).abs());
+            w_om = worst([w_om, (wa.y / w0 - 1.0).abs(), (wb.y / -w0 - 1.0).abs(), wa.x.abs() / w0, wa.z.abs() / w0]);
+            w_vt = nan_max(w_vt, vt);
+            w_e = nan_max(w_e, (e_out - e).abs());
         }
         let n = m.name;
         checks.push(Check::at_most(g, format!("{n}: max |omega'/omega0 - 1|"), w_om, 1e-6, ""));
@@ -848,13 +848,13 @@ fn chung_ooi_t8(dir: &Path) -> anyhow::Result<Vec<Check>> {
         ensure!((chi - chi6).abs() < 1e-9 * chi6, "test 8 and test 6 have the same chi");
         let _ = writeln!(table, "{w0:.4} {chi:.4} {beta:.5} {beta6:.5}");
         if chi < 0.95 {
-            w_beta = w_beta.max((beta - (chi - 1.0)).abs());
+            w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
         }
         if chi <= 6.0 {
-            w_t6 = w_t6.max((beta - beta6).abs());
+            w_t6 = nan_max(w_t6, (beta - beta6).abs());
         }
         if let Some(b) = interpolate(&case_a, chi) {
-            d_a = d_a.max((beta - b).abs());
+            d_a = nan_max(d_a, (beta - b).abs());
         }
     }
     write_table(dir, "points.txt", &table)?;
@@ -910,9 +910,9 @@ fn law_linear(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let e_out = (p.velocity()[1].x - p.velocity()[0].x) / v;
             let (t_meas, d_meas) = (contact_time(&samples)?, peak(&samples, |s| s.overlap));
             let _ = writeln!(table, "{e} {onset:.4} {t_meas:e} {e_out:.7} {d_meas:e}");
-            w_tc = w_tc.max(rel(t_meas, tc));
-            w_e = w_e.max(rel(e_out, e_cf));
-            w_d = w_d.max(rel(d_meas, dmax_cf));
+            w_tc = nan_max(w_tc, rel(t_meas, tc));
+            w_e = nan_max(w_e, rel(e_out, e_cf));
+            w_d = nan_max(w_d, rel(d_meas, dmax_cf));
         }
         checks.push(Check::at_most(
             g,
@@ -1180,7 +1180,7 @@ fn law_adhesion(_: &Path) -> anyhow::Result<Vec<Check>> {
         } else {
             checks.push(Check::at_most(g, "reversible: |KE1 - KE0| / bond energy", (ke1 - ke0).abs() / bond, 1e-3, ""));
             let e0 = energy[0];
-            let drift = energy.iter().map(|e| (e - e0).abs()).fold(0.0, f64::max) / (ke0 + bond);
+            let drift = worst(energy.iter().map(|e| (e - e0).abs())) / (ke0 + bond);
             let w_dt = PI / 100.0;
             checks.push(Check::at_most(
                 g,
@@ -1435,28 +1435,34 @@ fn sticking_spring(dir: &Path, pair: bool) -> anyhow::Result<Vec<Check>> {
                 (-x.z, s.wall_contacts().first().map_or(DVec3::ZERO, |c| c.history.sliding))
             };
             let spring = 0.5 * kt * xi.length_squared();
-            spring_peak = spring_peak.max(spring);
-            expected.push((s.time(), 0.5 * k * overlap.max(0.0).powi(2) + spring));
+            spring_peak = nan_max(spring_peak, spring);
+            expected.push((s.time(), 0.5 * k * nan_max(overlap, 0.0).powi(2) + spring));
         }),
         &mut out,
     )?;
     drop(out);
     let ene = read_ene(&dir.join(format!("{name}.ene")))?;
     ensure!(ene.len() > 300, "expected a record every 10 steps, got {} records", ene.len());
-    let mut worst = 0.0f64;
+    let mut worst_energy = 0.0f64;
     for rec in &ene {
         let (_, e) = expected
             .iter()
             .min_by(|a, b| (a.0 - rec.time).abs().total_cmp(&(b.0 - rec.time).abs()))
             .context("no samples")?;
-        worst = worst.max(rel(rec.elastic, *e));
+        worst_energy = nan_max(worst_energy, rel(rec.elastic, *e));
     }
     let kick_energy = 0.5 * m * kick * kick;
     let e0 = ene[0].total();
-    let drift = ene.iter().map(|r| (r.total() - e0).abs()).fold(0.0, f64::max) / kick_energy;
+    let drift = worst(ene.iter().map(|r| (r.total() - e0).abs())) / kick_energy;
     let bound = 1.05 * (w_t * dt).powi(2) / 4.0 * (m_eff / m);
     Ok(vec![
-        Check::at_most(g, format!("{label}: .ene elasticEnergy vs k delta^2/2 + k_t |xi|^2/2"), worst, 1e-9, "rel"),
+        Check::at_most(
+            g,
+            format!("{label}: .ene elasticEnergy vs k delta^2/2 + k_t |xi|^2/2"),
+            worst_energy,
+            1e-9,
+            "rel",
+        ),
         Check::at_most(
             g,
             format!("{label}: peak spring energy vs m_eff/m (2/7) of the kick energy"),

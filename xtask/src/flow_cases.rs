@@ -18,6 +18,8 @@ use mercury::io::flows::{ProfileRow, read_discharge, read_profile};
 use mercury::io::read_data;
 use mercury::post::{fit_bagnold, fit_beverloo};
 
+use mercury::check::{min_from, worst};
+
 use crate::cases::Case;
 use crate::physics::fit_line;
 use crate::report::Check;
@@ -57,7 +59,7 @@ const CHUTE_ANGLE: f64 = 24.0;
 /// interpolation between bins), the bulk value being the mean over the bins between 2 d and
 /// the first bin below 0.9 of the maximum from the top.
 fn flow_height(rows: &[ProfileRow]) -> Option<f64> {
-    let max = rows.iter().map(|r| r.solid_fraction).fold(0.0, f64::max);
+    let max = worst(rows.iter().map(|r| r.solid_fraction));
     let bulk: Vec<f64> =
         rows.iter().filter(|r| r.z > 2.0 && r.solid_fraction > 0.8 * max).map(|r| r.solid_fraction).collect();
     if bulk.is_empty() {
@@ -153,7 +155,7 @@ fn chute_check(
     // The ratio of the depth-integrated stresses over the bulk (each bin: sxz / szz).
     let ratios: Vec<f64> = bulk.iter().map(|r| r.stress[4].abs() / r.stress[2]).collect();
     let ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
-    let worst_bin = ratios.iter().map(|x| (x / tan - 1.0).abs()).fold(0.0, f64::max);
+    let worst_bin = worst(ratios.iter().map(|x| (x / tan - 1.0).abs()));
     // sigma_zz against the weight above (from the profile's own density), mid-depth bin.
     let width = rows[1].z - rows[0].z;
     let cos = CHUTE_ANGLE.to_radians().cos();
@@ -444,7 +446,7 @@ fn beverloo_point(dir: &Path, outlet: f64) -> anyhow::Result<BeverlooPoint> {
     let rate_error = (quarters.iter().map(|w| (w - mean_q).powi(2)).sum::<f64>() / 3.0).sqrt() / 2.0;
     let span = window[window.len() - 1].0 - window[0].0;
     let mean_gap = span / (window.len() - 1) as f64;
-    let max_gap = window.windows(2).map(|w| w[1].0 - w[0].0).fold(0.0, f64::max);
+    let max_gap = worst(window.windows(2).map(|w| w[1].0 - w[0].0));
     let area = std::f64::consts::PI * radius * radius;
     let head = ((mass - window[0].1) / (rho_b * area), (mass - window[window.len() - 1].1) / (rho_b * area));
     Ok(BeverlooPoint {
@@ -541,8 +543,8 @@ fn hopper_beverloo(dir: &Path) -> anyhow::Result<Vec<Check>> {
             0.0
         }
     };
-    let head_margin = results.iter().map(|r| r.head.1 / (2.0 * r.outlet)).fold(f64::INFINITY, f64::min);
-    let kinetic = results.iter().map(|r| r.kinetic).fold(0.0, f64::max);
+    let head_margin = min_from(f64::INFINITY, results.iter().map(|r| r.head.1 / (2.0 * r.outlet)));
+    let kinetic = worst(results.iter().map(|r| r.kinetic));
     Ok(vec![
         Check::at_least(g, "fill height at the window's end / 2 D (head-independent rate)", head_margin, 1.0, "")
             .with_detail("mass-based fill height; rates are head-independent above ~2 D (Nedderman)"),

@@ -20,6 +20,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
+use mercury::check::nan_max;
 
 use crate::report::Check;
 
@@ -242,8 +243,8 @@ pub fn compare_str(left: &str, right: &str, options: &Options) -> FpdiffReport {
             match compare_tokens(a, b, options) {
                 TokenOutcome::Equal => {}
                 TokenOutcome::Numeric { rel_diff, ok } => {
-                    // NaN never raises the maximum; it does fail below.
-                    max_rel_diff = max_rel_diff.max(rel_diff);
+                    // A NaN makes the reported maximum NaN, and fails below.
+                    max_rel_diff = nan_max(max_rel_diff, rel_diff);
                     if !ok {
                         col.add(Mismatch::Numeric {
                             line,

@@ -16,11 +16,13 @@ pub struct Check {
     pub measured: String,
     /// The acceptance limit, human readable, e.g. `"1e-3 rel"`.
     pub limit: String,
-    /// Whether the check passed (a soft check always passes).
+    /// Whether the check passed (a soft check is never failed, and never counted as passed:
+    /// see [`Report::n_passed`]).
     pub passed: bool,
-    /// A soft check: reported against its limit but never failing (for reference data that
-    /// the implemented model is not expected to reproduce, see [`Check::soft`]). Shown as
-    /// `soft` (within the limit) or `SOFT>` (outside) in the result column.
+    /// A soft check: a comparison reported against its limit that can never fail (for
+    /// reference data that the implemented model is not expected to reproduce, see
+    /// [`Check::soft`]). Shown as `soft` (within the limit) or `SOFT>` (outside) in the result
+    /// column and counted on a line of its own, not among the passed checks.
     pub soft: bool,
     /// For a soft check: whether the value was within the limit.
     pub within: bool,
@@ -158,14 +160,21 @@ impl Report {
         &self.checks
     }
 
-    /// Number of passed checks.
+    /// Number of passed checks, among those that can fail (soft checks are not counted).
     pub fn n_passed(&self) -> usize {
-        self.checks.iter().filter(|c| c.passed).count()
+        self.checks.iter().filter(|c| !c.soft && c.passed).count()
     }
 
     /// Number of failed checks.
     pub fn n_failed(&self) -> usize {
-        self.checks.len() - self.n_passed()
+        self.checks.iter().filter(|c| !c.soft && !c.passed).count()
+    }
+
+    /// Number of soft checks (reported comparisons that cannot fail) and how many of them are
+    /// outside their limit.
+    pub fn n_soft(&self) -> (usize, usize) {
+        let soft = self.checks.iter().filter(|c| c.soft);
+        (soft.clone().count(), soft.filter(|c| !c.within).count())
     }
 
     /// `true` if no check failed (also for an empty report).
@@ -174,7 +183,8 @@ impl Report {
     }
 
     /// Renders the full summary: details of failed checks, then the aligned
-    /// table, then the final line `N passed, M failed` (no trailing text
+    /// table, the count of soft checks (reported comparisons, not counted as passed), then
+    /// the final line `N passed, M failed` of the checks that can fail (no trailing text
     /// after it except a newline).
     pub fn render(&self) -> String {
         let mut out = String::new();
@@ -215,15 +225,13 @@ impl Report {
             push_row(&mut out, row, &widths);
         }
         let _ = writeln!(out, "{}", "-".repeat(total_width));
-        let soft: Vec<&Check> = self.checks.iter().filter(|c| c.soft).collect();
-        if !soft.is_empty() {
-            let outside = soft.iter().filter(|c| !c.within).count();
+        let (soft, outside) = self.n_soft();
+        if soft > 0 {
             let _ = writeln!(
                 out,
-                "{} soft checks (reported, never failing; counted as passed): {} within their limit, {} outside (SOFT>)",
-                soft.len(),
-                soft.len() - outside,
-                outside
+                "{soft} reported comparisons (soft: cannot fail, not counted below): {} within their limit, \
+                 {outside} outside (SOFT>)",
+                soft - outside,
             );
         }
         let _ = writeln!(out, "{} passed, {} failed", self.n_passed(), self.n_failed());
@@ -310,13 +318,21 @@ mod tests {
         r.push(Check::soft("t5", "stick regime", 1.5, 0.3, ""));
         r.push(Check::soft("t5", "other", 0.1, 0.3, ""));
         r.push(Check::at_most("t5", "hard", 0.1, 0.3, ""));
-        assert_eq!((r.n_passed(), r.n_failed()), (3, 0));
+        // Only the hard check counts; the soft ones have their own line.
+        assert_eq!((r.n_passed(), r.n_failed()), (1, 0));
+        assert_eq!(r.n_soft(), (2, 1));
+        assert!(r.all_passed());
         assert_eq!(r.checks()[0].verdict(), "SOFT>");
         assert_eq!(r.checks()[1].verdict(), "soft");
         assert_eq!(r.checks()[2].verdict(), "PASS");
         let text = r.render();
-        assert!(text.contains("2 soft checks"), "{text}");
-        assert_eq!(text.lines().last(), Some("3 passed, 0 failed"));
+        assert!(
+            text.contains(
+                "2 reported comparisons (soft: cannot fail, not counted below): 1 within their limit, 1 outside"
+            ),
+            "{text}"
+        );
+        assert_eq!(text.lines().last(), Some("1 passed, 0 failed"));
         // Soft checks outside their limit are not listed among the failures.
         assert!(!text.contains("failure details"));
     }

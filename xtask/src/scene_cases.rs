@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use mercury::check::nan_max;
 use mercury::io::{read_data, read_ene, read_restart};
 
 use crate::cases::Case;
@@ -104,7 +105,7 @@ fn scene_free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut n = 0;
     for rec in data.iter().filter(|d| d.time < t_contact) {
         let t = (rec.time / dt).round() * dt;
-        worst = worst.max((rec.rows[0][1] - (y0 - 0.5 * gr * t * t)).abs() / y0);
+        worst = nan_max(worst, (rec.rows[0][1] - (y0 - 0.5 * gr * t * t)).abs() / y0);
         n += 1;
     }
     checks.push(

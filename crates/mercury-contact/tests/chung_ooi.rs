@@ -29,6 +29,7 @@ use std::f64::consts::PI;
 
 use common::{Body, Contact, Partner, curve, interpolate, rel, report, soft_report};
 use glam::DVec3;
+use mercury_check::{min_from, nan_max, worst};
 use mercury_contact::{
     FrictionModel, HertzViscoelastic, MindlinFriction, PairLaw, Species, TangentialModel, effective_modulus,
     effective_shear_modulus,
@@ -158,10 +159,10 @@ fn check_elastic(
     );
     // Digitised F(t) (us, kN) from the start of the contact, and F(delta) (um, kN).
     let t0 = c.contact_start();
-    let sim_t: Vec<(f64, f64)> = s.iter().map(|p| ((p.t - t0) * 1e6, p.out.normal_force.max(0.0) * 1e-3)).collect();
+    let sim_t: Vec<(f64, f64)> =
+        s.iter().map(|p| ((p.t - t0) * 1e6, nan_max(p.out.normal_force, 0.0) * 1e-3)).collect();
     let worst_at = |shift: f64| {
-        f_of_t.iter().filter_map(|&(t, f)| interpolate(&sim_t, t + shift).map(|fs| (fs - f).abs())).fold(0.0, f64::max)
-            * 1e3
+        worst(f_of_t.iter().filter_map(|&(t, f)| interpolate(&sim_t, t + shift).map(|fs| (fs - f).abs()))) * 1e3
             / cf.f_max
     };
     let raw = worst_at(0.0);
@@ -169,7 +170,7 @@ fn check_elastic(
     // (the PySPH limestone curve lags the exact solution by ~0.55 us, 1 % of t_c); allow
     // shifts within +-1 % of t_c.
     let span = 0.01 * cf.tc * 1e6;
-    let registered = (-50..=50).map(|k| worst_at(span * k as f64 / 50.0)).fold(f64::INFINITY, f64::min);
+    let registered = min_from(f64::INFINITY, (-50..=50).map(|k| worst_at(span * k as f64 / 50.0)));
     soft_report(&format!("T{label} digitised F(t), raw: max |dF| / F_max"), raw, 0.03);
     report(
         &format!("T{label} digitised F(t), registered +-1% t_c: max |dF| / F_max"),
@@ -182,8 +183,7 @@ fn check_elastic(
         let imax = s.iter().enumerate().fold(0, |k, (i, p)| if p.overlap > s[k].overlap { i } else { k });
         let loading: Vec<(f64, f64)> =
             s[..=imax].iter().map(|p| (p.overlap * 1e6, p.out.normal_force * 1e-3)).collect();
-        let worst_d =
-            f_of_d.iter().filter_map(|&(d, f)| interpolate(&loading, d).map(|fs| (fs - f).abs())).fold(0.0, f64::max);
+        let worst_d = worst(f_of_d.iter().filter_map(|&(d, f)| interpolate(&loading, d).map(|fs| (fs - f).abs())));
         report(
             &format!("T{label} digitised F(delta): max |dF| / F_max"),
             0.0,
@@ -240,7 +240,7 @@ fn test3_normal_restitution() {
             let c = wall_impact(m, r, wall_law(m, e, 0.0), DVec3::new(0.0, 0.0, -3.9), DVec3::ZERO, 200.0);
             let e_out = c.a.v.z / 3.9;
             println!("|   T3 {} e_in {e}: e_out {e_out:.6} |", m.name);
-            worst = worst.max((e_out - e).abs());
+            worst = nan_max(worst, (e_out - e).abs());
         }
         report(&format!("T3 {} max |e_out - e_in|", m.name), 0.0, worst, worst, 0.01);
     }
@@ -311,12 +311,12 @@ fn test4_oblique_impact() {
             let et_cf = 1.0 - mu * (1.0 + e) / th.tan();
             let om_cf = 2.5 * mu * (1.0 + e) * speed * th.cos() / r;
             let thr_cf = ((th.tan() - 3.5 * mu * (1.0 + e)) / e).atan().to_degrees();
-            w_et = w_et.max((e_t - et_cf).abs());
-            w_om = w_om.max(rel(omega.abs(), om_cf));
-            w_th = w_th.max((theta_r - thr_cf).abs());
+            w_et = nan_max(w_et, (e_t - et_cf).abs());
+            w_om = nan_max(w_om, rel(omega.abs(), om_cf));
+            w_th = nan_max(w_th, (theta_r - thr_cf).abs());
         }
         let stick = |c: &[(f64, f64)]| c.iter().copied().filter(|p| p.0 <= 35.5).collect::<Vec<_>>();
-        let d_et = stick(et_ref).into_iter().map(|(t, x)| (impact(t).0 - x).abs()).fold(0.0, f64::max);
+        let d_et = worst(stick(et_ref).into_iter().map(|(t, x)| (impact(t).0 - x).abs()));
         report(&format!("T4 {} theta >= 40: max |e_t - closed form|", m.name), 0.0, w_et, w_et, 0.01);
         report(&format!("T4 {} theta >= 40: max rel |omega'| error", m.name), 0.0, w_om, w_om, 0.02);
         report(&format!("T4 {} theta >= 40: max |rebound angle error| (deg)", m.name), 0.0, w_th, w_th, 1.0);
@@ -326,12 +326,12 @@ fn test4_oblique_impact() {
             for (t, x) in stick(&om_oxide) {
                 let err = rel(impact(t).1.abs(), x.abs());
                 if t < 7.5 {
-                    d_om5 = d_om5.max(err);
+                    d_om5 = nan_max(d_om5, err);
                 } else {
-                    d_om = d_om.max(err);
+                    d_om = nan_max(d_om, err);
                 }
             }
-            let d_th = stick(&rebound).into_iter().map(|(t, x)| (impact(t).2 - x).abs()).fold(0.0, f64::max);
+            let d_th = worst(stick(&rebound).into_iter().map(|(t, x)| (impact(t).2 - x).abs()));
             report("T4 Al oxide 10 <= theta <= 35: max rel |omega' - digitised|", 0.0, d_om, d_om, 0.06);
             soft_report("T4 Al oxide theta = 5: rel |omega' - digitised| (reference inconsistent there)", d_om5, 0.06);
             report("T4 Al oxide theta <= 35: max |rebound - digitised| (deg)", 0.0, d_th, d_th, 2.5);
@@ -358,17 +358,17 @@ fn test5_varying_tangential_speed() {
             let y2 = r * o.omega / (mu * v_n);
             println!("|   T5 {} x {x:.3}: y1 {y1:.4} y2 {y2:.4} |", m.name);
             if x >= 6.0 {
-                w1 = w1.max((y1 - (x - 7.0)).abs());
-                w2 = w2.max((y2 + 5.0).abs());
+                w1 = nan_max(w1, (y1 - (x - 7.0)).abs());
+                w2 = nan_max(w2, (y2 + 5.0).abs());
                 // Rigid-body theory with the actual lever arm r - delta/2 of the torque.
-                w2_lever = w2_lever.max((y2 + 5.0 * lever / r).abs());
-                max_lever_loss = max_lever_loss.max(1.0 - lever / r);
+                w2_lever = nan_max(w2_lever, (y2 + 5.0 * lever / r).abs());
+                max_lever_loss = nan_max(max_lever_loss, 1.0 - lever / r);
             } else {
                 if let Some(y) = interpolate(&recoil, x) {
-                    d1 = d1.max((y1 - y).abs());
+                    d1 = nan_max(d1, (y1 - y).abs());
                 }
                 if let Some(y) = interpolate(&omega, x) {
-                    d2 = d2.max((y2 - y).abs());
+                    d2 = nan_max(d2, (y2 - y).abs());
                 }
             }
         }
@@ -451,11 +451,11 @@ fn test6_spinning_sphere_on_plane() {
             let (chi, beta, recoil) = test6_case(m, w0);
             println!("|   T6 {} omega0 {w0:.3}: chi {chi:.3} beta {beta:.4} |", m.name);
             if chi < 0.95 {
-                w_beta = w_beta.max((beta - (chi - 1.0)).abs());
+                w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
                 let tan_in = 0.1 * w0 / 0.2;
-                w_recoil = w_recoil.max(rel(recoil, (tan_in - 2.1) / 0.5));
+                w_recoil = nan_max(w_recoil, rel(recoil, (tan_in - 2.1) / 0.5));
             } else if let Some(b) = interpolate(&stick_ref, chi).filter(|_| chi > 1.0 && m.name == "Al alloy") {
-                d_beta = d_beta.max((beta - b).abs());
+                d_beta = nan_max(d_beta, (beta - b).abs());
             }
         }
         report(&format!("T6 {} chi < 0.95: max |beta - (chi - 1)|", m.name), 0.0, w_beta, w_beta, 0.02);
@@ -469,7 +469,7 @@ fn test6_spinning_sphere_on_plane() {
     let mut w_tension = 0.0f64;
     for w0 in omegas().into_iter().filter(|w| *w > 5.0) {
         let (chi, beta, _) = test6_case_with(AL_ALLOY, w0, true);
-        w_tension = w_tension.max((beta - (chi - 1.0)).abs());
+        w_tension = nan_max(w_tension, (beta - (chi - 1.0)).abs());
     }
     println!(
         "| T6 Al alloy chi < 0.95 with MercuryDPM's tensile Hertz (info) | 0 | {w_tension:.4} | - | not checked |"
@@ -486,13 +486,13 @@ fn test8_small_sphere_hits_large_sphere() {
         assert!((chi - chi6).abs() < 1e-3 * chi6, "same chi");
         println!("|   T8 omega0 {w0:.3}: chi {chi:.3} beta {beta:.4} (T6: {beta6:.4}) |");
         if chi < 0.95 {
-            w_beta = w_beta.max((beta - (chi - 1.0)).abs());
+            w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
         }
         if chi <= 6.0 {
-            w_t6 = w_t6.max((beta - beta6).abs());
+            w_t6 = nan_max(w_t6, (beta - beta6).abs());
         }
         if let Some(b) = interpolate(&case_a, chi) {
-            d_a = d_a.max((beta - b).abs());
+            d_a = nan_max(d_a, (beta - b).abs());
         }
     }
     report("T8 chi < 0.95: max |beta - (chi - 1)|", 0.0, w_beta, w_beta, 0.02);
@@ -526,9 +526,9 @@ fn test7_opposite_spins() {
             let mut c = Contact::new(a, Partner::Sphere(b), law, dt);
             assert!(c.collide(100_000));
             let Partner::Sphere(b) = c.b else { unreachable!() };
-            w_om = w_om.max((c.a.w.y / w0 - 1.0).abs()).max((b.w.y / -w0 - 1.0).abs());
-            w_vt = w_vt.max(c.a.v.z.abs()).max(c.a.v.y.abs()).max(b.v.z.abs());
-            w_e = w_e.max(((b.v.x - c.a.v.x) / (2.0 * v) - e).abs());
+            w_om = worst([w_om, (c.a.w.y / w0 - 1.0).abs(), (b.w.y / -w0 - 1.0).abs()]);
+            w_vt = worst([w_vt, c.a.v.z.abs(), c.a.v.y.abs(), b.v.z.abs()]);
+            w_e = nan_max(w_e, ((b.v.x - c.a.v.x) / (2.0 * v) - e).abs());
         }
         report(&format!("T7 {} max |omega'/omega0 - 1|", m.name), 0.0, w_om, w_om, 1e-6);
         report(&format!("T7 {} max |v_t'| (m/s)", m.name), 0.0, w_vt, w_vt, 1e-8);

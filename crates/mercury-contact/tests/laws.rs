@@ -8,6 +8,7 @@ use std::f64::consts::PI;
 
 use common::{Body, Contact, Partner, rel, report};
 use glam::DVec3;
+use mercury_check::{nan_max, nan_min};
 use mercury_contact::{
     AdhesionModel, ContactHistory, ContactInput, HertzViscoelastic, LinearAdhesion, LinearPlasticViscoelastic,
     LinearViscoelastic, PairLaw, Species,
@@ -48,9 +49,9 @@ fn linear_law_closed_forms() {
         let (mut w_tc, mut w_e, mut w_d) = (0.0f64, 0.0f64, 0.0f64);
         for phase in [2.0, 2.25, 2.5, 2.75] {
             let c = head_on(PairLaw::new(law.into()), r, 0.2, tc / 50.0, phase);
-            w_tc = w_tc.max(rel(c.contact_time(), tc));
-            w_e = w_e.max(rel(relative_speed(&c) / 0.2, e));
-            w_d = w_d.max(rel(c.max_overlap(), dmax));
+            w_tc = nan_max(w_tc, rel(c.contact_time(), tc));
+            w_e = nan_max(w_e, rel(relative_speed(&c) / 0.2, e));
+            w_d = nan_max(w_d, rel(c.max_overlap(), dmax));
         }
         report(&format!("linear e={e}: t_c"), tc, tc * (1.0 + w_tc), w_tc, 2e-3);
         report(&format!("linear e={e}: restitution"), e, e * (1.0 + w_e), w_e, 2e-3);
@@ -214,8 +215,8 @@ fn tangential_spring_energy_is_part_of_the_elastic_energy() {
     let (mut drift, mut tangential) = (0.0f64, 0.0f64);
     for _ in 0..20_000 {
         c.step();
-        drift = drift.max((energy(&c, &c.history) - e0).abs());
-        tangential = tangential.max(0.5 * kt * c.history.sliding.length_squared());
+        drift = nan_max(drift, (energy(&c, &c.history) - e0).abs());
+        tangential = nan_max(tangential, 0.5 * kt * c.history.sliding.length_squared());
     }
     let kick = 0.5 * m * 1e-8;
     let a = r - 0.5 * m * G / k;
@@ -289,7 +290,7 @@ fn jkr_pull_off_force() {
             dt: 1e-7,
             window: true,
         };
-        worst = worst.min(law.compute(&inp, &mut ContactHistory::default()).normal_force);
+        worst = nan_min(worst, law.compute(&inp, &mut ContactHistory::default()).normal_force);
     }
     let fpo = 1.5 * PI * w * r;
     report("JKR: max tensile force / (3/2 pi w R*)", 1.0, -worst / fpo, (-worst / fpo - 1.0).abs(), 1e-15);

@@ -2,6 +2,7 @@
 //! (contact-verification.md section 2.1), over many contact-onset phases.
 
 use glam::DVec3;
+use mercury_check::nan_max;
 use mercury_contact::{LinearViscoelastic, Species};
 use mercury_core::{Integrator, NoOutput, Particle, Simulation};
 
@@ -52,8 +53,8 @@ fn restitution_and_contact_time_within_0_2_percent_at_tc_over_50() {
             let phase = (k as f64 + 0.37) / 16.0;
             let ratio = 50.0 + 0.61 * k as f64 / 16.0;
             let m = collide(law, tc / ratio, phase, Integrator::VelocityVerlet);
-            worst.0 = worst.0.max((m.tc / tc - 1.0).abs());
-            worst.1 = worst.1.max((m.e / law.restitution(m_red).unwrap() - 1.0).abs());
+            worst.0 = nan_max(worst.0, (m.tc / tc - 1.0).abs());
+            worst.1 = nan_max(worst.1, (m.e / law.restitution(m_red).unwrap() - 1.0).abs());
         }
     }
     eprintln!("worst over 64 collisions: contact time {:.3e}, restitution {:.3e}", worst.0, worst.1);
@@ -68,11 +69,12 @@ fn restitution_error_is_second_order() {
     let (law, m_red) = law_for(1e-4, 0.7);
     let tc = law.collision_time(m_red).unwrap();
     let e = law.restitution(m_red).unwrap();
-    let worst = |ratio: f64| {
-        (0..12)
-            .map(|k| (collide(law, tc / ratio, (k as f64 + 0.5) / 12.0, Integrator::VelocityVerlet).e / e - 1.0).abs())
-            .fold(0.0, f64::max)
-    };
+    let worst =
+        |ratio: f64| {
+            mercury_check::worst((0..12).map(|k| {
+                (collide(law, tc / ratio, (k as f64 + 0.5) / 12.0, Integrator::VelocityVerlet).e / e - 1.0).abs()
+            }))
+        };
     let (a, b) = (worst(40.3), worst(80.6));
     eprintln!("worst restitution error: {a:.3e} at t_c/40.3, {b:.3e} at t_c/80.6");
     assert!(a / b > 3.0, "error ratio {:.2} ({a:.3e} at tc/40, {b:.3e} at tc/80)", a / b);
@@ -86,7 +88,9 @@ fn half_step_scheme_is_less_accurate() {
     let tc = law.collision_time(m_red).unwrap();
     let e = law.restitution(m_red).unwrap();
     let worst = |integ| {
-        (0..12).map(|k| (collide(law, tc / 50.3, (k as f64 + 0.5) / 12.0, integ).e / e - 1.0).abs()).fold(0.0, f64::max)
+        mercury_check::worst(
+            (0..12).map(|k| (collide(law, tc / 50.3, (k as f64 + 0.5) / 12.0, integ).e / e - 1.0).abs()),
+        )
     };
     let (ours, mdpm) = (worst(Integrator::VelocityVerlet), worst(Integrator::VelocityVerletHalfStep));
     eprintln!("worst restitution error at t_c/50.3: mercury {ours:.3e}, half-step {mdpm:.3e}");

@@ -2,6 +2,7 @@
 //! time-step analysis, `dt auto`, the stability refusal and blow-up detection.
 
 use glam::DVec3;
+use mercury_check::nan_max;
 use mercury_contact::{HertzViscoelastic, LinearViscoelastic, NormalModel, Species};
 use mercury_core::geometry::Wall;
 use mercury_core::{CoreError, Hooks, Integrator, NoOutput, Particle, Simulation, SolveError};
@@ -41,7 +42,7 @@ fn error(integrator: Integrator, dt: f64) -> f64 {
         fn custom_output(&mut self, sim: &Simulation) {
             let (omega, delta) = (K.sqrt(), G / K);
             let exact = R - delta - 0.5 * delta * (omega * sim.time()).cos();
-            self.0 = self.0.max((sim.particles().position()[0].z - exact).abs());
+            self.0 = nan_max(self.0, (sim.particles().position()[0].z - exact).abs());
         }
     }
     let mut sim = oscillator(integrator, dt, 0.1);

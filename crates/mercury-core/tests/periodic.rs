@@ -57,7 +57,7 @@ fn a_contact_is_continuous_while_a_partner_wraps() {
     // The overlap follows a smooth curve: its second difference per step is of order
     // (relative acceleration) dt^2 ~ 2e-8, also at the step of the wrap (a wrong image
     // would make it jump by up to a box length).
-    let worst = rec.0.windows(3).map(|w| (w[2].1 - 2.0 * w[1].1 + w[0].1).abs()).fold(0.0, f64::max);
+    let worst = mercury_check::worst(rec.0.windows(3).map(|w| (w[2].1 - 2.0 * w[1].1 + w[0].1).abs()));
     assert!(worst < 1e-7, "largest second difference of the overlap {worst}");
     assert!(rec.0.len() > 300, "the contact lasted beyond the wrap (step 250)");
 }

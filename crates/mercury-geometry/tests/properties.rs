@@ -128,7 +128,7 @@ proptest! {
         for (x, y, z) in queries {
             let x = DVec3::new(x, y, z);
             let c = poly.contact(x, f64::INFINITY).unwrap();
-            let worst = cons.iter().map(|&(m, h)| m.dot(x) - h).fold(f64::NEG_INFINITY, f64::max);
+            let worst = mercury_check::max_from(f64::NEG_INFINITY, cons.iter().map(|&(m, h)| m.dot(x) - h));
             if worst <= 0.0 {
                 // Inside: the depth below the nearest face.
                 prop_assert!((c.distance - worst).abs() < 1e-14);

@@ -55,7 +55,7 @@ proptest! {
 /// are exactly the minimum-image contacts (when the box is wider than two cutoffs, so no
 /// pair touches twice).
 fn check_minimum_image(s: &Scene, owner: &[usize], n: usize, side: f64, margin: f64) {
-    let r_max = s.radii.iter().copied().fold(0.0, f64::max);
+    let r_max = mercury_check::max_from(0.0, s.radii.iter().copied());
     if side <= 2.0 * (2.0 * r_max + margin) {
         return;
     }
@@ -270,7 +270,7 @@ fn cached_selection_stays_exact_under_small_changes() {
         hg.find_pairs(&s.positions, &s.radii, 0.1, &mut got);
         BruteForce.find_pairs(&s.positions, &s.radii, 0.1, &mut expect);
         assert_eq!(got, expect, "step {step}");
-        let r_max = s.radii.iter().copied().fold(0.0, f64::max);
+        let r_max = mercury_check::max_from(0.0, s.radii.iter().copied());
         s.positions.push(s.positions[step] + DVec3::splat(0.3));
         s.radii.push(r_max * 1.005);
         for (k, p) in s.positions.iter_mut().enumerate() {

@@ -46,7 +46,7 @@ fn min_gap(sim: &Simulation, periodic: [bool; 3], len: DVec3) -> f64 {
                     d[a] -= len[a] * (d[a] / len[a]).round();
                 }
             }
-            gap = gap.min(d.length() - r[i] - r[j]);
+            gap = mercury_check::nan_min(gap, d.length() - r[i] - r[j]);
         }
     }
     gap
@@ -89,7 +89,7 @@ fn random_fill_avoids_earlier_particles_walls_and_periodic_images() {
     assert_eq!(sim.particles().len(), 401);
     assert!(min_gap(&sim, [true, true, false], DVec3::splat(0.1)) >= 0.0, "overlap (periodic images included)");
     // The wall fills z < 0.02: every centre is at least a radius above it.
-    let lowest = sim.particles().position().iter().map(|x| x.z).fold(f64::INFINITY, f64::min);
+    let lowest = mercury_check::min_from(f64::INFINITY, sim.particles().position().iter().map(|x| x.z));
     assert!(lowest >= 0.02 + 0.004, "{lowest}");
 }
 

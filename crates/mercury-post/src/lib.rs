@@ -535,6 +535,7 @@ fn crossing(f: &impl Fn(f64) -> f64, from: f64, to: f64, threshold: f64) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mercury_check::nan_max;
     use mercury_contact::Species;
     use mercury_core::geometry::Wall;
     use mercury_core::{NoHooks, NoOutput, Particle};
@@ -597,7 +598,7 @@ mod tests {
             if sim.particles().position().iter().any(|x| x.z >= lo && x.z < hi) {
                 continue;
             }
-            worst = worst.max((got - expected).abs() / (n as f64 * m * g / area));
+            worst = nan_max(worst, (got - expected).abs() / (n as f64 * m * g / area));
             assert!(b.kinetic_stress[2][2].abs() < 1e-6 * expected.max(1.0));
             assert!(b.contact_stress[0][2].abs() < 1e-9);
         }

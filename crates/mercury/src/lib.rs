@@ -11,6 +11,7 @@
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
+//! - [`check`]: NaN-propagating maxima for the error accumulations of checks.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //!
@@ -35,6 +36,7 @@ pub mod faults;
 #[cfg(feature = "plot")]
 pub mod plot;
 
+pub use mercury_check as check;
 pub use mercury_contact as contact;
 pub use mercury_core as core;
 pub use mercury_geometry as geometry;

@@ -23,6 +23,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
+use mercury::check::worst;
 use mercury::io::flows::write_profile;
 use mercury::post::{ProfileAccumulator, ProfileSettings, fit_bagnold};
 use mercury::prelude::*;
@@ -187,8 +188,8 @@ fn main() -> ExitCode {
     }
     if !args.common.quiet {
         // Flow height: where the solid fraction falls to half its bulk value.
-        let bulk = profile.bins.iter().map(|b| b.solid_fraction).fold(0.0, f64::max);
-        let h = profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z).fold(0.0, f64::max);
+        let bulk = worst(profile.bins.iter().map(|b| b.solid_fraction));
+        let h = worst(profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z));
         // z from the top of the base (z = 0.5), one diameter away from the base and the
         // surface (the range of the fulltest check).
         let pts: Vec<(f64, f64)> =

@@ -3,7 +3,9 @@
 //! wall (k = 1e4, no dissipation, rho = 2000, dt = 1e-6, t = 0..1).
 //!
 //! `--mercurydpm-selftest` runs MercuryDPM 1.0's `FreeFallSelfTest` scene instead (a sphere
-//! of radius 5 mm, k = 8e6, one wall), whose `.ene` MercuryDPM ships as a gold file.
+//! of radius 5 mm, k = 8e6, one wall), whose `.ene` MercuryDPM ships as a gold file, with
+//! MercuryDPM's integrator (`velocity-verlet-half-step`), so that it reproduces that file;
+//! `--integrator` still overrides it (e.g. `velocity-verlet`, mercury's more accurate scheme).
 
 use std::process::ExitCode;
 
@@ -16,7 +18,9 @@ use mercury::prelude::*;
 struct Args {
     #[command(flatten)]
     common: DriverArgs,
-    /// Run MercuryDPM's FreeFallSelfTest scene instead (for comparison with its gold file)
+    /// Run MercuryDPM's FreeFallSelfTest scene instead, with MercuryDPM's integrator
+    /// (velocity-verlet-half-step unless --integrator says otherwise), to compare with its
+    /// gold file
     #[arg(long)]
     mercurydpm_selftest: bool,
 }
@@ -52,8 +56,10 @@ fn build(selftest: bool) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_time_max(1.0)?;
     let mut settings = OutputSettings::every(500);
     if selftest {
-        // MercuryDPM's FreeFallSelfTest: spheres in a 2D scene, fstat off.
+        // MercuryDPM's FreeFallSelfTest: spheres in a 2D scene, fstat off, and MercuryDPM's
+        // scheme (the gold file is its output; `--integrator` is applied after this).
         sim.set_particle_dimension(Dimension::Three);
+        sim.set_integrator(Integrator::VelocityVerletHalfStep);
         sim.add_species(Species::linear(2000.0, 8e6, 0.0)?);
         settings.fstat = FileSpec::none();
     } else {

@@ -321,11 +321,11 @@ impl Contact {
     }
 
     pub fn max_overlap(&self) -> f64 {
-        self.samples.iter().fold(f64::NEG_INFINITY, |m, s| m.max(s.overlap))
+        mercury_check::max_from(f64::NEG_INFINITY, self.samples.iter().map(|s| s.overlap))
     }
 
     pub fn max_normal_force(&self) -> f64 {
-        self.samples.iter().fold(f64::NEG_INFINITY, |m, s| m.max(s.out.normal_force))
+        mercury_check::max_from(f64::NEG_INFINITY, self.samples.iter().map(|s| s.out.normal_force))
     }
 }
 

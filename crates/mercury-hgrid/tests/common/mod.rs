@@ -96,7 +96,7 @@ pub fn periodic_scene(seed: u64, n: usize, psd: Psd, ratio: f64, phi: f64, margi
     let side = box_side(&radii, phi, false);
     let positions: Vec<DVec3> =
         (0..n).map(|_| DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side).collect();
-    let r_max = radii.iter().copied().fold(0.0, f64::max);
+    let r_max = mercury_check::max_from(0.0, radii.iter().copied());
     let cutoff = 2.0 * r_max + margin;
     let mut scene = Scene { positions, radii };
     let owner = add_ghosts(&mut scene, side, cutoff);
