@@ -3,6 +3,8 @@
 //!
 //! * `collision_{linear,hertz}_{error,cost}`: restitution and contact-time error of an
 //!   elastic head-on collision against dt/t_c and against wall time, per integrator;
+//! * `collision_adhesive_error`: the exit-speed error of an adhesive head-on collision
+//!   (reversible, irreversible, JKR) against dt/t_c, worst over the contact onset's phase;
 //! * `stiffness_{cooling,bed}`: Haff's tau of a 2D free-cooling gas and the height of a
 //!   settled bed against stiffness and against wall time (k-independence);
 //! * `broad_phase`: wall time of one `find_pairs` per particle against N and polydispersity
@@ -271,6 +273,40 @@ fn collisions(dir: &Path) -> anyhow::Result<()> {
         write_chart(dir, &format!("collision_{tag}_cost"), &c, &by_cost)?;
         println!("chart: collision_{tag} done");
     }
+    adhesive_collisions(dir)
+}
+
+/// The adhesive head-on collision (`stability::adhesive_collision`: reversible and
+/// irreversible linear adhesion on a linear spring, linear JKR on elastic Hertz): the
+/// exit-speed error against dt/t_c, the largest over 16 contact onsets within a step, for
+/// mercury's default scheme and MercuryDPM's (half-step velocities, no onset treatment).
+fn adhesive_collisions(dir: &Path) -> anyhow::Result<()> {
+    use crate::stability::{AdhesiveLaw, adhesive_worst_over_phases};
+    let ratios = [0.0025, 0.005, 0.01, 0.02, 0.04, 0.08];
+    let mut csv = String::from("law,integrator,dt_over_tc,exit_speed_error_worst_of_16_onsets,wall_seconds\n");
+    let mut series = Vec::new();
+    for integrator in [Integrator::VelocityVerlet, Integrator::VelocityVerletHalfStep] {
+        for law in AdhesiveLaw::ALL {
+            let mut points = Vec::new();
+            for &r in &ratios {
+                let (err, wall) = adhesive_worst_over_phases(law, integrator, r, 16)?;
+                writeln!(csv, "{},{},{r},{err:e},{wall:e}", law.name(), integrator.name())?;
+                points.push((r, err));
+            }
+            series.push(Series { label: format!("{}: {}", integrator.name(), law.name()), points, dashed: false });
+        }
+    }
+    write_csv(dir, "collision_adhesive", &csv)?;
+    let c = Chart {
+        title: "Error against time step: adhesive collision (worst of 16 onsets)",
+        x: "dt / t_c (-)",
+        y: "exit speed error |v/v_exact - 1| (-)",
+        log_x: true,
+        log_y: true,
+        x_names: &[],
+    };
+    write_chart(dir, "collision_adhesive_error", &c, &series)?;
+    println!("chart: collision_adhesive done");
     Ok(())
 }
 

@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail, ensure};
 use mercury::contact::{HertzViscoelastic, hertz_dissipation_without_tension};
-use mercury::core::{Hooks, NoOutput};
+use mercury::core::{Hooks, Integrator, NoOutput};
 use mercury::io::{FileSpec, read_ene};
 use mercury::prelude::*;
 
@@ -50,6 +50,7 @@ use crate::physics::{
     walton_braun_restitution,
 };
 use crate::report::Check;
+use crate::stability::{AdhesiveLaw, adhesive_worst_over_phases};
 use crate::util::workspace_root;
 
 /// The cases of this module, in the order they run.
@@ -1117,7 +1118,16 @@ fn law_torsion_friction(_: &Path) -> anyhow::Result<Vec<Check>> {
 /// the collision cases), 2e-6 of the bond energy here; the adhesive tail's kink at the reach is
 /// softer (k_a = k/20); the irreversible bond's force jump of f_max at first touch is charged
 /// for the in-contact fraction of the window, which is exact but for the path's curvature over
-/// the step, `f_max (f_max/m*) dt^2/2` = 5e-5 of the bond energy. The energy reported during
+/// the step, `f_max (f_max/m*) dt^2/2` = 5e-5 of the bond energy.
+///
+/// **Onset order** (issue 16): the exit-speed error of the adhesive collision
+/// ([`crate::stability::adhesive_collision`]; reversible, irreversible, JKR on Hertz), the
+/// worst over 16 contact onsets within a step, must fall by more than 3 (order > 1.58) at
+/// each halving of dt from t_c/50 to t_c/200. The adhesive force's window treatment makes it
+/// second order or better (measured ratios 14-18 reversible, 4.1-6 irreversible, 5-7 JKR,
+/// whose elastic Hertz part alone falls as dt^2.5); without it the irreversible bond's force
+/// jump at first touch was first order (ratio 2.0-2.1) and the reversible law's kinks gave
+/// errors irregular in dt (ratio 1.0 from t_c/100 to t_c/200). The energy reported during
 /// the contact may differ from the initial one by velocity Verlet's bounded `(w dt)^2/4` of the
 /// largest spring energy (w dt = pi/100 for the normal spring; that energy is at most KE0 +
 /// bond): limit 1.05 times that, as in the collision cases.
@@ -1190,6 +1200,23 @@ fn law_adhesion(_: &Path) -> anyhow::Result<Vec<Check>> {
                 "",
             ));
         }
+    }
+    for law in AdhesiveLaw::ALL {
+        let errors: Vec<f64> = [0.02, 0.01, 0.005]
+            .into_iter()
+            .map(|r| adhesive_worst_over_phases(law, Integrator::VelocityVerlet, r, 16).map(|e| e.0))
+            .collect::<anyhow::Result<_>>()?;
+        let ratios = [errors[0] / errors[1], errors[1] / errors[2]];
+        checks.push(
+            Check::at_least(
+                g,
+                format!("{}: exit-speed error ratio per halving of dt (t_c/50..t_c/200, 16 onsets)", law.name()),
+                min_from(f64::INFINITY, ratios),
+                3.0,
+                "",
+            )
+            .with_detail(format!("worst errors {:.3e}, {:.3e}, {:.3e}", errors[0], errors[1], errors[2])),
+        );
     }
     Ok(checks)
 }

@@ -348,3 +348,124 @@ pub fn k_independence(
     }
     Ok(KIndependence { runs })
 }
+
+// ----- adhesive collisions: exit speed against dt -----
+
+/// The adhesive laws of the adhesive collision chart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdhesiveLaw {
+    /// Linear spring with reversible linear adhesion (`with_reversible_adhesion`).
+    Reversible,
+    /// Linear spring with irreversible linear adhesion (`with_irreversible_adhesion`).
+    Irreversible,
+    /// Elastic Hertz with linear JKR adhesion (`with_jkr_adhesion`).
+    Jkr,
+}
+
+impl AdhesiveLaw {
+    /// Every adhesive law.
+    pub const ALL: [Self; 3] = [Self::Reversible, Self::Irreversible, Self::Jkr];
+
+    /// Name in tables and legends.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Reversible => "reversible",
+            Self::Irreversible => "irreversible",
+            Self::Jkr => "JKR (Hertz)",
+        }
+    }
+}
+
+/// Parameters of the adhesive collision (the scene of the `law_adhesion` case): spheres of
+/// r = 1 mm, rho = 2500, head on at relative speed 0.2 m/s; linear k = 1e3 N/m; linear
+/// adhesion f_max = 1e-3 N, k_a = 50 N/m (reach 2e-5 m, bond energy 1e-8 J, 2.4 % of the
+/// kinetic energy in the centre-of-mass frame); JKR: elastic Hertz with the E* that gives
+/// the linear law's contact time at this speed, w = f_max / (1.5 pi R*) (the same pull-off
+/// force), reach 2e-5 m.
+const ADH: (f64, f64, f64, f64, f64, f64) = (1e-3, 2500.0, 0.2, 1e3, 1e-3, 50.0);
+
+/// The adhesive head-on collision at `dt = ratio t_c` (t_c = pi sqrt(m*/k) of the linear
+/// spring) with the particles starting `gap` apart (surface to surface; the contact onset's
+/// phase within a step follows from it and dt). Returns the relative error of the exit
+/// speed against the energy balance: `v_out = v_in` (reversible, JKR: the adhesive
+/// potential vanishes outside the reach) or `sqrt(v_in^2 - 2 f_max^2 / (2 k_a m*))`
+/// (irreversible: the bond energy is lost, MercuryDPM's AdhesiveForceUnitTest), and the
+/// wall time of the run.
+pub fn adhesive_collision(
+    law: AdhesiveLaw,
+    integrator: Integrator,
+    ratio: f64,
+    gap: f64,
+) -> anyhow::Result<(f64, f64)> {
+    let (r, rho, v, k, fa, ka) = ADH;
+    let m_star = 0.5 * rho * 4.0 / 3.0 * PI * r.powi(3);
+    let tc = PI * (m_star / k).sqrt();
+    let species = match law {
+        AdhesiveLaw::Reversible => Species::linear(rho, k, 0.0)?.with_reversible_adhesion(fa, ka)?,
+        AdhesiveLaw::Irreversible => Species::linear(rho, k, 0.0)?.with_irreversible_adhesion(fa, ka)?,
+        AdhesiveLaw::Jkr => {
+            // t_c scales as E*^(-2/5): the E* with the linear law's t_c at this speed.
+            let t1 = HertzViscoelastic::new(1.0, 0.0)?.collision(m_star, 0.5 * r, v)?.time;
+            let h = HertzViscoelastic::new((t1 / tc).powf(2.5), 0.0)?;
+            let w = fa / (1.5 * PI * 0.5 * r);
+            Species::new(rho, NormalModel::HertzianViscoelastic(h))?.with_jkr_adhesion(w, fa / ka)?
+        }
+    };
+    let mut sim = Simulation::new("adhesive");
+    sim.set_domain(DVec3::splat(-0.01), DVec3::splat(0.01))?;
+    sim.add_species(species);
+    let dt = ratio * tc;
+    sim.set_time_step(dt)?;
+    sim.set_integrator(integrator);
+    sim.set_stability_check(false);
+    let x = r + 0.5 * gap;
+    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v, 0.0, 0.0)))?;
+    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v, 0.0, 0.0)))?;
+    // Approach, contact (about t_c), leaving the reach, and a margin.
+    let reach = fa / ka;
+    sim.set_time_max(gap / v + 2.0 * tc + 4.0 * reach / v + 10.0 * dt)?;
+    let start = Instant::now();
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let wall = start.elapsed().as_secs_f64();
+    let p = sim.particles();
+    let gap_end = p.position()[1].x - p.position()[0].x - 2.0 * r;
+    anyhow::ensure!(gap_end > reach, "{}: the pair did not separate beyond the reach (gap {gap_end:e})", law.name());
+    let v_out = p.velocity()[1].x - p.velocity()[0].x;
+    let exact = match law {
+        AdhesiveLaw::Irreversible => (v * v - 2.0 * fa * fa / (2.0 * ka) / m_star).sqrt(),
+        _ => v,
+    };
+    Ok(((v_out / exact - 1.0).abs(), wall))
+}
+
+/// Contact time `pi sqrt(m*/k)` of the adhesive collision's linear spring (the time unit of
+/// [`adhesive_collision`]'s `ratio`).
+pub fn adhesive_contact_time() -> f64 {
+    let (r, rho, _, k, _, _) = ADH;
+    PI * (0.5 * rho * 4.0 / 3.0 * PI * r.powi(3) / k).sqrt()
+}
+
+/// The gap at which [`adhesive_collision`] starts: three reaches plus half a reach (the pair
+/// approaches for about 1.5 t_c).
+pub const ADHESIVE_GAP: f64 = 7e-5;
+
+/// The largest exit-speed error of [`adhesive_collision`] over `phases` contact onsets spread
+/// evenly over one step (the start gap `ADHESIVE_GAP + (k + 1/2)/phases v dt`), and the
+/// fastest wall time of those runs.
+pub fn adhesive_worst_over_phases(
+    law: AdhesiveLaw,
+    integrator: Integrator,
+    ratio: f64,
+    phases: usize,
+) -> anyhow::Result<(f64, f64)> {
+    let step = ADH.2 * ratio * adhesive_contact_time();
+    let mut err = Vec::with_capacity(phases);
+    let mut wall = f64::INFINITY;
+    for k in 0..phases {
+        let (e, w) =
+            adhesive_collision(law, integrator, ratio, ADHESIVE_GAP + (k as f64 + 0.5) / phases as f64 * step)?;
+        err.push(e);
+        wall = wall.min(w);
+    }
+    Ok((mercury::check::worst(err), wall))
+}

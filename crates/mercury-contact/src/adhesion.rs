@@ -70,6 +70,36 @@ fn linear_tail(fa: f64, ka: f64, overlap: f64) -> f64 {
     if overlap >= 0.0 { -fa } else { (-(ka * overlap + fa)).min(0.0) }
 }
 
+// ----- onset treatment of the adhesive laws (issue 16) -----
+//
+// Velocity Verlet applies each force sample for one step, the window `[t - dt/2, t + dt/2]`.
+// `LinearViscoelastic::window_force` charges a contact that begins or ends inside the window
+// only for the part of it that is in contact: the average of the force over the window along
+// the locally linear path `delta(t') = delta + |v_n| (t' - t)`. The functions below do the
+// same for the adhesive force, whose profile has kinks at touching (`delta = 0`) and at the
+// reach (`delta = -f_max/k_a`), and (irreversible law, before the first contact) a jump of
+// `-f_max` at touching. Without it the error of an adhesive collision depends on where in a
+// step these points fall (first order in dt for the jump, an irregular second order for the
+// kinks). The adhesive force is conservative, `f_a = dV/d delta` with the potential `V` of
+// `linear_potential`, so the window average is `(V(delta + a/2) - V(delta - a/2)) / a`,
+// `a = |v_n| dt`; away from the kinks the force is linear in delta and the average equals
+// the plain force at the window's centre, which is used there (no cancellation for small a).
+// Self-contained on purpose: the contact-kernel rewrite (issue 18) calls the same
+// `AdhesionModel::apply` with the same `window` argument.
+
+/// The average of the linear adhesive force over the window `[delta - a/2, delta + a/2]`.
+#[inline]
+fn linear_tail_window(fa: f64, ka: f64, overlap: f64, a: f64) -> f64 {
+    let half = 0.5 * a;
+    let reach = fa / ka;
+    let straddles = |kink: f64| overlap - half < kink && overlap + half > kink;
+    if a > 0.0 && (straddles(0.0) || straddles(-reach)) {
+        (linear_potential(fa, ka, overlap + half) - linear_potential(fa, ka, overlap - half)) / a
+    } else {
+        linear_tail(fa, ka, overlap)
+    }
+}
+
 #[inline]
 fn linear_potential(fa: f64, ka: f64, overlap: f64) -> f64 {
     let reach = fa / ka;
@@ -197,8 +227,11 @@ impl AdhesionModel {
 
     /// Adhesive force and energy of one contact sample, updating the bond. `window` is
     /// `Some(a)` (`a = |v_n| dt`) when the integrator resolves the contact boundary within
-    /// the step: an unbonded irreversible pair then feels `-f_max` for the fraction of the
-    /// window it is in contact, `(delta + a/2)/a`.
+    /// the step (mercury's default; `None` reproduces MercuryDPM): the force is then the
+    /// average over the window `[delta - a/2, delta + a/2]` wherever it contains a kink of the
+    /// law (touching, the reach), and an unbonded irreversible pair feels `-f_max` for the
+    /// fraction of the window it is in contact, `(delta + a/2)/a`, and is bonded from the
+    /// sample whose window reaches contact. The energy is the potential at `delta`.
     #[inline]
     pub(crate) fn apply(
         &self,
@@ -207,23 +240,45 @@ impl AdhesionModel {
         window: Option<f64>,
         history: &mut ContactHistory,
     ) -> (f64, f64) {
+        let w = window.filter(|&w| w > 0.0);
         match self {
             Self::None => (0.0, 0.0),
-            Self::Reversible(a) => (a.force(overlap), a.elastic_energy(overlap)),
-            Self::Jkr(j) => (j.force(overlap, radius), j.elastic_energy(overlap, radius)),
-            Self::Irreversible(a) => {
-                if overlap >= 0.0 {
-                    history.bonded = true;
-                }
-                if history.bonded {
-                    (a.force(overlap), a.elastic_energy(overlap))
-                } else {
-                    match window {
-                        Some(w) if w > 0.0 && overlap + 0.5 * w > 0.0 => (-a.max_force * (overlap / w + 0.5), 0.0),
-                        _ => (0.0, 0.0),
-                    }
-                }
+            Self::Reversible(a) => {
+                let f = match w {
+                    Some(w) => linear_tail_window(a.max_force, a.stiffness, overlap, w),
+                    None => a.force(overlap),
+                };
+                (f, a.elastic_energy(overlap))
             }
+            Self::Jkr(j) => {
+                let fa = j.pull_off_force(radius);
+                let f = match w {
+                    Some(w) => linear_tail_window(fa, fa / j.reach, overlap, w),
+                    None => j.force(overlap, radius),
+                };
+                (f, j.elastic_energy(overlap, radius))
+            }
+            Self::Irreversible(a) => match w {
+                None => {
+                    if overlap >= 0.0 {
+                        history.bonded = true;
+                    }
+                    if history.bonded { (a.force(overlap), a.elastic_energy(overlap)) } else { (0.0, 0.0) }
+                }
+                Some(w) if history.bonded => {
+                    (linear_tail_window(a.max_force, a.stiffness, overlap, w), a.elastic_energy(overlap))
+                }
+                Some(w) => {
+                    // Not yet bonded: nothing before touching, -f_max after; the window's
+                    // in-contact fraction of it (also when this sample's centre is already
+                    // past touching, which the bond alone would charge in full).
+                    let inside = (overlap / w + 0.5).clamp(0.0, 1.0);
+                    if inside > 0.0 {
+                        history.bonded = true;
+                    }
+                    (-a.max_force * inside, if overlap >= 0.0 { a.elastic_energy(overlap) } else { 0.0 })
+                }
+            },
         }
     }
 
@@ -293,11 +348,60 @@ mod tests {
         let (f, e) = m.apply(-0.05, 1.0, None, &mut h);
         assert!((f + 0.5).abs() < 1e-15);
         assert!(e < 0.0);
-        // Window band before the first contact: the in-contact fraction of -f_max.
+        // Window band before the first contact: the in-contact fraction of -f_max, and the
+        // window reached contact, so the pair is bonded.
         let mut h = ContactHistory::default();
         let (f, _) = m.apply(-0.25e-3, 1.0, Some(1e-3), &mut h);
         assert!((f + 0.25).abs() < 1e-12);
+        assert!(h.bonded);
+        // A first sample whose centre is already past touching still charges only the
+        // in-contact fraction (0.7 of the window here), not the whole -f_max.
+        let mut h = ContactHistory::default();
+        let (f, _) = m.apply(0.2e-3, 1.0, Some(1e-3), &mut h);
+        assert!((f + 0.7).abs() < 1e-12, "{f}");
+        assert!(h.bonded);
+        // A window that does not reach contact: nothing, and no bond.
+        let mut h = ContactHistory::default();
+        assert_eq!(m.apply(-0.6e-3, 1.0, Some(1e-3), &mut h).0, 0.0);
         assert!(!h.bonded);
+    }
+
+    /// The windowed adhesive force is the average of the force over the window along the
+    /// linear path (midpoint rule with many points), wherever the window holds a kink
+    /// (touching at 0, the reach at -0.1), and the plain force elsewhere.
+    #[test]
+    fn window_force_is_the_window_average() {
+        let (fa, ka) = (2.0, 20.0);
+        let laws = [
+            (AdhesionModel::Reversible(LinearAdhesion::new(fa, ka).unwrap()), 1.0),
+            (AdhesionModel::Jkr(JkrAdhesion::new(fa / (1.5 * PI * 0.3), fa / ka).unwrap()), 0.3),
+        ];
+        for (law, radius) in laws {
+            for a in [1e-3, 0.02, 0.3] {
+                for k in 0..=200 {
+                    let d = -0.25 + 0.3 * k as f64 / 200.0;
+                    let (f, _) = law.apply(d, radius, Some(a), &mut ContactHistory::default());
+                    let n = 20_000;
+                    let avg = (0..n)
+                        .map(|i| {
+                            let x = d - 0.5 * a + a * (i as f64 + 0.5) / n as f64;
+                            law.apply(x, radius, None, &mut ContactHistory::default()).0
+                        })
+                        .sum::<f64>()
+                        / n as f64;
+                    assert!((f - avg).abs() < 1e-6 * fa, "{law:?} a = {a}, delta = {d}: {f} vs {avg}");
+                }
+            }
+        }
+        // The bonded irreversible pair leaves through the same windowed tail.
+        let m = AdhesionModel::Irreversible(LinearAdhesion::new(fa, ka).unwrap());
+        let bonded = ContactHistory { bonded: true, ..ContactHistory::default() };
+        let rev = AdhesionModel::Reversible(LinearAdhesion::new(fa, ka).unwrap());
+        for d in [-0.11, -0.1, -0.05, 0.0, 0.004] {
+            let mut h = bonded;
+            let f = m.apply(d, 1.0, Some(0.02), &mut h).0;
+            assert_eq!(f, rev.apply(d, 1.0, Some(0.02), &mut ContactHistory::default()).0);
+        }
     }
 
     #[test]

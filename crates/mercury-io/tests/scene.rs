@@ -324,6 +324,9 @@ fn a_deletion_plane_removes_from_its_start_and_writes_the_discharge() {
     sim.restore_clock(0.5, 50_000).unwrap();
     let mass: f64 = (0..2).map(|i| sim.particles().mass(i)).sum();
     let m0 = sim.particles().mass(0);
+    // As in the solve loop: the output at the start of the step (which measures the opening),
+    // then the step's actions.
+    hooks.custom_output(&sim);
     hooks.actions_before_time_step(&mut sim);
     // z < 0.03 removed, except the fixed particle.
     assert_eq!(sim.particles().len(), 2);
@@ -463,11 +466,14 @@ fn a_profile_samples_from_its_start_and_is_written_at_the_end() {
     let BuiltScene { mut sim, mut hooks, .. } = build(&text);
     let dir = std::env::temp_dir().join(format!("mercury_scene_profile_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    hooks.actions_after_time_step(&mut sim);
+    hooks.custom_output(&sim);
     assert!(hooks.write_profile(&dir, "t").unwrap().is_none(), "no sample before t = 0.5");
     for (t, steps) in [(0.5, 50_000), (0.6, 60_000), (0.75, 75_000)] {
         sim.restore_clock(t, steps).unwrap();
+        // Sampled at the start of a step (consistent positions and velocities), not after
+        // the forces (velocities half a step behind).
         hooks.actions_after_time_step(&mut sim);
+        hooks.custom_output(&sim);
     }
     // Samples at 0.5 and 0.75 (0.6 is before the next sample time).
     let (path, n) = hooks.write_profile(&dir, "t").unwrap().unwrap();

@@ -4,8 +4,10 @@
 //! two directions (a chute flow, a settled column, a shear cell) and the fits of the flow laws
 //! the self-tests compare with.
 //!
-//! - [`ProfileAccumulator`]: add snapshots of a running [`Simulation`] (typically from a
-//!   hook's `custom_output`), then [`finish`](ProfileAccumulator::finish) to get a
+//! - [`ProfileAccumulator`]: add snapshots of a running [`Simulation`] (from a hook's
+//!   `custom_output`, at the start of a step, where positions, velocities and contact forces
+//!   are all those of one time; in `actions_after_time_step`, before the final half kick, the
+//!   velocities are half a step behind the positions), then [`finish`](ProfileAccumulator::finish) to get a
 //!   [`DepthProfile`]: per bin of the depth coordinate the solid fraction, the mass density,
 //!   the mass-weighted velocity and the stress tensor, split into its kinetic part
 //!   `sum m v' v' / V` and its contact part `sum f_ij (x) b_ij / V` (Irving-Kirkwood /
@@ -215,7 +217,9 @@ impl ProfileAccumulator {
     }
 
     /// Adds the simulation's current state: particles, and the contacts of its last force
-    /// computation.
+    /// computation. Call it where that state is consistent: in `Hooks::custom_output` (the
+    /// state of time t); `actions_after_time_step` sees velocities of `t + dt/2` with
+    /// positions and forces of `t + dt`.
     pub fn add(&mut self, sim: &Simulation) {
         let s = self.settings;
         let (w, ax) = (s.width(), s.axis);

@@ -107,7 +107,10 @@ impl Hooks for Chute {
         Ok(())
     }
 
-    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+    /// Samples at the start of a step, where positions, velocities and the contact forces are
+    /// all those of time t (`actions_after_time_step` runs before the final half kick: there
+    /// the velocities are half a step behind the positions).
+    fn custom_output(&mut self, sim: &Simulation) {
         if !self.profile {
             return;
         }

@@ -119,16 +119,21 @@ impl Hooks for Hopper {
             // Only an invalid species can fail, and species 0 exists.
             let _ = self.fill.insert(sim);
         }
-        if t >= self.args.open_time {
-            if self.bulk_density.is_none() {
-                // The settled packing's core: r < R - 1, 2 < z < top - 2 (by particle centres).
-                self.bulk_density = core_bulk_density(sim, 2.0, 2.0, self.args.radius - 1.0).or(Some(f64::NAN));
-                self.opening = Some(OpeningSnapshot::take(sim));
-                self.last_removal = t;
-            }
-            if self.drain.apply(sim) > 0 {
-                self.last_removal = t;
-            }
+        if t >= self.args.open_time && self.drain.apply(sim) > 0 {
+            self.last_removal = t;
+        }
+    }
+
+    /// The packing at the opening, measured at the start of the step that opens the outlet,
+    /// where positions and velocities are both those of time t (in `actions_before_time_step`
+    /// the positions have drifted a step while the velocities are half a step behind).
+    fn custom_output(&mut self, sim: &Simulation) {
+        let t = sim.time();
+        if t >= self.args.open_time && self.bulk_density.is_none() {
+            // The settled packing's core: r < R - 1, 2 < z < top - 2 (by particle centres).
+            self.bulk_density = core_bulk_density(sim, 2.0, 2.0, self.args.radius - 1.0).or(Some(f64::NAN));
+            self.opening = Some(OpeningSnapshot::take(sim));
+            self.last_removal = t;
         }
     }
 

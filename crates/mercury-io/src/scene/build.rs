@@ -106,6 +106,24 @@ struct RunDeletion {
     opening: Option<OpeningSnapshot>,
 }
 
+impl RunDeletion {
+    /// Activates the boundary once: measures the bulk density and the opening snapshot (only
+    /// the discharge file reads them) and starts the idle clock.
+    fn activate(&mut self, sim: &Simulation) {
+        if self.activated {
+            return;
+        }
+        self.activated = true;
+        if let Some((_, _, Some(b))) = &self.discharge {
+            self.bulk_density = core_bulk_density(sim, b.z_min, b.top_margin, b.radius).unwrap_or(f64::NAN);
+        }
+        if self.discharge.is_some() {
+            self.opening = Some(OpeningSnapshot::take(sim));
+        }
+        self.last_removal = sim.time();
+    }
+}
+
 /// The `[profile]` during the run.
 #[derive(Debug, Clone)]
 struct RunProfile {
@@ -303,31 +321,35 @@ impl Hooks for SceneHooks {
             if t < d.active_from {
                 continue;
             }
-            if !d.activated {
-                d.activated = true;
-                if let Some((_, _, Some(b))) = &d.discharge {
-                    d.bulk_density = core_bulk_density(sim, b.z_min, b.top_margin, b.radius).unwrap_or(f64::NAN);
-                }
-                // Only the discharge file reads the snapshot.
-                if d.discharge.is_some() {
-                    d.opening = Some(OpeningSnapshot::take(sim));
-                }
-                d.last_removal = t;
-            }
+            // Activated (and measured) by `custom_output` at the start of this step; a hook
+            // driven without the solve loop activates here.
+            d.activate(sim);
             if d.boundary.apply(sim) > 0 {
                 d.last_removal = t;
             }
         }
     }
 
-    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
-        if let Some(p) = &mut self.profile {
-            let t = sim.time();
-            if t + 0.5 * sim.time_step() >= p.next_sample.max(p.from) {
-                p.next_sample = t.max(p.from) + p.interval;
-                p.acc.add(sim);
+    /// Samples the profile and measures a deletion's opening at the start of a step, where
+    /// positions, velocities and contact forces are all those of time t (`actions_after_time_step`
+    /// runs before the final half kick and `actions_before_time_step` after the drift: there
+    /// the velocities are half a step behind the positions).
+    fn custom_output(&mut self, sim: &Simulation) {
+        let t = sim.time();
+        if let Some(p) = &mut self.profile
+            && t + 0.5 * sim.time_step() >= p.next_sample.max(p.from)
+        {
+            p.next_sample = t.max(p.from) + p.interval;
+            p.acc.add(sim);
+        }
+        for d in &mut self.deletions {
+            if t >= d.active_from {
+                d.activate(sim);
             }
         }
+    }
+
+    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
         for w in &mut self.wall_changes {
             if !w.done && sim.time() + sim.time_step() > w.time {
                 if let Some(wall) = sim.walls_mut().get_mut(w.wall) {
