@@ -84,7 +84,7 @@ pub fn validation_dir() -> PathBuf {
 
 /// Reads the block of a digitised file whose `#Name` line contains `block` (the first block
 /// for `""`): `#` header lines, `#Name` block starts, points separated by commas or blanks.
-fn curve(file: &str, block: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+pub(crate) fn curve(file: &str, block: &str) -> anyhow::Result<Vec<(f64, f64)>> {
     let path = validation_dir().join(file);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
@@ -123,7 +123,7 @@ fn curve(file: &str, block: &str) -> anyhow::Result<Vec<(f64, f64)>> {
 }
 
 /// Linear interpolation of `points` at `x`; `None` outside their range.
-fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
+pub(crate) fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
     points.windows(2).find_map(|w| {
         let ((x0, y0), (x1, y1)) = (w[0], w[1]);
         ((x0 <= x && x <= x1) || (x1 <= x && x <= x0))
@@ -150,11 +150,15 @@ fn write_table(dir: &Path, file: &str, text: &str) -> anyhow::Result<()> {
 /// A material of contact-verification.md table 1.1: Young's modulus (Pa), Poisson ratio,
 /// density (kg/m^3).
 #[derive(Debug, Clone, Copy)]
-struct Material {
-    name: &'static str,
-    e: f64,
-    nu: f64,
-    rho: f64,
+pub(crate) struct Material {
+    /// Name in tables.
+    pub(crate) name: &'static str,
+    /// Young's modulus (Pa).
+    pub(crate) e: f64,
+    /// Poisson ratio.
+    pub(crate) nu: f64,
+    /// Density (kg/m^3).
+    pub(crate) rho: f64,
 }
 
 const GLASS: Material = Material { name: "glass", e: 4.8e10, nu: 0.20, rho: 2800.0 };
@@ -163,22 +167,23 @@ const AL_ALLOY_T2: Material = Material { name: "Al alloy", e: 7.0e10, nu: 0.30, 
 const MG_ALLOY: Material = Material { name: "Mg alloy", e: 4.0e10, nu: 0.35, rho: 1800.0 };
 const AL_OXIDE: Material = Material { name: "Al oxide", e: 3.8e11, nu: 0.23, rho: 4000.0 };
 const CAST_IRON: Material = Material { name: "cast iron", e: 1.0e11, nu: 0.25, rho: 7000.0 };
-const AL_ALLOY: Material = Material { name: "Al alloy", e: 7.0e10, nu: 0.33, rho: 2700.0 };
-const STEEL: Material = Material { name: "steel", e: 2.08e11, nu: 0.30, rho: 7850.0 };
-const POLYETHYLENE: Material = Material { name: "polyethylene", e: 1.0e9, nu: 0.40, rho: 1400.0 };
+pub(crate) const AL_ALLOY: Material = Material { name: "Al alloy", e: 7.0e10, nu: 0.33, rho: 2700.0 };
+pub(crate) const STEEL: Material = Material { name: "steel", e: 2.08e11, nu: 0.30, rho: 7850.0 };
+pub(crate) const POLYETHYLENE: Material = Material { name: "polyethylene", e: 1.0e9, nu: 0.40, rho: 1400.0 };
 const NYLON: Material = Material { name: "nylon", e: 2.5e9, nu: 0.40, rho: 1000.0 };
 const COPPER: Material = Material { name: "copper", e: 1.2e11, nu: 0.35, rho: 8900.0 };
 
 /// Yade's "rigid" wall: the sphere's material, 1000 times stiffer.
-const WALL_STIFFNESS_FACTOR: f64 = 1000.0;
+pub(crate) const WALL_STIFFNESS_FACTOR: f64 = 1000.0;
 
 impl Material {
-    fn mass(&self, r: f64) -> f64 {
+    /// Mass of a sphere of radius `r`.
+    pub(crate) fn mass(&self, r: f64) -> f64 {
         self.rho * 4.0 / 3.0 * PI * r.powi(3)
     }
 
     /// The same material `factor` times stiffer (and `density_factor` times denser).
-    fn scaled(self, factor: f64, density_factor: f64) -> Self {
+    pub(crate) fn scaled(self, factor: f64, density_factor: f64) -> Self {
         Self { e: self.e * factor, rho: self.rho * density_factor, ..self }
     }
 
@@ -197,22 +202,22 @@ impl Material {
 }
 
 /// E* of a sphere of `m` against the wall of [`WALL_STIFFNESS_FACTOR`].
-fn wall_e_star(m: Material) -> f64 {
+pub(crate) fn wall_e_star(m: Material) -> f64 {
     effective_modulus(m.e, m.nu, WALL_STIFFNESS_FACTOR * m.e, m.nu)
 }
 
 /// The closed-form elastic impact of a sphere of `m` on the wall at normal speed `v`.
-fn wall_hertz(m: Material, r: f64, v: f64) -> HertzImpact {
+pub(crate) fn wall_hertz(m: Material, r: f64, v: f64) -> HertzImpact {
     hertz_impact(wall_e_star(m), r, m.mass(r), v)
 }
 
 // ===== running impacts through the engine =====
 
 /// Contact onset after this many steps (an arbitrary phase within a step).
-const ONSET_STEPS: f64 = 3.37;
+pub(crate) const ONSET_STEPS: f64 = 3.37;
 /// Time steps per elastic contact time in the Chung & Ooi tests (contact-verification.md:
 /// dt <= t_c/100, <= t_c/200 for the contact-time check).
-const STEPS_PER_TC: f64 = 200.0;
+pub(crate) const STEPS_PER_TC: f64 = 200.0;
 
 /// One sample of a binary contact, taken at every output (the start of every step: the
 /// state at time t with the forces computed for it).
@@ -350,7 +355,7 @@ fn peak(s: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
 
 /// Velocity of the contact point of a sphere (centre velocity `v`, spin `w`, lever `a`)
 /// touching along `-n` (n: unit normal from the partner to the sphere).
-fn contact_point_velocity(v: DVec3, w: DVec3, a: f64, n: DVec3) -> DVec3 {
+pub(crate) fn contact_point_velocity(v: DVec3, w: DVec3, a: f64, n: DVec3) -> DVec3 {
     v - (w * a).cross(n)
 }
 
@@ -668,60 +673,108 @@ fn chung_ooi_t4(dir: &Path) -> anyhow::Result<Vec<Check>> {
 /// Stick / micro-slip (`x < 6`): against the digitised curves, soft (see the module docs).
 fn chung_ooi_t5(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "chung_ooi_t5";
-    let (r, v_n, mu, e) = (1e-5, 5.0, 0.3, 1.0);
     let mut table = String::from("# material x y1 y2\n");
     let mut checks = Vec::new();
-    for (m, block) in [(STEEL, "Steel"), (POLYETHYLENE, "Polyethylene")] {
-        let recoil = curve("co_t5_recoil_vs_incident.dat", block)?;
-        let omega = curve("co_t5_omega_vs_incident.dat", block)?;
-        let cf = wall_hertz(m, r, v_n);
-        let dt = cf.contact_time / STEPS_PER_TC;
-        let lever = 1.0 - cf.mean_overlap / (2.0 * r);
-        let (mut w1, mut w2, mut w2_raw, mut d1, mut d2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for i in 1..=17 {
-            let v_t = v_n * (5.0 * i as f64).to_radians().tan();
-            let o = oblique_wall_impact(m, r, 0.0, mu, DVec3::new(v_t, 0.0, -v_n), DVec3::ZERO, dt)?;
-            let x = v_t / (mu * v_n);
-            let y1 = o.vc_out.x / (mu * o.vc_out.z);
-            let y2 = r * -o.w.y / (mu * v_n);
-            let _ = writeln!(table, "{} {x:.4} {y1:.5} {y2:.5}", m.name);
-            if x >= 6.0 {
-                w1 = nan_max(w1, (y1 - (x - 3.5 * (1.0 + e))).abs());
-                w2_raw = nan_max(w2_raw, (y2 + 2.5 * (1.0 + e)).abs());
-                w2 = nan_max(w2, (y2 + 2.5 * (1.0 + e) * lever).abs());
-            } else {
-                if let Some(y) = interpolate(&recoil, x) {
-                    d1 = nan_max(d1, (y1 - y).abs());
-                }
-                if let Some(y) = interpolate(&omega, x) {
-                    d2 = nan_max(d2, (y2 - y).abs());
-                }
-            }
+    for m in [STEEL, POLYETHYLENE] {
+        let series = t5_series(m)?;
+        for p in &series {
+            let _ = writeln!(table, "{} {:.4} {:.5} {:.5}", m.name, p.0, p.1, p.2);
         }
+        let cf = wall_hertz(m, T5.0, T5.1);
+        let lever = 1.0 - cf.mean_overlap / (2.0 * T5.0);
+        let t = t5_metrics(m, &series, lever)?;
         let n = m.name;
-        checks.push(Check::at_most(g, format!("{n}: x >= 6: max |y1 - (x - 7)|"), w1, 0.1, ""));
+        checks.push(Check::at_most(g, format!("{n}: x >= 6: max |y1 - (x - 7)|"), t.slide_y1, 0.1, ""));
         checks.push(Check::at_most(
             g,
             format!("{n}: x >= 6: max |y2 + 5 (1 - <delta>_F/2R)| (engine lever R - delta/2)"),
-            w2,
+            t.slide_y2_lever,
             0.05,
             "",
         ));
-        checks.push(Check::soft(g, format!("{n}: x >= 6: max |y2 + 5| (lever R assumed)"), w2_raw, 0.05, ""));
-        checks.push(Check::soft(g, format!("{n}: x < 6 (stick): max |y1 - digitised|"), d1, 0.3, ""));
-        checks.push(Check::soft(g, format!("{n}: x < 6 (stick): max |y2 - digitised|"), d2, 0.3, ""));
+        checks.push(Check::soft(g, format!("{n}: x >= 6: max |y2 + 5| (lever R assumed)"), t.slide_y2, 0.05, ""));
+        checks.push(Check::soft(g, format!("{n}: x < 6 (stick): max |y1 - digitised|"), t.stick_y1, 0.3, ""));
+        checks.push(Check::soft(g, format!("{n}: x < 6 (stick): max |y2 - digitised|"), t.stick_y2, 0.3, ""));
     }
     write_table(dir, "points.txt", &table)?;
     Ok(checks)
 }
 
+/// Test 5's sphere radius, normal speed, friction coefficient and restitution.
+pub(crate) const T5: (f64, f64, f64, f64) = (1e-5, 5.0, 0.3, 1.0);
+
+/// Test 5's tangential speeds `v_t = 5 tan(5 i deg)`, i = 1..17.
+pub(crate) fn t5_tangential_speeds() -> Vec<f64> {
+    (1..=17).map(|i| T5.1 * (5.0 * i as f64).to_radians().tan()).collect()
+}
+
+/// Test 5 through the engine for a sphere of `m`: `(x, y1, y2)` per tangential speed.
+pub(crate) fn t5_series(m: Material) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+    let (r, v_n, mu, _) = T5;
+    let dt = wall_hertz(m, r, v_n).contact_time / STEPS_PER_TC;
+    t5_tangential_speeds()
+        .into_iter()
+        .map(|v_t| {
+            let o = oblique_wall_impact(m, r, 0.0, mu, DVec3::new(v_t, 0.0, -v_n), DVec3::ZERO, dt)?;
+            Ok(t5_point(v_t, o.vc_out, o.w))
+        })
+        .collect()
+}
+
+/// Test 5's `(x, y1, y2)` from the tangential speed, the contact-point velocity after the
+/// impact and the spin after it (Chung & Ooi's sign).
+pub(crate) fn t5_point(v_t: f64, vc_out: DVec3, w: DVec3) -> (f64, f64, f64) {
+    let (r, v_n, mu, _) = T5;
+    (v_t / (mu * v_n), vc_out.x / (mu * vc_out.z), r * -w.y / (mu * v_n))
+}
+
+/// The measures of test 5 (contact-verification.md 1.5) of one series `(x, y1, y2)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct T5Metrics {
+    /// Sliding (`x >= 6`): max `|y1 - (x - 3.5 (1 + e))|`.
+    pub(crate) slide_y1: f64,
+    /// Sliding: max `|y2 + 2.5 (1 + e)|` (the closed form's lever R).
+    pub(crate) slide_y2: f64,
+    /// Sliding: max `|y2 + 2.5 (1 + e) lever|` (the lever `R - delta/2` of the contact point).
+    pub(crate) slide_y2_lever: f64,
+    /// Stick (`x < 6`): max `|y1 - digitised|`.
+    pub(crate) stick_y1: f64,
+    /// Stick: max `|y2 - digitised|`.
+    pub(crate) stick_y2: f64,
+}
+
+/// [`T5Metrics`] of `series` for material `m` (the digitised block of its name), with the
+/// sliding spin's lever factor `lever` (`1 - <delta>_F/2R`).
+pub(crate) fn t5_metrics(m: Material, series: &[(f64, f64, f64)], lever: f64) -> anyhow::Result<T5Metrics> {
+    let block = if m.name == "steel" { "Steel" } else { "Polyethylene" };
+    let recoil = curve("co_t5_recoil_vs_incident.dat", block)?;
+    let omega = curve("co_t5_omega_vs_incident.dat", block)?;
+    let e = T5.3;
+    let (mut w1, mut w2, mut w2_raw, mut d1, mut d2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for &(x, y1, y2) in series {
+        if x >= 6.0 {
+            w1 = nan_max(w1, (y1 - (x - 3.5 * (1.0 + e))).abs());
+            w2_raw = nan_max(w2_raw, (y2 + 2.5 * (1.0 + e)).abs());
+            w2 = nan_max(w2, (y2 + 2.5 * (1.0 + e) * lever).abs());
+        } else {
+            if let Some(y) = interpolate(&recoil, x) {
+                d1 = nan_max(d1, (y1 - y).abs());
+            }
+            if let Some(y) = interpolate(&omega, x) {
+                d2 = nan_max(d2, (y2 - y).abs());
+            }
+        }
+    }
+    Ok(T5Metrics { slide_y1: w1, slide_y2: w2_raw, slide_y2_lever: w2, stick_y1: d1, stick_y2: d2 })
+}
+
 /// Spins of tests 6-8: `omega0 = (v_n/R) tan(5 i deg)`, i = 1..17, for v_n = 0.2, R = 0.1.
-fn spins() -> Vec<f64> {
+pub(crate) fn spins() -> Vec<f64> {
     (1..=17).map(|i| 2.0 * (5.0 * i as f64).to_radians().tan()).collect()
 }
 
 /// (chi, beta, |recoil tangent|) from the contact-point velocities before and after.
-fn spin_outcome(vc_in: DVec3, vc_out: DVec3, n: DVec3, v_n: f64, mu: f64, e: f64) -> (f64, f64, f64) {
+pub(crate) fn spin_outcome(vc_in: DVec3, vc_out: DVec3, n: DVec3, v_n: f64, mu: f64, e: f64) -> (f64, f64, f64) {
     let t0 = vc_in - n * vc_in.dot(n);
     let t1 = vc_out - n * vc_out.dot(n);
     let chi = 3.5 * mu * (1.0 + e) * v_n / t0.length();
@@ -729,11 +782,12 @@ fn spin_outcome(vc_in: DVec3, vc_out: DVec3, n: DVec3, v_n: f64, mu: f64, e: f64
     (chi, beta, t1.length() / vc_out.dot(n).abs())
 }
 
-const T6: (f64, f64, f64, f64) = (0.1, 0.2, 0.4, 0.5);
+/// Test 6 (and 8): radius, normal speed, friction coefficient, restitution.
+pub(crate) const T6: (f64, f64, f64, f64) = (0.1, 0.2, 0.4, 0.5);
 
 /// Test 6 set-up: a sphere of `m` (R = 0.1) with spin `omega0` about y hits the wall at
 /// v_n = 0.2 m/s; mu = 0.4, e = 0.5. Returns (chi, beta, recoil tangent).
-fn test6_case(m: Material, d: f64, omega0: f64) -> anyhow::Result<(f64, f64, f64)> {
+pub(crate) fn test6_case(m: Material, d: f64, omega0: f64) -> anyhow::Result<(f64, f64, f64)> {
     let (r, v_n, mu, e) = T6;
     let dt = wall_hertz(m, r, v_n).contact_time / STEPS_PER_TC;
     let o = oblique_wall_impact(m, r, d, mu, DVec3::new(0.0, 0.0, -v_n), DVec3::new(0.0, omega0, 0.0), dt)?;
@@ -745,36 +799,74 @@ fn test6_case(m: Material, d: f64, omega0: f64) -> anyhow::Result<(f64, f64, f64
 /// the digitised curve, soft.
 fn chung_ooi_t6(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "chung_ooi_t6";
-    let (r, v_n, mu, e) = T6;
-    let d = hertz_dissipation_without_tension(e)?;
-    let stick = curve("co_t6_t8_beta_vs_chi.dat", "Test 6")?;
+    let d = hertz_dissipation_without_tension(T6.3)?;
     let mut table = String::from("# material omega0 chi beta recoil_tangent\n");
     let mut checks = Vec::new();
     for m in [AL_ALLOY, NYLON] {
-        let (mut w_beta, mut w_recoil, mut d_beta) = (0.0f64, 0.0f64, 0.0f64);
-        for w0 in spins() {
-            let (chi, beta, recoil) = test6_case(m, d, w0)?;
-            let _ = writeln!(table, "{} {w0:.4} {chi:.4} {beta:.5} {recoil:.5}", m.name);
-            if chi < 0.95 {
-                w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
-                let tan_in = r * w0 / v_n;
-                w_recoil = nan_max(w_recoil, rel(recoil, (tan_in - 3.5 * mu * (1.0 + e)) / e));
-            } else if chi > 1.0
-                && m.name == "Al alloy"
-                && let Some(b) = interpolate(&stick, chi)
-            {
-                d_beta = nan_max(d_beta, (beta - b).abs());
-            }
+        let series: Vec<SpinPoint> = spins()
+            .into_iter()
+            .map(|w0| test6_case(m, d, w0).map(|o| (w0, o.0, o.1, o.2)))
+            .collect::<anyhow::Result<_>>()?;
+        for p in &series {
+            let _ = writeln!(table, "{} {:.4} {:.4} {:.5} {:.5}", m.name, p.0, p.1, p.2, p.3);
         }
+        let t = spin_metrics(&series, "Test 6")?;
         let n = m.name;
-        checks.push(Check::at_most(g, format!("{n}: chi < 0.95: max |beta - (chi - 1)|"), w_beta, 0.02, ""));
-        checks.push(Check::at_most(g, format!("{n}: chi < 0.95: max recoil-tangent error"), w_recoil, 0.02, "rel"));
+        checks.push(Check::at_most(g, format!("{n}: chi < 0.95: max |beta - (chi - 1)|"), t.slide_beta, 0.02, ""));
+        checks.push(Check::at_most(
+            g,
+            format!("{n}: chi < 0.95: max recoil-tangent error"),
+            t.slide_recoil,
+            0.02,
+            "rel",
+        ));
         if m.name == "Al alloy" {
-            checks.push(Check::soft(g, format!("{n}: chi > 1 (stick): max |beta - digitised|"), d_beta, 0.05, ""));
+            checks.push(Check::soft(
+                g,
+                format!("{n}: chi > 1 (stick): max |beta - digitised|"),
+                t.stick_beta,
+                0.05,
+                "",
+            ));
         }
     }
     write_table(dir, "points.txt", &table)?;
     Ok(checks)
+}
+
+/// One impact of tests 6 and 8: (omega0, chi, beta, recoil tangent).
+pub(crate) type SpinPoint = (f64, f64, f64, f64);
+
+/// The measures of tests 6 and 8 (contact-verification.md 1.6, 1.8) of one series.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SpinMetrics {
+    /// Sliding (`chi < 0.95`): max `|beta - (chi - 1)|`.
+    pub(crate) slide_beta: f64,
+    /// Sliding: max relative error of the recoil tangent `(tan theta_in - 3.5 mu (1 + e))/e`.
+    pub(crate) slide_recoil: f64,
+    /// Stick (`chi > 1`): max `|beta - digitised|` against the digitised block `block`.
+    pub(crate) stick_beta: f64,
+}
+
+/// [`SpinMetrics`] of `series` against the digitised block of `co_t6_t8_beta_vs_chi.dat`
+/// whose name contains `block` ("Test 6", "case A"); the recoil tangent of test 6's wall
+/// geometry (`tan theta_in = R omega0 / v_n`), NaN-free only where the series has it.
+pub(crate) fn spin_metrics(series: &[SpinPoint], block: &str) -> anyhow::Result<SpinMetrics> {
+    let (r, v_n, mu, e) = T6;
+    let stick = curve("co_t6_t8_beta_vs_chi.dat", block)?;
+    let (mut w_beta, mut w_recoil, mut d_beta) = (0.0f64, 0.0f64, 0.0f64);
+    for &(w0, chi, beta, recoil) in series {
+        if chi < 0.95 {
+            w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
+            let tan_in = r * w0 / v_n;
+            w_recoil = nan_max(w_recoil, rel(recoil, (tan_in - 3.5 * mu * (1.0 + e)) / e));
+        } else if chi > 1.0
+            && let Some(b) = interpolate(&stick, chi)
+        {
+            d_beta = nan_max(d_beta, (beta - b).abs());
+        }
+    }
+    Ok(SpinMetrics { slide_beta: w_beta, slide_recoil: w_recoil, stick_beta: d_beta })
 }
 
 /// Test 7 (contact-verification.md 1.7): two identical spheres (R = 0.1) at +-0.2 m/s with
@@ -820,50 +912,95 @@ fn chung_ooi_t7(dir: &Path) -> anyhow::Result<Vec<Check>> {
 /// soft (what separates the paper's cases A and B is unverified).
 fn chung_ooi_t8(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "chung_ooi_t8";
-    let (r, v_n, mu, e) = T6;
-    let big = 0.5;
-    let d = hertz_dissipation_without_tension(e)?;
-    let case_a = curve("co_t6_t8_beta_vs_chi.dat", "case A")?;
-    let m = AL_ALLOY;
-    let heavy = m.scaled(1000.0, 1000.0);
-    let m_small = m.mass(r);
-    let m_big = heavy.mass(big);
-    let r_star = r * big / (r + big);
-    let cf =
-        hertz_impact(effective_modulus(m.e, m.nu, heavy.e, heavy.nu), r_star, m_small * m_big / (m_small + m_big), v_n);
-    let dt = cf.contact_time / STEPS_PER_TC;
+    let d = hertz_dissipation_without_tension(T6.3)?;
+    let series = t8_series()?;
     let mut table = String::from("# omega0 chi beta beta_T6\n");
-    let (mut w_beta, mut w_t6, mut d_a) = (0.0f64, 0.0f64, 0.0f64);
-    for w0 in spins() {
-        let a = (r, m.species(d, mu)?, DVec3::new(v_n, 0.0, 0.0), DVec3::new(0.0, w0, 0.0));
-        let b = (big, heavy.species(d, mu)?, DVec3::ZERO, DVec3::ZERO);
-        let (sim, _) = pair_impact(a, b, dt, DVec3::ZERO)?;
-        let p = sim.particles();
-        // Normal from the large sphere (j) to the small one (i): -x.
-        let n = DVec3::NEG_X;
-        let vc = |v: DVec3, w: DVec3, vb: DVec3, wb: DVec3| v - vb - (w * r + wb * big).cross(n);
-        let vc_in = vc(DVec3::new(v_n, 0.0, 0.0), DVec3::new(0.0, w0, 0.0), DVec3::ZERO, DVec3::ZERO);
-        let vc_out = vc(p.velocity()[0], p.angular_velocity()[0], p.velocity()[1], p.angular_velocity()[1]);
-        let (chi, beta, _) = spin_outcome(vc_in, vc_out, n, v_n, mu, e);
-        let (chi6, beta6, _) = test6_case(m, d, w0)?;
+    let mut w_t6 = 0.0f64;
+    for &(w0, chi, beta) in &series {
+        let (chi6, beta6, _) = test6_case(AL_ALLOY, d, w0)?;
         ensure!((chi - chi6).abs() < 1e-9 * chi6, "test 8 and test 6 have the same chi");
         let _ = writeln!(table, "{w0:.4} {chi:.4} {beta:.5} {beta6:.5}");
-        if chi < 0.95 {
-            w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
-        }
         if chi <= 6.0 {
             w_t6 = nan_max(w_t6, (beta - beta6).abs());
         }
-        if let Some(b) = interpolate(&case_a, chi) {
-            d_a = nan_max(d_a, (beta - b).abs());
-        }
     }
+    let (w_beta, d_a) = t8_metrics(&series)?;
     write_table(dir, "points.txt", &table)?;
     Ok(vec![
         Check::at_most(g, "chi < 0.95: max |beta - (chi - 1)|", w_beta, 0.02, ""),
         Check::at_most(g, "chi <= 6: max |beta_T8 - beta_T6|", w_t6, 0.03, ""),
         Check::soft(g, "max |beta - digitised case A| (case A/B distinction unverified)", d_a, 0.05, ""),
     ])
+}
+
+/// Test 8's large sphere: radius, and its material (Kratos' set-up: the Al alloy with E and
+/// rho times 1000).
+pub(crate) fn t8_big() -> (f64, Material) {
+    (0.5, AL_ALLOY.scaled(1000.0, 1000.0))
+}
+
+/// The elastic closed-form impact of test 8's pair at its normal speed (for the time step).
+pub(crate) fn t8_hertz() -> HertzImpact {
+    let (r, v_n, _, _) = T6;
+    let (big, heavy) = t8_big();
+    let m = AL_ALLOY;
+    let (m_small, m_big) = (m.mass(r), heavy.mass(big));
+    hertz_impact(
+        effective_modulus(m.e, m.nu, heavy.e, heavy.nu),
+        r * big / (r + big),
+        m_small * m_big / (m_small + m_big),
+        v_n,
+    )
+}
+
+/// Test 8's (chi, beta) from the final velocities and spins of the small (`v`, `w`) and the
+/// large sphere (`vb`, `wb`), the small one having come in at `v_n` along +x with spin
+/// `omega0` about y.
+pub(crate) fn t8_point(omega0: f64, v: DVec3, w: DVec3, vb: DVec3, wb: DVec3) -> (f64, f64) {
+    let (r, v_n, mu, e) = T6;
+    let big = t8_big().0;
+    // Normal from the large sphere (j) to the small one (i): -x.
+    let n = DVec3::NEG_X;
+    let vc = |v: DVec3, w: DVec3, vb: DVec3, wb: DVec3| v - vb - (w * r + wb * big).cross(n);
+    let vc_in = vc(DVec3::new(v_n, 0.0, 0.0), DVec3::new(0.0, omega0, 0.0), DVec3::ZERO, DVec3::ZERO);
+    let (chi, beta, _) = spin_outcome(vc_in, vc(v, w, vb, wb), n, v_n, mu, e);
+    (chi, beta)
+}
+
+/// Test 8 through the engine: (omega0, chi, beta) per spin.
+pub(crate) fn t8_series() -> anyhow::Result<Vec<(f64, f64, f64)>> {
+    let (r, v_n, mu, e) = T6;
+    let d = hertz_dissipation_without_tension(e)?;
+    let (big, heavy) = t8_big();
+    let dt = t8_hertz().contact_time / STEPS_PER_TC;
+    spins()
+        .into_iter()
+        .map(|w0| {
+            let a = (r, AL_ALLOY.species(d, mu)?, DVec3::new(v_n, 0.0, 0.0), DVec3::new(0.0, w0, 0.0));
+            let b = (big, heavy.species(d, mu)?, DVec3::ZERO, DVec3::ZERO);
+            let (sim, _) = pair_impact(a, b, dt, DVec3::ZERO)?;
+            let p = sim.particles();
+            let (chi, beta) =
+                t8_point(w0, p.velocity()[0], p.angular_velocity()[0], p.velocity()[1], p.angular_velocity()[1]);
+            Ok((w0, chi, beta))
+        })
+        .collect()
+}
+
+/// Test 8's measures of a series (omega0, chi, beta): sliding max `|beta - (chi - 1)|`
+/// (`chi < 0.95`) and max `|beta - digitised case A|` over the digitised range.
+pub(crate) fn t8_metrics(series: &[(f64, f64, f64)]) -> anyhow::Result<(f64, f64)> {
+    let case_a = curve("co_t6_t8_beta_vs_chi.dat", "case A")?;
+    let (mut w_beta, mut d_a) = (0.0f64, 0.0f64);
+    for &(_, chi, beta) in series {
+        if chi < 0.95 {
+            w_beta = nan_max(w_beta, (beta - (chi - 1.0)).abs());
+        }
+        if let Some(b) = interpolate(&case_a, chi) {
+            d_a = nan_max(d_a, (beta - b).abs());
+        }
+    }
+    Ok((w_beta, d_a))
 }
 
 // ===== linear spring-dashpot =====

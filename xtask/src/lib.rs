@@ -20,6 +20,8 @@
 //! * [`output_cases`] — runs with every file switched off write nothing, default runs the
 //!   documented files.
 //! * [`scene_cases`] — every `examples/*.toml` scene file against its driver (`mercury run`).
+//! * [`lammps`] — running LAMMPS (`lmp`) on the inputs in `xtask/lammps/`; [`peers`] —
+//!   `cargo xtask peers chung-ooi`, Chung & Ooi's tests 5, 6, 8 through LAMMPS beside mercury.
 
 pub mod bench;
 pub mod cargo_test;
@@ -29,7 +31,9 @@ pub mod contact_cases;
 pub mod fault_cases;
 pub mod flow_cases;
 pub mod fpdiff;
+pub mod lammps;
 pub mod output_cases;
+pub mod peers;
 pub mod physics;
 pub mod report;
 pub mod scene_cases;

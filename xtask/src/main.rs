@@ -6,6 +6,8 @@
 //! * `cargo xtask cases [FILTER...]` runs only the matching cases (no lints, no test
 //!   suite), printing each case's wall time and the summary.
 //! * `cargo xtask bless [CASE...]` regenerates gold files in `testdata/`.
+//! * `cargo xtask peers chung-ooi` runs Chung & Ooi's tests 5, 6, 8 through LAMMPS beside
+//!   mercury (the README's verification table).
 
 use std::process::ExitCode;
 
@@ -69,6 +71,18 @@ enum BenchCmd {
 }
 
 #[derive(Debug, Subcommand)]
+enum PeersCmd {
+    /// Chung & Ooi's tests 5, 6 and 8 through each of LAMMPS' Mindlin variants beside
+    /// mercury, against the digitised curves: writes the README's table, the points and two
+    /// charts.
+    ChungOoi {
+        /// Output folder.
+        #[arg(long, default_value = "target/peers")]
+        out: std::path::PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
 enum Cmd {
     /// Run lints, the release test suite and all driver cases, then print a
     /// summary (last line: `N passed, M failed`). Exits 1 on any failure.
@@ -103,6 +117,11 @@ enum Cmd {
         /// broad-phase) [default: all]
         #[arg(long, value_delimiter = ',', value_name = "GROUPS")]
         only: Vec<String>,
+    },
+    /// Peers run side by side with mercury (needs LAMMPS: `apt-get install lammps`).
+    Peers {
+        #[command(subcommand)]
+        which: PeersCmd,
     },
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
@@ -163,6 +182,13 @@ fn main() -> ExitCode {
         },
         Cmd::Chart { out, only } => match xtask::chart::run_only(&out, &only) {
             Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Peers { which: PeersCmd::ChungOoi { out } } => match xtask::peers::chung_ooi(&out) {
+            Ok(_) => ExitCode::SUCCESS,
             Err(err) => {
                 eprintln!("error: {err:#}");
                 ExitCode::FAILURE

@@ -538,3 +538,35 @@ fn a_2d_scene_refuses_out_of_plane_components_naming_field_and_line() {
         assert!(e.starts_with("t.toml:") && line.is_some(), "names the file and line: {e}");
     }
 }
+
+/// The profile samples a consistent state: positions and velocities of the same time (at
+/// the start of a step), not the velocities of half a step earlier than the positions that
+/// `actions_after_time_step` sees. A particle falls freely (velocity Verlet is exact for a
+/// constant force: `v(t) = -g t`) through one bin covering the domain, sampled every 10 steps
+/// from t = 0 to the end: the profile's velocity is `-g <t>` over the sample times and its
+/// kinetic stress `m g^2 var(t) / V` (with velocities `v(t + dt/2)`: off by `g dt/2`).
+#[test]
+fn a_profile_samples_positions_and_velocities_of_one_time() {
+    let text = HEAD.replacen("tmax = 0.001\n", "tmax = 0.001\ngravity = [0, 0, -10]\n", 1);
+    let text = format!(
+        "{text}[[particle]]\nposition = [0.05, 0.05, 0.09]\nradius = 0.005\n\
+         [profile]\naxis = \"z\"\nmin = 0.0\nmax = 0.1\nbins = 1\nfrom = 0.0\ninterval = 1e-4\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    sim.solve(&mut hooks, &mut mercury_core::NoOutput).unwrap();
+    let dir = std::env::temp_dir().join(format!("mercury_scene_consistent_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (path, n) = hooks.write_profile(&dir, "t").unwrap().unwrap();
+    // Samples at t = 0, 1e-4, ..., 1e-3 (the final output included).
+    assert_eq!(n, 11);
+    let rows = mercury_io::flows::read_profile(&path).unwrap();
+    let (g, step, m) = (10.0, 1e-4, sim.particles().mass(0));
+    let mean_t = 0.5 * (n - 1) as f64 * step;
+    let var_t = step * step * ((n * n) as f64 - 1.0) / 12.0;
+    let u = rows[0].velocity[2];
+    assert!((u + g * mean_t).abs() < 1e-12 * g * mean_t, "u_z = {u}, -g <t> = {}", -g * mean_t);
+    let kzz = rows[0].kinetic[2];
+    let expected = m * g * g * var_t / (0.1 * 0.1 * 0.1);
+    assert!((kzz - expected).abs() < 1e-9 * expected, "kinetic zz {kzz} vs {expected}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
