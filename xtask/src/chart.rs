@@ -1,8 +1,9 @@
 //! `cargo xtask chart --out DIR`: speed against accuracy. Writes SVG and PNG charts and the
 //! CSV tables behind them:
 //!
-//! * `collision_{linear,hertz}_{error,cost}`: restitution and contact-time error of an
-//!   elastic head-on collision against dt/t_c and against wall time, per integrator;
+//! * `collision_{linear,hertz}[_e05]_{error,cost}`: restitution and contact-time error of a
+//!   head-on collision (elastic, and e = 0.5) against dt/t_c and against wall time, per
+//!   integrator, with LAMMPS' `pair granular` beside them when `lmp` is installed;
 //! * `collision_adhesive_error`: the exit-speed error of an adhesive head-on collision
 //!   (reversible, irreversible, JKR) against dt/t_c, worst over the contact onset's phase;
 //! * `stiffness_{cooling,bed}`: Haff's tau of a 2D free-cooling gas and the height of a
@@ -23,7 +24,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rand::{RngExt, SeedableRng};
 
-use crate::stability::{CollisionLaw, collision, k_independence, stability_table};
+use crate::stability::{CollisionLaw, CollisionRow, collision, k_independence, lammps_collision, stability_table};
 
 /// Registers the facade's embedded font (`mercury::plot::FONT`) once.
 fn register_fonts() -> anyhow::Result<()> {
@@ -47,7 +48,7 @@ pub struct Series {
     pub label: String,
     /// (x, y) points.
     pub points: Vec<(f64, f64)>,
-    /// Dashed (second metric of the same integrator).
+    /// Dashed: a second metric of the series before it, drawn in its colour.
     pub dashed: bool,
 }
 
@@ -148,8 +149,14 @@ where
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
-    for (k, s) in series.iter().enumerate() {
-        let color = COLORS[(if s.dashed { k - 1 } else { k }) % COLORS.len()];
+    // Each solid series takes the next colour; a dashed one (a second metric of the same
+    // code) keeps the colour of the solid series before it.
+    let mut solid = 0usize;
+    for s in series.iter() {
+        if !s.dashed {
+            solid += 1;
+        }
+        let color = COLORS[solid.saturating_sub(1) % COLORS.len()];
         let points: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -203,40 +210,63 @@ fn write_csv(dir: &Path, name: &str, text: &str) -> anyhow::Result<()> {
     std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
 }
 
-/// Integrators charted (the half-step variant differs only with dissipation).
+/// Integrators charted for elastic collisions (the half-step variant differs only with
+/// dissipation) and for dissipative ones.
 const CHARTED: [Integrator; 3] = [Integrator::VelocityVerlet, Integrator::SymplecticEuler, Integrator::ForestRuth];
+const CHARTED_DAMPED: [Integrator; 4] = [
+    Integrator::VelocityVerlet,
+    Integrator::VelocityVerletHalfStep,
+    Integrator::SymplecticEuler,
+    Integrator::ForestRuth,
+];
 
+/// One code's rows of a collision panel: its name and a row per dt/t_c.
+type Rows = (String, Vec<CollisionRow>);
+
+/// The error-against-dt and error-against-cost panels of one collision: mercury's
+/// integrators and, when `lmp` is installed, LAMMPS (`pair granular`, `fix nve/sphere`) on
+/// the same panels; wall times are the fastest of three runs of one collision (a two-particle
+/// run: per-step overhead, not throughput; the machine that drew the committed charts was
+/// shared, so they are noisy).
 fn collisions(dir: &Path) -> anyhow::Result<()> {
     let ratios = [0.005, 0.01, 0.02, 0.04, 0.08, 0.16];
-    for (law, tag, title) in [
-        (CollisionLaw::Linear, "linear", "elastic linear collision"),
-        (CollisionLaw::Hertz, "hertz", "elastic Hertz collision"),
+    let lmp = crate::lammps::binary();
+    match &lmp {
+        Some(l) => println!("chart: LAMMPS beside mercury: {}", crate::lammps::version(l)),
+        None => println!("chart: {}: the collision charts show mercury only", crate::lammps::MISSING),
+    }
+    for (law, e, tag, title) in [
+        (CollisionLaw::Linear, 1.0, "linear", "elastic linear collision"),
+        (CollisionLaw::Hertz, 1.0, "hertz", "elastic Hertz collision"),
+        (CollisionLaw::Linear, 0.5, "linear_e05", "linear collision, e = 0.5"),
+        (CollisionLaw::Hertz, 0.5, "hertz_e05", "Hertz collision, e = 0.5"),
     ] {
-        let mut csv = String::from("integrator,dt_over_tc,restitution_error,contact_time_error,wall_seconds\n");
-        let mut by_dt = Vec::new();
-        let mut by_cost = Vec::new();
-        for integrator in CHARTED {
+        let mut csv = String::from("code,dt_over_tc,restitution_error,contact_time_error,wall_seconds\n");
+        let mut codes: Vec<Rows> = Vec::new();
+        for &integrator in if e == 1.0 { &CHARTED[..] } else { &CHARTED_DAMPED[..] } {
             let mut rows = Vec::new();
             for &r in &ratios {
-                // Best of three runs for the wall time.
-                let mut row = collision(law, integrator, r)?;
-                for _ in 0..2 {
-                    row.wall_seconds = row.wall_seconds.min(collision(law, integrator, r)?.wall_seconds);
-                }
+                rows.push(collision(law, e, integrator, r)?);
+            }
+            codes.push((integrator.name().to_string(), rows));
+        }
+        if let Some(l) = &lmp {
+            let rows = ratios.iter().map(|&r| lammps_collision(l, law, e, r)).collect::<anyhow::Result<_>>()?;
+            codes.push(("LAMMPS (nve/sphere)".into(), rows));
+        }
+        let mut by_dt = Vec::new();
+        let mut by_cost = Vec::new();
+        let e_label = if e == 1.0 { "|e - 1|".to_string() } else { format!("|e/{e} - 1|") };
+        for (n, rows) in &codes {
+            for row in rows {
                 writeln!(
                     csv,
-                    "{},{},{:e},{:e},{:e}",
-                    integrator.name(),
-                    r,
-                    row.restitution_error,
-                    row.contact_time_error,
-                    row.wall_seconds
+                    "{n},{},{:e},{:e},{:e}",
+                    row.ratio, row.restitution_error, row.contact_time_error, row.wall_seconds
                 )?;
-                rows.push(row);
             }
-            let n = integrator.name();
             by_dt.push(Series {
-                label: format!("{n}: |e - 1|"),
+                label: format!("{n}: {e_label}"),
                 points: rows.iter().map(|r| (r.ratio, r.restitution_error)).collect(),
                 dashed: false,
             });
@@ -246,7 +276,7 @@ fn collisions(dir: &Path) -> anyhow::Result<()> {
                 dashed: true,
             });
             by_cost.push(Series {
-                label: format!("{n}: |e - 1|"),
+                label: format!("{n}: {e_label}"),
                 points: rows.iter().map(|r| (r.wall_seconds, r.restitution_error)).collect(),
                 dashed: false,
             });

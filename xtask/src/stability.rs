@@ -216,18 +216,18 @@ pub fn stability_table() -> anyhow::Result<Vec<StabilityRow>> {
 /// Laws of the collision error charts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CollisionLaw {
-    /// Elastic linear spring.
+    /// Linear spring-dashpot.
     Linear,
-    /// Elastic Hertz.
+    /// Hertz with MercuryDPM's dashpot `d sqrt(m* k)`.
     Hertz,
 }
 
-/// A measured head-on elastic collision.
+/// A measured head-on collision.
 #[derive(Debug, Clone, Copy)]
 pub struct CollisionRow {
     /// dt / t_c.
     pub ratio: f64,
-    /// |e - 1| (elastic: the closed form is e = 1).
+    /// |e / e_exact - 1|.
     pub restitution_error: f64,
     /// |t_measured / t_c - 1|.
     pub contact_time_error: f64,
@@ -249,57 +249,171 @@ impl Hooks for Gap {
     }
 }
 
-/// Two unit-radius spheres (density 1) colliding head on at relative speed 1, elastic:
-/// linear with t_c = 1e-2 (closed form e = 1, t_c), or Hertz with E* chosen for the same t_c
-/// at this speed (closed form: `HertzViscoelastic::collision`). Contact start and end are
-/// interpolated between samples; the contact onset falls at a quarter step.
-pub fn collision(law: CollisionLaw, integrator: Integrator, ratio: f64) -> anyhow::Result<CollisionRow> {
+/// The collision scene of the charts: two unit-radius spheres (density 1) head on at
+/// relative speed 1 with restitution `e`, contact time 1e-2. Linear: the law of that
+/// contact time and restitution (closed forms exact: t_c, e). Hertz: E* chosen for the
+/// elastic contact time 1e-2 at this speed, MercuryDPM's dashpot for `e` (exact mapping); the
+/// damped contact time from `HertzViscoelastic::collision`. Returns what the chart's runs of
+/// every code share: (the law's parameters, exact contact time).
+#[derive(Debug, Clone, Copy)]
+pub struct CollisionScene {
+    /// Normal law.
+    pub law: CollisionLaw,
+    /// Restitution coefficient (1: elastic).
+    pub restitution: f64,
+    /// Linear: stiffness k (N/m); Hertz: effective modulus E*.
+    pub stiffness: f64,
+    /// Linear: dashpot gamma (N s/m); Hertz: dissipation parameter d.
+    pub dissipation: f64,
+    /// Reduced mass m* of the pair.
+    pub reduced_mass: f64,
+    /// Exact contact time.
+    pub contact_time: f64,
+}
+
+/// The scene of [`collision`] for `law` and restitution `e`.
+pub fn collision_scene(law: CollisionLaw, e: f64) -> anyhow::Result<CollisionScene> {
     let (r, v0, tc) = (1.0, 1.0, 1e-2);
-    let mut sim = Simulation::new("collision");
-    sim.set_domain(DVec3::splat(-4.0), DVec3::splat(4.0))?;
-    let m = 4.0 / 3.0 * PI * r * r * r;
-    let m_red = 0.5 * m;
-    let (species, exact_tc) = match law {
+    let m_red = 0.5 * 4.0 / 3.0 * PI * r * r * r;
+    Ok(match law {
         CollisionLaw::Linear => {
-            let l = LinearViscoelastic::from_collision_time_and_restitution(tc, 1.0, m_red)?;
-            (Species::linear(1.0, l.stiffness, l.dissipation)?, tc)
+            let l = LinearViscoelastic::from_collision_time_and_restitution(tc, e, m_red)?;
+            CollisionScene {
+                law,
+                restitution: e,
+                stiffness: l.stiffness,
+                dissipation: l.dissipation,
+                reduced_mass: m_red,
+                contact_time: tc,
+            }
         }
         CollisionLaw::Hertz => {
             // t_c scales as E*^(-2/5): find E* from a reference modulus.
             let h1 = HertzViscoelastic::new(1.0, 0.0)?;
             let t1 = h1.collision(m_red, 0.5 * r, v0)?.time;
-            let h = HertzViscoelastic::new((t1 / tc).powf(2.5), 0.0)?;
+            let h = HertzViscoelastic::from_restitution((t1 / tc).powf(2.5), e)?;
             let exact = h.collision(m_red, 0.5 * r, v0)?.time;
-            (Species::new(1.0, NormalModel::HertzianViscoelastic(h))?, exact)
+            CollisionScene {
+                law,
+                restitution: e,
+                stiffness: h.elastic_modulus,
+                dissipation: h.dissipation,
+                reduced_mass: m_red,
+                contact_time: exact,
+            }
         }
-    };
-    sim.add_species(species);
-    let dt = ratio * exact_tc;
-    sim.set_time_step(dt)?;
-    sim.set_integrator(integrator);
-    sim.set_stability_check(false);
-    let gap0 = v0 * dt * 20.25;
-    let x = r + 0.5 * gap0;
-    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0)))?;
-    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0)))?;
-    sim.set_time_max(gap0 / v0 + 2.0 * exact_tc + 5.0 * dt)?;
-    let mut rec = Gap::default();
-    let start = Instant::now();
-    sim.solve(&mut rec, &mut NoOutput)?;
-    let wall_seconds = start.elapsed().as_secs_f64();
-    let s = &rec.samples;
+    })
+}
+
+/// The contact time and the restitution from samples `(t, gap, relative velocity)`: the
+/// contact's start and end interpolated between samples.
+fn contact_of(s: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
     let cross = |a: &(f64, f64, f64), b: &(f64, f64, f64)| a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
-    let begin = s.windows(2).find(|w| w[0].1 > 0.0 && w[1].1 <= 0.0).map(|w| cross(&w[0], &w[1]));
-    let end = s.windows(2).rev().find(|w| w[0].1 <= 0.0 && w[1].1 > 0.0).map(|w| cross(&w[0], &w[1]));
-    let (Some(begin), Some(end)) = (begin, end) else {
+    let begin = s.windows(2).find(|w| w[0].1 > 0.0 && w[1].1 <= 0.0).map(|w| cross(&w[0], &w[1]))?;
+    let end = s.windows(2).rev().find(|w| w[0].1 <= 0.0 && w[1].1 > 0.0).map(|w| cross(&w[0], &w[1]))?;
+    Some((end - begin, -s.last()?.2 / s.first()?.2))
+}
+
+/// The start gap (the contact begins a quarter step into a step) and the run length.
+fn collision_span(scene: &CollisionScene, dt: f64) -> (f64, f64) {
+    let gap0 = dt * 20.25;
+    (gap0, gap0 + 2.0 * scene.contact_time + 5.0 * dt)
+}
+
+/// Two unit-radius spheres (density 1) colliding head on at relative speed 1 with
+/// restitution `e` ([`collision_scene`]), at `dt = ratio t_c`, with `integrator`. Contact
+/// start and end are interpolated between samples of every step; the contact onset falls at
+/// a quarter step. The wall time is the fastest of three further runs that record nothing
+/// (the time loop only, `RunSummary::wall_seconds`, as LAMMPS' "Loop time").
+pub fn collision(law: CollisionLaw, e: f64, integrator: Integrator, ratio: f64) -> anyhow::Result<CollisionRow> {
+    let scene = collision_scene(law, e)?;
+    let build = || -> anyhow::Result<Simulation> {
+        let r = 1.0;
+        let mut sim = Simulation::new("collision");
+        sim.set_domain(DVec3::splat(-4.0), DVec3::splat(4.0))?;
+        let species = match law {
+            CollisionLaw::Linear => Species::linear(1.0, scene.stiffness, scene.dissipation)?,
+            CollisionLaw::Hertz => Species::new(
+                1.0,
+                NormalModel::HertzianViscoelastic(HertzViscoelastic::new(scene.stiffness, scene.dissipation)?),
+            )?,
+        };
+        sim.add_species(species);
+        let dt = ratio * scene.contact_time;
+        sim.set_time_step(dt)?;
+        sim.set_integrator(integrator);
+        sim.set_stability_check(false);
+        let (gap0, tmax) = collision_span(&scene, dt);
+        let x = r + 0.5 * gap0;
+        sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5, 0.0, 0.0)))?;
+        sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5, 0.0, 0.0)))?;
+        sim.set_time_max(tmax)?;
+        Ok(sim)
+    };
+    let mut rec = Gap::default();
+    build()?.solve(&mut rec, &mut NoOutput)?;
+    let Some((t, e_out)) = contact_of(&rec.samples) else {
         anyhow::bail!("{}: no complete contact at dt/t_c = {ratio}", integrator.name());
     };
-    // Relative velocity after over before (the closed form for an elastic contact: 1).
-    let e = -s.last().map_or(f64::NAN, |l| l.2) / s[0].2;
+    let mut wall_seconds = f64::INFINITY;
+    for _ in 0..3 {
+        wall_seconds = mercury::check::nan_min(wall_seconds, build()?.solve(&mut NoHooks, &mut NoOutput)?.wall_seconds);
+    }
     Ok(CollisionRow {
         ratio,
-        restitution_error: (e - 1.0).abs(),
-        contact_time_error: ((end - begin) / exact_tc - 1.0).abs(),
+        restitution_error: (e_out / e - 1.0).abs(),
+        contact_time_error: (t / scene.contact_time - 1.0).abs(),
+        wall_seconds,
+    })
+}
+
+/// The same collision through LAMMPS (`xtask/lammps/collision.in`: `pair granular` hooke or
+/// hertz, `fix nve/sphere`): hooke `kn = k` with `damping mass_velocity` (`damp = gamma/m*`),
+/// hertz `kn = 4/3 E*` with `damping tsuji` (the coefficient whose polynomial gives mercury's
+/// d; the dashpot `d sqrt(m* k_n)` is MercuryDPM's and mercury's), elastic: `damping
+/// velocity` with 0. The errors come from a run that prints the gap every step, the wall time
+/// (LAMMPS' loop time, the fastest of three) from runs that print nothing per step.
+pub fn lammps_collision(lmp: &std::path::Path, law: CollisionLaw, e: f64, ratio: f64) -> anyhow::Result<CollisionRow> {
+    use crate::lammps::{num, run, tsuji_coefficient};
+    let scene = collision_scene(law, e)?;
+    let dt = ratio * scene.contact_time;
+    let (gap0, tmax) = collision_span(&scene, dt);
+    let nsteps = (tmax / dt).ceil() as u64;
+    let (model, kn, damp, dmodel) = match law {
+        _ if e == 1.0 => (
+            if law == CollisionLaw::Linear { "hooke" } else { "hertz" },
+            if law == CollisionLaw::Linear { scene.stiffness } else { 4.0 / 3.0 * scene.stiffness },
+            0.0,
+            "velocity",
+        ),
+        CollisionLaw::Linear => ("hooke", scene.stiffness, scene.dissipation / scene.reduced_mass, "mass_velocity"),
+        CollisionLaw::Hertz => ("hertz", 4.0 / 3.0 * scene.stiffness, tsuji_coefficient(scene.dissipation)?, "tsuji"),
+    };
+    let vars = |trace: bool, reps: &[&str]| {
+        vec![
+            ("model", vec![model.to_string()]),
+            ("kn", vec![num(kn)]),
+            ("damp", vec![num(damp)]),
+            ("dmodel", vec![dmodel.to_string()]),
+            ("dt", vec![num(dt)]),
+            ("nsteps", vec![nsteps.to_string()]),
+            ("gap", vec![num(gap0)]),
+            ("trace", vec![if trace { "1" } else { "0" }.to_string()]),
+            ("rep", reps.iter().map(|s| s.to_string()).collect()),
+        ]
+    };
+    let traced = run(lmp, "collision.in", &vars(true, &["1"]))?;
+    let samples: Vec<(f64, f64, f64)> = traced.traces.iter().map(|t| (t[0] * dt, t[1], t[2])).collect();
+    let Some((t, e_out)) = contact_of(&samples) else {
+        anyhow::bail!("LAMMPS: no complete contact at dt/t_c = {ratio}");
+    };
+    let timed = run(lmp, "collision.in", &vars(false, &["1", "2", "3"]))?;
+    let wall_seconds = mercury::check::min_from(f64::INFINITY, timed.loop_seconds.iter().copied());
+    anyhow::ensure!(wall_seconds.is_finite(), "LAMMPS printed no loop time");
+    Ok(CollisionRow {
+        ratio,
+        restitution_error: (e_out / e - 1.0).abs(),
+        contact_time_error: (t / scene.contact_time - 1.0).abs(),
         wall_seconds,
     })
 }
@@ -390,7 +504,7 @@ const ADH: (f64, f64, f64, f64, f64, f64) = (1e-3, 2500.0, 0.2, 1e3, 1e-3, 50.0)
 /// speed against the energy balance: `v_out = v_in` (reversible, JKR: the adhesive
 /// potential vanishes outside the reach) or `sqrt(v_in^2 - 2 f_max^2 / (2 k_a m*))`
 /// (irreversible: the bond energy is lost, MercuryDPM's AdhesiveForceUnitTest), and the
-/// wall time of the run.
+/// wall time of the time loop.
 pub fn adhesive_collision(
     law: AdhesiveLaw,
     integrator: Integrator,
@@ -424,9 +538,7 @@ pub fn adhesive_collision(
     // Approach, contact (about t_c), leaving the reach, and a margin.
     let reach = fa / ka;
     sim.set_time_max(gap / v + 2.0 * tc + 4.0 * reach / v + 10.0 * dt)?;
-    let start = Instant::now();
-    sim.solve(&mut NoHooks, &mut NoOutput)?;
-    let wall = start.elapsed().as_secs_f64();
+    let wall = sim.solve(&mut NoHooks, &mut NoOutput)?.wall_seconds;
     let p = sim.particles();
     let gap_end = p.position()[1].x - p.position()[0].x - 2.0 * r;
     anyhow::ensure!(gap_end > reach, "{}: the pair did not separate beyond the reach (gap {gap_end:e})", law.name());
