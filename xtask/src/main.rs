@@ -80,6 +80,13 @@ enum PeersCmd {
         #[arg(long, default_value = "target/peers")]
         out: std::path::PathBuf,
     },
+    /// The chart's collisions through LAMMPS: the reference data of the fulltest case
+    /// peer_lammps_collisions.
+    Collisions {
+        /// Output folder.
+        #[arg(long, default_value = "testdata/lammps")]
+        out: std::path::PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -189,6 +196,13 @@ fn main() -> ExitCode {
         },
         Cmd::Peers { which: PeersCmd::ChungOoi { out } } => match xtask::peers::chung_ooi(&out) {
             Ok(_) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Peers { which: PeersCmd::Collisions { out } } => match xtask::peers::collisions(&out) {
+            Ok(()) => ExitCode::SUCCESS,
             Err(err) => {
                 eprintln!("error: {err:#}");
                 ExitCode::FAILURE

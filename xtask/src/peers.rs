@@ -39,6 +39,7 @@ use crate::contact_cases::{
 };
 use crate::lammps::{self, LmpRun, num};
 use crate::physics::effective_modulus;
+use crate::stability::CollisionLaw;
 
 /// `G* = [(2 - nu1)/G1 + (2 - nu2)/G2]^-1` of two materials.
 fn effective_shear(e1: f64, nu1: f64, e2: f64, nu2: f64) -> f64 {
@@ -375,4 +376,71 @@ pub fn chung_ooi(out: &Path) -> anyhow::Result<String> {
         out.display()
     );
     Ok(md)
+}
+
+/// The collisions of `cargo xtask chart` (linear and Hertz, elastic and e = 0.5) whose
+/// LAMMPS results `cargo xtask peers collisions` stores and the fulltest case
+/// `peer_lammps_collisions` compares with mercury's `velocity-verlet-half-step`.
+pub const PEER_COLLISIONS: [(CollisionLaw, f64); 4] =
+    [(CollisionLaw::Linear, 1.0), (CollisionLaw::Hertz, 1.0), (CollisionLaw::Linear, 0.5), (CollisionLaw::Hertz, 0.5)];
+
+/// The dt/t_c values of [`PEER_COLLISIONS`].
+pub const PEER_RATIOS: [f64; 3] = [0.005, 0.02, 0.08];
+
+/// The file `cargo xtask peers collisions` writes (in `testdata/lammps/`).
+pub const PEER_COLLISIONS_FILE: &str = "collisions.csv";
+
+fn law_name(law: CollisionLaw) -> &'static str {
+    match law {
+        CollisionLaw::Linear => "linear",
+        CollisionLaw::Hertz => "hertz",
+    }
+}
+
+/// `cargo xtask peers collisions [--out DIR]`: runs [`PEER_COLLISIONS`] at [`PEER_RATIOS`]
+/// through LAMMPS (`stability::lammps_collision`) and writes the restitution and the contact
+/// time it measures (15 significant digits, as LAMMPS prints them) to
+/// `DIR/collisions.csv` (default `testdata/lammps`), the reference data of the fulltest case
+/// `peer_lammps_collisions`.
+pub fn collisions(out: &Path) -> anyhow::Result<()> {
+    let lmp = lammps::binary().context(lammps::MISSING)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut csv = format!(
+        "# Head-on collisions of xtask/src/stability.rs `collision_scene` through LAMMPS (xtask/lammps/collision.in),\n\
+         # {}, written by `cargo xtask peers collisions`.\n\
+         law,restitution_set,dt_over_tc,restitution,contact_time\n",
+        lammps::version(&lmp)
+    );
+    for (law, e) in PEER_COLLISIONS {
+        for r in PEER_RATIOS {
+            let row = crate::stability::lammps_collision(&lmp, law, e, r)?;
+            writeln!(csv, "{},{e},{r},{:.15e},{:.15e}", law_name(law), row.restitution, row.contact_time)?;
+        }
+    }
+    let path = out.join(PEER_COLLISIONS_FILE);
+    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
+    println!("peers: wrote {}", path.display());
+    Ok(())
+}
+
+/// The rows of the stored LAMMPS collisions: (law, e, dt/t_c, restitution, contact time).
+pub fn read_peer_collisions(path: &Path) -> anyhow::Result<Vec<(CollisionLaw, f64, f64, f64, f64)>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rows = Vec::new();
+    for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.starts_with('#') && !l.starts_with("law,")) {
+        let f: Vec<&str> = line.split(',').collect();
+        ensure!(f.len() == 5, "{}:{}: expected 5 fields, found {}", path.display(), n + 1, f.len());
+        let law = match f[0] {
+            "linear" => CollisionLaw::Linear,
+            "hertz" => CollisionLaw::Hertz,
+            other => anyhow::bail!("{}:{}: unknown law '{other}'", path.display(), n + 1),
+        };
+        let num = |k: usize| -> anyhow::Result<f64> {
+            f[k].trim()
+                .parse()
+                .with_context(|| format!("{}:{}: field {} is not a number", path.display(), n + 1, k + 1))
+        };
+        rows.push((law, num(1)?, num(2)?, num(3)?, num(4)?));
+    }
+    Ok(rows)
 }

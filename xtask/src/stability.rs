@@ -233,6 +233,10 @@ pub struct CollisionRow {
     pub contact_time_error: f64,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
+    /// The measured restitution coefficient.
+    pub restitution: f64,
+    /// The measured contact time.
+    pub contact_time: f64,
 }
 
 /// Records the gap and the relative speed of particles 0 and 1.
@@ -364,6 +368,8 @@ pub fn collision(law: CollisionLaw, e: f64, integrator: Integrator, ratio: f64) 
         restitution_error: (e_out / e - 1.0).abs(),
         contact_time_error: (t / scene.contact_time - 1.0).abs(),
         wall_seconds,
+        restitution: e_out,
+        contact_time: t,
     })
 }
 
@@ -415,6 +421,8 @@ pub fn lammps_collision(lmp: &std::path::Path, law: CollisionLaw, e: f64, ratio:
         restitution_error: (e_out / e - 1.0).abs(),
         contact_time_error: (t / scene.contact_time - 1.0).abs(),
         wall_seconds,
+        restitution: e_out,
+        contact_time: t,
     })
 }
 

@@ -7,6 +7,8 @@ use std::process::Command;
 
 use mercury::core::{Integrator, STABILITY_SAFETY, SolveError};
 
+use mercury::check::worst;
+
 use crate::cases::Case;
 use crate::report::Check;
 use crate::stability::{SweepLaw, critical_ratio, sandwich_scene};
@@ -21,7 +23,39 @@ pub fn cases() -> Vec<Case> {
         Case { name: "stability_limits", gold: false, long: false, run: limits },
         Case { name: "stability_overlap_fault", gold: false, long: false, run: overlap_fault },
         Case { name: "stability_rayleigh_check", gold: false, long: false, run: rayleigh_check },
+        Case { name: "peer_lammps_collisions", gold: false, long: false, run: peer_lammps_collisions },
     ]
+}
+
+/// MercuryDPM's scheme (`velocity-verlet-half-step`) against LAMMPS' (`fix nve/sphere`, the
+/// same half-step velocity Verlet) on the chart's head-on collisions (linear and Hertz,
+/// elastic and e = 0.5, dt/t_c = 0.005, 0.02, 0.08), from LAMMPS' results stored in
+/// `testdata/lammps/collisions.csv` (`cargo xtask peers collisions` rewrites them; the fulltest
+/// does not need LAMMPS). Same force law, same scheme, both in f64: the restitution and the
+/// contact time must agree to 1e-10 relative (they agree to about 1e-14: rounding of the
+/// operation order, and LAMMPS prints 15 digits), where the two schemes mercury offers differ
+/// by 1e-6 to 1e-2 (the chart).
+fn peer_lammps_collisions(_: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "peer_lammps_collisions";
+    let path = crate::util::testdata_dir("lammps").join(crate::peers::PEER_COLLISIONS_FILE);
+    let rows = crate::peers::read_peer_collisions(&path)?;
+    anyhow::ensure!(rows.len() == 12, "{}: expected 12 collisions, found {}", path.display(), rows.len());
+    let (mut de, mut dt) = (Vec::new(), Vec::new());
+    for (law, e, ratio, e_lmp, t_lmp) in rows {
+        let ours = crate::stability::collision(law, e, Integrator::VelocityVerletHalfStep, ratio)?;
+        de.push((ours.restitution / e_lmp - 1.0).abs());
+        dt.push((ours.contact_time / t_lmp - 1.0).abs());
+    }
+    Ok(vec![
+        Check::at_most(
+            g,
+            "velocity-verlet-half-step vs LAMMPS nve/sphere: restitution (12 collisions)",
+            worst(de),
+            1e-10,
+            "rel",
+        ),
+        Check::at_most(g, "velocity-verlet-half-step vs LAMMPS nve/sphere: contact time", worst(dt), 1e-10, "rel"),
+    ])
 }
 
 /// Collision time of the `elastic_collision` driver (its default).
