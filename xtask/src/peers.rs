@@ -423,8 +423,11 @@ pub fn collisions(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The rows of the stored LAMMPS collisions: (law, e, dt/t_c, restitution, contact time).
-pub fn read_peer_collisions(path: &Path) -> anyhow::Result<Vec<(CollisionLaw, f64, f64, f64, f64)>> {
+/// One stored LAMMPS collision: (law, e, dt/t_c, restitution, contact time).
+pub type PeerCollision = (CollisionLaw, f64, f64, f64, f64);
+
+/// The rows of the stored LAMMPS collisions.
+pub fn read_peer_collisions(path: &Path) -> anyhow::Result<Vec<PeerCollision>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.starts_with('#') && !l.starts_with("law,")) {
