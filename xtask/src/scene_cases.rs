@@ -400,7 +400,7 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let r = p.radius()[i];
             let weight = 8.0 * r * r * r; // density 6/pi, g = 1
             let share = weight - others[i];
-            let (f, delta) = floor[i].iter().fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            let (f, delta) = floor[i].iter().fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, nan_max(a.1, b.1)));
             // The single contact's force and overlap against the share, in units of m_i g.
             let force_err = (floor[i][0].0 - share).abs() / weight;
             let overlap_err = (law.stiffness * delta - share).abs() / weight;
@@ -413,8 +413,8 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
                     share / weight
                 );
             }
-            worst_force = worst(worst_force, worst(force_err, (f - share).abs() / weight));
-            worst_overlap = worst(worst_overlap, overlap_err);
+            worst_force = nan_max(worst_force, nan_max(force_err, (f - share).abs() / weight));
+            worst_overlap = nan_max(worst_overlap, overlap_err);
         }
         checks.push(Check::new(
             g,
@@ -441,10 +441,4 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
         );
     }
     Ok(checks)
-}
-
-/// The larger of two errors, NaN if either is (a check must not lose a NaN; issue 16 brings
-/// the shared helper).
-fn worst(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
 }
