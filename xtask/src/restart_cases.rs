@@ -14,7 +14,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use mercury::DVec3;
-use mercury::check::nan_max;
+use mercury::check::{exceeds, nan_max};
 use mercury::core::Simulation;
 use mercury::geometry::WallShape;
 use mercury::io::{RestartSource, parse_restart, write_restart_with};
@@ -202,8 +202,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         let half = 0.5 * (rp + p.radius()[ii] - dist);
         if let Some(cp) = it.contact_point {
             let expected = xp + (xi - xp) / dist * (rp - half);
-            // Written as `!(err <= tol)`, so that a NaN fails.
-            if !((cp - expected).length() <= 1e-9 * rp) {
+            if exceeds((cp - expected).length(), 1e-9 * rp) {
                 bad.push(format!("interaction {k}: contact point {cp}, expected {expected}"));
             }
         }
@@ -214,12 +213,12 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         }
         let expected = sim.gravity() / p.inv_mass()[i] + sum[i];
         let f = view.particles[i].force;
-        if !((f - expected).length() <= 1e-9 * nan_max(scale, f.length()).max(f64::MIN_POSITIVE)) {
+        if exceeds((f - expected).length(), 1e-9 * nan_max(scale, f.length()).max(f64::MIN_POSITIVE)) {
             bad.push(format!("particle id {}: force {f}, gravity + interactions {expected}", view.particles[i].id));
         }
     }
     for (k, (w, f)) in view.walls.iter().zip(&on_wall).enumerate() {
-        if !((w.force - *f).length() <= 1e-9 * scale.max(f64::MIN_POSITIVE)) {
+        if exceeds((w.force - *f).length(), 1e-9 * scale.max(f64::MIN_POSITIVE)) {
             bad.push(format!("wall {k}: force {}, minus its interactions {f}", w.force));
         }
     }

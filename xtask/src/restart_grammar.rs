@@ -970,7 +970,8 @@ fn read_wall<'a>(src: &mut Src<'a>, ls: LineStream<'a>) -> WallView {
         }
         for q in std::iter::once(&w.orientation).chain(w.planes.iter().map(|p| &p.1)) {
             let len = q.iter().map(|c| c * c).sum::<f64>().sqrt();
-            if (len - 1.0).abs() > 1e-9 {
+            // A NaN component is not a unit quaternion either.
+            if mercury::check::exceeds((len - 1.0).abs(), 1e-9) {
                 r.note(line, Severity::Misread, format!("orientation {q:?} is not a unit quaternion"));
             }
         }

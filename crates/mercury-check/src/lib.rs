@@ -10,11 +10,12 @@
 //! fails every comparison (`NaN <= limit` is false).
 //!
 //! ```
-//! use mercury_check::{nan_max, worst};
+//! use mercury_check::{exceeds, nan_max, worst};
 //! assert_eq!(nan_max(1.0, 2.0), 2.0);
 //! assert!(nan_max(f64::NAN, 2.0).is_nan());
 //! assert_eq!(worst([0.1, 0.3, 0.2]), 0.3);
 //! assert!(!(worst([0.1, f64::NAN, 0.2]) <= 1.0), "a NaN error fails its check");
+//! assert!(exceeds(f64::NAN, 1.0), "and a failure test written with exceeds catches it");
 //! ```
 //!
 //! Used by every crate's tests (as a dev-dependency), by `xtask` and by the drivers (through
@@ -32,6 +33,14 @@ pub fn nan_max(a: f64, b: f64) -> f64 {
 #[inline]
 pub fn nan_min(a: f64, b: f64) -> f64 {
     if a.is_nan() || b.is_nan() { f64::NAN } else { a.min(b) }
+}
+
+/// Whether `err` is outside `limit`: `err > limit`, and also when `err` (or `limit`) is NaN
+/// (`err > limit` alone is false for a NaN, so a failure test written that way lets a
+/// blown-up run through).
+#[inline]
+pub fn exceeds(err: f64, limit: f64) -> bool {
+    err.is_nan() || limit.is_nan() || err > limit
 }
 
 /// The largest of non-negative errors, 0 for none; NaN when any is NaN. The replacement of
@@ -95,6 +104,15 @@ mod tests {
         }
         // What the helpers replace loses the NaN.
         assert_eq!([0.1, f64::NAN, 0.2].into_iter().fold(0.0, f64::max), 0.2);
+    }
+
+    #[test]
+    fn exceeds_counts_a_nan_as_outside() {
+        assert!(exceeds(2.0, 1.0));
+        assert!(!exceeds(1.0, 1.0));
+        assert!(exceeds(f64::NAN, 1.0));
+        assert!(exceeds(0.0, f64::NAN));
+        assert!(!(f64::NAN > 1.0), "what exceeds replaces lets the NaN through");
     }
 
     #[test]

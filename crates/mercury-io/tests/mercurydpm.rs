@@ -8,6 +8,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
+use mercury_check::exceeds;
 use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
 use mercury_core::geometry::{AxisymmetricIntersectionOfWalls, IntersectionOfWalls, Wall, WallMotion, WallShape};
 use mercury_core::{Dimension, NoHooks, NoOutput, Particle, Simulation};
@@ -132,12 +133,13 @@ fn compare_line(a: &str, b: &str, lengths: DVec3, used: &mut BTreeMap<Allowed, u
                 if tb[k] != "position" || tb[k + 4] != "orientation" {
                     return Err(format!("token {k}: plane group written as {} .. {}", tb[k], tb[k + 4]));
                 }
-                if qa.iter().zip(&qb).any(|(u, v)| (u - v).abs() > 1e-12) {
+                // A token that is not a number (NaN here) is a difference.
+                if qa.iter().zip(&qb).any(|(u, v)| exceeds((u - v).abs(), 1e-12)) {
                     return Err(format!("token {k}: plane orientation {qa:?} against {qb:?}"));
                 }
                 let n = axis(&qa);
                 let scale = pa.length().max(pb.length()).max(1.0);
-                if (n.dot(pa) - n.dot(pb)).abs() > 1e-12 * scale {
+                if exceeds((n.dot(pa) - n.dot(pb)).abs(), 1e-12 * scale) {
                     return Err(format!("token {k}: plane n . x = {} against {}", n.dot(pa), n.dot(pb)));
                 }
                 if (pa - pb).length() > 1e-12 * scale {
