@@ -97,7 +97,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         let plane = |point: DVec3, q: [f64; 4], n: DVec3, pos: f64| -> Option<String> {
             let a = quaternion_axis(q);
             let off = (a.dot(point) - pos).abs();
-            (rel(a, n) > 1e-12 || off > 1e-12 * pos.abs().max(1.0))
+            (exceeds(rel(a, n), 1e-12) || exceeds(off, 1e-12 * pos.abs().max(1.0)))
                 .then(|| format!("wall {k}: plane n {a} . x = {} against n {n} . x = {pos}", a.dot(point)))
         };
         if w.type_name != m.shape.name() || w.species != m.species as u64 {
@@ -118,7 +118,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
                 }
             }
             WallShape::Axisymmetric(a) => {
-                if rel(quaternion_axis(w.orientation), a.axis()) > 1e-12 || w.position != a.origin() {
+                if exceeds(rel(quaternion_axis(w.orientation), a.axis()), 1e-12) || w.position != a.origin() {
                     bad.push(format!("wall {k}: axis {} through {}", quaternion_axis(w.orientation), w.position));
                 }
                 let halves = a.profile().half_planes();
