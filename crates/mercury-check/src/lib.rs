@@ -112,7 +112,6 @@ mod tests {
         assert!(!exceeds(1.0, 1.0));
         assert!(exceeds(f64::NAN, 1.0));
         assert!(exceeds(0.0, f64::NAN));
-        assert!(!(f64::NAN > 1.0), "what exceeds replaces lets the NaN through");
     }
 
     #[test]
