@@ -510,6 +510,14 @@ impl DeletionBoundary {
         self
     }
 
+    /// Sets the discharge curve recorded so far (to continue from a restart, with
+    /// [`Self::with_removed`]): the continued run's [`Self::history`] then equals an
+    /// uninterrupted run's.
+    pub fn with_history(mut self, history: Vec<DischargeRecord>) -> Self {
+        self.history = history;
+        self
+    }
+
     /// The region.
     pub fn region(&self) -> &DeletionRegion {
         &self.region
@@ -575,22 +583,61 @@ pub fn rough_base(
     max_failed: u32,
 ) -> Vec<DVec3> {
     let reach = (2.0 * radius) * (2.0 * radius);
+    let apart = |x: DVec3, b: DVec3| {
+        let mut d = x - b;
+        if periodic[0] {
+            d.x -= len.0 * (d.x / len.0).round();
+        }
+        if periodic[1] {
+            d.y -= len.1 * (d.y / len.1).round();
+        }
+        d.length_squared() >= reach
+    };
+    // Cells wider than 2 radius (by a margin above rounding) that tile the rectangle
+    // exactly: a centre closer than
+    // 2 radius lies in the same or an adjacent cell (across a periodic side: the cell at the
+    // other end), so testing those cells decides as testing every earlier centre did (the
+    // same test on the same close pairs; far pairs always pass), in O(1) per draw.
+    let cells = |l: f64| {
+        let n = (l / (2.0 * radius * (1.0 + 1e-9))).floor();
+        if n.is_finite() && n >= 1.0 { (n as usize).min(1 << 12) } else { 1 }
+    };
+    let (nx, ny) = (cells(len.0), cells(len.1));
+    let cell_of = |x: DVec3| {
+        let cx = (((x.x - lo.0) / len.0 * nx as f64).floor().max(0.0) as usize).min(nx - 1);
+        let cy = (((x.y - lo.1) / len.1 * ny as f64).floor().max(0.0) as usize).min(ny - 1);
+        (cx, cy)
+    };
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    // Neighbour cells of cell c along an axis of n cells: c - 1, c, c + 1 (wrapped when
+    // periodic), each once.
+    let near = |c: usize, n: usize, wrap: bool| -> Vec<usize> {
+        let mut v = vec![c];
+        if c > 0 {
+            v.push(c - 1);
+        } else if wrap {
+            v.push(n - 1);
+        }
+        if c + 1 < n {
+            v.push(c + 1);
+        } else if wrap {
+            v.push(0);
+        }
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
     let mut fails = 0;
     let mut base: Vec<DVec3> = Vec::new();
     while fails < max_failed {
         let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
         let x = DVec3::new(lo.0 + u * len.0, lo.1 + v * len.1, z);
-        let free = base.iter().all(|b| {
-            let mut d = x - *b;
-            if periodic[0] {
-                d.x -= len.0 * (d.x / len.0).round();
-            }
-            if periodic[1] {
-                d.y -= len.1 * (d.y / len.1).round();
-            }
-            d.length_squared() >= reach
+        let (cx, cy) = cell_of(x);
+        let free = near(cx, nx, periodic[0]).into_iter().all(|i| {
+            near(cy, ny, periodic[1]).into_iter().all(|j| grid[i * ny + j].iter().all(|&k| apart(x, base[k as usize])))
         });
         if free {
+            grid[cx * ny + cy].push(base.len() as u32);
             base.push(x);
             fails = 0;
         } else {
@@ -664,6 +711,62 @@ mod tests {
     use crate::simulation::particle_mass;
     use mercury_contact::Species;
     use mercury_geometry::Wall;
+
+    /// The brute-force base the grid replaced: every draw tested against every centre.
+    fn rough_base_brute(
+        sim: &mut Simulation,
+        lo: (f64, f64),
+        len: (f64, f64),
+        radius: f64,
+        periodic: [bool; 2],
+        max_failed: u32,
+    ) -> Vec<DVec3> {
+        let reach = (2.0 * radius) * (2.0 * radius);
+        let (mut fails, mut base) = (0, Vec::<DVec3>::new());
+        while fails < max_failed {
+            let (u, v) = (sim.rng().random::<f64>(), sim.rng().random::<f64>());
+            let x = DVec3::new(lo.0 + u * len.0, lo.1 + v * len.1, 0.0);
+            let free = base.iter().all(|b| {
+                let mut d = x - *b;
+                if periodic[0] {
+                    d.x -= len.0 * (d.x / len.0).round();
+                }
+                if periodic[1] {
+                    d.y -= len.1 * (d.y / len.1).round();
+                }
+                d.length_squared() >= reach
+            });
+            if free {
+                base.push(x);
+                fails = 0;
+            } else {
+                fails += 1;
+            }
+        }
+        base
+    }
+
+    #[test]
+    fn rough_base_draws_the_brute_force_base() {
+        // Lengths that are, and are not, multiples of the diameter; periodic or not; a strip
+        // narrower than two cells.
+        for (len, periodic, r) in [
+            ((10.0, 5.0), [true, true], 0.5),
+            ((7.3, 4.1), [true, false], 0.5),
+            ((6.0, 6.0), [false, false], 0.37),
+            ((20.0, 1.5), [true, true], 0.5),
+        ] {
+            let mut a = Simulation::new("a");
+            let mut b = Simulation::new("b");
+            a.seed_rng(3);
+            b.seed_rng(3);
+            let grid = rough_base(&mut a, (-1.0, 2.0), len, 0.0, r, periodic, 200);
+            let brute = rough_base_brute(&mut b, (-1.0, 2.0), len, r, periodic, 200);
+            assert!(grid.len() > 10, "{len:?}: {}", grid.len());
+            assert_eq!(grid, brute, "{len:?} {periodic:?}");
+            assert_eq!(a.rng().random::<u64>(), b.rng().random::<u64>(), "the same draws");
+        }
+    }
 
     #[test]
     fn rough_base_keeps_centres_two_radii_apart_across_periodic_sides() {

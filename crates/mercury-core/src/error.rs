@@ -46,6 +46,10 @@ pub enum CoreError {
     /// A setting required to run was missing.
     #[error("cannot run: {0}")]
     Incomplete(String),
+    /// The initial contacts overlap beyond the overlap blow-up criterion (particles at the
+    /// same point, a particle inside a wall): the run would stop at its first check.
+    #[error("before the first step: {0}")]
+    InitialOverlap(String),
     /// An invalid contact-law parameter.
     #[error(transparent)]
     Contact(#[from] ContactError),

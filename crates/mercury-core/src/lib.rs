@@ -23,6 +23,7 @@ mod error;
 mod escape;
 mod forces;
 mod integrate;
+pub mod memory;
 mod neighbors;
 mod observe;
 mod pairs;
@@ -31,6 +32,7 @@ mod periodic;
 mod planar;
 mod simulation;
 mod solve;
+mod state;
 mod timestep;
 
 pub use boundaries::{
@@ -41,6 +43,7 @@ pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;
 pub use integrate::{Integrator, STABILITY_SAFETY};
+pub use memory::MemoryEstimate;
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use periodic::{LeesEdwards, Periodicity};
@@ -48,6 +51,7 @@ pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{
     Hooks, NoHooks, NoOutput, OVERLAP_CHECK_INTERVAL, OVERLAP_LIMIT, Output, OutputEvent, Outputs, RunSummary,
 };
+pub use state::{HookState, Section};
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
     RAYLEIGH_FRACTION, TimeStepAnalysis, rayleigh_time_of,

@@ -230,10 +230,27 @@ impl Particles {
         }
     }
 
+    /// Reserves room for `additional` more particles in every array.
+    pub(crate) fn reserve(&mut self, additional: usize) {
+        self.id.reserve(additional);
+        self.species.reserve(additional);
+        self.position.reserve(additional);
+        self.orientation.reserve(additional);
+        self.velocity.reserve(additional);
+        self.angular_velocity.reserve(additional);
+        self.force.reserve(additional);
+        self.torque.reserve(additional);
+        self.radius.reserve(additional);
+        self.inv_mass.reserve(additional);
+        self.inv_inertia.reserve(additional);
+        self.fixed.reserve(additional);
+        self.xi.reserve(additional);
+    }
+
     /// Appends a particle with a given full state (used when reading restart files); returns
     /// its index. Validation is the caller's job (see `Simulation::restore_particle`).
     pub(crate) fn push_state(&mut self, s: ParticleState) -> usize {
-        self.next_id = self.next_id.max(s.id + 1);
+        self.next_id = self.next_id.max(s.id.saturating_add(1));
         self.id.push(s.id);
         self.species.push(s.species);
         self.position.push(s.position);

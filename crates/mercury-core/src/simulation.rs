@@ -140,6 +140,10 @@ pub struct Simulation {
     pub(crate) drift_extent: Option<(DVec3, DVec3)>,
     /// Whether `set_domain` was called (the default unit cube confines nothing).
     pub(crate) domain_set: bool,
+    /// The hooks' state at the last restart point (see [`crate::HookState`]).
+    pub(crate) hook_state: crate::HookState,
+    /// Particles the run will hold, declared before they exist (the memory guard).
+    pub(crate) planned_particles: u64,
 }
 
 impl Default for Simulation {
@@ -204,6 +208,8 @@ impl Simulation {
             escaped: 0,
             drift_extent: None,
             domain_set: false,
+            hook_state: crate::HookState::default(),
+            planned_particles: 0,
         }
     }
 
@@ -724,7 +730,9 @@ impl Simulation {
         if !s.orientation.is_finite() || (s.orientation.length() - 1.0).abs() > 1e-6 {
             return Err(CoreError::range(what("orientation"), format!("{}", s.orientation), "a unit quaternion"));
         }
-        if self.particles.id.contains(&s.id) {
+        // Every id in use is below `next_id`: only a smaller id needs the search (a restart
+        // file of n particles reads in O(n), not O(n^2)).
+        if s.id < self.particles.next_id && self.particles.id.contains(&s.id) {
             return Err(CoreError::range(what("id"), s.id, "an id not used by another particle"));
         }
         self.check_species(&format!("particle id {}", s.id), s.species as usize)?;
@@ -925,6 +933,24 @@ impl Simulation {
     /// Whether this simulation continues a run read from a restart file.
     pub fn is_restarted(&self) -> bool {
         self.restarted
+    }
+
+    /// The hooks' state ([`crate::HookState`]): as saved at the last restart point of a
+    /// running `solve` ([`crate::Hooks::save_state`]), or as read from a restart file (for
+    /// [`crate::Hooks::restore_state`]); restart files carry it.
+    pub fn hook_state(&self) -> &crate::HookState {
+        &self.hook_state
+    }
+
+    /// The hooks' state, to change (the drivers record who wrote a run in it).
+    pub fn hook_state_mut(&mut self) -> &mut crate::HookState {
+        &mut self.hook_state
+    }
+
+    /// Replaces the hooks' state (restart files, and after a fault or a signal the state of
+    /// the last finished step).
+    pub fn set_hook_state(&mut self, state: crate::HookState) {
+        self.hook_state = state;
     }
 
     /// Checks that the simulation can run: a positive time step, species for every

@@ -3,6 +3,7 @@
 use crate::Simulation;
 use crate::error::{BoxError, CoreError, SolveError};
 use crate::integrate::Integrator;
+use crate::state::HookState;
 
 /// Default overlap blow-up criterion: a contact whose overlap exceeds this fraction of the
 /// smaller radius stops the run ([`Simulation::set_overlap_limit`]). Soft-sphere DEM keeps
@@ -83,6 +84,25 @@ pub trait Hooks {
     fn actions_after_solve(&mut self, sim: &mut Simulation) {
         let _ = sim;
     }
+
+    /// Puts what the hooks must carry across a restart (actions still to come, counters,
+    /// accumulators of averaged outputs) into sections of `state` named after the hooks
+    /// (sections of others are left alone). Called whenever the output sink is about to
+    /// write a restart file ([`Output::wants_hook_state`]), and by the drivers before the
+    /// restart written after a fault or a signal; the sections are stored after the restart
+    /// file's MercuryDPM content and read back with [`Self::restore_state`].
+    fn save_state(&self, sim: &Simulation, state: &mut HookState) {
+        let _ = (sim, state);
+    }
+
+    /// Reads back what [`Self::save_state`] wrote, from [`Simulation::hook_state`]: called by
+    /// `solve` for a simulation read from a restart file, before
+    /// [`Self::actions_on_restart`]. An error (sections that do not fit these hooks) stops
+    /// the run before its first step.
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        let _ = sim;
+        Ok(())
+    }
 }
 
 /// Hooks that do nothing.
@@ -104,6 +124,14 @@ pub enum OutputEvent {
 pub trait Output {
     /// Called at the start of every step and once after the loop.
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError>;
+
+    /// Whether the next [`Output::write`] with these arguments writes a restart file: the
+    /// loop then asks the hooks for their state first ([`Hooks::save_state`]), so that the
+    /// restart holds it. A sink that wraps others must forward this.
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        let _ = (sim, event);
+        false
+    }
 }
 
 /// An output sink that writes nothing.
@@ -125,6 +153,9 @@ impl Output for Outputs<'_> {
         }
         Ok(())
     }
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.0.iter().any(|o| o.wants_hook_state(sim, event))
+    }
 }
 
 /// What a finished run reports.
@@ -143,15 +174,53 @@ pub struct RunSummary {
 impl Simulation {
     /// Runs the simulation until `t >= tmax` (MercuryDPM's `solve`), in this order:
     ///
-    /// 1. `setup_initial_conditions` on the first call (`actions_on_restart` instead for a
-    ///    run read from a restart file; nothing on later calls, which continue the run),
-    ///    settings check, `actions_before_time_loop`, first force computation (skipped when
-    ///    forces are current, e.g. after a restart: the stored forces are exact);
+    /// 1. [`Self::check_before_run`]: `setup_initial_conditions` on the first call
+    ///    (`restore_state` and `actions_on_restart` instead for a run read from a restart
+    ///    file; nothing on later calls, which continue the run), the pre-run checks,
+    ///    `actions_before_time_loop`, first force computation (skipped when forces are
+    ///    current, e.g. after a restart: the stored forces are exact);
     /// 2. each step: output (the state at time t), half kick and drift,
     ///    `actions_before_time_step`, forces, `actions_after_time_step`, half kick,
     ///    `t += dt`;
     /// 3. final output, `actions_after_solve`.
     pub fn solve(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output) -> Result<RunSummary, SolveError> {
+        self.check_before_run(hooks)?;
+        let start = std::time::Instant::now();
+        let first_step = self.nsteps;
+        while self.time < self.time_max && hooks.continue_solve(self) {
+            self.emit(hooks, output, OutputEvent::Step)?;
+            self.step(hooks)?;
+            if self.nsteps.is_multiple_of(OVERLAP_CHECK_INTERVAL) {
+                self.check_overlap()?;
+            }
+            if self.reanalyse {
+                self.recheck_time_step()?;
+            }
+            self.handle_escapes()?;
+        }
+        self.analysed_radius.clear();
+        let wall_seconds = start.elapsed().as_secs_f64();
+        self.emit(hooks, output, OutputEvent::Final)?;
+        hooks.actions_after_solve(self);
+        let steps = self.nsteps - first_step;
+        let ps = steps as f64 * self.particles.len() as f64;
+        Ok(RunSummary {
+            steps,
+            time: self.time,
+            wall_seconds,
+            particle_steps_per_second: if wall_seconds > 0.0 { ps / wall_seconds } else { f64::NAN },
+        })
+    }
+
+    /// Everything [`Self::solve`] does before its first step, and every test it makes there
+    /// (`mercury check` runs exactly this): the initial conditions
+    /// (`setup_initial_conditions`, or for a run read from a restart file
+    /// [`Hooks::restore_state`] and `actions_on_restart`), `dt auto`, the settings, the
+    /// time-step stability limit, a time step that advances the clock to `tmax`,
+    /// `actions_before_time_loop`, particles inside the domain, the 2D plane, the first force
+    /// computation and the overlap blow-up criterion on the initial contacts (particles at
+    /// the same point or inside a wall). A later `solve` does not repeat the set-up.
+    pub fn check_before_run(&mut self, hooks: &mut dyn Hooks) -> Result<(), SolveError> {
         if !self.initialized {
             self.time = 0.0;
             self.nsteps = 0;
@@ -160,6 +229,7 @@ impl Simulation {
             self.initialized = true;
         } else if self.restart_hook_pending {
             self.restart_hook_pending = false;
+            hooks.restore_state(self).map_err(SolveError::Setup)?;
             hooks.actions_on_restart(self);
         }
         self.prepare_time_step()?;
@@ -189,35 +259,21 @@ impl Simulation {
         self.rotation_dirty = false;
         if !self.forces_valid {
             self.compute_forces();
-        }
-        let start = std::time::Instant::now();
-        let first_step = self.nsteps;
-        while self.time < self.time_max && hooks.continue_solve(self) {
-            self.emit(hooks, output, OutputEvent::Step)?;
-            self.step(hooks)?;
-            if self.nsteps.is_multiple_of(OVERLAP_CHECK_INTERVAL) {
-                self.check_overlap()?;
+            // The overlap criterion of the loop, on the initial contacts: a scene that would
+            // stop at its first check is refused before it starts (as bad input).
+            if let Err(SolveError::BlowUp { cause, .. }) = self.check_overlap() {
+                return Err(CoreError::InitialOverlap(cause).into());
             }
-            if self.reanalyse {
-                self.recheck_time_step()?;
-            }
-            self.handle_escapes()?;
         }
-        self.analysed_radius.clear();
-        let wall_seconds = start.elapsed().as_secs_f64();
-        self.emit(hooks, output, OutputEvent::Final)?;
-        hooks.actions_after_solve(self);
-        let steps = self.nsteps - first_step;
-        let ps = steps as f64 * self.particles.len() as f64;
-        Ok(RunSummary {
-            steps,
-            time: self.time,
-            wall_seconds,
-            particle_steps_per_second: if wall_seconds > 0.0 { ps / wall_seconds } else { f64::NAN },
-        })
+        Ok(())
     }
 
     fn emit(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output, event: OutputEvent) -> Result<(), SolveError> {
+        if output.wants_hook_state(self, event) {
+            let mut state = std::mem::take(&mut self.hook_state);
+            hooks.save_state(self, &mut state);
+            self.hook_state = state;
+        }
         output.write(self, event).map_err(|source| SolveError::Output { time: self.time, source })?;
         hooks.custom_output(self);
         Ok(())

@@ -160,6 +160,24 @@ pub struct DepthProfile {
     pub bins: Vec<ProfileBin>,
 }
 
+/// The running sums of a [`ProfileAccumulator`], per bin: what a restart file must carry for a
+/// continued run to average the same samples as an uninterrupted one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileSums {
+    /// Number of snapshots added.
+    pub samples: usize,
+    /// Particle volume (area in 2D) in each bin, summed over the snapshots.
+    pub volume: Vec<f64>,
+    /// Mass.
+    pub mass: Vec<f64>,
+    /// Momentum `sum m v`.
+    pub momentum: Vec<DVec3>,
+    /// `sum m v v`.
+    pub mvv: Vec<Tensor>,
+    /// Contact stress sums `sum f (x) b` (share of each branch vector in the bin).
+    pub contact: Vec<Tensor>,
+}
+
 /// Accumulates snapshots into a time-averaged [`DepthProfile`].
 #[derive(Debug, Clone)]
 pub struct ProfileAccumulator {
@@ -212,6 +230,44 @@ impl ProfileAccumulator {
     /// Number of snapshots added.
     pub fn samples(&self) -> usize {
         self.samples
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ProfileSettings {
+        &self.settings
+    }
+
+    /// The running sums (to continue the average after a restart).
+    pub fn sums(&self) -> ProfileSums {
+        ProfileSums {
+            samples: self.samples,
+            volume: self.volume.clone(),
+            mass: self.mass.clone(),
+            momentum: self.momentum.clone(),
+            mvv: self.mvv.clone(),
+            contact: self.contact.clone(),
+        }
+    }
+
+    /// Continues from `sums` (of an accumulator with the same number of bins). Errors when a
+    /// list has the wrong length.
+    pub fn with_sums(mut self, sums: ProfileSums) -> Result<Self, PostError> {
+        let n = self.settings.bins;
+        let lens = [sums.volume.len(), sums.mass.len(), sums.momentum.len(), sums.mvv.len(), sums.contact.len()];
+        if let Some(&bad) = lens.iter().find(|&&l| l != n) {
+            return Err(PostError::OutOfRange {
+                field: "profile sums",
+                value: format!("{bad} bins"),
+                expected: "one value per bin of the profile's settings",
+            });
+        }
+        self.samples = sums.samples;
+        self.volume = sums.volume;
+        self.mass = sums.mass;
+        self.momentum = sums.momentum;
+        self.mvv = sums.mvv;
+        self.contact = sums.contact;
+        Ok(self)
     }
 
     /// Adds the simulation's current state: particles, and the contacts of its last force
