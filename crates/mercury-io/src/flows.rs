@@ -14,12 +14,13 @@
 
 use std::path::Path;
 
-use mercury_core::DischargeRecord;
-use mercury_post::DepthProfile;
+use mercury_core::{DeletionBoundary, DischargeRecord, OpeningSnapshot};
+use mercury_post::{DepthProfile, ProfileAccumulator};
 
 use crate::error::IoError;
 use crate::num::fmt_exact;
 use crate::output::write_atomic;
+use crate::state_io::{StateReader, StateWriter};
 
 /// Header line of a discharge file.
 pub const DISCHARGE_HEADER: &str = "time mass count";
@@ -221,5 +222,127 @@ mod tests {
         std::fs::write(&path, "t m\n").unwrap();
         assert!(read_discharge(&path).unwrap_err().to_string().contains("header"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+// ----- state carried in restart files (see `crate::state_io`) -----
+
+/// Writes a profile accumulator's running sums as lines `KEY_samples`, `KEY_volume`, ... of a
+/// restart section (every number exact), so that a continued run's `NAME.profile` equals an
+/// uninterrupted run's.
+pub fn save_profile_sums(w: &mut StateWriter, key: &str, acc: &ProfileAccumulator) {
+    let s = acc.sums();
+    let flat = |ts: &[mercury_post::Tensor]| -> Vec<f64> { ts.iter().flatten().flatten().copied().collect() };
+    w.u64(&format!("{key}_samples"), s.samples as u64)
+        .f64s(&format!("{key}_volume"), &s.volume)
+        .f64s(&format!("{key}_mass"), &s.mass)
+        .vec3s(&format!("{key}_momentum"), &s.momentum)
+        .f64s(&format!("{key}_mvv"), &flat(&s.mvv))
+        .f64s(&format!("{key}_contact"), &flat(&s.contact));
+}
+
+/// Reads back [`save_profile_sums`] into `acc` (an accumulator with the run's settings).
+pub fn load_profile_sums(r: &StateReader, key: &str, acc: ProfileAccumulator) -> Result<ProfileAccumulator, IoError> {
+    let n = acc.settings().bins;
+    let tensors = |name: &str| -> Result<Vec<mercury_post::Tensor>, IoError> {
+        let flat = r.f64s(&format!("{key}_{name}"), Some(9 * n))?;
+        Ok(flat.chunks_exact(9).map(|c| [[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]]).collect())
+    };
+    let samples = r.u64(&format!("{key}_samples"))?;
+    let sums = mercury_post::ProfileSums {
+        samples: usize::try_from(samples).map_err(|_| r.error(None, &format!("{key}_samples"), "too large"))?,
+        volume: r.f64s(&format!("{key}_volume"), Some(n))?,
+        mass: r.f64s(&format!("{key}_mass"), Some(n))?,
+        momentum: r.vec3s(&format!("{key}_momentum"), Some(n))?,
+        mvv: tensors("mvv")?,
+        contact: tensors("contact")?,
+    };
+    acc.with_sums(sums).map_err(|e| r.error(None, key, e.to_string()))
+}
+
+/// Writes a deletion boundary's totals and discharge curve as lines `KEY_removed` (mass,
+/// count) and `KEY_time`, `KEY_mass`, `KEY_count` (the records).
+pub fn save_deletion(w: &mut StateWriter, key: &str, d: &DeletionBoundary) {
+    let h = d.history();
+    w.f64(&format!("{key}_removed_mass"), d.removed_mass())
+        .u64(&format!("{key}_removed_count"), d.removed_count())
+        .f64s(&format!("{key}_time"), &h.iter().map(|r| r.time).collect::<Vec<_>>())
+        .f64s(&format!("{key}_mass"), &h.iter().map(|r| r.mass).collect::<Vec<_>>())
+        .u64s(&format!("{key}_count"), &h.iter().map(|r| r.count).collect::<Vec<_>>());
+}
+
+/// Reads back [`save_deletion`] into `d` (the boundary as the run built it).
+pub fn load_deletion(r: &StateReader, key: &str, d: DeletionBoundary) -> Result<DeletionBoundary, IoError> {
+    let time = r.f64s(&format!("{key}_time"), None)?;
+    let mass = r.f64s(&format!("{key}_mass"), Some(time.len()))?;
+    let count = r.u64s(&format!("{key}_count"), Some(time.len()))?;
+    let history = (0..time.len()).map(|k| DischargeRecord { time: time[k], mass: mass[k], count: count[k] }).collect();
+    Ok(d.with_removed(r.f64(&format!("{key}_removed_mass"))?, r.u64(&format!("{key}_removed_count"))?)
+        .with_history(history))
+}
+
+/// Writes what a discharge file records at the opening (`None`: not opened yet) as the line
+/// `KEY mass count kinetic_energy top` (or `KEY none`).
+pub fn save_opening(w: &mut StateWriter, key: &str, o: Option<OpeningSnapshot>) {
+    match o {
+        Some(o) => w.f64s(key, &[o.mass, o.count, o.kinetic_energy, o.top]),
+        None => w.words(key, &["none"]),
+    };
+}
+
+/// Reads back [`save_opening`].
+pub fn load_opening(r: &StateReader, key: &str) -> Result<Option<OpeningSnapshot>, IoError> {
+    if r.words(key)? == ["none"] {
+        return Ok(None);
+    }
+    let v = r.f64s(key, Some(4))?;
+    Ok(Some(OpeningSnapshot { mass: v[0], count: v[1], kinetic_energy: v[2], top: v[3] }))
+}
+
+#[cfg(test)]
+mod state_tests {
+    use super::*;
+    use mercury_core::HookState;
+
+    #[test]
+    fn profile_deletion_and_opening_state_read_back_exactly() {
+        let settings =
+            mercury_post::ProfileSettings { axis: 2, lo: 0.0, hi: 2.0, bins: 2, area: 1.0, include_fixed: false };
+        let mut acc = ProfileAccumulator::new(settings).unwrap();
+        let mut sim = mercury_core::Simulation::new("p");
+        sim.add_species(mercury_core::contact::Species::linear(1.0, 1.0, 0.0).unwrap());
+        sim.add_particle(
+            mercury_core::Particle::new(glam::DVec3::new(0.3, 0.1, 0.7), 0.3).with_velocity(glam::DVec3::new(
+                0.1,
+                0.2,
+                1.0 / 3.0,
+            )),
+        )
+        .unwrap();
+        acc.add(&sim);
+        let mut d = DeletionBoundary::plane(glam::DVec3::Z, 0.5).unwrap();
+        d.apply(&mut sim);
+        let opening = OpeningSnapshot { mass: 1.0 / 7.0, count: 3.0, kinetic_energy: f64::NAN, top: -0.0 };
+        let mut w = StateWriter::new();
+        save_profile_sums(&mut w, "p", &acc);
+        save_deletion(&mut w, "d", &d);
+        save_opening(&mut w, "o", Some(opening));
+        save_opening(&mut w, "none", None);
+        let mut st = HookState::new();
+        st.set("x", w.into_lines());
+        let r = StateReader::open(&st, "x").unwrap();
+        let back = load_profile_sums(&r, "p", ProfileAccumulator::new(settings).unwrap()).unwrap();
+        assert_eq!(back.sums(), acc.sums());
+        assert_eq!(back.samples(), 1);
+        let dd = load_deletion(&r, "d", DeletionBoundary::plane(glam::DVec3::Z, 0.5).unwrap()).unwrap();
+        assert_eq!(dd, d);
+        assert_eq!(dd.removed_count(), 1);
+        let o = load_opening(&r, "o").unwrap().unwrap();
+        assert_eq!((o.mass, o.count, o.top.to_bits()), (1.0 / 7.0, 3.0, (-0.0f64).to_bits()));
+        assert!(o.kinetic_energy.is_nan());
+        assert!(load_opening(&r, "none").unwrap().is_none());
+        // A profile with other settings does not take these sums.
+        let other = mercury_post::ProfileSettings { bins: 3, ..settings };
+        assert!(load_profile_sums(&r, "p", ProfileAccumulator::new(other).unwrap()).is_err());
     }
 }

@@ -14,6 +14,9 @@
 //!   of the flow drivers.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
+//! - [`state_io`]: the restart file's trailing block of named sections (the hooks' state:
+//!   scene actions still to come, accumulators, who wrote the run), with [`StateWriter`] /
+//!   [`StateReader`] for their lines.
 //!
 //! **Architecture invariant:** this is the only crate that defines file schemas. Errors name
 //! the file, the line and the field.
@@ -30,6 +33,7 @@ mod read;
 mod restart;
 pub mod scene;
 mod species_io;
+pub mod state_io;
 pub mod vtk;
 mod wall_io;
 
@@ -42,6 +46,7 @@ pub use restart::{
     FileLengths, Restart, WRITER, parse_restart, read_restart, write_restart, write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
+pub use state_io::{StateReader, StateWriter};
 pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error.

@@ -365,6 +365,9 @@ impl Output for FileOutput {
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
         self.write_all(sim, event).map_err(|e| Box::new(e) as BoxError)
     }
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.settings.restart.due(sim.steps(), event)
+    }
 }
 
 /// Writes `bytes` to `path` via a temporary file in the same folder and a rename, so `path`

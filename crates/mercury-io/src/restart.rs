@@ -172,6 +172,8 @@ pub fn write_restart_with_lengths(sim: &Simulation, settings: &OutputSettings, l
             history_text(&c.history)
         );
     }
+    // After MercuryDPM's content: the hooks' state (scene actions, accumulators, writer).
+    crate::state_io::write_state(&mut o, sim.hook_state());
     o
 }
 
@@ -507,7 +509,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     }
     if !lines.is_done() {
         let t = lines.next_tokens("end")?;
-        return Err(t.err("end of file", "unexpected content after the interactions"));
+        sim.set_hook_state(crate::state_io::read_state(path, text, t.line())?);
     }
     sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
     Ok(Restart { sim, settings, file_lengths })

@@ -22,6 +22,8 @@ use rand::{RngExt, SeedableRng};
 
 use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
 use super::schema::*;
+use crate::flows::{load_deletion, load_opening, load_profile_sums, save_deletion, save_opening, save_profile_sums};
+use crate::state_io::{StateReader, StateWriter};
 use crate::{FileSpec, IoError, OutputSettings, VtkFormat};
 
 /// What a 2D scene expects of an out-of-plane component.
@@ -130,6 +132,11 @@ struct WallChange {
 /// `[[insertion]]` boundaries insert what is due, in file order; then the `[[deletion]]`
 /// boundaries remove, in file order. After each step: the `[[wall_change]]`s that are due.
 /// The run stops early when a deletion's `stop_count` or `stop_idle` is reached.
+///
+/// Their state (insertion counts, deletion records, the opening snapshot, wall changes done,
+/// the profile's sums) is saved in the restart file's section [`SCENE_SECTION`], so a run
+/// continued from it (`mercury resume`, `mercury run SCENE --restart`) equals an
+/// uninterrupted one.
 #[derive(Debug, Clone, Default)]
 pub struct SceneHooks {
     changes: Vec<Change>,
@@ -137,7 +144,12 @@ pub struct SceneHooks {
     deletions: Vec<RunDeletion>,
     wall_changes: Vec<WallChange>,
     profile: Option<RunProfile>,
+    /// The state was read back from a restart file (no approximation on restart).
+    restored: bool,
 }
+
+/// The restart section holding the scene actions' state.
+pub const SCENE_SECTION: &str = "scene.actions";
 
 impl SceneHooks {
     /// One line per species change: `t >= 20: species 0: dissipation 0.25`.
@@ -339,8 +351,92 @@ impl Hooks for SceneHooks {
         }
     }
 
+    fn save_state(&self, _sim: &Simulation, state: &mut mercury_core::HookState) {
+        let mut w = StateWriter::new();
+        for (i, b) in self.insertions.iter().enumerate() {
+            w.u64(&format!("insertion{i}_inserted"), b.boundary.inserted());
+        }
+        for (i, d) in self.deletions.iter().enumerate() {
+            let k = format!("deletion{i}");
+            w.bool(&format!("{k}_activated"), d.activated)
+                .f64(&format!("{k}_last_removal"), d.last_removal)
+                .f64(&format!("{k}_bulk_density"), d.bulk_density)
+                .bool(&format!("{k}_discharge"), d.discharge.is_some());
+            save_opening(&mut w, &format!("{k}_opening"), d.opening);
+            save_deletion(&mut w, &k, &d.boundary);
+        }
+        for (i, c) in self.wall_changes.iter().enumerate() {
+            w.bool(&format!("wall_change{i}_done"), c.done);
+        }
+        match &self.profile {
+            Some(p) => {
+                w.f64("profile_next_sample", p.next_sample);
+                save_profile_sums(&mut w, "profile", &p.acc);
+            }
+            None => {
+                w.words("profile", &["off"]);
+            }
+        }
+        state.set(SCENE_SECTION, w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), mercury_core::BoxError> {
+        let Some(r) = StateReader::open(sim.hook_state(), SCENE_SECTION) else { return Ok(()) };
+        let n_ins = (0..).take_while(|i| r.has(&format!("insertion{i}_inserted"))).count();
+        let n_del = (0..).take_while(|i| r.has(&format!("deletion{i}_activated"))).count();
+        let n_wall = (0..).take_while(|i| r.has(&format!("wall_change{i}_done"))).count();
+        for (what, found, have) in [
+            ("insertion", n_ins, self.insertions.len()),
+            ("deletion", n_del, self.deletions.len()),
+            ("wall_change", n_wall, self.wall_changes.len()),
+        ] {
+            if found != have {
+                return Err(Box::new(r.error(
+                    None,
+                    what,
+                    format!("the restart holds the state of {found} [[{what}]] tables, the scene has {have}"),
+                )));
+            }
+        }
+        for (i, b) in self.insertions.iter_mut().enumerate() {
+            b.boundary = b.boundary.clone().with_inserted(r.u64(&format!("insertion{i}_inserted"))?);
+        }
+        for (i, d) in self.deletions.iter_mut().enumerate() {
+            let k = format!("deletion{i}");
+            d.activated = r.bool(&format!("{k}_activated"))?;
+            d.last_removal = r.f64(&format!("{k}_last_removal"))?;
+            d.bulk_density = r.f64(&format!("{k}_bulk_density"))?;
+            if !r.bool(&format!("{k}_discharge"))? {
+                d.discharge = None;
+            }
+            d.opening = load_opening(&r, &format!("{k}_opening"))?;
+            d.boundary = load_deletion(&r, &k, d.boundary.clone())?;
+        }
+        for (i, c) in self.wall_changes.iter_mut().enumerate() {
+            c.done = r.bool(&format!("wall_change{i}_done"))?;
+        }
+        if r.words("profile").is_ok_and(|w| w == ["off"]) {
+            self.profile = None;
+        } else if let Some(p) = &mut self.profile {
+            p.next_sample = r.f64("profile_next_sample")?;
+            p.acc = load_profile_sums(&r, "profile", p.acc.clone())?;
+        } else {
+            return Err(Box::new(r.error(
+                None,
+                "profile_next_sample",
+                "the restart holds a profile, the scene has none",
+            )));
+        }
+        self.restored = true;
+        Ok(())
+    }
+
     fn actions_on_restart(&mut self, sim: &mut Simulation) {
-        // As the `hopper` driver: an insertion with a count is complete, one with a rate only
+        if self.restored {
+            return;
+        }
+        // A restart without the scene's state (an older mercury's): as the `hopper` driver,
+        // an insertion with a count is complete, one with a rate only
         // goes on from the particles in the restart; a deletion already active has lost the
         // bulk density and mass measured at its start, and counts idle time from the restart.
         let n = sim.particles().len() as u64;
@@ -469,7 +565,111 @@ impl Scene {
 
     /// Validates the scene and builds the simulation.
     pub fn build(&self) -> Result<BuiltScene, IoError> {
-        Builder { cx: Ctx { path: &self.path, text: &self.text }, f: &self.file, names: HashMap::new() }.build()
+        self.builder(None).build()
+    }
+
+    /// [`Self::build`], reporting the progress of long fills: `progress(field, placed,
+    /// total)` (`lattice[0]`, `random_fill[1]`, ...) every 16384 particles and at the end
+    /// of each fill.
+    pub fn build_with(&self, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<BuiltScene, IoError> {
+        self.builder(Some(progress)).build()
+    }
+
+    fn builder<'a>(&'a self, progress: Option<&'a mut FillProgress<'a>>) -> Builder<'a> {
+        Builder {
+            cx: Ctx { path: &self.path, text: &self.text },
+            f: &self.file,
+            names: HashMap::new(),
+            progress: std::cell::RefCell::new(progress),
+        }
+    }
+
+    /// The scene's actions for `sim`, a simulation read from a restart file of this scene
+    /// (no particle is placed: the restart holds them; insertions during the run are
+    /// announced to its time-step analysis), with the scene's ParaView setting. Their state
+    /// at the restart point comes from the restart's sections ([`SceneHooks`]'
+    /// `restore_state`, called by `solve`).
+    pub fn hooks_for_restart(&self, sim: &mut Simulation) -> Result<(SceneHooks, Option<VtkFormat>), IoError> {
+        let mut b = self.builder(None);
+        for (i, sp) in self.file.species.iter().enumerate() {
+            b.names.insert(sp.name.as_str(), i);
+        }
+        if sim.species().len() != self.file.species.len() {
+            return Err(b.cx.err(
+                &FieldPath::root().key("species"),
+                format!(
+                    "the scene has {} species, the restart file {}: it was not written by this scene",
+                    self.file.species.len(),
+                    sim.species().len()
+                ),
+            ));
+        }
+        let hooks = b.hooks(sim, false)?;
+        let (_, vtk) = b.output()?;
+        Ok((hooks, vtk))
+    }
+
+    /// The scene's settings and species, without walls or particles: what the memory guard
+    /// needs to estimate the contacts' state for the scene's laws before anything is placed.
+    pub fn settings_and_species(&self) -> Result<Simulation, IoError> {
+        self.builder(None).base()
+    }
+
+    /// The scene's text (as read).
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// About how many particles the scene will hold (for the memory guard, before any is
+    /// created): the single particles, each lattice's points (or its `limit`), each fill's
+    /// `count` (row and ring fills place whole rows: a tenth more), a rough base's random
+    /// monolayer (55 % of its area covered by disks of its radius) and each insertion's
+    /// `count` (or its `rate` over the run).
+    pub fn planned_particles(&self) -> u64 {
+        let f = &self.file;
+        let mut n = f.particle.len() as u64;
+        for l in &f.lattice {
+            let total = l.counts.iter().try_fold(1u64, |a, &c| a.checked_mul(c)).unwrap_or(u64::MAX);
+            n = n.saturating_add(l.limit.unwrap_or(u64::MAX).min(total));
+        }
+        for r in &f.random_fill {
+            n = n.saturating_add(r.count);
+        }
+        for c in f.row_fill.iter().map(|r| r.count).chain(f.ring_fill.iter().map(|r| r.count)) {
+            n = n.saturating_add(c.saturating_add(c / 10 + 100));
+        }
+        for b in &f.rough_base {
+            let area = ((b.max[0] - b.min[0]) * (b.max[1] - b.min[1])).abs();
+            let disks = 0.55 * area / (std::f64::consts::PI * b.radius * b.radius);
+            n = n.saturating_add(if disks.is_finite() { disks.ceil() as u64 } else { 0 });
+        }
+        for i in &f.insertion {
+            let by_rate = i.rate.map(|rate| {
+                let t = (f.tmax - i.start.unwrap_or(0.0)).max(0.0);
+                let k = (rate * t).ceil() + 1.0;
+                if k.is_finite() { k as u64 } else { u64::MAX }
+            });
+            let k = match (i.count, by_rate) {
+                (Some(c), Some(r)) => c.min(r),
+                (Some(c), None) => c,
+                (None, Some(r)) => r,
+                (None, None) => 0,
+            };
+            n = n.saturating_add(k);
+        }
+        n
+    }
+
+    /// The top-level tables and keys in which this scene differs from `other`, ignoring
+    /// `tmax` (which a continued run may change), comments and layout: empty when they
+    /// describe the same run.
+    pub fn differences(&self, other: &Scene) -> Vec<String> {
+        let table = |s: &Scene| s.text.parse::<toml::Table>().unwrap_or_default();
+        let (a, b) = (table(self), table(other));
+        let mut keys: Vec<&String> = a.keys().chain(b.keys()).filter(|k| k.as_str() != "tmax").collect();
+        keys.sort();
+        keys.dedup();
+        keys.into_iter().filter(|k| a.get(*k) != b.get(*k)).cloned().collect()
     }
 }
 
@@ -483,10 +683,14 @@ struct Laws<'a> {
     adhesion: &'a Option<AdhesionDef>,
 }
 
+/// A fill's progress report: `(field, placed, total)`.
+type FillProgress<'a> = dyn FnMut(&str, u64, u64) + 'a;
+
 struct Builder<'a> {
     cx: Ctx<'a>,
     f: &'a SceneFile,
     names: HashMap<&'a str, usize>,
+    progress: std::cell::RefCell<Option<&'a mut FillProgress<'a>>>,
 }
 
 const LINEAR_TAKES: &str = "`stiffness` and `dissipation` (default 0), or `collision_time`, `restitution` and `radius` \
@@ -500,11 +704,29 @@ impl<'a> Builder<'a> {
         FieldPath::root()
     }
 
+    /// Reports `done` of `total` particles placed by the fill at `p`, every 16384 and at the
+    /// end.
+    fn tick(&self, p: &FieldPath, done: u64, total: u64) {
+        if (done.is_multiple_of(1 << 14) || done == total)
+            && let Some(f) = self.progress.borrow_mut().as_mut()
+        {
+            f(&p.to_string(), done, total);
+        }
+    }
+
     fn dim(&self, f: &FieldPath, d: u8) -> R<Dimension> {
         Dimension::from_u8(d).ok_or_else(|| self.cx.err(f, format!("expected 2 or 3, got {d}")))
     }
 
     fn build(mut self) -> R<BuiltScene> {
+        let sim = self.base()?;
+        let f = self.f;
+        let root = self.root();
+        self.rest(sim, f, &root)
+    }
+
+    /// The simulation's settings and species (no wall, no particle).
+    fn base(&mut self) -> R<Simulation> {
         let f = self.f;
         let root = self.root();
         let cx = &self.cx;
@@ -628,6 +850,11 @@ impl<'a> Builder<'a> {
             };
             return Err(self.cx.err(&root.key("species"), message));
         }
+        Ok(sim)
+    }
+
+    /// Walls, particles and the scene's actions, after [`Self::base`].
+    fn rest(&mut self, mut sim: Simulation, f: &'a SceneFile, root: &FieldPath) -> R<BuiltScene> {
         for (i, w) in f.wall.iter().enumerate() {
             let p = root.key("wall").index(i);
             let wall = self.wall(&p, w)?;
@@ -655,9 +882,21 @@ impl<'a> Builder<'a> {
         for (i, d) in f.rough_base.iter().enumerate() {
             self.rough_base(&mut sim, &root.key("rough_base").index(i), d)?;
         }
+        let hooks = self.hooks(&mut sim, true)?;
+        let (settings, vtk) = self.output()?;
+        let species_names = f.species.iter().map(|s| s.name.clone()).collect();
+        Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
+    }
+
+    /// The scene's actions during the run (insertions, deletions, wall and species changes,
+    /// the profile), for `sim`: the scene's own simulation (`fresh`: insertions place their
+    /// particles at the start), or one read from a restart file of this scene.
+    fn hooks(&self, sim: &mut Simulation, fresh: bool) -> R<SceneHooks> {
+        let f = self.f;
+        let root = self.root();
         let mut insertions = Vec::new();
         for (i, d) in f.insertion.iter().enumerate() {
-            insertions.push(self.insertion(&mut sim, &root.key("insertion").index(i), d)?);
+            insertions.push(self.insertion(sim, &root.key("insertion").index(i), d, fresh)?);
         }
         let mut deletions = Vec::new();
         for (i, d) in f.deletion.iter().enumerate() {
@@ -689,17 +928,14 @@ impl<'a> Builder<'a> {
         }
         let mut changes = Vec::new();
         for (i, c) in f.species_change.iter().enumerate() {
-            changes.push(self.change(&root.key("species_change").index(i), c, &sim)?);
+            changes.push(self.change(&root.key("species_change").index(i), c, sim)?);
         }
         changes.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let (settings, vtk) = self.output()?;
-        let species_names = f.species.iter().map(|s| s.name.clone()).collect();
         let profile = match &f.profile {
-            Some(d) => Some(self.profile(&sim, &root.key("profile"), d)?),
+            Some(d) => Some(self.profile(sim, &root.key("profile"), d)?),
             None => None,
         };
-        let hooks = SceneHooks { changes, insertions, deletions, wall_changes, profile };
-        Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
+        Ok(SceneHooks { changes, insertions, deletions, wall_changes, profile, restored: false })
     }
 
     fn domain(&self, sim: &mut Simulation) -> R<()> {
@@ -1337,6 +1573,7 @@ impl<'a> Builder<'a> {
         let spacing = |a: usize| (hi[a] - lo[a]) / (counts[a] + 1) as f64;
         let (sx, sy, sz) = (spacing(0), spacing(1), spacing(2));
         let first = sim.particles().len();
+        sim.reserve_particles(limit as usize);
         let mut placed = 0u64;
         'fill: for ix in 0..counts[0] {
             for iy in 0..counts[1] {
@@ -1359,6 +1596,7 @@ impl<'a> Builder<'a> {
                     let q = Particle::new(x, r).with_species(s).with_velocity(v);
                     sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
                     placed += 1;
+                    self.tick(p, placed, limit);
                 }
             }
         }
@@ -1425,6 +1663,8 @@ impl<'a> Builder<'a> {
         if count > 50_000_000 {
             return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {count}")));
         }
+        sim.reserve_particles(count as usize);
+        all.reserve(count as usize);
         for k in 0..count {
             let mut placed = None;
             for _ in 0..attempts {
@@ -1480,6 +1720,7 @@ impl<'a> Builder<'a> {
             all.push((x, r));
             let q = Particle::new(x, r).with_species(s).with_velocity(v);
             sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
+            self.tick(p, k + 1, count);
         }
         Ok(())
     }
@@ -1650,7 +1891,7 @@ impl<'a> Builder<'a> {
         }
     }
 
-    fn insertion(&self, sim: &mut Simulation, p: &FieldPath, d: &InsertionDef) -> R<RunInsertion> {
+    fn insertion(&self, sim: &mut Simulation, p: &FieldPath, d: &InsertionDef, fresh: bool) -> R<RunInsertion> {
         let cx = &self.cx;
         let given = [
             ("min", d.min.is_some()),
@@ -1730,7 +1971,7 @@ impl<'a> Builder<'a> {
             // The time-step analysis at the start of the run includes what it will insert.
             b.announce(sim).map_err(core("species"))?;
         }
-        if at_start {
+        if at_start && fresh {
             b.insert(sim).map_err(core("species"))?;
             if d.complete_at_start == Some(true) && !b.is_done() {
                 return Err(cx.err(

@@ -71,5 +71,5 @@ mod build;
 mod locate;
 pub mod schema;
 
-pub use build::{BuiltScene, Scene, SceneHooks, parse_scene, read_scene};
+pub use build::{BuiltScene, SCENE_SECTION, Scene, SceneHooks, parse_scene, read_scene};
 pub use locate::{FieldPath, Seg};
