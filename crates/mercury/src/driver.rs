@@ -1,9 +1,9 @@
 //! Glue shared by driver binaries: common options and the run sequence.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
+use mercury_core::{BoxError, EscapePolicy, HookState, Hooks, Integrator, Outputs, Simulation};
 
 use crate::faults;
 use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
@@ -277,7 +277,7 @@ pub fn run(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> ExitCode {
-    run_with_extras(name, args, &[], build, hooks)
+    run_scene(name, args, &[], &[], build, hooks)
 }
 
 /// [`run`] for a driver that writes files of its own besides the four MercuryDPM files
@@ -291,7 +291,22 @@ pub fn run_with_extras(
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> ExitCode {
-    match try_run(name, args, extras, build, hooks) {
+    run_scene(name, args, &[], extras, build, hooks)
+}
+
+/// [`run_with_extras`] for a driver whose own options define its scene (`options`, from
+/// [`scene_options`]): the restart files record the driver and these options
+/// ([`RunWriter`]), and a `--restart` written by another driver, another scene or with other
+/// options is refused with a message saying how to continue it.
+pub fn run_scene(
+    name: &str,
+    args: &DriverArgs,
+    options: &[(String, String)],
+    extras: &[OutputFile],
+    build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
+    hooks: &mut dyn Hooks,
+) -> ExitCode {
+    match try_run(name, args, options, extras, build, hooks) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
@@ -303,21 +318,35 @@ pub fn run_with_extras(
 fn try_run(
     name: &str,
     args: &DriverArgs,
+    options: &[(String, String)],
     extras: &[OutputFile],
     build: impl FnOnce() -> Result<(Simulation, OutputSettings), BoxError>,
     hooks: &mut dyn Hooks,
 ) -> Result<ExitCode, BoxError> {
+    // The binary (`hourglass`), which may differ from the run's name (`hourglass_2d`).
+    let program = faults::program_name().unwrap_or_else(|| name.to_string());
+    let writer = RunWriter::Driver { name: program.clone(), options: options.to_vec() };
     let (mut sim, mut settings, lengths) = match &args.restart {
         Some(path) => {
             let r = read_restart(path)?;
+            check_restart_writer(&writer, path, &r.sim, args.quiet)?;
             (r.sim, r.settings, r.file_lengths)
         }
         None => {
             let (sim, settings) = build()?;
+            // The particles the driver will create in `setup_initial_conditions`
+            // (`Simulation::plan_particles`), against what the machine has.
+            crate::memory::guard(
+                name,
+                &sim,
+                "make the scene smaller (fewer particles), or run it where more memory is free",
+            )?;
             (sim, settings, None)
         }
     };
+    writer.record(sim.hook_state_mut());
     if let Some(t) = args.tmax {
+        check_continued_tmax(&sim, t, args.restart.as_deref())?;
         sim.set_time_max(t)?;
     }
     if let Some(i) = args.integrator {
@@ -375,10 +404,16 @@ fn try_run(
             None => sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt }),
         }
     };
+    // The hooks' state after the last finished step, for the restart a fault or a signal
+    // leaves (the restart points inside the loop saved theirs).
+    save_hook_state(&mut sim, hooks);
     let restart_path = out.path("restart");
     let resume = [
-        faults::driver_resume_command(name, &restart_path),
-        format!("{}   (without this driver's hooks)", faults::mercury_resume_command(&restart_path, &dir, args.vtk)),
+        faults::driver_resume_command(&program, &restart_path),
+        format!(
+            "{} --without-hooks   (the particles alone, without this driver's actions and files)",
+            faults::mercury_resume_command(&restart_path, &dir, args.vtk)
+        ),
     ];
     let summary = match faults::finish_run(name, result, &interrupt, &sim, &mut out, &resume)? {
         faults::RunEnd::Completed(s) => s,
@@ -396,6 +431,196 @@ fn try_run(
         eprintln!("{name}: {}", wrote_line(&dir, &file_name, out.settings(), vtk.is_some()));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Replaces the hooks' sections of the simulation's [`HookState`] with their state now (the
+/// other sections stay): called after `solve` returns, before the restart a fault or a signal
+/// leaves is written.
+pub fn save_hook_state(sim: &mut Simulation, hooks: &dyn Hooks) {
+    let mut state = std::mem::take(sim.hook_state_mut());
+    hooks.save_state(sim, &mut state);
+    sim.set_hook_state(state);
+}
+
+/// Refuses a `--tmax` at or before the time of the run read from a restart file (`restart`:
+/// its path; nothing is refused for a new run): it would run no step.
+pub fn check_continued_tmax(sim: &Simulation, tmax: f64, restart: Option<&Path>) -> Result<(), String> {
+    match restart {
+        Some(path) if sim.is_restarted() && tmax <= sim.time() => Err(format!(
+            "--tmax {tmax} is not after the time of {}, t = {} (step {}): nothing would run; give a --tmax above {}",
+            path.display(),
+            sim.time(),
+            sim.steps(),
+            sim.time()
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The restart section naming who wrote a run ([`RunWriter`]).
+pub const RUN_SECTION: &str = "run";
+
+/// The restart section holding the scene file of a `mercury run` (its text, as read).
+pub const SCENE_TEXT_SECTION: &str = "scene.toml";
+
+/// Who wrote a run, recorded in its restart files (section [`RUN_SECTION`]), so that a
+/// continued run is refused by the wrong driver or scene.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RunWriter {
+    /// A driver binary, with the options that define its scene (`--outlet 5`, ...).
+    Driver {
+        /// The driver's name (`hopper`).
+        name: String,
+        /// Its scene's options: long name (without `--`) and value, in the driver's order.
+        options: Vec<(String, String)>,
+    },
+    /// `mercury run SCENE.toml`: the scene file's path (its text is in the section
+    /// [`SCENE_TEXT_SECTION`]).
+    Scene {
+        /// The scene file, as given on the command line.
+        path: String,
+    },
+}
+
+impl RunWriter {
+    /// Stores this writer in `state`.
+    pub fn record(&self, state: &mut HookState) {
+        let lines = match self {
+            Self::Driver { name, options } => {
+                let mut l = vec![format!("writer driver {name}")];
+                l.extend(options.iter().map(|(k, v)| format!("option {k} {v}")));
+                l
+            }
+            Self::Scene { path } => vec!["writer scene".to_string(), format!("path {path}")],
+        };
+        state.set(RUN_SECTION, lines);
+    }
+
+    /// The writer recorded in `state` (`None`: a restart written by MercuryDPM, or by a
+    /// program that records none).
+    pub fn read(state: &HookState) -> Result<Option<Self>, mercury_io::IoError> {
+        let Some(r) = mercury_io::StateReader::open(state, RUN_SECTION) else { return Ok(None) };
+        let lines = state.get(RUN_SECTION).unwrap_or_default();
+        let rest = |key: &str| lines.iter().find_map(|l| l.strip_prefix(key).map(str::to_string));
+        match r.words("writer")?.as_slice() {
+            ["driver", name] => {
+                let options = lines
+                    .iter()
+                    .filter_map(|l| l.strip_prefix("option "))
+                    .map(|o| match o.split_once(' ') {
+                        Some((k, v)) => (k.to_string(), v.to_string()),
+                        None => (o.to_string(), String::new()),
+                    })
+                    .collect();
+                Ok(Some(Self::Driver { name: name.to_string(), options }))
+            }
+            ["scene"] => Ok(Some(Self::Scene { path: rest("path ").unwrap_or_default() })),
+            w => Err(r.error(None, "writer", format!("expected `driver NAME` or `scene`, found '{}'", w.join(" ")))),
+        }
+    }
+
+    /// The command that starts this run (`hopper --outlet 5`, `mercury run SCENE`).
+    pub fn command(&self) -> String {
+        match self {
+            Self::Driver { name, options } => {
+                let mut s = name.clone();
+                for (k, v) in options.iter().filter(|(_, v)| !v.is_empty() && v != "false") {
+                    if v == "true" {
+                        s.push_str(&format!(" --{k}"));
+                    } else {
+                        s.push_str(&format!(" --{k} {v}"));
+                    }
+                }
+                s
+            }
+            Self::Scene { path } => format!("mercury run {path}"),
+        }
+    }
+}
+
+/// Whether two option values mean the same: equal text, or equal numbers (`5` and `5.0`).
+fn same_value(a: &str, b: &str) -> bool {
+    a == b || matches!((a.parse::<f64>(), b.parse::<f64>()), (Ok(x), Ok(y)) if x == y)
+}
+
+/// Refuses a restart file written by another driver, a scene file, or this driver with
+/// other scene options, saying how to continue it; a restart that records no writer (one of
+/// MercuryDPM's, say) is continued with a note (unless `quiet`).
+pub fn check_restart_writer(this: &RunWriter, path: &Path, sim: &Simulation, quiet: bool) -> Result<(), String> {
+    let file = path.display();
+    let found = RunWriter::read(sim.hook_state()).map_err(|e| e.to_string())?;
+    let (RunWriter::Driver { name, options }, Some(w)) = (this, &found) else {
+        if found.is_none() && !quiet {
+            eprintln!(
+                "{}: note: {file} does not say which driver or scene wrote it (a MercuryDPM file, or an older \
+                 mercury's); continuing it with this driver's actions",
+                match this {
+                    RunWriter::Driver { name, .. } => name.as_str(),
+                    RunWriter::Scene { .. } => "mercury",
+                }
+            );
+        }
+        return Ok(());
+    };
+    match w {
+        RunWriter::Driver { name: n, options: o } if n == name => {
+            let differ: Vec<String> = o
+                .iter()
+                .filter_map(|(k, v)| {
+                    let now = options.iter().find(|(k2, _)| k2 == k).map_or("", |(_, v2)| v2.as_str());
+                    (!same_value(v, now))
+                        .then(|| format!("--{k} {v} (this run: {})", if now.is_empty() { "unset" } else { now }))
+                })
+                .collect();
+            if differ.is_empty() {
+                return Ok(());
+            }
+            Err(format!(
+                "{file} was written by `{}`, with other scene options than this run: {}; continue it with the options \
+                 it was written with: {} --restart {file}",
+                w.command(),
+                differ.join(", "),
+                w.command()
+            ))
+        }
+        RunWriter::Driver { .. } => Err(format!(
+            "{file} was written by the {} driver, not by {name}: continue it with `{} --restart {file}`",
+            match w {
+                RunWriter::Driver { name, .. } => name.as_str(),
+                RunWriter::Scene { .. } => "",
+            },
+            w.command()
+        )),
+        RunWriter::Scene { path: scene } => Err(format!(
+            "{file} was written by `mercury run {scene}`, not by the {name} driver: continue it with `mercury resume \
+             {file}` (which runs the scene's actions from the copy of the scene file stored in it)"
+        )),
+    }
+}
+
+/// A driver's scene options, for [`run_scene`]: every option of its command line `A` that is
+/// not one of the [`DriverArgs`] (which only say how the run is carried out), with its value
+/// (given or default; `true`/`false` for a switch, empty when unset), in declaration order.
+pub fn scene_options<A: clap::CommandFactory>() -> Vec<(String, String)> {
+    let cmd = A::command();
+    let common: Vec<String> = <DriverArgs as clap::Args>::augment_args(clap::Command::new("common"))
+        .get_arguments()
+        .map(|a| a.get_id().to_string())
+        .collect();
+    let Ok(matches) = cmd.clone().try_get_matches_from(std::env::args_os()) else { return Vec::new() };
+    cmd.get_arguments()
+        .filter(|a| {
+            let id = a.get_id().as_str();
+            !common.iter().any(|c| c == id) && id != "help" && id != "version" && a.get_long().is_some()
+        })
+        .map(|a| {
+            let value = matches
+                .get_raw(a.get_id().as_str())
+                .map(|v| v.map(|x| x.to_string_lossy().into_owned()).collect::<Vec<_>>().join(" "))
+                .unwrap_or_default();
+            (a.get_long().unwrap_or_default().to_string(), value)
+        })
+        .collect()
 }
 
 /// `wrote DIR/NAME.data, .ene, .restart and NAME.pvd (ParaView)`, the files a finished run
@@ -467,6 +692,12 @@ impl Hooks for Announce<'_> {
     }
     fn actions_after_solve(&mut self, sim: &mut Simulation) {
         self.inner.actions_after_solve(sim);
+    }
+    fn save_state(&self, sim: &Simulation, state: &mut HookState) {
+        self.inner.save_state(sim, state);
+    }
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        self.inner.restore_state(sim)
     }
 }
 

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use mercury_core::{BoxError, Hooks, Output, OutputEvent, RunSummary, Simulation, SolveError};
+use mercury_core::{BoxError, HookState, Hooks, Output, OutputEvent, RunSummary, Simulation, SolveError};
 use mercury_io::FileOutput;
 use signal_hook::consts::{SIGINT, SIGTERM};
 
@@ -109,6 +109,12 @@ impl Hooks for StopOnSignal<'_> {
     fn actions_after_solve(&mut self, sim: &mut Simulation) {
         self.hooks.actions_after_solve(sim)
     }
+    fn save_state(&self, sim: &Simulation, state: &mut HookState) {
+        self.hooks.save_state(sim, state)
+    }
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        self.hooks.restore_state(sim)
+    }
 }
 
 /// An output sink that skips the final records when the run stopped on a signal: the
@@ -128,6 +134,9 @@ impl Output for SkipFinalOnSignal<'_> {
         }
         self.inner.write(sim, event)
     }
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.inner.wants_hook_state(sim, event)
+    }
 }
 
 /// Whether a solve error happened before the time loop (bad settings, failed setup): then
@@ -142,6 +151,12 @@ fn quote(a: &str) -> String {
     } else {
         format!("'{}'", a.replace('\'', "'\\''"))
     }
+}
+
+/// The file name of the running program (`hourglass` for `target/release/hourglass`).
+pub fn program_name() -> Option<String> {
+    let arg0 = std::env::args_os().next()?;
+    Path::new(&arg0).file_name().map(|s| s.to_string_lossy().into_owned())
 }
 
 /// The command that continues a driver run from `restart`: the driver's own command line

@@ -13,6 +13,7 @@
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
+//! - [`memory`]: the memory guard (a run's estimated memory against what the machine has).
 //!
 //! ```no_run
 //! use mercury::prelude::*;
@@ -32,6 +33,7 @@
 
 pub mod driver;
 pub mod faults;
+pub mod memory;
 #[cfg(feature = "plot")]
 pub mod plot;
 
@@ -44,8 +46,8 @@ pub use mercury_post as post;
 
 pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, SpeciesTable};
 pub use mercury_core::{
-    BoxError, CoreError, Dimension, Energies, EscapePolicy, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent,
-    Particle, Particles, RunSummary, Simulation, SolveError,
+    BoxError, CoreError, Dimension, Energies, EscapePolicy, HookState, Hooks, Integrator, NoHooks, NoOutput, Output,
+    OutputEvent, Particle, Particles, RunSummary, Simulation, SolveError,
 };
 pub use mercury_core::{
     DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, OpeningSnapshot,
@@ -59,8 +61,8 @@ pub mod prelude {
     pub use crate::driver::{self, DriverArgs, OutputFile};
     pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
     pub use mercury_core::{
-        BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
+        BoxError, Dimension, EscapePolicy, HookState, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
     };
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
-    pub use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput};
+    pub use mercury_io::{FileOutput, FileSpec, OutputSettings, StateReader, StateWriter, VtkFormat, VtkOutput};
 }

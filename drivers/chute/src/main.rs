@@ -17,13 +17,14 @@
 //! From `--average-from` on, every `--sample-interval` the depth profile (solid fraction,
 //! density, velocity, stress: kinetic + contact) is added to a time average; at the end it is
 //! written to `NAME.profile` (see `mercury::io::flows`) and the Bagnold fit printed (neither,
-//! and no sampling, when `--files` leaves out `profile`). A run
-//! continued with `--restart` averages the samples taken after the restart only.
+//! and no sampling, when `--files` leaves out `profile`). The restart files carry the
+//! average's running sums, so a run continued with `--restart` writes the same profile as
+//! an uninterrupted one.
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use mercury::io::flows::write_profile;
+use mercury::io::flows::{load_profile_sums, save_profile_sums, write_profile};
 use mercury::post::{ProfileAccumulator, ProfileSettings, fit_bagnold};
 use mercury::prelude::*;
 use mercury::{InsertionBoundary, InsertionRegion, RadiusDistribution};
@@ -106,6 +107,36 @@ impl Hooks for Chute {
         Ok(())
     }
 
+    fn save_state(&self, _sim: &Simulation, state: &mut HookState) {
+        let mut w = StateWriter::new();
+        w.bool("profile", self.profile);
+        if self.profile {
+            w.f64("next_sample", self.next_sample);
+            save_profile_sums(&mut w, "profile", &self.acc);
+        }
+        state.set("chute", w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        // A restart without the driver's state (an older mercury's): the average starts
+        // again from the restart.
+        let Some(r) = StateReader::open(sim.hook_state(), "chute") else { return Ok(()) };
+        if r.bool("profile")? != self.profile {
+            return Err(r
+                .error(
+                    None,
+                    "profile",
+                    "the restart was written with the profile on and this run has it off, or the reverse (--files)",
+                )
+                .into());
+        }
+        if self.profile {
+            self.next_sample = r.f64("next_sample")?;
+            self.acc = load_profile_sums(&r, "profile", self.acc.clone())?;
+        }
+        Ok(())
+    }
+
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
         if !self.profile {
             return;
@@ -136,6 +167,10 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
     sim.set_time_step(a.collision_time / 20.0)?;
     sim.set_time_max(300.0)?;
+    // For the memory guard: the flowing particles and the base (a random monolayer covers
+    // about 55 % of the plane with disks of radius 0.5).
+    let base = (0.55 * a.length * a.width / (std::f64::consts::PI * 0.25)).ceil() as u64;
+    sim.plan_particles(flowing_count(a) + base);
     let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
     let mut settings = OutputSettings::every(10 * steps_per_unit);
     settings.fstat = FileSpec::none();
@@ -163,7 +198,8 @@ fn main() -> ExitCode {
     };
     let profile = args.common.writes(OutputFile::Profile);
     let mut hooks = Chute { args: args.clone(), acc, next_sample: 0.0, profile };
-    let code = driver::run_with_extras("chute", &args.common, &[OutputFile::Profile], || build(&args), &mut hooks);
+    let options = driver::scene_options::<Args>();
+    let code = driver::run_scene("chute", &args.common, &options, &[OutputFile::Profile], || build(&args), &mut hooks);
     if code != ExitCode::SUCCESS || !profile {
         return code;
     }

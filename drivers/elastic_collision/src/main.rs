@@ -62,5 +62,6 @@ fn build(args: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    driver::run("elastic_collision", &args.common, || build(&args), &mut Collision)
+    let options = driver::scene_options::<Args>();
+    driver::run_scene("elastic_collision", &args.common, &options, &[], || build(&args), &mut Collision)
 }

@@ -177,6 +177,8 @@ fn build(d: &Demo) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_time_step(5e-5)?;
     sim.set_time_max(d.tmax)?;
     sim.add_species(Species::linear(d.density, d.stiffness, 0.0)?);
+    // For the memory guard, before `setup_initial_conditions` creates them.
+    sim.plan_particles(d.n as u64);
     let mut settings = OutputSettings::every(4000);
     settings.fstat = FileSpec::none();
     Ok((sim, settings))
@@ -192,5 +194,6 @@ fn main() -> ExitCode {
         }
     };
     let mut hooks = Cooling { demo, switch_time: args.switch_time.unwrap_or(20.0), seed: args.seed };
-    driver::run("free_cooling", &args.common, || build(&demo), &mut hooks)
+    let options = driver::scene_options::<Args>();
+    driver::run_scene("free_cooling", &args.common, &options, &[], || build(&demo), &mut hooks)
 }

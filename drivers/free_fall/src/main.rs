@@ -65,5 +65,6 @@ fn build(selftest: bool) -> Result<(Simulation, OutputSettings), BoxError> {
 fn main() -> ExitCode {
     let args = Args::parse();
     let selftest = args.mercurydpm_selftest;
-    driver::run("free_fall", &args.common, || build(selftest), &mut FreeFall { selftest })
+    let options = driver::scene_options::<Args>();
+    driver::run_scene("free_fall", &args.common, &options, &[], || build(selftest), &mut FreeFall { selftest })
 }

@@ -43,5 +43,6 @@ fn build() -> Result<(Simulation, OutputSettings), BoxError> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    driver::run("free_fall_fixed_particle", &args.common, build, &mut FreeFallFixed)
+    let options = driver::scene_options::<Args>();
+    driver::run_scene("free_fall_fixed_particle", &args.common, &options, &[], build, &mut FreeFallFixed)
 }

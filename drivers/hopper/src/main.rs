@@ -34,7 +34,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use mercury::core::boundaries::core_bulk_density;
 use mercury::geometry::{AxisymmetricIntersectionOfWalls, DVec2, Profile};
-use mercury::io::flows::write_discharge;
+use mercury::io::flows::{load_deletion, load_opening, save_deletion, save_opening, write_discharge};
 use mercury::prelude::*;
 use mercury::{DeletionBoundary, InsertionBoundary, InsertionRegion, OpeningSnapshot, RadiusDistribution};
 
@@ -88,6 +88,8 @@ struct Hopper {
     bulk_density: Option<f64>,
     /// The silo at the opening (mass, count, kinetic energy per particle, top).
     opening: Option<OpeningSnapshot>,
+    /// The state was read back from a restart file.
+    restored: bool,
 }
 
 impl Hooks for Hopper {
@@ -100,9 +102,38 @@ impl Hooks for Hopper {
         Ok(())
     }
 
+    fn save_state(&self, _sim: &Simulation, state: &mut HookState) {
+        let mut w = StateWriter::new();
+        w.u64("fill_inserted", self.fill.inserted()).f64("last_removal", self.last_removal);
+        match self.bulk_density {
+            Some(b) => w.f64("bulk_density", b),
+            None => w.words("bulk_density", &["none"]),
+        };
+        save_opening(&mut w, "opening", self.opening);
+        save_deletion(&mut w, "drain", &self.drain);
+        state.set("hopper", w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        let Some(r) = StateReader::open(sim.hook_state(), "hopper") else { return Ok(()) };
+        self.fill = self.fill.clone().with_inserted(r.u64("fill_inserted")?);
+        self.last_removal = r.f64("last_removal")?;
+        self.bulk_density = if r.words("bulk_density")? == ["none"] { None } else { Some(r.f64("bulk_density")?) };
+        self.opening = load_opening(&r, "opening")?;
+        self.drain = load_deletion(&r, "drain", self.drain.clone())?;
+        // The time-step analysis of the continued run includes the fill, as the first one did.
+        self.fill.announce(sim)?;
+        self.restored = true;
+        Ok(())
+    }
+
     fn actions_on_restart(&mut self, sim: &mut Simulation) {
-        // The fill is complete when the restart was written after it (the common case);
-        // particles already removed are counted from the restart's particle count.
+        if self.restored {
+            return;
+        }
+        // A restart without the driver's state (an older mercury's): the fill is complete
+        // when the restart was written after it (the common case); particles already
+        // removed are counted from the restart's particle count.
         let n = sim.particles().len() as u64;
         self.fill = self.fill.clone().with_inserted(self.args.particles.max(n));
         // Opened before the restart: the bulk density and mass are not known again.
@@ -171,6 +202,8 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?.with_active_window(None, Some(a.open_time))?)?;
     sim.set_time_step(a.collision_time / 20.0)?;
     sim.set_time_max(a.open_time + 400.0)?;
+    // For the memory guard, before the fill creates them.
+    sim.plan_particles(a.particles);
     let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
     let mut settings = OutputSettings::every(5 * steps_per_unit);
     settings.fstat = FileSpec::none();
@@ -198,8 +231,18 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let mut hooks = Hopper { args: args.clone(), fill, drain, last_removal: 0.0, bulk_density: None, opening: None };
-    let code = driver::run_with_extras("hopper", &args.common, &[OutputFile::Discharge], || build(&args), &mut hooks);
+    let mut hooks = Hopper {
+        args: args.clone(),
+        fill,
+        drain,
+        last_removal: 0.0,
+        bulk_density: None,
+        opening: None,
+        restored: false,
+    };
+    let options = driver::scene_options::<Args>();
+    let code =
+        driver::run_scene("hopper", &args.common, &options, &[OutputFile::Discharge], || build(&args), &mut hooks);
     if code != ExitCode::SUCCESS {
         return code;
     }

@@ -112,8 +112,20 @@ impl Hooks for HourGlass {
         Ok(())
     }
 
-    fn actions_on_restart(&mut self, sim: &mut Simulation) {
-        self.opened = sim.time() >= self.args.open_time;
+    fn save_state(&self, _sim: &Simulation, state: &mut HookState) {
+        let mut w = StateWriter::new();
+        w.bool("opened", self.opened);
+        state.set("hourglass", w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        match StateReader::open(sim.hook_state(), "hourglass") {
+            Some(r) => self.opened = r.bool("opened")?,
+            // A restart without the driver's state (an older mercury's): the bottom opened
+            // after the step that reached the open time.
+            None => self.opened = sim.time() >= self.args.open_time,
+        }
+        Ok(())
     }
 
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
@@ -175,6 +187,9 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, -NECK_Z)?)?;
     sim.set_time_step(tc / 50.0)?;
     sim.set_time_max(if a.dim == 2 { 2.0 } else { 10.0 })?;
+    // For the memory guard: the fill stops after the layer that passes the count.
+    let fill = a.particles.map_or(if a.dim == 2 { 100 } else { 600 }, u64::from);
+    sim.plan_particles(fill + fill / 10 + 100);
     let mut settings = OutputSettings::every(500);
     settings.fstat = FileSpec::every(5000);
     Ok((sim, settings))
@@ -184,7 +199,8 @@ fn main() -> ExitCode {
     let args = Args::parse();
     let mut hooks = HourGlass { args: args.clone(), opened: false, drained: (0, 0) };
     let name = if args.dim == 2 { "hourglass_2d" } else { "hourglass_3d" };
-    let code = driver::run(name, &args.common, || build(&args), &mut hooks);
+    let options = driver::scene_options::<Args>();
+    let code = driver::run_scene(name, &args.common, &options, &[], || build(&args), &mut hooks);
     if code == ExitCode::SUCCESS && !args.common.quiet {
         let (below, all) = hooks.drained;
         eprintln!("{name}: {below} of {all} particles through the neck (z < 0.3) at the end");
