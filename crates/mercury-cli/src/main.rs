@@ -16,6 +16,7 @@
 
 mod fstat;
 mod info;
+mod memory;
 mod plot;
 mod progress;
 mod resume;

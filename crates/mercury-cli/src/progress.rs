@@ -100,6 +100,9 @@ impl<'a> Progress<'a> {
 }
 
 impl Output for Progress<'_> {
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.inner.wants_hook_state(sim, event)
+    }
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
         self.inner.write(sim, event)?;
         if self.bar.is_hidden() {
@@ -124,6 +127,61 @@ impl Output for Progress<'_> {
             self.draw(sim, now);
         }
         Ok(())
+    }
+}
+
+/// Progress of a long set-up (particle fills of a scene file) on stderr: after a second, a
+/// bar (a terminal) or a line every 10 s (a log file), naming the fill and the particles
+/// placed. Nothing with `quiet` or for set-ups shorter than a second.
+pub(crate) struct SetupProgress {
+    quiet: bool,
+    tty: bool,
+    started: Instant,
+    last_line: Option<Instant>,
+    bar: Option<ProgressBar>,
+}
+
+impl SetupProgress {
+    /// Starts the clock.
+    pub(crate) fn new(quiet: bool) -> Self {
+        use std::io::IsTerminal as _;
+        Self { quiet, tty: std::io::stderr().is_terminal(), started: Instant::now(), last_line: None, bar: None }
+    }
+
+    /// `done` of `total` particles of the fill `what` are placed.
+    pub(crate) fn update(&mut self, what: &str, done: u64, total: u64) {
+        let now = Instant::now();
+        if self.quiet || now.duration_since(self.started) < Duration::from_secs(1) {
+            return;
+        }
+        if self.tty {
+            let bar = self.bar.get_or_insert_with(|| {
+                let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+                let style =
+                    ProgressStyle::with_template("setting up {msg} [{wide_bar:.cyan/blue}] {pos}/{len} ETA {eta}")
+                        .unwrap_or_else(|_| ProgressStyle::default_bar())
+                        .progress_chars("=> ");
+                bar.set_style(style);
+                bar
+            });
+            bar.set_length(total);
+            bar.set_message(what.to_string());
+            bar.set_position(done);
+            if done >= total {
+                bar.finish_and_clear();
+                self.bar = None;
+            }
+        } else if self.last_line.is_none_or(|t| now.duration_since(t) >= Duration::from_secs(10)) || done >= total {
+            if self.last_line.is_none() && done >= total {
+                return;
+            }
+            let pct = if total > 0 { 100.0 * done as f64 / total as f64 } else { 100.0 };
+            eprintln!(
+                "setting up {what}: {done} of {total} particles placed ({pct:.0} %, {:.0} s)",
+                now.duration_since(self.started).as_secs_f64()
+            );
+            self.last_line = Some(now);
+        }
     }
 }
 

@@ -1,23 +1,29 @@
 //! `mercury resume FILE.restart`: continue a run from its restart file.
+//!
+//! A run of a scene file (`mercury run SCENE.toml`) stores the scene file's text in its
+//! restart files, so `mercury resume` rebuilds the scene's actions still to come (wall and
+//! species changes, insertions, deletions, the profile and discharge files) from the restart
+//! alone, with their state at the restart point. A driver's hooks are Rust code that only the
+//! driver runs: such a restart is refused unless `--without-hooks` asks for the particles
+//! alone.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use mercury::core::Outputs;
-use mercury::driver::{Announce, VtkFormatArg, non_negative_f64};
-use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
-use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
-use mercury::{NoHooks, Output};
+use mercury::HookState;
+use mercury::driver::{RunWriter, SCENE_TEXT_SECTION, VtkFormatArg, check_continued_tmax, non_negative_f64};
+use mercury::io::{parse_scene, read_restart};
 
 use crate::expect_extension;
-use crate::progress::Progress;
+use crate::scene::{SceneRun, execute};
 
 /// Options of `mercury resume`.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct ResumeArgs {
     /// The restart file (NAME.restart) of an earlier run
     pub restart: PathBuf,
-    /// Final simulated time [default: the one stored in the restart file]
+    /// Final simulated time, after the restart's time [default: the one stored in the
+    /// restart file]
     #[arg(long, value_name = "T", value_parser = non_negative_f64)]
     pub tmax: Option<f64>,
     /// Folder for the output files; the run's files there are continued [default: the
@@ -30,67 +36,86 @@ pub(crate) struct ResumeArgs {
     /// Encoding of the ParaView files' arrays
     #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
     pub vtk_format: VtkFormatArg,
+    /// Continue a driver's run without the driver's actions and files (its hooks are Rust
+    /// code that only the driver runs): the particles, walls and species alone
+    #[arg(long)]
+    pub without_hooks: bool,
     /// Print nothing but errors (no progress bar)
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-/// `mercury resume FILE.restart [--tmax T] [--out DIR] [--vtk] [--quiet]`. Returns the exit
-/// code of a run that stopped early (a signal or a fault, after writing a restart file and
-/// printing how to resume).
+/// `mercury resume FILE.restart [--tmax T] [--out DIR] [--vtk] [--without-hooks] [--quiet]`.
+/// Returns the exit code of a run that stopped early (a signal or a fault, after writing a
+/// restart file and printing how to resume).
 pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let path = &args.restart;
     expect_extension(path, "restart", "a restart file")?;
     let restart = read_restart(path)?;
     let (mut sim, settings, lengths) = (restart.sim, restart.settings, restart.file_lengths);
+    let file = path.display();
+    let (hooks, scene_vtk) = match RunWriter::read(sim.hook_state())? {
+        Some(RunWriter::Scene { path: scene_path }) => {
+            let text = sim.hook_state().text(SCENE_TEXT_SECTION).with_context(|| {
+                format!("{file} says it was written by `mercury run {scene_path}` but holds no copy of the scene file")
+            })?;
+            let label = PathBuf::from(format!("{file} (its copy of {scene_path})"));
+            let scene = parse_scene(&text, &label).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let (hooks, vtk) = scene.hooks_for_restart(&mut sim).map_err(|e| anyhow::anyhow!("{e}"))?;
+            (Some(hooks), vtk)
+        }
+        Some(w @ RunWriter::Driver { .. }) if !args.without_hooks => anyhow::bail!(
+            "{file} was written by the driver `{}`, whose actions and files (its hooks: moving walls, insertions, \
+             averaged outputs, ...) `mercury resume` cannot run: continue it with `{} --restart {file}`, or add \
+             --without-hooks to continue the particles, walls and species alone",
+            w.command(),
+            w.command()
+        ),
+        Some(RunWriter::Driver { .. }) => {
+            // No longer the driver's run: its sections would be stale in later restarts.
+            sim.set_hook_state(HookState::new());
+            (None, None)
+        }
+        None => (None, None),
+    };
     if let Some(t) = args.tmax {
+        check_continued_tmax(&sim, t, Some(path)).map_err(anyhow::Error::msg)?;
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
     }
     let dir = args.out.clone().unwrap_or_else(|| path.parent().unwrap_or(Path::new(".")).to_path_buf());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let vtk = if args.vtk { Some(args.vtk_format.into()) } else { scene_vtk };
     let name = sim.name().to_string();
-    let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
-    let mut vtk =
-        if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
-    if !args.quiet {
-        eprintln!(
-            "{name}: continuing from t = {} (step {}) to t = {} with dt = {}, {} particles",
-            sim.time(),
-            sim.steps(),
-            sim.time_max(),
-            sim.time_step(),
-            sim.particles().len()
-        );
-        eprintln!("{name}: output: {}", files.settings().describe(vtk.is_some()));
-    }
-    let interrupt = Interrupt::install()?;
-    let result = {
-        let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
-        if let Some(v) = vtk.as_mut() {
-            outputs.push(v);
-        }
-        let mut sinks = Outputs(outputs);
-        let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
-        let mut hooks = NoHooks;
-        let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };
-        let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
-        sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
+    let resume_args = args.clone();
+    let out = dir.clone();
+    let run = SceneRun {
+        name,
+        sim,
+        settings,
+        lengths,
+        hooks,
+        vtk,
+        dir,
+        quiet: args.quiet,
+        resume: Box::new(move |restart: &Path| vec![resume_command_line(&resume_args, restart, &out)]),
     };
-    let restart_path = files.path("restart");
-    let resume = || vec![faults::mercury_resume_command(&restart_path, &dir, args.vtk)];
-    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume())
-        .map_err(anyhow::Error::from_boxed)?
-    {
-        faults::RunEnd::Completed(s) => s,
-        faults::RunEnd::Stopped(code) => return Ok(Some(code)),
-    };
-    if !args.quiet {
-        eprintln!(
-            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
-            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
-        );
-        eprintln!("{name}: {}", mercury::driver::wrote_line(&dir, &name, files.settings(), vtk.is_some()));
+    execute(run)
+}
+
+/// `mercury resume RESTART` with every option of `args` that changes the run.
+fn resume_command_line(args: &ResumeArgs, restart: &Path, out: &Path) -> String {
+    let mut s = mercury::faults::mercury_resume_command(restart, out, args.vtk);
+    if args.vtk && args.vtk_format != VtkFormatArg::default() {
+        s.push_str(&format!(" --vtk-format {}", args.vtk_format));
     }
-    Ok(None)
+    if let Some(t) = args.tmax {
+        s.push_str(&format!(" --tmax {t}"));
+    }
+    if args.without_hooks {
+        s.push_str(" --without-hooks");
+    }
+    if args.quiet {
+        s.push_str(" --quiet");
+    }
+    s
 }

@@ -6,11 +6,17 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, OutputFile, non_negative_f64, select_files, wrote_line};
+use mercury::driver::{
+    Announce, OutputFile, RunWriter, SCENE_TEXT_SECTION, check_continued_tmax, non_negative_f64, save_hook_state,
+    select_files, wrote_line,
+};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
-use mercury::io::scene::BuiltScene;
-use mercury::io::{FileOutput, FileSpec, VtkFormat, VtkOutput, read_restart, read_scene};
-use mercury::{Dimension, Output, Simulation};
+use mercury::io::scene::{BuiltScene, SceneHooks};
+use mercury::io::{
+    FileLengths, FileOutput, FileSpec, OutputSettings, Scene, VtkFormat, VtkOutput, parse_scene, read_restart,
+    read_scene,
+};
+use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
 
 use crate::expect_extension;
 use crate::progress::Progress;
@@ -46,34 +52,72 @@ pub(crate) struct RunArgs {
     pub quiet: bool,
 }
 
-fn load(path: &Path) -> anyhow::Result<BuiltScene> {
+fn read(path: &Path) -> anyhow::Result<Scene> {
     expect_extension(path, "toml", "a scene file")?;
     // The messages are complete: no error chain (it would repeat the OS error).
-    let scene = read_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
-    scene.build().map_err(|e| anyhow::anyhow!("{e}"))
+    read_scene(path).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+fn build(scene: &Scene, quiet: bool) -> anyhow::Result<BuiltScene> {
+    crate::memory::guard_scene(scene)?;
+    let mut progress = crate::progress::SetupProgress::new(quiet);
+    scene.build_with(&mut |what, done, total| progress.update(what, done, total)).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// The commands that continue a stopped run, given its restart file.
+pub(crate) type ResumeCommands = dyn Fn(&Path) -> Vec<String>;
+
+/// A run of scene actions, new or continued, ready to go (`mercury run`, `mercury resume`).
+pub(crate) struct SceneRun {
+    /// The run's name (file names, message prefix).
+    pub name: String,
+    /// The simulation.
+    pub sim: Simulation,
+    /// The files' settings.
+    pub settings: OutputSettings,
+    /// The files' lengths at the restart point (a continued run).
+    pub lengths: Option<FileLengths>,
+    /// The scene's actions (none: a restart written by no scene, continued as it is).
+    pub hooks: Option<SceneHooks>,
+    /// ParaView output.
+    pub vtk: Option<VtkFormat>,
+    /// The output folder.
+    pub dir: PathBuf,
+    /// Print nothing but errors.
+    pub quiet: bool,
+    /// The commands that continue the run after a fault or a signal, given the restart file.
+    pub resume: Box<ResumeCommands>,
 }
 
 /// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--restart FILE]
-/// [--quiet]`. Faults are handled as the drivers handle them: SIGINT/SIGTERM finish the
-/// step and write a restart; a run-time error (blow-up, escaping particle, full disk) leaves
-/// a restart of the last good state and says how to continue. Returns the exit code of a
-/// stopped run.
+/// [--files LIST] [--quiet]`. Faults are handled as the drivers handle them: SIGINT/SIGTERM
+/// finish the step and write a restart; a run-time error (blow-up, escaping particle, full
+/// disk) leaves a restart of the last good state and says how to continue. Returns the exit
+/// code of a stopped run.
 pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
-    let BuiltScene { sim, settings, vtk, mut hooks, .. } = load(&args.scene)?;
-    // `--restart`: the state comes from the restart file, the scene's actions (species
-    // changes still to come) from the scene file.
-    // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
-    // that wrote it, which a `--tmax` may have shortened).
-    let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let scene = read(&args.scene)?;
+    // `--restart`: the state comes from the restart file, the scene's actions still to come
+    // (and their state at the restart point, from the restart's sections) from the scene.
+    let (mut sim, mut settings, lengths, mut hooks, vtk) = match &args.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
+            check_scene_restart(&scene, &args.scene, path, &r.sim)?;
+            let (hooks, vtk) = scene.hooks_for_restart(&mut r.sim).map_err(|e| anyhow::anyhow!("{e}"))?;
+            // The scene's tmax applies to a continued run too (the restart holds the tmax of
+            // the run that wrote it, which a `--tmax` may have shortened).
+            let scene_tmax = scene.file.tmax;
             r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
-            (r.sim, r.settings, r.file_lengths)
+            (r.sim, r.settings, r.file_lengths, hooks, vtk)
         }
-        None => (sim, settings, None),
+        None => {
+            let b = build(&scene, args.quiet)?;
+            (b.sim, b.settings, None, b.hooks, b.vtk)
+        }
     };
+    RunWriter::Scene { path: args.scene.display().to_string() }.record(sim.hook_state_mut());
+    sim.hook_state_mut().set_text(SCENE_TEXT_SECTION, scene.text());
     if let Some(t) = args.tmax {
+        check_continued_tmax(&sim, t, args.restart.as_deref()).map_err(anyhow::Error::msg)?;
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
     }
     if let Some(n) = args.save_count {
@@ -104,62 +148,128 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
         (None, None) => PathBuf::from("out").join(&name),
     };
+    let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
+    let run = SceneRun {
+        name,
+        sim,
+        settings,
+        lengths,
+        hooks: Some(hooks),
+        vtk,
+        dir,
+        quiet: args.quiet,
+        // The command line as given, with `--restart` the file just written: every option
+        // that changes the run (`--tmax`, `--files`, ...) carries over.
+        resume: Box::new(|restart: &Path| vec![faults::driver_resume_command("mercury", restart)]),
+    };
+    execute(run)
+}
+
+/// Refuses to continue a restart file under `scene` when the file says it was written by a
+/// driver, or by a scene that differs from `scene` (its text is stored in the restart).
+fn check_scene_restart(scene: &Scene, scene_path: &Path, restart: &Path, sim: &Simulation) -> anyhow::Result<()> {
+    let file = restart.display();
+    match RunWriter::read(sim.hook_state())? {
+        None => Ok(()),
+        Some(w @ RunWriter::Driver { .. }) => anyhow::bail!(
+            "{file} was written by the driver `{}`, not by a scene file: continue it with `{} --restart {file}`",
+            w.command(),
+            w.command()
+        ),
+        Some(RunWriter::Scene { path }) => {
+            let Some(text) = sim.hook_state().text(SCENE_TEXT_SECTION) else { return Ok(()) };
+            let stored =
+                parse_scene(&text, Path::new(&path)).map_err(|e| anyhow::anyhow!("{file}: the stored scene: {e}"))?;
+            let differ = stored.differences(scene);
+            if differ.is_empty() {
+                return Ok(());
+            }
+            anyhow::bail!(
+                "{} differs from the scene {file} was written from ({path}, stored in the restart) in: {}; a \
+                 continued run would not be the run that stopped. Continue it with `mercury resume {file}` (the \
+                 stored scene), or start {} afresh",
+                scene_path.display(),
+                differ.join(", "),
+                scene_path.display()
+            )
+        }
+    }
+}
+
+/// Runs `run` to its end (or a fault or signal), writes the scene's own files and reports.
+pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
+    let SceneRun { name, mut sim, settings, lengths, mut hooks, vtk, dir, quiet, resume } = run;
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
-    let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
     };
-    if !args.quiet {
-        let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
-        eprintln!(
-            "{name}: {} particles, {} walls, {what}, running to t = {} with dt = {}",
-            sim.particles().len(),
-            sim.walls().len(),
-            sim.time_max(),
-            if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
-        );
+    let (has_profile, has_discharge) = hooks.as_ref().map_or((false, false), |h| (h.has_profile(), h.has_discharge()));
+    if !quiet {
+        let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
+        let (n, w) = (sim.particles().len(), sim.walls().len());
+        if sim.is_restarted() {
+            eprintln!(
+                "{name}: continuing from t = {} (step {}), running to t = {} with dt = {dt}; {n} particles, {w} walls",
+                sim.time(),
+                sim.steps(),
+                sim.time_max()
+            );
+        } else {
+            eprintln!("{name}: {n} particles, {w} walls, starting, running to t = {} with dt = {dt}", sim.time_max());
+        }
         let mut files = files.settings().describe(vtk_out.is_some());
-        for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
+        for (on, ext) in [(has_profile, "profile"), (has_discharge, "discharge")] {
             if on {
                 files = if files == "no files" { String::new() } else { files + ", " };
                 files.push_str(&format!(".{ext} at the end"));
             }
         }
         eprintln!("{name}: output: {files}");
+        if sim.is_restarted() && sim.time() >= sim.time_max() {
+            eprintln!(
+                "{name}: t = {} has reached tmax = {}: no step to run (give --tmax to run further)",
+                sim.time(),
+                sim.time_max()
+            );
+        }
     }
     let interrupt = Interrupt::install()?;
+    let mut no_hooks = NoHooks;
+    let scene_hooks: &mut dyn Hooks = match hooks.as_mut() {
+        Some(h) => h,
+        None => &mut no_hooks,
+    };
     let result = {
         let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
         if let Some(v) = vtk_out.as_mut() {
             outputs.push(v);
         }
         let mut sinks = Outputs(outputs);
-        let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
-        let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };
+        let mut progress = Progress::new(&mut sinks, &sim, quiet);
+        let mut announce = Announce { name: &name, quiet, inner: &mut *scene_hooks };
         let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
         sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
+    save_hook_state(&mut sim, scene_hooks);
     let restart_path = files.path("restart");
-    let resume = || {
-        let vtk = if vtk_out.is_some() { " --vtk" } else { "" };
-        vec![format!(
-            "mercury run {} --restart {} --out {}{vtk}",
-            args.scene.display(),
-            restart_path.display(),
-            dir.display()
-        )]
-    };
-    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume())
+    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume(&restart_path))
         .map_err(anyhow::Error::from_boxed)?
     {
         faults::RunEnd::Completed(s) => s,
         faults::RunEnd::Stopped(code) => return Ok(Some(code)),
     };
+    let Some(hooks) = hooks else {
+        if !quiet {
+            report_summary(&name, &summary);
+            eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+        }
+        return Ok(None);
+    };
     let discharge = hooks.write_discharge(&dir, &name)?;
     let profile = hooks.write_profile(&dir, &name)?;
-    if !args.quiet {
+    if !quiet {
         let (inserted, removed, mass) = hooks.boundary_totals();
         if inserted > 0 || removed > 0 {
             eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {mass:.6e})");
@@ -174,19 +284,31 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             }
             None => {}
         }
-        eprintln!(
-            "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
-            summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
-        );
+        report_summary(&name, &summary);
         eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
     }
     Ok(None)
 }
 
-/// `mercury check SCENE.toml`: validates the scene and prints what will be simulated.
+fn report_summary(name: &str, summary: &mercury::RunSummary) {
+    eprintln!(
+        "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
+        summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
+    );
+}
+
+/// `mercury check SCENE.toml`: validates the scene, prints what will be simulated, and runs
+/// every test `mercury run` makes before its first step ([`Simulation::check_before_run`]:
+/// time step, particles inside the domain and not inside walls or each other, ...), failing
+/// where `mercury run` would refuse.
 pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
-    let built = load(path)?;
+    let scene = read(path)?;
+    let mut built = build(&scene, false)?;
     print!("{}", describe(path, &built));
+    let BuiltScene { sim, hooks, .. } = &mut built;
+    sim.check_before_run(hooks)
+        .map_err(|e| anyhow::anyhow!("{}: `mercury run` would refuse this scene: {e}", path.display()))?;
+    println!("  pre-run checks: passed (the checks `mercury run` makes before its first step)");
     Ok(())
 }
 

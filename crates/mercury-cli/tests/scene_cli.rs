@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{fails_with, mercury, ok, stderr};
+use common::{fails_with, mercury, ok, stderr, stdout};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -86,12 +86,17 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     drop(out);
     for ext in ["data", "fstat", "ene", "restart"] {
         let (a, b) = (dir.join("toml").join(format!("pile.{ext}")), rust.join(format!("pile.{ext}")));
-        assert!(
-            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
-            "{} differs from {}",
-            a.display(),
-            b.display()
-        );
+        let (mut x, y) = (std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
+        if ext == "restart" {
+            // After MercuryDPM's content the scene run's restart holds its sections: who
+            // wrote it, the scene file, the state of its actions.
+            let at = x.find("\nmercuryState 3\n").expect("the scene run's sections") + 1;
+            let tail = x.split_off(at);
+            assert!(tail.contains("section run 2\nwriter scene\n"), "{tail}");
+            assert!(tail.contains("section scene.toml ") && tail.contains("name = \"pile\""), "{tail}");
+            assert!(tail.contains("section scene.actions 1\nprofile off\n"), "{tail}");
+        }
+        assert!(x == y, "{} differs from {}", a.display(), b.display());
     }
 }
 
@@ -364,4 +369,140 @@ fn run_continues_from_a_restart_identically() {
         let without: Vec<&str> = b[..at].iter().chain(&b[at + record_lines..]).copied().collect();
         assert!(without == a, ".{ext} differs after the restart");
     }
+}
+
+/// Writes `PILE` with `edits` applied into `dir/NAME.toml` and returns its path.
+fn pile_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = PILE.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `mercury check` exits 1 on the scenes `mercury run` refuses before its first step (the
+/// three a new user met: a time step `check` itself printed as UNSTABLE, a particle inside a
+/// wall, two particles at the same point), with the same message; `mercury run` refuses
+/// them as bad input (exit 1, before any step) instead of stopping at step 10.
+#[test]
+fn check_fails_where_run_would_refuse() {
+    let dir = fresh_dir("check-refuses");
+    type Case<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a [&'a str]);
+    let cases: [Case; 3] = [
+        ("unstable", &[("time_step = 1e-5", "time_step = 2e-4")], &["time step 2e-4 is above the stability limit"]),
+        (
+            "in_wall",
+            &[(
+                "[[particle]]\nposition = [0, 0, 0.00099]",
+                "[[wall]]\nkind = \"cuboid\"\nmin = [-0.004, -0.004, 0.008]\nmax = [0.004, 0.004, 0.016]\n\n\
+                 [[particle]]\nposition = [0, 0, 0.012]\nradius = 0.001\n\n[[particle]]\nposition = [0, 0, 0.00099]",
+            )],
+            &["before the first step", "overlaps wall 1"],
+        ),
+        (
+            "same_point",
+            &[("position = [-0.00199, 0, 0.001]", "position = [0.00199, 0, 0.001]")],
+            &["before the first step", "particles id 1 and id 2", "overlap by 2.000"],
+        ),
+    ];
+    for (name, edits, needles) in cases {
+        let scene = pile_with(&dir, name, edits);
+        let o = mercury(&[&"check", &scene]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: check must fail\n{}\n{err}", stdout(&o));
+        assert!(err.contains("`mercury run` would refuse this scene"), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: '{n}' not in {err}");
+        }
+        assert!(!stdout(&o).contains("pre-run checks: passed"), "{name}");
+        if name == "unstable" {
+            assert!(stdout(&o).contains("UNSTABLE"), "check prints it as unstable: {}", stdout(&o));
+        }
+        let out = dir.join(format!("{name}-run"));
+        let o = mercury(&[&"run", &scene, &"--out", &out, &"--quiet"]);
+        let run_err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: run refuses as bad input: {run_err}");
+        for n in needles {
+            assert!(run_err.contains(n), "{name}: run: '{n}' not in {run_err}");
+        }
+    }
+    // The scene as it is passes.
+    let out = ok(&mercury(&[&"check", &pile_with(&dir, "fine", &[])]));
+    assert!(out.contains("pre-run checks: passed"), "{out}");
+}
+
+/// The memory guard: a scene whose particles need more memory than the machine has (here
+/// `MERCURY_MEMORY_LIMIT`) is refused before they are created, with the estimate and the
+/// limit; the same scene passes with room for it.
+#[test]
+fn scenes_too_large_for_memory_are_refused_before_allocating() {
+    let dir = fresh_dir("memory");
+    let scene = pile_with(
+        &dir,
+        "big",
+        &[(
+            "[output]",
+            "[[random_fill]]\nmin = [-0.01, -0.01, 0.003]\nmax = [0.01, 0.01, 0.02]\ncount = 50000000\nradius = 1e-5\n\n[output]",
+        )],
+    );
+    let run = |cmd: &str, limit: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_mercury"))
+            .args([cmd, scene.to_str().unwrap(), "--quiet"].iter().filter(|a| cmd == "run" || **a != "--quiet"))
+            .env("MERCURY_MEMORY_LIMIT", limit)
+            .output()
+            .unwrap()
+    };
+    for cmd in ["check", "run"] {
+        let o = run(cmd, "1G");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(err.contains("50000003 particles need about"), "{cmd}: {err}");
+        assert!(err.contains("more than the 1.074 GB this machine has (MERCURY_MEMORY_LIMIT=1G)"), "{cmd}: {err}");
+        assert!(err.contains("refused before allocating them"), "{cmd}: {err}");
+    }
+}
+
+/// `mercury resume` continues a scene's run with its actions still to come and their state
+/// (here a wall that drops after the restart and a depth profile sampled on both sides of
+/// it), from the restart file alone: the scene file may be gone. The profile equals the
+/// uninterrupted run's, byte for byte, and so do the final positions.
+#[test]
+fn resume_rebuilds_the_scene_actions_from_the_restart() {
+    let dir = fresh_dir("resume-actions");
+    let scene = pile_with(
+        &dir,
+        "drop",
+        &[
+            ("tmax = 2e-4", "tmax = 4e-3"),
+            (
+                "[output]",
+                "[[wall_change]]\ntime = 3e-3\nwall = 0\nnormal = [0, 0, -1]\nposition = -0.0005\n\n[profile]\naxis = \"z\"\nmin = 0\nmax = 0.004\nbins = 4\nfrom = 1e-3\ninterval = 2e-4\n\n[output]",
+            ),
+            ("save_count = 1", "save_count = 20"),
+        ],
+    );
+    let straight = dir.join("straight");
+    ok(&mercury(&[&"run", &scene, &"--out", &straight, &"--quiet"]));
+    let split = dir.join("split");
+    ok(&mercury(&[&"run", &scene, &"--out", &split, &"--quiet", &"--tmax", &"2e-3"]));
+    std::fs::remove_file(&scene).unwrap();
+    let o = mercury(&[&"resume", &split.join("pile.restart"), &"--tmax", &"4e-3"]);
+    ok(&o);
+    assert!(stderr(&o).contains("wrote") && stderr(&o).contains("pile.profile"), "{}", stderr(&o));
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&split, "pile.profile"), read(&straight, "pile.profile"), "the profile continues its average");
+    let last = |d: &Path| {
+        let data = mercury::io::read_data(&d.join("pile.data")).unwrap();
+        let r = data.last().unwrap().clone();
+        (r.time, r.rows)
+    };
+    assert_eq!(last(&split), last(&straight), "the wall dropped at t = 3e-3 in the resumed run too");
+    // A --tmax at or before the restart's time runs nothing: refused.
+    let o = mercury(&[&"resume", &split.join("pile.restart"), &"--tmax", &"1e-3"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("--tmax 0.001 is not after the time of") && err.contains("nothing would run"), "{err}");
 }
