@@ -20,6 +20,9 @@ pub fn cases() -> Vec<Case> {
     vec![
         Case { name: "fault_kill", gold: false, long: false, run: kill_short },
         Case { name: "fault_kill_long", gold: false, long: true, run: kill_long },
+        Case { name: "fault_resume", gold: false, long: false, run: resume_all },
+        Case { name: "restart_mismatch", gold: false, long: false, run: restart_mismatch },
+        Case { name: "memory_guard", gold: false, long: false, run: memory_guard },
         Case { name: "fault_signals", gold: false, long: false, run: signals },
         Case { name: "fault_disk", gold: false, long: false, run: disk },
         Case { name: "fault_escape", gold: false, long: false, run: escape },
@@ -108,113 +111,259 @@ fn compare_scene_runs(sc: &Scene, group: &str, what: &str, a: &Path, b: &Path) -
     Ok(checks)
 }
 
-/// Runs the scene to `tmax` in `dir`, killing it with SIGKILL `kills` times at random
-/// moments (seeded) within the uninterrupted run's wall time, resuming each time from the
-/// last restart file (from scratch when none was written yet); the last attempt runs to the
-/// end.
-fn kill_run(
-    sc: &Scene,
-    dir: &Path,
-    tmax: &str,
-    kills: usize,
-    wall: Duration,
-    seed: u64,
-) -> anyhow::Result<(usize, usize, String)> {
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let name = sc.name;
-    let restart = dir.join(format!("{name}.restart"));
-    let (mut killed, mut resumed, mut attempts) = (0, 0, 0);
-    let mut moments = Vec::new();
-    loop {
-        let mut args = (sc.args)(tmax);
-        if restart.is_file() {
-            args.push("--restart".into());
-            args.push(format!("{name}.restart"));
-            resumed += 1;
-        }
-        let mut child = spawn(sc.bin, &args, dir)?;
-        attempts += 1;
-        if killed < kills && attempts <= 3 * kills {
-            // Each kill lands within the first 0.3/kills .. 0.9/kills of the run's wall time,
-            // so the killed runs together cover less than the whole run.
-            let k = kills as f64;
-            let at = wall.mul_f64(rng.random_range(0.3 / k..0.9 / k));
-            let t0 = Instant::now();
-            while t0.elapsed() < at {
-                if child.try_wait()?.is_some() {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            if child.try_wait()?.is_none() {
-                child.kill()?; // SIGKILL
-                killed += 1;
-                moments.push(format!("{:.0} ms", at.as_secs_f64() * 1e3));
-            }
-            let status = child.wait()?;
-            if status.success() {
-                break; // finished before the kill: the run is complete
-            }
-        } else {
-            let out = child.wait_with_output()?;
-            if !out.status.success() {
-                bail!("final resumed run failed: {}", String::from_utf8_lossy(&out.stderr));
-            }
-            break;
-        }
-    }
-    Ok((killed, resumed, moments.join(", ")))
+/// How an interrupted run is stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    /// SIGKILL: no message; continued with the documented command ([`Interruptible::after_kill`]).
+    Kill,
+    /// SIGTERM: the run finishes its step, writes a restart and prints how to continue;
+    /// continued with exactly the command it printed.
+    Term,
 }
 
-fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
-    let g = if kills > 5 { "fault_kill_long" } else { "fault_kill" };
-    let dir = dir.join(sc.bin);
-    let reference = dir.join("uninterrupted");
+/// A run that is stopped and continued: the command line of the uninterrupted run (run in
+/// its folder), the name of its files, and the documented command that continues it after a
+/// SIGKILL (which prints nothing).
+struct Interruptible {
+    /// What the checks call it.
+    label: String,
+    /// Program and arguments.
+    argv: Vec<String>,
+    /// `NAME` of `NAME.restart`.
+    name: String,
+    /// Program and arguments that continue it from `NAME.restart`.
+    after_kill: Vec<String>,
+}
+
+/// What [`interrupted_run`] did.
+struct Interruption {
+    /// Each stop: the signal, when it was sent, and the command that continued the run.
+    stops: Vec<String>,
+    /// Stops that happened (a run can finish before its stop is due).
+    done: usize,
+    /// Words of a stopped command line missing from the command it printed (every option
+    /// that changes the run must carry over).
+    dropped: Vec<String>,
+}
+
+/// `program args...` in `dir`, stdout discarded, stderr captured.
+fn spawn_argv(argv: &[String], dir: &Path) -> anyhow::Result<Child> {
+    std::fs::create_dir_all(dir)?;
+    Command::new(release_binary(&argv[0]))
+        .args(&argv[1..])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {}", argv.join(" ")))
+}
+
+/// The first command after `to continue, run` in a stopped run's message, as program and
+/// arguments (single-quoted words unquoted).
+fn printed_command(stderr: &str) -> Option<Vec<String>> {
+    let mut lines = stderr.lines();
+    lines.find(|l| l.ends_with("to continue, run"))?;
+    let cmd = lines.next()?.trim();
+    let mut words: Vec<String> = cmd.split_whitespace().map(|w| w.trim_matches('\'').to_string()).collect();
+    // The program as a name (the release binary of that name runs it).
+    if let Some(p) = words.first_mut() {
+        *p = Path::new(p.as_str()).file_name()?.to_string_lossy().into_owned();
+    }
+    (!words.is_empty()).then_some(words)
+}
+
+/// Runs `run` in `dir`, stopping it by the signals of `plan` at random moments (seeded) within
+/// the uninterrupted run's wall time `wall` and continuing it each time (after SIGTERM with the
+/// command it printed, after SIGKILL with the documented one, or from scratch when it was
+/// stopped before its first restart); the last attempt runs to the end.
+fn interrupted_run(
+    run: &Interruptible,
+    dir: &Path,
+    plan: &[Stop],
+    wall: Duration,
+    rng: &mut rand_pcg::Pcg64,
+) -> anyhow::Result<Interruption> {
+    let restart = dir.join(format!("{}.restart", run.name));
+    let mut argv = run.argv.clone();
+    let mut out = Interruption { stops: Vec::new(), done: 0, dropped: Vec::new() };
+    let mut attempts = 0;
+    loop {
+        attempts += 1;
+        if attempts > 3 * plan.len() + 3 {
+            bail!("{}: no end after {attempts} attempts ({})", run.label, out.stops.join("; "));
+        }
+        let mut child = spawn_argv(&argv, dir)?;
+        let Some(&stop) = plan.get(out.done) else {
+            let o = child.wait_with_output()?;
+            if !o.status.success() {
+                bail!("{}: `{}` failed: {}", run.label, argv.join(" "), String::from_utf8_lossy(&o.stderr));
+            }
+            return Ok(out);
+        };
+        // Each stop lands within 0.15/n .. 0.6/n of the run's wall time, so the stopped
+        // segments together cover less than the whole run.
+        let n = plan.len() as f64;
+        let at = wall.mul_f64(rng.random_range(0.15 / n..0.6 / n));
+        let t0 = Instant::now();
+        while t0.elapsed() < at && child.try_wait()?.is_none() {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        if child.try_wait()?.is_some() {
+            let o = child.wait_with_output()?;
+            if !o.status.success() {
+                bail!("{}: `{}` failed: {}", run.label, argv.join(" "), String::from_utf8_lossy(&o.stderr));
+            }
+            return Ok(out); // finished before the stop: the run is complete
+        }
+        match stop {
+            Stop::Kill => child.kill()?,
+            Stop::Term => send_signal(&child, "TERM")?,
+        }
+        let o = child.wait_with_output()?;
+        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+        out.done += 1;
+        let next = match (stop, o.status.code()) {
+            (Stop::Term, Some(143)) => {
+                let printed = printed_command(&stderr).with_context(|| {
+                    format!("{}: SIGTERM: no command after 'to continue, run' in: {stderr}", run.label)
+                })?;
+                // Every word of the stopped command but its restart file is in the printed one.
+                out.dropped.extend(
+                    argv.iter()
+                        .filter(|w| *w != "--restart" && !w.ends_with(".restart") && !printed.contains(w))
+                        .cloned(),
+                );
+                printed
+            }
+            (Stop::Term, Some(code)) => {
+                bail!("{}: SIGTERM: exit {code} (expected 143): {stderr}", run.label)
+            }
+            // SIGKILL, or SIGTERM before the handler was installed: nothing printed.
+            _ if restart.is_file() => run.after_kill.clone(),
+            _ => run.argv.clone(),
+        };
+        out.stops.push(format!(
+            "{} at {:.0} ms, then `{}`",
+            if stop == Stop::Kill { "SIGKILL" } else { "SIGTERM" },
+            at.as_secs_f64() * 1e3,
+            next.join(" ")
+        ));
+        argv = next;
+    }
+}
+
+/// The files of a run's folder (without temporary files), sorted.
+fn run_files(dir: &Path) -> anyhow::Result<Vec<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+/// Every file of `interrupted` (and no other) equals the file of `straight` byte for byte;
+/// no temporary file is left.
+fn same_files(group: &str, label: &str, straight: &Path, interrupted: &Path) -> anyhow::Result<Vec<Check>> {
+    let (a, b) = (run_files(straight)?, run_files(interrupted)?);
+    let tmp: Vec<&String> = b.iter().filter(|n| n.ends_with(".tmp")).collect();
+    let mut differ = Vec::new();
+    let mut bytes = 0;
+    for f in &a {
+        let (fa, fb) = (straight.join(f), interrupted.join(f));
+        if !fb.is_file() {
+            differ.push(format!("{f}: missing"));
+        } else if let Some(m) = compare_files_exact(&fa, &fb)? {
+            differ.push(format!("{f}: {m:?}"));
+        } else {
+            bytes += std::fs::metadata(&fa)?.len();
+        }
+    }
+    differ.extend(b.iter().filter(|f| !a.contains(f) && !f.ends_with(".tmp")).map(|f| format!("{f}: extra")));
+    Ok(vec![
+        Check::new(
+            group,
+            format!("{label}: every file = the uninterrupted run's ({})", a.join(" ")),
+            if differ.is_empty() { format!("{} files identical ({bytes} bytes)", a.len()) } else { differ.join("; ") },
+            "identical bytes",
+            differ.is_empty() && !a.is_empty(),
+        ),
+        Check::new(
+            group,
+            format!("{label}: no temporary file left"),
+            if tmp.is_empty() { "none".to_string() } else { format!("{tmp:?}") },
+            "none",
+            tmp.is_empty(),
+        ),
+    ])
+}
+
+/// Runs `run` straight into `dir/straight` and stopped by `plan` into `dir/interrupted` (with
+/// up to 4 sequences, the window halved each time, when a sequence finished before all its
+/// stops were due), and compares every file.
+fn interrupt_and_compare(
+    group: &str,
+    run: &Interruptible,
+    dir: &Path,
+    plan: &[Stop],
+    seed: u64,
+) -> anyhow::Result<Vec<Check>> {
+    let straight = dir.join("straight");
     let t0 = Instant::now();
-    run_binary(sc.bin, &(sc.args)(tmax), &reference)?;
+    let o = spawn_argv(&run.argv, &straight)?.wait_with_output()?;
+    if !o.status.success() {
+        bail!("{}: `{}` failed: {}", run.label, run.argv.join(" "), String::from_utf8_lossy(&o.stderr));
+    }
     let wall = t0.elapsed();
-    let killed_dir = dir.join("killed");
-    // The kill moments are fractions of the uninterrupted run's wall time; on a shared
-    // machine a later run can be faster and finish before its kill. Such a sequence is
-    // discarded and repeated (from scratch) with the window halved, at most 4 times.
-    let (mut killed, mut resumed, mut moments, mut tries) = (0, 0, String::new(), 0);
-    let mut window = wall;
+    let interrupted = dir.join("interrupted");
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let (mut result, mut tries, mut window) =
+        (Interruption { stops: Vec::new(), done: 0, dropped: Vec::new() }, 0, wall);
     while tries < 4 {
         tries += 1;
-        if killed_dir.exists() {
-            std::fs::remove_dir_all(&killed_dir).with_context(|| format!("clearing {}", killed_dir.display()))?;
+        if interrupted.exists() {
+            std::fs::remove_dir_all(&interrupted).with_context(|| format!("clearing {}", interrupted.display()))?;
         }
-        (killed, resumed, moments) = kill_run(sc, &killed_dir, tmax, kills, window, seed + tries - 1)?;
-        if killed == kills {
+        result = interrupted_run(run, &interrupted, plan, window, &mut rng)?;
+        if result.done == plan.len() {
             break;
         }
         window = window.mul_f64(0.5);
     }
+    let want: Vec<&str> = plan.iter().map(|s| if *s == Stop::Kill { "SIGKILL" } else { "SIGTERM" }).collect();
     let mut checks = vec![Check::new(
-        g,
+        group,
         format!(
-            "{}: SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s, {tries} sequence(s))",
-            sc.bin,
+            "{}: stopped by {} (seed {seed}, uninterrupted run {:.2} s, {tries} sequence(s))",
+            run.label,
+            want.join(", "),
             wall.as_secs_f64()
         ),
-        format!("{killed} killed at {moments}, {resumed} resumed"),
-        format!("{kills} killed"),
-        killed == kills,
+        format!("{} of {} stops: {}", result.done, plan.len(), result.stops.join("; ")),
+        format!("{} stops", plan.len()),
+        result.done == plan.len(),
     )];
-    checks.extend(compare_scene_runs(sc, g, &format!("{} killed and resumed", sc.bin), &killed_dir, &reference)?);
-    let leftovers: Vec<String> = std::fs::read_dir(&killed_dir)?
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().to_string())
-        .filter(|n| n.ends_with(".tmp"))
-        .collect();
     checks.push(Check::new(
-        g,
-        format!("{}: no temporary file left", sc.bin),
-        if leftovers.is_empty() { "none".into() } else { leftovers.join(" ") },
-        "none",
-        leftovers.is_empty(),
+        group,
+        format!("{}: the printed continue command carries every option of the stopped one", run.label),
+        if result.dropped.is_empty() { "all".to_string() } else { format!("dropped {:?}", result.dropped) },
+        "all",
+        result.dropped.is_empty(),
     ));
+    checks.extend(same_files(group, &run.label, &straight, &interrupted)?);
     Ok(checks)
+}
+
+fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
+    let g = if kills > 5 { "fault_kill_long" } else { "fault_kill" };
+    let mut argv = vec![sc.bin.to_string()];
+    argv.extend((sc.args)(tmax));
+    let mut after_kill = argv.clone();
+    after_kill.extend(["--restart".to_string(), format!("{}.restart", sc.name)]);
+    let run = Interruptible { label: format!("{} killed and resumed", sc.bin), argv, name: sc.name.into(), after_kill };
+    interrupt_and_compare(g, &run, &dir.join(sc.bin), &vec![Stop::Kill; kills], seed)
 }
 
 fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
@@ -226,6 +375,274 @@ fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
 fn kill_long(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut checks = kill_case(&COOLING, dir, 12, "4", 88)?;
     checks.extend(kill_case(&FREE_FALL, dir, 10, "1", 99)?);
+    Ok(checks)
+}
+
+/// The seed of `fault_resume`: `MERCURY_FULLTEST_SEED`, or 15.
+fn resume_seed() -> u64 {
+    std::env::var("MERCURY_FULLTEST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(15)
+}
+
+/// An example scene for `fault_resume`: its file, `(from, to)` edits that bring its actions
+/// into a short run (each `from` must occur), and the options of `mercury run`.
+struct ExampleRun {
+    file: &'static str,
+    edits: &'static [(&'static str, &'static str)],
+    args: &'static [&'static str],
+}
+
+/// Every example scene, shortened: the times of their actions (species and wall changes,
+/// the outlet's opening, the profile's start) moved inside the short run.
+const EXAMPLE_RUNS: &[ExampleRun] = &[
+    ExampleRun { file: "free_fall", edits: &[], args: &["--tmax", "0.25"] },
+    ExampleRun { file: "free_fall_fixed_particle", edits: &[], args: &["--tmax", "0.25"] },
+    ExampleRun { file: "elastic_collision", edits: &[], args: &["--tmax", "0.008"] },
+    ExampleRun { file: "free_cooling", edits: &[("time = 20.0", "time = 0.05")], args: &["--tmax", "0.15"] },
+    ExampleRun {
+        file: "chute",
+        edits: &[("from = 200.0", "from = 0.5")],
+        args: &["--tmax", "4", "--save-count", "200"],
+    },
+    ExampleRun {
+        file: "hopper",
+        edits: &[("active_until = 25.0", "active_until = 1.5"), ("active_from = 25.0", "active_from = 1.5")],
+        args: &["--tmax", "3.5", "--save-count", "200"],
+    },
+    ExampleRun { file: "hourglass", edits: &[("time = 0.9", "time = 0.1")], args: &["--tmax", "0.25"] },
+    ExampleRun { file: "hourglass_3d", edits: &[("time = 0.9", "time = 0.03")], args: &["--tmax", "0.07"] },
+];
+
+/// Every driver, shortened likewise.
+const DRIVER_RUNS: &[(&str, &str, &[&str])] = &[
+    ("free_fall", "free_fall", &["--tmax", "0.25"]),
+    ("free_fall_fixed_particle", "free_fall_fixed_particle", &["--tmax", "0.25"]),
+    ("elastic_collision", "elastic_collision", &["--tmax", "0.008"]),
+    ("free_cooling", "free_cooling_2d", &["--particles", "500", "--switch-time", "0.05", "--tmax", "0.3"]),
+    ("chute", "chute", &["--average-from", "0.5", "--tmax", "4", "--save-count", "200"]),
+    ("hopper", "hopper", &["--particles", "1000", "--open-time", "1.5", "--tmax", "3.5", "--save-count", "200"]),
+    ("hourglass", "hourglass_2d", &["--dim", "2", "--open-time", "0.1", "--tmax", "0.25"]),
+];
+
+/// Every example scene (`mercury run`) and every driver, run straight and stopped at random
+/// moments by SIGKILL and SIGTERM, each time continued with the command the run printed
+/// (after SIGTERM) or the documented one (after SIGKILL: `mercury resume NAME.restart`, the
+/// driver's command with `--restart NAME.restart`): every file they write (profiles and
+/// discharge tables included) equals the uninterrupted run's byte for byte.
+fn resume_all(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "fault_resume";
+    let seed = resume_seed();
+    let mut checks = Vec::new();
+    let plan = [Stop::Kill, Stop::Term];
+    for (k, ex) in EXAMPLE_RUNS.iter().enumerate() {
+        let d = dir.join(format!("scene_{}", ex.file));
+        std::fs::create_dir_all(&d)?;
+        let mut text =
+            std::fs::read_to_string(crate::util::workspace_root().join("examples").join(format!("{}.toml", ex.file)))?;
+        for (from, to) in ex.edits {
+            if !text.contains(from) {
+                bail!("examples/{}.toml: '{from}' not found (fault_resume's edit)", ex.file);
+            }
+            text = text.replacen(from, to, 1);
+        }
+        let scene = format!("{}.toml", ex.file);
+        std::fs::write(d.join(&scene), &text)?;
+        let name = mercury::io::parse_scene(&text, Path::new(&scene))?.file.name;
+        // Run in d/straight and d/interrupted: the same relative scene path in both.
+        let mut argv: Vec<String> =
+            ["mercury", "run", &format!("../{scene}"), "--out", ".", "--quiet"].map(String::from).to_vec();
+        argv.extend(ex.args.iter().map(|a| a.to_string()));
+        let after_kill = ["mercury", "resume", &format!("{name}.restart"), "--quiet"].map(String::from).to_vec();
+        let run = Interruptible { label: format!("mercury run {scene}"), argv, name, after_kill };
+        checks.extend(or_failure(g, &run.label, interrupt_and_compare(g, &run, &d, &plan, seed + k as u64)));
+    }
+    for (k, (bin, name, args)) in DRIVER_RUNS.iter().enumerate() {
+        let d = dir.join(format!("driver_{bin}"));
+        let mut argv: Vec<String> = [bin, "--out", ".", "--quiet"].map(|s| s.to_string()).to_vec();
+        argv.extend(args.iter().map(|a| a.to_string()));
+        let mut after_kill = argv.clone();
+        after_kill.extend(["--restart".to_string(), format!("{name}.restart")]);
+        let run = Interruptible { label: bin.to_string(), argv, name: name.to_string(), after_kill };
+        checks.extend(or_failure(g, &run.label, interrupt_and_compare(g, &run, &d, &plan, seed + 100 + k as u64)));
+    }
+    Ok(checks)
+}
+
+/// The checks, or one failing check with the error (the other runs still run).
+fn or_failure(group: &str, label: &str, r: anyhow::Result<Vec<Check>>) -> Vec<Check> {
+    r.unwrap_or_else(|e| {
+        vec![Check::fail(group, format!("{label}: interrupted and continued"), format!("{e:#}"), "no error")]
+    })
+}
+
+/// Restart files continued by the wrong command, or with a `--tmax` that runs nothing: each
+/// refused (exit 1, nothing run) with a message saying who wrote the file and how to
+/// continue it.
+fn restart_mismatch(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "restart_mismatch";
+    let example =
+        |n: &str| crate::util::workspace_root().join("examples").join(format!("{n}.toml")).display().to_string();
+    run_binary("free_fall", &["--tmax", "0.001", "--out", "ff", "--quiet"], dir)?;
+    run_binary(
+        "hopper",
+        &["--particles", "40", "--open-time", "0.005", "--tmax", "0.01", "--out", "hop", "--quiet"],
+        dir,
+    )?;
+    let ff_scene = example("free_fall");
+    run_binary("mercury", &["run", &ff_scene, "--tmax", "0.001", "--out", "sc", "--quiet"], dir)?;
+    let fixed_scene = example("free_fall_fixed_particle");
+    let cases: Vec<(&str, &str, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "free_fall given the hopper's restart",
+            "free_fall",
+            vec!["--restart", "hop/hopper.restart", "--out", "x"],
+            vec![
+                "hop/hopper.restart was written by the hopper driver, not by free_fall",
+                "hopper --outlet 5",
+                "--particles 40",
+                "--restart hop/hopper.restart",
+            ],
+        ),
+        (
+            "hopper given its restart with other options",
+            "hopper",
+            vec!["--particles", "60", "--open-time", "0.005", "--restart", "hop/hopper.restart", "--out", "x"],
+            vec!["with other scene options", "--particles 40 (this run: 60)"],
+        ),
+        (
+            "free_fall given a scene's restart",
+            "free_fall",
+            vec!["--restart", "sc/free_fall.restart", "--out", "x"],
+            vec!["was written by `mercury run", "mercury resume sc/free_fall.restart"],
+        ),
+        (
+            "mercury run SCENE given a driver's restart",
+            "mercury",
+            vec!["run", &ff_scene, "--restart", "ff/free_fall.restart", "--out", "x"],
+            vec!["was written by the driver `free_fall", "free_fall --restart ff/free_fall.restart"],
+        ),
+        (
+            "mercury run given another scene's restart",
+            "mercury",
+            vec!["run", &fixed_scene, "--restart", "sc/free_fall.restart", "--out", "x"],
+            vec!["differs from the scene sc/free_fall.restart was written from", "name", "wall", "mercury resume"],
+        ),
+        (
+            "mercury resume given a driver's restart",
+            "mercury",
+            vec!["resume", "hop/hopper.restart", "--out", "x"],
+            vec!["was written by the driver `hopper", "--without-hooks", "hopper --outlet 5"],
+        ),
+        (
+            "mercury resume --tmax before the restart's time",
+            "mercury",
+            vec!["resume", "sc/free_fall.restart", "--tmax", "0.0005"],
+            vec!["--tmax 0.0005 is not after the time of sc/free_fall.restart, t = 0.001", "nothing would run"],
+        ),
+        (
+            "mercury resume --tmax at the restart's time",
+            "mercury",
+            vec!["resume", "sc/free_fall.restart", "--tmax", "0.001"],
+            vec!["--tmax 0.001 is not after the time of"],
+        ),
+        (
+            "a driver's --tmax before the restart's time",
+            "free_fall",
+            vec!["--restart", "ff/free_fall.restart", "--tmax", "0.0005"],
+            vec!["--tmax 0.0005 is not after the time of ff/free_fall.restart"],
+        ),
+        (
+            "mercury run --restart --tmax before the restart's time",
+            "mercury",
+            vec!["run", &ff_scene, "--restart", "sc/free_fall.restart", "--tmax", "0.0002"],
+            vec!["--tmax 0.0002 is not after the time of sc/free_fall.restart"],
+        ),
+    ];
+    let mut checks = Vec::new();
+    for (what, bin, args, fragments) in cases {
+        checks.push(expect_exit(g, what, bin, &args, dir, 1, &fragments)?.0);
+    }
+    // Nothing was written by a refused run.
+    let x = dir.join("x");
+    checks.push(Check::new(g, "refused runs wrote nothing", format!("{}", x.exists()), "false", !x.exists()));
+    // The refused driver restart still continues with --without-hooks, particles alone.
+    run_binary("mercury", &["resume", "hop/hopper.restart", "--without-hooks", "--tmax", "0.02", "--quiet"], dir)?;
+    let r = mercury::io::read_restart(&dir.join("hop/hopper.restart"))?;
+    checks.push(Check::new(
+        g,
+        "mercury resume --without-hooks: continued, the restart no longer names the driver",
+        format!("t = {}, sections {}", r.sim.time(), r.sim.hook_state().len()),
+        "t = 0.02, no section",
+        (r.sim.time() - 0.02).abs() < 1e-9 && r.sim.hook_state().is_empty(),
+    ));
+    Ok(checks)
+}
+
+/// The memory guard: runs whose particles need more memory than the machine has are refused
+/// before they are allocated, with the estimate and the limit (`MERCURY_MEMORY_LIMIT`, and
+/// the machine's own `MemAvailable` for a count no machine holds).
+fn memory_guard(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "memory_guard";
+    let mut checks = Vec::new();
+    let limit = [("MERCURY_MEMORY_LIMIT", "1G")];
+    checks.push(
+        expect_exit_env(
+            g,
+            "free_cooling --particles 1e8 with MERCURY_MEMORY_LIMIT=1G",
+            "free_cooling",
+            &["--particles", "100000000", "--out", "big"],
+            &limit,
+            dir,
+            1,
+            &[
+                "free_cooling: 100000000 particles need about",
+                "1.074 GB this machine has (MERCURY_MEMORY_LIMIT=1G)",
+                "refused before allocating",
+            ],
+        )?
+        .0,
+    );
+    // u32::MAX particles need terabytes: refused on any machine, by what it reports.
+    let (c, stderr) = expect_exit(
+        g,
+        "free_cooling --particles 4294967295 against the machine's memory",
+        "free_cooling",
+        &["--particles", "4294967295", "--out", "huge"],
+        dir,
+        1,
+        &["4294967295 particles need about", " TB of memory", "refused before allocating"],
+    )?;
+    let source_named = stderr.contains("MemAvailable in /proc/meminfo") || stderr.contains("cgroup");
+    checks.push(c);
+    checks.push(Check::new(
+        g,
+        "the message names where the machine's figure comes from",
+        format!("{source_named}"),
+        "true",
+        source_named,
+    ));
+    // A scene file: counted from its fills before any is placed (`check` and `run`).
+    let scene = "name = \"big\"\ndimension = 3\ntime_step = 1e-6\ntmax = 1e-5\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n\
+                 [[species]]\nname = \"s\"\ndensity = 1\nnormal = { law = \"linear\", stiffness = 1 }\n\
+                 [[random_fill]]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ncount = 50000000\nradius = 1e-4\n";
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(dir.join("big.toml"), scene)?;
+    for cmd in ["check", "run"] {
+        checks.push(
+            expect_exit_env(
+                g,
+                &format!("mercury {cmd} on a random fill of 5e7 with MERCURY_MEMORY_LIMIT=1G"),
+                "mercury",
+                &[cmd, "big.toml"],
+                &limit,
+                dir,
+                1,
+                &["big.toml: 50000000 particles need about", "refused before allocating"],
+            )?
+            .0,
+        );
+    }
+    let nothing = !dir.join("big").exists() && !dir.join("huge").exists() && !dir.join("out").exists();
+    checks.push(Check::new(g, "refused runs wrote nothing", format!("{nothing}"), "true", nothing));
     Ok(checks)
 }
 
@@ -248,7 +665,7 @@ fn signals(dir: &Path) -> anyhow::Result<Vec<Check>> {
     run_binary("free_cooling", &scene(tmax), &reference)?;
     let wall = t0.elapsed();
     let mut checks = Vec::new();
-    for (sig, code, resume_with) in [("INT", 130, "driver"), ("TERM", 143, "mercury resume")] {
+    for (sig, code, resume_with) in [("INT", 130, "driver"), ("TERM", 143, "mercury resume --without-hooks")] {
         let d = dir.join(format!("sig{sig}"));
         let child = spawn("free_cooling", &scene(tmax), &d)?;
         std::thread::sleep(wall.mul_f64(0.4).max(Duration::from_millis(150)));
@@ -278,7 +695,8 @@ fn signals(dir: &Path) -> anyhow::Result<Vec<Check>> {
             args.extend(["--restart".to_string(), format!("{NAME}.restart")]);
             run_binary("free_cooling", &args, &d)?;
         } else {
-            run_binary("mercury", &["resume", &format!("{NAME}.restart"), "--quiet"], &d)?;
+            // A driver's restart: `mercury resume` continues the particles alone when asked.
+            run_binary("mercury", &["resume", &format!("{NAME}.restart"), "--without-hooks", "--quiet"], &d)?;
         }
         checks.extend(compare_runs(g, &format!("SIG{sig}, resumed by {resume_with}"), &d, &reference)?);
     }
@@ -294,8 +712,27 @@ fn expect_exit(
     code: i32,
     fragments: &[&str],
 ) -> anyhow::Result<(Check, String)> {
+    expect_exit_env(g, what, bin, args, &[], dir, code, fragments)
+}
+
+/// [`expect_exit`] with environment variables set.
+fn expect_exit_env(
+    g: &str,
+    what: &str,
+    bin: &str,
+    args: &[&str],
+    env: &[(&str, &str)],
+    dir: &Path,
+    code: i32,
+    fragments: &[&str],
+) -> anyhow::Result<(Check, String)> {
     std::fs::create_dir_all(dir)?;
-    let out = Command::new(release_binary(bin)).args(args).current_dir(dir).output()?;
+    let mut cmd = Command::new(release_binary(bin));
+    cmd.args(args).current_dir(dir);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output()?;
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     let missing: Vec<&&str> = fragments.iter().filter(|f| !stderr.contains(**f)).collect();
     let ok = out.status.code() == Some(code) && missing.is_empty() && !stderr.contains("panicked");
@@ -384,7 +821,7 @@ fn disk(dir: &Path) -> anyhow::Result<Vec<Check>> {
         g,
         "mercury resume with free_fall.ene on a full disk",
         "mercury",
-        &["resume", "free_fall.restart", "--tmax", "0.02", "--quiet"],
+        &["resume", "free_fall.restart", "--tmax", "0.02", "--without-hooks", "--quiet"],
         &d,
         3,
         &["free_fall.ene", "No space left on device", "mercury resume"],
@@ -424,7 +861,7 @@ fn disk(dir: &Path) -> anyhow::Result<Vec<Check>> {
             g,
             "mercury resume --out in /sys",
             "mercury",
-            &["resume", "../resume_full/free_fall.restart", "--out", "/sys/mercury_out"],
+            &["resume", "../resume_full/free_fall.restart", "--out", "/sys/mercury_out", "--without-hooks"],
             &d,
             1,
             &["/sys/mercury_out"],

@@ -51,7 +51,12 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
     let mut checks = Vec::new();
     for ext in exts {
         let file = format!("{stem}.{ext}");
-        let (a, b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        let (mut a, mut b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        if *ext == "restart" {
+            // The MercuryDPM part; the trailing block says who wrote the run (the driver and
+            // its options, or the scene file and its text), which differs by design.
+            (a, b) = (mercury_part(&a)?, mercury_part(&b)?);
+        }
         let check = match fpdiff::compare_files_exact(&a, &b)? {
             None => {
                 let lines = std::fs::read_to_string(&a)?.lines().count();
@@ -86,6 +91,16 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
 }
 
 const ALL: [&str; 4] = ["data", "fstat", "ene", "restart"];
+
+/// A copy of restart file `path` without its trailing `mercuryState` block (beside it, as
+/// `NAME.restart.mercurydpm`), for comparing the MercuryDPM content of two restarts.
+fn mercury_part(path: &Path) -> anyhow::Result<PathBuf> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let end = text.find(&format!("\n{} ", mercury::io::state_io::STATE_KEYWORD)).map_or(text.len(), |i| i + 1);
+    let copy = path.with_extension("restart.mercurydpm");
+    std::fs::write(&copy, &text[..end])?;
+    Ok(copy)
+}
 
 /// The seed's free fall to t = 0.2 (first bounce at t = 0.1005): driver and scene file agree,
 /// and the scene file's run follows the exact solution.
