@@ -484,7 +484,7 @@ fn restart_mismatch(dir: &Path) -> anyhow::Result<Vec<Check>> {
     run_binary("free_fall", &["--tmax", "0.001", "--out", "ff", "--quiet"], dir)?;
     run_binary(
         "hopper",
-        &["--particles", "40", "--open-time", "0.005", "--tmax", "0.01", "--out", "hop", "--quiet"],
+        &["--particles", "400", "--open-time", "0.005", "--tmax", "0.01", "--out", "hop", "--quiet"],
         dir,
     )?;
     let ff_scene = example("free_fall");
@@ -498,7 +498,7 @@ fn restart_mismatch(dir: &Path) -> anyhow::Result<Vec<Check>> {
             vec![
                 "hop/hopper.restart was written by the hopper driver, not by free_fall",
                 "hopper --outlet 5",
-                "--particles 40",
+                "--particles 400",
                 "--restart hop/hopper.restart",
             ],
         ),
@@ -506,7 +506,7 @@ fn restart_mismatch(dir: &Path) -> anyhow::Result<Vec<Check>> {
             "hopper given its restart with other options",
             "hopper",
             vec!["--particles", "60", "--open-time", "0.005", "--restart", "hop/hopper.restart", "--out", "x"],
-            vec!["with other scene options", "--particles 40 (this run: 60)"],
+            vec!["with other scene options", "--particles 400 (this run: 60)"],
         ),
         (
             "free_fall given a scene's restart",

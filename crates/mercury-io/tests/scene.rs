@@ -77,6 +77,53 @@ fn random_fill_places_non_overlapping_particles_inside_the_region_reproducibly()
     assert_ne!(a.particles().position(), c.particles().position(), "another seed, another fill");
 }
 
+/// The random fill's decisions are those of testing every candidate (with its periodic
+/// images) against every particle placed before it: the fill's cell grid only narrows the
+/// search. The reference here does the brute-force test with the fill's own draws.
+#[test]
+fn random_fill_places_what_a_test_against_every_particle_places() {
+    use rand::{RngExt, SeedableRng};
+    let text = format!(
+        "{}[[particle]]\nposition = [0.05, 0.05, 0.05]\nradius = 0.01\n\
+         [[wall]]\nkind = \"infinite\"\nnormal = [0, 0, -1]\nposition = -0.02\n\
+         [[random_fill]]\nmin = [0, 0, 0]\nmax = [0.1, 0.1, 0.1]\ncount = 700\nradius_min = 0.002\nradius_max = 0.005\nseed = 9\n",
+        HEAD.replace("max = [0.1, 0.1, 0.1]", "max = [0.1, 0.1, 0.1]\nperiodic = [\"x\", \"y\"]")
+    );
+    let b = build(&text);
+    let got: Vec<(DVec3, f64)> =
+        b.sim.particles().position().iter().zip(b.sim.particles().radius()).map(|(x, r)| (*x, *r)).skip(1).collect();
+    // The reference: the same draws, each candidate tested against every earlier particle.
+    let mut all = vec![(DVec3::splat(0.05), 0.01)];
+    let mut rng = mercury_core::Pcg64::seed_from_u64(9);
+    let (lo, hi, len) = (DVec3::ZERO, DVec3::splat(0.1), DVec3::splat(0.1));
+    let wall = mercury_core::geometry::Wall::infinite(DVec3::NEG_Z, -0.02).unwrap();
+    while all.len() < 701 {
+        let r = 0.002 + (0.005 - 0.002) * rng.random::<f64>();
+        let mut x = DVec3::ZERO;
+        for a in 0..3 {
+            x[a] = lo[a] + r + (hi[a] - lo[a] - 2.0 * r) * rng.random::<f64>();
+        }
+        if wall.shape.distance(x) < r {
+            continue; // inside the wall (z < 0.02)
+        }
+        let free = all.iter().all(|&(y, s)| {
+            (-1..=1).all(|i| {
+                (-1..=1).all(|j| {
+                    let mut img = x;
+                    img.x += i as f64 * len.x;
+                    img.y += j as f64 * len.y;
+                    (y - img).length() >= s + r
+                })
+            })
+        });
+        if free {
+            all.push((x, r));
+        }
+    }
+    assert_eq!(got.len(), 700);
+    assert!(got == all[1..], "the fill differs from the brute-force reference");
+}
+
 #[test]
 fn random_fill_avoids_earlier_particles_walls_and_periodic_images() {
     let text = format!(

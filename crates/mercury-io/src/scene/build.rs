@@ -683,6 +683,103 @@ struct Laws<'a> {
     adhesion: &'a Option<AdhesionDef>,
 }
 
+/// The particles of a random fill and those before it, by cell, for the overlap test: the
+/// cells of the domain and one layer around it in a flat array (a linked list per cell),
+/// any other cell hashed. Cells are `h` wide (at least the largest diameter), wider when the
+/// domain would need more than about 4 cells per particle; a candidate is tested against the
+/// particles of its cell and the adjacent ones, which hold every particle it can touch.
+struct FillGrid {
+    origin: DVec3,
+    h: f64,
+    n: [i64; 3],
+    head: Vec<u32>,
+    next: Vec<u32>,
+    outside: HashMap<[i64; 3], Vec<u32>>,
+}
+
+impl FillGrid {
+    const NONE: u32 = u32::MAX;
+
+    fn new(origin: DVec3, max: DVec3, h: f64, particles: usize) -> Self {
+        let budget = 4 * particles as u64 + (1 << 20);
+        let mut h = h;
+        let cells = |h: f64| -> [i64; 3] {
+            // Cells -1 ..= floor(extent / h) + 1 along each axis.
+            let e = (max - origin) / h;
+            [e.x, e.y, e.z].map(|x| if x.is_finite() { x.floor().clamp(0.0, 1e9) as i64 + 3 } else { 1 << 40 })
+        };
+        while cells(h).iter().try_fold(1u64, |a, &c| a.checked_mul(c as u64)).is_none_or(|t| t > budget) {
+            h *= 1.25;
+        }
+        let n = cells(h);
+        Self {
+            origin,
+            h,
+            n,
+            head: vec![Self::NONE; (n[0] * n[1] * n[2]) as usize],
+            next: Vec::with_capacity(particles),
+            outside: HashMap::new(),
+        }
+    }
+
+    fn key(&self, x: DVec3) -> [i64; 3] {
+        let c = (x - self.origin) / self.h;
+        [c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64]
+    }
+
+    fn slot(&self, c: [i64; 3]) -> Option<usize> {
+        let i = [c[0] + 1, c[1] + 1, c[2] + 1];
+        (0..3).all(|a| (0..self.n[a]).contains(&i[a])).then(|| ((i[0] * self.n[1] + i[1]) * self.n[2] + i[2]) as usize)
+    }
+
+    /// Adds particle `j` (the next index) at `x`.
+    fn add(&mut self, x: DVec3, j: u32) {
+        let c = self.key(x);
+        match self.slot(c) {
+            Some(s) => {
+                self.next.push(self.head[s]);
+                self.head[s] = j;
+            }
+            None => {
+                self.next.push(Self::NONE);
+                self.outside.entry(c).or_default().push(j);
+            }
+        }
+    }
+
+    /// Whether `hit` holds for a particle in the cell of `y` or an adjacent one (in z only
+    /// with `three`).
+    fn any_near(&self, y: DVec3, three: bool, hit: impl Fn(u32) -> bool) -> bool {
+        let c = self.key(y);
+        let dz = if three { -1..=1 } else { 0..=0 };
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dzz in dz.clone() {
+                    let k = [c[0] + dx, c[1] + dy, c[2] + dzz];
+                    match self.slot(k) {
+                        Some(s) => {
+                            let mut j = self.head[s];
+                            while j != Self::NONE {
+                                if hit(j) {
+                                    return true;
+                                }
+                                j = self.next[j as usize];
+                            }
+                        }
+                        None if !self.outside.is_empty()
+                            && self.outside.get(&k).is_some_and(|l| l.iter().any(|&j| hit(j))) =>
+                        {
+                            return true;
+                        }
+                        None => {}
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
 /// A fill's progress report: `(field, placed, total)`.
 type FillProgress<'a> = dyn FnMut(&str, u64, u64) + 'a;
 
@@ -1640,31 +1737,24 @@ impl<'a> Builder<'a> {
                 ));
             }
         }
-        // Everything placed so far, in a grid of cells 2 r_max wide.
+        let count = d.count;
+        if count > 50_000_000 {
+            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {count}")));
+        }
+        // Everything placed so far, in a grid of cells at least 2 r_max wide.
         let existing = sim.particles();
-        let mut all: Vec<(DVec3, f64)> =
-            existing.position().iter().zip(existing.radius()).map(|(x, r)| (*x, *r)).collect();
+        let mut all: Vec<(DVec3, f64)> = Vec::with_capacity(existing.len() + count as usize);
+        all.extend(existing.position().iter().zip(existing.radius()).map(|(x, r)| (*x, *r)));
         let r_big = all.iter().map(|a| a.1).fold(rmax, f64::max);
-        let h = 2.0 * r_big;
-        let origin = sim.domain_min();
-        let cell = |x: DVec3| -> [i64; 3] {
-            let c = (x - origin) / h;
-            [c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64]
-        };
-        let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        let mut grid = FillGrid::new(sim.domain_min(), sim.domain_max(), 2.0 * r_big, all.len() + count as usize);
         for (i, (x, _)) in all.iter().enumerate() {
-            grid.entry(cell(*x)).or_default().push(i);
+            grid.add(*x, i as u32);
         }
         let per = sim.periodicity().periodic;
         let len = sim.domain_max() - sim.domain_min();
         let walls = sim.walls().to_vec();
         let mut rng = Pcg64::seed_from_u64(d.seed.unwrap_or(0));
-        let count = d.count;
-        if count > 50_000_000 {
-            return Err(cx.err(&p.key("count"), format!("expected at most 5e7 particles, got {count}")));
-        }
         sim.reserve_particles(count as usize);
-        all.reserve(count as usize);
         for k in 0..count {
             let mut placed = None;
             for _ in 0..attempts {
@@ -1676,30 +1766,27 @@ impl<'a> Builder<'a> {
                 if walls.iter().any(|w| w.shape.distance(x) < r) {
                     continue;
                 }
-                // Periodic images of the candidate near a periodic face.
-                let mut images = vec![x];
+                // Periodic images of the candidate (across each periodic face).
+                let mut images = [DVec3::ZERO; 27];
+                images[0] = x;
+                let mut n_images = 1;
                 for a in 0..axes {
                     if per[a] {
-                        let n = images.len();
-                        for m in 0..n {
+                        let before = n_images;
+                        for m in 0..before {
                             for sgn in [-1.0, 1.0] {
                                 let mut y = images[m];
                                 y[a] += sgn * len[a];
-                                images.push(y);
+                                images[n_images] = y;
+                                n_images += 1;
                             }
                         }
                     }
                 }
-                let overlaps = images.iter().any(|y| {
-                    let c = cell(*y);
-                    let dz = if three { -1..=1 } else { 0..=0 };
-                    (-1..=1).any(|dx| {
-                        (-1..=1).any(|dy| {
-                            dz.clone().any(|dzz| {
-                                grid.get(&[c[0] + dx, c[1] + dy, c[2] + dzz])
-                                    .is_some_and(|list| list.iter().any(|&j| (all[j].0 - *y).length() < all[j].1 + r))
-                            })
-                        })
+                let overlaps = images[..n_images].iter().any(|y| {
+                    grid.any_near(*y, three, |j| {
+                        let (xj, rj) = all[j as usize];
+                        (xj - *y).length() < rj + r
                     })
                 });
                 if !overlaps {
@@ -1716,7 +1803,7 @@ impl<'a> Builder<'a> {
                     ),
                 ));
             };
-            grid.entry(cell(x)).or_default().push(all.len());
+            grid.add(x, all.len() as u32);
             all.push((x, r));
             let q = Particle::new(x, r).with_species(s).with_velocity(v);
             sim.add_particle(q).map_err(|e| cx.err(p, e.to_string()))?;
