@@ -503,7 +503,13 @@ fn restart_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
     run("elastic_collision", &a, &["--restitution", "0.8", "--tmax", "6e-5"])?;
     let r = read_restart(&a.join("elastic_collision.restart"))?;
     let in_contact = !r.sim.pair_contacts().is_empty();
-    run("elastic_collision", &a, &["--restart", "elastic_collision.restart", "--tmax", "1.5e-4"])?;
+    // The continued run is given the options it was written with (a driver refuses its own
+    // restart under other scene options).
+    run(
+        "elastic_collision",
+        &a,
+        &["--restitution", "0.8", "--restart", "elastic_collision.restart", "--tmax", "1.5e-4"],
+    )?;
     run("elastic_collision", &b, &["--restitution", "0.8", "--tmax", "1.5e-4"])?;
     Ok(vec![
         Check::new("restart_collision", "restart written in mid-contact", format!("{in_contact}"), "true", in_contact),

@@ -698,8 +698,48 @@ fn signals(dir: &Path) -> anyhow::Result<Vec<Check>> {
             // A driver's restart: `mercury resume` continues the particles alone when asked.
             run_binary("mercury", &["resume", &format!("{NAME}.restart"), "--without-hooks", "--quiet"], &d)?;
         }
-        checks.extend(compare_runs(g, &format!("SIG{sig}, resumed by {resume_with}"), &d, &reference)?);
+        let what = format!("SIG{sig}, resumed by {resume_with}");
+        if resume_with == "driver" {
+            checks.extend(compare_runs(g, &what, &d, &reference)?);
+        } else {
+            checks.extend(compare_without_hooks(g, &what, &d, &reference)?);
+        }
     }
+    Ok(checks)
+}
+
+/// [`compare_runs`] for a driver's run continued by `mercury resume --without-hooks`: the
+/// restart's MercuryDPM content and mercury's own sections equal the uninterrupted run's
+/// byte for byte, and it holds none of the hooks' sections (which the uninterrupted run's
+/// has: the run is no longer the driver's); the other files are identical.
+fn compare_without_hooks(g: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
+    let other = Scene { files: &["data", "ene"], ..COOLING };
+    let mut checks = compare_scene_runs(&other, g, what, a, b)?;
+    let (fa, fb) = (a.join(format!("{NAME}.restart")), b.join(format!("{NAME}.restart")));
+    let mismatch =
+        compare_files_exact(&crate::scene_cases::mercury_part(&fa)?, &crate::scene_cases::mercury_part(&fb)?)?;
+    checks.push(Check::new(
+        g,
+        format!("{what}: .restart without the hooks' sections = uninterrupted run's"),
+        match &mismatch {
+            None => "identical".to_string(),
+            Some(m) => format!("differs: {m:?}"),
+        },
+        "identical bytes",
+        mismatch.is_none(),
+    ));
+    let sections = |f: &Path| -> anyhow::Result<Vec<String>> {
+        let r = mercury::io::read_restart(f)?;
+        Ok(r.extras.sections.iter().map(|s| s.name().to_string()).collect())
+    };
+    let (sa, sb) = (sections(&fa)?, sections(&fb)?);
+    checks.push(Check::new(
+        g,
+        format!("{what}: the restart holds no hook section (the uninterrupted run's: {})", sb.join(", ")),
+        format!("[{}]", sa.join(", ")),
+        "none, and the uninterrupted run's has [run]",
+        sa.is_empty() && sb.iter().any(|s| s == "run"),
+    ));
     Ok(checks)
 }
 

@@ -95,7 +95,7 @@ const ALL: [&str; 4] = ["data", "fstat", "ene", "restart"];
 /// A copy of restart file `path` without the hooks' sections of its trailing block (beside
 /// it, as `NAME.restart.mercurydpm`): the MercuryDPM content and mercury's own sections
 /// (`RESERVED_SECTIONS`, written before any other section), for comparing two restarts.
-fn mercury_part(path: &Path) -> anyhow::Result<PathBuf> {
+pub(crate) fn mercury_part(path: &Path) -> anyhow::Result<PathBuf> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut end = text.len();
     if let Some(marker) = text.find("\nmercury restart ") {
