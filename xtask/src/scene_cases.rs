@@ -53,7 +53,12 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
     let mut checks = Vec::new();
     for ext in exts {
         let file = format!("{stem}.{ext}");
-        let (a, b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        let (mut a, mut b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        if *ext == "restart" {
+            // Without the hooks' sections: they say who wrote the run (the driver and its
+            // options, or the scene file and its text), which differs by design.
+            (a, b) = (mercury_part(&a)?, mercury_part(&b)?);
+        }
         let check = match fpdiff::compare_files_exact(&a, &b)? {
             None => {
                 let lines = std::fs::read_to_string(&a)?.lines().count();
@@ -88,6 +93,28 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
 }
 
 const ALL: [&str; 4] = ["data", "fstat", "ene", "restart"];
+
+/// A copy of restart file `path` without the hooks' sections of its trailing block (beside
+/// it, as `NAME.restart.mercurydpm`): the MercuryDPM content and mercury's own sections
+/// (`RESERVED_SECTIONS`, written before any other section), for comparing two restarts.
+pub(crate) fn mercury_part(path: &Path) -> anyhow::Result<PathBuf> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut end = text.len();
+    if let Some(marker) = text.find("\nmercury restart ") {
+        let mut at = marker + 1;
+        for line in text[marker + 1..].split_inclusive('\n') {
+            let name = line.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']'));
+            if name.is_some_and(|n| !mercury::io::RESERVED_SECTIONS.contains(&n)) {
+                end = at;
+                break;
+            }
+            at += line.len();
+        }
+    }
+    let copy = path.with_extension("restart.mercurydpm");
+    std::fs::write(&copy, &text[..end])?;
+    Ok(copy)
+}
 
 /// The seed's free fall to t = 0.2 (first bounce at t = 0.1005): driver and scene file agree,
 /// and the scene file's run follows the exact solution.

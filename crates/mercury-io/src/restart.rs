@@ -25,7 +25,9 @@
 //! [walls]              the walls exactly (n . r = p planes, motion, activity window, clock)
 //! [particles]          what a particle line cannot say: invInertia, xi, fixed (exceptions)
 //! [interactions]       per interaction: the normal/tangential force split, image, history
-//! [NAME]               sections added by other code ([`RestartSection`])
+//! [NAME]               sections added by other code ([`RestartSection`]) and the hooks'
+//!                      state (`[run]`, `[scene.toml]`, `[scene.actions]`, `[chute]`, ...;
+//!                      see `state_io`)
 //! ```
 //!
 //! Every number is written with the fewest digits that read back to the identical `f64`
@@ -73,7 +75,7 @@ const MARKER_WORDS: [&str; 2] = ["mercury", "restart"];
 
 /// The trailing block's sections that this crate writes and reads itself; other code cannot
 /// use these names.
-pub const RESERVED_SECTIONS: [&str; 5] = ["settings", "species", "walls", "particles", "interactions"];
+pub const RESERVED_SECTIONS: [&str; 5] = mercury_core::RESERVED_SECTION_NAMES;
 
 fn v3(v: DVec3) -> String {
     format!("{} {} {}", x(v.x), x(v.y), x(v.z))
@@ -449,10 +451,31 @@ pub fn write_restart_with(
     o.push_str(&particle_extras);
     o.push_str("[interactions]\n");
     o.push_str(&exact_interactions);
-    for s in &extras.sections {
-        let _ = writeln!(o, "[{}]", s.name);
+    // Other code's sections, then the hooks' state (scene actions, accumulators, writer; see
+    // `state_io`). A hook section set since the file was read replaces the extras' section of
+    // that name (drivers pass a restart's extras on, so both hold it); one only read is
+    // written only when the extras do not have it.
+    let hooks = sim.hook_state();
+    let write_hook = |o: &mut String, name: &str, s: &mercury_core::Section| {
+        let _ = writeln!(o, "[{name}]");
         for l in &s.lines {
-            let _ = writeln!(o, "{}", l.text);
+            let _ = writeln!(o, "{}", crate::state_io::encode_line(l));
+        }
+    };
+    for s in &extras.sections {
+        match hooks.section(&s.name).filter(|h| h.origin.is_none()) {
+            Some(h) => write_hook(&mut o, &s.name, h),
+            None => {
+                let _ = writeln!(o, "[{}]", s.name);
+                for l in &s.lines {
+                    let _ = writeln!(o, "{}", l.text);
+                }
+            }
+        }
+    }
+    for (name, h) in hooks.iter() {
+        if extras.section(name).is_none() {
+            write_hook(&mut o, name, h);
         }
     }
     o
@@ -1254,6 +1277,8 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             same_lines(path, &body_walls, expected.lines(), "[walls]")?;
         }
     }
+    // The sections of other code are also the hooks' state (read by `Hooks::restore_state`).
+    sim.set_hook_state(crate::state_io::hook_state_from(path, &trailing.foreign)?);
     let extras = RestartExtras { sections: trailing.foreign, mercurydpm: mdpm };
     Ok(Restart { sim, settings, file_lengths: settings_block.file_lengths, extras, source, notes })
 }
