@@ -381,7 +381,11 @@ fn check_and_run_cover_the_rolling_dashpot() {
     let gamma = 0.9 / 1e-5 * m / 10.0;
     let from = "normal = { law = \"linear\", stiffness = 1e3, dissipation = 0.01 }\n";
     let to = format!("{from}rolling = {{ dissipation = {gamma}, coefficient = 0.1 }}\n");
-    let out = ok(&check_edited(&dir, from, &to));
+    // `check` prints the analysis and, like `run`, refuses the scene (exit 1).
+    let o = check_edited(&dir, from, &to);
+    assert_eq!(o.status.code(), Some(1), "check refuses what run refuses: {}", stderr(&o));
+    assert!(stderr(&o).contains("rolling dashpot"), "{}", stderr(&o));
+    let out = stdout(&o);
     // Rolling without torsion: labelled by its parts (MercuryDPM's class would be
     // LinearViscoelasticFrictionSpecies, with torsion zero).
     assert!(out.contains("\"sand\": LinearViscoelasticRollingSpecies"), "{out}");
