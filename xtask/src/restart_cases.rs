@@ -14,6 +14,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use mercury::DVec3;
+use mercury::check::{exceeds, nan_max};
 use mercury::core::Simulation;
 use mercury::geometry::WallShape;
 use mercury::io::{RestartSource, parse_restart, write_restart_with};
@@ -96,7 +97,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         let plane = |point: DVec3, q: [f64; 4], n: DVec3, pos: f64| -> Option<String> {
             let a = quaternion_axis(q);
             let off = (a.dot(point) - pos).abs();
-            (rel(a, n) > 1e-12 || off > 1e-12 * pos.abs().max(1.0))
+            (exceeds(rel(a, n), 1e-12) || exceeds(off, 1e-12 * pos.abs().max(1.0)))
                 .then(|| format!("wall {k}: plane n {a} . x = {} against n {n} . x = {pos}", a.dot(point)))
         };
         if w.type_name != m.shape.name() || w.species != m.species as u64 {
@@ -117,7 +118,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
                 }
             }
             WallShape::Axisymmetric(a) => {
-                if rel(quaternion_axis(w.orientation), a.axis()) > 1e-12 || w.position != a.origin() {
+                if exceeds(rel(quaternion_axis(w.orientation), a.axis()), 1e-12) || w.position != a.origin() {
                     bad.push(format!("wall {k}: axis {} through {}", quaternion_axis(w.orientation), w.position));
                 }
                 let halves = a.profile().half_planes();
@@ -184,7 +185,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
     for (k, it) in view.interactions.iter().enumerate() {
         let Some(&ip) = index.get(&it.p) else { continue };
         sum[ip] += it.force;
-        scale = scale.max(it.force.length());
+        scale = nan_max(scale, it.force.length());
         let (xp, rp) = (p.position()[ip], p.radius()[ip]);
         if it.wall {
             on_wall[it.i as usize] -= it.force;
@@ -201,7 +202,7 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         let half = 0.5 * (rp + p.radius()[ii] - dist);
         if let Some(cp) = it.contact_point {
             let expected = xp + (xi - xp) / dist * (rp - half);
-            if (cp - expected).length() > 1e-9 * rp {
+            if exceeds((cp - expected).length(), 1e-9 * rp) {
                 bad.push(format!("interaction {k}: contact point {cp}, expected {expected}"));
             }
         }
@@ -212,12 +213,12 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
         }
         let expected = sim.gravity() / p.inv_mass()[i] + sum[i];
         let f = view.particles[i].force;
-        if (f - expected).length() > 1e-9 * scale.max(f.length()).max(f64::MIN_POSITIVE) {
+        if exceeds((f - expected).length(), 1e-9 * nan_max(scale, f.length()).max(f64::MIN_POSITIVE)) {
             bad.push(format!("particle id {}: force {f}, gravity + interactions {expected}", view.particles[i].id));
         }
     }
     for (k, (w, f)) in view.walls.iter().zip(&on_wall).enumerate() {
-        if (w.force - *f).length() > 1e-9 * scale.max(f64::MIN_POSITIVE) {
+        if exceeds((w.force - *f).length(), 1e-9 * scale.max(f64::MIN_POSITIVE)) {
             bad.push(format!("wall {k}: force {}, minus its interactions {f}", w.force));
         }
     }

@@ -19,6 +19,7 @@
 
 mod fstat;
 mod info;
+mod memory;
 mod plot;
 mod progress;
 mod resume;

@@ -7,14 +7,17 @@ use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
 use mercury::driver::{
-    Announce, DriverArgs, OutputFile, SimArgs, add_file, start_line, summary_line, track_line, wrote_line,
+    Announce, DriverArgs, OutputFile, RunWriter, SCENE_TEXT_SECTION, SimArgs, add_file, check_continued_tmax,
+    save_hook_state, start_line, summary_line, track_line, wrote_line,
 };
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::fmt::{Num, count, num, sig, vector};
-use mercury::io::scene::BuiltScene;
-use mercury::io::scene::read_scene_with;
-use mercury::io::{FileOutput, FileSpec, TrackOutput, VtkOutput, read_restart};
-use mercury::{Dimension, Output, Simulation};
+use mercury::io::scene::{BuiltScene, SceneHooks, read_scene_with};
+use mercury::io::{
+    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, VtkFormat, VtkOutput,
+    parse_scene, read_restart,
+};
+use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
 
 use crate::expect_extension;
 use crate::progress::Progress;
@@ -53,11 +56,48 @@ pub(crate) struct CheckArgs {
     pub set: SetArgs,
 }
 
-fn load(path: &Path, set: &SetArgs) -> anyhow::Result<BuiltScene> {
+fn read(path: &Path, set: &SetArgs) -> anyhow::Result<Scene> {
     expect_extension(path, "toml", "a scene file")?;
     // The messages are complete: no error chain (it would repeat the OS error).
-    let scene = read_scene_with(path, &set.set).map_err(|e| anyhow::anyhow!("{e}"))?;
-    scene.build().map_err(|e| anyhow::anyhow!("{e}"))
+    read_scene_with(path, &set.set).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+fn build(scene: &Scene, quiet: bool) -> anyhow::Result<BuiltScene> {
+    crate::memory::guard_scene(scene)?;
+    let mut progress = crate::progress::SetupProgress::new(quiet);
+    scene.build_with(&mut |what, done, total| progress.update(what, done, total)).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// The commands that continue a stopped run, given its restart file.
+pub(crate) type ResumeCommands = dyn Fn(&Path) -> Vec<String>;
+
+/// A run of scene actions, new or continued, ready to go (`mercury run`, `mercury resume`).
+pub(crate) struct SceneRun {
+    /// The run's name (file names, message prefix).
+    pub name: String,
+    /// The simulation.
+    pub sim: Simulation,
+    /// The files' settings.
+    pub settings: OutputSettings,
+    /// The files' lengths at the restart point (a continued run).
+    pub lengths: Option<FileLengths>,
+    /// What the restart file holds beyond the run (other code's sections, MercuryDPM content),
+    /// passed on to the new restart files; the hooks' fresh sections replace theirs.
+    pub extras: RestartExtras,
+    /// The scene's actions (none: a restart written by no scene, continued as it is).
+    pub hooks: Option<SceneHooks>,
+    /// ParaView output.
+    pub vtk: Option<VtkFormat>,
+    /// `NAME.track`: particle ids and steps between records.
+    pub track: Option<(Vec<u64>, u64)>,
+    /// The `--set` overrides applied (printed when the run starts).
+    pub sets: Vec<String>,
+    /// The output folder.
+    pub dir: PathBuf,
+    /// Print nothing but errors.
+    pub quiet: bool,
+    /// The commands that continue the run after a fault or a signal, given the restart file.
+    pub resume: Box<ResumeCommands>,
 }
 
 /// `mercury run SCENE.toml [--set KEY=VALUE]... [driver options]`: every option of the
@@ -68,20 +108,37 @@ fn load(path: &Path, set: &SetArgs) -> anyhow::Result<BuiltScene> {
 pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let common = &args.common;
     common.threads.apply().map_err(anyhow::Error::from_boxed)?;
-    let BuiltScene { sim, settings, vtk, mut hooks, track: scene_track, .. } = load(&args.scene, &args.set)?;
-    // `--restart`: the state comes from the restart file, the scene's actions (species
-    // changes still to come) from the scene file.
-    // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
-    // that wrote it, which a `--tmax` may have shortened).
-    let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths, restart_extras) = match &common.restart {
+    let scene = read(&args.scene, &args.set)?;
+    // `--restart`: the state comes from the restart file, the scene's actions still to come
+    // (and their state at the restart point, from the restart's sections) from the scene.
+    let (mut sim, mut settings, lengths, mut hooks, vtk, restart_extras, scene_track) = match &common.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
+            if !common.quiet {
+                for note in &r.notes {
+                    eprintln!("{}: {note}", path.display());
+                }
+            }
+            check_scene_restart(&scene, &args.scene, path, &r.sim)?;
+            let (hooks, vtk) = scene.hooks_for_restart(&mut r.sim).map_err(|e| anyhow::anyhow!("{e}"))?;
+            // The scene's tmax applies to a continued run too (the restart holds the tmax of
+            // the run that wrote it, which a `--tmax` may have shortened).
+            let scene_tmax = scene.file.tmax;
             r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {}", Num(scene_tmax)))?;
-            (r.sim, r.settings, r.file_lengths, r.extras)
+            let track =
+                scene.file.track.as_ref().map(|t| (t.ids.clone(), t.every.unwrap_or(r.settings.data.save_count)));
+            (r.sim, r.settings, r.file_lengths, hooks, vtk, r.extras, track)
         }
-        None => (sim, settings, None, Default::default()),
+        None => {
+            let b = build(&scene, common.quiet)?;
+            (b.sim, b.settings, None, b.hooks, b.vtk, RestartExtras::default(), b.track)
+        }
     };
+    RunWriter::Scene { path: args.scene.display().to_string() }.record(sim.hook_state_mut());
+    sim.hook_state_mut().set_text(SCENE_TEXT_SECTION, scene.text());
+    if let Some(t) = common.sim.tmax {
+        check_continued_tmax(&sim, t, common.restart.as_deref()).map_err(anyhow::Error::msg)?;
+    }
     let mut extras = Vec::new();
     if hooks.has_profile() {
         extras.push(OutputFile::Profile);
@@ -106,31 +163,85 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
         (None, None) => PathBuf::from("out").join(&name),
     };
-    let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files =
-        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
     // The command line's `--vtk` / `--vtk-format` win over the scene's `[output]`.
     let vtk = common.vtk.format().or(vtk);
+    let track = common.track_request(scene_track, settings.data.save_count);
+    let run = SceneRun {
+        name,
+        sim,
+        settings,
+        lengths,
+        extras: restart_extras,
+        hooks: Some(hooks),
+        vtk,
+        track,
+        sets: args.set.set.clone(),
+        dir,
+        quiet: common.quiet,
+        // The command line as given, with `--restart` the file just written: every option
+        // that changes the run (`--tmax`, `--files`, `--set`, ...) carries over.
+        resume: Box::new(|restart: &Path| vec![faults::driver_resume_command("mercury", restart)]),
+    };
+    execute(run)
+}
+
+/// Refuses to continue a restart file under `scene` when the file says it was written by a
+/// driver, or by a scene that differs from `scene` (its text is stored in the restart).
+fn check_scene_restart(scene: &Scene, scene_path: &Path, restart: &Path, sim: &Simulation) -> anyhow::Result<()> {
+    let file = restart.display();
+    match RunWriter::read(sim.hook_state())? {
+        None => Ok(()),
+        Some(w @ RunWriter::Driver { .. }) => anyhow::bail!(
+            "{file} was written by the driver `{}`, not by a scene file: continue it with `{} --restart {file}`",
+            w.command(),
+            w.command()
+        ),
+        Some(RunWriter::Scene { path }) => {
+            let Some(text) = sim.hook_state().text(SCENE_TEXT_SECTION) else { return Ok(()) };
+            let stored =
+                parse_scene(&text, Path::new(&path)).map_err(|e| anyhow::anyhow!("{file}: the stored scene: {e}"))?;
+            let differ = stored.differences(scene);
+            if differ.is_empty() {
+                return Ok(());
+            }
+            anyhow::bail!(
+                "{} differs from the scene {file} was written from ({path}, stored in the restart) in: {}; a \
+                 continued run would not be the run that stopped. Continue it with `mercury resume {file}` (the \
+                 stored scene), or start {} afresh",
+                scene_path.display(),
+                differ.join(", "),
+                scene_path.display()
+            )
+        }
+    }
+}
+
+/// Runs `run` to its end (or a fault or signal), writes the scene's own files and reports.
+pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
+    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, vtk, track, sets, dir, quiet, resume } = run;
+    let vtk_spec = FileSpec::every(settings.data.save_count);
+    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(extras);
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
     };
-    let mut track = match common.track_request(scene_track, files.settings().data.save_count) {
+    let mut track = match track {
         Some((ids, every)) => Some(TrackOutput::new(&dir, &name, ids, every)?),
         None => None,
     };
-    if !common.quiet {
+    let (has_profile, has_discharge) = hooks.as_ref().map_or((false, false), |h| (h.has_profile(), h.has_discharge()));
+    if !quiet {
         eprintln!(
             "{name}: {}, {}, {}",
             count(sim.particles().len(), "particle"),
             count(sim.walls().len(), "wall"),
             start_line(&sim)
         );
-        for o in &args.set.set {
+        for o in &sets {
             eprintln!("{name}: --set {o}");
         }
         let mut files = files.settings().describe(vtk_out.is_some());
-        for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
+        for (on, ext) in [(has_profile, "profile"), (has_discharge, "discharge")] {
             if on {
                 add_file(&mut files, &format!(".{ext} at the end"));
             }
@@ -139,8 +250,20 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             add_file(&mut files, &track_line(t));
         }
         eprintln!("{name}: output: {files}");
+        if sim.is_restarted() && sim.time() >= sim.time_max() {
+            eprintln!(
+                "{name}: t = {} has reached tmax = {}: no step to run (give --tmax to run further)",
+                Num(sim.time()),
+                Num(sim.time_max())
+            );
+        }
     }
     let interrupt = Interrupt::install()?;
+    let mut no_hooks = NoHooks;
+    let scene_hooks: &mut dyn Hooks = match hooks.as_mut() {
+        Some(h) => h,
+        None => &mut no_hooks,
+    };
     let result = {
         let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
         if let Some(v) = vtk_out.as_mut() {
@@ -150,32 +273,35 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             outputs.push(t);
         }
         let mut sinks = Outputs(outputs);
-        let mut progress = Progress::new(&mut sinks, &sim, common.quiet);
-        let mut announce = Announce { name: &name, quiet: common.quiet, inner: &mut hooks };
+        let mut progress = Progress::new(&mut sinks, &sim, quiet);
+        let mut announce = Announce { name: &name, quiet, inner: &mut *scene_hooks };
         let mut guarded = StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
         sim.solve(&mut guarded, &mut SkipFinalOnSignal { inner: &mut progress, interrupt: &interrupt })
     };
+    save_hook_state(&mut sim, scene_hooks);
     let restart_path = files.path("restart");
-    let resume = || {
-        let vtk = if vtk_out.is_some() { " --vtk" } else { "" };
-        // The same overrides, so that the scene's actions still to come are the same.
-        let sets: String = args.set.set.iter().map(|o| format!(" --set '{o}'")).collect();
-        vec![format!(
-            "mercury run {}{sets} --restart {} --out {}{vtk}",
-            args.scene.display(),
-            restart_path.display(),
-            dir.display()
-        )]
-    };
-    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume())
+    let summary = match faults::finish_run(&name, result, &interrupt, &sim, &mut files, &resume(&restart_path))
         .map_err(anyhow::Error::from_boxed)?
     {
         faults::RunEnd::Completed(s) => s,
         faults::RunEnd::Stopped(code) => return Ok(Some(code)),
     };
+    let report = |files: &FileOutput, track: &Option<TrackOutput>| {
+        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
+        eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+        if let Some(t) = track {
+            eprintln!("{name}: wrote {}", t.path().display());
+        }
+    };
+    let Some(hooks) = hooks else {
+        if !quiet {
+            report(&files, &track);
+        }
+        return Ok(None);
+    };
     let discharge = hooks.write_discharge(&dir, &name)?;
     let profile = hooks.write_profile(&dir, &name)?;
-    if !common.quiet {
+    if !quiet {
         let (inserted, removed, mass) = hooks.boundary_totals();
         if inserted > 0 || removed > 0 {
             eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {})", Num(mass));
@@ -190,22 +316,26 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             }
             None => {}
         }
-        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
-        eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
-        if let Some(t) = &track {
-            eprintln!("{name}: wrote {}", t.path().display());
-        }
+        report(&files, &track);
     }
     Ok(None)
 }
 
 /// `mercury check SCENE.toml [--set KEY=VALUE]... [--tmax T] [--dt DT] [--integrator NAME]
-/// [--escape POLICY]`: validates the scene (with the options applied as `mercury run` would)
-/// and prints what will be simulated.
+/// [--escape POLICY]`: validates the scene (with the options applied as `mercury run` would),
+/// prints what will be simulated, and runs every test `mercury run` makes before its first
+/// step ([`Simulation::check_before_run`]: time step, particles inside the domain and not
+/// inside walls or each other, ...), failing where `mercury run` would refuse.
 pub(crate) fn check_command(args: &CheckArgs) -> anyhow::Result<()> {
-    let mut built = load(&args.scene, &args.set)?;
+    let path = &args.scene;
+    let scene = read(path, &args.set)?;
+    let mut built = build(&scene, false)?;
     args.sim.apply(&mut built.sim).map_err(anyhow::Error::from_boxed)?;
-    print!("{}", describe(&args.scene, &args.set.set, &built));
+    print!("{}", describe(path, &args.set.set, &built));
+    let BuiltScene { sim, hooks, .. } = &mut built;
+    sim.check_before_run(hooks)
+        .map_err(|e| anyhow::anyhow!("{}: `mercury run` would refuse this scene: {e}", path.display()))?;
+    println!("  pre-run checks: passed (the checks `mercury run` makes before its first step)");
     Ok(())
 }
 

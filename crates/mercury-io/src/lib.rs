@@ -16,6 +16,9 @@
 //! - [`TrackOutput`] ([`track`]): chosen particles' state every N steps (`NAME.track`).
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
+//! - [`state_io`]: the hooks' state (scene actions still to come, accumulators, who wrote
+//!   the run) as `[name]` sections of the restart file's trailing block, with
+//!   [`StateWriter`] / [`StateReader`] for their lines.
 //!
 //! **Architecture invariant:** this is the only crate that defines file schemas. Errors name
 //! the file, the line and the field.
@@ -33,6 +36,7 @@ mod read;
 mod restart;
 pub mod scene;
 mod species_io;
+pub mod state_io;
 pub mod track;
 pub mod vtk;
 mod wall_io;
@@ -48,6 +52,7 @@ pub use restart::{
     write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
+pub use state_io::{StateReader, StateWriter};
 pub use track::{TrackOutput, read_track};
 pub use vtk::{VtkFormat, VtkOutput};
 

@@ -11,9 +11,11 @@
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
+//! - [`check`]: NaN-propagating maxima for the error accumulations of checks.
 //! - [`fmt`]: numbers for people (four significant digits, no `-0`), used by every message.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
+//! - [`memory`]: the memory guard (a run's estimated memory against what the machine has).
 //!
 //! ```no_run
 //! use mercury::prelude::*;
@@ -47,9 +49,11 @@
 
 pub mod driver;
 pub mod faults;
+pub mod memory;
 #[cfg(feature = "plot")]
 pub mod plot;
 
+pub use mercury_check as check;
 pub use mercury_contact as contact;
 pub use mercury_core as core;
 pub use mercury_fmt as fmt;
@@ -60,8 +64,8 @@ pub use mercury_post as post;
 
 pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, SpeciesTable};
 pub use mercury_core::{
-    BoxError, CoreError, Dimension, Energies, EscapePolicy, Hooks, Integrator, NoHooks, NoOutput, Output, OutputEvent,
-    Particle, Particles, RunSummary, Simulation, SolveError,
+    BoxError, CoreError, Dimension, Energies, EscapePolicy, HookState, Hooks, Integrator, NoHooks, NoOutput, Output,
+    OutputEvent, Particle, Particles, RunSummary, Simulation, SolveError,
 };
 pub use mercury_core::{
     DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, OpeningSnapshot,
@@ -79,8 +83,9 @@ pub mod prelude {
         reduced_mass,
     };
     pub use mercury_core::{
-        BoxError, Dimension, EscapePolicy, Hooks, Integrator, NoHooks, NoOutput, Particle, Simulation, particle_mass,
+        BoxError, Dimension, EscapePolicy, HookState, Hooks, Integrator, NoHooks, NoOutput, Particle, Simulation,
+        particle_mass,
     };
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
-    pub use mercury_io::{FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput};
+    pub use mercury_io::{FileOutput, FileSpec, OutputSettings, StateReader, StateWriter, VtkFormat, VtkOutput};
 }

@@ -77,6 +77,8 @@ mod locate;
 mod overrides;
 pub mod schema;
 
-pub use build::{BuiltScene, Scene, SceneHooks, parse_scene, parse_scene_with, read_scene, read_scene_with};
+pub use build::{
+    BuiltScene, SCENE_SECTION, Scene, SceneHooks, parse_scene, parse_scene_with, read_scene, read_scene_with,
+};
 pub use locate::{FieldPath, Seg};
 pub use overrides::Override;
