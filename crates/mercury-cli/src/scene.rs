@@ -231,12 +231,12 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
     };
     let (has_profile, has_discharge) = hooks.as_ref().map_or((false, false), |h| (h.has_profile(), h.has_discharge()));
     if !quiet {
-        eprintln!(
-            "{name}: {}, {}, {}",
-            count(sim.particles().len(), "particle"),
-            count(sim.walls().len(), "wall"),
-            start_line(&sim)
-        );
+        let (n, w) = (count(sim.particles().len(), "particle"), count(sim.walls().len(), "wall"));
+        if sim.is_restarted() {
+            eprintln!("{name}: {}; {n}, {w}", start_line(&sim));
+        } else {
+            eprintln!("{name}: {n}, {w}, {}", start_line(&sim));
+        }
         for o in &sets {
             eprintln!("{name}: --set {o}");
         }

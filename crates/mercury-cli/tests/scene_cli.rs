@@ -566,7 +566,7 @@ fn check_fails_where_run_would_refuse() {
     let dir = fresh_dir("check-refuses");
     type Case<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a [&'a str]);
     let cases: [Case; 3] = [
-        ("unstable", &[("time_step = 1e-5", "time_step = 2e-4")], &["time step 2e-4 is above the stability limit"]),
+        ("unstable", &[("time_step = 1e-5", "time_step = 2e-4")], &["time step 0.0002 is above the stability limit"]),
         (
             "in_wall",
             &[(
@@ -579,7 +579,7 @@ fn check_fails_where_run_would_refuse() {
         (
             "same_point",
             &[("position = [-0.00199, 0, 0.001]", "position = [0.00199, 0, 0.001]")],
-            &["before the first step", "particles id 1 and id 2", "overlap by 2.000"],
+            &["before the first step", "particles id 1 and id 2", "overlap by 2 of the smaller radius"],
         ),
     ];
     for (name, edits, needles) in cases {
