@@ -445,7 +445,8 @@ mod tests {
         }
         assert!(text.contains("FAIL [wide]"), "{text}");
         assert!(text.contains("case_39 (1)") && text.contains("target/fulltest/report.txt"), "{text}");
-        assert_eq!(text.lines().last(), Some("41 passed, 1 failed"));
+        // The soft check is reported apart, not counted (issue 16).
+        assert_eq!(text.lines().last(), Some("40 passed, 1 failed"));
         // The full table is as wide as it needs to be.
         assert!(r.render().lines().any(|l| l.chars().count() > WIDTH));
     }
