@@ -738,7 +738,9 @@ impl Scene {
     }
 
     /// The scene's text as run: the file's, with the `--set` overrides applied (what a
-    /// restart stores, so that `mercury resume` rebuilds the same actions).
+    /// restart stores, so that `mercury resume` rebuilds the same actions). Not the field
+    /// `text`, which is the file's own text (for error lines).
+    #[allow(clippy::misnamed_getters)]
     pub fn text(&self) -> &str {
         &self.effective
     }
