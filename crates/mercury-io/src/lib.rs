@@ -12,6 +12,10 @@
 //! - [`read_scene`] ([`scene`]): TOML scene files, validated and built into a `Simulation`.
 //! - [`flows`]: the discharge curve (`NAME.discharge`) and depth profiles (`NAME.profile`)
 //!   of the flow drivers.
+//! - [`cg`]: coarse-grained fields (`NAME.stat`, `.vti` + `.pvd`) and the in-run
+//!   [`cg::CgOutput`]; [`snapshots`]: `.data` + `.fstat` records as `mercury_cg::Snapshot`s;
+//!   [`binary`]: mercury's binary particle file (`.mbin`); [`trajectory`]: extended XYZ and
+//!   LAMMPS dump files for VMD and OVITO, and the sink writing them during a run.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //!
@@ -20,6 +24,8 @@
 
 #![deny(missing_docs)]
 
+pub mod binary;
+pub mod cg;
 mod error;
 pub mod flows;
 pub mod formats;
@@ -29,7 +35,9 @@ mod parse;
 mod read;
 mod restart;
 pub mod scene;
+pub mod snapshots;
 mod species_io;
+pub mod trajectory;
 pub mod vtk;
 mod wall_io;
 
@@ -42,6 +50,7 @@ pub use restart::{
     FileLengths, Restart, WRITER, parse_restart, read_restart, write_restart, write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
+pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error.

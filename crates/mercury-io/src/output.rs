@@ -63,7 +63,7 @@ impl FileSpec {
         Self { kind: FileKind::NoFile, save_count: 1, last_saved: None }
     }
 
-    fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
+    pub(crate) fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
         self.kind == FileKind::OneFile
             && self.last_saved != Some(nsteps)
             && (event == OutputEvent::Final || nsteps.is_multiple_of(self.save_count))
