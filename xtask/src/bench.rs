@@ -354,3 +354,81 @@ pub fn reduced(steps: u64) -> anyhow::Result<()> {
         Ok(())
     })
 }
+
+/// `cargo xtask bench cg`: the cost of one coarse-graining pass (`mercury_cg::Coarse::add`)
+/// over one state of the fcc scene (N = 4 cells^3 compressed spheres, 12 contacts each)
+/// on 3D grids, against particles, points and width; and the cost of coarse-graining a run
+/// in-run (`mercury::io::cg::CgOutput`) against writing the `.data` + `.fstat` records it
+/// replaces, on the same run.
+pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
+    use mercury::cg::{CgSettings, Coarse, Grid, KernelKind, Snapshot};
+    let o = FccOptions { cells, rho: 1.5027, steps, threads: 1, frictionless: false, reference_kernels: false };
+    let mut sim = fcc_scene(&o)?;
+    sim.set_time_max(1.5 * sim.time_step())?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let t0 = Instant::now();
+    let snap = Snapshot::from_simulation(&sim);
+    println!(
+        "cg: N = {}, {} contacts, snapshot taken in {:.3} s",
+        snap.particles.len(),
+        snap.contacts.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    let side = sim.domain_max().x;
+    let runs: [(usize, KernelKind, f64); 6] = [
+        (46, KernelKind::Gauss, 0.5),
+        (46, KernelKind::Lucy, 1.5),
+        (46, KernelKind::Lucy, 3.0),
+        (46, KernelKind::Heaviside, 1.5),
+        (23, KernelKind::Lucy, 1.5),
+        (92, KernelKind::Lucy, 1.5),
+    ];
+    for (n, kind, w) in runs {
+        let grid = Grid::new(DVec3::ZERO, DVec3::splat(side), [n, n, n])?;
+        let mut acc = Coarse::new(CgSettings::new(grid, kind, w))?;
+        let t = Instant::now();
+        acc.add(&snap)?;
+        let secs = t.elapsed().as_secs_f64();
+        println!(
+            "cg: {n}^3 = {} points, {} width {w} (cut-off {}): {secs:.3} s",
+            n * n * n,
+            kind.name(),
+            acc.kernel().cutoff()
+        );
+    }
+    // In-run: the same scene, `steps` steps, a record every steps/10 steps.
+    let every = (steps / 10).max(1);
+    let dir = std::env::temp_dir().join(format!("mercury-cg-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let time = |label: &str, out: &mut dyn mercury::core::Output| -> anyhow::Result<f64> {
+        let mut sim = fcc_scene(&o)?;
+        sim.set_time_max((steps as f64 - 0.5) * sim.time_step())?;
+        let t = Instant::now();
+        sim.solve(&mut NoHooks, out)?;
+        let secs = t.elapsed().as_secs_f64();
+        println!("cg: in-run, {steps} steps, a record every {every}: {label}: {secs:.3} s");
+        Ok(secs)
+    };
+    let none = time("no output", &mut NoOutput)?;
+    let mut files = {
+        let mut s = OutputSettings::none();
+        s.data = FileSpec::every(every);
+        s.fstat = FileSpec::every(every);
+        FileOutput::new(&dir, "bench", s)?
+    };
+    let written = time(".data + .fstat", &mut files)?;
+    let grid = Grid::new(DVec3::ZERO, DVec3::splat(sim.domain_max().x), [20, 20, 20])?;
+    let mut cgo = mercury::io::cg::CgOutput::new(
+        &dir,
+        "bench",
+        CgSettings::new(grid, KernelKind::Lucy, 1.5),
+        FileSpec::every(every),
+        0.0,
+        false,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let cg = time("in-run CG (20^3 points, Lucy 1.5)", &mut cgo)?;
+    println!("cg: output cost over the bare run: files {:.3} s, in-run CG {:.3} s", written - none, cg - none);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}

@@ -52,6 +52,7 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::stability_cases::cases());
     all.extend(crate::flow_cases::cases());
     all.extend(crate::output_cases::cases());
+    all.extend(crate::cg_cases::cases());
     all
 }
 

@@ -24,6 +24,7 @@
 pub mod bench;
 pub mod cargo_test;
 pub mod cases;
+pub mod cg_cases;
 pub mod chart;
 pub mod contact_cases;
 pub mod fault_cases;

@@ -45,6 +45,15 @@ enum BenchCmd {
         #[arg(long, hide = true)]
         reference_kernels: bool,
     },
+    /// Coarse-graining: one pass over the fcc scene's state, and in-run CG against files.
+    Cg {
+        /// Lattice cells per side (N = 4 cells^3; 29: 97556 spheres).
+        #[arg(long, default_value_t = 29)]
+        cells: usize,
+        /// Steps of the in-run comparison.
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+    },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
     Scaling {
         /// Particle counts.
@@ -154,6 +163,13 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Bench { which: BenchCmd::Cg { cells, steps } } => match xtask::bench::cg(cells, steps) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Bench { which: BenchCmd::Reduced { steps } } => match xtask::bench::reduced(steps) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {

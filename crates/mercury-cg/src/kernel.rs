@@ -65,6 +65,17 @@ const GL_WEIGHTS: [f64; 8] = [
     0.027_152_459_411_754_09,
 ];
 
+/// The 16 nodes and weights of Gauss-Legendre quadrature on [-1, 1] (exact for
+/// polynomials up to degree 31).
+pub fn gauss_legendre_16() -> [(f64, f64); 16] {
+    let mut out = [(0.0, 0.0); 16];
+    for k in 0..8 {
+        out[2 * k] = (-GL_NODES[k], GL_WEIGHTS[k]);
+        out[2 * k + 1] = (GL_NODES[k], GL_WEIGHTS[k]);
+    }
+    out
+}
+
 /// A kernel of one kind and width in `dim` resolved dimensions (0 to 3), with its
 /// normalisation precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]

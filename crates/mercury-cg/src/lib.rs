@@ -35,7 +35,7 @@ mod snapshot;
 
 pub use fields::{COLUMNS, CgFields, Column, FieldInfo, Full, NRAW, NVALUES, Raw, SYM_PAIRS, Sym};
 pub use grid::Grid;
-pub use kernel::{GAUSS_CUTOFF, Kernel, KernelKind};
+pub use kernel::{GAUSS_CUTOFF, Kernel, KernelKind, gauss_legendre_16};
 pub use snapshot::{SnapContact, SnapParticle, Snapshot};
 
 use fields::raw;
@@ -276,6 +276,36 @@ fn items(s: &Snapshot, fixed: FixedMode) -> Result<Items, CgError> {
     Ok(Items { p, l, c })
 }
 
+/// The periodic lengths along the resolved axes of `s` (0 along the others); errors when a
+/// 2D scene's z is resolved or the cut-off exceeds half a periodic length.
+fn check_snapshot(kernel: &Kernel, width: f64, axes: &[usize], s: &Snapshot) -> Result<[f64; 3], CgError> {
+    let mut period = [0.0; 3];
+    for &a in axes {
+        if s.dimension == Dimension::Two && a == 2 {
+            return Err(CgError::Snapshot {
+                time: s.time,
+                message: "a 2D scene has no z to resolve: average over z (nz = 0)".into(),
+            });
+        }
+        if s.periodic[a] {
+            let l = s.domain_max[a] - s.domain_min[a];
+            if !(kernel.cutoff() <= 0.5 * l) {
+                return Err(CgError::range(
+                    "width",
+                    width,
+                    format!(
+                        "a cut-off ({}) at most half the periodic length along {} ({l})",
+                        kernel.cutoff(),
+                        ["x", "y", "z"][a]
+                    ),
+                ));
+            }
+            period[a] = l;
+        }
+    }
+    Ok(period)
+}
+
 /// Accumulates snapshots into time-averaged fields on a grid.
 #[derive(Debug, Clone)]
 pub struct Coarse {
@@ -344,37 +374,9 @@ impl Coarse {
         self.time_max = f64::NAN;
     }
 
-    fn check_snapshot(&self, s: &Snapshot) -> Result<[f64; 3], CgError> {
-        let mut period = [0.0; 3];
-        for &a in &self.axes {
-            if s.dimension == Dimension::Two && a == 2 {
-                return Err(CgError::Snapshot {
-                    time: s.time,
-                    message: "a 2D scene has no z to resolve: average over z (nz = 0)".into(),
-                });
-            }
-            if s.periodic[a] {
-                let l = s.domain_max[a] - s.domain_min[a];
-                if !(self.kernel.cutoff() <= 0.5 * l) {
-                    return Err(CgError::range(
-                        "width",
-                        self.settings.width,
-                        format!(
-                            "a cut-off ({}) at most half the periodic length along {} ({l})",
-                            self.kernel.cutoff(),
-                            ["x", "y", "z"][a]
-                        ),
-                    ));
-                }
-                period[a] = l;
-            }
-        }
-        Ok(period)
-    }
-
     /// Adds one snapshot.
     pub fn add(&mut self, s: &Snapshot) -> Result<(), CgError> {
-        let period = self.check_snapshot(s)?;
+        let period = check_snapshot(&self.kernel, self.settings.width, &self.axes, s)?;
         let it = items(s, self.settings.fixed)?;
         let g = self.settings.grid;
         let c = self.kernel.cutoff();
@@ -517,10 +519,16 @@ impl Coarse {
 /// axes and periodic images are treated as in [`Coarse`]; `settings.grid` gives the averaged
 /// axes and their lengths (its resolution is not used).
 pub fn evaluate_at(settings: &CgSettings, s: &Snapshot, points: &[DVec3]) -> Result<Vec<Raw>, CgError> {
-    let acc = Coarse::new(CgSettings { grid: Grid { n: [1, 1, 1], ..settings.grid }, ..*settings })?;
-    let period = acc.check_snapshot(s)?;
+    if !(settings.width.is_finite() && settings.width > 0.0) {
+        return Err(CgError::range("width", settings.width, "a finite number > 0"));
+    }
+    let grid = settings.grid.validated()?;
+    let axes = grid.resolved();
+    let kernel = Kernel::new(settings.kernel, settings.width, axes.len());
+    let avg: f64 = (0..3).filter(|&a| grid.averaged[a]).map(|a| 1.0 / grid.averaged_length(a)).product();
+    let period = check_snapshot(&kernel, settings.width, &axes, s)?;
     let it = items(s, settings.fixed)?;
-    let (kernel, avg, axes) = (acc.kernel, acc.avg, &acc.axes);
+    let axes = &axes;
     let resolved = |v: DVec3| {
         let mut e = [0.0; 3];
         for (k, &a) in axes.iter().enumerate() {

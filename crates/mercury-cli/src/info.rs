@@ -162,6 +162,45 @@ fn pvd_info(path: &Path) -> anyhow::Result<Vec<String>> {
     Ok(out)
 }
 
+fn mbin_info(path: &Path) -> anyhow::Result<Vec<String>> {
+    let snaps = mercury::io::binary::read_binary(path)?;
+    let mut out =
+        vec![format!("{}: mercury binary particle file (exact particle and contact records)", path.display())];
+    out.push(format!("records: {}", snaps.len()));
+    let (Some(first), Some(last)) = (snaps.first(), snaps.last()) else {
+        return Ok(out);
+    };
+    out.push(format!("dimension: {}", if first.dimension == Dimension::Two { "2D" } else { "3D" }));
+    out.push(format!("time: {} (step {} .. {})", range(first.time, last.time), first.step, last.step));
+    let counts: Vec<usize> = snaps.iter().map(|s| s.particles.len()).collect();
+    let contacts: Vec<usize> = snaps.iter().map(|s| s.contacts.len()).collect();
+    let mm = |v: &[usize]| (v.iter().min().copied().unwrap_or(0), v.iter().max().copied().unwrap_or(0));
+    let (pmin, pmax) = mm(&counts);
+    out.push(if pmin == pmax { format!("particles: {pmax}") } else { format!("particles: {pmin} .. {pmax}") });
+    let (cmin, cmax) = mm(&contacts);
+    out.push(format!("contacts per record: {cmin} .. {cmax}"));
+    let mass: f64 = last.particles.iter().filter(|p| !p.fixed).map(|p| p.mass).sum();
+    out.push(format!("mass of the free particles (last record): {}", g(mass)));
+    let (lo, hi) = (first.domain_min, first.domain_max);
+    out.push(format!("domain: ({}, {}, {}) .. ({}, {}, {})", g(lo.x), g(lo.y), g(lo.z), g(hi.x), g(hi.y), g(hi.z)));
+    Ok(out)
+}
+
+fn stat_info(path: &Path) -> anyhow::Result<Vec<String>> {
+    let s = mercury::io::cg::read_stat(path)?;
+    let blocks = {
+        let mut t: Vec<u64> = s.rows.iter().map(|r| r[0].to_bits()).collect();
+        t.dedup();
+        t.len()
+    };
+    Ok(vec![
+        format!("{}: coarse-grained fields (MercuryCG .stat)", path.display()),
+        format!("settings: {}", s.header),
+        format!("columns: {}", s.names.len()),
+        format!("rows: {} in {blocks} blocks", s.rows.len()),
+    ])
+}
+
 /// `mercury info FILE`.
 pub(crate) fn info_command(path: &Path) -> anyhow::Result<()> {
     if !path.exists() {
@@ -174,8 +213,10 @@ pub(crate) fn info_command(path: &Path) -> anyhow::Result<()> {
         Some("restart") => restart_info(path)?,
         Some("vtu") => vtu_info(path)?,
         Some("pvd") => pvd_info(path)?,
+        Some("mbin") => mbin_info(path)?,
+        Some("stat") => stat_info(path)?,
         other => bail!(
-            "{}: unknown kind of file{}; expected .data, .ene, .fstat, .restart, .vtu or .pvd",
+            "{}: unknown kind of file{}; expected .data, .ene, .fstat, .restart, .vtu, .pvd, .mbin or .stat",
             path.display(),
             other.map(|e| format!(" '.{e}'")).unwrap_or_default()
         ),

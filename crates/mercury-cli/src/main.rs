@@ -5,6 +5,8 @@
 //!   `.restart`, `.vtu`, `.pvd`).
 //! - `mercury convert NAME.data --to vtk [--out DIR] [--binary]`: ParaView files from a
 //!   `.data` file.
+//! - `mercury cg NAME.data|NAME.mbin --grid NX,NY,NZ --width W`: coarse-grained fields
+//!   (MercuryCG's `.stat`, ParaView `.vti`).
 //! - `mercury resume FILE.restart [--tmax T] [--out DIR]`: continue a run, with a progress
 //!   bar on stderr.
 //!
@@ -14,6 +16,9 @@
 //!
 //! Every error is one line `error: ...` naming the file, with exit code 1.
 
+mod cg;
+mod cg_plot;
+mod convert;
 mod fstat;
 mod info;
 mod plot;
@@ -46,22 +51,27 @@ enum Command {
         /// The scene file
         scene: PathBuf,
     },
-    /// Plot the energies of a run (NAME.ene) against time, as SVG or PNG
+    /// Plot the energies of a run (NAME.ene) against time, or a coarse-grained profile
+    /// (NAME.stat: density and velocity against depth), as SVG or PNG
     Plot {
-        /// The energy file
+        /// The energy file (or a 1D .stat file)
         ene: PathBuf,
-        /// Output image (.svg or .png) [default: NAME.png beside the .ene file]
+        /// Output image (.svg or .png) [default: NAME.png beside the input]
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
+        /// Also draw this coarse-grained profile (a 1D .stat file) beside the energies
+        #[arg(long, value_name = "NAME.stat")]
+        cg: Option<PathBuf>,
     },
     /// Summarise an output file: .data, .ene, .fstat, .restart, .vtu or .pvd
     Info {
         /// The file
         file: PathBuf,
     },
-    /// Convert a .data file to ParaView files (NAME_N.vtu per record and NAME.pvd)
+    /// Convert a .data or .mbin file: to ParaView files (NAME_N.vtu per record and
+    /// NAME.pvd), MercuryDPM's .data and .fstat, VMD/OVITO trajectories or mercury's binary
     Convert {
-        /// The data file
+        /// The data file (.data, or .mbin)
         data: PathBuf,
         /// Target format
         #[arg(long, value_enum)]
@@ -75,6 +85,8 @@ enum Command {
     },
     /// Continue a run from its restart file, writing its files on (with a progress bar)
     Resume(resume::ResumeArgs),
+    /// Coarse-grained fields (MercuryCG) from NAME.data + NAME.fstat or NAME.mbin: NAME.stat
+    Cg(cg::CgArgs),
 }
 
 /// Conversion targets.
@@ -82,6 +94,16 @@ enum Command {
 enum Target {
     /// ParaView: VTK XML unstructured grids and a .pvd collection
     Vtk,
+    /// MercuryDPM's .data (from .mbin: byte for byte what the run's .data holds)
+    Data,
+    /// MercuryDPM's .fstat (from .mbin)
+    Fstat,
+    /// Extended XYZ (OVITO, ASE, VMD)
+    Xyz,
+    /// LAMMPS text dump (VMD, OVITO)
+    Dump,
+    /// mercury's binary particle and contact records (.mbin)
+    Mbin,
 }
 
 /// Checks that `path` ends in `.ext`.
@@ -122,9 +144,22 @@ fn run(cli: Cli) -> anyhow::Result<Option<u8>> {
     match cli.command {
         Command::Run(args) => scene::run_command(&args),
         Command::Check { scene } => scene::check_command(&scene).map(|()| None),
-        Command::Plot { ene, out } => plot::plot_command(&ene, out).map(|()| None),
+        Command::Plot { ene, out, cg } => plot::plot_command(&ene, out, cg.as_deref()).map(|()| None),
         Command::Info { file } => info::info_command(&file).map(|()| None),
         Command::Convert { data, to: Target::Vtk, out, binary } => convert(&data, out, binary).map(|()| None),
+        Command::Convert { data, to, out, .. } => {
+            use convert::SnapshotTarget as S;
+            use mercury::io::TrajectoryFormat as F;
+            let t = match to {
+                Target::Data => S::Data,
+                Target::Fstat => S::Fstat,
+                Target::Xyz => S::Trajectory(F::ExtXyz),
+                Target::Dump => S::Trajectory(F::LammpsDump),
+                _ => S::Trajectory(F::Binary),
+            };
+            convert::convert_snapshots(&data, t, out).map(|()| None)
+        }
+        Command::Cg(args) => cg::cg_command(&args).map(|()| None),
         Command::Resume(args) => resume::resume_command(&args),
     }
 }

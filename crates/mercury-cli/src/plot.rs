@@ -35,7 +35,7 @@ const SERIES: [Series; 5] = [
 
 /// A range that contains every finite value of `values`, padded by 5 % (or by 1 unit of
 /// the magnitude when all values are equal).
-fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) =
         values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if lo > hi {
@@ -50,7 +50,7 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Axis labels: plain numbers for moderate ranges, scientific notation otherwise.
-fn tick_label(v: f64, range: (f64, f64)) -> String {
+pub(crate) fn tick_label(v: f64, range: (f64, f64)) -> String {
     let m = range.0.abs().max(range.1.abs());
     if v == 0.0 {
         "0".into()
@@ -63,7 +63,11 @@ fn tick_label(v: f64, range: (f64, f64)) -> String {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, records: &[EneRecord], title: &str) -> Result<(), String>
+pub(crate) fn draw_energies<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    records: &[EneRecord],
+    title: &str,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -151,15 +155,25 @@ pub(crate) fn plot_energies(records: &[EneRecord], title: &str, out: &Path) -> a
     // Backends report a file they cannot create only when they present; try it first.
     std::fs::write(out, b"").with_context(|| format!("cannot write {}", out.display()))?;
     let result = match kind {
-        ImageKind::Svg => draw(&SVGBackend::new(out, SIZE).into_drawing_area(), records, title),
-        ImageKind::Png => draw(&BitMapBackend::new(out, SIZE).into_drawing_area(), records, title),
+        ImageKind::Svg => draw_energies(&SVGBackend::new(out, SIZE).into_drawing_area(), records, title),
+        ImageKind::Png => draw_energies(&BitMapBackend::new(out, SIZE).into_drawing_area(), records, title),
     };
     result.map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", out.display()))
 }
 
-/// `mercury plot NAME.ene [--out FILE]`.
-pub(crate) fn plot_command(ene: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
+/// `mercury plot NAME.ene [--out FILE] [--cg NAME.stat]` or `mercury plot NAME.stat`.
+pub(crate) fn plot_command(ene: &Path, out: Option<PathBuf>, cg: Option<&Path>) -> anyhow::Result<()> {
+    if ene.extension().and_then(|e| e.to_str()) == Some("stat") {
+        let out = out.unwrap_or_else(|| crate::cg_plot::default_out(ene));
+        return crate::cg_plot::plot_profile(ene, None, &out);
+    }
     expect_extension(ene, "ene", "an energy file")?;
+    if let Some(stat) = cg {
+        let records = read_ene(ene)?;
+        let out = out.unwrap_or_else(|| ene.with_extension("png"));
+        let title = format!("{}: energies", stem(ene)?);
+        return crate::cg_plot::plot_profile(stat, Some((&records, &title)), &out);
+    }
     let name = stem(ene)?;
     let records = read_ene(ene)?;
     if records.is_empty() {

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, OutputFile, non_negative_f64, select_files, wrote_line};
+use mercury::driver::{
+    Announce, OutputFile, describe_trajectories, non_negative_f64, select_files, trajectory_outputs, wrote_line,
+};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::scene::BuiltScene;
 use mercury::io::{FileOutput, FileSpec, VtkFormat, VtkOutput, read_restart, read_scene};
@@ -105,6 +107,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, None) => PathBuf::from("out").join(&name),
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
+    let mut trajectories = trajectory_outputs(args.files.as_deref(), &dir, &name, &settings);
     let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
     let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
@@ -120,7 +123,8 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             sim.time_max(),
             if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
         );
-        let mut files = files.settings().describe(vtk_out.is_some());
+        let mut files =
+            describe_trajectories(files.settings().describe(vtk_out.is_some()), &trajectories, files.settings());
         for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
             if on {
                 files = if files == "no files" { String::new() } else { files + ", " };
@@ -135,6 +139,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         if let Some(v) = vtk_out.as_mut() {
             outputs.push(v);
         }
+        outputs.extend(trajectories.iter_mut().map(|t| t as &mut dyn Output));
         let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
         let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };

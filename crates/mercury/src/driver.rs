@@ -6,7 +6,11 @@ use std::process::ExitCode;
 use mercury_core::{BoxError, EscapePolicy, Hooks, Integrator, Outputs, Simulation};
 
 use crate::faults;
-use mercury_io::{FileKind, FileOutput, FileSpec, OutputSettings, VtkFormat, VtkOutput, read_restart};
+use mercury_core::Output;
+use mercury_io::{
+    FileKind, FileOutput, FileSpec, OutputSettings, TrajectoryFormat, TrajectoryOutput, VtkFormat, VtkOutput,
+    read_restart,
+};
 
 /// Parses a finite number `>= 0` (for `--tmax`).
 pub fn non_negative_f64(s: &str) -> Result<f64, String> {
@@ -128,6 +132,12 @@ pub enum OutputFile {
     /// `NAME.discharge` (mass against time through an outlet: hopper, scenes with a
     /// `discharge`)
     Discharge,
+    /// `NAME.xyz`: extended XYZ trajectory (OVITO, ASE, VMD), at the `.data` interval
+    Xyz,
+    /// `NAME.dump`: LAMMPS text dump (VMD, OVITO), at the `.data` interval
+    Dump,
+    /// `NAME.mbin`: mercury's binary particle and contact records, at the `.data` interval
+    Mbin,
     /// No file
     None,
 }
@@ -142,6 +152,9 @@ impl OutputFile {
             Self::Restart => "restart",
             Self::Profile => "profile",
             Self::Discharge => "discharge",
+            Self::Xyz => "xyz",
+            Self::Dump => "dump",
+            Self::Mbin => "mbin",
             Self::None => "none",
         }
     }
@@ -157,8 +170,11 @@ pub fn select_files(list: &[OutputFile], extras: &[OutputFile], settings: &mut O
         return Err("--files: `none` cannot be combined with other files".into());
     }
     let core = [OutputFile::Data, OutputFile::Fstat, OutputFile::Ene, OutputFile::Restart];
-    if let Some(f) = list.iter().find(|f| **f != OutputFile::None && !core.contains(f) && !extras.contains(f)) {
-        let mut known: Vec<&str> = core.iter().chain(extras).map(|f| f.extension()).collect();
+    if let Some(f) = list
+        .iter()
+        .find(|f| **f != OutputFile::None && !core.contains(f) && !extras.contains(f) && !TRAJECTORIES.contains(f))
+    {
+        let mut known: Vec<&str> = core.iter().chain(extras).chain(&TRAJECTORIES).map(|f| f.extension()).collect();
         known.push("none");
         return Err(format!(
             "--files: this run writes no {} file; expected some of {}",
@@ -182,6 +198,40 @@ pub fn select_files(list: &[OutputFile], extras: &[OutputFile], settings: &mut O
         }
     }
     Ok(())
+}
+
+/// The per-record particle files any run can write besides MercuryDPM's (`--files xyz,dump,mbin`).
+pub const TRAJECTORIES: [OutputFile; 3] = [OutputFile::Xyz, OutputFile::Dump, OutputFile::Mbin];
+
+/// The sinks of the trajectory files a `--files` list names (extended XYZ, LAMMPS dump,
+/// binary), each at the `.data` file's interval (also when `.data` itself is off).
+pub fn trajectory_outputs(
+    list: Option<&[OutputFile]>,
+    dir: &std::path::Path,
+    name: &str,
+    settings: &OutputSettings,
+) -> Vec<TrajectoryOutput> {
+    let spec = FileSpec::every(settings.data.save_count);
+    let formats = [
+        (OutputFile::Xyz, TrajectoryFormat::ExtXyz),
+        (OutputFile::Dump, TrajectoryFormat::LammpsDump),
+        (OutputFile::Mbin, TrajectoryFormat::Binary),
+    ];
+    formats
+        .iter()
+        .filter(|(f, _)| list.is_some_and(|l| l.contains(f)))
+        .map(|&(_, format)| TrajectoryOutput::new(dir, name, format, spec))
+        .collect()
+}
+
+/// `files` (the line printed when a run starts) with the trajectory files appended.
+pub fn describe_trajectories(mut files: String, outputs: &[TrajectoryOutput], settings: &OutputSettings) -> String {
+    for t in outputs {
+        files = if files == "no files" { String::new() } else { files + ", " };
+        let ext = t.path().extension().and_then(|e| e.to_str()).unwrap_or("");
+        files.push_str(&format!(".{ext} every {} steps", settings.data.save_count));
+    }
+    files
 }
 
 /// Escape policies on the command line.
@@ -348,12 +398,13 @@ fn try_run(
     } else {
         None
     };
+    let mut trajectories = trajectory_outputs(args.files.as_deref(), &dir, &file_name, &settings);
     let interrupt = faults::Interrupt::install()?;
     if !args.quiet {
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
         eprintln!("{name}: {what}, running to t = {} with dt = {dt}", sim.time_max());
-        let mut files = settings.describe(args.vtk);
+        let mut files = describe_trajectories(settings.describe(args.vtk), &trajectories, &settings);
         for e in extras.iter().filter(|e| args.writes(**e)) {
             if files == "no files" {
                 files.clear();
@@ -367,12 +418,16 @@ fn try_run(
     let mut announce = Announce { name, quiet: args.quiet, inner: hooks };
     let result = {
         let mut guarded = faults::StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
-        match vtk.as_mut() {
-            Some(vtk) => {
-                let mut both = Outputs(vec![&mut out, vtk]);
-                sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut both, interrupt: &interrupt })
+        if vtk.is_none() && trajectories.is_empty() {
+            sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt })
+        } else {
+            let mut sinks: Vec<&mut dyn Output> = vec![&mut out];
+            if let Some(v) = vtk.as_mut() {
+                sinks.push(v);
             }
-            None => sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt }),
+            sinks.extend(trajectories.iter_mut().map(|t| t as &mut dyn Output));
+            let mut all = Outputs(sinks);
+            sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut all, interrupt: &interrupt })
         }
     };
     let restart_path = out.path("restart");

@@ -11,6 +11,8 @@
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
+//! - [`cg`]: coarse-grained fields (MercuryCG): density, velocity, stress, fabric,
+//!   temperature on grids, from files or a running simulation.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //!
@@ -35,6 +37,7 @@ pub mod faults;
 #[cfg(feature = "plot")]
 pub mod plot;
 
+pub use mercury_cg as cg;
 pub use mercury_contact as contact;
 pub use mercury_core as core;
 pub use mercury_geometry as geometry;
