@@ -514,8 +514,9 @@ impl Coarse {
     }
 }
 
-/// The raw fields of one snapshot at arbitrary `points` (by direct summation over every
-/// particle and contact, without a cell list: for checks and small point sets). Averaged
+/// The raw fields of one snapshot at arbitrary `points` (each particle and contact visits
+/// the points within its reach along the first resolved axis, found in a sorted index: for
+/// checks and irregular point sets). Averaged
 /// axes and periodic images are treated as in [`Coarse`]; `settings.grid` gives the averaged
 /// axes and their lengths (its resolution is not used).
 pub fn evaluate_at(settings: &CgSettings, s: &Snapshot, points: &[DVec3]) -> Result<Vec<Raw>, CgError> {
@@ -541,43 +542,82 @@ pub fn evaluate_at(settings: &CgSettings, s: &Snapshot, points: &[DVec3]) -> Res
         e
     };
     let mut out = vec![[0.0; NRAW]; points.len()];
-    for (r, &p) in out.iter_mut().zip(points) {
-        for q in &it.p {
-            let e = resolved(p - q.x);
-            let phi = kernel.value(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * avg;
-            for m in 0..11 {
-                r[m] += phi * q.inc[m];
-            }
-            for m in 0..6 {
-                r[raw::PARTICLE_SIZE + m] += phi * q.inc[11 + m];
+    // Points sorted along the first resolved axis: an item visits only those within its
+    // reach along it (and their periodic images).
+    let first = axes.first().copied();
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    if let Some(a) = first {
+        order.sort_by(|&i, &j| points[i][a].total_cmp(&points[j][a]));
+    }
+    let keys: Vec<f64> = order.iter().map(|&i| first.map_or(0.0, |a| points[i][a])).collect();
+    let c = kernel.cutoff();
+    let visit = |lo: f64, hi: f64, f: &mut dyn FnMut(usize)| match first {
+        None => order.iter().for_each(|&i| f(i)),
+        Some(a) => {
+            let l = period[a];
+            let shifts: &[f64] = if l > 0.0 { &[0.0, -1.0, 1.0] } else { &[0.0] };
+            for &sh in shifts {
+                let (a0, a1) = (lo - c + sh * l, hi + c + sh * l);
+                let k0 = keys.partition_point(|&x| x <= a0);
+                let k1 = keys.partition_point(|&x| x < a1);
+                order[k0..k1.max(k0)].iter().for_each(|&i| f(i));
             }
         }
-        for q in &it.l {
+    };
+    let along = |v: DVec3| first.map_or(0.0, |a| v[a]);
+    for q in &it.p {
+        let x = along(q.x);
+        visit(x, x, &mut |i| {
+            let e = resolved(points[i] - q.x);
+            let phi = kernel.value(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * avg;
+            if phi != 0.0 {
+                let r = &mut out[i];
+                for m in 0..11 {
+                    r[m] += phi * q.inc[m];
+                }
+                for m in 0..6 {
+                    r[raw::PARTICLE_SIZE + m] += phi * q.inc[11 + m];
+                }
+            }
+        });
+    }
+    for q in &it.l {
+        let (x0, x1) = (along(q.a), along(q.a + q.d));
+        let mut d = [0.0; 3];
+        for (k, &a) in axes.iter().enumerate() {
+            d[k] = q.d[a];
+        }
+        visit(x0.min(x1), x0.max(x1), &mut |i| {
             // The image of the segment nearest the point: the minimum image of the point seen
             // from the segment's midpoint, moved back to its start.
-            let mut d = [0.0; 3];
-            for (k, &a) in axes.iter().enumerate() {
-                d[k] = q.d[a];
-            }
-            let mut e = resolved(p - (q.a + 0.5 * q.d));
+            let mut e = resolved(points[i] - (q.a + 0.5 * q.d));
             for k in 0..3 {
                 e[k] += 0.5 * d[k];
             }
             let psi = kernel.line_integral(e, d) * avg;
-            for m in 0..9 {
-                r[raw::CONTACT_STRESS + m] += psi * q.inc[m];
+            if psi != 0.0 {
+                let r = &mut out[i];
+                for m in 0..9 {
+                    r[raw::CONTACT_STRESS + m] += psi * q.inc[m];
+                }
             }
-        }
-        for q in &it.c {
-            let e = resolved(p - q.c);
+        });
+    }
+    for q in &it.c {
+        let x = along(q.c);
+        visit(x, x, &mut |i| {
+            let e = resolved(points[i] - q.c);
             let phi = kernel.value(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * avg;
-            for m in 0..3 {
-                r[raw::INTERACTION_FORCE + m] += phi * q.inc[m];
+            if phi != 0.0 {
+                let r = &mut out[i];
+                for m in 0..3 {
+                    r[raw::INTERACTION_FORCE + m] += phi * q.inc[m];
+                }
+                for m in 0..6 {
+                    r[raw::FABRIC + m] += phi * q.inc[3 + m];
+                }
             }
-            for m in 0..6 {
-                r[raw::FABRIC + m] += phi * q.inc[3 + m];
-            }
-        }
+        });
     }
     Ok(out)
 }
