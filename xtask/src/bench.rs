@@ -374,6 +374,27 @@ pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
         snap.contacts.len(),
         t0.elapsed().as_secs_f64()
     );
+    // Writing one record: .data + .fstat text against the binary record (particles and
+    // contacts), into memory and then to a file.
+    let dir = std::env::temp_dir().join(format!("mercury-cg-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let t = Instant::now();
+    let mut text = String::new();
+    mercury::io::formats::write_data_record(&mut text, &sim);
+    let data_len = text.len();
+    mercury::io::formats::write_fstat_record(&mut text, &sim);
+    std::fs::write(dir.join("one.data+fstat"), &text)?;
+    let text_secs = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut bytes = Vec::new();
+    mercury::io::binary::write_record(&mut bytes, &Snapshot::from_simulation(&sim));
+    std::fs::write(dir.join("one.mbin"), &bytes)?;
+    let bin_secs = t.elapsed().as_secs_f64();
+    println!(
+        "cg: one record: .data {data_len} B + .fstat {} B written in {text_secs:.3} s; .mbin {} B (snapshot included) in {bin_secs:.3} s",
+        text.len() - data_len,
+        bytes.len()
+    );
     let side = sim.domain_max().x;
     let runs: [(usize, KernelKind, f64); 6] = [
         (46, KernelKind::Gauss, 0.5),
@@ -398,8 +419,6 @@ pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
     }
     // In-run: the same scene, `steps` steps, a record every steps/10 steps.
     let every = (steps / 10).max(1);
-    let dir = std::env::temp_dir().join(format!("mercury-cg-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
     let time = |label: &str, out: &mut dyn mercury::core::Output| -> anyhow::Result<f64> {
         let mut sim = fcc_scene(&o)?;
         sim.set_time_max((steps as f64 - 0.5) * sim.time_step())?;
