@@ -202,7 +202,7 @@ fn static_packing(dir: &Path) -> anyhow::Result<Vec<Check>> {
         let m_int = integrate(&nodes, &raw, |r| r[DENSITY]) * area;
         checks.push(Check::at_most(
             g,
-            &format!("{} w = {width}: int rho dV = total mass", kind.name()),
+            format!("{} w = {width}: int rho dV = total mass", kind.name()),
             ((m_int - mass) / mass).abs(),
             1e-12,
             "rel",
@@ -212,7 +212,7 @@ fn static_packing(dir: &Path) -> anyhow::Result<Vec<Check>> {
         let t_int = integrate(&nodes, &raw, |r| r[FORCE_Z]) * area;
         checks.push(Check::at_most(
             g,
-            &format!(
+            format!(
                 "{} w = {width}: floor traction int t_z dV = weight + sum (f + m g)_z (residual {:.2e} W)",
                 kind.name(),
                 net / weight
@@ -249,7 +249,7 @@ fn static_packing(dir: &Path) -> anyhow::Result<Vec<Check>> {
         }
         checks.push(Check::at_most(
             g,
-            &format!("{} w = {width}: sigma_zz(z) = int_z (rho g - t_z), 200 points, / (W/A)", kind.name()),
+            format!("{} w = {width}: sigma_zz(z) = int_z (rho g - t_z), 200 points, / (W/A)", kind.name()),
             worst / (weight / area),
             bound / weight,
             "rel",
@@ -383,7 +383,7 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
         }
         checks.push(Check::at_most(
             g,
-            &format!("{} w = {width}: z-average of sigma_zz, sigma_xz = virial", kind.name()),
+            format!("{} w = {width}: z-average of sigma_zz, sigma_xz = virial", kind.name()),
             worst,
             1e-12,
             "rel",
@@ -484,14 +484,14 @@ fn mass_balance(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(vec![
         Check::at_most(
             g,
-            &format!("|d rho/dt + div(rho v)| / max |d rho/dt|, d rho/dt over {} steps", 2 * res[1].0),
+            format!("|d rho/dt + div(rho v)| / max |d rho/dt|, d rho/dt over {} steps", 2 * res[1].0),
             res[1].1,
             1e-3,
             "",
         ),
         Check::at_least(
             g,
-            &format!("order in dt of the residual ({:.3e} -> {:.3e}, dt halved)", res[0].1, res[1].1),
+            format!("order in dt of the residual ({:.3e} -> {:.3e}, dt halved)", res[0].1, res[1].1),
             order,
             1.8,
             "",
@@ -621,7 +621,7 @@ fn cg_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
         let b = std::fs::read(dir.join(format!("back.{ext}")))?;
         checks.push(Check::new(
             g,
-            &format!("mercury convert run.mbin --to {ext} = the run's .{ext}, byte for byte"),
+            format!("mercury convert run.mbin --to {ext} = the run's .{ext}, byte for byte"),
             if a == b {
                 format!("{} bytes equal", a.len())
             } else {
@@ -731,7 +731,7 @@ fn cg_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
         checks.push(
             Check::new(
                 g,
-                &format!("mercury cg with {what}: exit 1 and a clear error"),
+                format!("mercury cg with {what}: exit 1 and a clear error"),
                 format!("exit {:?}", out.status.code()),
                 "exit 1",
                 ok,

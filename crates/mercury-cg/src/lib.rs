@@ -289,7 +289,7 @@ fn check_snapshot(kernel: &Kernel, width: f64, axes: &[usize], s: &Snapshot) -> 
         }
         if s.periodic[a] {
             let l = s.domain_max[a] - s.domain_min[a];
-            if !(kernel.cutoff() <= 0.5 * l) {
+            if kernel.cutoff().partial_cmp(&(0.5 * l)).is_none_or(|o| o == std::cmp::Ordering::Greater) {
                 return Err(CgError::range(
                     "width",
                     width,

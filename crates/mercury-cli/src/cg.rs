@@ -162,12 +162,7 @@ pub(crate) fn load_snapshots(
                     beside("restart").display()
                 ),
             };
-            let snaps = snapshots_from_records(
-                file,
-                &data,
-                fstat_path.as_deref().zip(frecs.as_deref()).map(|(p, r)| (p, r)),
-                &masses,
-            )?;
+            let snaps = snapshots_from_records(file, &data, fstat_path.as_deref().zip(frecs.as_deref()), &masses)?;
             let what = match &fstat_path {
                 Some(p) => format!("{} + {}", file.display(), p.display()),
                 None => format!("{} (no .fstat: no contact stress)", file.display()),
