@@ -39,8 +39,9 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub restart: Option<PathBuf>,
     /// Write only these files, overriding the scene's `[output] files`: a comma-separated
-    /// list of `data`, `fstat`, `ene`, `restart`, `profile`, `discharge` (the last two when
-    /// the scene has them), or `none`
+    /// list of `data`, `fstat`, `ene`, `restart`, `profile`, `discharge` (these two when
+    /// the scene has them), `xyz`, `dump`, `mbin` (trajectories, at the `.data` interval), or
+    /// `none`
     #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
     pub files: Option<Vec<OutputFile>>,
     /// Print nothing but errors (no progress bar)

@@ -159,7 +159,9 @@ fn run_writes_the_files_asked_for_and_no_other() {
     // Files this scene does not write, and `none` with a file.
     fails_with(
         &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"profile"]),
-        &["--files: this run writes no profile file; expected some of data, fstat, ene, restart, none"],
+        &[
+            "--files: this run writes no profile file; expected some of data, fstat, ene, restart, xyz, dump, mbin, none",
+        ],
     );
     fails_with(
         &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"none,ene"]),

@@ -87,9 +87,10 @@ pub struct DriverArgs {
     /// Save every N steps (all files), overriding the scene's intervals
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub save_count: Option<u64>,
-    /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`
-    /// and the driver's own (`profile`: chute, `discharge`: hopper), or `none` [default: the
-    /// driver's set, printed when the run starts]
+    /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`,
+    /// the driver's own (`profile`: chute, `discharge`: hopper) and the trajectories `xyz`,
+    /// `dump`, `mbin` (at the `.data` interval), or `none` [default: the driver's set, printed
+    /// when the run starts]
     #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
     pub files: Option<Vec<OutputFile>>,
     /// Print nothing but errors
@@ -556,7 +557,7 @@ mod tests {
         let e = select_files(&[OutputFile::Discharge], &[OutputFile::Profile], &mut s).unwrap_err();
         assert_eq!(
             e,
-            "--files: this run writes no discharge file; expected some of data, fstat, ene, restart, profile, none"
+            "--files: this run writes no discharge file; expected some of data, fstat, ene, restart, profile, xyz, dump, mbin, none"
         );
         let e = select_files(&[OutputFile::None, OutputFile::Ene], &[], &mut s).unwrap_err();
         assert_eq!(e, "--files: `none` cannot be combined with other files");
