@@ -12,8 +12,8 @@ use mercury_io::binary::{file_header, parse_binary, write_record};
 use mercury_io::formats::{write_data_record, write_fstat_record};
 use mercury_io::snapshots::{write_data_snapshot, write_fstat_snapshot};
 
-/// A few spheres with friction resting on a floor, one fixed, after some steps: contacts
-/// with particles, a fixed particle and the wall, spins and orientations.
+/// A few overlapping spheres with friction on a floor, one fixed, after ten steps: contacts
+/// between particles, with the fixed particle and with the wall.
 fn scene() -> Simulation {
     let mut sim = Simulation::new("bin");
     sim.set_domain(DVec3::ZERO, DVec3::new(3.0, 3.0, 5.0)).unwrap();
@@ -24,9 +24,10 @@ fn scene() -> Simulation {
     sim.add_particle(Particle::new(DVec3::new(1.0, 1.5, 0.5), 0.5).fixed()).unwrap();
     sim.add_particle(Particle::new(DVec3::new(1.95, 1.5, 0.52), 0.5).with_xi(2.5)).unwrap();
     sim.add_particle(Particle::new(DVec3::new(1.5, 1.5, 1.3), 0.45)).unwrap();
-    sim.add_particle(Particle::new(DVec3::new(2.95, 1.4, 0.6), 0.5)).unwrap();
+    sim.add_particle(Particle::new(DVec3::new(2.95, 1.4, 0.48), 0.5)).unwrap();
     sim.set_time_step(2e-4).unwrap();
-    sim.set_time_max(0.2).unwrap();
+    // Ten steps: the starting overlaps (three pairs and one wall contact) still touch.
+    sim.set_time_max(0.002).unwrap();
     sim.solve(&mut NoHooks, &mut NoOutput).unwrap();
     sim
 }
@@ -70,7 +71,8 @@ fn damaged_files_are_errors_naming_the_file() {
     let mut bytes = file_header().to_vec();
     write_record(&mut bytes, &Snapshot::from_simulation(&sim));
     let p = Path::new("run.mbin");
-    for cut in [3, 16, 40, bytes.len() - 1] {
+    // (16 bytes, the header alone, is a valid file without records.)
+    for cut in [3, 12, 20, 40, bytes.len() - 1] {
         let e = parse_binary(p, &bytes[..cut]).unwrap_err().to_string();
         assert!(e.starts_with("run.mbin"), "{e}");
     }
