@@ -699,8 +699,9 @@ fn cg_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
     // Bad input: each an error naming what is wrong, never a panic.
     let mut sim2 = packing(100, 2)?;
     sim2.set_time_max(2.0)?;
-    let mut s2 = OutputSettings::every(1000);
-    s2.fstat.save_count = 500;
+    // `.fstat` follows `.data`'s interval in one run, so the mismatched `.fstat` comes from a
+    // run of another interval.
+    let s2 = OutputSettings::every(500);
     let other = dir.join("other");
     let mut f2 = FileOutput::new(&other, "run", s2)?;
     sim2.solve(&mut NoHooks, &mut f2)?;

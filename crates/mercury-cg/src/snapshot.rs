@@ -2,6 +2,7 @@
 //! content of one record of mercury's binary file.
 
 use glam::{DQuat, DVec3};
+use mercury_core::contact::TangentialModel;
 use mercury_core::{Dimension, Partner, Simulation, particle_mass};
 
 /// One particle of a [`Snapshot`].
@@ -42,7 +43,8 @@ pub struct SnapContact {
     pub normal: DVec3,
     /// Normal overlap.
     pub overlap: f64,
-    /// Length of the tangential spring.
+    /// Length of the tangential spring as `.fstat` writes it: negative for spring-dashpot
+    /// sliding friction (MercuryDPM's `SlidingFrictionInteraction::getTangentialOverlap`).
     pub tangential_overlap: f64,
     /// Normal force on `i`, positive when repulsive.
     pub normal_force: f64,
@@ -114,11 +116,23 @@ impl Snapshot {
                     orientation: p.orientation()[i],
                     radius: p.radius()[i],
                     mass,
-                    xi: p.xi()[i],
+                    xi: p.info(i),
                 }
             })
             .collect();
         let details = if with_contacts { sim.contact_details() } else { Vec::new() };
+        let species = p.species();
+        // The sign `.fstat` gives the tangential spring (mercury_io::formats::write_fstat_record).
+        let deltat = |i: u32, partner: Partner, length: f64| {
+            let other = match partner {
+                Partner::Particle(j) => species[j as usize] as usize,
+                Partner::Wall(w) => sim.walls()[w as usize].species,
+            };
+            match sim.species().pair(species[i as usize] as usize, other).friction.tangential {
+                TangentialModel::Sliding(_) => -length,
+                _ => length,
+            }
+        };
         let contacts = details
             .iter()
             .map(|c| SnapContact {
@@ -127,7 +141,7 @@ impl Snapshot {
                 contact_point: c.contact_point,
                 normal: c.normal,
                 overlap: c.overlap,
-                tangential_overlap: c.tangential_overlap,
+                tangential_overlap: deltat(c.i, c.partner, c.tangential_overlap),
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
             })

@@ -68,13 +68,13 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     // The scene's tmax applies to a continued run too (the restart holds the tmax of the run
     // that wrote it, which a `--tmax` may have shortened).
     let scene_tmax = sim.time_max();
-    let (mut sim, mut settings, lengths) = match &args.restart {
+    let (mut sim, mut settings, lengths, restart_extras) = match &args.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
             r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
-            (r.sim, r.settings, r.file_lengths)
+            (r.sim, r.settings, r.file_lengths, r.extras)
         }
-        None => (sim, settings, None),
+        None => (sim, settings, None, Default::default()),
     };
     if let Some(t) = args.tmax {
         sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
@@ -109,7 +109,8 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let mut trajectories = trajectory_outputs(args.files.as_deref(), &dir, &name, &settings);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?;
+    let mut files =
+        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
     let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
@@ -296,7 +297,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     let _ = writeln!(s, "  species: {}", sim.species().len());
     for (i, sp) in sim.species().iter().enumerate() {
         let count = p.species().iter().filter(|&&x| x as usize == i).count();
-        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.kind(), sp.density);
+        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.label(), sp.density);
     }
     // Pairs that can touch: particle species with each other and with wall species.
     let smallest = smallest_by_species(sim);
@@ -305,7 +306,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     wall_species.sort_unstable();
     wall_species.dedup();
     let v = impact_speed(sim);
-    let mut pairs: Vec<(String, usize, usize, f64, f64)> = Vec::new();
+    let mut pairs: Vec<(String, usize, usize, f64, f64, bool)> = Vec::new();
     for (k, &a) in used.iter().enumerate() {
         let (ma, ra) = smallest[a].unwrap_or((f64::INFINITY, 0.0));
         for &bb in &used[k..] {
@@ -313,11 +314,11 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             if ma.is_infinite() && mb.is_infinite() {
                 continue;
             }
-            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb)));
+            pairs.push((format!("{}-{}", name(a), name(bb)), a, bb, reduced_mass(ma, mb), ra * rb / (ra + rb), false));
         }
         for &w in &wall_species {
             if ma.is_finite() {
-                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra));
+                pairs.push((format!("{}-wall({})", name(a), name(w)), a, w, ma, ra, true));
             }
         }
     }
@@ -327,11 +328,13 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     let mut tc_min = f64::INFINITY;
     let mut crit_min = f64::INFINITY;
-    for (label, a, bb, m, r) in &pairs {
+    // The limits `mercury run` enforces: every spring and dashpot of the pair's law.
+    let engine = sim.time_step_analysis();
+    for (label, a, bb, m, r, wall) in &pairs {
         let law = sim.species().pair(*a, *bb);
         let tc = if v > 0.0 { law.collision_time_at(*m, *r, v) } else { law.collision_time(*m) };
         let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
-        let crit = if v > 0.0 { law.critical_time_step_at(*m, *r, v) } else { law.critical_time_step(*m) };
+        let crit = engine.pairs.iter().find(|p| p.species == (*a, *bb, *wall));
         let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
             Ok(x) => format!("{x:.4e}"),
             Err(e) => format!("n/a ({e})"),
@@ -340,16 +343,16 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         let _ = writeln!(
             s,
             "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
-            law.kind(),
+            law.label(),
             show(&tc),
             e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| format!("{e:.6}")),
-            show(&crit)
+            crit.map_or_else(|| "n/a".to_string(), |p| format!("{:.4e} (set by the {})", p.limit, p.binding))
         );
         if let Ok(tc) = tc {
             tc_min = tc_min.min(tc);
         }
-        if let Ok(c) = crit {
-            crit_min = crit_min.min(c);
+        if let Some(p) = crit {
+            crit_min = crit_min.min(p.limit);
         }
     }
     if tc_min.is_finite() {

@@ -17,6 +17,7 @@
 
 mod block;
 pub mod boundaries;
+mod coincident;
 mod contacts;
 mod describe;
 mod error;
@@ -37,6 +38,7 @@ pub use boundaries::{
     DeletionBoundary, DeletionRegion, DischargeRecord, InsertionBoundary, InsertionRegion, OpeningSnapshot,
     RadiusDistribution,
 };
+pub use coincident::COINCIDENT_TOLERANCE;
 pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;
@@ -50,7 +52,7 @@ pub use solve::{
 };
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
-    RAYLEIGH_FRACTION, TimeStepAnalysis, rayleigh_time_of,
+    RAYLEIGH_FRACTION, TimeStepAnalysis, dashpot_limit, rayleigh_time_of,
 };
 
 pub use glam::{DQuat, DVec3};
