@@ -65,6 +65,8 @@ fn spawn(bin: &str, args: &[String], dir: &Path) -> anyhow::Result<Child> {
 /// A scene for the kill test.
 struct Scene {
     bin: &'static str,
+    /// The case's folder (under the case's own).
+    dir: &'static str,
     name: &'static str,
     args: fn(&str) -> Vec<String>,
     /// The files compared bit for bit.
@@ -72,14 +74,31 @@ struct Scene {
 }
 
 /// The periodic granular gas (no `.fstat`).
-const COOLING: Scene = Scene { bin: "free_cooling", name: NAME, args: scene, files: &["restart", "data", "ene"] };
+const COOLING: Scene =
+    Scene { bin: "free_cooling", dir: "free_cooling", name: NAME, args: scene, files: &["restart", "data", "ene"] };
 
 /// The seed's free fall (walls, wall contacts, all four files every 500 steps).
 const FREE_FALL: Scene = Scene {
     bin: "free_fall",
+    dir: "free_fall",
     name: "free_fall",
     args: |tmax| ["--tmax", tmax, "--out", ".", "--quiet"].iter().map(|s| s.to_string()).collect(),
     files: &["restart", "data", "fstat", "ene"],
+};
+
+/// The free fall with the trajectory and binary files besides the four (their lengths are in
+/// the restart's `fileLengths`: a resumed run cuts them back to the restart point).
+const FREE_FALL_TRAJECTORIES: Scene = Scene {
+    bin: "free_fall",
+    dir: "free_fall_trajectories",
+    name: "free_fall",
+    args: |tmax| {
+        ["--tmax", tmax, "--out", ".", "--quiet", "--files", "data,fstat,ene,restart,xyz,dump,mbin"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    },
+    files: &["restart", "data", "fstat", "ene", "xyz", "dump", "mbin"],
 };
 
 fn compare_runs(group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
@@ -168,7 +187,7 @@ fn kill_run(
 
 fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> anyhow::Result<Vec<Check>> {
     let g = if kills > 5 { "fault_kill_long" } else { "fault_kill" };
-    let dir = dir.join(sc.bin);
+    let dir = dir.join(sc.dir);
     let reference = dir.join("uninterrupted");
     let t0 = Instant::now();
     run_binary(sc.bin, &(sc.args)(tmax), &reference)?;
@@ -194,14 +213,14 @@ fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> any
         g,
         format!(
             "{}: SIGKILL during the run (seed {seed}, uninterrupted run {:.2} s, {tries} sequence(s))",
-            sc.bin,
+            sc.dir,
             wall.as_secs_f64()
         ),
         format!("{killed} killed at {moments}, {resumed} resumed"),
         format!("{kills} killed"),
         killed == kills,
     )];
-    checks.extend(compare_scene_runs(sc, g, &format!("{} killed and resumed", sc.bin), &killed_dir, &reference)?);
+    checks.extend(compare_scene_runs(sc, g, &format!("{} killed and resumed", sc.dir), &killed_dir, &reference)?);
     let leftovers: Vec<String> = std::fs::read_dir(&killed_dir)?
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().to_string())
@@ -209,7 +228,7 @@ fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> any
         .collect();
     checks.push(Check::new(
         g,
-        format!("{}: no temporary file left", sc.bin),
+        format!("{}: no temporary file left", sc.dir),
         if leftovers.is_empty() { "none".into() } else { leftovers.join(" ") },
         "none",
         leftovers.is_empty(),
@@ -220,6 +239,7 @@ fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> any
 fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut checks = kill_case(&COOLING, dir, 3, "1.5", 8)?;
     checks.extend(kill_case(&FREE_FALL, dir, 2, "1", 9)?);
+    checks.extend(kill_case(&FREE_FALL_TRAJECTORIES, dir, 2, "1", 10)?);
     Ok(checks)
 }
 

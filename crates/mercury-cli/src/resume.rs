@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mercury::core::Outputs;
-use mercury::driver::{Announce, VtkFormatArg, non_negative_f64};
+use mercury::driver::{Announce, VtkFormatArg, describe_trajectories, non_negative_f64};
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::io::{FileOutput, FileSpec, VtkOutput, read_restart};
 use mercury::{NoHooks, Output};
@@ -55,8 +55,10 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     let name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files =
-        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart.extras);
+    let mut files = FileOutput::new(&dir, &name, settings)?
+        .with_resume_lengths(lengths)?
+        .with_restart_extras(restart.extras)
+        .with_resumed_trajectories()?;
     let mut vtk =
         if args.vtk { Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(args.vtk_format.into())) } else { None };
     if !args.quiet {
@@ -68,7 +70,8 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
             sim.time_step(),
             sim.particles().len()
         );
-        eprintln!("{name}: output: {}", files.settings().describe(vtk.is_some()));
+        let described = files.settings().describe(vtk.is_some());
+        eprintln!("{name}: output: {}", describe_trajectories(described, files.trajectories(), files.settings()));
     }
     let interrupt = Interrupt::install()?;
     let result = {

@@ -108,9 +108,11 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, None) => PathBuf::from("out").join(&name),
     };
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut trajectories = trajectory_outputs(args.files.as_deref(), &dir, &name, &settings);
-    let mut files =
-        FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
+    let trajectories = trajectory_outputs(args.files.as_deref(), &dir, &name, &settings);
+    let mut files = FileOutput::new(&dir, &name, settings)?
+        .with_resume_lengths(lengths)?
+        .with_restart_extras(restart_extras)
+        .with_trajectories(trajectories)?;
     let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
@@ -126,7 +128,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() }
         );
         let mut files =
-            describe_trajectories(files.settings().describe(vtk_out.is_some()), &trajectories, files.settings());
+            describe_trajectories(files.settings().describe(vtk_out.is_some()), files.trajectories(), files.settings());
         for (on, ext) in [(hooks.has_profile(), "profile"), (hooks.has_discharge(), "discharge")] {
             if on {
                 files = if files == "no files" { String::new() } else { files + ", " };
@@ -141,7 +143,6 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         if let Some(v) = vtk_out.as_mut() {
             outputs.push(v);
         }
-        outputs.extend(trajectories.iter_mut().map(|t| t as &mut dyn Output));
         let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, args.quiet);
         let mut announce = Announce { name: &name, quiet: args.quiet, inner: &mut hooks };

@@ -10,6 +10,7 @@ use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 use crate::IoError;
 use crate::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
 use crate::restart::{FileLengths, RestartExtras, write_restart_with};
+use crate::trajectory::{TrajectoryFormat, TrajectoryOutput};
 
 /// Whether a file is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -236,6 +237,10 @@ pub struct FileOutput {
     ene: Appender,
     buf: String,
     extras: RestartExtras,
+    /// Trajectory and binary files written with `.data` ([`Self::with_trajectories`]).
+    trajectories: Vec<TrajectoryOutput>,
+    /// The restart's lengths of other files, for trajectories given after them.
+    resume_others: Option<Vec<(String, u64)>>,
 }
 
 impl std::fmt::Debug for FileOutput {
@@ -269,6 +274,8 @@ impl FileOutput {
             settings,
             buf: String::new(),
             extras: RestartExtras::default(),
+            trajectories: Vec::new(),
+            resume_others: None,
         })
     }
 
@@ -284,6 +291,45 @@ impl FileOutput {
     /// update sections.
     pub fn restart_extras_mut(&mut self) -> &mut RestartExtras {
         &mut self.extras
+    }
+
+    /// Trajectory and binary files (`.xyz`, `.dump`, `.mbin`) written with the other files,
+    /// each at its own interval, before a restart point's restart file, which records their
+    /// lengths (`fileLengths`), so a resumed run cuts them back as it does `.data`. The file of
+    /// a resumed run that the restart names no length for (not written at that point) is
+    /// started anew.
+    pub fn with_trajectories(mut self, trajectories: Vec<TrajectoryOutput>) -> Result<Self, IoError> {
+        self.trajectories = trajectories;
+        if let Some(others) = self.resume_others.clone() {
+            self.resume_trajectories(&others)?;
+        }
+        Ok(self)
+    }
+
+    /// For a run continued from a restart file without a choice of files (`mercury resume`):
+    /// the trajectory and binary files the restart's `fileLengths` names, continued at the
+    /// `.data` interval (as `--files` writes them). Call after [`Self::with_resume_lengths`].
+    pub fn with_resumed_trajectories(self) -> Result<Self, IoError> {
+        let spec = FileSpec::every(self.settings.data.save_count);
+        let trajectories = (self.resume_others.iter().flatten())
+            .filter_map(|(ext, _)| TrajectoryFormat::from_extension(ext))
+            .map(|f| TrajectoryOutput::new(&self.dir, &self.name, f, spec))
+            .collect();
+        self.with_trajectories(trajectories)
+    }
+
+    /// The trajectory and binary files written ([`Self::with_trajectories`]).
+    pub fn trajectories(&self) -> &[TrajectoryOutput] {
+        &self.trajectories
+    }
+
+    fn resume_trajectories(&mut self, others: &[(String, u64)]) -> Result<(), IoError> {
+        for t in &mut self.trajectories {
+            let ext = t.format().extension();
+            let len = others.iter().find(|(e, _)| e == ext).map_or(0, |&(_, l)| l);
+            t.set_resume_len(len)?;
+        }
+        Ok(())
     }
 
     /// The output folder.
@@ -320,19 +366,25 @@ impl FileOutput {
                     return Err(IoError::Resume { path: f.path.clone(), found, expected: len });
                 }
             }
+            self.resume_trajectories(&l.others)?;
+            self.resume_others = Some(l.others);
         }
         Ok(self)
     }
 
-    /// Flushes the `.data`, `.fstat` and `.ene` files.
+    /// Flushes the `.data`, `.fstat` and `.ene` files and the trajectories.
     pub fn flush_all(&mut self) -> Result<(), IoError> {
         self.data.flush()?;
         self.fstat.flush()?;
+        for t in &mut self.trajectories {
+            t.flush()?;
+        }
         self.ene.flush()
     }
 
-    /// Opens the files that are written, flushes them and returns their lengths.
-    fn flushed_lengths(&mut self, append: bool) -> Result<FileLengths, IoError> {
+    /// Opens the files that are written, flushes them and returns their lengths (a
+    /// trajectory's without the record of step `step`, [`TrajectoryOutput`]).
+    fn flushed_lengths(&mut self, append: bool, step: u64) -> Result<FileLengths, IoError> {
         for (spec, f) in [
             (&self.settings.data, &mut self.data),
             (&self.settings.fstat, &mut self.fstat),
@@ -343,13 +395,19 @@ impl FileOutput {
             }
             f.flush()?;
         }
-        Ok(FileLengths { data: self.data.len, fstat: self.fstat.len, ene: self.ene.len })
+        let mut others = Vec::with_capacity(self.trajectories.len());
+        for t in &mut self.trajectories {
+            t.open(append)?;
+            t.flush()?;
+            others.push((t.format().extension().to_string(), t.restart_len(step)));
+        }
+        Ok(FileLengths { data: self.data.len, fstat: self.fstat.len, ene: self.ene.len, others })
     }
 
     /// Writes the restart file now, atomically, after flushing the other files (whose lengths
     /// it records).
     pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
-        let lengths = self.flushed_lengths(sim.is_restarted())?;
+        let lengths = self.flushed_lengths(sim.is_restarted(), sim.steps())?;
         let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         write_atomic(&path, text.as_bytes())
@@ -361,7 +419,7 @@ impl FileOutput {
     /// state, stays. Returns the reason when the state was not written. The other files are
     /// flushed either way.
     pub fn write_restart_if_valid(&mut self, sim: &Simulation) -> Result<Result<(), IoError>, IoError> {
-        let lengths = self.flushed_lengths(sim.is_restarted())?;
+        let lengths = self.flushed_lengths(sim.is_restarted(), sim.steps())?;
         let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         if let Err(e) = crate::restart::parse_restart(&path, &text) {
@@ -396,6 +454,9 @@ impl FileOutput {
             write_data_record(&mut self.buf, sim);
             self.data.write(&self.buf)?;
             self.settings.data.record(n);
+        }
+        for t in &mut self.trajectories {
+            t.write_due(sim, event)?;
         }
         if self.settings.restart.due(n, event) {
             self.settings.restart.record(n);

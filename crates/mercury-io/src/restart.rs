@@ -80,10 +80,11 @@ fn v3(v: DVec3) -> String {
 }
 
 /// Lengths in bytes of the `.data`, `.fstat` and `.ene` files when a restart file was written
-/// (after flushing them), stored in the trailing block as `fileLengths D F E`. A resumed run
-/// cuts the files back to these lengths, so records written after the restart point by a run
-/// that was then killed do not appear twice.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// (after flushing them), stored in the trailing block as `fileLengths D F E`, followed by
+/// `EXT L` for each trajectory or binary file written with them (`xyz`, `dump`, `mbin`:
+/// `fileLengths D F E xyz L1 mbin L2`). A resumed run cuts the files back to these lengths, so
+/// records written after the restart point by a run that was then killed do not appear twice.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct FileLengths {
     /// `NAME.data`.
     pub data: u64,
@@ -91,6 +92,8 @@ pub struct FileLengths {
     pub fstat: u64,
     /// `NAME.ene`.
     pub ene: u64,
+    /// Other files by extension (`xyz`, `dump`, `mbin`), in the order written.
+    pub others: Vec<(String, u64)>,
 }
 
 /// One line of a [`RestartSection`]: its text and, when it was read from a file, its line
@@ -437,7 +440,11 @@ pub fn write_restart_with(
         let _ = writeln!(o, "overlapLimit {value}");
     }
     if let Some(l) = lengths {
-        let _ = writeln!(o, "fileLengths {} {} {}", l.data, l.fstat, l.ene);
+        let _ = write!(o, "fileLengths {} {} {}", l.data, l.fstat, l.ene);
+        for (ext, len) in &l.others {
+            let _ = write!(o, " {ext} {len}");
+        }
+        o.push('\n');
     }
     o.push_str("[species]\n");
     species_io::write_species(&mut o, sim.species());
@@ -690,7 +697,16 @@ fn parse_settings(path: &Path, lines: &[(usize, &str)]) -> Result<Settings, IoEr
                 });
             }
             "fileLengths" => {
-                s.file_lengths = Some(FileLengths { data: t.u64(key)?, fstat: t.u64(key)?, ene: t.u64(key)? });
+                let (data, fstat, ene) = (t.u64(key)?, t.u64(key)?, t.u64(key)?);
+                let mut others: Vec<(String, u64)> = Vec::new();
+                while t.peek().is_some() {
+                    let ext = t.word(key)?;
+                    if !matches!(ext, "xyz" | "dump" | "mbin") || others.iter().any(|(e, _)| e == ext) {
+                        return Err(t.err(key, format!("expected xyz, dump or mbin once each, found '{ext}'")));
+                    }
+                    others.push((ext.to_string(), t.u64(key)?));
+                }
+                s.file_lengths = Some(FileLengths { data, fstat, ene, others });
             }
             other => {
                 return Err(t.err(

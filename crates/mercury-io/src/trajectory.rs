@@ -47,6 +47,11 @@ impl TrajectoryFormat {
             Self::LammpsDump => "dump",
         }
     }
+
+    /// The format of a file extension ([`Self::extension`]).
+    pub fn from_extension(ext: &str) -> Option<Self> {
+        [Self::Binary, Self::ExtXyz, Self::LammpsDump].into_iter().find(|f| f.extension() == ext)
+    }
 }
 
 fn box_of(s: &Snapshot) -> ([f64; 3], [f64; 3]) {
@@ -155,6 +160,12 @@ pub fn write_snapshots(path: &Path, format: TrajectoryFormat, snapshots: &[Snaps
 /// An [`Output`] sink appending `NAME.mbin`, `NAME.xyz` or `NAME.dump` records at its own
 /// interval (the `.data` file's when chosen with `--files`). Each record is one buffer,
 /// written whole; a run continued from a restart appends.
+///
+/// Given to a [`crate::FileOutput`] ([`crate::FileOutput::with_trajectories`]), the file is
+/// written with `.data` and its length goes into the restart's `fileLengths`, so a resumed run
+/// cuts it back to the restart point as it does `.data`: the length recorded is the file's
+/// before the record of the restart's own step, which the resumed run writes again (its
+/// first step is that step), so a killed-and-resumed run's file equals an uninterrupted run's.
 pub struct TrajectoryOutput {
     path: PathBuf,
     format: TrajectoryFormat,
@@ -162,6 +173,12 @@ pub struct TrajectoryOutput {
     writer: Option<BufWriter<File>>,
     bytes: Vec<u8>,
     text: String,
+    /// Length of the file including what is buffered (once opened).
+    len: u64,
+    /// Length before the record of step `spec.last_saved`.
+    len_before_last: u64,
+    /// For a resumed run: the file's length at the restart point (the file is cut back to it).
+    resume_len: Option<u64>,
 }
 
 impl TrajectoryOutput {
@@ -174,6 +191,9 @@ impl TrajectoryOutput {
             writer: None,
             bytes: Vec::new(),
             text: String::new(),
+            len: 0,
+            len_before_last: 0,
+            resume_len: None,
         }
     }
 
@@ -182,32 +202,96 @@ impl TrajectoryOutput {
         &self.path
     }
 
-    fn save(&mut self, sim: &Simulation) -> Result<(), IoError> {
-        if self.writer.is_none() {
-            let append = sim.is_restarted();
-            let file = OpenOptions::new()
-                .create(true)
-                .write(true)
-                .append(append)
-                .truncate(!append)
-                .open(&self.path)
-                .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
-            let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
-            let mut w = BufWriter::with_capacity(1 << 16, file);
-            if empty && self.format == TrajectoryFormat::Binary {
-                w.write_all(&file_header()).map_err(|e| IoError::os("cannot write", &self.path, e))?;
-            }
-            self.writer = Some(w);
+    /// The file's format.
+    pub fn format(&self) -> TrajectoryFormat {
+        self.format
+    }
+
+    /// For a run continued from a restart file: the file's length at the restart point. A
+    /// longer file is cut back to it when first opened; a shorter, non-empty one is an error
+    /// ([`IoError::Resume`]), reported here, before the run.
+    pub(crate) fn set_resume_len(&mut self, len: u64) -> Result<(), IoError> {
+        self.resume_len = Some(len);
+        let found = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        if self.spec.kind == FileKind::OneFile && found > 0 && found < len {
+            return Err(IoError::Resume { path: self.path.clone(), found, expected: len });
         }
+        Ok(())
+    }
+
+    /// Opens the file (truncating, or appending for a restarted run; a resumed run's file cut
+    /// back to the restart point) on first use.
+    pub(crate) fn open(&mut self, append: bool) -> Result<(), IoError> {
+        if self.writer.is_some() || self.spec.kind != FileKind::OneFile {
+            return Ok(());
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(&self.path)
+            .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
+        let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", &self.path, e))?.len();
+        if let (true, Some(expected)) = (append, self.resume_len) {
+            if len > expected {
+                file.set_len(expected)
+                    .map_err(|e| IoError::os("cannot cut back to the restart point", &self.path, e))?;
+                len = expected;
+            } else if len < expected && len > 0 {
+                return Err(IoError::Resume { path: self.path.clone(), found: len, expected });
+            }
+        }
+        let mut w = BufWriter::with_capacity(1 << 16, file);
+        if len == 0 && self.format == TrajectoryFormat::Binary {
+            let header = file_header();
+            w.write_all(&header).map_err(|e| IoError::os("cannot write", &self.path, e))?;
+            len = header.len() as u64;
+        }
+        self.len = len;
+        self.len_before_last = len;
+        self.writer = Some(w);
+        Ok(())
+    }
+
+    /// Flushes what is buffered.
+    pub(crate) fn flush(&mut self) -> Result<(), IoError> {
+        if let Some(w) = self.writer.as_mut() {
+            w.flush().map_err(|e| IoError::os("cannot write", &self.path, e))?;
+        }
+        Ok(())
+    }
+
+    /// The length a restart file written at step `step` records: the file without the record
+    /// of that step (a resumed run starts at `step` and writes it again).
+    pub(crate) fn restart_len(&self, step: u64) -> u64 {
+        if self.spec.last_saved == Some(step) { self.len_before_last } else { self.len }
+    }
+
+    /// Writes the record of the current state if one is due (at the interval, and at the end).
+    pub(crate) fn write_due(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), IoError> {
+        let n = sim.steps();
+        if self.spec.kind == FileKind::OneFile && self.spec.due(n, event) {
+            self.save(sim)?;
+            self.spec.last_saved = Some(n);
+        }
+        if event == OutputEvent::Final {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn save(&mut self, sim: &Simulation) -> Result<(), IoError> {
+        self.open(sim.is_restarted())?;
         let w = self
             .writer
             .as_mut()
             .ok_or_else(|| IoError::os("cannot write", &self.path, std::io::Error::other("not open")))?;
-        match self.format {
+        let record: &[u8] = match self.format {
             TrajectoryFormat::Binary => {
                 self.bytes.clear();
                 write_record(&mut self.bytes, &Snapshot::from_simulation(sim));
-                w.write_all(&self.bytes)
+                &self.bytes
             }
             f => {
                 self.text.clear();
@@ -217,25 +301,18 @@ impl TrajectoryOutput {
                 } else {
                     write_dump_record(&mut self.text, &s);
                 }
-                w.write_all(self.text.as_bytes())
+                self.text.as_bytes()
             }
-        }
-        .map_err(|e| IoError::os("cannot write", &self.path, e))
+        };
+        w.write_all(record).map_err(|e| IoError::os("cannot write", &self.path, e))?;
+        self.len_before_last = self.len;
+        self.len += record.len() as u64;
+        Ok(())
     }
 }
 
 impl Output for TrajectoryOutput {
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
-        let n = sim.steps();
-        if self.spec.kind == FileKind::OneFile && self.spec.due(n, event) {
-            self.save(sim)?;
-            self.spec.last_saved = Some(n);
-        }
-        if event == OutputEvent::Final
-            && let Some(w) = self.writer.as_mut()
-        {
-            w.flush().map_err(|e| IoError::os("cannot write", &self.path, e))?;
-        }
-        Ok(())
+        self.write_due(sim, event).map_err(|e| Box::new(e) as BoxError)
     }
 }

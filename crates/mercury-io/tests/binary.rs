@@ -89,3 +89,18 @@ fn damaged_files_are_errors_naming_the_file() {
     bad[16 + 80] ^= 1;
     assert!(parse_binary(p, &bad).is_err());
 }
+
+#[test]
+fn restart_file_lengths_name_the_trajectories() {
+    use mercury_io::{FileLengths, OutputSettings, parse_restart, write_restart_with_lengths};
+    let sim = scene();
+    let lengths = FileLengths { data: 10, fstat: 20, ene: 30, others: vec![("xyz".into(), 40), ("mbin".into(), 16)] };
+    let text = write_restart_with_lengths(&sim, &OutputSettings::every(5), Some(lengths.clone()));
+    assert!(text.contains("\nfileLengths 10 20 30 xyz 40 mbin 16\n"), "{text}");
+    let back = parse_restart(Path::new("r.restart"), &text).unwrap();
+    assert_eq!(back.file_lengths, Some(lengths));
+    for (bad, says) in [("xyz 40 mbin 16", "pdb 40 mbin 16"), ("xyz 40 mbin 16", "xyz 40 xyz 16")] {
+        let err = parse_restart(Path::new("r.restart"), &text.replace(bad, says)).unwrap_err().to_string();
+        assert!(err.contains("r.restart") && err.contains("fileLengths") && err.contains("xyz, dump or mbin"), "{err}");
+    }
+}

@@ -71,7 +71,7 @@ fn samples() -> &'static Samples {
 fn make_samples() -> Samples {
     let mut s = Samples { restarts: Vec::new(), data: Vec::new(), ene: Vec::new() };
     for sim in [scene_3d(), scene_2d()] {
-        let lengths = FileLengths { data: 1234, fstat: 0, ene: 567 };
+        let lengths = FileLengths { data: 1234, fstat: 0, ene: 567, others: vec![("mbin".into(), 89)] };
         s.restarts.push(write_restart_with_lengths(&sim, &OutputSettings::every(7), Some(lengths)));
         let mut d = String::new();
         write_data_record(&mut d, &sim);

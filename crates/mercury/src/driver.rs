@@ -398,21 +398,23 @@ fn try_run(
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut out =
-        FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
+    let trajectories = trajectory_outputs(args.files.as_deref(), &dir, &file_name, &settings);
+    let mut out = FileOutput::new(&dir, &file_name, settings)?
+        .with_resume_lengths(lengths)?
+        .with_restart_extras(restart_extras)
+        .with_trajectories(trajectories)?;
     let settings = *out.settings();
     let mut vtk = if args.vtk {
         Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(args.vtk_format.into()))
     } else {
         None
     };
-    let mut trajectories = trajectory_outputs(args.files.as_deref(), &dir, &file_name, &settings);
     let interrupt = faults::Interrupt::install()?;
     if !args.quiet {
         let what = if sim.is_restarted() { format!("continuing from t = {}", sim.time()) } else { "starting".into() };
         let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
         eprintln!("{name}: {what}, running to t = {} with dt = {dt}", sim.time_max());
-        let mut files = describe_trajectories(settings.describe(args.vtk), &trajectories, &settings);
+        let mut files = describe_trajectories(settings.describe(args.vtk), out.trajectories(), &settings);
         for e in extras.iter().filter(|e| args.writes(**e)) {
             if files == "no files" {
                 files.clear();
@@ -426,16 +428,11 @@ fn try_run(
     let mut announce = Announce { name, quiet: args.quiet, inner: hooks };
     let result = {
         let mut guarded = faults::StopOnSignal { hooks: &mut announce, interrupt: &interrupt };
-        if vtk.is_none() && trajectories.is_empty() {
-            sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt })
-        } else {
-            let mut sinks: Vec<&mut dyn Output> = vec![&mut out];
-            if let Some(v) = vtk.as_mut() {
-                sinks.push(v);
-            }
-            sinks.extend(trajectories.iter_mut().map(|t| t as &mut dyn Output));
-            let mut all = Outputs(sinks);
+        if let Some(v) = vtk.as_mut() {
+            let mut all = Outputs(vec![&mut out as &mut dyn Output, v]);
             sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut all, interrupt: &interrupt })
+        } else {
+            sim.solve(&mut guarded, &mut faults::SkipFinalOnSignal { inner: &mut out, interrupt: &interrupt })
         }
     };
     let restart_path = out.path("restart");
