@@ -355,6 +355,20 @@ pub fn reduced(steps: u64) -> anyhow::Result<()> {
     })
 }
 
+/// CPU seconds used by the calling thread so far (user + system, from
+/// `/proc/thread-self/stat`, in Linux's USER_HZ = 100 ticks per second): on a shared machine
+/// a better measure of one core's work than wall time. NaN where unavailable.
+fn thread_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/thread-self/stat") else { return f64::NAN };
+    // Fields after the command name (in parentheses): state is field 3, utime 14, stime 15.
+    let Some(rest) = stat.rfind(')').map(|i| &stat[i + 1..]) else { return f64::NAN };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (f.get(11).and_then(|x| x.parse::<f64>().ok()), f.get(12).and_then(|x| x.parse::<f64>().ok())) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
 /// `cargo xtask bench cg`: the cost of one coarse-graining pass (`mercury_cg::Coarse::add`)
 /// over one state of the fcc scene (N = 4 cells^3 compressed spheres, 12 contacts each)
 /// on 3D grids, against particles, points and width; and the cost of coarse-graining a run
@@ -378,55 +392,61 @@ pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
     // contacts), into memory and then to a file.
     let dir = std::env::temp_dir().join(format!("mercury-cg-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let t = Instant::now();
+    let (t, c) = (Instant::now(), thread_cpu_seconds());
     let mut text = String::new();
     mercury::io::formats::write_data_record(&mut text, &sim);
     let data_len = text.len();
     mercury::io::formats::write_fstat_record(&mut text, &sim);
     std::fs::write(dir.join("one.data+fstat"), &text)?;
     let text_secs = t.elapsed().as_secs_f64();
-    let t = Instant::now();
+    let text_cpu = thread_cpu_seconds() - c;
+    let (t, c) = (Instant::now(), thread_cpu_seconds());
     let mut bytes = Vec::new();
     mercury::io::binary::write_record(&mut bytes, &Snapshot::from_simulation(&sim));
     std::fs::write(dir.join("one.mbin"), &bytes)?;
     let bin_secs = t.elapsed().as_secs_f64();
+    let bin_cpu = thread_cpu_seconds() - c;
     println!(
-        "cg: one record: .data {data_len} B + .fstat {} B written in {text_secs:.3} s; .mbin {} B (snapshot included) in {bin_secs:.3} s",
+        "cg: one record: .data {data_len} B + .fstat {} B written in {text_secs:.3} s ({text_cpu:.2} s CPU); .mbin {} B (snapshot included) in {bin_secs:.3} s ({bin_cpu:.2} s CPU)",
         text.len() - data_len,
         bytes.len()
     );
     let side = sim.domain_max().x;
-    let runs: [(usize, KernelKind, f64); 6] = [
+    let runs: [(usize, KernelKind, f64); 8] = [
         (46, KernelKind::Gauss, 0.5),
         (46, KernelKind::Lucy, 1.5),
-        (46, KernelKind::Lucy, 3.0),
         (46, KernelKind::Heaviside, 1.5),
+        (46, KernelKind::Lucy, 0.75),
+        (46, KernelKind::Lucy, 3.0),
         (23, KernelKind::Lucy, 1.5),
-        (92, KernelKind::Lucy, 1.5),
+        (32, KernelKind::Lucy, 1.5),
+        (64, KernelKind::Lucy, 1.5),
     ];
     for (n, kind, w) in runs {
         let grid = Grid::new(DVec3::ZERO, DVec3::splat(side), [n, n, n])?;
         let mut acc = Coarse::new(CgSettings::new(grid, kind, w))?;
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), thread_cpu_seconds());
         acc.add(&snap)?;
         let secs = t.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds() - c;
         println!(
-            "cg: {n}^3 = {} points, {} width {w} (cut-off {}): {secs:.3} s",
+            "cg: {n}^3 = {} points, {} width {w} (cut-off {}): {secs:.3} s ({cpu:.2} s CPU)",
             n * n * n,
             kind.name(),
             acc.kernel().cutoff()
         );
     }
-    // In-run: the same scene, `steps` steps, a record every steps/10 steps.
-    let every = (steps / 10).max(1);
+    // In-run: the same scene, `steps` steps, a record every steps/2 steps (and the last).
+    let every = (steps / 2).max(1);
     let time = |label: &str, out: &mut dyn mercury::core::Output| -> anyhow::Result<f64> {
         let mut sim = fcc_scene(&o)?;
         sim.set_time_max((steps as f64 - 0.5) * sim.time_step())?;
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), thread_cpu_seconds());
         sim.solve(&mut NoHooks, out)?;
         let secs = t.elapsed().as_secs_f64();
-        println!("cg: in-run, {steps} steps, a record every {every}: {label}: {secs:.3} s");
-        Ok(secs)
+        let cpu = thread_cpu_seconds() - c;
+        println!("cg: in-run, {steps} steps, a record every {every}: {label}: {secs:.3} s ({cpu:.2} s CPU)");
+        Ok(cpu)
     };
     let none = time("no output", &mut NoOutput)?;
     let mut files = {
@@ -447,7 +467,7 @@ pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let cg = time("in-run CG (20^3 points, Lucy 1.5)", &mut cgo)?;
-    println!("cg: output cost over the bare run: files {:.3} s, in-run CG {:.3} s", written - none, cg - none);
+    println!("cg: output cost over the bare run (CPU): files {:.2} s, in-run CG {:.2} s", written - none, cg - none);
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }

@@ -50,8 +50,8 @@ enum BenchCmd {
         /// Lattice cells per side (N = 4 cells^3; 29: 97556 spheres).
         #[arg(long, default_value_t = 29)]
         cells: usize,
-        /// Steps of the in-run comparison.
-        #[arg(long, default_value_t = 200)]
+        /// Steps of the in-run comparison (records at 0, steps/2 and the last step).
+        #[arg(long, default_value_t = 20)]
         steps: u64,
     },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
