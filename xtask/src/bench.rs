@@ -373,8 +373,14 @@ fn thread_cpu_seconds() -> f64 {
 /// over one state of the fcc scene (N = 4 cells^3 compressed spheres, 12 contacts each)
 /// on 3D grids, against particles, points and width; and the cost of coarse-graining a run
 /// in-run (`mercury::io::cg::CgOutput`) against writing the `.data` + `.fstat` records it
-/// replaces, on the same run.
-pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
+/// replaces, on the same run (`in_run_only`: that part only). Everything on one thread
+/// (a one-thread pool: the CPU seconds printed are the whole work).
+pub fn cg(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| cg_on_one_thread(cells, steps, in_run_only))
+}
+
+fn cg_on_one_thread(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
     use mercury::cg::{CgSettings, Coarse, Grid, KernelKind, Snapshot};
     let o = FccOptions { cells, rho: 1.5027, steps, threads: 1, frictionless: false, reference_kernels: false };
     let mut sim = fcc_scene(&o)?;
@@ -422,7 +428,7 @@ pub fn cg(cells: usize, steps: u64) -> anyhow::Result<()> {
         (32, KernelKind::Lucy, 1.5),
         (64, KernelKind::Lucy, 1.5),
     ];
-    for (n, kind, w) in runs {
+    for (n, kind, w) in runs.into_iter().filter(|_| !in_run_only) {
         let grid = Grid::new(DVec3::ZERO, DVec3::splat(side), [n, n, n])?;
         let mut acc = Coarse::new(CgSettings::new(grid, kind, w))?;
         let (t, c) = (Instant::now(), thread_cpu_seconds());

@@ -53,6 +53,9 @@ enum BenchCmd {
         /// Steps of the in-run comparison (records at 0, steps/2 and the last step).
         #[arg(long, default_value_t = 20)]
         steps: u64,
+        /// Only the in-run comparison (not the passes over one record).
+        #[arg(long)]
+        in_run_only: bool,
     },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
     Scaling {
@@ -163,13 +166,15 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Cmd::Bench { which: BenchCmd::Cg { cells, steps } } => match xtask::bench::cg(cells, steps) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(err) => {
-                eprintln!("error: {err:#}");
-                ExitCode::FAILURE
+        Cmd::Bench { which: BenchCmd::Cg { cells, steps, in_run_only } } => {
+            match xtask::bench::cg(cells, steps, in_run_only) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
             }
-        },
+        }
         Cmd::Bench { which: BenchCmd::Reduced { steps } } => match xtask::bench::reduced(steps) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {
