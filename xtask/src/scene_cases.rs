@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use mercury::check::nan_max;
 use mercury::io::{read_data, read_ene, read_restart};
 
 use crate::cases::Case;
@@ -52,7 +53,12 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
     let mut checks = Vec::new();
     for ext in exts {
         let file = format!("{stem}.{ext}");
-        let (a, b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        let (mut a, mut b) = (dir.join("driver").join(&file), dir.join("scene").join(&file));
+        if *ext == "restart" {
+            // Without the hooks' sections: they say who wrote the run (the driver and its
+            // options, or the scene file and its text), which differs by design.
+            (a, b) = (mercury_part(&a)?, mercury_part(&b)?);
+        }
         let check = match fpdiff::compare_files_exact(&a, &b)? {
             None => {
                 let lines = std::fs::read_to_string(&a)?.lines().count();
@@ -88,6 +94,28 @@ fn identical(group: &str, dir: &Path, stem: &str, exts: &[&str]) -> anyhow::Resu
 
 const ALL: [&str; 4] = ["data", "fstat", "ene", "restart"];
 
+/// A copy of restart file `path` without the hooks' sections of its trailing block (beside
+/// it, as `NAME.restart.mercurydpm`): the MercuryDPM content and mercury's own sections
+/// (`RESERVED_SECTIONS`, written before any other section), for comparing two restarts.
+pub(crate) fn mercury_part(path: &Path) -> anyhow::Result<PathBuf> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut end = text.len();
+    if let Some(marker) = text.find("\nmercury restart ") {
+        let mut at = marker + 1;
+        for line in text[marker + 1..].split_inclusive('\n') {
+            let name = line.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']'));
+            if name.is_some_and(|n| !mercury::io::RESERVED_SECTIONS.contains(&n)) {
+                end = at;
+                break;
+            }
+            at += line.len();
+        }
+    }
+    let copy = path.with_extension("restart.mercurydpm");
+    std::fs::write(&copy, &text[..end])?;
+    Ok(copy)
+}
+
 /// The seed's free fall to t = 0.2 (first bounce at t = 0.1005): driver and scene file agree,
 /// and the scene file's run follows the exact solution.
 fn scene_free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
@@ -105,7 +133,7 @@ fn scene_free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut n = 0;
     for rec in data.iter().filter(|d| d.time < t_contact) {
         let t = (rec.time / dt).round() * dt;
-        worst = worst.max((rec.rows[0][1] - (y0 - 0.5 * gr * t * t)).abs() / y0);
+        worst = nan_max(worst, (rec.rows[0][1] - (y0 - 0.5 * gr * t * t)).abs() / y0);
         n += 1;
     }
     checks.push(
@@ -399,7 +427,7 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
             let r = p.radius()[i];
             let weight = 8.0 * r * r * r; // density 6/pi, g = 1
             let share = weight - others[i];
-            let (f, delta) = floor[i].iter().fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            let (f, delta) = floor[i].iter().fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, nan_max(a.1, b.1)));
             // The single contact's force and overlap against the share, in units of m_i g.
             let force_err = (floor[i][0].0 - share).abs() / weight;
             let overlap_err = (law.stiffness * delta - share).abs() / weight;
@@ -412,8 +440,8 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
                     share / weight
                 );
             }
-            worst_force = worst(worst_force, worst(force_err, (f - share).abs() / weight));
-            worst_overlap = worst(worst_overlap, overlap_err);
+            worst_force = nan_max(worst_force, nan_max(force_err, (f - share).abs() / weight));
+            worst_overlap = nan_max(worst_overlap, overlap_err);
         }
         checks.push(Check::new(
             g,
@@ -440,10 +468,4 @@ fn hopper_floor(dir: &Path) -> anyhow::Result<Vec<Check>> {
         );
     }
     Ok(checks)
-}
-
-/// The larger of two errors, NaN if either is (a check must not lose a NaN; issue 16 brings
-/// the shared helper).
-fn worst(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
 }

@@ -21,6 +21,7 @@ mod cg_plot;
 mod convert;
 mod fstat;
 mod info;
+mod memory;
 mod plot;
 mod progress;
 mod resume;

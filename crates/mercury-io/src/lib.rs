@@ -19,6 +19,9 @@
 //!   LAMMPS dump files for VMD and OVITO, and the sink writing them during a run.
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
+//! - [`state_io`]: the hooks' state (scene actions still to come, accumulators, who wrote
+//!   the run) as `[name]` sections of the restart file's trailing block, with
+//!   [`StateWriter`] / [`StateReader`] for their lines.
 //!
 //! **Architecture invariant:** this is the only crate that defines file schemas. Errors name
 //! the file, the line and the field.
@@ -39,6 +42,7 @@ mod restart;
 pub mod scene;
 pub mod snapshots;
 mod species_io;
+pub mod state_io;
 pub mod trajectory;
 pub mod vtk;
 mod wall_io;
@@ -54,6 +58,7 @@ pub use restart::{
     write_restart_with_lengths,
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
+pub use state_io::{StateReader, StateWriter};
 pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use vtk::{VtkFormat, VtkOutput};
 

@@ -46,7 +46,7 @@ fn min_gap(sim: &Simulation, periodic: [bool; 3], len: DVec3) -> f64 {
                     d[a] -= len[a] * (d[a] / len[a]).round();
                 }
             }
-            gap = gap.min(d.length() - r[i] - r[j]);
+            gap = mercury_check::nan_min(gap, d.length() - r[i] - r[j]);
         }
     }
     gap
@@ -77,6 +77,53 @@ fn random_fill_places_non_overlapping_particles_inside_the_region_reproducibly()
     assert_ne!(a.particles().position(), c.particles().position(), "another seed, another fill");
 }
 
+/// The random fill's decisions are those of testing every candidate (with its periodic
+/// images) against every particle placed before it: the fill's cell grid only narrows the
+/// search. The reference here does the brute-force test with the fill's own draws.
+#[test]
+fn random_fill_places_what_a_test_against_every_particle_places() {
+    use rand::{RngExt, SeedableRng};
+    let text = format!(
+        "{}[[particle]]\nposition = [0.05, 0.05, 0.05]\nradius = 0.01\n\
+         [[wall]]\nkind = \"infinite\"\nnormal = [0, 0, -1]\nposition = -0.02\n\
+         [[random_fill]]\nmin = [0, 0, 0]\nmax = [0.1, 0.1, 0.1]\ncount = 700\nradius_min = 0.002\nradius_max = 0.005\nseed = 9\n",
+        HEAD.replace("max = [0.1, 0.1, 0.1]", "max = [0.1, 0.1, 0.1]\nperiodic = [\"x\", \"y\"]")
+    );
+    let b = build(&text);
+    let got: Vec<(DVec3, f64)> =
+        b.sim.particles().position().iter().zip(b.sim.particles().radius()).map(|(x, r)| (*x, *r)).skip(1).collect();
+    // The reference: the same draws, each candidate tested against every earlier particle.
+    let mut all = vec![(DVec3::splat(0.05), 0.01)];
+    let mut rng = mercury_core::Pcg64::seed_from_u64(9);
+    let (lo, hi, len) = (DVec3::ZERO, DVec3::splat(0.1), DVec3::splat(0.1));
+    let wall = mercury_core::geometry::Wall::infinite(DVec3::NEG_Z, -0.02).unwrap();
+    while all.len() < 701 {
+        let r = 0.002 + (0.005 - 0.002) * rng.random::<f64>();
+        let mut x = DVec3::ZERO;
+        for a in 0..3 {
+            x[a] = lo[a] + r + (hi[a] - lo[a] - 2.0 * r) * rng.random::<f64>();
+        }
+        if wall.shape.distance(x) < r {
+            continue; // inside the wall (z < 0.02)
+        }
+        let free = all.iter().all(|&(y, s)| {
+            (-1..=1).all(|i| {
+                (-1..=1).all(|j| {
+                    let mut img = x;
+                    img.x += i as f64 * len.x;
+                    img.y += j as f64 * len.y;
+                    (y - img).length() >= s + r
+                })
+            })
+        });
+        if free {
+            all.push((x, r));
+        }
+    }
+    assert_eq!(got.len(), 700);
+    assert!(got == all[1..], "the fill differs from the brute-force reference");
+}
+
 #[test]
 fn random_fill_avoids_earlier_particles_walls_and_periodic_images() {
     let text = format!(
@@ -89,7 +136,7 @@ fn random_fill_avoids_earlier_particles_walls_and_periodic_images() {
     assert_eq!(sim.particles().len(), 401);
     assert!(min_gap(&sim, [true, true, false], DVec3::splat(0.1)) >= 0.0, "overlap (periodic images included)");
     // The wall fills z < 0.02: every centre is at least a radius above it.
-    let lowest = sim.particles().position().iter().map(|x| x.z).fold(f64::INFINITY, f64::min);
+    let lowest = mercury_check::min_from(f64::INFINITY, sim.particles().position().iter().map(|x| x.z));
     assert!(lowest >= 0.02 + 0.004, "{lowest}");
 }
 
@@ -331,6 +378,9 @@ fn a_deletion_plane_removes_from_its_start_and_writes_the_discharge() {
     sim.restore_clock(0.5, 50_000).unwrap();
     let mass: f64 = (0..2).map(|i| sim.particles().mass(i)).sum();
     let m0 = sim.particles().mass(0);
+    // As in the solve loop: the output at the start of the step (which measures the opening),
+    // then the step's actions.
+    hooks.custom_output(&sim);
     hooks.actions_before_time_step(&mut sim);
     // z < 0.03 removed, except the fixed particle.
     assert_eq!(sim.particles().len(), 2);
@@ -470,11 +520,14 @@ fn a_profile_samples_from_its_start_and_is_written_at_the_end() {
     let BuiltScene { mut sim, mut hooks, .. } = build(&text);
     let dir = std::env::temp_dir().join(format!("mercury_scene_profile_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    hooks.actions_after_time_step(&mut sim);
+    hooks.custom_output(&sim);
     assert!(hooks.write_profile(&dir, "t").unwrap().is_none(), "no sample before t = 0.5");
     for (t, steps) in [(0.5, 50_000), (0.6, 60_000), (0.75, 75_000)] {
         sim.restore_clock(t, steps).unwrap();
+        // Sampled at the start of a step (consistent positions and velocities), not after
+        // the forces (velocities half a step behind).
         hooks.actions_after_time_step(&mut sim);
+        hooks.custom_output(&sim);
     }
     // Samples at 0.5 and 0.75 (0.6 is before the next sample time).
     let (path, n) = hooks.write_profile(&dir, "t").unwrap().unwrap();
@@ -538,6 +591,38 @@ fn a_2d_scene_refuses_out_of_plane_components_naming_field_and_line() {
         let line = e.split(':').nth(1).and_then(|l| l.parse::<usize>().ok());
         assert!(e.starts_with("t.toml:") && line.is_some(), "names the file and line: {e}");
     }
+}
+
+/// The profile samples a consistent state: positions and velocities of the same time (at
+/// the start of a step), not the velocities of half a step earlier than the positions that
+/// `actions_after_time_step` sees. A particle falls freely (velocity Verlet is exact for a
+/// constant force: `v(t) = -g t`) through one bin covering the domain, sampled every 10 steps
+/// from t = 0 to the end: the profile's velocity is `-g <t>` over the sample times and its
+/// kinetic stress `m g^2 var(t) / V` (with velocities `v(t + dt/2)`: off by `g dt/2`).
+#[test]
+fn a_profile_samples_positions_and_velocities_of_one_time() {
+    let text = HEAD.replacen("tmax = 0.001\n", "tmax = 0.001\ngravity = [0, 0, -10]\n", 1);
+    let text = format!(
+        "{text}[[particle]]\nposition = [0.05, 0.05, 0.09]\nradius = 0.005\n\
+         [profile]\naxis = \"z\"\nmin = 0.0\nmax = 0.1\nbins = 1\nfrom = 0.0\ninterval = 1e-4\n"
+    );
+    let BuiltScene { mut sim, mut hooks, .. } = build(&text);
+    sim.solve(&mut hooks, &mut mercury_core::NoOutput).unwrap();
+    let dir = std::env::temp_dir().join(format!("mercury_scene_consistent_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (path, n) = hooks.write_profile(&dir, "t").unwrap().unwrap();
+    // Samples at t = 0, 1e-4, ..., 1e-3 (the final output included).
+    assert_eq!(n, 11);
+    let rows = mercury_io::flows::read_profile(&path).unwrap();
+    let (g, step, m) = (10.0, 1e-4, sim.particles().mass(0));
+    let mean_t = 0.5 * (n - 1) as f64 * step;
+    let var_t = step * step * ((n * n) as f64 - 1.0) / 12.0;
+    let u = rows[0].velocity[2];
+    assert!((u + g * mean_t).abs() < 1e-12 * g * mean_t, "u_z = {u}, -g <t> = {}", -g * mean_t);
+    let kzz = rows[0].kinetic[2];
+    let expected = m * g * g * var_t / (0.1 * 0.1 * 0.1);
+    assert!((kzz - expected).abs() < 1e-9 * expected, "kinetic zz {kzz} vs {expected}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Two species with every part (linear + sliding + rolling), a wall of the second, and a

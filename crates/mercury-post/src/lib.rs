@@ -4,8 +4,10 @@
 //! two directions (a chute flow, a settled column, a shear cell) and the fits of the flow laws
 //! the self-tests compare with.
 //!
-//! - [`ProfileAccumulator`]: add snapshots of a running [`Simulation`] (typically from a
-//!   hook's `custom_output`), then [`finish`](ProfileAccumulator::finish) to get a
+//! - [`ProfileAccumulator`]: add snapshots of a running [`Simulation`] (from a hook's
+//!   `custom_output`, at the start of a step, where positions, velocities and contact forces
+//!   are all those of one time; in `actions_after_time_step`, before the final half kick, the
+//!   velocities are half a step behind the positions), then [`finish`](ProfileAccumulator::finish) to get a
 //!   [`DepthProfile`]: per bin of the depth coordinate the solid fraction, the mass density,
 //!   the mass-weighted velocity and the stress tensor, split into its kinetic part
 //!   `sum m v' v' / V` and its contact part `sum f_ij (x) b_ij / V` (Irving-Kirkwood /
@@ -160,6 +162,24 @@ pub struct DepthProfile {
     pub bins: Vec<ProfileBin>,
 }
 
+/// The running sums of a [`ProfileAccumulator`], per bin: what a restart file must carry for a
+/// continued run to average the same samples as an uninterrupted one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileSums {
+    /// Number of snapshots added.
+    pub samples: usize,
+    /// Particle volume (area in 2D) in each bin, summed over the snapshots.
+    pub volume: Vec<f64>,
+    /// Mass.
+    pub mass: Vec<f64>,
+    /// Momentum `sum m v`.
+    pub momentum: Vec<DVec3>,
+    /// `sum m v v`.
+    pub mvv: Vec<Tensor>,
+    /// Contact stress sums `sum f (x) b` (share of each branch vector in the bin).
+    pub contact: Vec<Tensor>,
+}
+
 /// Accumulates snapshots into a time-averaged [`DepthProfile`].
 #[derive(Debug, Clone)]
 pub struct ProfileAccumulator {
@@ -214,8 +234,48 @@ impl ProfileAccumulator {
         self.samples
     }
 
+    /// The settings.
+    pub fn settings(&self) -> &ProfileSettings {
+        &self.settings
+    }
+
+    /// The running sums (to continue the average after a restart).
+    pub fn sums(&self) -> ProfileSums {
+        ProfileSums {
+            samples: self.samples,
+            volume: self.volume.clone(),
+            mass: self.mass.clone(),
+            momentum: self.momentum.clone(),
+            mvv: self.mvv.clone(),
+            contact: self.contact.clone(),
+        }
+    }
+
+    /// Continues from `sums` (of an accumulator with the same number of bins). Errors when a
+    /// list has the wrong length.
+    pub fn with_sums(mut self, sums: ProfileSums) -> Result<Self, PostError> {
+        let n = self.settings.bins;
+        let lens = [sums.volume.len(), sums.mass.len(), sums.momentum.len(), sums.mvv.len(), sums.contact.len()];
+        if let Some(&bad) = lens.iter().find(|&&l| l != n) {
+            return Err(PostError::OutOfRange {
+                field: "profile sums",
+                value: format!("{bad} bins"),
+                expected: "one value per bin of the profile's settings",
+            });
+        }
+        self.samples = sums.samples;
+        self.volume = sums.volume;
+        self.mass = sums.mass;
+        self.momentum = sums.momentum;
+        self.mvv = sums.mvv;
+        self.contact = sums.contact;
+        Ok(self)
+    }
+
     /// Adds the simulation's current state: particles, and the contacts of its last force
-    /// computation.
+    /// computation. Call it where that state is consistent: in `Hooks::custom_output` (the
+    /// state of time t); `actions_after_time_step` sees velocities of `t + dt/2` with
+    /// positions and forces of `t + dt`.
     pub fn add(&mut self, sim: &Simulation) {
         let s = self.settings;
         let (w, ax) = (s.width(), s.axis);
@@ -535,6 +595,7 @@ fn crossing(f: &impl Fn(f64) -> f64, from: f64, to: f64, threshold: f64) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mercury_check::nan_max;
     use mercury_contact::Species;
     use mercury_core::geometry::Wall;
     use mercury_core::{NoHooks, NoOutput, Particle};
@@ -597,7 +658,7 @@ mod tests {
             if sim.particles().position().iter().any(|x| x.z >= lo && x.z < hi) {
                 continue;
             }
-            worst = worst.max((got - expected).abs() / (n as f64 * m * g / area));
+            worst = nan_max(worst, (got - expected).abs() / (n as f64 * m * g / area));
             assert!(b.kinetic_stress[2][2].abs() < 1e-6 * expected.max(1.0));
             assert!(b.contact_stress[0][2].abs() < 1e-9);
         }
