@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
-use mercury::contact::HertzViscoelastic;
+use mercury::contact::{Adhesion, HertzViscoelastic, Jkr};
 use mercury::core::{Integrator, NoOutput, SolveError};
 use mercury::prelude::*;
 
@@ -84,7 +84,7 @@ pub fn resting_scene(law: SweepLaw, integrator: Integrator, ratio: f64) -> anyho
                 // Stiffness k with restitution e: t_c from k and e.
                 let ln = -e.ln();
                 let tc = tc0 * (1.0 + (ln / PI).powi(2)).sqrt();
-                LinearViscoelastic::from_collision_time_and_restitution(tc, e, 1.0)?
+                LinearViscoelastic::for_reduced_mass(tc, e, 1.0)?
             };
             let tc = l.collision_time(1.0)?;
             (Species::linear(unit_density(), l.stiffness, l.dissipation)?, tc, l.stiffness)
@@ -281,7 +281,7 @@ pub fn collision_scene(law: CollisionLaw, e: f64) -> anyhow::Result<CollisionSce
     let m_red = 0.5 * 4.0 / 3.0 * PI * r * r * r;
     Ok(match law {
         CollisionLaw::Linear => {
-            let l = LinearViscoelastic::from_collision_time_and_restitution(tc, e, m_red)?;
+            let l = LinearViscoelastic::for_reduced_mass(tc, e, m_red)?;
             CollisionScene {
                 law,
                 restitution: e,
@@ -471,6 +471,82 @@ pub fn k_independence(
     Ok(KIndependence { runs })
 }
 
+// ----- accuracy of the restitution against the time step -----
+
+/// The normal law of [`worst_restitution_error`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AccuracyLaw {
+    /// Linear spring-dashpot set from `(t_c, e)`; reference: the closed form `e`.
+    Linear,
+    /// Hertz with MercuryDPM's dashpot (`HertzViscoelastic::from_restitution`), `E*` chosen for
+    /// the elastic contact time `t_c` at the approach speed; reference: the same collision at
+    /// 2000 steps per collision.
+    Hertz,
+}
+
+/// One head-on collision of two equal spheres (radius 1, density 1, approach speed 1) at
+/// `dt = t_c / steps`, the contact starting `phase` of a step after a step boundary: the
+/// measured restitution (relative velocity after over before).
+fn collision_restitution(
+    law: AccuracyLaw,
+    e: f64,
+    steps: f64,
+    integrator: Integrator,
+    phase: f64,
+) -> anyhow::Result<f64> {
+    let (r, v0, tc) = (1.0, 1.0, 1e-2);
+    let m_red = 0.5 * 4.0 / 3.0 * PI * r * r * r;
+    let mut sim = Simulation::new("collision");
+    sim.set_domain(DVec3::splat(-4.0), DVec3::splat(4.0))?;
+    let species = match law {
+        AccuracyLaw::Linear => {
+            let l = LinearViscoelastic::for_reduced_mass(tc, e, m_red)?;
+            Species::linear(1.0, l.stiffness, l.dissipation)?
+        }
+        AccuracyLaw::Hertz => {
+            let t1 = HertzViscoelastic::new(1.0, 0.0)?.collision(m_red, 0.5 * r, v0)?.time;
+            let h = HertzViscoelastic::from_restitution((t1 / tc).powf(2.5), e)?;
+            Species::new(1.0, NormalModel::HertzianViscoelastic(h))?
+        }
+    };
+    sim.add_species(species);
+    let dt = tc / steps;
+    sim.set_time_step(dt)?;
+    sim.set_integrator(integrator);
+    let gap0 = v0 * dt * (3.0 + phase);
+    let x = r + 0.5 * gap0;
+    sim.add_particle(Particle::new(DVec3::new(-x, 0.0, 0.0), r).with_velocity(DVec3::new(0.5 * v0, 0.0, 0.0)))?;
+    sim.add_particle(Particle::new(DVec3::new(x, 0.0, 0.0), r).with_velocity(DVec3::new(-0.5 * v0, 0.0, 0.0)))?;
+    sim.set_time_max(gap0 / v0 + 3.0 * tc + 5.0 * dt)?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let p = sim.particles();
+    Ok((p.velocity()[1].x - p.velocity()[0].x) / v0)
+}
+
+/// The worst relative restitution error `|e(dt) / e_ref - 1|` of the collision of
+/// [`collision_restitution`] at `dt = t_c / steps_per_collision`, over `phases` contact
+/// onsets spread over one step (in a real scene a collision starts anywhere within a step).
+/// A NaN is returned as such, never lost in the maximum.
+pub fn worst_restitution_error(
+    law: AccuracyLaw,
+    e: f64,
+    steps_per_collision: f64,
+    integrator: Integrator,
+    phases: usize,
+) -> anyhow::Result<f64> {
+    let e_ref = match law {
+        AccuracyLaw::Linear => e,
+        AccuracyLaw::Hertz => collision_restitution(law, e, 2000.0, Integrator::VelocityVerlet, 0.37)?,
+    };
+    let mut errors = Vec::with_capacity(phases);
+    for k in 0..phases {
+        let phase = (k as f64 + 0.37) / phases as f64;
+        let e_out = collision_restitution(law, e, steps_per_collision, integrator, phase)?;
+        errors.push((e_out / e_ref - 1.0).abs());
+    }
+    Ok(mercury::check::worst(errors))
+}
+
 // ----- adhesive collisions: exit speed against dt -----
 
 /// The adhesive laws of the adhesive collision chart.
@@ -523,14 +599,19 @@ pub fn adhesive_collision(
     let m_star = 0.5 * rho * 4.0 / 3.0 * PI * r.powi(3);
     let tc = PI * (m_star / k).sqrt();
     let species = match law {
-        AdhesiveLaw::Reversible => Species::linear(rho, k, 0.0)?.with_reversible_adhesion(fa, ka)?,
-        AdhesiveLaw::Irreversible => Species::linear(rho, k, 0.0)?.with_irreversible_adhesion(fa, ka)?,
+        AdhesiveLaw::Reversible => {
+            Species::linear(rho, k, 0.0)?.with_reversible_adhesion(Adhesion { max_force: fa, stiffness: ka })?
+        }
+        AdhesiveLaw::Irreversible => {
+            Species::linear(rho, k, 0.0)?.with_irreversible_adhesion(Adhesion { max_force: fa, stiffness: ka })?
+        }
         AdhesiveLaw::Jkr => {
             // t_c scales as E*^(-2/5): the E* with the linear law's t_c at this speed.
             let t1 = HertzViscoelastic::new(1.0, 0.0)?.collision(m_star, 0.5 * r, v)?.time;
             let h = HertzViscoelastic::new((t1 / tc).powf(2.5), 0.0)?;
             let w = fa / (1.5 * PI * 0.5 * r);
-            Species::new(rho, NormalModel::HertzianViscoelastic(h))?.with_jkr_adhesion(w, fa / ka)?
+            Species::new(rho, NormalModel::HertzianViscoelastic(h))?
+                .with_jkr_adhesion(Jkr { surface_energy: w, reach: fa / ka })?
         }
     };
     let mut sim = Simulation::new("adhesive");

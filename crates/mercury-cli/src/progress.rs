@@ -95,7 +95,12 @@ impl<'a> Progress<'a> {
         let ps0 = self.first_particle_steps.unwrap_or(sim.particle_steps());
         let secs = now.duration_since(self.started).as_secs_f64();
         let rate = if secs > 0.0 { (sim.particle_steps() - ps0) as f64 / secs } else { 0.0 };
-        self.bar.set_message(format!("t = {:.4e} / {:.4e}, {rate:.2e} particle-steps/s", sim.time(), self.t_end));
+        self.bar.set_message(format!(
+            "t = {} / {}, {} particle-steps/s",
+            mercury::fmt::sig(sim.time(), 5),
+            mercury::fmt::num(self.t_end),
+            mercury::fmt::sig(rate, 3)
+        ));
         self.bar.set_position((fraction * TICKS as f64) as u64);
         self.last_draw = Some(now);
     }

@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mercury::HookState;
-use mercury::driver::{RunWriter, SCENE_TEXT_SECTION, VtkFormatArg, check_continued_tmax, non_negative_f64};
+use mercury::driver::{RunWriter, SCENE_TEXT_SECTION, ThreadsArg, VtkArgs, check_continued_tmax, non_negative_f64};
+use mercury::fmt::Num;
 use mercury::io::{parse_scene, read_restart};
 
 use crate::expect_extension;
@@ -24,18 +25,16 @@ pub(crate) struct ResumeArgs {
     pub restart: PathBuf,
     /// Final simulated time, after the restart's time [default: the one stored in the
     /// restart file]
-    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
+    #[arg(long, value_name = "T", value_parser = non_negative_f64, allow_negative_numbers = true)]
     pub tmax: Option<f64>,
     /// Folder for the output files; the run's files there are continued [default: the
     /// restart file's folder]
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Also write ParaView files (NAME_N.vtu, NAME.pvd) at the .data file's interval
-    #[arg(long)]
-    pub vtk: bool,
-    /// Encoding of the ParaView files' arrays
-    #[arg(long, value_enum, value_name = "FORMAT", default_value_t)]
-    pub vtk_format: VtkFormatArg,
+    #[command(flatten)]
+    pub vtk: VtkArgs,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// Continue a driver's run without the driver's actions and files (its hooks are Rust
     /// code that only the driver runs): the particles, walls and species alone
     #[arg(long)]
@@ -51,6 +50,7 @@ pub(crate) struct ResumeArgs {
 pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     let path = &args.restart;
     expect_extension(path, "restart", "a restart file")?;
+    args.threads.apply().map_err(anyhow::Error::from_boxed)?;
     let restart = read_restart(path)?;
     let (mut sim, settings, lengths) = (restart.sim, restart.settings, restart.file_lengths);
     if !args.quiet {
@@ -88,11 +88,11 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
     };
     if let Some(t) = args.tmax {
         check_continued_tmax(&sim, t, Some(path)).map_err(anyhow::Error::msg)?;
-        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+        sim.set_time_max(t).with_context(|| format!("--tmax {}", Num(t)))?;
     }
     let dir = args.out.clone().unwrap_or_else(|| path.parent().unwrap_or(Path::new(".")).to_path_buf());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
-    let vtk = if args.vtk { Some(args.vtk_format.into()) } else { scene_vtk };
+    let vtk = args.vtk.format().or(scene_vtk);
     let name = sim.name().to_string();
     let resume_args = args.clone();
     let out = dir.clone();
@@ -106,6 +106,8 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
         // The .xyz, .dump, .mbin files the restart's fileLengths names.
         trajectories: None,
         vtk,
+        track: None,
+        sets: Vec::new(),
         dir,
         quiet: args.quiet,
         resume: Box::new(move |restart: &Path| vec![resume_command_line(&resume_args, restart, &out)]),
@@ -115,12 +117,16 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
 
 /// `mercury resume RESTART` with every option of `args` that changes the run.
 fn resume_command_line(args: &ResumeArgs, restart: &Path, out: &Path) -> String {
-    let mut s = mercury::faults::mercury_resume_command(restart, out, args.vtk);
-    if args.vtk && args.vtk_format != VtkFormatArg::default() {
-        s.push_str(&format!(" --vtk-format {}", args.vtk_format));
+    let vtk = args.vtk.format();
+    let mut s = mercury::faults::mercury_resume_command(restart, out, vtk.is_some());
+    if let Some(f) = args.vtk.vtk_format {
+        s.push_str(&format!(" --vtk-format {f}"));
     }
     if let Some(t) = args.tmax {
-        s.push_str(&format!(" --tmax {t}"));
+        s.push_str(&format!(" --tmax {}", mercury::fmt::exact(t)));
+    }
+    if let Some(n) = args.threads.threads {
+        s.push_str(&format!(" --threads {n}"));
     }
     if args.without_hooks {
         s.push_str(" --without-hooks");

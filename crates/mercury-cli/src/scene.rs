@@ -7,56 +7,59 @@ use anyhow::Context;
 use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
 use mercury::driver::{
-    Announce, OutputFile, RunWriter, SCENE_TEXT_SECTION, check_continued_tmax, describe_trajectories, non_negative_f64,
-    save_hook_state, select_files, trajectory_outputs, wrote_line,
+    Announce, DriverArgs, OutputFile, RunWriter, SCENE_TEXT_SECTION, SimArgs, add_file, check_continued_tmax,
+    describe_trajectories, save_hook_state, start_line, summary_line, track_line, trajectory_outputs, wrote_line,
 };
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
-use mercury::io::scene::{BuiltScene, SceneHooks};
+use mercury::fmt::{Num, count, num, sig, vector};
+use mercury::io::scene::{BuiltScene, SceneHooks, read_scene_with};
 use mercury::io::{
-    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrajectoryOutput, VtkFormat, VtkOutput,
-    parse_scene, read_restart, read_scene,
+    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, VtkFormat,
+    VtkOutput, parse_scene, read_restart,
 };
 use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
 
 use crate::expect_extension;
 use crate::progress::Progress;
 
-/// Options of `mercury run`.
+/// `--set KEY=VALUE`, shared by `mercury run` and `mercury check`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub(crate) struct SetArgs {
+    /// Override a scene key, checked as if the file said so (repeatable): a dotted path
+    /// (`species.grain.friction.coefficient`, `wall[2].position`; a [[table]] entry by name
+    /// or index) and a TOML value (`0.3`, `[0, 0, -9.81]`, `auto`)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Options of `mercury run`: the scene, every option the drivers take (one definition,
+/// `mercury::driver::DriverArgs`) and `--set`.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct RunArgs {
     /// The scene file (TOML, see the README's "Scene files")
     pub scene: PathBuf,
-    /// Folder for the output files (created if missing) [default: out/NAME]
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Final simulated time, overriding the scene's `tmax`
-    #[arg(long, value_name = "T", value_parser = non_negative_f64)]
-    pub tmax: Option<f64>,
-    /// Save every N steps (all files), overriding the scene's intervals
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub save_count: Option<u64>,
-    /// Also write ParaView files (NAME_N.vtu, NAME.pvd), whatever the scene's `[output]` says
-    #[arg(long)]
-    pub vtk: bool,
-    /// Continue from this restart file (written by an earlier run of the same scene, or
-    /// after a fault or a signal); the scene file supplies its actions still to come
-    #[arg(long, value_name = "FILE")]
-    pub restart: Option<PathBuf>,
-    /// Write only these files, overriding the scene's `[output] files`: a comma-separated
-    /// list of `data`, `fstat`, `ene`, `restart`, `profile`, `discharge` (these two when
-    /// the scene has them), `xyz`, `dump`, `mbin` (trajectories, at the `.data` interval), or
-    /// `none`
-    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
-    pub files: Option<Vec<OutputFile>>,
-    /// Print nothing but errors (no progress bar)
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub common: DriverArgs,
+    #[command(flatten)]
+    pub set: SetArgs,
 }
 
-fn read(path: &Path) -> anyhow::Result<Scene> {
+/// Options of `mercury check`: the scene, what changes the analysis (`--tmax`, `--dt`,
+/// `--integrator`, `--escape`: the drivers' definitions) and `--set`.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct CheckArgs {
+    /// The scene file
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub set: SetArgs,
+}
+
+fn read(path: &Path, set: &SetArgs) -> anyhow::Result<Scene> {
     expect_extension(path, "toml", "a scene file")?;
     // The messages are complete: no error chain (it would repeat the OS error).
-    read_scene(path).map_err(|e| anyhow::anyhow!("{e}"))
+    read_scene_with(path, &set.set).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 fn build(scene: &Scene, quiet: bool) -> anyhow::Result<BuiltScene> {
@@ -87,6 +90,10 @@ pub(crate) struct SceneRun {
     pub trajectories: Option<Vec<TrajectoryOutput>>,
     /// ParaView output.
     pub vtk: Option<VtkFormat>,
+    /// `NAME.track`: particle ids and steps between records.
+    pub track: Option<(Vec<u64>, u64)>,
+    /// The `--set` overrides applied (printed when the run starts).
+    pub sets: Vec<String>,
     /// The output folder.
     pub dir: PathBuf,
     /// Print nothing but errors.
@@ -95,19 +102,21 @@ pub(crate) struct SceneRun {
     pub resume: Box<ResumeCommands>,
 }
 
-/// `mercury run SCENE.toml [--out DIR] [--tmax T] [--save-count N] [--vtk] [--restart FILE]
-/// [--files LIST] [--quiet]`. Faults are handled as the drivers handle them: SIGINT/SIGTERM
-/// finish the step and write a restart; a run-time error (blow-up, escaping particle, full
-/// disk) leaves a restart of the last good state and says how to continue. Returns the exit
-/// code of a stopped run.
+/// `mercury run SCENE.toml [--set KEY=VALUE]... [driver options]`: every option of the
+/// drivers ([`DriverArgs`]), applied in the same way. Faults are handled as the drivers
+/// handle them: SIGINT/SIGTERM finish the step and write a restart; a run-time error
+/// (blow-up, escaping particle, full disk) leaves a restart of the last good state and says
+/// how to continue. Returns the exit code of a stopped run.
 pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
-    let scene = read(&args.scene)?;
+    let common = &args.common;
+    common.threads.apply().map_err(anyhow::Error::from_boxed)?;
+    let scene = read(&args.scene, &args.set)?;
     // `--restart`: the state comes from the restart file, the scene's actions still to come
     // (and their state at the restart point, from the restart's sections) from the scene.
-    let (mut sim, mut settings, lengths, mut hooks, vtk, restart_extras) = match &args.restart {
+    let (mut sim, mut settings, lengths, mut hooks, vtk, restart_extras, scene_track) = match &common.restart {
         Some(path) => {
             let mut r = read_restart(path)?;
-            if !args.quiet {
+            if !common.quiet {
                 for note in &r.notes {
                     eprintln!("{}: {note}", path.display());
                 }
@@ -117,50 +126,49 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
             // The scene's tmax applies to a continued run too (the restart holds the tmax of
             // the run that wrote it, which a `--tmax` may have shortened).
             let scene_tmax = scene.file.tmax;
-            r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {scene_tmax}"))?;
-            (r.sim, r.settings, r.file_lengths, hooks, vtk, r.extras)
+            r.sim.set_time_max(scene_tmax).with_context(|| format!("tmax {}", Num(scene_tmax)))?;
+            let track =
+                scene.file.track.as_ref().map(|t| (t.ids.clone(), t.every.unwrap_or(r.settings.data.save_count)));
+            (r.sim, r.settings, r.file_lengths, hooks, vtk, r.extras, track)
         }
         None => {
-            let b = build(&scene, args.quiet)?;
-            (b.sim, b.settings, None, b.hooks, b.vtk, RestartExtras::default())
+            let b = build(&scene, common.quiet)?;
+            (b.sim, b.settings, None, b.hooks, b.vtk, RestartExtras::default(), b.track)
         }
     };
     RunWriter::Scene { path: args.scene.display().to_string() }.record(sim.hook_state_mut());
     sim.hook_state_mut().set_text(SCENE_TEXT_SECTION, scene.text());
-    if let Some(t) = args.tmax {
-        check_continued_tmax(&sim, t, args.restart.as_deref()).map_err(anyhow::Error::msg)?;
-        sim.set_time_max(t).with_context(|| format!("--tmax {t}"))?;
+    if let Some(t) = common.sim.tmax {
+        check_continued_tmax(&sim, t, common.restart.as_deref()).map_err(anyhow::Error::msg)?;
     }
-    if let Some(n) = args.save_count {
-        for f in [&mut settings.data, &mut settings.fstat, &mut settings.ene, &mut settings.restart] {
-            f.save_count = n;
-        }
+    let mut extras = Vec::new();
+    if hooks.has_profile() {
+        extras.push(OutputFile::Profile);
     }
-    if let Some(list) = &args.files {
-        let mut extras = Vec::new();
-        if hooks.has_profile() {
-            extras.push(OutputFile::Profile);
-        }
-        if hooks.has_discharge() {
-            extras.push(OutputFile::Discharge);
-        }
-        select_files(list, &extras, &mut settings).map_err(anyhow::Error::msg)?;
-        // Not written, not computed: no profile samples, no bulk density at the opening.
-        if !list.contains(&OutputFile::Profile) {
-            hooks.without_profile();
-        }
-        if !list.contains(&OutputFile::Discharge) {
-            hooks.without_discharge();
-        }
+    if hooks.has_discharge() {
+        extras.push(OutputFile::Discharge);
+    }
+    if scene_track.is_some() || common.track.is_some() {
+        extras.push(OutputFile::Track);
+    }
+    common.apply(&mut sim, &mut settings, &extras).map_err(anyhow::Error::from_boxed)?;
+    // Not written, not computed: no profile samples, no bulk density at the opening.
+    if !common.writes(OutputFile::Profile) {
+        hooks.without_profile();
+    }
+    if !common.writes(OutputFile::Discharge) {
+        hooks.without_discharge();
     }
     let name = sim.name().to_string();
-    let dir = match (&args.out, &args.restart) {
+    let dir = match (&common.out, &common.restart) {
         (Some(d), _) => d.clone(),
         (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
         (None, None) => PathBuf::from("out").join(&name),
     };
-    let trajectories = Some(trajectory_outputs(args.files.as_deref(), &dir, &name, &settings));
-    let vtk = if args.vtk { Some(vtk.unwrap_or(VtkFormat::Ascii)) } else { vtk };
+    let trajectories = Some(trajectory_outputs(common.files.as_deref(), &dir, &name, &settings));
+    // The command line's `--vtk` / `--vtk-format` win over the scene's `[output]`.
+    let vtk = common.vtk.format().or(vtk);
+    let track = common.track_request(scene_track, settings.data.save_count);
     let run = SceneRun {
         name,
         sim,
@@ -170,10 +178,12 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         hooks: Some(hooks),
         trajectories,
         vtk,
+        track,
+        sets: args.set.set.clone(),
         dir,
-        quiet: args.quiet,
+        quiet: common.quiet,
         // The command line as given, with `--restart` the file just written: every option
-        // that changes the run (`--tmax`, `--files`, ...) carries over.
+        // that changes the run (`--tmax`, `--files`, `--set`, ...) carries over.
         resume: Box::new(|restart: &Path| vec![faults::driver_resume_command("mercury", restart)]),
     };
     execute(run)
@@ -212,7 +222,8 @@ fn check_scene_restart(scene: &Scene, scene_path: &Path, restart: &Path, sim: &S
 
 /// Runs `run` to its end (or a fault or signal), writes the scene's own files and reports.
 pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
-    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, trajectories, vtk, dir, quiet, resume } = run;
+    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, trajectories, vtk, track, sets, dir, quiet, resume } =
+        run;
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(extras);
     let mut files = match trajectories {
@@ -223,34 +234,37 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
     };
+    let mut track = match track {
+        Some((ids, every)) => Some(TrackOutput::new(&dir, &name, ids, every)?),
+        None => None,
+    };
     let (has_profile, has_discharge) = hooks.as_ref().map_or((false, false), |h| (h.has_profile(), h.has_discharge()));
     if !quiet {
-        let dt = if sim.time_step_is_auto() { "auto".to_string() } else { sim.time_step().to_string() };
-        let (n, w) = (sim.particles().len(), sim.walls().len());
+        let (n, w) = (count(sim.particles().len(), "particle"), count(sim.walls().len(), "wall"));
         if sim.is_restarted() {
-            eprintln!(
-                "{name}: continuing from t = {} (step {}), running to t = {} with dt = {dt}; {n} particles, {w} walls",
-                sim.time(),
-                sim.steps(),
-                sim.time_max()
-            );
+            eprintln!("{name}: {}; {n}, {w}", start_line(&sim));
         } else {
-            eprintln!("{name}: {n} particles, {w} walls, starting, running to t = {} with dt = {dt}", sim.time_max());
+            eprintln!("{name}: {n}, {w}, {}", start_line(&sim));
+        }
+        for o in &sets {
+            eprintln!("{name}: --set {o}");
         }
         let mut files =
             describe_trajectories(files.settings().describe(vtk_out.is_some()), files.trajectories(), files.settings());
         for (on, ext) in [(has_profile, "profile"), (has_discharge, "discharge")] {
             if on {
-                files = if files == "no files" { String::new() } else { files + ", " };
-                files.push_str(&format!(".{ext} at the end"));
+                add_file(&mut files, &format!(".{ext} at the end"));
             }
+        }
+        if let Some(t) = &track {
+            add_file(&mut files, &track_line(t));
         }
         eprintln!("{name}: output: {files}");
         if sim.is_restarted() && sim.time() >= sim.time_max() {
             eprintln!(
                 "{name}: t = {} has reached tmax = {}: no step to run (give --tmax to run further)",
-                sim.time(),
-                sim.time_max()
+                Num(sim.time()),
+                Num(sim.time_max())
             );
         }
     }
@@ -264,6 +278,9 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         let mut outputs: Vec<&mut dyn Output> = vec![&mut files];
         if let Some(v) = vtk_out.as_mut() {
             outputs.push(v);
+        }
+        if let Some(t) = track.as_mut() {
+            outputs.push(t);
         }
         let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, quiet);
@@ -279,10 +296,16 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         faults::RunEnd::Completed(s) => s,
         faults::RunEnd::Stopped(code) => return Ok(Some(code)),
     };
+    let report = |files: &FileOutput, track: &Option<TrackOutput>| {
+        eprintln!("{name}: {}", summary_line(&summary, sim.particles().len()));
+        eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+        if let Some(t) = track {
+            eprintln!("{name}: wrote {}", t.path().display());
+        }
+    };
     let Some(hooks) = hooks else {
         if !quiet {
-            report_summary(&name, &summary);
-            eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+            report(&files, &track);
         }
         return Ok(None);
     };
@@ -291,39 +314,34 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
     if !quiet {
         let (inserted, removed, mass) = hooks.boundary_totals();
         if inserted > 0 || removed > 0 {
-            eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {mass:.6e})");
+            eprintln!("{name}: boundaries: {inserted} inserted, {removed} removed (mass {})", Num(mass));
         }
         if let Some(p) = &discharge {
             eprintln!("{name}: wrote {}", p.display());
         }
         match &profile {
-            Some((p, n)) => eprintln!("{name}: wrote {} ({n} samples)", p.display()),
+            Some((p, n)) => eprintln!("{name}: wrote {} ({})", p.display(), count(*n, "sample")),
             None if hooks.has_profile() => {
                 eprintln!("{name}: the run ended before the profile's `from`: no profile written")
             }
             None => {}
         }
-        report_summary(&name, &summary);
-        eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
+        report(&files, &track);
     }
     Ok(None)
 }
 
-fn report_summary(name: &str, summary: &mercury::RunSummary) {
-    eprintln!(
-        "{name}: {} steps, t = {}, {:.2} s ({:.3e} particle-steps/s)",
-        summary.steps, summary.time, summary.wall_seconds, summary.particle_steps_per_second
-    );
-}
-
-/// `mercury check SCENE.toml`: validates the scene, prints what will be simulated, and runs
-/// every test `mercury run` makes before its first step ([`Simulation::check_before_run`]:
-/// time step, particles inside the domain and not inside walls or each other, ...), failing
-/// where `mercury run` would refuse.
-pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
-    let scene = read(path)?;
+/// `mercury check SCENE.toml [--set KEY=VALUE]... [--tmax T] [--dt DT] [--integrator NAME]
+/// [--escape POLICY]`: validates the scene (with the options applied as `mercury run` would),
+/// prints what will be simulated, and runs every test `mercury run` makes before its first
+/// step ([`Simulation::check_before_run`]: time step, particles inside the domain and not
+/// inside walls or each other, ...), failing where `mercury run` would refuse.
+pub(crate) fn check_command(args: &CheckArgs) -> anyhow::Result<()> {
+    let path = &args.scene;
+    let scene = read(path, &args.set)?;
     let mut built = build(&scene, false)?;
-    print!("{}", describe(path, &built));
+    args.sim.apply(&mut built.sim).map_err(anyhow::Error::from_boxed)?;
+    print!("{}", describe(path, &args.set.set, &built));
     let BuiltScene { sim, hooks, .. } = &mut built;
     sim.check_before_run(hooks)
         .map_err(|e| anyhow::anyhow!("{}: `mercury run` would refuse this scene: {e}", path.display()))?;
@@ -331,28 +349,35 @@ pub(crate) fn check_command(path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `VelocityVerletHalfStep` -> `velocity-verlet-half-step` (the scene file's spelling).
-fn kebab(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_ascii_uppercase() && i > 0 {
-            out.push('-');
+/// `; sliding mu = 0.5, rolling mu_r = 0.2 (lever arm 2R*)`: the friction coefficients of a
+/// species, the values a sweep changes.
+fn coefficients(f: &mercury::contact::FrictionModel) -> String {
+    use mercury::contact::TangentialModel;
+    let mut parts = Vec::new();
+    let mu = |d: f64, s: f64| if s == d { num(d) } else { format!("{} (static {})", num(d), num(s)) };
+    match &f.tangential {
+        TangentialModel::Sliding(t) => {
+            parts.push(format!("sliding mu = {}", mu(t.friction_coefficient, t.friction_coefficient_static)))
         }
-        out.push(c.to_ascii_lowercase());
+        TangentialModel::Mindlin(t) => {
+            parts.push(format!("Mindlin mu = {}", mu(t.friction_coefficient, t.friction_coefficient_static)))
+        }
+        TangentialModel::None => {}
     }
-    out
-}
-
-/// A number in plain notation when that is short, otherwise in scientific notation.
-fn num(x: f64) -> String {
-    let plain = format!("{x}");
-    if plain.len() <= 8 { plain } else { format!("{x:e}") }
+    if let Some(r) = &f.rolling {
+        parts.push(format!("rolling mu_r = {}", mu(r.friction_coefficient, r.friction_coefficient_static)));
+    }
+    if let Some(t) = &f.torsion {
+        parts.push(format!("torsion mu_o = {}", mu(t.friction_coefficient, t.friction_coefficient_static)));
+    }
+    let lever = if f.rolling.is_some() || f.torsion.is_some() { " (lever arm 2R*)" } else { "" };
+    if parts.is_empty() { String::new() } else { format!("; {}{lever}", parts.join(", ")) }
 }
 
 fn fmt_vec(v: mercury::DVec3, dim: Dimension) -> String {
     match dim {
-        Dimension::Two => format!("({}, {})", v.x, v.y),
-        Dimension::Three => format!("({}, {}, {})", v.x, v.y, v.z),
+        Dimension::Two => vector(&[v.x, v.y]),
+        Dimension::Three => vector(&[v.x, v.y, v.z]),
     }
 }
 
@@ -383,11 +408,14 @@ fn impact_speed(sim: &Simulation) -> f64 {
     (2.0 * vmax).max(fall)
 }
 
-fn describe(path: &Path, b: &BuiltScene) -> String {
+fn describe(path: &Path, sets: &[String], b: &BuiltScene) -> String {
     let sim = &b.sim;
     let dim = sim.dimension();
     let mut s = String::new();
     let _ = writeln!(s, "{}: valid scene \"{}\"", path.display(), sim.name());
+    for o in sets {
+        let _ = writeln!(s, "  --set {o}");
+    }
     let (lo, hi) = (sim.domain_min(), sim.domain_max());
     let shape = match (dim, sim.particle_dimension()) {
         (Dimension::Two, Dimension::Two) => "2D, disks",
@@ -405,7 +433,9 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     let auto = sim.time_step_is_auto();
     let dt = if auto { sim.time_step_analysis().recommended().unwrap_or(f64::NAN) } else { sim.time_step() };
-    let steps = (sim.time_max() / dt).ceil();
+    // Steps to tmax (a ratio a rounding away from a whole number is that number).
+    let ratio = sim.time_max() / dt;
+    let steps = if (ratio - ratio.round()).abs() <= 1e-9 * ratio { ratio.round() } else { ratio.ceil() } as u64;
     let _ = writeln!(
         s,
         "  gravity {}; dt = {}{}; tmax = {} ({steps} steps); integrator {}",
@@ -413,7 +443,7 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         num(dt),
         if auto { " (auto: t_c/50 of the shortest contact)" } else { "" },
         num(sim.time_max()),
-        kebab(sim.integrator().name())
+        sim.integrator().option_name()
     );
     let p = sim.particles();
     let n_fixed = p.fixed().iter().filter(|&&f| f).count();
@@ -421,17 +451,26 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     if p.is_empty() {
         let _ = writeln!(s, "  particles: 0");
     } else {
-        let _ = writeln!(s, "  particles: {} ({} fixed), radius {rmin} .. {rmax}", p.len(), n_fixed);
+        let radius = if rmin == rmax { num(rmin) } else { format!("{} .. {}", num(rmin), num(rmax)) };
+        let _ = writeln!(s, "  particles: {} ({n_fixed} fixed), radius {radius}", p.len());
     }
     let _ = writeln!(s, "  walls: {}", sim.walls().len());
     let name = |i: usize| b.species_names.get(i).map_or("?", String::as_str);
     for (i, w) in sim.walls().iter().enumerate() {
-        let _ = writeln!(s, "    wall {i}: {}, species \"{}\"", w.shape.name(), name(w.species));
+        let _ = writeln!(s, "    wall {i}: {}; species \"{}\"", w.shape.describe(), name(w.species));
     }
     let _ = writeln!(s, "  species: {}", sim.species().len());
     for (i, sp) in sim.species().iter().enumerate() {
-        let count = p.species().iter().filter(|&&x| x as usize == i).count();
-        let _ = writeln!(s, "    {i} \"{}\": {}, density {}, {count} particles", name(i), sp.label(), sp.density);
+        let n = p.species().iter().filter(|&&x| x as usize == i).count();
+        let _ = writeln!(
+            s,
+            "    {i} \"{}\": {}, density {}, {}{}",
+            name(i),
+            sp.label(),
+            num(sp.density),
+            count(n, "particle"),
+            coefficients(&sp.friction)
+        );
     }
     // Pairs that can touch: particle species with each other and with wall species.
     let smallest = smallest_by_species(sim);
@@ -458,7 +497,8 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     }
     let _ = writeln!(
         s,
-        "  contacts (species pairs, for the smallest free particles; impact speed {v:.3e} where it matters):"
+        "  contacts (species pairs, for the smallest free particles; impact speed {} where it matters):",
+        num(v)
     );
     let mut tc_min = f64::INFINITY;
     let mut crit_min = f64::INFINITY;
@@ -470,17 +510,17 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
         let e = if v > 0.0 { law.restitution_at(*m, *r, v) } else { law.restitution(*m) };
         let crit = engine.pairs.iter().find(|p| p.species == (*a, *bb, *wall));
         let show = |x: &Result<f64, mercury::contact::ContactError>| match x {
-            Ok(x) => format!("{x:.4e}"),
+            Ok(x) => num(*x),
             Err(e) => format!("n/a ({e})"),
         };
-        let ratio = tc.as_ref().map_or(String::from("n/a"), |tc| format!("{:.1}", tc / dt));
+        let ratio = tc.as_ref().map_or(String::from("n/a"), |tc| sig(tc / dt, 3));
         let _ = writeln!(
             s,
             "    {label}: {}; t_c = {}, e = {}, t_c/dt = {ratio}; stability limit {}",
             law.label(),
             show(&tc),
-            e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| format!("{e:.6}")),
-            crit.map_or_else(|| "n/a".to_string(), |p| format!("{:.4e} (set by the {})", p.limit, p.binding))
+            e.as_ref().map_or_else(|e| format!("n/a ({e})"), |e| num(*e)),
+            crit.map_or_else(|| "n/a".to_string(), |p| format!("{} (set by the {})", num(p.limit), p.binding))
         );
         if let Ok(tc) = tc {
             tc_min = tc_min.min(tc);
@@ -489,19 +529,50 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             crit_min = crit_min.min(p.limit);
         }
     }
+    // Accuracy: the same bound and threshold as the warning a run prints.
+    let mut analysis = sim.time_step_analysis();
+    analysis.dt = dt;
     if tc_min.is_finite() {
-        let verdict = if tc_min / dt < 10.0 {
-            "WARNING: fewer than 10 steps per collision"
-        } else if tc_min / dt < 50.0 {
-            "below MercuryDPM's recommended 50"
-        } else {
-            "ok (MercuryDPM recommends >= 50)"
-        };
-        let _ = writeln!(s, "  time step: shortest t_c / dt = {:.1}: {verdict}", tc_min / dt);
+        let _ = writeln!(s, "  time step: shortest t_c / dt = {}", sig(tc_min / dt, 3));
+    }
+    // The core labels pairs by species index (`species 0 - wall (species 0)`); this summary
+    // names them as the contact lines above do (`grain-wall(grain)`). Longest labels first, so
+    // that `species 1 - species 1` never rewrites part of `species 1 - species 10`.
+    let mut labels: Vec<(String, String)> = analysis
+        .pairs
+        .iter()
+        .filter_map(|p| {
+            let (a, rest) = p.pair.strip_prefix("species ")?.split_once(" - ")?;
+            let a: usize = a.parse().ok()?;
+            let named = if let Some(w) = rest.strip_prefix("wall (species ").and_then(|w| w.strip_suffix(')')) {
+                format!("{}-wall({})", name(a), name(w.parse().ok()?))
+            } else {
+                format!("{}-{}", name(a), name(rest.strip_prefix("species ")?.parse().ok()?))
+            };
+            Some((p.pair.clone(), named))
+        })
+        .collect();
+    labels.sort_by_key(|(core, _)| std::cmp::Reverse(core.len()));
+    let named = |text: &str| labels.iter().fold(text.to_string(), |t, (core, named)| t.replace(core.as_str(), named));
+    if let Some((p, bound)) = analysis.worst_restitution_error() {
+        let tol = mercury::core::RESTITUTION_TOLERANCE;
+        let verdict = if bound > tol { "WARNING: above the tolerance" } else { "ok" };
+        let _ = writeln!(
+            s,
+            "  time step: restitution error at most {} % ({}, t_c/{}; measured bound for {}, tolerance {} %): {verdict}",
+            num(100.0 * bound),
+            named(&p.pair),
+            sig(p.contact_time / dt, 3),
+            sim.integrator().option_name(),
+            num(100.0 * tol)
+        );
+    }
+    for w in analysis.warnings() {
+        let _ = writeln!(s, "  {}", named(&w));
     }
     if crit_min.is_finite() {
         let verdict = if dt >= crit_min { "UNSTABLE: dt exceeds the limit" } else { "stable" };
-        let _ = writeln!(s, "  time step: dt / stability limit = {:.3e}: {verdict}", dt / crit_min);
+        let _ = writeln!(s, "  time step: dt / stability limit = {}: {verdict}", sig(dt / crit_min, 3));
     }
     for p in sim.time_step_analysis().pairs.iter() {
         if let Some(tr) = p.rayleigh_time {
@@ -512,11 +583,11 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
             };
             let _ = writeln!(
                 s,
-                "  time step: {}: Rayleigh time t_R = {:.4e}{}, dt / t_R = {:.3}: {verdict}",
-                p.pair,
-                tr,
+                "  time step: {}: Rayleigh time t_R = {}{}, dt / t_R = {}: {verdict}",
+                named(&p.pair),
+                num(tr),
                 if p.rayleigh_lower_bound { " (lower bound: nu = 0, the Hertz species holds E* only)" } else { "" },
-                dt / tr
+                sig(dt / tr, 3)
             );
         }
     }
@@ -529,6 +600,10 @@ fn describe(path: &Path, b: &BuiltScene) -> String {
     );
     for c in b.hooks.describe() {
         let _ = writeln!(s, "  {c}");
+    }
+    if let Some((ids, every)) = &b.track {
+        let ids: Vec<String> = ids.iter().map(u64::to_string).collect();
+        let _ = writeln!(s, "  track: particles id {} every {every} steps, written to NAME.track", ids.join(", "));
     }
     let _ = writeln!(s, "  output: {}", b.settings.describe(b.vtk.is_some()));
     s

@@ -90,10 +90,10 @@ impl crate::Simulation {
             self.coincident_walls.push((kept, skipped));
             let id = self.particles.id.get(i).copied().unwrap_or(u64::MAX);
             self.late_notes.push(format!(
-                "warning: at t = {:e}, walls {kept} and {skipped} touch particle id {id} at the same point with the \
+                "warning: at t = {}, walls {kept} and {skipped} touch particle id {id} at the same point with the \
                  same normal (coincident surfaces): counted once, as wall {kept}'s contact (further coincidences of \
                  these walls are not reported)",
-                self.time
+                mercury_fmt::Num(self.time)
             ));
         }
     }

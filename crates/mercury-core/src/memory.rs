@@ -124,7 +124,12 @@ mod tests {
         assert_eq!(sim.memory_estimate(2_000_000).particle_bytes, 2 * a.particle_bytes);
         // Friction stores a tangential force and a spring per entry.
         let mut fr = Simulation::new("f");
-        fr.add_species(Species::linear(1.0, 1.0, 0.0).unwrap().with_sliding_friction(1.0, 0.0, 0.5).unwrap());
+        fr.add_species(
+            Species::linear(1.0, 1.0, 0.0)
+                .unwrap()
+                .with_sliding_friction(mercury_contact::Friction { stiffness: 1.0, dissipation: 0.0, coefficient: 0.5 })
+                .unwrap(),
+        );
         assert!(fr.memory_estimate(1_000_000).contact_bytes > a.contact_bytes);
         // 2D layers have fewer neighbours.
         sim.set_dimension(Dimension::Two);

@@ -290,7 +290,7 @@ impl Simulation {
     /// Sets gravity (any vector; acceleration units).
     pub fn set_gravity(&mut self, g: DVec3) -> Result<(), CoreError> {
         if !mercury_geometry::is_finite_vec(g) {
-            return Err(CoreError::range("gravity", format!("{g}"), "a finite vector"));
+            return Err(CoreError::range("gravity", g.to_array(), "a finite vector"));
         }
         self.gravity = g;
         Ok(())
@@ -632,7 +632,7 @@ impl Simulation {
         for (name, v) in [("position", p.position), ("velocity", p.velocity), ("angular velocity", p.angular_velocity)]
         {
             if !mercury_geometry::is_finite_vec(v) {
-                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+                return Err(CoreError::range(what(name), v.to_array(), "a finite vector"));
             }
         }
         if let Some(xi) = p.xi.filter(|x| !x.is_finite()) {
@@ -737,7 +737,7 @@ impl Simulation {
             ("torque", s.torque),
         ] {
             if !mercury_geometry::is_finite_vec(v) {
-                return Err(CoreError::range(what(name), format!("{v}"), "a finite vector"));
+                return Err(CoreError::range(what(name), v.to_array(), "a finite vector"));
             }
         }
         for (name, v) in [("invMass", s.inv_mass), ("invInertia", s.inv_inertia)] {

@@ -271,16 +271,22 @@ pub(crate) fn parse_exact(t: &mut Tokens, history: &mut ContactHistory) -> Resul
 mod tests {
     use std::path::Path;
 
-    use mercury_core::contact::Species;
+    use mercury_core::contact::{Adhesion, Friction, Species};
 
     use super::*;
 
     fn laws() -> Vec<PairLaw> {
         let linear = Species::linear(2000.0, 1e5, 0.63).unwrap();
-        let sliding = linear.clone().with_sliding_friction(1.2e4, 0.063, 0.5).unwrap();
-        let full = sliding.clone().with_rolling_friction(1.2e4, 0.063, 0.2).unwrap();
+        let sliding = linear
+            .clone()
+            .with_sliding_friction(Friction { stiffness: 1.2e4, dissipation: 0.063, coefficient: 0.5 })
+            .unwrap();
+        let full = sliding
+            .clone()
+            .with_rolling_friction(Friction { stiffness: 1.2e4, dissipation: 0.063, coefficient: 0.2 })
+            .unwrap();
         let plastic = Species::linear_plastic(2000.0, 1e3, 5e3, 500.0, 0.05, 1e-3).unwrap();
-        let sticky = linear.clone().with_irreversible_adhesion(1e-3, 10.0).unwrap();
+        let sticky = linear.clone().with_irreversible_adhesion(Adhesion { max_force: 1e-3, stiffness: 10.0 }).unwrap();
         [linear, sliding, full, plastic, sticky].iter().map(Species::pair_law).collect()
     }
 

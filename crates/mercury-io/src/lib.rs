@@ -17,6 +17,7 @@
 //!   [`cg::CgOutput`]; [`snapshots`]: `.data` + `.fstat` records as `mercury_cg::Snapshot`s;
 //!   [`binary`]: mercury's binary particle file (`.mbin`); [`trajectory`]: extended XYZ and
 //!   LAMMPS dump files for VMD and OVITO, and the sink writing them during a run.
+//! - [`TrackOutput`] ([`track`]): chosen particles' state every N steps (`NAME.track`).
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
 //! - [`state_io`]: the hooks' state (scene actions still to come, accumulators, who wrote
@@ -44,11 +45,12 @@ pub mod snapshots;
 mod species_io;
 pub mod state_io;
 pub mod trajectory;
+pub mod track;
 pub mod vtk;
 mod wall_io;
 
 pub use error::IoError;
-pub use formats::{DataRecord, EneRecord};
+pub use formats::{DATA_COLUMNS_2D, DATA_COLUMNS_3D, DataRecord, EneRecord};
 pub use num::{fmt_exact, fmt_g};
 pub use output::{FileKind, FileOutput, FileSpec, OutputSettings, write_atomic};
 pub use read::{parse_data, parse_ene, read_data, read_ene};
@@ -60,9 +62,21 @@ pub use restart::{
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
 pub use state_io::{StateReader, StateWriter};
 pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
+pub use track::{TrackOutput, read_track};
 pub use vtk::{VtkFormat, VtkOutput};
 
-/// Reads a whole text file, naming it in the error.
+/// Reads a whole text file, naming it in the error; a file that is not UTF-8 text is a format
+/// error naming the line of the first invalid byte.
 pub fn read_text(path: &std::path::Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::os("cannot read", path, e))
+    let bytes = std::fs::read(path).map_err(|e| IoError::os("cannot read", path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        IoError::Format {
+            path: path.to_path_buf(),
+            line,
+            field: "text".into(),
+            message: format!("not UTF-8 text (byte {} is not; a binary file?)", good + 1),
+        }
+    })
 }

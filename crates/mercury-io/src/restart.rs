@@ -1190,8 +1190,24 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut t = lines.next_tokens("Particles")?;
     let n_particles = count(&mut t, "Particles")?;
     let mut index_of_id = HashMap::with_capacity(n_particles.min(1 << 16));
-    for _ in 0..n_particles {
-        let mut t = lines.next_tokens("particle")?;
+    for k in 0..n_particles {
+        // A count that does not match the lines is named as such, not as a stray keyword.
+        let short = |found: &str| {
+            format!(
+                "the Particles line says {n_particles} particles, but the file holds {k}: expected particle {} \
+                 (a 'BaseParticle' line), found {found}",
+                k + 1
+            )
+        };
+        let mut t = lines.next_tokens("particle").map_err(|e| match e {
+            IoError::Format { path, line, .. } => {
+                IoError::Format { path, line, field: "Particles".into(), message: short("the end of the file") }
+            }
+            e => e,
+        })?;
+        if let Some(w) = t.peek().filter(|w| *w != "BaseParticle" && *w != "SphericalParticle") {
+            return Err(t.err("Particles", short(&format!("'{w}'"))));
+        }
         let state = parse_particle(&mut t, &sim, source, &particle_extras)?;
         let (id, position, fixed) = (state.id, state.position, state.fixed);
         let strict = !fixed && sim.escape_policy() == EscapePolicy::Error;
@@ -1203,6 +1219,12 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                     "particle id {id} at ({}, {}, {}) is outside the domain [{}, {}] x [{}, {}] x [{}, {}] (periodic or escape policy error): expected a position inside it",
                     position.x, position.y, position.z, lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
                 ),
+            ));
+        }
+        if let Some(&first) = index_of_id.get(&id) {
+            return Err(t.err(
+                "id",
+                format!("particle id {id} appears twice (particles {} and {}): ids must be unique", first + 1, k + 1),
             ));
         }
         let idx = sim.restore_particle(state).map_err(|e| t.err("particle", e.to_string()))?;
@@ -1220,6 +1242,12 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
 
     // Interactions.
     let mut t = lines.next_tokens("Interactions")?;
+    if t.peek() == Some("BaseParticle") {
+        return Err(t.err(
+            "Particles",
+            format!("the Particles line says {n_particles} particles, but more 'BaseParticle' lines follow"),
+        ));
+    }
     let n_int = count(&mut t, "Interactions")?;
     let exact_int = trailing.get("interactions");
     let count_line = t.line();
@@ -1455,7 +1483,7 @@ fn read_interaction(
         BodyPartner::Particle(id) => {
             let j = lookup(t, id)?;
             if j == pi {
-                return Err(t.err("particleIds", format!("particle id {id} in contact with itself")));
+                return Err(t.err("particleIds", format!("particle id {id} cannot be in contact with itself")));
             }
             let sj = sp[j as usize] as usize;
             (sim.species().pair(sp[pi as usize] as usize, sj), Ok(j), sj)

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
 use mercury_check::exceeds;
-use mercury_core::contact::{LinearViscoelastic, NormalModel, PairLaw, Species};
+use mercury_core::contact::{Friction, LinearViscoelastic, NormalModel, PairLaw, Species};
 use mercury_core::geometry::{AxisymmetricIntersectionOfWalls, IntersectionOfWalls, Wall, WallMotion, WallShape};
 use mercury_core::{Dimension, NoHooks, NoOutput, Particle, Simulation};
 use mercury_io::{
@@ -309,8 +309,18 @@ fn scene() -> Simulation {
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     sim.set_time_step(1e-6).unwrap();
     sim.set_time_max(2e-5).unwrap();
-    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap().with_sliding_friction(500.0, 0.0, 0.5).unwrap());
-    sim.add_species(Species::linear(1000.0, 3e3, 0.0).unwrap().with_sliding_friction(400.0, 0.1, 0.3).unwrap());
+    sim.add_species(
+        Species::linear(2500.0, 1e3, 0.01)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 500.0, dissipation: 0.0, coefficient: 0.5 })
+            .unwrap(),
+    );
+    sim.add_species(
+        Species::linear(1000.0, 3e3, 0.0)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 400.0, dissipation: 0.1, coefficient: 0.3 })
+            .unwrap(),
+    );
     let law = PairLaw::new(NormalModel::LinearViscoelastic(LinearViscoelastic::new(2e3, 0.005).unwrap()));
     sim.species_mut().set_mixed(0, 1, law).unwrap();
     sim.add_wall(Wall::infinite(DVec3::new(0.0, 0.3, -1.0), 0.0).unwrap().with_species(1)).unwrap();

@@ -14,6 +14,7 @@
 //! - [`cg`]: coarse-grained fields (MercuryCG): density, velocity, stress, fabric,
 //!   temperature on grids, from files or a running simulation.
 //! - [`check`]: NaN-propagating maxima for the error accumulations of checks.
+//! - [`fmt`]: numbers for people (four significant digits, no `-0`), used by every message.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
 //!   simulation, runs it and writes its files.
 //! - [`memory`]: the memory guard (a run's estimated memory against what the machine has).
@@ -32,6 +33,20 @@
 //! sim.solve(&mut NoHooks, &mut out).unwrap();
 //! ```
 
+//!
+//! Contact laws take their parameters by name, and a law from a contact time names the mass
+//! it is for (the README's example):
+//!
+//! ```
+//! use mercury::prelude::*;
+//! let law = LinearViscoelastic::for_equal_particles(1e-3, 0.8, particle_mass(2500.0, 5e-3, Dimension::Three))?;
+//! let grain = Species::new(2500.0, NormalModel::LinearViscoelastic(law))?
+//!     .with_sliding_friction(Friction { stiffness: 2.0 / 7.0 * law.stiffness, coefficient: 0.5, ..Friction::default() })?
+//!     .with_rolling_friction(Friction { stiffness: 2.0 / 7.0 * law.stiffness, coefficient: 0.1, ..Friction::default() })?;
+//! assert_eq!(grain.kind(), "LinearViscoelasticFrictionSpecies");
+//! # Ok::<(), mercury::contact::ContactError>(())
+//! ```
+
 #![deny(missing_docs)]
 
 pub mod driver;
@@ -44,6 +59,7 @@ pub use mercury_cg as cg;
 pub use mercury_check as check;
 pub use mercury_contact as contact;
 pub use mercury_core as core;
+pub use mercury_fmt as fmt;
 pub use mercury_geometry as geometry;
 pub use mercury_hgrid as broad_phase;
 pub use mercury_io as io;
@@ -64,9 +80,14 @@ pub use mercury_io::{FileKind, FileOutput, FileSpec, IoError, OutputSettings, Vt
 /// Everything a driver usually needs, in one `use mercury::prelude::*;`.
 pub mod prelude {
     pub use crate::driver::{self, DriverArgs, OutputFile};
-    pub use mercury_contact::{LinearViscoelastic, NormalModel, PairLaw, Species, reduced_mass};
+    pub use crate::fmt::Num;
+    pub use mercury_contact::{
+        Adhesion, Friction, Jkr, LinearViscoelastic, Mindlin, NormalModel, PairLaw, Species, ViscousFriction,
+        reduced_mass,
+    };
     pub use mercury_core::{
-        BoxError, Dimension, EscapePolicy, HookState, Hooks, Integrator, NoHooks, Particle, Simulation, particle_mass,
+        BoxError, Dimension, EscapePolicy, HookState, Hooks, Integrator, NoHooks, NoOutput, Particle, Simulation,
+        particle_mass,
     };
     pub use mercury_geometry::{DQuat, DVec3, InfiniteWall, Wall};
     pub use mercury_io::{FileOutput, FileSpec, OutputSettings, StateReader, StateWriter, VtkFormat, VtkOutput};

@@ -24,7 +24,10 @@ use mercury_core::{
 };
 use rand::{RngExt, SeedableRng};
 
+use mercury_fmt::Num;
+
 use super::locate::{FieldPath, line_of, line_of_path, path_at, span_of};
+use super::overrides::{self, Override};
 use super::schema::*;
 use crate::flows::{load_deletion, load_opening, load_profile_sums, save_deletion, save_opening, save_profile_sums};
 use crate::state_io::{StateReader, StateWriter};
@@ -36,10 +39,15 @@ const IN_PLANE: &str = "expected 0 in a 2D scene (motion in the x-y plane; dimen
 /// A parsed scene file: its content, where it came from, and its text (for error lines).
 #[derive(Debug, Clone)]
 pub struct Scene {
-    /// The parsed content.
+    /// The parsed content (overrides applied).
     pub file: SceneFile,
     path: PathBuf,
+    /// The file's own text (errors name its lines).
     text: String,
+    /// `--set` overrides, in order (errors in their values name them).
+    overrides: Vec<Override>,
+    /// The text with the overrides applied (`text` when there are none).
+    effective: String,
 }
 
 /// A scene turned into a simulation, ready to `solve`.
@@ -55,28 +63,105 @@ pub struct BuiltScene {
     pub hooks: SceneHooks,
     /// The species' names, by index.
     pub species_names: Vec<String>,
+    /// `[track]`: particle ids and steps between records (`NAME.track`, [`crate::TrackOutput`]).
+    pub track: Option<(Vec<u64>, u64)>,
 }
 
 /// Reads and parses a scene file (see [`parse_scene`]).
 pub fn read_scene(path: &Path) -> Result<Scene, IoError> {
+    read_scene_with(path, &[])
+}
+
+/// Reads and parses a scene file with `--set KEY=VALUE` overrides (see [`parse_scene_with`]).
+pub fn read_scene_with(path: &Path, sets: &[String]) -> Result<Scene, IoError> {
     let text = crate::read_text(path)?;
-    parse_scene(&text, path)
+    parse_scene_with(&text, path, sets)
 }
 
 /// Parses scene text; `path` names the file in errors. Unknown keys, wrong types and
 /// unknown names are errors naming the line, the field and the accepted keys or values.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, IoError> {
-    match toml::from_str::<SceneFile>(text) {
-        Ok(file) => Ok(Scene { file, path: path.to_path_buf(), text: text.to_string() }),
-        Err(e) => {
-            let (line, field) = match e.span() {
-                Some(s) => (line_of(text, s.start), path_at(text, s.start, s.end)),
-                None => (1, FieldPath::root()),
-            };
-            let message = e.message().trim().replace('\n', " ");
-            Err(IoError::Format { path: path.to_path_buf(), line, field: field.to_string(), message })
-        }
+    parse_scene_with(text, path, &[])
+}
+
+/// [`parse_scene`] with `--set KEY=VALUE` overrides applied to the text first, in order
+/// ([`Override`]): the result is checked exactly as a file saying so; errors in overridden
+/// values name the override, errors elsewhere the file's line.
+pub fn parse_scene_with(text: &str, path: &Path, sets: &[String]) -> Result<Scene, IoError> {
+    // The file's own mistakes first, with their lines.
+    let file = deserialize(text, path, text, &[])?;
+    if sets.is_empty() {
+        return Ok(Scene {
+            file,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            overrides: Vec::new(),
+            effective: text.to_string(),
+        });
     }
+    let malformed = |set: &str, message: String| IoError::Override {
+        path: path.to_path_buf(),
+        set: set.to_string(),
+        field: String::new(),
+        message,
+    };
+    let mut list = Vec::with_capacity(sets.len());
+    for s in sets {
+        // `Override::parse` names the argument itself: keep only what follows it.
+        let o =
+            Override::parse(s).map_err(|e| malformed(s, e.trim_start_matches(&format!("--set {s}: ")).to_string()))?;
+        list.push(o);
+    }
+    let changed = overrides::apply(text, &mut list).map_err(|(k, e)| match list.get(k) {
+        Some(o) => malformed(&o.text, e),
+        None => malformed(sets.join(" ").as_str(), e),
+    })?;
+    let file = deserialize(&changed, path, text, &list)?;
+    Ok(Scene { file, path: path.to_path_buf(), text: text.to_string(), overrides: list, effective: changed })
+}
+
+/// Deserialises `parsed` (the file's text `original` with `overrides` applied); an error is
+/// placed by [`locate`].
+fn deserialize(parsed: &str, path: &Path, original: &str, overrides: &[Override]) -> Result<SceneFile, IoError> {
+    toml::from_str::<SceneFile>(parsed).map_err(|e| {
+        let field = match e.span() {
+            Some(s) => path_at(parsed, s.start, s.end),
+            None => FieldPath::root(),
+        };
+        let message = e.message().trim().replace('\n', " ");
+        if overrides.is_empty() {
+            let line = e.span().map_or(1, |s| line_of(parsed, s.start));
+            return IoError::Format { path: path.to_path_buf(), line, field: field.to_string(), message };
+        }
+        locate(path, original, overrides, &field, message)
+    })
+}
+
+/// An error about `field`: naming the override that set it (or one under it), else the line
+/// of the field in the file's own text, mentioning an override below it (`species[0].normal`
+/// when `species[0].normal.law` was overridden) or beside it (`species[0].normal.stiffness`
+/// no longer applies once `species[0].normal.law` changed).
+fn locate(path: &Path, text: &str, overrides: &[Override], field: &FieldPath, message: String) -> IoError {
+    let starts =
+        |long: &FieldPath, short: &FieldPath| long.0.len() >= short.0.len() && long.0[..short.0.len()] == short.0[..];
+    if let Some(o) = overrides.iter().rev().find(|o| starts(field, &o.path)) {
+        return IoError::Override {
+            path: path.to_path_buf(),
+            set: o.text.clone(),
+            field: format!("{field}: "),
+            message,
+        };
+    }
+    // Overrides that can have caused it: below the field (a table whose key was set) or in
+    // the same table (a law changed, so that a key of the file no longer applies).
+    let parent = FieldPath(field.0[..field.0.len().saturating_sub(1)].to_vec());
+    let below: Vec<&str> = overrides
+        .iter()
+        .filter(|o| starts(&o.path, field) || (!parent.0.is_empty() && starts(&o.path, &parent)))
+        .map(|o| o.text.as_str())
+        .collect();
+    let message = if below.is_empty() { message } else { format!("{message} (with --set {})", below.join(", --set ")) };
+    IoError::Format { path: path.to_path_buf(), line: line_of_path(text, field), field: field.to_string(), message }
 }
 
 /// A change of a species' linear law at a given time.
@@ -181,12 +266,12 @@ impl SceneHooks {
             .map(|c| {
                 let mut parts = Vec::new();
                 if let Some(k) = c.stiffness {
-                    parts.push(format!("stiffness {k}"));
+                    parts.push(format!("stiffness {}", Num(k)));
                 }
                 if let Some(g) = c.dissipation {
-                    parts.push(format!("dissipation {g}"));
+                    parts.push(format!("dissipation {}", Num(g)));
                 }
-                format!("species change: t >= {}: species {}: {}", c.time, c.species, parts.join(", "))
+                format!("species change: t >= {}: species {}: {}", Num(c.time), c.species, parts.join(", "))
             })
             .chain(self.insertions.iter().enumerate().map(|(i, b)| {
                 format!(
@@ -194,9 +279,9 @@ impl SceneHooks {
                     b.boundary.inserted(),
                     if b.during_run {
                         match (b.count, b.until) {
-                            (Some(n), Some(u)) => format!(", up to {n} during the run before t = {u}"),
+                            (Some(n), Some(u)) => format!(", up to {n} during the run before t = {}", Num(u)),
                             (Some(n), None) => format!(", up to {n} during the run"),
-                            (None, Some(u)) => format!(", at its rate during the run before t = {u}"),
+                            (None, Some(u)) => format!(", at its rate during the run before t = {}", Num(u)),
                             (None, None) => ", at its rate during the run".to_string(),
                         }
                     } else {
@@ -205,7 +290,16 @@ impl SceneHooks {
                 )
             }))
             .chain(self.deletions.iter().enumerate().map(|(i, d)| {
-                let mut s = format!("deletion {i}: {:?} from t = {}", d.boundary.region(), d.active_from);
+                let v = |x: DVec3| mercury_fmt::vector(&x.to_array());
+                let region = match d.boundary.region() {
+                    mercury_core::DeletionRegion::Plane { normal, position } => {
+                        format!("particles beyond the plane n . r = {} with n = {}", Num(*position), v(*normal))
+                    }
+                    mercury_core::DeletionRegion::Box { min, max } => {
+                        format!("particles inside the box {} .. {}", v(*min), v(*max))
+                    }
+                };
+                let mut s = format!("deletion {i}: {region} from t = {}", Num(d.active_from));
                 if d.discharge.is_some() {
                     s.push_str(", writes NAME.discharge");
                 }
@@ -213,19 +307,20 @@ impl SceneHooks {
                     s.push_str(&format!(", stops the run after {n} removed"));
                 }
                 if let Some(t) = d.stop_idle {
-                    s.push_str(&format!(", stops the run after {t} without removal"));
+                    s.push_str(&format!(", stops the run after {} without removal", Num(t)));
                 }
                 s
             }))
-            .chain(
-                self.profile
-                    .iter()
-                    .map(|p| format!("profile: from t = {}, every {}, written to NAME.profile", p.from, p.interval)),
-            )
+            .chain(self.profile.iter().map(|p| {
+                format!("profile: from t = {}, every {}, written to NAME.profile", Num(p.from), Num(p.interval))
+            }))
             .chain(self.wall_changes.iter().map(|w| {
                 format!(
-                    "wall change: t = {}: wall {} -> infinite, normal {}, position {}",
-                    w.time, w.wall, w.normal, w.position
+                    "wall change: t = {}: wall {} becomes the plane n . r = {} with n = {}",
+                    Num(w.time),
+                    w.wall,
+                    Num(w.position),
+                    mercury_fmt::vector(&w.normal.to_array())
                 )
             }))
             .collect()
@@ -497,18 +592,14 @@ impl Hooks for SceneHooks {
 struct Ctx<'a> {
     path: &'a Path,
     text: &'a str,
+    overrides: &'a [Override],
 }
 
 type R<T> = Result<T, IoError>;
 
 impl Ctx<'_> {
     fn err(&self, field: &FieldPath, message: impl Into<String>) -> IoError {
-        IoError::Format {
-            path: self.path.to_path_buf(),
-            line: line_of_path(self.text, field),
-            field: field.to_string(),
-            message: message.into(),
-        }
+        locate(self.path, self.text, self.overrides, field, message.into())
     }
 
     fn positive(&self, f: &FieldPath, x: f64) -> R<f64> {
@@ -584,6 +675,11 @@ impl Scene {
         &self.path
     }
 
+    /// The `--set` overrides applied, in order.
+    pub fn overrides(&self) -> &[Override] {
+        &self.overrides
+    }
+
     /// The line of a field (for messages about it).
     pub fn line_of(&self, field: &FieldPath) -> Option<usize> {
         span_of(&self.text, field).map(|s| line_of(&self.text, s.start))
@@ -603,7 +699,7 @@ impl Scene {
 
     fn builder<'a>(&'a self, progress: Option<&'a mut FillProgress<'a>>) -> Builder<'a> {
         Builder {
-            cx: Ctx { path: &self.path, text: &self.text },
+            cx: Ctx { path: &self.path, text: &self.text, overrides: &self.overrides },
             f: &self.file,
             names: HashMap::new(),
             progress: std::cell::RefCell::new(progress),
@@ -641,9 +737,10 @@ impl Scene {
         self.builder(None).base()
     }
 
-    /// The scene's text (as read).
+    /// The scene's text as run: the file's, with the `--set` overrides applied (what a
+    /// restart stores, so that `mercury resume` rebuilds the same actions).
     pub fn text(&self) -> &str {
-        &self.text
+        &self.effective
     }
 
     /// About how many particles the scene will hold (for the memory guard, before any is
@@ -690,7 +787,7 @@ impl Scene {
     /// `tmax` (which a continued run may change), comments and layout: empty when they
     /// describe the same run.
     pub fn differences(&self, other: &Scene) -> Vec<String> {
-        let table = |s: &Scene| s.text.parse::<toml::Table>().unwrap_or_default();
+        let table = |s: &Scene| s.effective.parse::<toml::Table>().unwrap_or_default();
         let (a, b) = (table(self), table(other));
         let mut keys: Vec<&String> = a.keys().chain(b.keys()).filter(|k| k.as_str() != "tmax").collect();
         keys.sort();
@@ -1059,7 +1156,11 @@ impl<'a> Builder<'a> {
         let hooks = self.hooks(&mut sim, true)?;
         let (settings, vtk) = self.output()?;
         let species_names = f.species.iter().map(|s| s.name.clone()).collect();
-        Ok(BuiltScene { sim, settings, vtk, hooks, species_names })
+        let track = match &f.track {
+            Some(t) => Some(self.track(&sim, &root.key("track"), t, settings.data.save_count)?),
+            None => None,
+        };
+        Ok(BuiltScene { sim, settings, vtk, hooks, species_names, track })
     }
 
     /// The scene's actions during the run (insertions, deletions, wall and species changes,
@@ -1350,7 +1451,7 @@ impl<'a> Builder<'a> {
                         (None, Some(l)) => l.restitution(m).map_err(contact)?,
                         (None, None) => cx.required(&np, "restitution", None, &what, LINEAR_TAKES)?,
                     };
-                    LinearViscoelastic::from_collision_time_and_restitution(tc, e, m).map_err(contact)?.into()
+                    LinearViscoelastic::for_reduced_mass(tc, e, m).map_err(contact)?.into()
                 } else {
                     cx.only(&np, &given, &["stiffness", "dissipation"], &what, LINEAR_TAKES)?;
                     let k = match (n.stiffness, base_law) {
@@ -2658,6 +2759,32 @@ impl<'a> Builder<'a> {
         let stiffness = c.stiffness.map(|k| cx.positive(&p.key("stiffness"), k)).transpose()?;
         let dissipation = c.dissipation.map(|g| cx.non_negative(&p.key("dissipation"), g)).transpose()?;
         Ok(Change { time, species, stiffness, dissipation })
+    }
+
+    /// `[track]`: ids that name particles present at the start (or, with an `[[insertion]]`,
+    /// any id: inserted particles get the next ids), at least one; `every >= 1`.
+    fn track(&self, sim: &Simulation, p: &FieldPath, t: &TrackDef, data_every: u64) -> R<(Vec<u64>, u64)> {
+        let cx = &self.cx;
+        if t.ids.is_empty() {
+            return Err(cx.err(&p.key("ids"), "expected at least one particle id"));
+        }
+        if self.f.insertion.is_empty() {
+            let present = sim.particles().id();
+            for (k, id) in t.ids.iter().enumerate() {
+                if !present.contains(id) {
+                    return Err(cx.err(
+                        &p.key("ids").index(k),
+                        format!(
+                            "no particle has id {id}: the scene's {} have ids 0 .. {}",
+                            mercury_fmt::count(present.len(), "particle"),
+                            present.len().saturating_sub(1)
+                        ),
+                    ));
+                }
+            }
+        }
+        let every = cx.save_count(&p.key("every"), t.every.unwrap_or(data_every))?;
+        Ok((t.ids.clone(), every))
     }
 
     fn output(&self) -> R<(OutputSettings, Option<VtkFormat>)> {
