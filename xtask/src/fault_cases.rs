@@ -68,6 +68,8 @@ fn spawn(bin: &str, args: &[String], dir: &Path) -> anyhow::Result<Child> {
 /// A scene for the kill test.
 struct Scene {
     bin: &'static str,
+    /// The case's folder (under the case's own).
+    dir: &'static str,
     name: &'static str,
     args: fn(&str) -> Vec<String>,
     /// The files compared bit for bit.
@@ -75,14 +77,31 @@ struct Scene {
 }
 
 /// The periodic granular gas (no `.fstat`).
-const COOLING: Scene = Scene { bin: "free_cooling", name: NAME, args: scene, files: &["restart", "data", "ene"] };
+const COOLING: Scene =
+    Scene { bin: "free_cooling", dir: "free_cooling", name: NAME, args: scene, files: &["restart", "data", "ene"] };
 
 /// The seed's free fall (walls, wall contacts, all four files every 500 steps).
 const FREE_FALL: Scene = Scene {
     bin: "free_fall",
+    dir: "free_fall",
     name: "free_fall",
     args: |tmax| ["--tmax", tmax, "--out", ".", "--quiet"].iter().map(|s| s.to_string()).collect(),
     files: &["restart", "data", "fstat", "ene"],
+};
+
+/// The free fall with the trajectory and binary files besides the four (their lengths are in
+/// the restart's `fileLengths`: a resumed run cuts them back to the restart point).
+const FREE_FALL_TRAJECTORIES: Scene = Scene {
+    bin: "free_fall",
+    dir: "free_fall_trajectories",
+    name: "free_fall",
+    args: |tmax| {
+        ["--tmax", tmax, "--out", ".", "--quiet", "--files", "data,fstat,ene,restart,xyz,dump,mbin"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    },
+    files: &["restart", "data", "fstat", "ene", "xyz", "dump", "mbin"],
 };
 
 fn compare_runs(group: &str, what: &str, a: &Path, b: &Path) -> anyhow::Result<Vec<Check>> {
@@ -362,13 +381,14 @@ fn kill_case(sc: &Scene, dir: &Path, kills: usize, tmax: &str, seed: u64) -> any
     argv.extend((sc.args)(tmax));
     let mut after_kill = argv.clone();
     after_kill.extend(["--restart".to_string(), format!("{}.restart", sc.name)]);
-    let run = Interruptible { label: format!("{} killed and resumed", sc.bin), argv, name: sc.name.into(), after_kill };
-    interrupt_and_compare(g, &run, &dir.join(sc.bin), &vec![Stop::Kill; kills], seed)
+    let run = Interruptible { label: format!("{} killed and resumed", sc.dir), argv, name: sc.name.into(), after_kill };
+    interrupt_and_compare(g, &run, &dir.join(sc.dir), &vec![Stop::Kill; kills], seed)
 }
 
 fn kill_short(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut checks = kill_case(&COOLING, dir, 3, "1.5", 8)?;
     checks.extend(kill_case(&FREE_FALL, dir, 2, "1", 9)?);
+    checks.extend(kill_case(&FREE_FALL_TRAJECTORIES, dir, 2, "1", 10)?);
     Ok(checks)
 }
 

@@ -47,6 +47,18 @@ enum BenchCmd {
         #[arg(long, hide = true)]
         reference_kernels: bool,
     },
+    /// Coarse-graining: one pass over the fcc scene's state, and in-run CG against files.
+    Cg {
+        /// Lattice cells per side (N = 4 cells^3; 29: 97556 spheres).
+        #[arg(long, default_value_t = 29)]
+        cells: usize,
+        /// Steps of the in-run comparison (records at 0, steps/2 and the last step).
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
+        /// Only the in-run comparison (not the passes over one record).
+        #[arg(long)]
+        in_run_only: bool,
+    },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
     Scaling {
         /// Particle counts.
@@ -174,6 +186,15 @@ fn main() -> ExitCode {
                     println!("particle-steps/s: {:.4e}", 1e9 / mean);
                     ExitCode::SUCCESS
                 }
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Bench { which: BenchCmd::Cg { cells, steps, in_run_only } } => {
+            match xtask::bench::cg(cells, steps, in_run_only) {
+                Ok(()) => ExitCode::SUCCESS,
                 Err(err) => {
                     eprintln!("error: {err:#}");
                     ExitCode::FAILURE

@@ -6,6 +6,8 @@
 //!   `.restart`, `.profile`, `.discharge`, `.track`, `.vtu`, `.pvd`).
 //! - `mercury convert NAME.data --to vtk [--out DIR] [--binary]`: ParaView files from a
 //!   `.data` file.
+//! - `mercury cg NAME.data|NAME.mbin --grid NX,NY,NZ --width W`: coarse-grained fields
+//!   (MercuryCG's `.stat`, ParaView `.vti`).
 //! - `mercury resume FILE.restart [--tmax T] [--out DIR]`: continue a run, with a progress
 //!   bar on stderr.
 //!
@@ -17,6 +19,9 @@
 //!
 //! Every error is one line `error: ...` naming the file, with exit code 1.
 
+mod cg;
+mod cg_plot;
+mod convert;
 mod fstat;
 mod info;
 mod memory;
@@ -53,14 +58,15 @@ enum Command {
     #[command(long_about = PLOT_HELP)]
     Plot(plot::PlotArgs),
     /// Summarise an output file: .data, .ene, .fstat, .restart, .profile, .discharge, .track,
-    /// .vtu or .pvd
+    /// .vtu, .pvd, .mbin or .stat
     Info {
         /// The file
         file: PathBuf,
     },
-    /// Convert a .data file to ParaView files (NAME_N.vtu per record and NAME.pvd)
+    /// Convert a .data or .mbin file: to ParaView files (NAME_N.vtu per record and
+    /// NAME.pvd), MercuryDPM's .data and .fstat, VMD/OVITO trajectories or mercury's binary
     Convert {
-        /// The data file
+        /// The data file (.data, or .mbin)
         data: PathBuf,
         /// Target format
         #[arg(long, value_enum)]
@@ -77,6 +83,8 @@ enum Command {
     },
     /// Continue a run from its restart file, writing its files on (with a progress bar)
     Resume(resume::ResumeArgs),
+    /// Coarse-grained fields (MercuryCG) from NAME.data + NAME.fstat or NAME.mbin: NAME.stat
+    Cg(cg::CgArgs),
 }
 
 /// `mercury plot --help`: the columns and defaults of each kind of file.
@@ -90,6 +98,8 @@ Defaults and columns:
               --time T [default: the last]; x y z vx vy vz r alpha beta gamma wx wy wz info index
               (2D: x y vx vy r theta neg_wz info index)
   .track      z against time, a curve per particle (--id to choose); time id x y z vx vy vz wx wy wz fx fy fz
+  .stat       a 1D coarse-grained profile: density and velocity against its coordinate; with a .ene,
+              --cg NAME.stat draws it beside the energies
 
 Examples:
   mercury plot out/chute/chute.profile --x solidFraction
@@ -101,6 +111,16 @@ Examples:
 enum Target {
     /// ParaView: VTK XML unstructured grids and a .pvd collection
     Vtk,
+    /// MercuryDPM's .data (from .mbin: byte for byte what the run's .data holds)
+    Data,
+    /// MercuryDPM's .fstat (from .mbin)
+    Fstat,
+    /// Extended XYZ (OVITO, ASE, VMD)
+    Xyz,
+    /// LAMMPS text dump (VMD, OVITO)
+    Dump,
+    /// mercury's binary particle and contact records (.mbin)
+    Mbin,
 }
 
 /// Checks that `path` ends in `.ext`.
@@ -151,6 +171,19 @@ fn run(cli: Cli) -> anyhow::Result<Option<u8>> {
             let format = if binary { VtkFormat::Binary } else { vtk_format.into() };
             convert(&data, out, format).map(|()| None)
         }
+        Command::Convert { data, to, out, .. } => {
+            use convert::SnapshotTarget as S;
+            use mercury::io::TrajectoryFormat as F;
+            let t = match to {
+                Target::Data => S::Data,
+                Target::Fstat => S::Fstat,
+                Target::Xyz => S::Trajectory(F::ExtXyz),
+                Target::Dump => S::Trajectory(F::LammpsDump),
+                _ => S::Trajectory(F::Binary),
+            };
+            convert::convert_snapshots(&data, t, out).map(|()| None)
+        }
+        Command::Cg(args) => cg::cg_command(&args).map(|()| None),
         Command::Resume(args) => resume::resume_command(&args),
     }
 }

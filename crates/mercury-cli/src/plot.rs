@@ -12,7 +12,9 @@
 //!   nearest; default the last) as points: `z` against `x` (3D; `y` against `x` in 2D), or any
 //!   two columns of a particle line (`x y z vx vy vz r alpha beta gamma wx wy wz info`, 2D
 //!   `x y vx vy r theta neg_wz info`) or `index`;
-//! - `NAME.track`: `z` against time, one curve per particle (`--id` to choose).
+//! - `NAME.track`: `z` against time, one curve per particle (`--id` to choose);
+//! - `NAME.stat` (a 1D coarse-grained profile): density and velocity against the resolved
+//!   coordinate; `NAME.ene --cg NAME.stat` draws the energies beside it (`cg_plot`).
 
 use std::path::{Path, PathBuf};
 
@@ -28,7 +30,7 @@ use crate::stem;
 /// Options of `mercury plot`.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct PlotArgs {
-    /// The file: .ene, .profile, .discharge, .data or .track
+    /// The file: .ene, .profile, .discharge, .data, .track or a 1D .stat
     pub file: PathBuf,
     /// Output image (.svg or .png) [default: NAME.png beside the file]
     #[arg(long, value_name = "FILE")]
@@ -48,6 +50,9 @@ pub(crate) struct PlotArgs {
     /// .track: only these particle ids, comma-separated [default: all]
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub id: Option<Vec<u64>>,
+    /// .ene: also draw this coarse-grained profile (a 1D .stat file) beside the energies
+    #[arg(long, value_name = "NAME.stat")]
+    pub cg: Option<PathBuf>,
 }
 
 /// Registers the facade's embedded font (`mercury::plot::FONT`) once.
@@ -101,7 +106,7 @@ const PALETTE: [RGBColor; 8] = [
 
 /// A range that contains every finite value of `values`, padded by 5 % (or by 1 unit of
 /// the magnitude when all values are equal).
-fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) =
         values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if lo > hi {
@@ -116,7 +121,7 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Axis labels: plain numbers for moderate ranges, scientific notation otherwise.
-fn tick_label(v: f64, range: (f64, f64)) -> String {
+pub(crate) fn tick_label(v: f64, range: (f64, f64)) -> String {
     let m = range.0.abs().max(range.1.abs());
     if v == 0.0 {
         "0".into()
@@ -127,6 +132,30 @@ fn tick_label(v: f64, range: (f64, f64)) -> String {
         let s = s.trim_end_matches('0').trim_end_matches('.');
         if s == "-0" { "0".into() } else { s.to_string() }
     }
+}
+
+/// The energies of `records` as `mercury plot NAME.ene` draws them, on `root` (the left panel
+/// of `mercury plot NAME.ene --cg NAME.stat`).
+pub(crate) fn draw_energies<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    records: &[EneRecord],
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let t = ene_table(records);
+    let ys: Vec<String> =
+        ["gravitational", "kinetic", "rotational", "elastic", "total"].iter().map(|s| s.to_string()).collect();
+    let curves = curves(Path::new(title), &t, "time", &ys, Style::Line).map_err(|e| e.to_string())?;
+    let fig = Figure {
+        title: title.to_string(),
+        curves,
+        y_label: "energy".into(),
+        x_label: "time".into(),
+        summary: String::new(),
+    };
+    draw(root, &fig)
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
@@ -496,6 +525,24 @@ fn time_summary(n: usize, t0: f64, t1: f64) -> String {
 
 /// `mercury plot FILE [--x COLUMN] [--y COLUMNS] [--record N | --time T] [--id IDS] [--out FILE]`.
 pub(crate) fn plot_command(args: &PlotArgs) -> anyhow::Result<()> {
+    let path = &args.file;
+    let ext = path.extension().and_then(|e| e.to_str());
+    if ext == Some("stat") {
+        let out = args.out.clone().unwrap_or_else(|| crate::cg_plot::default_out(path));
+        return crate::cg_plot::plot_profile(path, None, &out);
+    }
+    if let Some(stat) = &args.cg {
+        if ext != Some("ene") {
+            bail!("{}: --cg draws a .stat profile beside the energies of a .ene file", path.display());
+        }
+        let records = read_ene(path)?;
+        if records.is_empty() {
+            bail!("{}: no energy records to plot", path.display());
+        }
+        let out = args.out.clone().unwrap_or_else(|| path.with_extension("png"));
+        let title = format!("{}: energies", stem(path)?);
+        return crate::cg_plot::plot_profile(stat, Some((&records, &title)), &out);
+    }
     let fig = figure(args)?;
     let out = args.out.clone().unwrap_or_else(|| args.file.with_extension("png"));
     render(&fig, &out)?;

@@ -103,6 +103,8 @@ pub(crate) fn resume_command(args: &ResumeArgs) -> anyhow::Result<Option<u8>> {
         lengths,
         extras,
         hooks,
+        // The .xyz, .dump, .mbin files the restart's fileLengths names.
+        trajectories: None,
         vtk,
         track: None,
         sets: Vec::new(),

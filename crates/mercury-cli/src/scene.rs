@@ -8,14 +8,14 @@ use mercury::contact::reduced_mass;
 use mercury::core::Outputs;
 use mercury::driver::{
     Announce, DriverArgs, OutputFile, RunWriter, SCENE_TEXT_SECTION, SimArgs, add_file, check_continued_tmax,
-    save_hook_state, start_line, summary_line, track_line, wrote_line,
+    describe_trajectories, save_hook_state, start_line, summary_line, track_line, trajectory_outputs, wrote_line,
 };
 use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::fmt::{Num, count, num, sig, vector};
 use mercury::io::scene::{BuiltScene, SceneHooks, read_scene_with};
 use mercury::io::{
-    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, VtkFormat, VtkOutput,
-    parse_scene, read_restart,
+    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, VtkFormat,
+    VtkOutput, parse_scene, read_restart,
 };
 use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
 
@@ -86,6 +86,8 @@ pub(crate) struct SceneRun {
     pub extras: RestartExtras,
     /// The scene's actions (none: a restart written by no scene, continued as it is).
     pub hooks: Option<SceneHooks>,
+    /// The `.xyz`, `.dump`, `.mbin` files (none: those the restart's `fileLengths` names).
+    pub trajectories: Option<Vec<TrajectoryOutput>>,
     /// ParaView output.
     pub vtk: Option<VtkFormat>,
     /// `NAME.track`: particle ids and steps between records.
@@ -163,6 +165,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         (None, Some(r)) => r.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf(),
         (None, None) => PathBuf::from("out").join(&name),
     };
+    let trajectories = Some(trajectory_outputs(common.files.as_deref(), &dir, &name, &settings));
     // The command line's `--vtk` / `--vtk-format` win over the scene's `[output]`.
     let vtk = common.vtk.format().or(vtk);
     let track = common.track_request(scene_track, settings.data.save_count);
@@ -173,6 +176,7 @@ pub(crate) fn run_command(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         lengths,
         extras: restart_extras,
         hooks: Some(hooks),
+        trajectories,
         vtk,
         track,
         sets: args.set.set.clone(),
@@ -218,9 +222,14 @@ fn check_scene_restart(scene: &Scene, scene_path: &Path, restart: &Path, sim: &S
 
 /// Runs `run` to its end (or a fault or signal), writes the scene's own files and reports.
 pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
-    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, vtk, track, sets, dir, quiet, resume } = run;
+    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, trajectories, vtk, track, sets, dir, quiet, resume } =
+        run;
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(extras);
+    let files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(extras);
+    let mut files = match trajectories {
+        Some(t) => files.with_trajectories(t)?,
+        None => files.with_resumed_trajectories()?,
+    };
     let mut vtk_out = match vtk {
         Some(format) => Some(VtkOutput::new(&dir, &name, vtk_spec)?.with_format(format)),
         None => None,
@@ -240,7 +249,8 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         for o in &sets {
             eprintln!("{name}: --set {o}");
         }
-        let mut files = files.settings().describe(vtk_out.is_some());
+        let mut files =
+            describe_trajectories(files.settings().describe(vtk_out.is_some()), files.trajectories(), files.settings());
         for (on, ext) in [(has_profile, "profile"), (has_discharge, "discharge")] {
             if on {
                 add_file(&mut files, &format!(".{ext} at the end"));

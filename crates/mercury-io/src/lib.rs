@@ -13,6 +13,10 @@
 //! - [`read_scene`] ([`scene`]): TOML scene files, validated and built into a `Simulation`.
 //! - [`flows`]: the discharge curve (`NAME.discharge`) and depth profiles (`NAME.profile`)
 //!   of the flow drivers.
+//! - [`cg`]: coarse-grained fields (`NAME.stat`, `.vti` + `.pvd`) and the in-run
+//!   [`cg::CgOutput`]; [`snapshots`]: `.data` + `.fstat` records as `mercury_cg::Snapshot`s;
+//!   [`binary`]: mercury's binary particle file (`.mbin`); [`trajectory`]: extended XYZ and
+//!   LAMMPS dump files for VMD and OVITO, and the sink writing them during a run.
 //! - [`TrackOutput`] ([`track`]): chosen particles' state every N steps (`NAME.track`).
 //! - [`fmt_g`] / [`fmt_exact`]: C++-stream number formatting and exact round-trip
 //!   formatting.
@@ -25,6 +29,8 @@
 
 #![deny(missing_docs)]
 
+pub mod binary;
+pub mod cg;
 mod error;
 pub mod flows;
 pub mod formats;
@@ -35,8 +41,10 @@ mod parse;
 mod read;
 mod restart;
 pub mod scene;
+pub mod snapshots;
 mod species_io;
 pub mod state_io;
+pub mod trajectory;
 pub mod track;
 pub mod vtk;
 mod wall_io;
@@ -53,6 +61,7 @@ pub use restart::{
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
 pub use state_io::{StateReader, StateWriter};
+pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use track::{TrackOutput, read_track};
 pub use vtk::{VtkFormat, VtkOutput};
 

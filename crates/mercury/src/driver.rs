@@ -7,8 +7,10 @@ use mercury_core::{BoxError, EscapePolicy, HookState, Hooks, Integrator, Outputs
 use mercury_fmt::Num;
 
 use crate::faults;
+use mercury_core::Output;
 use mercury_io::{
-    FileKind, FileOutput, FileSpec, OutputSettings, RestartExtras, TrackOutput, VtkFormat, VtkOutput, read_restart,
+    FileKind, FileOutput, FileSpec, OutputSettings, RestartExtras, TrackOutput, TrajectoryFormat, TrajectoryOutput,
+    VtkFormat, VtkOutput, read_restart,
 };
 
 /// Parses a finite number `>= 0` (for `--tmax`).
@@ -181,8 +183,8 @@ pub struct DriverArgs {
     pub save_count: Option<u64>,
     /// Write only these files, a comma-separated list of `data`, `fstat`, `ene`, `restart`
     /// and the run's own (`profile`: chute and scenes with `[profile]`, `discharge`: hopper
-    /// and scenes with a `discharge`), or `none` [default: the run's set, printed when it
-    /// starts]
+    /// and scenes with a `discharge`), the trajectories `xyz`, `dump`, `mbin` (at the `.data`
+    /// interval), or `none` [default: the run's set, printed when it starts]
     #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
     pub files: Option<Vec<OutputFile>>,
     /// ParaView files.
@@ -263,6 +265,12 @@ pub enum OutputFile {
     /// `NAME.discharge` (mass against time through an outlet: hopper, scenes with a
     /// `discharge`)
     Discharge,
+    /// `NAME.xyz`: extended XYZ trajectory (OVITO, ASE, VMD), at the `.data` interval
+    Xyz,
+    /// `NAME.dump`: LAMMPS text dump (VMD, OVITO), at the `.data` interval
+    Dump,
+    /// `NAME.mbin`: mercury's binary particle and contact records, at the `.data` interval
+    Mbin,
     /// `NAME.track` (chosen particles every N steps: `--track`, scenes with `[track]`)
     Track,
     /// No file
@@ -279,6 +287,9 @@ impl OutputFile {
             Self::Restart => "restart",
             Self::Profile => "profile",
             Self::Discharge => "discharge",
+            Self::Xyz => "xyz",
+            Self::Dump => "dump",
+            Self::Mbin => "mbin",
             Self::Track => "track",
             Self::None => "none",
         }
@@ -295,8 +306,11 @@ pub fn select_files(list: &[OutputFile], extras: &[OutputFile], settings: &mut O
         return Err("--files: `none` cannot be combined with other files".into());
     }
     let core = [OutputFile::Data, OutputFile::Fstat, OutputFile::Ene, OutputFile::Restart];
-    if let Some(f) = list.iter().find(|f| **f != OutputFile::None && !core.contains(f) && !extras.contains(f)) {
-        let mut known: Vec<&str> = core.iter().chain(extras).map(|f| f.extension()).collect();
+    if let Some(f) = list
+        .iter()
+        .find(|f| **f != OutputFile::None && !core.contains(f) && !extras.contains(f) && !TRAJECTORIES.contains(f))
+    {
+        let mut known: Vec<&str> = core.iter().chain(extras).chain(&TRAJECTORIES).map(|f| f.extension()).collect();
         known.push("none");
         return Err(format!(
             "--files: this run writes no {} file; expected some of {}",
@@ -320,6 +334,40 @@ pub fn select_files(list: &[OutputFile], extras: &[OutputFile], settings: &mut O
         }
     }
     Ok(())
+}
+
+/// The per-record particle files any run can write besides MercuryDPM's (`--files xyz,dump,mbin`).
+pub const TRAJECTORIES: [OutputFile; 3] = [OutputFile::Xyz, OutputFile::Dump, OutputFile::Mbin];
+
+/// The sinks of the trajectory files a `--files` list names (extended XYZ, LAMMPS dump,
+/// binary), each at the `.data` file's interval (also when `.data` itself is off).
+pub fn trajectory_outputs(
+    list: Option<&[OutputFile]>,
+    dir: &std::path::Path,
+    name: &str,
+    settings: &OutputSettings,
+) -> Vec<TrajectoryOutput> {
+    let spec = FileSpec::every(settings.data.save_count);
+    let formats = [
+        (OutputFile::Xyz, TrajectoryFormat::ExtXyz),
+        (OutputFile::Dump, TrajectoryFormat::LammpsDump),
+        (OutputFile::Mbin, TrajectoryFormat::Binary),
+    ];
+    formats
+        .iter()
+        .filter(|(f, _)| list.is_some_and(|l| l.contains(f)))
+        .map(|&(_, format)| TrajectoryOutput::new(dir, name, format, spec))
+        .collect()
+}
+
+/// `files` (the line printed when a run starts) with the trajectory files appended.
+pub fn describe_trajectories(mut files: String, outputs: &[TrajectoryOutput], settings: &OutputSettings) -> String {
+    for t in outputs {
+        files = if files == "no files" { String::new() } else { files + ", " };
+        let ext = t.path().extension().and_then(|e| e.to_str()).unwrap_or("");
+        files.push_str(&format!(".{ext} every {} steps", settings.data.save_count));
+    }
+    files
 }
 
 /// Escape policies on the command line.
@@ -500,8 +548,11 @@ fn try_run(
     let dir = output_dir(name, args);
     let file_name = sim.name().to_string();
     let vtk_spec = FileSpec::every(settings.data.save_count);
-    let mut out =
-        FileOutput::new(&dir, &file_name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(restart_extras);
+    let trajectories = trajectory_outputs(args.files.as_deref(), &dir, &file_name, &settings);
+    let mut out = FileOutput::new(&dir, &file_name, settings)?
+        .with_resume_lengths(lengths)?
+        .with_restart_extras(restart_extras)
+        .with_trajectories(trajectories)?;
     let settings = *out.settings();
     let mut vtk = match args.vtk.format() {
         Some(format) => Some(VtkOutput::new(&dir, &file_name, vtk_spec)?.with_format(format)),
@@ -514,7 +565,7 @@ fn try_run(
     let interrupt = faults::Interrupt::install()?;
     if !args.quiet {
         eprintln!("{name}: {}", start_line(&sim));
-        let mut files = settings.describe(vtk.is_some());
+        let mut files = describe_trajectories(settings.describe(vtk.is_some()), out.trajectories(), &settings);
         for e in extras.iter().filter(|e| args.writes(**e) && **e != OutputFile::Track) {
             add_file(&mut files, &format!(".{} at the end", e.extension()));
         }
@@ -903,7 +954,7 @@ mod tests {
         let e = select_files(&[OutputFile::Discharge], &[OutputFile::Profile], &mut s).unwrap_err();
         assert_eq!(
             e,
-            "--files: this run writes no discharge file; expected some of data, fstat, ene, restart, profile, none"
+            "--files: this run writes no discharge file; expected some of data, fstat, ene, restart, profile, xyz, dump, mbin, none"
         );
         let e = select_files(&[OutputFile::None, OutputFile::Ene], &[], &mut s).unwrap_err();
         assert_eq!(e, "--files: `none` cannot be combined with other files");

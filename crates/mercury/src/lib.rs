@@ -11,6 +11,8 @@
 //! - [`io`]: MercuryDPM's files ([`FileOutput`], [`read_restart`]) and ParaView's
 //!   ([`VtkOutput`]).
 //! - [`post`]: time-averaged depth profiles (density, velocity, stress) and flow-law fits.
+//! - [`cg`]: coarse-grained fields (MercuryCG): density, velocity, stress, fabric,
+//!   temperature on grids, from files or a running simulation.
 //! - [`check`]: NaN-propagating maxima for the error accumulations of checks.
 //! - [`fmt`]: numbers for people (four significant digits, no `-0`), used by every message.
 //! - [`driver`]: common command-line options and [`driver::run`], which builds or restores a
@@ -53,6 +55,7 @@ pub mod memory;
 #[cfg(feature = "plot")]
 pub mod plot;
 
+pub use mercury_cg as cg;
 pub use mercury_check as check;
 pub use mercury_contact as contact;
 pub use mercury_core as core;
