@@ -93,9 +93,9 @@ fn packing(n: usize, seed: u64) -> anyhow::Result<Simulation> {
     sim.set_periodic([true, true, false])?;
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0))?;
     let m = mercury::prelude::particle_mass(6.0 / std::f64::consts::PI, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(0.02, 0.05, m)?;
+    let law = LinearViscoelastic::for_equal_particles(0.02, 0.05, m)?;
     let species = Species::new(6.0 / std::f64::consts::PI, NormalModel::LinearViscoelastic(law))?
-        .with_sliding_friction(2.0 / 7.0 * law.stiffness, 0.0, 0.5)?;
+        .with_sliding_friction(Friction { stiffness: 2.0 / 7.0 * law.stiffness, dissipation: 0.0, coefficient: 0.5 })?;
     sim.add_species(species);
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
@@ -294,12 +294,10 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true; 3])?;
     let m = mercury::prelude::particle_mass(6.0 / std::f64::consts::PI, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(0.05, 0.9, m)?;
+    let law = LinearViscoelastic::for_equal_particles(0.05, 0.9, m)?;
     sim.add_species(
         Species::new(6.0 / std::f64::consts::PI, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
-            2.0 / 7.0 * law.stiffness,
-            0.0,
-            0.5,
+            Friction { stiffness: 2.0 / 7.0 * law.stiffness, dissipation: 0.0, coefficient: 0.5 },
         )?,
     );
     let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
@@ -437,7 +435,7 @@ fn mass_balance(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true; 3])?;
     let m = mercury::prelude::particle_mass(6.0 / std::f64::consts::PI, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(0.05, 0.9, m)?;
+    let law = LinearViscoelastic::for_equal_particles(0.05, 0.9, m)?;
     sim.add_species(Species::new(6.0 / std::f64::consts::PI, NormalModel::LinearViscoelastic(law))?);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
     let per = 7;
@@ -512,12 +510,12 @@ fn chute_profile(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     sim.set_escape_policy(EscapePolicy::Delete);
     let rho = 6.0 / std::f64::consts::PI;
     let m = mercury::prelude::particle_mass(rho, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(0.005, 0.88, m)?;
-    sim.add_species(Species::new(rho, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
-        2.0 / 7.0 * law.stiffness,
-        0.0,
-        0.5,
-    )?);
+    let law = LinearViscoelastic::for_equal_particles(0.005, 0.88, m)?;
+    sim.add_species(Species::new(rho, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(Friction {
+        stiffness: 2.0 / 7.0 * law.stiffness,
+        dissipation: 0.0,
+        coefficient: 0.5,
+    })?);
     sim.seed_rng(5);
     for x in rough_base(&mut sim, (0.0, 0.0), (length, width), 0.0, 0.5, [true; 2], 500) {
         sim.add_particle(Particle::new(x, 0.5).fixed())?;

@@ -222,8 +222,21 @@ fn check_scene_restart(scene: &Scene, scene_path: &Path, restart: &Path, sim: &S
 
 /// Runs `run` to its end (or a fault or signal), writes the scene's own files and reports.
 pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
-    let SceneRun { name, mut sim, settings, lengths, extras, mut hooks, trajectories, vtk, track, sets, dir, quiet, resume } =
-        run;
+    let SceneRun {
+        name,
+        mut sim,
+        settings,
+        lengths,
+        extras,
+        mut hooks,
+        trajectories,
+        vtk,
+        track,
+        sets,
+        dir,
+        quiet,
+        resume,
+    } = run;
     let vtk_spec = FileSpec::every(settings.data.save_count);
     let files = FileOutput::new(&dir, &name, settings)?.with_resume_lengths(lengths)?.with_restart_extras(extras);
     let mut files = match trajectories {

@@ -44,8 +44,8 @@ pub mod scene;
 pub mod snapshots;
 mod species_io;
 pub mod state_io;
-pub mod trajectory;
 pub mod track;
+pub mod trajectory;
 pub mod vtk;
 mod wall_io;
 
@@ -61,8 +61,8 @@ pub use restart::{
 };
 pub use scene::{BuiltScene, Scene, parse_scene, read_scene};
 pub use state_io::{StateReader, StateWriter};
-pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use track::{TrackOutput, read_track};
+pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use vtk::{VtkFormat, VtkOutput};
 
 /// Reads a whole text file, naming it in the error; a file that is not UTF-8 text is a format

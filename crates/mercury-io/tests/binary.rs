@@ -5,7 +5,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use mercury_cg::Snapshot;
-use mercury_core::contact::Species;
+use mercury_core::contact::{Friction, Species};
 use mercury_core::geometry::Wall;
 use mercury_core::{NoHooks, NoOutput, Particle, Simulation};
 use mercury_io::binary::{file_header, parse_binary, write_record};
@@ -19,7 +19,12 @@ fn scene() -> Simulation {
     sim.set_domain(DVec3::ZERO, DVec3::new(3.0, 3.0, 5.0)).unwrap();
     sim.set_periodic([true, false, false]).unwrap();
     sim.set_gravity(DVec3::new(0.3, 0.0, -1.0)).unwrap();
-    sim.add_species(Species::linear(1.9, 1e4, 5.0).unwrap().with_sliding_friction(2e3, 0.0, 0.5).unwrap());
+    sim.add_species(
+        Species::linear(1.9, 1e4, 5.0)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 2e3, dissipation: 0.0, coefficient: 0.5 })
+            .unwrap(),
+    );
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
     sim.add_particle(Particle::new(DVec3::new(1.0, 1.5, 0.5), 0.5).fixed()).unwrap();
     sim.add_particle(Particle::new(DVec3::new(1.95, 1.5, 0.52), 0.5).with_xi(2.5)).unwrap();

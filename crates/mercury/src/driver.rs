@@ -7,7 +7,6 @@ use mercury_core::{BoxError, EscapePolicy, HookState, Hooks, Integrator, Outputs
 use mercury_fmt::Num;
 
 use crate::faults;
-use mercury_core::Output;
 use mercury_io::{
     FileKind, FileOutput, FileSpec, OutputSettings, RestartExtras, TrackOutput, TrajectoryFormat, TrajectoryOutput,
     VtkFormat, VtkOutput, read_restart,
