@@ -295,7 +295,7 @@ impl Report {
             let outside = soft.iter().filter(|c| !c.within).count();
             out.push_str(&wrap(
                 &format!(
-                    "{} soft checks (reported, never failing; counted as passed): {} within their limit, {} outside",
+                    "{} reported comparisons (soft: cannot fail, not counted below): {} within their limit, {} outside",
                     soft.len(),
                     soft.len() - outside,
                     outside
