@@ -9,6 +9,7 @@ use std::process::Command;
 
 use anyhow::{Context, bail};
 use mercury::cg::{CgSettings, Coarse, FixedMode, Grid, KernelKind, Raw, Snapshot, evaluate_at, gauss_legendre_16};
+use mercury::check::max_from;
 use mercury::core::Partner;
 use mercury::core::boundaries::rough_base;
 use mercury::core::{Hooks, NoHooks, NoOutput};
@@ -33,20 +34,6 @@ pub fn cases() -> Vec<Case> {
         Case { name: "cg_chute_profile", gold: false, long: false, run: chute_profile },
         Case { name: "cg_files", gold: false, long: false, run: cg_files },
     ]
-}
-
-/// The largest of `values`, NaN if any is NaN (a NaN never vanishes into the maximum).
-fn nan_max(values: impl IntoIterator<Item = f64>) -> f64 {
-    let mut m = f64::NEG_INFINITY;
-    for v in values {
-        if v.is_nan() {
-            return f64::NAN;
-        }
-        if v > m {
-            m = v;
-        }
-    }
-    m
 }
 
 /// `int f` over `[lo, hi]` by 16-point Gauss-Legendre on every piece between the sorted
@@ -192,7 +179,7 @@ fn static_packing(dir: &Path) -> anyhow::Result<Vec<Check>> {
     )?;
     let s = snaps.last().context("no record")?;
     let mass: f64 = s.particles.iter().map(|p| p.mass).sum();
-    let top = s.particles.iter().map(|p| p.position.z).fold(0.0, f64::max);
+    let top = max_from(0.0, s.particles.iter().map(|p| p.position.z));
     let centre = DVec3::new(0.5 * BOX, 0.5 * BOX, 0.0);
     for (kind, width) in [(KernelKind::Gauss, 0.4), (KernelKind::Lucy, 1.2), (KernelKind::Heaviside, 0.8)] {
         let st = settings_1d(kind, width, -4.0, top + 4.0, 1, FixedMode::Boundary);
@@ -341,8 +328,8 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
             }
         }
     }
-    let scale = nan_max(virial.iter().map(|x| x.abs()));
-    let kscale = nan_max(kinetic.iter().map(|x| x.abs()));
+    let scale = max_from(f64::NEG_INFINITY, virial.iter().map(|x| x.abs()));
+    let kscale = max_from(f64::NEG_INFINITY, kinetic.iter().map(|x| x.abs()));
     let mut checks = vec![Check::at_least(g, "contacts in the box", sim.pair_contacts().len() as f64, 50.0, "")];
     // CG<O>: one point averaged over the box.
     let grid = Grid::new(DVec3::ZERO, DVec3::splat(side), [0, 0, 0])?;
@@ -354,7 +341,7 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     checks.push(Check::at_most(
         g,
         "CG<O> contact stress = sum f_ij (x) r_ij / V",
-        nan_max((0..9).map(|k| (cs[k] - virial[k]).abs())) / scale,
+        max_from(f64::NEG_INFINITY, (0..9).map(|k| (cs[k] - virial[k]).abs())) / scale,
         1e-12,
         "rel",
     ));
@@ -362,7 +349,7 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     checks.push(Check::at_most(
         g,
         "CG<O> kinetic stress = sum m v'v' / V",
-        nan_max((0..6).map(|k| (ks[k] - ksym[k]).abs())) / kscale,
+        max_from(f64::NEG_INFINITY, (0..6).map(|k| (ks[k] - ksym[k]).abs())) / kscale,
         1e-12,
         "rel",
     ));
@@ -474,8 +461,8 @@ fn mass_balance(_dir: &Path) -> anyhow::Result<Vec<Check>> {
         let (before, after) = (at(mid - lag, &pts)?, at(mid + lag, &pts)?);
         let dt = cap.snaps[mid + lag].time - cap.snaps[mid - lag].time;
         let drho: Vec<f64> = (0..pts.len()).map(|k| (after[k][DENSITY] - before[k][DENSITY]) / dt).collect();
-        let worst = nan_max((0..pts.len()).map(|k| (drho[k] + div[k]).abs()));
-        let scale = nan_max(drho.iter().map(|x| x.abs()));
+        let worst = max_from(f64::NEG_INFINITY, (0..pts.len()).map(|k| (drho[k] + div[k]).abs()));
+        let scale = max_from(f64::NEG_INFINITY, drho.iter().map(|x| x.abs()));
         res.push((lag, worst / scale));
     }
     let order = (res[0].1 / res[1].1).log2();
@@ -559,7 +546,7 @@ fn chute_profile(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     let prof = both.pa.finish()?;
     let f = both.cg.fields();
     let area = length * width;
-    let scale = nan_max(prof.bins.iter().map(|b| b.contact_stress[2][2].abs()));
+    let scale = max_from(f64::NEG_INFINITY, prof.bins.iter().map(|b| b.contact_stress[2][2].abs()));
     let mut worst = 0.0f64;
     for (k, b) in prof.bins.iter().enumerate() {
         let c = f.contact_stress(k);
@@ -677,8 +664,8 @@ fn cg_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let col = a.column("ContactStressZZ").context("no ContactStressZZ column")?;
     let dcol = a.column("Density").context("no Density column")?;
     let (smax, dmax) = (
-        nan_max((0..lib.len()).map(|k| lib.contact_stress(k)[8].abs())),
-        nan_max((0..lib.len()).map(|k| lib.density(k).abs())),
+        max_from(f64::NEG_INFINITY, (0..lib.len()).map(|k| lib.contact_stress(k)[8].abs())),
+        max_from(f64::NEG_INFINITY, (0..lib.len()).map(|k| lib.density(k).abs())),
     );
     for k in 0..lib.len() {
         for st in [&a, &b] {

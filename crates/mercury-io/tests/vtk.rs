@@ -8,6 +8,7 @@ use std::process::Command;
 
 use glam::DVec2;
 use glam::{DQuat, DVec3};
+use mercury_check::worst;
 use mercury_core::contact::Species;
 use mercury_core::geometry::Wall;
 use mercury_core::{BoxError, Dimension, NoHooks, Output, OutputEvent, Outputs, Particle, Simulation};
@@ -548,7 +549,7 @@ fn walls_are_drawn_where_they_act() {
     // Alone, the neck reaches the corners.
     let mut alone = WallMesh::default();
     wall_mesh(&mut alone, 1, &walls[1], lo, hi);
-    let widest = alone.points.iter().map(|&x| r(x)).fold(0.0, f64::max);
+    let widest = worst(alone.points.iter().map(|&x| r(x)));
     assert!(widest > 0.07, "the neck alone reaches r = {widest}");
     let mesh = walls_mesh(&walls, lo, hi);
     let tol = 1e-6;
@@ -571,12 +572,12 @@ fn walls_are_drawn_where_they_act() {
             .flat_map(|(_, (_, c))| c.iter().map(|&v| mesh.points[v]))
             .collect()
     };
-    let neck_r = of(1).into_iter().map(r).fold(0.0, f64::max);
+    let neck_r = worst(of(1).into_iter().map(r));
     assert!((neck_r - 0.05).abs() < 1e-3, "the neck ends at the cylinder: r <= {neck_r}");
     // The neck's lower cone is below the closed bottom: only the upper half is drawn.
     let neck_z = of(1).into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.z), b.max(x.z)));
     assert!((neck_z.0 - 0.3).abs() < 1e-3 && (neck_z.1 - 0.35).abs() < 1e-3, "neck z range {neck_z:?}");
-    let bottom_r = of(2).into_iter().map(r).fold(0.0, f64::max);
+    let bottom_r = worst(of(2).into_iter().map(r));
     assert!((bottom_r - 0.025).abs() < 2e-3, "the bottom is the neck's opening: r <= {bottom_r}");
     // The cylinder is drawn above the neck only (below the bottom nothing acts).
     let cyl_z: Vec<f64> = of(0).into_iter().map(|x| x.z).collect();
