@@ -175,28 +175,12 @@ impl Appender {
     }
 
     /// Opens (truncating, or appending for a restarted run) on first use. A resumed run's file
-    /// is cut back to its length at the restart point.
+    /// is cut back to its length at the restart point ([`open_resumable`]).
     fn open(&mut self, append: bool) -> Result<(), IoError> {
         if self.writer.is_some() {
             return Ok(());
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .append(append)
-            .truncate(!append)
-            .open(&self.path)
-            .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
-        let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", &self.path, e))?.len();
-        if let (true, Some(expected)) = (append, self.resume_len) {
-            if len > expected {
-                file.set_len(expected)
-                    .map_err(|e| IoError::os("cannot cut back to the restart point", &self.path, e))?;
-                len = expected;
-            } else if len < expected && len > 0 {
-                return Err(IoError::Resume { path: self.path.clone(), found: len, expected });
-            }
-        }
+        let (file, len) = open_resumable(&self.path, append, self.resume_len)?;
         self.len = len;
         self.writer = Some(BufWriter::with_capacity(1 << 16, file));
         Ok(())
@@ -503,4 +487,28 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         let _ = std::fs::remove_file(&tmp);
         IoError::os("cannot rename temporary file onto", path, e)
     })
+}
+
+/// Opens `path` for writing: truncated, or for a restarted run (`append`) appended to, the file
+/// cut back to `resume_len` (its length at the restart point) when it is longer; a shorter,
+/// non-empty file is an error (records the restart counts on are missing). Returns the file
+/// and its length. Shared by every file a resumed run continues.
+pub(crate) fn open_resumable(path: &Path, append: bool, resume_len: Option<u64>) -> Result<(File, u64), IoError> {
+    let file = OpenOptions::new()
+        .create(true)
+        .write(true)
+        .append(append)
+        .truncate(!append)
+        .open(path)
+        .map_err(|e| IoError::os("cannot open for writing", path, e))?;
+    let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", path, e))?.len();
+    if let (true, Some(expected)) = (append, resume_len) {
+        if len > expected {
+            file.set_len(expected).map_err(|e| IoError::os("cannot cut back to the restart point", path, e))?;
+            len = expected;
+        } else if len < expected && len > 0 {
+            return Err(IoError::Resume { path: path.to_path_buf(), found: len, expected });
+        }
+    }
+    Ok((file, len))
 }

@@ -15,7 +15,7 @@
 //! box of thickness 1 about it (the readers need a volume).
 
 use std::fmt::Write as _;
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -25,7 +25,7 @@ use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 use crate::IoError;
 use crate::binary::{file_header, write_record};
 use crate::num::fmt_exact;
-use crate::output::{FileKind, FileSpec};
+use crate::output::{FileKind, FileSpec, open_resumable};
 
 /// A format of per-record particle files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -225,23 +225,7 @@ impl TrajectoryOutput {
         if self.writer.is_some() || self.spec.kind != FileKind::OneFile {
             return Ok(());
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .append(append)
-            .truncate(!append)
-            .open(&self.path)
-            .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
-        let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", &self.path, e))?.len();
-        if let (true, Some(expected)) = (append, self.resume_len) {
-            if len > expected {
-                file.set_len(expected)
-                    .map_err(|e| IoError::os("cannot cut back to the restart point", &self.path, e))?;
-                len = expected;
-            } else if len < expected && len > 0 {
-                return Err(IoError::Resume { path: self.path.clone(), found: len, expected });
-            }
-        }
+        let (file, mut len) = open_resumable(&self.path, append, self.resume_len)?;
         let mut w = BufWriter::with_capacity(1 << 16, file);
         if len == 0 && self.format == TrajectoryFormat::Binary {
             let header = file_header();
