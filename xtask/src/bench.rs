@@ -95,7 +95,7 @@ pub fn fcc_scene(o: &FccOptions) -> anyhow::Result<Simulation> {
 
 fn with_benchmark_friction(s: Species) -> anyhow::Result<Species> {
     // Tangential history spring 2/7 k_n, dashpot 7.5, Coulomb mu = 0.5.
-    Ok(s.with_sliding_friction(57142.857, 7.5, 0.5)?)
+    Ok(s.with_sliding_friction(Friction { stiffness: 57142.857, dissipation: 7.5, coefficient: 0.5 })?)
 }
 
 /// Runs the fcc benchmark; returns particle-steps per second.
@@ -232,7 +232,11 @@ pub fn scaling_scene(n: usize, ratio: f64, seed: u64) -> anyhow::Result<Simulati
     let mut sim = Simulation::new("scaling");
     sim.set_domain(DVec3::ZERO, DVec3::splat(side))?;
     sim.set_periodic([true, true, true])?;
-    sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(3e3, 2.0, 0.5)?);
+    sim.add_species(Species::linear(1.0, 1e4, 5.0)?.with_sliding_friction(Friction {
+        stiffness: 3e3,
+        dissipation: 2.0,
+        coefficient: 0.5,
+    })?);
     let m_small = 4.0 / 3.0 * std::f64::consts::PI * rmin.powi(3);
     let tc = Species::linear(1.0, 1e4, 5.0)?.normal.collision_time(0.5 * m_small)?;
     sim.set_time_step(tc / 50.0)?;
@@ -364,7 +368,7 @@ pub fn reduced(steps: u64) -> anyhow::Result<()> {
         rows.push(("fcc, reduced model", reduced.model_summary(), time_steps(&mut reduced, steps)?));
         let mut full = fcc_scene(&o)?;
         let s = full.species().get(0).cloned().ok_or_else(|| anyhow::anyhow!("no species"))?;
-        let inert = s.with_sliding_friction(57142.857, 7.5, 0.0)?;
+        let inert = s.with_sliding_friction(Friction { stiffness: 57142.857, dissipation: 7.5, coefficient: 0.0 })?;
         full.species_mut().update(0, |x| *x = inert)?;
         full.set_full_model(true);
         rows.push(("fcc, full model (mu = 0)", full.model_summary(), time_steps(&mut full, steps)?));
@@ -385,4 +389,127 @@ pub fn reduced(steps: u64) -> anyhow::Result<()> {
         );
         Ok(())
     })
+}
+
+/// CPU seconds used by the calling thread so far (user + system, from
+/// `/proc/thread-self/stat`, in Linux's USER_HZ = 100 ticks per second): on a shared machine
+/// a better measure of one core's work than wall time. NaN where unavailable.
+fn thread_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/thread-self/stat") else { return f64::NAN };
+    // Fields after the command name (in parentheses): state is field 3, utime 14, stime 15.
+    let Some(rest) = stat.rfind(')').map(|i| &stat[i + 1..]) else { return f64::NAN };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (f.get(11).and_then(|x| x.parse::<f64>().ok()), f.get(12).and_then(|x| x.parse::<f64>().ok())) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
+/// `cargo xtask bench cg`: the cost of one coarse-graining pass (`mercury_cg::Coarse::add`)
+/// over one state of the fcc scene (N = 4 cells^3 compressed spheres, 12 contacts each)
+/// on 3D grids, against particles, points and width; and the cost of coarse-graining a run
+/// in-run (`mercury::io::cg::CgOutput`) against writing the `.data` + `.fstat` records it
+/// replaces, on the same run (`in_run_only`: that part only). Everything on one thread
+/// (a one-thread pool: the CPU seconds printed are the whole work).
+pub fn cg(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| cg_on_one_thread(cells, steps, in_run_only))
+}
+
+fn cg_on_one_thread(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
+    use mercury::cg::{CgSettings, Coarse, Grid, KernelKind, Snapshot};
+    let o = FccOptions { cells, rho: 1.5027, steps, threads: 1, frictionless: false, reference_kernels: false, law: FccLaw::Linear };
+    let mut sim = fcc_scene(&o)?;
+    sim.set_time_max(1.5 * sim.time_step())?;
+    sim.solve(&mut NoHooks, &mut NoOutput)?;
+    let t0 = Instant::now();
+    let snap = Snapshot::from_simulation(&sim);
+    println!(
+        "cg: N = {}, {} contacts, snapshot taken in {:.3} s",
+        snap.particles.len(),
+        snap.contacts.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    // Writing one record: .data + .fstat text against the binary record (particles and
+    // contacts), into memory and then to a file.
+    let dir = std::env::temp_dir().join(format!("mercury-cg-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let (t, c) = (Instant::now(), thread_cpu_seconds());
+    let mut text = String::new();
+    mercury::io::formats::write_data_record(&mut text, &sim);
+    let data_len = text.len();
+    mercury::io::formats::write_fstat_record(&mut text, &sim);
+    std::fs::write(dir.join("one.data+fstat"), &text)?;
+    let text_secs = t.elapsed().as_secs_f64();
+    let text_cpu = thread_cpu_seconds() - c;
+    let (t, c) = (Instant::now(), thread_cpu_seconds());
+    let mut bytes = Vec::new();
+    mercury::io::binary::write_record(&mut bytes, &Snapshot::from_simulation(&sim));
+    std::fs::write(dir.join("one.mbin"), &bytes)?;
+    let bin_secs = t.elapsed().as_secs_f64();
+    let bin_cpu = thread_cpu_seconds() - c;
+    println!(
+        "cg: one record: .data {data_len} B + .fstat {} B written in {text_secs:.3} s ({text_cpu:.2} s CPU); .mbin {} B (snapshot included) in {bin_secs:.3} s ({bin_cpu:.2} s CPU)",
+        text.len() - data_len,
+        bytes.len()
+    );
+    let side = sim.domain_max().x;
+    let runs: [(usize, KernelKind, f64); 8] = [
+        (46, KernelKind::Gauss, 0.5),
+        (46, KernelKind::Lucy, 1.5),
+        (46, KernelKind::Heaviside, 1.5),
+        (46, KernelKind::Lucy, 0.75),
+        (46, KernelKind::Lucy, 3.0),
+        (23, KernelKind::Lucy, 1.5),
+        (32, KernelKind::Lucy, 1.5),
+        (64, KernelKind::Lucy, 1.5),
+    ];
+    for (n, kind, w) in runs.into_iter().filter(|_| !in_run_only) {
+        let grid = Grid::new(DVec3::ZERO, DVec3::splat(side), [n, n, n])?;
+        let mut acc = Coarse::new(CgSettings::new(grid, kind, w))?;
+        let (t, c) = (Instant::now(), thread_cpu_seconds());
+        acc.add(&snap)?;
+        let secs = t.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds() - c;
+        println!(
+            "cg: {n}^3 = {} points, {} width {w} (cut-off {}): {secs:.3} s ({cpu:.2} s CPU)",
+            n * n * n,
+            kind.name(),
+            acc.kernel().cutoff()
+        );
+    }
+    // In-run: the same scene, `steps` steps, a record every steps/2 steps (and the last).
+    let every = (steps / 2).max(1);
+    let time = |label: &str, out: &mut dyn mercury::core::Output| -> anyhow::Result<f64> {
+        let mut sim = fcc_scene(&o)?;
+        sim.set_time_max((steps as f64 - 0.5) * sim.time_step())?;
+        let (t, c) = (Instant::now(), thread_cpu_seconds());
+        sim.solve(&mut NoHooks, out)?;
+        let secs = t.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds() - c;
+        println!("cg: in-run, {steps} steps, a record every {every}: {label}: {secs:.3} s ({cpu:.2} s CPU)");
+        Ok(cpu)
+    };
+    let none = time("no output", &mut NoOutput)?;
+    let mut files = {
+        let mut s = OutputSettings::none();
+        s.data = FileSpec::every(every);
+        s.fstat = FileSpec::every(every);
+        FileOutput::new(&dir, "bench", s)?
+    };
+    let written = time(".data + .fstat", &mut files)?;
+    let grid = Grid::new(DVec3::ZERO, DVec3::splat(sim.domain_max().x), [20, 20, 20])?;
+    let mut cgo = mercury::io::cg::CgOutput::new(
+        &dir,
+        "bench",
+        CgSettings::new(grid, KernelKind::Lucy, 1.5),
+        FileSpec::every(every),
+        0.0,
+        false,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let cg = time("in-run CG (20^3 points, Lucy 1.5)", &mut cgo)?;
+    println!("cg: output cost over the bare run (CPU): files {:.2} s, in-run CG {:.2} s", written - none, cg - none);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
 }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, bail};
+use mercury::check::{nan_max, worst};
 use mercury::io::{read_data, read_ene, read_restart};
 
 use crate::fpdiff::{self, Options};
@@ -41,6 +42,7 @@ pub fn cases() -> Vec<Case> {
         Case { name: "elastic_collision", gold: true, long: false, run: elastic_collision },
         Case { name: "inelastic_collision", gold: true, long: false, run: inelastic_collision },
         Case { name: "restart_free_fall", gold: false, long: false, run: restart_free_fall },
+        Case { name: "driver_options", gold: false, long: false, run: driver_options },
         Case { name: "restart_collision", gold: false, long: false, run: restart_collision },
         Case { name: "cli_errors", gold: false, long: false, run: cli_errors },
         Case { name: "free_cooling", gold: false, long: false, run: free_cooling },
@@ -52,6 +54,8 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::stability_cases::cases());
     all.extend(crate::flow_cases::cases());
     all.extend(crate::output_cases::cases());
+    all.extend(crate::cg_cases::cases());
+    all.extend(crate::restart_cases::cases());
     all
 }
 
@@ -181,11 +185,20 @@ fn final_state(path: &Path, index: usize) -> anyhow::Result<(f64, f64, f64)> {
 ///   exactly for a linear spring, so the energy may differ from the initial one by
 ///   `(w dt)^2/4` of the elastic energy; we allow 5 % above that.
 fn energy_checks(g: &str, path: &Path, w_dt: f64, in_flight: impl Fn(f64) -> bool) -> anyhow::Result<Vec<Check>> {
-    let ene = read_ene(path)?;
+    energy_checks_of(g, &read_ene(path)?, w_dt, in_flight)
+}
+
+/// [`energy_checks`] of records already read.
+fn energy_checks_of(
+    g: &str,
+    ene: &[mercury::io::EneRecord],
+    w_dt: f64,
+    in_flight: impl Fn(f64) -> bool,
+) -> anyhow::Result<Vec<Check>> {
     let e0 = ene.first().context("empty .ene")?.total();
     let dev = |r: &mercury::io::EneRecord| ((r.total() - e0) / e0).abs();
-    let flight = ene.iter().filter(|r| in_flight(r.time)).map(dev).fold(0.0, f64::max);
-    let all = ene.iter().map(dev).fold(0.0, f64::max);
+    let flight = worst(ene.iter().filter(|r| in_flight(r.time)).map(dev));
+    let all = worst(ene.iter().map(dev));
     Ok(vec![
         Check::at_most(g, "energy conserved between contacts", flight, w_dt.powi(3) / 20.0, "rel"),
         Check::at_most(g, "energy within Verlet's (w dt)^2/4 during contact", all, 1.05 * w_dt * w_dt / 4.0, "rel"),
@@ -209,7 +222,7 @@ fn free_fall(dir: &Path) -> anyhow::Result<Vec<Check>> {
     for rec in data.iter().filter(|d| d.time < t_contact) {
         let n = (rec.time / dt).round();
         let t = n * dt;
-        worst = worst.max((rec.rows[0][1] - (y0 - 0.5 * G * t * t)).abs() / y0);
+        worst = nan_max(worst, (rec.rows[0][1] - (y0 - 0.5 * G * t * t)).abs() / y0);
         n_rec += 1;
     }
     checks.push(
@@ -288,66 +301,70 @@ fn mercurydpm_particle_state(path: &Path) -> anyhow::Result<(f64, f64)> {
 }
 
 /// MercuryDPM's FreeFallSelfTest, against its gold files and the exact solution.
+///
+/// `--mercurydpm-selftest` alone selects MercuryDPM's integrator (velocity-verlet-half-step)
+/// and must reproduce MercuryDPM's `FreeFallSelfTest.ene` and the final state of its restart
+/// file to 1e-6 (fpdiff's relative difference; measured 9.1e-7 for the kinetic energy, 3e-7
+/// for the height, 4.6e-7 for the final velocity). With `--integrator velocity-verlet`
+/// (mercury's scheme) the gold file is not the reference, the exact solution is.
 fn free_fall_mercurydpm(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "free_fall_mercurydpm";
     let gold_dir = testdata_dir("mercurydpm");
     let gold_ene = std::fs::read_to_string(gold_dir.join("FreeFallSelfTest.ene"))?;
     let gold_restart = mercurydpm_particle_state(&gold_dir.join("FreeFallSelfTest.restart"))?;
     let m = 2000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3);
+    let tol = 1e-6;
     let mut checks = Vec::new();
-    for (sub, args, tol) in [
-        ("default", vec!["--mercurydpm-selftest"], 0.0),
-        ("half-step", vec!["--mercurydpm-selftest", "--integrator", "velocity-verlet-half-step"], 1e-5),
+    for (sub, args) in [
+        ("selftest", vec!["--mercurydpm-selftest"]),
+        ("velocity-verlet", vec!["--mercurydpm-selftest", "--integrator", "velocity-verlet"]),
     ] {
         let d = dir.join(sub);
         run("free_fall", &d, &args)?;
         let ours = std::fs::read_to_string(d.join("FreeFallSelfTest.ene"))?;
         let ours = matching_lines(&gold_ene, &ours);
-        if sub == "default" {
-            // mercury's default scheme is more accurate than MercuryDPM's, so the gold file
-            // is not the reference: the exact solution is. Compare both against it at the
-            // gold file's times (centre of mass y).
+        let (t, y, v) = final_state(&d.join("FreeFallSelfTest.restart"), 0)?;
+        if sub == "selftest" {
+            let rep = fpdiff::compare_str(&gold_ene, &ours, &Options::default().rel_tol(tol));
+            checks.push(rep.to_check(
+                g,
+                format!("--mercurydpm-selftest alone: .ene vs MercuryDPM gold ({} lines)", rep.lines_compared),
+            ));
+            checks.push(Check::at_most(
+                g,
+                "--mercurydpm-selftest: final y vs MercuryDPM gold",
+                rel(y, gold_restart.0),
+                tol,
+                "rel",
+            ));
+            checks.push(Check::at_most(
+                g,
+                "--mercurydpm-selftest: final v vs MercuryDPM gold",
+                rel(v, gold_restart.1),
+                tol,
+                "rel",
+            ));
+        } else {
+            // Compare ours and the gold file against the exact solution at the gold file's
+            // times (centre of mass y).
             let err = |text: &str| -> f64 {
-                text.lines()
-                    .filter_map(|l| {
-                        let c: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
-                        (c.len() == 8).then(|| (c[6] - bouncing_ball(0.095, 0.005, 8e6, m, G, c[0]).0).abs())
-                    })
-                    .fold(0.0, f64::max)
+                worst(text.lines().filter_map(|l| {
+                    let c: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                    (c.len() == 8).then(|| (c[6] - bouncing_ball(0.095, 0.005, 8e6, m, G, c[0]).0).abs())
+                }))
             };
             let (e_ours, e_gold) = (err(&ours), err(&gold_ene));
             checks.push(Check::new(
                 g,
-                "default: max |y - exact| below MercuryDPM's gold",
+                "velocity-verlet: max |y - exact| below MercuryDPM's gold",
                 format!("{e_ours:.2e} m"),
                 format!("< {e_gold:.2e} m (MercuryDPM)"),
                 e_ours < e_gold,
             ));
-        } else {
-            let rep = fpdiff::compare_str(&gold_ene, &ours, &Options::default().rel_tol(tol));
-            checks.push(rep.to_check(g, format!("{sub}: .ene vs MercuryDPM gold ({} lines)", rep.lines_compared)));
-        }
-        let (t, y, v) = final_state(&d.join("FreeFallSelfTest.restart"), 0)?;
-        let (ye, ve) = bouncing_ball(0.095, 0.005, 8e6, m, G, t);
-        if sub == "default" {
+            let (ye, ve) = bouncing_ball(0.095, 0.005, 8e6, m, G, t);
             // MercuryDPM's own error against the exact solution: 4.7e-4 (y), 1.3e-4 (v).
-            checks.push(Check::at_most(g, "default: final y vs exact solution", rel(y, ye), 1e-4, "rel"));
-            checks.push(Check::at_most(g, "default: final v vs exact solution", rel(v, ve), 1e-4, "rel"));
-        } else {
-            checks.push(Check::at_most(
-                g,
-                "half-step: final y vs MercuryDPM gold",
-                rel(y, gold_restart.0),
-                1e-5,
-                "rel",
-            ));
-            checks.push(Check::at_most(
-                g,
-                "half-step: final v vs MercuryDPM gold",
-                rel(v, gold_restart.1),
-                1e-5,
-                "rel",
-            ));
+            checks.push(Check::at_most(g, "velocity-verlet: final y vs exact solution", rel(y, ye), 1e-4, "rel"));
+            checks.push(Check::at_most(g, "velocity-verlet: final v vs exact solution", rel(v, ve), 1e-4, "rel"));
         }
     }
     Ok(checks)
@@ -446,18 +463,34 @@ fn inelastic_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
 
 // ----- restart -----
 
-/// Bit-identical files; for restart files from the second line on (the first holds the
-/// lengths of the other files, longer in a run that stopped off the save interval and wrote
-/// an extra final record).
+/// Bit-identical files; for restart files without the `fileLengths` line (the lengths of the
+/// other files, longer in a run that stopped off the save interval and wrote an extra final
+/// record) and the record counters of the file lines.
 fn exact_check(g: &str, name: &str, a: &Path, b: &Path) -> anyhow::Result<Check> {
     let body = |p: &Path| -> anyhow::Result<Vec<u8>> {
         let bytes = std::fs::read(p).with_context(|| format!("reading {}", p.display()))?;
-        let skip = if p.extension().is_some_and(|e| e == "restart") {
-            bytes.iter().position(|&c| c == b'\n').map_or(0, |i| i + 1)
-        } else {
-            0
-        };
-        Ok(bytes[skip..].to_vec())
+        if p.extension().is_none_or(|e| e != "restart") {
+            return Ok(bytes);
+        }
+        let text = String::from_utf8_lossy(&bytes);
+        let mut out = String::new();
+        for line in text.lines() {
+            if line.starts_with("fileLengths ") {
+                continue;
+            }
+            // `counter N` of a file line counts the records written, one more in the run that
+            // stopped (its final record).
+            let toks: Vec<&str> = line.split_whitespace().collect();
+            if toks.first().is_some_and(|w| w.ends_with("File")) {
+                let k = toks.iter().position(|w| *w == "counter").map_or(toks.len(), |k| k + 1);
+                let kept: Vec<&str> = toks.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, w)| *w).collect();
+                out.push_str(&kept.join(" "));
+            } else {
+                out.push_str(line);
+            }
+            out.push('\n');
+        }
+        Ok(out.into_bytes())
     };
     Ok(match fpdiff::compare_exact(&body(a)?, &body(b)?) {
         None => Check::pass(g, name, "identical", "bit-identical"),
@@ -486,7 +519,13 @@ fn restart_collision(dir: &Path) -> anyhow::Result<Vec<Check>> {
     run("elastic_collision", &a, &["--restitution", "0.8", "--tmax", "6e-5"])?;
     let r = read_restart(&a.join("elastic_collision.restart"))?;
     let in_contact = !r.sim.pair_contacts().is_empty();
-    run("elastic_collision", &a, &["--restart", "elastic_collision.restart", "--tmax", "1.5e-4"])?;
+    // The continued run is given the options it was written with (a driver refuses its own
+    // restart under other scene options).
+    run(
+        "elastic_collision",
+        &a,
+        &["--restitution", "0.8", "--restart", "elastic_collision.restart", "--tmax", "1.5e-4"],
+    )?;
     run("elastic_collision", &b, &["--restitution", "0.8", "--tmax", "1.5e-4"])?;
     Ok(vec![
         Check::new("restart_collision", "restart written in mid-contact", format!("{in_contact}"), "true", in_contact),
@@ -528,6 +567,10 @@ fn cli_errors(dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(vec![
         expect_error("free_fall", dir, &["--tmax", "abc"], "invalid value")?,
         expect_error("free_fall", dir, &["--tmax=-1"], "expected a finite number >= 0")?,
+        // Without `=` too: a negative number is a value, not an option.
+        expect_error("free_fall", dir, &["--tmax", "-1"], "must be zero or positive")?,
+        expect_error("chute", dir, &["--friction", "-0.5"], "must be zero or positive")?,
+        expect_error("chute", dir, &["--stiffness", "2e3", "--collision-time", "0.05"], "cannot be used with")?,
         expect_error("free_fall", dir, &["--no-such-option"], "unexpected argument")?,
         expect_error("free_fall", dir, &["--restart", "missing.restart"], "missing.restart")?,
         expect_error("free_fall", dir, &["--restart", "truncated.restart"], "truncated.restart:")?,
@@ -535,6 +578,112 @@ fn cli_errors(dir: &Path) -> anyhow::Result<Vec<Check>> {
         expect_error("free_fall", dir, &["--restart", "bad_number.restart"], "timeStep")?,
         expect_error("elastic_collision", dir, &["--restitution", "1.5"], "(0, 1]")?,
         expect_error("free_fall", dir, &["--out", "/proc/forbidden"], "/proc/forbidden")?,
+    ])
+}
+
+// ----- driver options -----
+
+/// The options every driver shares, on the drivers: `--track` writes the chosen particle's
+/// state every N steps (the free fall's disk, against the `.data` file's own record at the
+/// same step), `--vtk-format binary` alone writes ParaView files, `--threads 1` runs, and the
+/// chute's `--stiffness` sets k_n (Silbert's 2e5: t_c = sqrt(m* (pi^2 + ln^2 0.88) / k_n),
+/// dt = t_c / 20, as printed).
+fn driver_options(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "driver_options";
+    run(
+        "free_fall",
+        dir,
+        &["--tmax", "0.01", "--track", "0", "--track-every", "500", "--vtk-format", "binary", "--threads", "1"],
+    )?;
+    let track = mercury::io::read_track(&dir.join("free_fall.track"))?;
+    let data = read_data(&dir.join("free_fall.data"))?;
+    // Records at steps 0, 500, ..., 10000 and the final one, as the .data file's.
+    let same = track.len() == data.len()
+        && track.iter().zip(&data).all(|(t, d)| {
+            let row = &d.rows[0];
+            // .data writes times with 10 digits, positions with 15; the track exactly.
+            (t.time - d.time).abs() <= 1e-9 * t.time.abs().max(1e-300)
+                && (t.position.x - row[0]).abs() <= 1e-14
+                && (t.position.y - row[1]).abs() <= 1e-14
+        });
+    let vtu = std::fs::read_to_string(dir.join("free_fall_0.vtu")).unwrap_or_default();
+    let out = Command::new(release_binary("chute"))
+        .args(["--stiffness", "2e5", "--tmax", "0", "--files", "none", "--out", "chute"])
+        .current_dir(dir)
+        .output()?;
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    // Every driver at its own defaults (the run notes print before the first step, so
+    // `--tmax 0` is enough): no warning about its own time step. A run that must warn (e = 0.1
+    // at t_c/10: bound 17 %) shows that the check sees one.
+    let mut warned = Vec::new();
+    let mut silent_negative = true;
+    let defaults: [(&str, &[&str]); 10] = [
+        ("free_fall", &[]),
+        ("free_fall", &["--mercurydpm-selftest"]),
+        ("free_fall_fixed_particle", &[]),
+        ("elastic_collision", &[]),
+        ("free_cooling", &["--dim", "2"]),
+        ("free_cooling", &["--dim", "3"]),
+        ("chute", &[]),
+        ("hopper", &[]),
+        ("hourglass", &["--dim", "2"]),
+        ("hourglass", &["--dim", "3"]),
+    ];
+    let mut notes = String::new();
+    for (bin, extra) in defaults
+        .iter()
+        .map(|(b, a)| (*b, a.to_vec()))
+        .chain([("elastic_collision", vec!["--restitution", "0.1", "--steps-per-collision", "10"])])
+    {
+        let o = Command::new(release_binary(bin))
+            .args(&extra)
+            .args(["--tmax", "0", "--files", "none", "--out", "defaults"])
+            .current_dir(dir)
+            .output()?;
+        let text = String::from_utf8_lossy(&o.stderr).to_string();
+        let warns = !o.status.success() || !text.contains("starting") || text.contains("warning");
+        notes.push_str(&format!("$ {bin} {}\n{text}\n", extra.join(" ")));
+        if extra.contains(&"--steps-per-collision") {
+            silent_negative = !text.contains("warning");
+        } else if warns {
+            warned.push(format!("{bin} {}", extra.join(" ")).trim().to_string());
+        }
+    }
+    let m_red = 0.5; // unit particle mass
+    let e: f64 = 0.88;
+    let tc = (m_red * (std::f64::consts::PI.powi(2) + e.ln().powi(2)) / 2e5).sqrt();
+    let want = format!("with dt = {}", mercury::fmt::num(tc / 20.0));
+    Ok(vec![
+        Check::new(
+            g,
+            "--track 0 every 500 steps = the .data records",
+            format!("{} track rows, {} records", track.len(), data.len()),
+            "same times and positions",
+            same,
+        ),
+        Check::new(
+            g,
+            "--vtk-format binary alone writes ParaView files",
+            vtu.contains("format=\"binary\"").to_string(),
+            "true",
+            vtu.contains("format=\"binary\""),
+        ),
+        Check::new(
+            g,
+            "chute --stiffness 2e5: dt = t_c/20",
+            err.lines().next().unwrap_or("").to_string(),
+            want.clone(),
+            out.status.success() && err.contains(&want),
+        )
+        .with_detail(err),
+        Check::new(
+            g,
+            "every driver at its defaults: no accuracy warning",
+            if warned.is_empty() { "none warned".to_string() } else { format!("warned: {}", warned.join("; ")) },
+            "none warned (e = 0.1 at t_c/10 does)",
+            warned.is_empty() && !silent_negative,
+        )
+        .with_detail(notes),
     ])
 }
 
@@ -594,7 +743,7 @@ fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
         ratios.push((b / a) / theory);
         for w in after.windows(2) {
             let (e1, e2) = (w[0].kinetic + w[0].elastic, w[1].kinetic + w[1].elastic);
-            worst_rise = worst_rise.max((e2 - e1) / e1);
+            worst_rise = nan_max(worst_rise, (e2 - e1) / e1);
         }
     }
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
@@ -602,7 +751,7 @@ fn free_cooling(dir: &Path) -> anyhow::Result<Vec<Check>> {
     Ok(vec![
         Check::at_most(g, "Haff 1/tau vs Enskog (e = 0.9, 3 seeds, first tau/2)", (mean - 1.0).abs(), 0.05, "rel")
             .with_detail(detail),
-        Check::at_most(g, "energy decays monotonically after the switch", worst_rise.max(0.0), 0.0, "rel rise"),
+        Check::at_most(g, "energy decays monotonically after the switch", nan_max(worst_rise, 0.0), 0.0, "rel rise"),
     ])
 }
 
@@ -662,4 +811,34 @@ fn threads_identical_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
             .with_detail(format!("{} files compared; differing: {:?}", names.len(), differing)),
         Check::at_least(g, "energy dissipated in the run (contacts happened)", lost, 1e-3, "rel"),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run that blew up to NaN fails its checks: the energy checks of records whose third
+    /// one is NaN report NaN and fail (an accumulation with `f64::max` reported the other
+    /// records' error, 0, and passed). (`read_ene` itself refuses a NaN in a file.)
+    #[test]
+    fn a_nan_error_fails_its_check() {
+        let rec = |time: f64, gravitational: f64| mercury::io::EneRecord {
+            time,
+            gravitational,
+            kinetic: 0.0,
+            rotational: 0.0,
+            elastic: 0.0,
+            center_of_mass: mercury::DVec3::ZERO,
+        };
+        let mut ene = vec![rec(0.0, 1.0), rec(0.1, 1.0), rec(0.2, f64::NAN), rec(0.3, 1.0)];
+        let checks = energy_checks_of("g", &ene, 0.01, |_| true).unwrap();
+        assert_eq!(checks.len(), 2);
+        for c in &checks {
+            assert!(!c.passed, "{c:?}");
+            assert!(c.measured.contains("NaN"), "{c:?}");
+        }
+        // The same records without the NaN pass both.
+        ene[2].gravitational = 1.0;
+        assert!(energy_checks_of("g", &ene, 0.01, |_| true).unwrap().iter().all(|c| c.passed));
+    }
 }

@@ -6,6 +6,8 @@
 //! * `cargo xtask cases [FILTER...]` runs only the matching cases (no lints, no test
 //!   suite), printing each case's wall time and the summary.
 //! * `cargo xtask bless [CASE...]` regenerates gold files in `testdata/`.
+//! * `cargo xtask peers chung-ooi` runs Chung & Ooi's tests 5, 6, 8 through LAMMPS beside
+//!   mercury (the README's verification table).
 
 use std::process::ExitCode;
 
@@ -48,6 +50,18 @@ enum BenchCmd {
         #[arg(long, value_enum, default_value_t = xtask::bench::FccLaw::Linear)]
         law: xtask::bench::FccLaw,
     },
+    /// Coarse-graining: one pass over the fcc scene's state, and in-run CG against files.
+    Cg {
+        /// Lattice cells per side (N = 4 cells^3; 29: 97556 spheres).
+        #[arg(long, default_value_t = 29)]
+        cells: usize,
+        /// Steps of the in-run comparison (records at 0, steps/2 and the last step).
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
+        /// Only the in-run comparison (not the passes over one record).
+        #[arg(long)]
+        in_run_only: bool,
+    },
     /// Cost per particle-step against N and polydispersity (linked cells and HGrid).
     Scaling {
         /// Particle counts.
@@ -68,6 +82,25 @@ enum BenchCmd {
         /// Timed steps per run.
         #[arg(long, default_value_t = 1000)]
         steps: u64,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum PeersCmd {
+    /// Chung & Ooi's tests 5, 6 and 8 through each of LAMMPS' Mindlin variants beside
+    /// mercury, against the digitised curves: writes the README's table, the points and two
+    /// charts.
+    ChungOoi {
+        /// Output folder.
+        #[arg(long, default_value = "target/peers")]
+        out: std::path::PathBuf,
+    },
+    /// The chart's collisions through LAMMPS: the reference data of the fulltest case
+    /// peer_lammps_collisions.
+    Collisions {
+        /// Output folder.
+        #[arg(long, default_value = "testdata/lammps")]
+        out: std::path::PathBuf,
     },
 }
 
@@ -106,6 +139,11 @@ enum Cmd {
         /// broad-phase) [default: all]
         #[arg(long, value_delimiter = ',', value_name = "GROUPS")]
         only: Vec<String>,
+    },
+    /// Peers run side by side with mercury (needs LAMMPS: `apt-get install lammps`).
+    Peers {
+        #[command(subcommand)]
+        which: PeersCmd,
     },
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
@@ -157,6 +195,15 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Bench { which: BenchCmd::Cg { cells, steps, in_run_only } } => {
+            match xtask::bench::cg(cells, steps, in_run_only) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Bench { which: BenchCmd::Reduced { steps } } => match xtask::bench::reduced(steps) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {
@@ -165,6 +212,20 @@ fn main() -> ExitCode {
             }
         },
         Cmd::Chart { out, only } => match xtask::chart::run_only(&out, &only) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Peers { which: PeersCmd::ChungOoi { out } } => match xtask::peers::chung_ooi(&out) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Peers { which: PeersCmd::Collisions { out } } => match xtask::peers::collisions(&out) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {
                 eprintln!("error: {err:#}");
@@ -184,6 +245,12 @@ fn main() -> ExitCode {
 fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
     let cargo = util::cargo();
     let mut report = Report::new();
+    let started = std::time::Instant::now();
+    let log = util::fulltest_dir("log.txt");
+    if let Err(e) = util::start_log(&log) {
+        eprintln!("warning: no log file: {e:#}");
+    }
+    println!("fulltest: the tools' full output goes to {}", log.display());
 
     if !skip_lint {
         banner("cargo fmt --all --check");
@@ -206,7 +273,8 @@ fn fulltest(long: bool, skip_lint: bool) -> ExitCode {
     }
 
     println!();
-    report.print();
+    println!("fulltest: {}", mercury::fmt::seconds(started.elapsed().as_secs_f64()));
+    report.print_short(&util::fulltest_dir("report.txt"));
     if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 

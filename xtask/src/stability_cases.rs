@@ -7,6 +7,8 @@ use std::process::Command;
 
 use mercury::core::{Integrator, STABILITY_SAFETY, SolveError};
 
+use mercury::check::worst;
+
 use crate::cases::Case;
 use crate::report::Check;
 use crate::stability::{SweepLaw, critical_ratio, sandwich_scene};
@@ -21,7 +23,40 @@ pub fn cases() -> Vec<Case> {
         Case { name: "stability_limits", gold: false, long: false, run: limits },
         Case { name: "stability_overlap_fault", gold: false, long: false, run: overlap_fault },
         Case { name: "stability_rayleigh_check", gold: false, long: false, run: rayleigh_check },
+        Case { name: "stability_accuracy", gold: false, long: false, run: accuracy },
+        Case { name: "peer_lammps_collisions", gold: false, long: false, run: peer_lammps_collisions },
     ]
+}
+
+/// MercuryDPM's scheme (`velocity-verlet-half-step`) against LAMMPS' (`fix nve/sphere`, the
+/// same half-step velocity Verlet) on the chart's head-on collisions (linear and Hertz,
+/// elastic and e = 0.5, dt/t_c = 0.005, 0.02, 0.08), from LAMMPS' results stored in
+/// `testdata/lammps/collisions.csv` (`cargo xtask peers collisions` rewrites them; the fulltest
+/// does not need LAMMPS). Same force law, same scheme, both in f64: the restitution and the
+/// contact time must agree to 1e-10 relative (they agree to about 1e-14: rounding of the
+/// operation order, and LAMMPS prints 15 digits), where the two schemes mercury offers differ
+/// by 1e-6 to 1e-2 (the chart).
+fn peer_lammps_collisions(_: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "peer_lammps_collisions";
+    let path = crate::util::testdata_dir("lammps").join(crate::peers::PEER_COLLISIONS_FILE);
+    let rows = crate::peers::read_peer_collisions(&path)?;
+    anyhow::ensure!(rows.len() == 12, "{}: expected 12 collisions, found {}", path.display(), rows.len());
+    let (mut de, mut dt) = (Vec::new(), Vec::new());
+    for (law, e, ratio, e_lmp, t_lmp) in rows {
+        let ours = crate::stability::collision(law, e, Integrator::VelocityVerletHalfStep, ratio)?;
+        de.push((ours.restitution / e_lmp - 1.0).abs());
+        dt.push((ours.contact_time / t_lmp - 1.0).abs());
+    }
+    Ok(vec![
+        Check::at_most(
+            g,
+            "velocity-verlet-half-step vs LAMMPS nve/sphere: restitution (12 collisions)",
+            worst(de),
+            1e-10,
+            "rel",
+        ),
+        Check::at_most(g, "velocity-verlet-half-step vs LAMMPS nve/sphere: contact time", worst(dt), 1e-10, "rel"),
+    ])
 }
 
 /// Collision time of the `elastic_collision` driver (its default).
@@ -57,12 +92,14 @@ fn dt_refusal(dir: &Path) -> anyhow::Result<Vec<Check>> {
             !ok && names && !err.contains("panicked"),
         )
         .with_detail(err.clone()),
-        Check::at_most(
+        // The message prints four significant digits (mercury::fmt::num): it must be the
+        // closed form's, digit for digit.
+        Check::new(
             g,
-            "limit in message vs 0.8 x 0.636 x t_c (rel.)",
-            ((limit - expected) / expected).abs(),
-            1e-9,
-            "",
+            "limit in message vs 0.8 x 0.636 x t_c",
+            mercury::fmt::num(limit),
+            format!("{} (4 digits)", mercury::fmt::num(expected)),
+            mercury::fmt::num(limit) == mercury::fmt::num(expected),
         ),
     ])
 }
@@ -77,7 +114,13 @@ fn dt_auto(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let expected_model = "model: 3D, rotation off (no law produces torque), no contact history";
     Ok(vec![
         Check::new(g, "run succeeds", format!("exit ok = {ok}"), "success", ok).with_detail(err.clone()),
-        Check::at_most(g, "dt auto vs t_c/50 (rel.)", ((dt - DRIVER_TC / 50.0) / (DRIVER_TC / 50.0)).abs(), 1e-9, ""),
+        Check::new(
+            g,
+            "dt auto vs t_c/50 (4 digits as printed)",
+            mercury::fmt::num(dt),
+            mercury::fmt::num(DRIVER_TC / 50.0),
+            mercury::fmt::num(dt) == mercury::fmt::num(DRIVER_TC / 50.0),
+        ),
         Check::new(g, "reduced model reported", model.clone(), expected_model, model.contains(expected_model)),
     ])
 }
@@ -342,10 +385,19 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
         "--out".as_ref(),
         "resumed".as_ref(),
     ])?;
+    // The message prints four significant digits (mercury::fmt::num): the bound's, digit for
+    // digit (the material's own value differs in the second digit).
     let tr = number_after(&line(&text), "Rayleigh time t_R =").unwrap_or(f64::NAN);
+    let (shown, want) = (mercury::fmt::num(tr), mercury::fmt::num(bound));
     checks.push(
-        Check::at_most(g, "resume (E* only): warned, t_R vs nu = 0 bound (rel.)", (tr / bound - 1.0).abs(), 1e-6, "")
-            .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
+        Check::new(
+            g,
+            "resume (E* only): warned, t_R = nu = 0 bound (4 digits)",
+            shown.clone(),
+            want.clone(),
+            shown == want,
+        )
+        .with_detail(format!("exit ok = {ok}\n{text}\nbound {bound:e}, material's own {own:e}")),
     );
     checks.push(Check::new(
         g,
@@ -354,5 +406,68 @@ fn rayleigh_check(dir: &Path) -> anyhow::Result<Vec<Check>> {
         "'a lower bound: nu = 0'",
         ok && line(&text).contains("a lower bound: nu = 0"),
     ));
+    Ok(checks)
+}
+
+/// The measured accuracy behind the time-step warning (`restitution_error_bound`): the worst
+/// restitution error over 16 contact onsets of a head-on collision, at 8 .. 100 steps per
+/// collision and e = 1 .. 0.1, for every integrator (linear law; Hertz for the default). The
+/// bound must hold at every point where the error exceeds 1e-3 and, for the default
+/// integrator, be at most 2.5 times the measured error there (not vacuous); the shipped scenes'
+/// steps (chute t_c/20 at e = 0.88, hopper t_c/17.1 at e = 0.861, free cooling t_c/49.8 at
+/// e = 1) must be within the warning's tolerance, measured and bounded. Table: accuracy.txt.
+fn accuracy(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    use crate::stability::{AccuracyLaw, worst_restitution_error};
+    use mercury::core::{RESTITUTION_TOLERANCE, restitution_error_bound};
+    let g = "stability_accuracy";
+    let steps = [8.0, 10.0, 12.0, 15.0, 17.0, 20.0, 25.0, 30.0, 40.0, 50.0, 100.0];
+    let restitutions = [1.0, 0.88, 0.5, 0.3, 0.1];
+    let runs = [
+        (AccuracyLaw::Linear, Integrator::VelocityVerlet, "linear"),
+        (AccuracyLaw::Hertz, Integrator::VelocityVerlet, "Hertz"),
+        (AccuracyLaw::Linear, Integrator::VelocityVerletHalfStep, "linear"),
+        (AccuracyLaw::Linear, Integrator::SymplecticEuler, "linear"),
+        (AccuracyLaw::Linear, Integrator::ForestRuth, "linear"),
+    ];
+    let mut table = String::from("# law integrator e steps_per_collision worst_error bound\n");
+    let mut checks = Vec::new();
+    for (law, integ, name) in runs {
+        let (mut over, mut loose) = (0.0f64, 0.0f64);
+        for e in restitutions {
+            for n in steps {
+                // Off the integers: the collision lasts a non-whole number of steps.
+                let n = n + 0.13;
+                let w = worst_restitution_error(law, e, n, integ, 16)?;
+                let b = restitution_error_bound(integ, name, e, n).unwrap_or(f64::NAN);
+                table += &format!("{name} {} {e} {n} {w:.4e} {b:.4e}\n", integ.option_name());
+                if w >= 1e-3 || w.is_nan() {
+                    // NaN-safe: a NaN error or bound counts as a violation.
+                    let ratio = w / b;
+                    over = if ratio.is_nan() || over.is_nan() { f64::NAN } else { over.max(ratio) };
+                    let slack = b / w;
+                    loose = if slack.is_nan() || loose.is_nan() { f64::NAN } else { loose.max(slack) };
+                }
+            }
+        }
+        let what = format!("{name}, {}", integ.option_name());
+        checks.push(Check::at_most(g, format!("{what}: worst error / bound (error >= 1e-3)"), over, 1.0, ""));
+        if integ == Integrator::VelocityVerlet {
+            checks.push(Check::at_most(g, format!("{what}: bound / worst error (not vacuous)"), loose, 2.5, ""));
+        }
+    }
+    for (scene, e, n) in [("chute", 0.88, 20.0), ("hopper", 0.861, 17.1), ("free_cooling", 1.0, 49.8)] {
+        let w = worst_restitution_error(AccuracyLaw::Linear, e, n, Integrator::VelocityVerlet, 16)?;
+        let b = restitution_error_bound(Integrator::VelocityVerlet, "linear", e, n).unwrap_or(f64::NAN);
+        table += &format!("# {scene}: e = {e}, t_c/dt = {n}: worst error {w:.4e}, bound {b:.4e}\n");
+        checks.push(Check::at_most(
+            g,
+            format!("{scene} (e = {e}, t_c/{n}): worst error"),
+            w,
+            RESTITUTION_TOLERANCE,
+            "",
+        ));
+        checks.push(Check::at_most(g, format!("{scene}: bound (no warning)"), b, RESTITUTION_TOLERANCE, ""));
+    }
+    std::fs::write(dir.join("accuracy.txt"), &table)?;
     Ok(checks)
 }

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{fails_with, mercury, ok, stderr};
+use common::{fails_with, mercury, ok, stderr, stdout};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -76,7 +76,7 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     let o = mercury(&[&"run", &scene, &"--out", &dir.join("toml")]);
     ok(&o);
     let err = stderr(&o);
-    assert!(err.contains("pile: 3 particles, 1 walls, starting, running to t = 0.0002"), "{err}");
+    assert!(err.contains("pile: 3 particles, 1 wall, starting, running to t = 0.0002"), "{err}");
     assert!(err.contains("steps, t = ") && err.contains("particle-steps/s"), "{err}");
     assert!(!err.contains('\r') && !err.contains('\x1b'), "no progress bar when stderr is not a terminal: {err:?}");
     let rust = dir.join("rust");
@@ -86,12 +86,18 @@ fn run_writes_what_the_same_scene_built_in_rust_writes() {
     drop(out);
     for ext in ["data", "fstat", "ene", "restart"] {
         let (a, b) = (dir.join("toml").join(format!("pile.{ext}")), rust.join(format!("pile.{ext}")));
-        assert!(
-            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
-            "{} differs from {}",
-            a.display(),
-            b.display()
-        );
+        let (mut x, y) = (std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
+        if ext == "restart" {
+            // After mercury's own sections of the trailing block the scene run's restart
+            // holds its hooks' sections: who wrote it, the state of its actions, the scene
+            // file (lines the layout cannot hold as they are quoted).
+            let at = x.find("\n[run]\n").expect("the scene run's sections") + 1;
+            let tail = x.split_off(at);
+            assert!(tail.starts_with("[run]\nwriter scene\npath "), "{tail}");
+            assert!(tail.contains("\n[scene.actions]\nprofile off\n[scene.toml]\n"), "{tail}");
+            assert!(tail.contains("\nname = \"pile\"\n") && tail.contains("\n\"[domain]\"\n"), "{tail}");
+        }
+        assert!(x == y, "{} differs from {}", a.display(), b.display());
     }
 }
 
@@ -159,7 +165,9 @@ fn run_writes_the_files_asked_for_and_no_other() {
     // Files this scene does not write, and `none` with a file.
     fails_with(
         &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"profile"]),
-        &["--files: this run writes no profile file; expected some of data, fstat, ene, restart, none"],
+        &[
+            "--files: this run writes no profile file; expected some of data, fstat, ene, restart, xyz, dump, mbin, none",
+        ],
     );
     fails_with(
         &mercury(&[&"run", &scene, &"--out", &out, &"--files", &"none,ene"]),
@@ -186,12 +194,13 @@ fn check_prints_what_will_be_simulated() {
     let tc = std::f64::consts::PI / w;
     let e = (-g / (2.0 * m) * tc).exp();
     let line = out.lines().find(|l| l.contains("sand-sand:")).unwrap_or_else(|| panic!("{out}"));
-    assert!(line.contains(&format!("t_c = {tc:.4e}")), "{tc:.4e}: {line}");
-    assert!(line.contains(&format!("e = {e:.6}")), "{e:.6}: {line}");
-    assert!(line.contains(&format!("t_c/dt = {:.1}", tc / 1e-5)), "{line}");
+    // As printed: four significant digits (three for t_c/dt), the helper every message uses.
+    let (tc_s, e_s, r_s) = (mercury::fmt::num(tc), mercury::fmt::num(e), mercury::fmt::sig(tc / 1e-5, 3));
+    assert!(line.contains(&format!("t_c = {tc_s}, e = {e_s}, t_c/dt = {r_s};")), "{tc_s} {e_s} {r_s}: {line}");
+    assert_eq!((tc_s.as_str(), e_s.as_str(), r_s.as_str()), ("0.0002279", "0.8044", "22.8"), "{line}");
     // Species 1 is elastic.
     let line = out.lines().find(|l| l.contains("light-light:")).unwrap_or_else(|| panic!("{out}"));
-    assert!(line.contains("e = 1.000000"), "{line}");
+    assert!(line.contains("e = 1,"), "{line}");
     assert!(out.contains("sand-wall(sand):"), "{out}");
     assert!(out.contains("output: .data every 1 steps"), "{out}");
 }
@@ -202,18 +211,28 @@ fn every_example_checks() {
     for entry in std::fs::read_dir(examples()).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let out = ok(&mercury(&[&"check", &path]));
+            let o = mercury(&[&"check", &path]);
+            let out = ok(&o);
             assert!(out.contains("valid scene"), "{}: {out}", path.display());
+            // A shipped scene never warns about itself at its own defaults: its restitution
+            // error bound is within the tolerance, named by species as the contact lines are.
+            let all = format!("{out}{}", stderr(&o));
+            assert!(!all.to_lowercase().contains("warning"), "{}: {all}", path.display());
+            let acc = out.lines().find(|l| l.contains("restitution error at most")).unwrap_or("");
+            assert!(acc.ends_with("tolerance 1 %): ok") && !acc.contains("species 0"), "{}: {out}", path.display());
             n += 1;
         }
     }
-    assert!(n >= 4, "the four drivers' scenes at least: {n}");
+    assert!(n >= 8, "the seven drivers' scenes (hourglass in 2D and 3D) at least: {n}");
     let out = ok(&mercury(&[&"check", &examples().join("free_cooling.toml")]));
     assert!(out.contains("particles: 2000 (0 fixed)"), "{out}");
     assert!(out.contains("periodic: x, y"), "{out}");
+    let out = ok(&mercury(&[&"check", &examples().join("hourglass.toml")]));
+    assert!(out.contains("rolling mu_r = 0.2, torsion mu_o = 0.1 (lever arm 2R*)"), "{out}");
+    assert!(out.contains("(grain-grain, t_c/50.4;"), "{out}");
     let out = ok(&mercury(&[&"check", &examples().join("elastic_collision.toml")]));
     // t_c = 2e-5 by construction, dt = t_c / 50.
-    assert!(out.contains("t_c = 2.0000e-5") && out.contains("t_c/dt = 50.0"), "{out}");
+    assert!(out.contains("t_c = 2e-5") && out.contains("t_c/dt = 50;"), "{out}");
 }
 
 /// Writes `PILE` with `from` replaced by `to` and runs `mercury check` on it.
@@ -366,6 +385,141 @@ fn run_continues_from_a_restart_identically() {
     }
 }
 
+/// `--set KEY=VALUE` overrides a scene key and is checked exactly like the file: the run
+/// writes the same bytes as a copy of the file saying so, and errors in an overridden value
+/// name the override (not a line of the file).
+#[test]
+fn set_overrides_keys_and_errors_name_the_override() {
+    let dir = fresh_dir("set");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let out = ok(&mercury(&[&"check", &scene, &"--set", &"species.sand.density=3000", &"--set", &"tmax=1e-4"]));
+    assert!(out.contains("--set species.sand.density=3000") && out.contains("density 3000"), "{out}");
+    assert!(out.contains("tmax = 0.0001 (10 steps)"), "{out}");
+    // The same as the edited file, byte for byte.
+    let a = dir.join("set");
+    ok(&mercury(&[
+        &"run",
+        &scene,
+        &"--quiet",
+        &"--out",
+        &a,
+        &"--set",
+        &"species[0].density=3000",
+        &"--set",
+        &"wall.0.position=-1e-4",
+    ]));
+    let edited = dir.join("edited.toml");
+    std::fs::write(
+        &edited,
+        PILE.replacen("density = 2500", "density = 3000", 1).replacen("position = 0\n", "position = -1e-4\n", 1),
+    )
+    .unwrap();
+    let b = dir.join("edited");
+    ok(&mercury(&[&"run", &edited, &"--quiet", &"--out", &b]));
+    for ext in ["data", "fstat", "ene"] {
+        let read = |d: &Path| std::fs::read(d.join(format!("pile.{ext}"))).unwrap();
+        assert!(read(&a) == read(&b), ".{ext} differs between --set and the edited file");
+    }
+    // Errors name the override, the field and what is accepted.
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.sand.normal.stiffness=-1"]),
+        &[
+            "pile.toml: --set species.sand.normal.stiffness=-1: species[0].normal.stiffness:",
+            "expected a finite number > 0, got -1",
+        ],
+    );
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.rock.density=1"]),
+        &["--set species.rock.density=1", "species has no entry named `rock`; its names are `sand`, `light`"],
+    );
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"densty=1"]),
+        &["--set densty=1: densty: unknown field `densty`"],
+    );
+    fails_with(&mercury(&[&"check", &scene, &"--set", &"tmax"]), &["--set tmax: expected KEY=VALUE"]);
+    fails_with(&mercury(&[&"check", &scene, &"--set", &"tmax=\"long\""]), &["--set tmax=\"long\": tmax: invalid type"]);
+    // A table's missing key that the override caused is still reported at the file's line,
+    // with the override named.
+    fails_with(
+        &mercury(&[&"check", &scene, &"--set", &"species.sand.normal.law=hertz"]),
+        &["--set species.sand.normal.law=hertz"],
+    );
+}
+
+/// `mercury run` takes the drivers' options (`--dt`, `--integrator`, `--escape`,
+/// `--vtk-format`, `--track`, `--threads`) and `check` the ones that change the analysis.
+#[test]
+fn run_and_check_take_the_drivers_options() {
+    let dir = fresh_dir("options");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, PILE).unwrap();
+    let out = ok(&mercury(&[&"check", &scene, &"--tmax", &"1e-4", &"--dt", &"2e-6", &"--integrator", &"forest-ruth"]));
+    assert!(out.contains("dt = 2e-6; tmax = 0.0001 (50 steps); integrator forest-ruth"), "{out}");
+    let o = mercury(&[
+        &"run",
+        &scene,
+        &"--out",
+        &dir.join("a"),
+        &"--dt",
+        &"auto",
+        &"--integrator",
+        &"velocity-verlet-half-step",
+        &"--escape",
+        &"delete",
+        &"--vtk-format",
+        &"binary",
+        &"--track",
+        &"0,2",
+        &"--track-every",
+        &"5",
+        &"--threads",
+        &"1",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("dt auto: dt = "), "{err}");
+    assert!(err.contains(".track every 5 steps (particles id 0, 2)"), "{err}");
+    assert!(err.contains("integrator velocity-verlet-half-step"), "{err}");
+    let vtu = std::fs::read_to_string(dir.join("a").join("pile_0.vtu")).unwrap();
+    assert!(vtu.contains("format=\"binary\""), "--vtk-format binary implies --vtk");
+    let track = mercury::io::read_track(&dir.join("a").join("pile.track")).unwrap();
+    assert!(track.len() >= 4 && track.iter().all(|r| r.id == 0 || r.id == 2), "{track:?}");
+    assert_eq!(track[0].position, DVec3::new(0.0, 0.0, 0.00099), "particle 0 at the start");
+    // Negative numbers are read as numbers and refused as such.
+    let o = mercury(&[&"run", &scene, &"--tmax", &"-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("invalid value '-1' for '--tmax <T>': must be zero or positive"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("-- -1"), "no clap tip about '--': {}", stderr(&o));
+}
+
+/// A scene's `[track]`: ids checked against the particles, records every N steps.
+#[test]
+fn scene_tracks_particles() {
+    let dir = fresh_dir("track");
+    let scene = dir.join("pile.toml");
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [1]\nevery = 4\n")).unwrap();
+    let out = ok(&mercury(&[&"check", &scene]));
+    assert!(out.contains("track: particles id 1 every 4 steps"), "{out}");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &dir]));
+    let rows = mercury::io::read_track(&dir.join("pile.track")).unwrap();
+    // Steps 0, 4, ..., 20: six records of particle 1.
+    assert_eq!(rows.len(), 6, "{rows:?}");
+    assert!(rows.iter().all(|r| r.id == 1));
+    let info = ok(&mercury(&[&"info", &dir.join("pile.track")]));
+    assert!(info.contains("particles: 1 (id 1)") && info.contains("id 1: 6 records"), "{info}");
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [7]\n")).unwrap();
+    fails_with(
+        &mercury(&[&"check", &scene]),
+        &["track.ids[0]: no particle has id 7: the scene's 3 particles have ids 0 .. 2"],
+    );
+    // `--files` leaves it out like any other file.
+    std::fs::write(&scene, format!("{PILE}\n[track]\nids = [1]\n")).unwrap();
+    let d2 = dir.join("none");
+    ok(&mercury(&[&"run", &scene, &"--quiet", &"--out", &d2, &"--files", &"ene"]));
+    assert!(!d2.join("pile.track").exists());
+}
+
 #[test]
 fn check_and_run_cover_the_rolling_dashpot() {
     let dir = fresh_dir("rolling_dashpot");
@@ -375,7 +529,11 @@ fn check_and_run_cover_the_rolling_dashpot() {
     let gamma = 0.9 / 1e-5 * m / 10.0;
     let from = "normal = { law = \"linear\", stiffness = 1e3, dissipation = 0.01 }\n";
     let to = format!("{from}rolling = {{ dissipation = {gamma}, coefficient = 0.1 }}\n");
-    let out = ok(&check_edited(&dir, from, &to));
+    // `check` prints the analysis and, like `run`, refuses the scene (exit 1).
+    let o = check_edited(&dir, from, &to);
+    assert_eq!(o.status.code(), Some(1), "check refuses what run refuses: {}", stderr(&o));
+    assert!(stderr(&o).contains("rolling dashpot"), "{}", stderr(&o));
+    let out = stdout(&o);
     // Rolling without torsion: labelled by its parts (MercuryDPM's class would be
     // LinearViscoelasticFrictionSpecies, with torsion zero).
     assert!(out.contains("\"sand\": LinearViscoelasticRollingSpecies"), "{out}");
@@ -387,4 +545,140 @@ fn check_and_run_cover_the_rolling_dashpot() {
         &mercury(&[&"run", &scene, &"--quiet", &"--out", &dir.join("out")]),
         &["stability limit", "rolling dashpot"],
     );
+}
+
+/// Writes `PILE` with `edits` applied into `dir/NAME.toml` and returns its path.
+fn pile_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = PILE.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `mercury check` exits 1 on the scenes `mercury run` refuses before its first step (the
+/// three a new user met: a time step `check` itself printed as UNSTABLE, a particle inside a
+/// wall, two particles at the same point), with the same message; `mercury run` refuses
+/// them as bad input (exit 1, before any step) instead of stopping at step 10.
+#[test]
+fn check_fails_where_run_would_refuse() {
+    let dir = fresh_dir("check-refuses");
+    type Case<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a [&'a str]);
+    let cases: [Case; 3] = [
+        ("unstable", &[("time_step = 1e-5", "time_step = 2e-4")], &["time step 0.0002 is above the stability limit"]),
+        (
+            "in_wall",
+            &[(
+                "[[particle]]\nposition = [0, 0, 0.00099]",
+                "[[wall]]\nkind = \"cuboid\"\nmin = [-0.004, -0.004, 0.008]\nmax = [0.004, 0.004, 0.016]\n\n\
+                 [[particle]]\nposition = [0, 0, 0.012]\nradius = 0.001\n\n[[particle]]\nposition = [0, 0, 0.00099]",
+            )],
+            &["before the first step", "overlaps wall 1"],
+        ),
+        (
+            "same_point",
+            &[("position = [-0.00199, 0, 0.001]", "position = [0.00199, 0, 0.001]")],
+            &["before the first step", "particles id 1 and id 2", "overlap by 2 of the smaller radius"],
+        ),
+    ];
+    for (name, edits, needles) in cases {
+        let scene = pile_with(&dir, name, edits);
+        let o = mercury(&[&"check", &scene]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: check must fail\n{}\n{err}", stdout(&o));
+        assert!(err.contains("`mercury run` would refuse this scene"), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: '{n}' not in {err}");
+        }
+        assert!(!stdout(&o).contains("pre-run checks: passed"), "{name}");
+        if name == "unstable" {
+            assert!(stdout(&o).contains("UNSTABLE"), "check prints it as unstable: {}", stdout(&o));
+        }
+        let out = dir.join(format!("{name}-run"));
+        let o = mercury(&[&"run", &scene, &"--out", &out, &"--quiet"]);
+        let run_err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: run refuses as bad input: {run_err}");
+        for n in needles {
+            assert!(run_err.contains(n), "{name}: run: '{n}' not in {run_err}");
+        }
+    }
+    // The scene as it is passes.
+    let out = ok(&mercury(&[&"check", &pile_with(&dir, "fine", &[])]));
+    assert!(out.contains("pre-run checks: passed"), "{out}");
+}
+
+/// The memory guard: a scene whose particles need more memory than the machine has (here
+/// `MERCURY_MEMORY_LIMIT`) is refused before they are created, with the estimate and the
+/// limit; the same scene passes with room for it.
+#[test]
+fn scenes_too_large_for_memory_are_refused_before_allocating() {
+    let dir = fresh_dir("memory");
+    let scene = pile_with(
+        &dir,
+        "big",
+        &[(
+            "[output]",
+            "[[random_fill]]\nmin = [-0.01, -0.01, 0.003]\nmax = [0.01, 0.01, 0.02]\ncount = 50000000\nradius = 1e-5\n\n[output]",
+        )],
+    );
+    let run = |cmd: &str, limit: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_mercury"))
+            .args([cmd, scene.to_str().unwrap(), "--quiet"].iter().filter(|a| cmd == "run" || **a != "--quiet"))
+            .env("MERCURY_MEMORY_LIMIT", limit)
+            .output()
+            .unwrap()
+    };
+    for cmd in ["check", "run"] {
+        let o = run(cmd, "1G");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(err.contains("50000003 particles need about"), "{cmd}: {err}");
+        assert!(err.contains("more than the 1.074 GB this machine has (MERCURY_MEMORY_LIMIT=1G)"), "{cmd}: {err}");
+        assert!(err.contains("refused before allocating them"), "{cmd}: {err}");
+    }
+}
+
+/// `mercury resume` continues a scene's run with its actions still to come and their state
+/// (here a wall that drops after the restart and a depth profile sampled on both sides of
+/// it), from the restart file alone: the scene file may be gone. The profile equals the
+/// uninterrupted run's, byte for byte, and so do the final positions.
+#[test]
+fn resume_rebuilds_the_scene_actions_from_the_restart() {
+    let dir = fresh_dir("resume-actions");
+    let scene = pile_with(
+        &dir,
+        "drop",
+        &[
+            ("tmax = 2e-4", "tmax = 4e-3"),
+            (
+                "[output]",
+                "[[wall_change]]\ntime = 3e-3\nwall = 0\nnormal = [0, 0, -1]\nposition = -0.0005\n\n[profile]\naxis = \"z\"\nmin = 0\nmax = 0.004\nbins = 4\nfrom = 1e-3\ninterval = 2e-4\n\n[output]",
+            ),
+            ("save_count = 1", "save_count = 20"),
+        ],
+    );
+    let straight = dir.join("straight");
+    ok(&mercury(&[&"run", &scene, &"--out", &straight, &"--quiet"]));
+    let split = dir.join("split");
+    ok(&mercury(&[&"run", &scene, &"--out", &split, &"--quiet", &"--tmax", &"2e-3"]));
+    std::fs::remove_file(&scene).unwrap();
+    let o = mercury(&[&"resume", &split.join("pile.restart"), &"--tmax", &"4e-3"]);
+    ok(&o);
+    assert!(stderr(&o).contains("wrote") && stderr(&o).contains("pile.profile"), "{}", stderr(&o));
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&split, "pile.profile"), read(&straight, "pile.profile"), "the profile continues its average");
+    let last = |d: &Path| {
+        let data = mercury::io::read_data(&d.join("pile.data")).unwrap();
+        let r = data.last().unwrap().clone();
+        (r.time, r.rows)
+    };
+    assert_eq!(last(&split), last(&straight), "the wall dropped at t = 3e-3 in the resumed run too");
+    // A --tmax at or before the restart's time runs nothing: refused.
+    let o = mercury(&[&"resume", &split.join("pile.restart"), &"--tmax", &"1e-3"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("--tmax 0.001 is not after the time of") && err.contains("nothing would run"), "{err}");
 }

@@ -3,7 +3,7 @@
 use std::f64::consts::PI;
 
 use crate::interaction::ContactHistory;
-use crate::{ContactError, Real, harmonic_mean, positive};
+use crate::{ContactError, Mask, Real, harmonic_mean, positive};
 
 crate::law_params! {
     /// Linear short-range adhesion (MercuryDPM's `ReversibleAdhesiveSpecies` and
@@ -74,16 +74,48 @@ fn linear_tail<R: Real>(fa: R, ka: R, overlap: R) -> R {
     R::select(overlap.ge(z), -fa, (-(ka * overlap + fa)).min_(z))
 }
 
-#[inline]
-fn linear_potential(fa: f64, ka: f64, overlap: f64) -> f64 {
+// ----- onset treatment of the adhesive laws (issue 16) -----
+//
+// Velocity Verlet applies each force sample for one step, the window `[t - dt/2, t + dt/2]`.
+// `LinearViscoelastic::window_force` charges a contact that begins or ends inside the window
+// only for the part of it that is in contact: the average of the force over the window along
+// the locally linear path `delta(t') = delta + |v_n| (t' - t)`. The functions below do the
+// same for the adhesive force, whose profile has kinks at touching (`delta = 0`) and at the
+// reach (`delta = -f_max/k_a`), and (irreversible law, before the first contact) a jump of
+// `-f_max` at touching. Without it the error of an adhesive collision depends on where in a
+// step these points fall (first order in dt for the jump, an irregular second order for the
+// kinks). The adhesive force is conservative, `f_a = dV/d delta` with the potential `V` of
+// `linear_potential`, so the window average is `(V(delta + a/2) - V(delta - a/2)) / a`,
+// `a = |v_n| dt`; away from the kinks the force is linear in delta and the average equals
+// the plain force at the window's centre, which is used there (no cancellation for small a).
+// Self-contained on purpose: the contact-kernel rewrite (issue 18) calls the same
+// `AdhesionModel::apply` with the same `window` argument.
+
+/// The average of the linear adhesive force over the window `[delta - a/2, delta + a/2]`
+/// (the plain force where the window holds no kink, or where `a <= 0`).
+#[inline(always)]
+fn linear_tail_window<R: Real>(fa: R, ka: R, overlap: R, a: R) -> R {
+    let z = R::zero();
+    let half = R::splat(0.5) * a;
     let reach = fa / ka;
-    if overlap >= 0.0 {
-        -fa * overlap - 0.5 * fa * reach
-    } else if overlap > -reach {
-        -0.5 * ka * (overlap + reach).powi(2)
-    } else {
-        0.0
+    let (lo, hi) = (overlap - half, overlap + half);
+    let straddles = |kink: R| lo.lt(kink) & hi.gt(kink);
+    let average = a.gt(z) & (straddles(z) | straddles(-reach));
+    let plain = linear_tail(fa, ka, overlap);
+    if !average.any() {
+        return plain;
     }
+    let a = R::select(average, a, R::splat(1.0));
+    R::select(average, (linear_potential(fa, ka, hi) - linear_potential(fa, ka, lo)) / a, plain)
+}
+
+#[inline(always)]
+fn linear_potential<R: Real>(fa: R, ka: R, overlap: R) -> R {
+    let z = R::zero();
+    let reach = fa / ka;
+    let t = overlap + reach;
+    let within = R::select(overlap.gt(-reach), R::splat(-0.5) * ka * (t * t), z);
+    R::select(overlap.ge(z), -fa * overlap - R::splat(0.5) * fa * reach, within)
 }
 
 crate::law_params! {
@@ -166,26 +198,50 @@ pub enum AdhesionModel<R: Real = f64> {
 
 impl<R: Real> AdhesionModel<R> {
     /// Adhesive force of one contact sample, updating the bond. `window` is `a = |v_n| dt`
-    /// when the integrator resolves the contact boundary within the step (else `None`): an
-    /// unbonded irreversible pair then feels `-f_max` for the fraction of the window it is in
-    /// contact, `(delta + a/2)/a`.
+    /// when the integrator resolves the contact boundary within the step (mercury's default;
+    /// `None`, or lanes with `a <= 0`, reproduce MercuryDPM): the force is then the average
+    /// over the window `[delta - a/2, delta + a/2]` wherever it contains a kink of the law
+    /// (touching, the reach), and an unbonded irreversible pair feels `-f_max` for the
+    /// fraction of the window it is in contact, `(delta + a/2)/a` clamped to `[0, 1]`, and
+    /// is bonded from the sample whose window reaches contact.
     #[inline(always)]
     pub fn force(&self, overlap: R, radius: R, window: Option<R>, bonded: &mut R::Bool) -> R {
         let z = R::zero();
         match self {
             Self::None => z,
-            Self::Reversible(a) => a.force(overlap),
-            Self::Jkr(j) => j.force(overlap, radius),
+            Self::Reversible(a) => match window {
+                Some(w) => linear_tail_window(a.max_force, a.stiffness, overlap, w),
+                None => a.force(overlap),
+            },
+            Self::Jkr(j) => match window {
+                Some(w) => {
+                    let fa = j.pull_off_force(radius);
+                    linear_tail_window(fa, fa / j.reach, overlap, w)
+                }
+                None => j.force(overlap, radius),
+            },
             Self::Irreversible(a) => {
-                *bonded = *bonded | overlap.ge(z);
-                let unbonded = match window {
-                    Some(w) => {
-                        let f = -a.max_force * (overlap / w + R::splat(0.5));
-                        R::select(w.gt(z) & (overlap + R::splat(0.5) * w).gt(z), f, z)
+                let was = *bonded;
+                match window {
+                    None => {
+                        *bonded = was | overlap.ge(z);
+                        R::select(*bonded, a.force(overlap), z)
                     }
-                    None => z,
-                };
-                R::select(*bonded, a.force(overlap), unbonded)
+                    Some(w) => {
+                        let one = R::splat(1.0);
+                        let has = w.gt(z);
+                        // Not yet bonded: nothing before touching, -f_max after; the window's
+                        // in-contact fraction of it (also when this sample's centre is already
+                        // past touching, which the bond alone would charge in full).
+                        let inside = overlap / R::select(has, w, one) + R::splat(0.5);
+                        let inside = R::select(inside.lt(z), z, inside);
+                        let inside = R::select(inside.gt(one), one, inside);
+                        *bonded = was | (has & inside.gt(z)) | (!has & overlap.ge(z));
+                        let windowed = linear_tail_window(a.max_force, a.stiffness, overlap, w);
+                        let unbonded = R::select(has, -a.max_force * inside, R::select(*bonded, a.force(overlap), z));
+                        R::select(was, windowed, unbonded)
+                    }
+                }
             }
         }
     }
@@ -251,6 +307,18 @@ impl AdhesionModel {
 mod tests {
     use super::*;
 
+    /// Force and energy of one sample (the force updates the bond first).
+    trait Apply {
+        fn apply(&self, d: f64, r: f64, w: Option<f64>, h: &mut ContactHistory) -> (f64, f64);
+    }
+
+    impl Apply for AdhesionModel {
+        fn apply(&self, d: f64, r: f64, w: Option<f64>, h: &mut ContactHistory) -> (f64, f64) {
+            let f = self.force(d, r, w, &mut h.bonded);
+            (f, self.elastic_energy(d, r, h))
+        }
+    }
+
     #[test]
     fn reversible_force_and_potential() {
         let a = LinearAdhesion::new(2.0, 100.0).unwrap();
@@ -295,11 +363,60 @@ mod tests {
         let f = m.force(-0.05, 1.0, None, &mut h.bonded);
         assert!((f + 0.5).abs() < 1e-15);
         assert!(m.elastic_energy(-0.05, 1.0, &h) < 0.0);
-        // Window band before the first contact: the in-contact fraction of -f_max.
+        // Window band before the first contact: the in-contact fraction of -f_max, and the
+        // window reached contact, so the pair is bonded.
         let mut h = ContactHistory::default();
         let f = m.force(-0.25e-3, 1.0, Some(1e-3), &mut h.bonded);
         assert!((f + 0.25).abs() < 1e-12);
+        assert!(h.bonded);
+        // A first sample whose centre is already past touching still charges only the
+        // in-contact fraction (0.7 of the window here), not the whole -f_max.
+        let mut h = ContactHistory::default();
+        let (f, _) = m.apply(0.2e-3, 1.0, Some(1e-3), &mut h);
+        assert!((f + 0.7).abs() < 1e-12, "{f}");
+        assert!(h.bonded);
+        // A window that does not reach contact: nothing, and no bond.
+        let mut h = ContactHistory::default();
+        assert_eq!(m.apply(-0.6e-3, 1.0, Some(1e-3), &mut h).0, 0.0);
         assert!(!h.bonded);
+    }
+
+    /// The windowed adhesive force is the average of the force over the window along the
+    /// linear path (midpoint rule with many points), wherever the window holds a kink
+    /// (touching at 0, the reach at -0.1), and the plain force elsewhere.
+    #[test]
+    fn window_force_is_the_window_average() {
+        let (fa, ka) = (2.0, 20.0);
+        let laws = [
+            (AdhesionModel::Reversible(LinearAdhesion::new(fa, ka).unwrap()), 1.0),
+            (AdhesionModel::Jkr(JkrAdhesion::new(fa / (1.5 * PI * 0.3), fa / ka).unwrap()), 0.3),
+        ];
+        for (law, radius) in laws {
+            for a in [1e-3, 0.02, 0.3] {
+                for k in 0..=200 {
+                    let d = -0.25 + 0.3 * k as f64 / 200.0;
+                    let (f, _) = law.apply(d, radius, Some(a), &mut ContactHistory::default());
+                    let n = 20_000;
+                    let avg = (0..n)
+                        .map(|i| {
+                            let x = d - 0.5 * a + a * (i as f64 + 0.5) / n as f64;
+                            law.apply(x, radius, None, &mut ContactHistory::default()).0
+                        })
+                        .sum::<f64>()
+                        / n as f64;
+                    assert!((f - avg).abs() < 1e-6 * fa, "{law:?} a = {a}, delta = {d}: {f} vs {avg}");
+                }
+            }
+        }
+        // The bonded irreversible pair leaves through the same windowed tail.
+        let m = AdhesionModel::Irreversible(LinearAdhesion::new(fa, ka).unwrap());
+        let bonded = ContactHistory { bonded: true, ..ContactHistory::default() };
+        let rev = AdhesionModel::Reversible(LinearAdhesion::new(fa, ka).unwrap());
+        for d in [-0.11, -0.1, -0.05, 0.0, 0.004] {
+            let mut h = bonded;
+            let f = m.apply(d, 1.0, Some(0.02), &mut h).0;
+            assert_eq!(f, rev.apply(d, 1.0, Some(0.02), &mut ContactHistory::default()).0);
+        }
     }
 
     #[test]

@@ -23,6 +23,7 @@ mod error;
 mod escape;
 mod forces;
 mod integrate;
+pub mod memory;
 mod neighbors;
 mod observe;
 mod pairs;
@@ -32,6 +33,7 @@ mod planar;
 mod simd;
 mod simulation;
 mod solve;
+mod state;
 mod timestep;
 
 pub use boundaries::{
@@ -43,6 +45,7 @@ pub use contacts::{ContactDetail, PairContact, Partner, WallContactRecord};
 pub use error::{BoxError, CoreError, SolveError};
 pub use escape::EscapePolicy;
 pub use integrate::{Integrator, STABILITY_SAFETY};
+pub use memory::MemoryEstimate;
 pub use observe::Energies;
 pub use particles::{Particle, ParticleState, Particles};
 pub use periodic::{LeesEdwards, Periodicity};
@@ -51,9 +54,11 @@ pub use simulation::{Dimension, Simulation, particle_inertia, particle_mass};
 pub use solve::{
     Hooks, NoHooks, NoOutput, OVERLAP_CHECK_INTERVAL, OVERLAP_LIMIT, Output, OutputEvent, Outputs, RunSummary,
 };
+pub use state::{HookState, RESERVED_SECTION_NAMES, Section};
 pub use timestep::{
     ACCURACY_STEPS_PER_CONTACT, AUTO_STEPS_PER_CONTACT, DENSE_PACKING_RATIO, PairTimeStep, RAYLEIGH_BOUND_LABEL,
-    RAYLEIGH_FRACTION, TimeStepAnalysis, dashpot_limit, rayleigh_time_of,
+    RAYLEIGH_FRACTION, RESTITUTION_TOLERANCE, TimeStepAnalysis, dashpot_limit, rayleigh_time_of,
+    restitution_error_bound, steps_for_restitution_error,
 };
 
 pub use glam::{DQuat, DVec3};

@@ -3,6 +3,8 @@
 use crate::Simulation;
 use crate::error::{BoxError, CoreError, SolveError};
 use crate::integrate::Integrator;
+use crate::state::HookState;
+use mercury_fmt::{Num, sig};
 
 /// Default overlap blow-up criterion: a contact whose overlap exceeds this fraction of the
 /// smaller radius stops the run ([`Simulation::set_overlap_limit`]). Soft-sphere DEM keeps
@@ -83,6 +85,25 @@ pub trait Hooks {
     fn actions_after_solve(&mut self, sim: &mut Simulation) {
         let _ = sim;
     }
+
+    /// Puts what the hooks must carry across a restart (actions still to come, counters,
+    /// accumulators of averaged outputs) into sections of `state` named after the hooks
+    /// (sections of others are left alone). Called whenever the output sink is about to
+    /// write a restart file ([`Output::wants_hook_state`]), and by the drivers before the
+    /// restart written after a fault or a signal; the sections are stored after the restart
+    /// file's MercuryDPM content and read back with [`Self::restore_state`].
+    fn save_state(&self, sim: &Simulation, state: &mut HookState) {
+        let _ = (sim, state);
+    }
+
+    /// Reads back what [`Self::save_state`] wrote, from [`Simulation::hook_state`]: called by
+    /// `solve` for a simulation read from a restart file, before
+    /// [`Self::actions_on_restart`]. An error (sections that do not fit these hooks) stops
+    /// the run before its first step.
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        let _ = sim;
+        Ok(())
+    }
 }
 
 /// Hooks that do nothing.
@@ -104,6 +125,14 @@ pub enum OutputEvent {
 pub trait Output {
     /// Called at the start of every step and once after the loop.
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError>;
+
+    /// Whether the next [`Output::write`] with these arguments writes a restart file: the
+    /// loop then asks the hooks for their state first ([`Hooks::save_state`]), so that the
+    /// restart holds it. A sink that wraps others must forward this.
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        let _ = (sim, event);
+        false
+    }
 }
 
 /// An output sink that writes nothing.
@@ -124,6 +153,9 @@ impl Output for Outputs<'_> {
             o.write(sim, event)?;
         }
         Ok(())
+    }
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.0.iter().any(|o| o.wants_hook_state(sim, event))
     }
 }
 
@@ -146,53 +178,17 @@ pub struct RunSummary {
 impl Simulation {
     /// Runs the simulation until `t >= tmax` (MercuryDPM's `solve`), in this order:
     ///
-    /// 1. `setup_initial_conditions` on the first call (`actions_on_restart` instead for a
-    ///    run read from a restart file; nothing on later calls, which continue the run),
-    ///    settings check, `actions_before_time_loop`, first force computation (skipped when
-    ///    forces are current, e.g. after a restart: the stored forces are exact);
+    /// 1. [`Self::check_before_run`]: `setup_initial_conditions` on the first call
+    ///    (`restore_state` and `actions_on_restart` instead for a run read from a restart
+    ///    file; nothing on later calls, which continue the run), the pre-run checks,
+    ///    `actions_before_time_loop`, first force computation (skipped when forces are
+    ///    current, e.g. after a restart: the stored forces are exact);
     /// 2. each step: output (the state at time t), half kick and drift,
     ///    `actions_before_time_step`, forces, `actions_after_time_step`, half kick,
     ///    `t += dt`;
     /// 3. final output, `actions_after_solve`.
     pub fn solve(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output) -> Result<RunSummary, SolveError> {
-        if !self.initialized {
-            self.time = 0.0;
-            self.nsteps = 0;
-            hooks.setup_initial_conditions(self).map_err(SolveError::Setup)?;
-            self.compute_all_masses();
-            self.initialized = true;
-        } else if self.restart_hook_pending {
-            self.restart_hook_pending = false;
-            hooks.actions_on_restart(self);
-        }
-        self.prepare_time_step()?;
-        self.check_settings()?;
-        self.check_stability()?;
-        self.analysed_radius = self.analysed_radii();
-        self.reanalyse = false;
-        self.run_notes.push(self.model_summary());
-        self.blow_up_travel = {
-            let (rmin, _) = self.radius_range();
-            if rmin.is_finite() { rmin } else { f64::INFINITY }
-        };
-        if self.time < self.time_max && self.time_max + self.dt <= self.time_max {
-            // t += dt would stop advancing before tmax: the loop would never end.
-            return Err(CoreError::OutOfRange {
-                field: "time step".into(),
-                value: format!("{} at tmax = {}", self.dt, self.time_max),
-                expected: "a step large enough to advance the time up to tmax".into(),
-            }
-            .into());
-        }
-        hooks.actions_before_time_loop(self);
-        self.check_inside_domain()?;
-        self.check_planar()?;
-        self.rotation_active = self.rotation_needed();
-        self.any_fixed = self.particles.fixed.iter().any(|&f| f);
-        self.rotation_dirty = false;
-        if !self.forces_valid {
-            self.compute_forces();
-        }
+        self.check_before_run(hooks)?;
         let start = std::time::Instant::now();
         let first_step = self.nsteps;
         let first_particle_steps = self.particle_steps;
@@ -222,7 +218,68 @@ impl Simulation {
         })
     }
 
+    /// Everything [`Self::solve`] does before its first step, and every test it makes there
+    /// (`mercury check` runs exactly this): the initial conditions
+    /// (`setup_initial_conditions`, or for a run read from a restart file
+    /// [`Hooks::restore_state`] and `actions_on_restart`), `dt auto`, the settings, the
+    /// time-step stability limit, a time step that advances the clock to `tmax`,
+    /// `actions_before_time_loop`, particles inside the domain, the 2D plane, the first force
+    /// computation and the overlap blow-up criterion on the initial contacts (particles at
+    /// the same point or inside a wall). A later `solve` does not repeat the set-up.
+    pub fn check_before_run(&mut self, hooks: &mut dyn Hooks) -> Result<(), SolveError> {
+        if !self.initialized {
+            self.time = 0.0;
+            self.nsteps = 0;
+            hooks.setup_initial_conditions(self).map_err(SolveError::Setup)?;
+            self.compute_all_masses();
+            self.initialized = true;
+        } else if self.restart_hook_pending {
+            self.restart_hook_pending = false;
+            hooks.restore_state(self).map_err(SolveError::Setup)?;
+            hooks.actions_on_restart(self);
+        }
+        self.prepare_time_step()?;
+        self.check_settings()?;
+        self.check_stability()?;
+        self.analysed_radius = self.analysed_radii();
+        self.reanalyse = false;
+        self.run_notes.push(self.model_summary());
+        self.blow_up_travel = {
+            let (rmin, _) = self.radius_range();
+            if rmin.is_finite() { rmin } else { f64::INFINITY }
+        };
+        if self.time < self.time_max && self.time_max + self.dt <= self.time_max {
+            // t += dt would stop advancing before tmax: the loop would never end.
+            return Err(CoreError::OutOfRange {
+                field: "time step".into(),
+                value: format!("{} at tmax = {}", mercury_fmt::exact(self.dt), mercury_fmt::exact(self.time_max)),
+                expected: "a step large enough to advance the time up to tmax".into(),
+            }
+            .into());
+        }
+        hooks.actions_before_time_loop(self);
+        self.check_inside_domain()?;
+        self.check_planar()?;
+        self.rotation_active = self.rotation_needed();
+        self.any_fixed = self.particles.fixed.iter().any(|&f| f);
+        self.rotation_dirty = false;
+        if !self.forces_valid {
+            self.compute_forces();
+            // The overlap criterion of the loop, on the initial contacts: a scene that would
+            // stop at its first check is refused before it starts (as bad input).
+            if let Err(SolveError::BlowUp { cause, .. }) = self.check_overlap() {
+                return Err(CoreError::InitialOverlap(cause).into());
+            }
+        }
+        Ok(())
+    }
+
     fn emit(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output, event: OutputEvent) -> Result<(), SolveError> {
+        if output.wants_hook_state(self, event) {
+            let mut state = std::mem::take(&mut self.hook_state);
+            hooks.save_state(self, &mut state);
+            self.hook_state = state;
+        }
         output.write(self, event).map_err(|source| SolveError::Output { time: self.time, source })?;
         hooks.custom_output(self);
         Ok(())
@@ -242,11 +299,12 @@ impl Simulation {
             };
             self.dt = dt;
             self.run_notes.push(format!(
-                "dt auto: dt = {dt:e} (t_c/{} of {}, {} contact, t_c = {:e})",
+                "dt auto: dt = {} (t_c/{} of {}, {} contact, t_c = {})",
+                Num(dt),
                 crate::timestep::AUTO_STEPS_PER_CONTACT,
                 p.pair,
                 p.law,
-                p.contact_time
+                Num(p.contact_time)
             ));
         }
         let a = crate::timestep::TimeStepAnalysis { dt: self.dt, ..a };
@@ -264,7 +322,7 @@ impl Simulation {
         let a = self.time_step_analysis();
         for w in a.warnings() {
             if !self.run_notes.contains(&w) {
-                self.late_notes.push(format!("at t = {:e}, after inserting smaller particles: {w}", self.time));
+                self.late_notes.push(format!("at t = {}, after inserting smaller particles: {w}", Num(self.time)));
                 self.run_notes.push(w);
             }
         }
@@ -274,9 +332,9 @@ impl Simulation {
                 limit,
                 pair,
                 detail: format!(
-                    "{detail}; particles inserted at t = {:e}, smaller than any the analysis at the start saw \
+                    "{detail}; particles inserted at t = {}, smaller than any the analysis at the start saw \
                      (Simulation::expect_particles declares them before the run)",
-                    self.time
+                    Num(self.time)
                 ),
             },
             e => e,
@@ -296,10 +354,10 @@ impl Simulation {
                 limit: p.limit,
                 pair: p.pair.clone(),
                 detail: format!(
-                    "{}, set by the {}; dt is {:.3} times the limit (safety factor {} included)",
-                    self.integrator.name(),
+                    "{}, set by the {}; dt is {} times the limit (safety factor {} included)",
+                    self.integrator.option_name(),
                     p.binding,
-                    self.dt / p.limit,
+                    Num(self.dt / p.limit),
                     crate::integrate::STABILITY_SAFETY
                 ),
             }),
@@ -326,10 +384,10 @@ impl Simulation {
                 fast.sort_by(|&a, &b| v[b].length_squared().total_cmp(&v[a].length_squared()));
                 fast.truncate(10);
                 let what = format!(
-                    "speed {:e} moves a particle {:e} per step, more than the smallest radius {:e}",
-                    p.vmax,
-                    p.vmax * dt,
-                    self.blow_up_travel
+                    "speed {} moves a particle {} per step, more than the smallest radius {}",
+                    Num(p.vmax),
+                    Num(p.vmax * dt),
+                    Num(self.blow_up_travel)
                 );
                 (fast, what)
             }
@@ -346,28 +404,28 @@ impl Simulation {
         match self.time_step_analysis().stiffest() {
             Some(s) if overlap && self.dt <= s.limit && self.dt > dense * s.stiffness_time => format!(
                 "likely cause: time step too large for particles in several contacts at once ({}, {} contact: \
-                 dt = {:.3} t_c; dense packings become unstable near {dense} t_c, an isolated pair at {:.3} t_c)",
+                 dt = {} t_c; dense packings become unstable near {dense} t_c, an isolated pair at {} t_c)",
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             Some(s) if overlap && self.dt <= s.limit => format!(
-                "likely cause: a contact law too soft for the impact speed {:e} (or particles placed overlapping); \
-                 the time step is within the stability limit of the stiffest pair ({}, {} contact: dt = {:.3} t_c, \
-                 limit {:.3} t_c)",
-                self.impact_speed(),
+                "likely cause: a contact law too soft for the impact speed {} (or particles placed overlapping); \
+                 the time step is within the stability limit of the stiffest pair ({}, {} contact: dt = {} t_c, \
+                 limit {} t_c)",
+                Num(self.impact_speed()),
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             Some(s) => format!(
-                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {:.3} t_c, limit {:.3} t_c)",
+                "likely cause: time step too large for the stiffest pair ({}, {} contact: dt = {} t_c, limit {} t_c)",
                 s.pair,
                 s.law,
-                self.dt / s.stiffness_time,
-                s.limit / s.stiffness_time
+                sig(self.dt / s.stiffness_time, 3),
+                sig(s.limit / s.stiffness_time, 3)
             ),
             None => "likely cause: time step too large or an unbounded force".into(),
         }
@@ -434,18 +492,20 @@ impl Simulation {
             crate::Partner::Particle(j) => (
                 vec![i, j as usize],
                 format!(
-                    "particles id {} and id {} (indices {i}, {j}) overlap by {:.3} of the smaller radius {:e}",
+                    "particles id {} and id {} (indices {i}, {j}) overlap by {} of the smaller radius {}",
                     p.id[i],
                     p.id[j as usize],
-                    f,
-                    p.radius[i].min(p.radius[j as usize])
+                    sig(f, 3),
+                    Num(p.radius[i].min(p.radius[j as usize]))
                 ),
             ),
             crate::Partner::Wall(w) => (
                 vec![i],
                 format!(
-                    "particle id {} (index {i}) overlaps wall {w} by {:.3} of its radius {:e}",
-                    p.id[i], f, p.radius[i]
+                    "particle id {} (index {i}) overlaps wall {w} by {} of its radius {}",
+                    p.id[i],
+                    sig(f, 3),
+                    Num(p.radius[i])
                 ),
             ),
         };

@@ -5,7 +5,7 @@
 //! above 0.8 of that limit and names the rolling dashpot.
 
 use glam::DVec3;
-use mercury_contact::Species;
+use mercury_contact::{Friction, Species};
 use mercury_core::{
     CoreError, Integrator, NoHooks, NoOutput, Particle, STABILITY_SAFETY, Simulation, SolveError, dashpot_limit,
 };
@@ -32,7 +32,12 @@ fn with_rolling(integrator: Integrator, k_r: f64, gamma_r: f64, steps: u32) -> S
     let mut sim = Simulation::new("dashpot");
     sim.set_domain(DVec3::splat(-2.0), DVec3::splat(2.0)).unwrap();
     sim.set_gravity(DVec3::new(0.0, 0.0, -1.0)).unwrap();
-    sim.add_species(Species::linear(RHO, K, 0.0).unwrap().with_rolling_friction(k_r, gamma_r, 1e6).unwrap());
+    sim.add_species(
+        Species::linear(RHO, K, 0.0)
+            .unwrap()
+            .with_rolling_friction(Friction { stiffness: k_r, dissipation: gamma_r, coefficient: 1e6 })
+            .unwrap(),
+    );
     sim.add_wall(mercury_core::geometry::Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
     let mut p = Particle::new(DVec3::new(0.0, 0.0, R - 1.0 / K), R);
     p.angular_velocity = DVec3::X * W0;

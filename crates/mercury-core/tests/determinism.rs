@@ -1,7 +1,7 @@
 //! Results are bit-identical for any thread count.
 
 use glam::DVec3;
-use mercury_contact::Species;
+use mercury_contact::{Adhesion, Friction, Jkr, Species, ViscousFriction};
 use mercury_core::{NoHooks, NoOutput, Particle, Simulation};
 use rand::{RngExt, SeedableRng};
 
@@ -22,7 +22,13 @@ fn scene_with(friction: bool) -> Simulation {
     // kernels' order of additions, not a physical scene): no overlap blow-up criterion.
     sim.set_overlap_limit(f64::INFINITY).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
-    let species = if friction { species.with_sliding_friction(3e3, 1.0, 0.4).unwrap() } else { species };
+    let species = if friction {
+        species
+            .with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
+            .unwrap()
+    } else {
+        species
+    };
     sim.add_species(species);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
     for _ in 0..3000 {
@@ -112,27 +118,27 @@ fn results_do_not_depend_on_the_skin() {
 fn law_scene(law: usize, mixed: bool) -> Simulation {
     let density = 1.0;
     let base = match law {
-        0 => Species::linear(density, 1e4, 2.0).unwrap().with_sliding_friction(3e3, 1.0, 0.4).unwrap(),
+        0 => Species::linear(density, 1e4, 2.0).unwrap().with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 }).unwrap(),
         1 => Species::hertz_mindlin(density, 1e6, 0.3, 0.6, 0.4)
             .unwrap()
-            .with_rolling_friction(2e3, 0.5, 0.1)
+            .with_rolling_friction(Friction { stiffness: 2e3, dissipation: 0.5, coefficient: 0.1 })
             .unwrap()
-            .with_torsion_friction(2e3, 0.5, 0.1)
+            .with_torsion_friction(Friction { stiffness: 2e3, dissipation: 0.5, coefficient: 0.1 })
             .unwrap(),
         2 => Species::hertz_mindlin_tsuji(density, 1e6, 0.3, 0.5, 1.0, 0.5).unwrap(),
         3 => Species::linear_plastic(density, 1e4, 3e4, 2e3, 0.05, 1.0)
             .unwrap()
-            .with_viscous_friction(1.0, 0.3)
+            .with_viscous_friction(ViscousFriction { dissipation: 1.0, coefficient: 0.3 })
             .unwrap()
-            .with_irreversible_adhesion(5.0, 1e4)
+            .with_irreversible_adhesion(Adhesion { max_force: 5.0, stiffness: 1e4 })
             .unwrap(),
         4 => Species::walton_braun(density, 1e4, 3e4, 0.0, 1.0, 1.0)
             .unwrap()
-            .with_sliding_friction(3e3, 1.0, 0.4)
+            .with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
             .unwrap()
-            .with_reversible_adhesion(5.0, 1e4)
+            .with_reversible_adhesion(Adhesion { max_force: 5.0, stiffness: 1e4 })
             .unwrap(),
-        _ => Species::linear(density, 1e4, 2.0).unwrap().with_jkr_adhesion(5.0, 5e-4).unwrap(),
+        _ => Species::linear(density, 1e4, 2.0).unwrap().with_jkr_adhesion(Jkr { surface_energy: 5.0, reach: 5e-4 }).unwrap(),
     };
     // A second species of the same kind with another density: lanes gather two laws.
     let mut second = base.clone();

@@ -27,6 +27,19 @@ pub enum IoError {
         /// What was expected and what was found.
         message: String,
     },
+    /// A scene key overridden on the command line (`--set KEY=VALUE`) is wrong: the error
+    /// names the override instead of a line.
+    #[error("{path}: --set {set}: {field}{message}")]
+    Override {
+        /// The scene file.
+        path: PathBuf,
+        /// The override as given (`species.grain.friction.coefficient=-1`).
+        set: String,
+        /// The field concerned, followed by `: ` (empty when the override itself is malformed).
+        field: String,
+        /// What was expected and what was found.
+        message: String,
+    },
     /// A resumed run found an output file shorter than when its restart file was written.
     #[error(
         "{path} has {found} bytes, fewer than the {expected} it had when the restart file was written: it is not this run's file (move it away, or resume with --out into another folder)"
@@ -38,6 +51,14 @@ pub enum IoError {
         found: u64,
         /// Its length at the restart point.
         expected: u64,
+    },
+    /// A section of a restart file's trailing block was given an invalid name or line.
+    #[error("restart section [{section}]: {message}")]
+    Section {
+        /// The section's name.
+        section: String,
+        /// What is wrong.
+        message: String,
     },
     /// The file parsed, but the values describe an invalid simulation.
     #[error("{path}: {source}")]

@@ -9,7 +9,8 @@ use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 
 use crate::IoError;
 use crate::formats::{write_data_record, write_ene_header, write_ene_record, write_fstat_record};
-use crate::restart::{FileLengths, write_restart_with_lengths};
+use crate::restart::{FileLengths, RestartExtras, write_restart_with};
+use crate::trajectory::{TrajectoryFormat, TrajectoryOutput};
 
 /// Whether a file is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,20 +51,28 @@ pub struct FileSpec {
     /// Step of the last record written (a step is never written twice, also across a
     /// restart).
     pub last_saved: Option<u64>,
+    /// Records written so far (MercuryDPM's `counter`; for the restart file, the restart
+    /// points written on schedule).
+    pub counter: u64,
 }
 
 impl FileSpec {
     /// Written every `save_count` steps.
     pub fn every(save_count: u64) -> Self {
-        Self { kind: FileKind::OneFile, save_count: save_count.max(1), last_saved: None }
+        Self { kind: FileKind::OneFile, save_count: save_count.max(1), last_saved: None, counter: 0 }
     }
 
     /// Not written.
     pub fn none() -> Self {
-        Self { kind: FileKind::NoFile, save_count: 1, last_saved: None }
+        Self { kind: FileKind::NoFile, save_count: 1, last_saved: None, counter: 0 }
     }
 
-    fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
+    fn record(&mut self, nsteps: u64) {
+        self.last_saved = Some(nsteps);
+        self.counter += 1;
+    }
+
+    pub(crate) fn due(&self, nsteps: u64, event: OutputEvent) -> bool {
         self.kind == FileKind::OneFile
             && self.last_saved != Some(nsteps)
             && (event == OutputEvent::Final || nsteps.is_multiple_of(self.save_count))
@@ -127,6 +136,25 @@ impl OutputSettings {
         if parts.is_empty() { "no files".into() } else { parts.join(", ") }
     }
 
+    /// Whether `.fstat` records are written at the `.data` records' steps: both files on,
+    /// the same interval. MercuryCG's `fstatistics` pairs the two files' records by their order,
+    /// so [`FileOutput`] writes an `.fstat` record with every `.data` record ([`Self::aligned`]).
+    pub fn fstat_matches_data(&self) -> bool {
+        self.data.kind != FileKind::OneFile
+            || self.fstat.kind != FileKind::OneFile
+            || self.fstat.save_count == self.data.save_count
+    }
+
+    /// These settings with `.fstat` written at `.data`'s interval when both are on (a
+    /// different `.fstat` interval would pair MercuryDPM's `fstatistics` forces with positions
+    /// of other times).
+    pub fn aligned(mut self) -> Self {
+        if self.data.kind == FileKind::OneFile && self.fstat.kind == FileKind::OneFile {
+            self.fstat.save_count = self.data.save_count;
+        }
+        self
+    }
+
     fn named(&self) -> [(&'static str, &FileSpec); 4] {
         [("data", &self.data), ("fstat", &self.fstat), ("ene", &self.ene), ("restart", &self.restart)]
     }
@@ -147,28 +175,12 @@ impl Appender {
     }
 
     /// Opens (truncating, or appending for a restarted run) on first use. A resumed run's file
-    /// is cut back to its length at the restart point.
+    /// is cut back to its length at the restart point ([`open_resumable`]).
     fn open(&mut self, append: bool) -> Result<(), IoError> {
         if self.writer.is_some() {
             return Ok(());
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .append(append)
-            .truncate(!append)
-            .open(&self.path)
-            .map_err(|e| IoError::os("cannot open for writing", &self.path, e))?;
-        let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", &self.path, e))?.len();
-        if let (true, Some(expected)) = (append, self.resume_len) {
-            if len > expected {
-                file.set_len(expected)
-                    .map_err(|e| IoError::os("cannot cut back to the restart point", &self.path, e))?;
-                len = expected;
-            } else if len < expected && len > 0 {
-                return Err(IoError::Resume { path: self.path.clone(), found: len, expected });
-            }
-        }
+        let (file, len) = open_resumable(&self.path, append, self.resume_len)?;
         self.len = len;
         self.writer = Some(BufWriter::with_capacity(1 << 16, file));
         Ok(())
@@ -196,6 +208,10 @@ impl Appender {
 /// At each restart point the other files are flushed first and the restart file is written
 /// to `NAME.restart.tmp` and renamed, so the restart on disk is always complete and agrees
 /// with the other files up to that time.
+///
+/// When `.data` and `.fstat` are both written, `.fstat` is written with every `.data` record
+/// (its own interval is replaced by `.data`'s, [`OutputSettings::aligned`]): MercuryCG's
+/// `fstatistics` pairs the records of the two files by their order.
 pub struct FileOutput {
     dir: PathBuf,
     name: String,
@@ -204,6 +220,11 @@ pub struct FileOutput {
     fstat: Appender,
     ene: Appender,
     buf: String,
+    extras: RestartExtras,
+    /// Trajectory and binary files written with `.data` ([`Self::with_trajectories`]).
+    trajectories: Vec<TrajectoryOutput>,
+    /// The restart's lengths of other files, for trajectories given after them.
+    resume_others: Option<Vec<(String, u64)>>,
 }
 
 impl std::fmt::Debug for FileOutput {
@@ -218,8 +239,10 @@ impl std::fmt::Debug for FileOutput {
 
 impl FileOutput {
     /// Output into `dir` (created if missing) with file names `NAME.*`. Fails at once if the
-    /// folder cannot be created or written.
+    /// folder cannot be created or written. `.fstat` follows `.data`'s interval when both
+    /// are on ([`OutputSettings::aligned`]).
     pub fn new(dir: impl Into<PathBuf>, name: &str, settings: OutputSettings) -> Result<Self, IoError> {
+        let settings = settings.aligned();
         let dir = dir.into();
         std::fs::create_dir_all(&dir).map_err(|e| IoError::os("cannot create output folder", &dir, e))?;
         let probe = dir.join(format!(".{name}.write-test"));
@@ -234,7 +257,63 @@ impl FileOutput {
             name: name.to_string(),
             settings,
             buf: String::new(),
+            extras: RestartExtras::default(),
+            trajectories: Vec::new(),
+            resume_others: None,
         })
+    }
+
+    /// What restart files carry besides the state (other code's sections of the trailing
+    /// block, MercuryDPM content kept from the restart a run continues: [`crate::Restart`]'s
+    /// `extras`).
+    pub fn with_restart_extras(mut self, extras: RestartExtras) -> Self {
+        self.extras = extras;
+        self
+    }
+
+    /// The extras written with every restart file; change them between restart points to
+    /// update sections.
+    pub fn restart_extras_mut(&mut self) -> &mut RestartExtras {
+        &mut self.extras
+    }
+
+    /// Trajectory and binary files (`.xyz`, `.dump`, `.mbin`) written with the other files,
+    /// each at its own interval, before a restart point's restart file, which records their
+    /// lengths (`fileLengths`), so a resumed run cuts them back as it does `.data`. The file of
+    /// a resumed run that the restart names no length for (not written at that point) is
+    /// started anew.
+    pub fn with_trajectories(mut self, trajectories: Vec<TrajectoryOutput>) -> Result<Self, IoError> {
+        self.trajectories = trajectories;
+        if let Some(others) = self.resume_others.clone() {
+            self.resume_trajectories(&others)?;
+        }
+        Ok(self)
+    }
+
+    /// For a run continued from a restart file without a choice of files (`mercury resume`):
+    /// the trajectory and binary files the restart's `fileLengths` names, continued at the
+    /// `.data` interval (as `--files` writes them). Call after [`Self::with_resume_lengths`].
+    pub fn with_resumed_trajectories(self) -> Result<Self, IoError> {
+        let spec = FileSpec::every(self.settings.data.save_count);
+        let trajectories = (self.resume_others.iter().flatten())
+            .filter_map(|(ext, _)| TrajectoryFormat::from_extension(ext))
+            .map(|f| TrajectoryOutput::new(&self.dir, &self.name, f, spec))
+            .collect();
+        self.with_trajectories(trajectories)
+    }
+
+    /// The trajectory and binary files written ([`Self::with_trajectories`]).
+    pub fn trajectories(&self) -> &[TrajectoryOutput] {
+        &self.trajectories
+    }
+
+    fn resume_trajectories(&mut self, others: &[(String, u64)]) -> Result<(), IoError> {
+        for t in &mut self.trajectories {
+            let ext = t.format().extension();
+            let len = others.iter().find(|(e, _)| e == ext).map_or(0, |&(_, l)| l);
+            t.set_resume_len(len)?;
+        }
+        Ok(())
     }
 
     /// The output folder.
@@ -271,19 +350,25 @@ impl FileOutput {
                     return Err(IoError::Resume { path: f.path.clone(), found, expected: len });
                 }
             }
+            self.resume_trajectories(&l.others)?;
+            self.resume_others = Some(l.others);
         }
         Ok(self)
     }
 
-    /// Flushes the `.data`, `.fstat` and `.ene` files.
+    /// Flushes the `.data`, `.fstat` and `.ene` files and the trajectories.
     pub fn flush_all(&mut self) -> Result<(), IoError> {
         self.data.flush()?;
         self.fstat.flush()?;
+        for t in &mut self.trajectories {
+            t.flush()?;
+        }
         self.ene.flush()
     }
 
-    /// Opens the files that are written, flushes them and returns their lengths.
-    fn flushed_lengths(&mut self, append: bool) -> Result<FileLengths, IoError> {
+    /// Opens the files that are written, flushes them and returns their lengths (a
+    /// trajectory's without the record of step `step`, [`TrajectoryOutput`]).
+    fn flushed_lengths(&mut self, append: bool, step: u64) -> Result<FileLengths, IoError> {
         for (spec, f) in [
             (&self.settings.data, &mut self.data),
             (&self.settings.fstat, &mut self.fstat),
@@ -294,14 +379,20 @@ impl FileOutput {
             }
             f.flush()?;
         }
-        Ok(FileLengths { data: self.data.len, fstat: self.fstat.len, ene: self.ene.len })
+        let mut others = Vec::with_capacity(self.trajectories.len());
+        for t in &mut self.trajectories {
+            t.open(append)?;
+            t.flush()?;
+            others.push((t.format().extension().to_string(), t.restart_len(step)));
+        }
+        Ok(FileLengths { data: self.data.len, fstat: self.fstat.len, ene: self.ene.len, others })
     }
 
     /// Writes the restart file now, atomically, after flushing the other files (whose lengths
     /// it records).
     pub fn write_restart_now(&mut self, sim: &Simulation) -> Result<(), IoError> {
-        let lengths = self.flushed_lengths(sim.is_restarted())?;
-        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
+        let lengths = self.flushed_lengths(sim.is_restarted(), sim.steps())?;
+        let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         write_atomic(&path, text.as_bytes())
     }
@@ -312,8 +403,8 @@ impl FileOutput {
     /// state, stays. Returns the reason when the state was not written. The other files are
     /// flushed either way.
     pub fn write_restart_if_valid(&mut self, sim: &Simulation) -> Result<Result<(), IoError>, IoError> {
-        let lengths = self.flushed_lengths(sim.is_restarted())?;
-        let text = write_restart_with_lengths(sim, &self.settings, Some(lengths));
+        let lengths = self.flushed_lengths(sim.is_restarted(), sim.steps())?;
+        let text = write_restart_with(sim, &self.settings, Some(lengths), &self.extras);
         let path = self.path("restart");
         if let Err(e) = crate::restart::parse_restart(&path, &text) {
             return Ok(Err(e));
@@ -329,7 +420,7 @@ impl FileOutput {
             self.buf.clear();
             write_fstat_record(&mut self.buf, sim);
             self.fstat.write(&self.buf)?;
-            self.settings.fstat.last_saved = Some(n);
+            self.settings.fstat.record(n);
         }
         if self.settings.ene.due(n, event) {
             self.ene.open(append)?;
@@ -339,17 +430,20 @@ impl FileOutput {
             }
             write_ene_record(&mut self.buf, sim);
             self.ene.write(&self.buf)?;
-            self.settings.ene.last_saved = Some(n);
+            self.settings.ene.record(n);
         }
         if self.settings.data.due(n, event) {
             self.data.open(append)?;
             self.buf.clear();
             write_data_record(&mut self.buf, sim);
             self.data.write(&self.buf)?;
-            self.settings.data.last_saved = Some(n);
+            self.settings.data.record(n);
+        }
+        for t in &mut self.trajectories {
+            t.write_due(sim, event)?;
         }
         if self.settings.restart.due(n, event) {
-            self.settings.restart.last_saved = Some(n);
+            self.settings.restart.record(n);
             self.write_restart_now(sim)?;
         }
         if event == OutputEvent::Final {
@@ -364,6 +458,9 @@ impl FileOutput {
 impl Output for FileOutput {
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
         self.write_all(sim, event).map_err(|e| Box::new(e) as BoxError)
+    }
+    fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
+        self.settings.restart.due(sim.steps(), event)
     }
 }
 
@@ -390,4 +487,28 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         let _ = std::fs::remove_file(&tmp);
         IoError::os("cannot rename temporary file onto", path, e)
     })
+}
+
+/// Opens `path` for writing: truncated, or for a restarted run (`append`) appended to, the file
+/// cut back to `resume_len` (its length at the restart point) when it is longer; a shorter,
+/// non-empty file is an error (records the restart counts on are missing). Returns the file
+/// and its length. Shared by every file a resumed run continues.
+pub(crate) fn open_resumable(path: &Path, append: bool, resume_len: Option<u64>) -> Result<(File, u64), IoError> {
+    let file = OpenOptions::new()
+        .create(true)
+        .write(true)
+        .append(append)
+        .truncate(!append)
+        .open(path)
+        .map_err(|e| IoError::os("cannot open for writing", path, e))?;
+    let mut len = file.metadata().map_err(|e| IoError::os("cannot read the length of", path, e))?.len();
+    if let (true, Some(expected)) = (append, resume_len) {
+        if len > expected {
+            file.set_len(expected).map_err(|e| IoError::os("cannot cut back to the restart point", path, e))?;
+            len = expected;
+        } else if len < expected && len > 0 {
+            return Err(IoError::Resume { path: path.to_path_buf(), found: len, expected });
+        }
+    }
+    Ok((file, len))
 }

@@ -27,7 +27,16 @@ fn scene_3d() -> Simulation {
     sim.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     sim.set_time_step(1e-6).unwrap();
     sim.set_time_max(2e-5).unwrap();
-    sim.add_species(Species::linear(2500.0, 1e3, 0.01).unwrap().with_sliding_friction(500.0, 0.0, 0.5).unwrap());
+    sim.add_species(
+        Species::linear(2500.0, 1e3, 0.01)
+            .unwrap()
+            .with_sliding_friction(mercury_core::contact::Friction {
+                stiffness: 500.0,
+                dissipation: 0.0,
+                coefficient: 0.5,
+            })
+            .unwrap(),
+    );
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0).unwrap()).unwrap();
     sim.add_particle(Particle::new(DVec3::new(0.0, 0.0, 0.00099), 0.001).with_velocity(DVec3::new(0.1, 0.0, -0.2)))
         .unwrap();
@@ -71,7 +80,7 @@ fn samples() -> &'static Samples {
 fn make_samples() -> Samples {
     let mut s = Samples { restarts: Vec::new(), data: Vec::new(), ene: Vec::new() };
     for sim in [scene_3d(), scene_2d()] {
-        let lengths = FileLengths { data: 1234, fstat: 0, ene: 567 };
+        let lengths = FileLengths { data: 1234, fstat: 0, ene: 567, others: vec![("mbin".into(), 89)] };
         s.restarts.push(write_restart_with_lengths(&sim, &OutputSettings::every(7), Some(lengths)));
         let mut d = String::new();
         write_data_record(&mut d, &sim);

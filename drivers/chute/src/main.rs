@@ -17,13 +17,15 @@
 //! From `--average-from` on, every `--sample-interval` the depth profile (solid fraction,
 //! density, velocity, stress: kinetic + contact) is added to a time average; at the end it is
 //! written to `NAME.profile` (see `mercury::io::flows`) and the Bagnold fit printed (neither,
-//! and no sampling, when `--files` leaves out `profile`). A run
-//! continued with `--restart` averages the samples taken after the restart only.
+//! and no sampling, when `--files` leaves out `profile`). The restart files carry the
+//! average's running sums, so a run continued with `--restart` writes the same profile as
+//! an uninterrupted one.
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use mercury::io::flows::write_profile;
+use mercury::check::worst;
+use mercury::io::flows::{load_profile_sums, save_profile_sums, write_profile};
 use mercury::post::{ProfileAccumulator, ProfileSettings, fit_bagnold};
 use mercury::prelude::*;
 use mercury::{InsertionBoundary, InsertionRegion, RadiusDistribution};
@@ -35,35 +37,50 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Inclination theta in degrees
-    #[arg(long, default_value_t = 24.0, value_parser = driver::angle_below_90)]
+    #[arg(long, default_value_t = 24.0, value_parser = driver::angle_below_90, allow_negative_numbers = true)]
     angle: f64,
     /// Height of the flowing layer, in particle diameters
-    #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 12.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     height: f64,
     /// Sliding friction coefficient mu
-    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
     /// Length of the periodic box in the flow direction (x), in d
-    #[arg(long, default_value_t = 10.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 10.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     length: f64,
     /// Width of the periodic box (y), in d
-    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 5.0, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     width: f64,
-    /// Contact duration t_c in sqrt(d/g) (Silbert et al.: 5e-3)
-    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64)]
+    /// Contact duration t_c in sqrt(d/g) (Silbert et al.: 5e-3); --stiffness sets it instead
+    #[arg(long, default_value_t = 0.05, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     collision_time: f64,
+    /// Normal spring constant k_n in m g / d, as Silbert et al. state it (2e5): the contact
+    /// duration follows from k_n and e = 0.88 (k_n = 2e3 is t_c = 0.05)
+    #[arg(long, value_parser = driver::positive_f64, conflicts_with = "collision_time", allow_negative_numbers = true)]
+    stiffness: Option<f64>,
     /// Start of the time average of the depth profile
-    #[arg(long, default_value_t = 200.0, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 200.0, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     average_from: f64,
     /// Interval between profile samples
-    #[arg(long, default_value_t = 0.5, value_parser = driver::positive_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::positive_f64, allow_negative_numbers = true)]
     sample_interval: f64,
     /// Seed of the base and of the initial positions
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
 const DENSITY: f64 = 6.0 / std::f64::consts::PI;
+const RESTITUTION: f64 = 0.88;
+
+/// The contact duration: `--collision-time`, or the one `--stiffness` gives two particles of
+/// mass `m` at restitution 0.88: `t_c = sqrt(m* (pi^2 + ln^2 e) / k_n)`, `m* = m/2` (the
+/// inverse of `LinearViscoelastic::for_reduced_mass`).
+fn contact_time(a: &Args, m: f64) -> f64 {
+    match a.stiffness {
+        Some(k) => (0.5 * m * (std::f64::consts::PI.powi(2) + RESTITUTION.ln().powi(2)) / k).sqrt(),
+        None => a.collision_time,
+    }
+}
 const SOLID_FRACTION: f64 = 0.6;
 
 fn flowing_count(a: &Args) -> u64 {
@@ -106,7 +123,40 @@ impl Hooks for Chute {
         Ok(())
     }
 
-    fn actions_after_time_step(&mut self, sim: &mut Simulation) {
+    fn save_state(&self, _sim: &Simulation, state: &mut HookState) {
+        let mut w = StateWriter::new();
+        w.bool("profile", self.profile);
+        if self.profile {
+            w.f64("next_sample", self.next_sample);
+            save_profile_sums(&mut w, "profile", &self.acc);
+        }
+        state.set("chute", w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        // A restart without the driver's state (an older mercury's): the average starts
+        // again from the restart.
+        let Some(r) = StateReader::open(sim.hook_state(), "chute") else { return Ok(()) };
+        if r.bool("profile")? != self.profile {
+            return Err(r
+                .error(
+                    None,
+                    "profile",
+                    "the restart was written with the profile on and this run has it off, or the reverse (--files)",
+                )
+                .into());
+        }
+        if self.profile {
+            self.next_sample = r.f64("next_sample")?;
+            self.acc = load_profile_sums(&r, "profile", self.acc.clone())?;
+        }
+        Ok(())
+    }
+
+    /// Samples at the start of a step, where positions, velocities and the contact forces are
+    /// all those of time t (`actions_after_time_step` runs before the final half kick: there
+    /// the velocities are half a step behind the positions).
+    fn custom_output(&mut self, sim: &Simulation) {
         if !self.profile {
             return;
         }
@@ -126,16 +176,21 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_domain(DVec3::new(0.0, 0.0, -0.5), DVec3::new(a.length, a.width, 0.5 + 2.5 * a.height))?;
     sim.set_periodic([true, true, false])?;
     let m = particle_mass(DENSITY, 0.5, Dimension::Three);
-    let law = LinearViscoelastic::from_collision_time_restitution_and_mass(a.collision_time, 0.88, m)?;
-    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(
-        2.0 / 7.0 * law.stiffness,
-        0.0,
-        a.friction,
-    )?;
+    let tc = contact_time(a, m);
+    let law = LinearViscoelastic::for_equal_particles(tc, RESTITUTION, m)?;
+    let species = Species::new(DENSITY, NormalModel::LinearViscoelastic(law))?.with_sliding_friction(Friction {
+        stiffness: 2.0 / 7.0 * law.stiffness,
+        dissipation: 0.0,
+        coefficient: a.friction,
+    })?;
     sim.add_species(species);
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, 0.0)?)?;
-    sim.set_time_step(a.collision_time / 20.0)?;
+    sim.set_time_step(tc / 20.0)?;
     sim.set_time_max(300.0)?;
+    // For the memory guard: the flowing particles and the base (a random monolayer covers
+    // about 55 % of the plane with disks of radius 0.5).
+    let base = (0.55 * a.length * a.width / (std::f64::consts::PI * 0.25)).ceil() as u64;
+    sim.plan_particles(flowing_count(a) + base);
     let steps_per_unit = (1.0 / sim.time_step()).round() as u64;
     let mut settings = OutputSettings::every(10 * steps_per_unit);
     settings.fstat = FileSpec::none();
@@ -163,13 +218,14 @@ fn main() -> ExitCode {
     };
     let profile = args.common.writes(OutputFile::Profile);
     let mut hooks = Chute { args: args.clone(), acc, next_sample: 0.0, profile };
-    let code = driver::run_with_extras("chute", &args.common, &[OutputFile::Profile], || build(&args), &mut hooks);
+    let options = driver::scene_options::<Args>();
+    let code = driver::run_scene("chute", &args.common, &options, &[OutputFile::Profile], || build(&args), &mut hooks);
     if code != ExitCode::SUCCESS || !profile {
         return code;
     }
     if hooks.acc.samples() == 0 {
         if !args.common.quiet {
-            eprintln!("chute: the run ended before --average-from {}: no profile written", args.average_from);
+            eprintln!("chute: the run ended before --average-from {}: no profile written", Num(args.average_from));
         }
         return ExitCode::SUCCESS;
     }
@@ -187,16 +243,20 @@ fn main() -> ExitCode {
     }
     if !args.common.quiet {
         // Flow height: where the solid fraction falls to half its bulk value.
-        let bulk = profile.bins.iter().map(|b| b.solid_fraction).fold(0.0, f64::max);
-        let h = profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z).fold(0.0, f64::max);
+        let bulk = worst(profile.bins.iter().map(|b| b.solid_fraction));
+        let h = worst(profile.bins.iter().filter(|b| b.solid_fraction > 0.5 * bulk).map(|b| b.z));
         // z from the top of the base (z = 0.5), one diameter away from the base and the
         // surface (the range of the fulltest check).
         let pts: Vec<(f64, f64)> =
             profile.bins.iter().filter(|b| b.z > 1.5 && b.z < h - 1.0).map(|b| (b.z - 0.5, b.velocity.x)).collect();
         match fit_bagnold(&pts, h - 0.5) {
             Ok(f) => eprintln!(
-                "chute: {} samples, flow height {:.2}, Bagnold fit u = {:.3} + {:.4} (H^a - (H - z)^a), a = {:.3}",
-                profile.samples, h, f.slip, f.prefactor, f.exponent
+                "chute: {} samples, flow height {}, Bagnold fit u = {} + {} (H^a - (H - z)^a), a = {}",
+                profile.samples,
+                Num(h),
+                Num(f.slip),
+                Num(f.prefactor),
+                Num(f.exponent)
             ),
             Err(e) => eprintln!("chute: no Bagnold fit: {e}"),
         }

@@ -26,19 +26,19 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// Dimension of the demo: 2 (disks) or 3 (spheres)
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3), allow_negative_numbers = true)]
     dim: u8,
     /// Number of particles [default: the demo's, 2000 in 2D, 1000 in 3D]
-    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..), allow_negative_numbers = true)]
     particles: Option<u32>,
     /// Restitution after the switch [default: the demo's dashpot, e = 0.61 in 2D, 0.20 in 3D]
-    #[arg(long, value_parser = driver::unit_fraction)]
+    #[arg(long, value_parser = driver::unit_fraction, allow_negative_numbers = true)]
     restitution: Option<f64>,
     /// Time at which the dashpot is switched on [default: 20]
-    #[arg(long, value_parser = driver::non_negative_f64)]
+    #[arg(long, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     switch_time: Option<f64>,
     /// Seed of the initial velocities
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
@@ -177,6 +177,8 @@ fn build(d: &Demo) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.set_time_step(5e-5)?;
     sim.set_time_max(d.tmax)?;
     sim.add_species(Species::linear(d.density, d.stiffness, 0.0)?);
+    // For the memory guard, before `setup_initial_conditions` creates them.
+    sim.plan_particles(d.n as u64);
     let mut settings = OutputSettings::every(4000);
     settings.fstat = FileSpec::none();
     Ok((sim, settings))
@@ -192,5 +194,6 @@ fn main() -> ExitCode {
         }
     };
     let mut hooks = Cooling { demo, switch_time: args.switch_time.unwrap_or(20.0), seed: args.seed };
-    driver::run("free_cooling", &args.common, || build(&demo), &mut hooks)
+    let options = driver::scene_options::<Args>();
+    driver::run_scene("free_cooling", &args.common, &options, &[], || build(&demo), &mut hooks)
 }

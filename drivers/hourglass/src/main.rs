@@ -6,7 +6,8 @@
 //! container by 0.025 on each side over a height of 0.05 above and below z_c = 0.3; radii
 //! U(6e-3, 10e-3); gravity 9.8 down z; rho = 2000, k = 1e5, gamma = 0.63; sliding friction
 //! mu = `--friction` (seed 0.5), k_t = 1.2e4, gamma_t = 0.063; rolling friction
-//! mu_r = `--rolling-friction` (seed 0.2), k_r = 1.2e4, gamma_r = 0.063; torsion mu_o = 0.1,
+//! mu_r = `--rolling-friction` (seed 0.2; lever arm 2R*, half of a `torque / (R* F_n)`
+//! coefficient), k_r = 1.2e4, gamma_r = 0.063; torsion mu_o = 0.1 (same lever arm),
 //! k_o = 1.2e4 (both dropped when `--friction 0`); dt = t_c(m_min) / 50.
 //!
 //! The bottom is the 3D demo's: an `InfiniteWall` at the neck (z = 0.3) that moves to the
@@ -38,22 +39,23 @@ struct Args {
     #[command(flatten)]
     common: DriverArgs,
     /// 2 (HourGlass2D, a planar scene) or 3 (HourGlass3D)
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3), allow_negative_numbers = true)]
     dim: u8,
     /// Sliding friction coefficient (0: frictionless, no rolling or torsion friction either)
-    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     friction: f64,
-    /// Rolling friction coefficient
-    #[arg(long, default_value_t = 0.2, value_parser = driver::non_negative_f64)]
+    /// Rolling friction coefficient mu_r; lever arm 2R* (MercuryDPM's): half of a
+    /// torque / (R* F_n) coefficient
+    #[arg(long, default_value_t = 0.2, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     rolling_friction: f64,
     /// Time at which the bottom opens
-    #[arg(long, default_value_t = 0.9, value_parser = driver::non_negative_f64)]
+    #[arg(long, default_value_t = 0.9, value_parser = driver::non_negative_f64, allow_negative_numbers = true)]
     open_time: f64,
     /// Stop filling once more than this many particles are placed [default: 100 in 2D, 600 in 3D]
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), allow_negative_numbers = true)]
     particles: Option<u32>,
     /// Seed of the radii and initial velocities
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
 }
 
@@ -112,8 +114,20 @@ impl Hooks for HourGlass {
         Ok(())
     }
 
-    fn actions_on_restart(&mut self, sim: &mut Simulation) {
-        self.opened = sim.time() >= self.args.open_time;
+    fn save_state(&self, _sim: &Simulation, state: &mut HookState) {
+        let mut w = StateWriter::new();
+        w.bool("opened", self.opened);
+        state.set("hourglass", w.into_lines());
+    }
+
+    fn restore_state(&mut self, sim: &mut Simulation) -> Result<(), BoxError> {
+        match StateReader::open(sim.hook_state(), "hourglass") {
+            Some(r) => self.opened = r.bool("opened")?,
+            // A restart without the driver's state (an older mercury's): the bottom opened
+            // after the step that reached the open time.
+            None => self.opened = sim.time() >= self.args.open_time,
+        }
+        Ok(())
     }
 
     fn actions_after_time_step(&mut self, sim: &mut Simulation) {
@@ -138,11 +152,15 @@ fn species(a: &Args) -> Result<Species, BoxError> {
     if a.friction == 0.0 {
         return Ok(s);
     }
-    let mut s = s.with_sliding_friction(1.2e4, 0.063, a.friction)?;
+    let mut s = s.with_sliding_friction(Friction { stiffness: 1.2e4, dissipation: 0.063, coefficient: a.friction })?;
     if a.rolling_friction > 0.0 {
-        s = s.with_rolling_friction(1.2e4, 0.063, a.rolling_friction)?;
+        s = s.with_rolling_friction(Friction {
+            stiffness: 1.2e4,
+            dissipation: 0.063,
+            coefficient: a.rolling_friction,
+        })?;
     }
-    Ok(s.with_torsion_friction(1.2e4, 0.0, 0.1)?)
+    Ok(s.with_torsion_friction(Friction { stiffness: 1.2e4, dissipation: 0.0, coefficient: 0.1 })?)
 }
 
 fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
@@ -175,16 +193,20 @@ fn build(a: &Args) -> Result<(Simulation, OutputSettings), BoxError> {
     sim.add_wall(Wall::infinite(DVec3::NEG_Z, -NECK_Z)?)?;
     sim.set_time_step(tc / 50.0)?;
     sim.set_time_max(if a.dim == 2 { 2.0 } else { 10.0 })?;
-    let mut settings = OutputSettings::every(500);
-    settings.fstat = FileSpec::every(5000);
-    Ok((sim, settings))
+    // For the memory guard: the fill stops after the layer that passes the count.
+    let fill = a.particles.map_or(if a.dim == 2 { 100 } else { 600 }, u64::from);
+    sim.plan_particles(fill + fill / 10 + 100);
+    // .fstat with every .data record: MercuryCG's fstatistics pairs the two files' records by
+    // their order.
+    Ok((sim, OutputSettings::every(500)))
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
     let mut hooks = HourGlass { args: args.clone(), opened: false, drained: (0, 0) };
     let name = if args.dim == 2 { "hourglass_2d" } else { "hourglass_3d" };
-    let code = driver::run(name, &args.common, || build(&args), &mut hooks);
+    let options = driver::scene_options::<Args>();
+    let code = driver::run_scene(name, &args.common, &options, &[], || build(&args), &mut hooks);
     if code == ExitCode::SUCCESS && !args.common.quiet {
         let (below, all) = hooks.drained;
         eprintln!("{name}: {below} of {all} particles through the neck (z < 0.3) at the end");

@@ -97,6 +97,20 @@ pub struct SceneFile {
     pub output: OutputDef,
     /// A time-averaged depth profile written to `NAME.profile` (the `chute` driver's).
     pub profile: Option<ProfileDef>,
+    /// Chosen particles' state every N steps, written to `NAME.track`.
+    pub track: Option<TrackDef>,
+}
+
+/// `[track]`: the particles with these `ids` (position, velocity, angular velocity, force)
+/// every `every` steps (default: the `.data` interval) and at the end, to `NAME.track`
+/// (`mercury_io::track`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackDef {
+    /// Particle ids (in the order the scene adds particles, from 0).
+    pub ids: Vec<u64>,
+    /// Steps between records (>= 1).
+    pub every: Option<u64>,
 }
 
 /// `[profile]`: from `from` on, every `interval` (at the end of the first step at or after
@@ -265,9 +279,10 @@ pub struct SpeciesDef {
     pub normal: NormalDef,
     /// Sliding friction (default none).
     pub friction: Option<FrictionDef>,
-    /// Rolling resistance (default none).
+    /// Rolling resistance (default none); its coefficient uses the lever arm 2R* (see
+    /// [`SpinDef::coefficient`]).
     pub rolling: Option<SpinDef>,
-    /// Torsion resistance (default none).
+    /// Torsion resistance (default none); lever arm 2R* as rolling.
     pub torsion: Option<SpinDef>,
     /// Adhesion (default none).
     pub adhesion: Option<AdhesionDef>,
@@ -288,9 +303,11 @@ pub struct PairDef {
     pub normal: Option<NormalDef>,
     /// Sliding friction (default the mixed one; `law = "none"` for none).
     pub friction: Option<FrictionDef>,
-    /// Rolling resistance (default the mixed one; `coefficient = 0` for none).
+    /// Rolling resistance (default the mixed one; `coefficient = 0` for none); its
+    /// coefficient uses the lever arm 2R* (see [`SpinDef::coefficient`]).
     pub rolling: Option<SpinDef>,
-    /// Torsion resistance (default the mixed one; `coefficient = 0` for none).
+    /// Torsion resistance (default the mixed one; `coefficient = 0` for none); lever arm 2R*
+    /// as rolling.
     pub torsion: Option<SpinDef>,
     /// Adhesion (default the mixed one; `law = "none"` for none).
     pub adhesion: Option<AdhesionDef>,
@@ -387,7 +404,11 @@ pub struct SpinDef {
     pub stiffness: Option<f64>,
     /// Dashpot constant (default 0).
     pub dissipation: Option<f64>,
-    /// Coulomb-like coefficient (required for a species).
+    /// Coulomb-like coefficient (required for a species). **Lever arm 2R\*** (`R* = R1 R2 /
+    /// (R1 + R2)`, `R` on a wall), as MercuryDPM's `FrictionInteraction`: the torque is capped
+    /// at `coefficient F_n 2R*`, half the coefficient of the common `torque / (R F_n)`
+    /// definition with the rolling radius `R = R*` (twice this value for a sphere on a wall;
+    /// the same for two equal spheres with `R` their radius).
     pub coefficient: Option<f64>,
 }
 
@@ -569,7 +590,7 @@ pub struct ParticleDef {
     pub angular_velocity: Option<Vector>,
     /// Fixed in space (default false).
     pub fixed: Option<bool>,
-    /// User value written in the `.data` file's info column (default 0).
+    /// User value written in the `.data` file's info column (default: the species index).
     pub xi: Option<f64>,
 }
 
@@ -912,7 +933,8 @@ pub struct OutputDef {
     pub files: Option<Vec<FileName>>,
     /// `.data` interval, overriding `save_count`.
     pub data_save_count: Option<u64>,
-    /// `.fstat` interval.
+    /// `.fstat` interval: with `.data` written, it must equal `.data`'s (MercuryCG's
+    /// `fstatistics` pairs the two files' records by their order).
     pub fstat_save_count: Option<u64>,
     /// `.ene` interval.
     pub ene_save_count: Option<u64>,
