@@ -19,8 +19,8 @@
 
 use glam::DVec3;
 use mercury_contact::{
-    AdhesionModel, ContactHistory, Forces, FrictionModel, Kinematics, MAX_LANES, Mask, NormalModel, PairLaw, Real,
-    SpeciesTable, Springs, TangentialModel, V3,
+    AdhesionModel, ContactHistory, Forces, FrictionModel, HistoryLayout, Kinematics, MAX_LANES, Mask, NormalModel,
+    PairLaw, Real, SpeciesTable, Springs, TangentialModel, V3,
 };
 use rayon::prelude::*;
 
@@ -256,14 +256,7 @@ fn store3<R: Real>(a: &mut B3, k: usize, x: V3<R>) {
 }
 
 /// Which history parts are stored, for the stages.
-#[derive(Clone, Copy)]
-struct Parts {
-    sliding: bool,
-    rolling: bool,
-    torsion: bool,
-    max_overlap: bool,
-    bonded: bool,
-}
+type Parts = HistoryLayout;
 
 /// The kinematics of lanes `k..k + R::LANES` of a block and the lever arms `a_i`, `a_j`
 /// (centre to contact point).
@@ -330,6 +323,9 @@ fn kinematics<R: Real>(c: &PairCtx, b: &Block, k: usize) -> (Kinematics<R>, R, R
 pub(crate) trait Shape {
     /// Whether the instantiation serves a uniform law only (no per-group law look-up).
     const UNIFORM: bool = true;
+    /// The history parts the composition stores (fixed at compile time, so that the stages
+    /// have no test for absent parts); `None`: the list's, read at run time.
+    const PARTS: Option<Parts> = None;
     /// Whether `law` has this composition.
     fn matches(law: &PairLaw) -> bool;
     /// `law` with its parts' kinds fixed at compile time (`law` must [`Self::matches`]).
@@ -367,8 +363,16 @@ macro_rules! shape {
         $(#[$m])*
         pub(crate) struct $name;
         impl Shape for $name {
+            const PARTS: Option<Parts> = Some(HistoryLayout {
+                sliding: !shape!(@none $tangential),
+                rolling: $rolling,
+                torsion: $torsion,
+                max_overlap: false,
+                bonded: false,
+            });
             fn matches(law: &PairLaw) -> bool {
-                matches!(law.normal, NormalModel::$normal(_))
+                Some(law.history_layout()) == Self::PARTS
+                && matches!(law.normal, NormalModel::$normal(_))
                     && shape!(@t law.friction.tangential, $tangential)
                     && law.friction.rolling.is_some() == $rolling
                     && law.friction.torsion.is_some() == $torsion
@@ -387,6 +391,8 @@ macro_rules! shape {
             }
         }
     };
+    (@none None) => { true };
+    (@none $t:ident) => { false };
     (@t $e:expr, None) => { matches!($e, TangentialModel::None) };
     (@t $e:expr, $t:ident) => { matches!($e, TangentialModel::$t(_)) };
     (@n $e:expr, None) => { TangentialModel::None };
@@ -500,35 +506,65 @@ fn lane3(a: &B3, l: usize) -> DVec3 {
     DVec3::new(a[0][l], a[1][l], a[2][l])
 }
 
+/// `s[..m]` when the part is stored, else empty: slices of a known length, so that one test
+/// of an entry index serves every array.
+#[inline(always)]
+fn part<T>(s: &mut [T], stored: bool, m: usize) -> &mut [T] {
+    if stored { &mut s[..m] } else { &mut s[..0] }
+}
+
 /// Writes the results of lanes `0..n` of a block, in list order.
 #[inline(always)]
-fn scatter(c: &PairCtx, b: &Block, n: usize, parts: Parts, state: &mut EntryState, sink: &mut Sink) {
+fn scatter(rotation: bool, b: &Block, n: usize, parts: Parts, state: &mut EntryState, sink: &mut Sink) {
+    let m = state.active.len();
     let keep_tangential = !state.tangential_force.is_empty();
+    let EntryState { active, normal_force, tangential_force, sliding, rolling, torsion, max_overlap, bonded, .. } =
+        state;
     for l in 0..n {
         let r = b.r[l];
+        assert!(r < m, "entry out of the run");
         if b.idle[l] {
-            state.deactivate(r);
+            // Out of reach or exerting nothing: inactive, history dropped.
+            if active[r] {
+                active[r] = false;
+                let h = ContactHistory::default();
+                if parts.sliding {
+                    sliding[r] = h.sliding;
+                }
+                if parts.rolling {
+                    rolling[r] = h.rolling;
+                }
+                if parts.torsion {
+                    torsion[r] = h.torsion;
+                }
+                if parts.max_overlap {
+                    max_overlap[r] = h.max_overlap;
+                }
+                if parts.bonded {
+                    bonded[r] = h.bonded;
+                }
+            }
             continue;
         }
-        state.active[r] = true;
-        state.normal_force[r] = b.normal_force[l];
+        active[r] = true;
+        normal_force[r] = b.normal_force[l];
         if keep_tangential {
-            state.tangential_force[r] = lane3(&b.tangential_force, l);
+            tangential_force[r] = lane3(&b.tangential_force, l);
         }
         if parts.sliding {
-            state.sliding[r] = lane3(&b.sliding, l);
+            sliding[r] = lane3(&b.sliding, l);
         }
         if parts.rolling {
-            state.rolling[r] = lane3(&b.rolling, l);
+            rolling[r] = lane3(&b.rolling, l);
         }
         if parts.torsion {
-            state.torsion[r] = lane3(&b.torsion, l);
+            torsion[r] = lane3(&b.torsion, l);
         }
         if parts.max_overlap {
-            state.max_overlap[r] = b.max_overlap[l];
+            max_overlap[r] = b.max_overlap[l];
         }
         if parts.bonded {
-            state.bonded[r] = b.bonded[l];
+            bonded[r] = b.bonded[l];
         }
         let fl = lane3(&b.force, l);
         let (i, j) = (b.i[l], b.j[l]);
@@ -539,20 +575,22 @@ fn scatter(c: &PairCtx, b: &Block, n: usize, parts: Parts, state: &mut EntryStat
                 if row.0 != i {
                     if row.0 != usize::MAX {
                         force[row.0] = row.1;
-                        torque[row.0] = row.2;
+                        if rotation {
+                            torque[row.0] = row.2;
+                        }
                     }
-                    *row = (i, force[i], torque[i]);
+                    *row = (i, force[i], if rotation { torque[i] } else { DVec3::ZERO });
                 }
                 row.1 += fl;
                 force[j] -= fl;
-                if c.ks.rotation {
+                if rotation {
                     row.2 += lane3(&b.torque_i, l);
                     torque[j] += lane3(&b.torque_j, l);
                 }
             }
             Sink::Slots { force, torque_i: ti, torque_j: tj } => {
                 force[r] = fl;
-                if c.ks.rotation {
+                if rotation {
                     ti[r] = lane3(&b.torque_i, l);
                     tj[r] = lane3(&b.torque_j, l);
                 }
@@ -568,58 +606,99 @@ fn scatter(c: &PairCtx, b: &Block, n: usize, parts: Parts, state: &mut EntryStat
 pub(crate) fn run<R: Real, S: Shape>(
     c: &PairCtx,
     lists: (&[u32], &[u32], &[u8]),
-    mut state: EntryState,
+    state: EntryState,
     mut sink: Sink,
 ) {
-    let (li, lj, limage) = lists;
     let start = state.offset;
+    let m = state.active.len();
+    let (li, lj, limage) = (&lists.0[start..start + m], &lists.1[start..start + m], &lists.2[start..start + m]);
     let uniform = c.uniform.as_ref().map(|l| S::narrow(&l.splat::<R>()));
-    let parts = Parts {
+    let stored = Parts {
         sliding: !state.sliding.is_empty(),
         rolling: !state.rolling.is_empty(),
         torsion: !state.torsion.is_empty(),
         max_overlap: !state.max_overlap.is_empty(),
         bonded: !state.bonded.is_empty(),
     };
+    let parts = match S::PARTS {
+        Some(p) => {
+            assert_eq!(p, stored, "history parts of another composition");
+            p
+        }
+        None => stored,
+    };
     let rotation = c.ks.rotation;
     let springs = c.ks.features.needs_rotation();
+    // Every per-particle array has the particles' length: one test of `i` and `j` serves all.
+    let np = c.pos.len();
+    let (pos, radius, inv_mass, vc, vh) = (&c.pos[..np], &c.radius[..np], &c.inv_mass[..np], &c.vc[..np], &c.vh[..np]);
+    let (wc, wh) = if rotation { (&c.wc[..np], &c.wh[..np]) } else { (&c.wc[..0], &c.wh[..0]) };
+    let fixed = if c.any_fixed { &c.fixed[..np] } else { &c.fixed[..0] };
+    // The per-entry arrays with lengths the compiler can see (the run's, or zero for parts
+    // no law keeps), so that one test of an entry index serves them all.
+    let keep_tangential = !state.tangential_force.is_empty();
+    let EntryState { offset, active, normal_force, tangential_force, sliding, rolling, torsion, max_overlap, bonded } =
+        state;
+    let mut state = EntryState {
+        offset,
+        active: &mut active[..m],
+        normal_force: &mut normal_force[..m],
+        tangential_force: part(tangential_force, keep_tangential, m),
+        sliding: part(sliding, parts.sliding, m),
+        rolling: part(rolling, parts.rolling, m),
+        torsion: part(torsion, parts.torsion, m),
+        max_overlap: part(max_overlap, parts.max_overlap, m),
+        bonded: part(bonded, parts.bonded, m),
+    };
     let mut b = Block::new();
     let mut n = 0;
-    for r in 0..state.active.len() {
-        let k = start + r;
-        let (i, j, code) = (li[k] as usize, lj[k] as usize, limage[k] as usize);
-        if c.any_fixed && c.fixed[i] && c.fixed[j] {
+    // The first particle of the current row (rows are sorted by it): its values are loaded
+    // once per row.
+    let mut row_i = usize::MAX;
+    let (mut pos_i, mut rad_i, mut im_i) = (DVec3::ZERO, 0.0, 0.0);
+    let (mut vc_i, mut vh_i, mut wc_i, mut wh_i) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    for r in 0..m {
+        let (i, j, code) = (li[r] as usize, lj[r] as usize, limage[r] as usize);
+        assert!(i < np && j < np, "particle index out of range");
+        if i != row_i {
+            row_i = i;
+            (pos_i, rad_i, im_i, vc_i, vh_i) = (pos[i], radius[i], inv_mass[i], vc[i], vh[i]);
+            if rotation {
+                (wc_i, wh_i) = (wc[i], wh[i]);
+            }
+        }
+        let idle = (c.any_fixed && fixed[i] && fixed[j]) || {
+            let d = pos_i - (pos[j] + c.images.shift[code]);
+            let cut = rad_i + radius[j] + c.ks.reach;
+            d.length_squared() >= cut * cut
+        };
+        if idle {
             state.deactivate(r);
             continue;
         }
-        let d = c.pos[i] - (c.pos[j] + c.images.shift[code]);
-        let (ri, rj) = (c.radius[i], c.radius[j]);
-        let cut = ri + rj + c.ks.reach;
-        if d.length_squared() >= cut * cut {
-            state.deactivate(r);
-            continue;
-        }
+        let d = pos_i - (pos[j] + c.images.shift[code]);
+        let rj = radius[j];
         b.r[n] = r;
         b.i[n] = i;
         b.j[n] = j;
         b.d[0][n] = d.x;
         b.d[1][n] = d.y;
         b.d[2][n] = d.z;
-        b.ri[n] = ri;
+        b.ri[n] = rad_i;
         b.rj[n] = rj;
-        b.inv_mass[n] = c.inv_mass[i] + c.inv_mass[j];
+        b.inv_mass[n] = im_i + inv_mass[j];
         let image_velocity = c.images.velocity[code];
-        let v = c.vc[i] - c.vc[j] - image_velocity;
+        let v = vc_i - vc[j] - image_velocity;
         (b.v[0][n], b.v[1][n], b.v[2][n]) = (v.x, v.y, v.z);
         if rotation {
-            let (wi, wj, hi, hj) = (c.wc[i], c.wc[j], c.wh[i], c.wh[j]);
-            (b.wi[0][n], b.wi[1][n], b.wi[2][n]) = (wi.x, wi.y, wi.z);
+            let (wj, hj) = (wc[j], wh[j]);
+            (b.wi[0][n], b.wi[1][n], b.wi[2][n]) = (wc_i.x, wc_i.y, wc_i.z);
             (b.wj[0][n], b.wj[1][n], b.wj[2][n]) = (wj.x, wj.y, wj.z);
-            (b.hi[0][n], b.hi[1][n], b.hi[2][n]) = (hi.x, hi.y, hi.z);
+            (b.hi[0][n], b.hi[1][n], b.hi[2][n]) = (wh_i.x, wh_i.y, wh_i.z);
             (b.hj[0][n], b.hj[1][n], b.hj[2][n]) = (hj.x, hj.y, hj.z);
         }
         if springs {
-            let v = c.vh[i] - c.vh[j] - image_velocity;
+            let v = vh_i - vh[j] - image_velocity;
             (b.vs[0][n], b.vs[1][n], b.vs[2][n]) = (v.x, v.y, v.z);
         }
         if parts.sliding {
@@ -643,7 +722,7 @@ pub(crate) fn run<R: Real, S: Shape>(
         n += 1;
         if n == BLOCK {
             compute::<R, S>(c, uniform.as_ref(), &mut b, n, parts);
-            scatter(c, &b, n, parts, &mut state, &mut sink);
+            scatter(rotation, &b, n, parts, &mut state, &mut sink);
             n = 0;
         }
     }
@@ -651,13 +730,15 @@ pub(crate) fn run<R: Real, S: Shape>(
         let padded = n.div_ceil(R::LANES) * R::LANES;
         b.pad(n, padded);
         compute::<R, S>(c, uniform.as_ref(), &mut b, padded, parts);
-        scatter(c, &b, n, parts, &mut state, &mut sink);
+        scatter(rotation, &b, n, parts, &mut state, &mut sink);
     }
     if let Sink::Direct { force, torque, row } = &mut sink
         && row.0 != usize::MAX
     {
         force[row.0] = row.1;
-        torque[row.0] = row.2;
+        if rotation {
+            torque[row.0] = row.2;
+        }
     }
 }
 
