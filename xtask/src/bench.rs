@@ -131,6 +131,117 @@ pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
     })
 }
 
+/// One scene of `bench versus`: the LAMMPS input and mercury's options.
+struct VersusScene {
+    label: &'static str,
+    input: &'static str,
+    rho: f64,
+    law: FccLaw,
+}
+
+/// `cargo xtask bench versus`: each fcc scene of `shared/peers` through LAMMPS and mercury,
+/// runs alternated (LAMMPS, mercury, LAMMPS, ...) so that both see the same machine, N =
+/// 16384, `steps` steps; prints each run's particle-steps per second with the load average
+/// before it, then the medians and their ratio. LAMMPS' rate is N steps / its "Loop time"
+/// (the time loop only, as mercury's is).
+pub fn versus(rounds: usize, steps: u64, threads: usize, peers: Option<std::path::PathBuf>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let lmp = crate::lammps::binary().ok_or_else(|| anyhow::anyhow!(crate::lammps::MISSING))?;
+    let dir = peers.unwrap_or_else(|| crate::util::workspace_root().join("..").join("shared").join("peers"));
+    let scenes = [
+        VersusScene {
+            label: "linear + sliding, dense (rho 1.5027)",
+            input: "lammps_bench.in",
+            rho: 1.5027,
+            law: FccLaw::Linear,
+        },
+        VersusScene {
+            label: "linear + sliding, gas (rho 1.2217)",
+            input: "lammps_bench.in",
+            rho: 1.2217,
+            law: FccLaw::Linear,
+        },
+        VersusScene {
+            label: "Hertz-Mindlin, dense (rho 1.5027)",
+            input: "lammps_hertz_mindlin.in",
+            rho: 1.5027,
+            law: FccLaw::HertzMindlin,
+        },
+    ];
+    let load =
+        || std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next().map(String::from));
+    let n = 16384.0;
+    println!(
+        "bench versus: {} rounds, {steps} steps, {threads} thread(s)/rank(s), LAMMPS {}",
+        rounds,
+        crate::lammps::version(&lmp)
+    );
+    let mut table = Vec::new();
+    for sc in &scenes {
+        let input = dir.join(sc.input);
+        anyhow::ensure!(input.is_file(), "{}: no such LAMMPS input (pass --peers DIR)", input.display());
+        let (mut peer, mut ours) = (Vec::new(), Vec::new());
+        for round in 0..rounds {
+            let l = load().unwrap_or_default();
+            let mut cmd = if threads > 1 {
+                let mut c = std::process::Command::new("mpirun");
+                c.args(["--allow-run-as-root", "-np", &threads.to_string()]).arg(&lmp);
+                c
+            } else {
+                std::process::Command::new(&lmp)
+            };
+            let out = cmd
+                .arg("-in")
+                .arg(&input)
+                .args(["-var", "n", "16", "-var", "rho", &sc.rho.to_string(), "-var", "steps", &steps.to_string()])
+                .args(["-log", "none"])
+                .current_dir(std::env::temp_dir())
+                .output()
+                .with_context(|| format!("running {}", lmp.display()))?;
+            let secs = loop_time(&String::from_utf8_lossy(&out.stdout))
+                .ok_or_else(|| anyhow::anyhow!("{}: no `Loop time` line in LAMMPS' output", input.display()))?;
+            let p = n * steps as f64 / secs;
+            println!("  {} round {}: LAMMPS {p:.4e} (load {l})", sc.label, round + 1);
+            peer.push(p);
+            let l = load().unwrap_or_default();
+            let o = FccOptions {
+                cells: 16,
+                rho: sc.rho,
+                steps,
+                threads,
+                frictionless: false,
+                reference_kernels: false,
+                law: sc.law,
+            };
+            let m = fcc(&o)?;
+            println!("  {} round {}: mercury {m:.4e} (load {l})", sc.label, round + 1);
+            ours.push(m);
+        }
+        table.push((sc.label, median(&mut peer), median(&mut ours)));
+    }
+    println!("| scene | LAMMPS particle-steps/s | mercury particle-steps/s | mercury / LAMMPS |");
+    println!("|---|---|---|---|");
+    for (label, p, m) in &table {
+        println!("| {label} | {p:.3e} | {m:.3e} | {:.2} |", m / p);
+    }
+    Ok(())
+}
+
+/// Seconds of LAMMPS' `Loop time of T on ...` line.
+fn loop_time(text: &str) -> Option<f64> {
+    text.lines().find_map(|l| l.strip_prefix("Loop time of ")?.split_whitespace().next()?.parse().ok())
+}
+
+/// The median (the mean of the middle two for an even count); NaN for none.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        k if k % 2 == 1 => v[k / 2],
+        k => 0.5 * (v[k / 2 - 1] + v[k / 2]),
+    }
+}
+
 /// Options of the scaling benchmark.
 #[derive(Debug, Clone)]
 pub struct ScalingOptions {
@@ -418,7 +529,15 @@ pub fn cg(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
 
 fn cg_on_one_thread(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
     use mercury::cg::{CgSettings, Coarse, Grid, KernelKind, Snapshot};
-    let o = FccOptions { cells, rho: 1.5027, steps, threads: 1, frictionless: false, reference_kernels: false, law: FccLaw::Linear };
+    let o = FccOptions {
+        cells,
+        rho: 1.5027,
+        steps,
+        threads: 1,
+        frictionless: false,
+        reference_kernels: false,
+        law: FccLaw::Linear,
+    };
     let mut sim = fcc_scene(&o)?;
     sim.set_time_max(1.5 * sim.time_step())?;
     sim.solve(&mut NoHooks, &mut NoOutput)?;

@@ -50,6 +50,22 @@ enum BenchCmd {
         #[arg(long, value_enum, default_value_t = xtask::bench::FccLaw::Linear)]
         law: xtask::bench::FccLaw,
     },
+    /// The fcc scenes side by side with LAMMPS (`lmp` on the same inputs of shared/peers),
+    /// runs alternated, and the ratio of throughputs.
+    Versus {
+        /// Rounds (each runs LAMMPS and mercury once per scene).
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// Steps of each run.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Threads of mercury and MPI ranks of LAMMPS (`mpirun -np`).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// The peers' inputs (default: ../shared/peers beside the workspace).
+        #[arg(long)]
+        peers: Option<std::path::PathBuf>,
+    },
     /// Coarse-graining: one pass over the fcc scene's state, and in-run CG against files.
     Cg {
         /// Lattice cells per side (N = 4 cells^3; 29: 97556 spheres).
@@ -189,6 +205,15 @@ fn main() -> ExitCode {
                     println!("particle-steps/s: {:.4e}", 1e9 / mean);
                     ExitCode::SUCCESS
                 }
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Bench { which: BenchCmd::Versus { rounds, steps, threads, peers } } => {
+            match xtask::bench::versus(rounds, steps, threads, peers) {
+                Ok(()) => ExitCode::SUCCESS,
                 Err(err) => {
                     eprintln!("error: {err:#}");
                     ExitCode::FAILURE

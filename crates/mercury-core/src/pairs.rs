@@ -589,6 +589,7 @@ fn scatter(rotation: bool, b: &Block, n: usize, parts: Parts, state: &mut EntryS
                 }
             }
             Sink::Slots { force, torque_i: ti, torque_j: tj } => {
+                // Slots of the run's length (cut once per run, in `run`).
                 force[r] = fl;
                 if rotation {
                     ti[r] = lane3(&b.torque_i, l);
@@ -603,14 +604,13 @@ fn scatter(rotation: bool, b: &Block, n: usize, parts: Parts, state: &mut EntryS
 /// list `(i, j, image)`, in blocks of [`BLOCK`] candidates within reach, `R::LANES` contacts
 /// at a time, for laws of shape `S` (every pair's, when [`PairCtx::uniform`] is set).
 #[inline(always)]
-pub(crate) fn run<R: Real, S: Shape>(
-    c: &PairCtx,
-    lists: (&[u32], &[u32], &[u8]),
-    state: EntryState,
-    mut sink: Sink,
-) {
+pub(crate) fn run<R: Real, S: Shape>(c: &PairCtx, lists: (&[u32], &[u32], &[u8]), state: EntryState, mut sink: Sink) {
     let start = state.offset;
     let m = state.active.len();
+    if m == 0 {
+        // Nothing to do (and the stored parts cannot be read off empty arrays).
+        return;
+    }
     let (li, lj, limage) = (&lists.0[start..start + m], &lists.1[start..start + m], &lists.2[start..start + m]);
     let uniform = c.uniform.as_ref().map(|l| S::narrow(&l.splat::<R>()));
     let stored = Parts {
@@ -629,6 +629,13 @@ pub(crate) fn run<R: Real, S: Shape>(
     };
     let rotation = c.ks.rotation;
     let springs = c.ks.features.needs_rotation();
+    if let Sink::Slots { force, torque_i, torque_j } = &mut sink {
+        *force = &mut std::mem::take(force)[..m];
+        if rotation {
+            *torque_i = &mut std::mem::take(torque_i)[..m];
+            *torque_j = &mut std::mem::take(torque_j)[..m];
+        }
+    }
     // Every per-particle array has the particles' length: one test of `i` and `j` serves all.
     let np = c.pos.len();
     let (pos, radius, inv_mass, vc, vh) = (&c.pos[..np], &c.radius[..np], &c.inv_mass[..np], &c.vc[..np], &c.vh[..np]);
@@ -749,28 +756,41 @@ pub(crate) fn gather_slots(
     torque: &mut [DVec3],
     rotation: bool,
 ) {
-    let (active, slot_f, slot_ti, slot_tj) = (&list.active, &list.slot_force, &list.slot_torque_i, &list.slot_torque_j);
+    // Per-entry arrays of one known length, so that one test of an entry index serves all.
+    let m = list.active.len();
+    let active = &list.active[..m];
+    let slot_f = &list.slot_force[..m];
+    let (slot_ti, slot_tj) =
+        if rotation { (&list.slot_torque_i[..m], &list.slot_torque_j[..m]) } else { (&[][..], &[][..]) };
     let (row_start, col_start, col_idx) = (&list.row_start, &list.col_start, &list.col_idx);
     force.par_chunks_mut(PARTICLE_CHUNK).zip(torque.par_chunks_mut(PARTICLE_CHUNK)).enumerate().for_each(
         |(ci, (fs, ts))| {
-            for (e, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
-                let o = ci * PARTICLE_CHUNK + e;
-                for &k in &col_idx[col_start[o] as usize..col_start[o + 1] as usize] {
+            let first = ci * PARTICLE_CHUNK;
+            let rows = &row_start[first..first + fs.len() + 1];
+            let cols = &col_start[first..first + fs.len() + 1];
+            for (e, f) in fs.iter_mut().enumerate() {
+                let mut t = if rotation { ts[e] } else { DVec3::ZERO };
+                for &k in &col_idx[cols[e] as usize..cols[e + 1] as usize] {
                     let k = k as usize;
+                    assert!(k < m, "column index out of the list");
                     if active[k] {
                         *f -= slot_f[k];
                         if rotation {
-                            *t += slot_tj[k];
+                            t += slot_tj[k];
                         }
                     }
                 }
-                for k in row_start[o] as usize..row_start[o + 1] as usize {
-                    if active[k] {
-                        *f += slot_f[k];
+                let (rs, re) = (rows[e] as usize, rows[e + 1] as usize);
+                for (k, (&on, &sf)) in active[rs..re].iter().zip(&slot_f[rs..re]).enumerate() {
+                    if on {
+                        *f += sf;
                         if rotation {
-                            *t += slot_ti[k];
+                            t += slot_ti[rs + k];
                         }
                     }
+                }
+                if rotation {
+                    ts[e] = t;
                 }
             }
         },
