@@ -1059,6 +1059,13 @@ impl SpeciesTable {
     }
 
     /// The law every pair shares, if they all share one.
+    /// A pair law of the composition every pair shares (the same parts, parameters possibly
+    /// per pair), if they all share one.
+    pub fn uniform_shape(&self) -> Option<&PairLaw> {
+        let first = self.pairs.first()?;
+        self.pairs.iter().all(|p| p.same_shape(first)).then_some(first)
+    }
+
     pub fn uniform_law(&self) -> Option<&PairLaw> {
         let first = self.pairs.first()?;
         self.pairs.iter().all(|p| p == first).then_some(first)

@@ -7,16 +7,17 @@ impl Simulation {
     /// `"linear + sliding friction (vectorised, avx2 x4)"` (`[reference]` when the scalar path
     /// is forced).
     pub fn kernel_name(&self) -> String {
-        let laws = match self.species().uniform_law() {
-            Some(l) => l.description(),
-            None => "mixed laws".to_string(),
+        let (laws, per_pair) = match (self.species().uniform_law(), self.species().uniform_shape()) {
+            (Some(l), _) => (l.description(), ""),
+            (None, Some(l)) => (l.description(), ", parameters per pair"),
+            (None, None) => ("mixed laws".to_string(), ""),
         };
         let level = self.simd_level();
         if level.lanes() == 1 {
             let tag = if self.reference_kernels { " [reference]" } else { "" };
-            format!("{laws} (scalar){tag}")
+            format!("{laws} (scalar{per_pair}){tag}")
         } else {
-            format!("{laws} (vectorised, {})", level.name())
+            format!("{laws} (vectorised, {}{per_pair})", level.name())
         }
     }
 

@@ -1,7 +1,8 @@
 //! 2D scenes (`set_dimension(Dimension::Two)`): what the planar integration path requires of
 //! a scene. The drift pass and the after-force kick of a 2D scene integrate x and y and the
-//! spin about z only (`integrate.rs`), and the blocked pair kernels skip the z lanes
-//! (`block.rs`); a z component they would leave untouched must therefore be zero.
+//! spin about z only (`integrate.rs`); the pair kernel is the 3D one, whose z terms stay zero
+//! on a planar scene. A z component the planar passes would leave untouched must therefore
+//! be zero.
 
 use glam::DVec3;
 
