@@ -418,7 +418,15 @@ pub fn cg(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
 
 fn cg_on_one_thread(cells: usize, steps: u64, in_run_only: bool) -> anyhow::Result<()> {
     use mercury::cg::{CgSettings, Coarse, Grid, KernelKind, Snapshot};
-    let o = FccOptions { cells, rho: 1.5027, steps, threads: 1, frictionless: false, reference_kernels: false, law: FccLaw::Linear };
+    let o = FccOptions {
+        cells,
+        rho: 1.5027,
+        steps,
+        threads: 1,
+        frictionless: false,
+        reference_kernels: false,
+        law: FccLaw::Linear,
+    };
     let mut sim = fcc_scene(&o)?;
     sim.set_time_max(1.5 * sim.time_step())?;
     sim.solve(&mut NoHooks, &mut NoOutput)?;

@@ -23,9 +23,7 @@ fn scene_with(friction: bool) -> Simulation {
     sim.set_overlap_limit(f64::INFINITY).unwrap();
     let species = Species::linear(1.0, 1e4, 2.0).unwrap();
     let species = if friction {
-        species
-            .with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
-            .unwrap()
+        species.with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 }).unwrap()
     } else {
         species
     };
@@ -118,7 +116,10 @@ fn results_do_not_depend_on_the_skin() {
 fn law_scene(law: usize, mixed: bool) -> Simulation {
     let density = 1.0;
     let base = match law {
-        0 => Species::linear(density, 1e4, 2.0).unwrap().with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 }).unwrap(),
+        0 => Species::linear(density, 1e4, 2.0)
+            .unwrap()
+            .with_sliding_friction(Friction { stiffness: 3e3, dissipation: 1.0, coefficient: 0.4 })
+            .unwrap(),
         1 => Species::hertz_mindlin(density, 1e6, 0.3, 0.6, 0.4)
             .unwrap()
             .with_rolling_friction(Friction { stiffness: 2e3, dissipation: 0.5, coefficient: 0.1 })
@@ -138,7 +139,10 @@ fn law_scene(law: usize, mixed: bool) -> Simulation {
             .unwrap()
             .with_reversible_adhesion(Adhesion { max_force: 5.0, stiffness: 1e4 })
             .unwrap(),
-        _ => Species::linear(density, 1e4, 2.0).unwrap().with_jkr_adhesion(Jkr { surface_energy: 5.0, reach: 5e-4 }).unwrap(),
+        _ => Species::linear(density, 1e4, 2.0)
+            .unwrap()
+            .with_jkr_adhesion(Jkr { surface_energy: 5.0, reach: 5e-4 })
+            .unwrap(),
     };
     // A second species of the same kind with another density: lanes gather two laws.
     let mut second = base.clone();
