@@ -54,6 +54,8 @@ impl Throttle {
 pub(crate) struct Progress<'a> {
     inner: &'a mut dyn Output,
     bar: ProgressBar,
+    /// `bar.is_hidden()` when the run started (it takes a lock: asked once, not every step).
+    hidden: bool,
     t_start: f64,
     t_end: f64,
     started: Instant,
@@ -77,6 +79,7 @@ impl<'a> Progress<'a> {
         let now = Instant::now();
         Self {
             inner,
+            hidden: bar.is_hidden(),
             bar,
             t_start: sim.time(),
             t_end: sim.time_max(),
@@ -112,7 +115,7 @@ impl Output for Progress<'_> {
     }
     fn write(&mut self, sim: &Simulation, event: OutputEvent) -> Result<(), BoxError> {
         self.inner.write(sim, event)?;
-        if self.bar.is_hidden() {
+        if self.hidden {
             return Ok(());
         }
         let n = sim.steps();

@@ -5,7 +5,7 @@
 //! lower index first), then its wall contacts in wall order.
 
 use glam::DVec3;
-use mercury_contact::{ContactHistory, ContactInput, LawFeatures};
+use mercury_contact::{ContactHistory, ContactInput, HistoryLayout, LawFeatures};
 use rayon::prelude::*;
 
 use crate::Simulation;
@@ -29,6 +29,14 @@ pub(crate) fn normal_and_distance(d: DVec3, dist2: f64) -> (DVec3, f64) {
 #[inline(always)]
 pub(crate) fn effective_radius(a: f64, b: f64) -> f64 {
     a * b / (a + b)
+}
+
+/// The species table's summary the force pass reads every step ([`Simulation::law_summary`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LawSummary {
+    pub features: LawFeatures,
+    pub layout: HistoryLayout,
+    pub max_range: f64,
 }
 
 /// What the kernels need to know about the scene, computed once per force computation.
@@ -60,7 +68,18 @@ impl Simulation {
         }
     }
 
-    fn kernel_settings(&self, vmax: f64) -> KernelSettings {
+    /// What the force pass needs from the species table, computed once and kept until the
+    /// table changes ([`Simulation::species_mut`], [`Simulation::add_species`] clear it):
+    /// three passes over every pair law per step were 7 % of a one-particle step.
+    fn law_summary(&mut self) -> LawSummary {
+        *self.law_summary.get_or_insert_with(|| LawSummary {
+            features: self.species.features(),
+            layout: self.species.history_layout(),
+            max_range: self.species.max_range(),
+        })
+    }
+
+    fn kernel_settings(&self, vmax: f64, laws: &LawSummary) -> KernelSettings {
         let window = self.integrator == Integrator::VelocityVerlet;
         // The wall's material velocity is affine in position: over the (padded) domain box its
         // largest magnitude is at a corner. Particles outside the box see a looser bound only
@@ -83,11 +102,11 @@ impl Simulation {
         // |v_n| dt / 2 <= (|v_i| + |v_j|) dt / 2 <= max(vmax, wall speed) dt.
         let window_reach = if window { vmax.max(wall_vmax) * self.dt.abs() } else { 0.0 };
         KernelSettings {
-            features: self.species.features(),
+            features: laws.features,
             rotation: self.rotation_active,
             window,
             dt: self.dt,
-            reach: window_reach + self.species.max_range(),
+            reach: window_reach + laws.max_range,
         }
     }
 
@@ -143,8 +162,9 @@ impl Simulation {
                 p.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
             }
         }
-        let ks = self.kernel_settings(prepared.vmax);
-        self.ensure_neighbor_list(ks.reach, ks.features, prepared.max_displacement);
+        let laws = self.law_summary();
+        let ks = self.kernel_settings(prepared.vmax, &laws);
+        self.ensure_neighbor_list(ks.reach, ks.features, laws.layout, prepared.max_displacement);
         self.pair_forces(&ks);
         self.wall_contact_forces(&ks);
         self.forces_valid = true;
@@ -153,8 +173,13 @@ impl Simulation {
     /// Rebuilds the neighbour list when it might miss a contact: a pair outside the list
     /// was at least `margin` beyond touching at the last build and has closed in by at most
     /// twice the largest displacement since.
-    pub(crate) fn ensure_neighbor_list(&mut self, reach: f64, features: LawFeatures, max_displacement: f64) {
-        let parts = self.species.history_layout();
+    pub(crate) fn ensure_neighbor_list(
+        &mut self,
+        reach: f64,
+        features: LawFeatures,
+        parts: HistoryLayout,
+        max_displacement: f64,
+    ) {
         if self.list.valid && self.list.history.layout != parts {
             // The laws changed (e.g. a hook switched friction on): the stored history parts
             // differ, so rebuild, carrying every contact over.
@@ -192,6 +217,12 @@ impl Simulation {
 
     /// The particle-particle pass (one kernel for every law, see [`crate::pairs`]).
     fn pair_forces(&mut self, ks: &KernelSettings) {
+        if self.list.i.is_empty() {
+            // No pair within reach (one particle, a dilute gas between rebuilds): the kernel
+            // would only set up its context and block buffer (63 % of the free fall's
+            // instructions per step, measured with callgrind) to visit no entry.
+            return;
+        }
         let level = self.simd_level();
         let p = &mut self.particles;
         let ctx = PairCtx {
@@ -219,14 +250,16 @@ impl Simulation {
         for wf in &mut self.wall_force {
             *wf = DVec3::ZERO;
         }
-        let old = std::mem::take(&mut self.wall_states);
+        let mut old = std::mem::take(&mut self.wall_states);
         if self.walls.is_empty() {
             return;
         }
         let p = &mut self.particles;
         let vc = &self.contact_velocity;
         let wc = &self.contact_angular_velocity;
-        let mut states = Vec::with_capacity(old.len());
+        // Last step's buffer is reused: no allocation per step while a contact lasts.
+        let mut states = std::mem::take(&mut self.wall_states_spare);
+        states.clear();
         let mut cursor = 0;
         // Coincident contacts (two walls, one surface) count once: crate::coincident.
         let seen = &mut self.seen_wall_contacts;
@@ -302,6 +335,8 @@ impl Simulation {
             }
         }
         self.wall_states = states;
+        old.clear();
+        self.wall_states_spare = old;
         if self.seen_wall_contacts.found_any() {
             self.note_coincident_walls();
         }

@@ -194,6 +194,8 @@ struct DriftCtx<'a> {
     /// Kick time: `dt / 2` (velocity Verlet) or `dt` (symplectic Euler).
     kick: f64,
     rotation: bool,
+    /// Turn the orientations (rotation integrated and [`Simulation::orientation_tracking`]).
+    orientation: bool,
     predicted: bool,
     periodicity: &'a Periodicity,
 }
@@ -260,7 +262,7 @@ fn drift_chunk(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             let spin = ch.torque[e] * (ii * half);
             let w = ch.angular_velocity[e] + spin;
             ch.angular_velocity[e] = w;
-            if w != DVec3::ZERO {
+            if c.orientation && w != DVec3::ZERO {
                 ch.orientation[e] = renormalize(rotation(w * c.dt) * ch.orientation[e]);
             }
             ch.contact_angular_velocity[e] = if c.predicted { w + spin } else { w };
@@ -333,7 +335,7 @@ fn drift_chunk_planar(c: &DriftCtx, ch: DriftChunk) -> DriftOut {
             let w0 = ch.angular_velocity[e];
             let wz = w0.z + spin;
             ch.angular_velocity[e].z = wz;
-            if wz != 0.0 {
+            if c.orientation && wz != 0.0 {
                 ch.orientation[e] = renormalize(rotate_about_z(wz * dt, ch.orientation[e]));
             }
             ch.contact_angular_velocity[e] = DVec3::new(w0.x, w0.y, if c.predicted { wz + spin } else { wz });
@@ -379,36 +381,13 @@ impl Simulation {
             dt,
             kick: if self.integrator == Integrator::SymplecticEuler { dt } else { 0.5 * dt },
             rotation,
+            orientation: rotation && self.orientation_tracking,
             predicted: self.integrator == Integrator::VelocityVerlet,
             periodicity: &self.periodicity,
         };
         let chunk = if parallel(n) { PARTICLE_CHUNK } else { n.max(1) };
         let n_chunks = n.div_ceil(chunk);
         let cw: &mut [DVec3] = &mut self.contact_angular_velocity;
-        let chunks: Vec<DriftChunk> = split_pieces(&mut p.position, n_chunks, chunk)
-            .into_iter()
-            .zip(split_pieces(&mut p.velocity, n_chunks, chunk))
-            .zip(split_chunks(&p.force, n_chunks, chunk))
-            .zip(split_pieces(&mut p.orientation, n_chunks, chunk))
-            .zip(split_pieces(&mut p.angular_velocity, n_chunks, chunk))
-            .zip(split_chunks(&p.torque, n_chunks, chunk))
-            .zip(split_pieces(&mut self.contact_velocity, n_chunks, chunk))
-            .zip(split_pieces(cw, n_chunks, chunk))
-            .enumerate()
-            .map(|(c, (((((((position, velocity), force), orientation), angular_velocity), torque), cv), cw))| {
-                DriftChunk {
-                    start: c * chunk,
-                    position,
-                    velocity,
-                    force,
-                    orientation,
-                    angular_velocity,
-                    torque,
-                    contact_velocity: cv,
-                    contact_angular_velocity: cw,
-                }
-            })
-            .collect();
         // The dimension is hoisted out of the loops: each pass is its own monomorphic loop,
         // compiled with AVX2 where the CPU has it.
         let planar = self.system_dim == Dimension::Two;
@@ -418,15 +397,54 @@ impl Simulation {
                 || if planar { drift_chunk_planar(ctx, ch) } else { drift_chunk(ctx, ch) },
             )
         };
-        let outs: Vec<DriftOut> = if n_chunks > 1 {
-            chunks.into_par_iter().map(|ch| pass(&ctx, ch)).collect()
+        let (one, many): (Option<DriftOut>, Vec<DriftOut>) = if n_chunks == 1 {
+            // One task (a small system or one thread): the whole arrays, without the piece
+            // and result vectors (an allocation each per step, which cost a one-particle scene
+            // 20 % of its instructions per step, measured with callgrind).
+            let whole = DriftChunk {
+                start: 0,
+                position: &mut p.position,
+                velocity: &mut p.velocity,
+                force: &p.force,
+                orientation: &mut p.orientation,
+                angular_velocity: &mut p.angular_velocity,
+                torque: &p.torque,
+                contact_velocity: &mut self.contact_velocity,
+                contact_angular_velocity: cw,
+            };
+            (Some(pass(&ctx, whole)), Vec::new())
         } else {
-            chunks.into_iter().map(|ch| pass(&ctx, ch)).collect()
+            let chunks: Vec<DriftChunk> = split_pieces(&mut p.position, n_chunks, chunk)
+                .into_iter()
+                .zip(split_pieces(&mut p.velocity, n_chunks, chunk))
+                .zip(split_chunks(&p.force, n_chunks, chunk))
+                .zip(split_pieces(&mut p.orientation, n_chunks, chunk))
+                .zip(split_pieces(&mut p.angular_velocity, n_chunks, chunk))
+                .zip(split_chunks(&p.torque, n_chunks, chunk))
+                .zip(split_pieces(&mut self.contact_velocity, n_chunks, chunk))
+                .zip(split_pieces(cw, n_chunks, chunk))
+                .enumerate()
+                .map(|(c, (((((((position, velocity), force), orientation), angular_velocity), torque), cv), cw))| {
+                    DriftChunk {
+                        start: c * chunk,
+                        position,
+                        velocity,
+                        force,
+                        orientation,
+                        angular_velocity,
+                        torque,
+                        contact_velocity: cv,
+                        contact_angular_velocity: cw,
+                    }
+                })
+                .collect();
+            (None, chunks.into_par_iter().map(|ch| pass(&ctx, ch)).collect())
         };
+        let outs = one.iter().chain(many.iter());
         let (mut max_disp2, mut vmax2) = (0.0f64, 0.0f64);
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         let mut non_finite = None;
-        for o in &outs {
+        for o in outs.clone() {
             max_disp2 = max_disp2.max(o.max_disp2);
             vmax2 = vmax2.max(o.vmax2);
             lo = lo.min(o.lo);
@@ -435,7 +453,7 @@ impl Simulation {
         }
         self.drift_extent = Some((lo, hi));
         for o in outs {
-            for (i, w) in o.wrapped {
+            for &(i, w) in &o.wrapped {
                 let shift = self.periodicity.shift(encode_image(w));
                 self.list.on_wrap(i, w, shift);
             }

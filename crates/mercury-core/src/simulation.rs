@@ -95,6 +95,8 @@ pub struct Simulation {
     pub(crate) list_builds: u64,
     pub(crate) skin: Option<f64>,
     pub(crate) wall_states: Vec<WallState>,
+    /// The wall-contact pass's other buffer (empty; swapped with `wall_states` each step).
+    pub(crate) wall_states_spare: Vec<WallState>,
     pub(crate) pending_contacts: Vec<CarriedContact>,
     pub(crate) broad_phase: Box<dyn BroadPhase>,
     /// `Some(class)` while the broad phase is chosen automatically: the class
@@ -119,6 +121,10 @@ pub struct Simulation {
     pub(crate) stability_check: bool,
     /// Integrate rotation and use the general pair kernel whatever the laws need.
     pub(crate) full_model: bool,
+    /// Turn the orientations with the angular velocities ([`Self::set_orientation_tracking`]).
+    pub(crate) orientation_tracking: bool,
+    /// The species table's summary for the force pass; `None` after a change of the table.
+    pub(crate) law_summary: Option<crate::forces::LawSummary>,
     /// What the last `solve` reported when it started (time step, warnings, model).
     pub(crate) run_notes: Vec<String>,
     /// A particle moving farther than this in one step is a blow-up (the smallest radius).
@@ -188,6 +194,7 @@ impl Simulation {
             list_builds: 0,
             skin: None,
             wall_states: Vec::new(),
+            wall_states_spare: Vec::new(),
             pending_contacts: Vec::new(),
             broad_phase: Box::new(BruteForce),
             broad_phase_auto: Some((true, false)),
@@ -204,6 +211,8 @@ impl Simulation {
             dt_auto: false,
             stability_check: true,
             full_model: false,
+            orientation_tracking: true,
+            law_summary: None,
             run_notes: Vec::new(),
             blow_up_travel: f64::INFINITY,
             overlap_limit: crate::solve::OVERLAP_LIMIT,
@@ -331,6 +340,23 @@ impl Simulation {
         self.full_model = on;
         self.rotation_dirty = true;
         self.prepared = None;
+    }
+
+    /// Switches the orientation update off (`false`) or on (the default): no law of mercury
+    /// depends on a particle's orientation, only files and observers read it, so a run that
+    /// writes none (a benchmark, like LAMMPS' `fix nve/sphere`, which keeps no orientation)
+    /// can skip the quaternion update of every spinning particle. The angular velocities are
+    /// integrated as before; the orientations keep the values they had. `solve` refuses to
+    /// run with tracking off and an output sink that writes orientations
+    /// ([`crate::Output::writes_orientation`]: restart, `.data`, ParaView and trajectory
+    /// files); hooks that read orientations must leave it on.
+    pub fn set_orientation_tracking(&mut self, on: bool) {
+        self.orientation_tracking = on;
+    }
+
+    /// Whether orientations are updated ([`Self::set_orientation_tracking`]).
+    pub fn orientation_tracking(&self) -> bool {
+        self.orientation_tracking
     }
 
     /// Whether `solve` refuses a time step above the integrator's stability limit for the
@@ -568,6 +594,7 @@ impl Simulation {
 
     /// Adds a species; returns its index.
     pub fn add_species(&mut self, s: Species) -> usize {
+        self.law_summary = None;
         let i = self.species.add(s);
         self.compute_all_masses();
         i
@@ -580,6 +607,8 @@ impl Simulation {
 
     /// Mutable species table. Call [`Self::compute_all_masses`] after changing densities.
     pub fn species_mut(&mut self) -> &mut SpeciesTable {
+        // The caller may change any law: the force pass summarises the table again.
+        self.law_summary = None;
         &mut self.species
     }
 

@@ -133,6 +133,14 @@ pub trait Output {
         let _ = (sim, event);
         false
     }
+
+    /// Whether this sink may write particle orientations (the default: yes). `solve`
+    /// refuses a run whose orientations are not updated
+    /// ([`Simulation::set_orientation_tracking`]) with a sink that says yes. A sink that
+    /// wraps others must forward this.
+    fn writes_orientation(&self) -> bool {
+        true
+    }
 }
 
 /// An output sink that writes nothing.
@@ -141,6 +149,9 @@ pub struct NoOutput;
 impl Output for NoOutput {
     fn write(&mut self, _: &Simulation, _: OutputEvent) -> Result<(), BoxError> {
         Ok(())
+    }
+    fn writes_orientation(&self) -> bool {
+        false
     }
 }
 
@@ -156,6 +167,9 @@ impl Output for Outputs<'_> {
     }
     fn wants_hook_state(&self, sim: &Simulation, event: OutputEvent) -> bool {
         self.0.iter().any(|o| o.wants_hook_state(sim, event))
+    }
+    fn writes_orientation(&self) -> bool {
+        self.0.iter().any(|o| o.writes_orientation())
     }
 }
 
@@ -188,6 +202,14 @@ impl Simulation {
     ///    `t += dt`;
     /// 3. final output, `actions_after_solve`.
     pub fn solve(&mut self, hooks: &mut dyn Hooks, output: &mut dyn Output) -> Result<RunSummary, SolveError> {
+        if !self.orientation_tracking && output.writes_orientation() {
+            return Err(CoreError::Incomplete(
+                "orientation tracking is off (set_orientation_tracking(false)) but the output writes orientations \
+                 (restart, .data, ParaView or trajectory files): switch it on, or write no such file"
+                    .into(),
+            )
+            .into());
+        }
         self.check_before_run(hooks)?;
         let start = std::time::Instant::now();
         let first_step = self.nsteps;

@@ -467,7 +467,14 @@ impl Wall {
 
     /// Advances the wall's clock by `dt` and moves it accordingly. A `Free` wall moves by
     /// `velocity * dt` exactly.
+    #[inline]
     pub fn advance(&mut self, dt: f64) {
+        if self.velocity == DVec3::ZERO && self.angular_velocity == DVec3::ZERO && self.motion == WallMotion::Free {
+            // A wall at rest (most walls, every step; inlined): only its clock moves, as in
+            // `move_to`, which would compute a zero shift and no turn.
+            self.time += dt;
+            return;
+        }
         self.move_to(self.time + dt, dt);
     }
 
