@@ -464,9 +464,10 @@ impl Output for FileOutput {
     }
 }
 
-/// Writes `bytes` to `path` via a temporary file in the same folder and a rename, so `path`
-/// is either the old complete file or the new complete file, never a partial one (if the
-/// process dies; the data is not forced to disk against power loss).
+/// Writes `bytes` to `path` via a temporary file in the same folder that then takes the old
+/// file's place in one atomic step, so `path` is either the old complete file or the new
+/// complete file, never a partial one (if the process dies; the data is not forced to disk
+/// against power loss). See `replace_with` for the step.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
@@ -483,10 +484,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         let _ = std::fs::remove_file(&tmp);
         return Err(IoError::os("cannot write", &tmp, e));
     }
-    std::fs::rename(&tmp, path).map_err(|e| {
+    replace_with(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         IoError::os("cannot rename temporary file onto", path, e)
     })
+}
+
+/// Puts the complete file `tmp` in the place of `path`, atomically (a process that dies at
+/// any point leaves `path` either old or new). On Linux the two names are exchanged
+/// (`renameat2(RENAME_EXCHANGE)`) and the old file, now at `tmp`, is removed: a plain
+/// rename over an existing file makes ext4 (`auto_da_alloc`) write the new file's data out
+/// before the rename returns (0.7-1.7 ms per call here against 0.08 ms for the exchange:
+/// most of the wall time of a small scene writing a restart every 500 steps). The ordering
+/// against power loss that this write-out gave on ext4 was never promised
+/// ([`write_atomic`]). Where the exchange is not available (another OS, a file system
+/// without it, no old file) this is a plain rename.
+pub(crate) fn replace_with(tmp: &Path, path: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::fs::{CWD, RenameFlags, renameat_with};
+        // Only over a regular file: exchanging with a directory would move it to `tmp`
+        // where a rename fails, and a symbolic link is replaced itself either way.
+        let over_file = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file());
+        if over_file && renameat_with(CWD, tmp, CWD, path, RenameFlags::EXCHANGE).is_ok() {
+            // `path` is the new file; `tmp` holds the old one. Left behind if this fails
+            // (a complete earlier file, harmless, replaced by the next write).
+            let _ = std::fs::remove_file(tmp);
+            return Ok(());
+        }
+    }
+    std::fs::rename(tmp, path)
 }
 
 /// Opens `path` for writing: truncated, or for a restarted run (`append`) appended to, the file
