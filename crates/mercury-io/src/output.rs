@@ -539,3 +539,42 @@ pub(crate) fn open_resumable(path: &Path, append: bool, resume_len: Option<u64>)
     }
     Ok((file, len))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fresh(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("mercury-atomic-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn write_atomic_replaces_the_old_file_and_leaves_no_temporary() {
+        let dir = fresh("replace");
+        let path = dir.join("run.restart");
+        // No old file (a plain rename), then twice over one (the exchange on Linux).
+        for text in ["first", "second, longer than the first", "third"] {
+            write_atomic(&path, text.as_bytes()).unwrap();
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+            let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+            assert_eq!(names, [std::ffi::OsString::from("run.restart")], "only the file, no temporary");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn write_atomic_never_replaces_a_directory() {
+        let dir = fresh("directory");
+        let path = dir.join("run.restart");
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("inside"), b"kept").unwrap();
+        let err = write_atomic(&path, b"text").unwrap_err();
+        assert!(err.to_string().contains("run.restart"), "{err}");
+        assert_eq!(std::fs::read_to_string(path.join("inside")).unwrap(), "kept");
+        assert!(!dir.join("run.restart.tmp").exists(), "temporary file removed");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
