@@ -1058,7 +1058,6 @@ impl SpeciesTable {
         self.pairs.iter().fold(HistoryLayout::default(), |h, p| h.union(p.history_layout()))
     }
 
-    /// The law every pair shares, if they all share one.
     /// A pair law of the composition every pair shares (the same parts, parameters possibly
     /// per pair), if they all share one.
     pub fn uniform_shape(&self) -> Option<&PairLaw> {
@@ -1066,6 +1065,7 @@ impl SpeciesTable {
         self.pairs.iter().all(|p| p.same_shape(first)).then_some(first)
     }
 
+    /// The law every pair shares, if they all share one.
     pub fn uniform_law(&self) -> Option<&PairLaw> {
         let first = self.pairs.first()?;
         self.pairs.iter().all(|p| p == first).then_some(first)

@@ -227,6 +227,11 @@ impl Block {
     }
 }
 
+thread_local! {
+    /// The kernel's block, reused by the thread's next run.
+    static SPARE_BLOCK: std::cell::RefCell<Option<Box<Block>>> = const { std::cell::RefCell::new(None) };
+}
+
 /// Lanes `k..k + R::LANES` of `a` (one vector load).
 #[inline(always)]
 fn load<R: Real>(a: &[f64; BLOCK], k: usize) -> R {
@@ -657,7 +662,9 @@ pub(crate) fn run<R: Real, S: Shape>(c: &PairCtx, lists: (&[u32], &[u32], &[u8])
         max_overlap: part(max_overlap, parts.max_overlap, m),
         bonded: part(bonded, parts.bonded, m),
     };
-    let mut b = Block::new();
+    // The block is kept per thread between runs (a fresh one is 15 KB to allocate and zero
+    // per run); every lane the stages read is written first in each run.
+    let mut b = SPARE_BLOCK.with_borrow_mut(Option::take).unwrap_or_else(Block::new);
     let mut n = 0;
     // The first particle of the current row (rows are sorted by it): its values are loaded
     // once per row.
@@ -747,6 +754,7 @@ pub(crate) fn run<R: Real, S: Shape>(c: &PairCtx, lists: (&[u32], &[u32], &[u8])
             torque[row.0] = row.2;
         }
     }
+    SPARE_BLOCK.with_borrow_mut(|s| *s = Some(b));
 }
 
 /// Sums every particle's slots in the serial order (see the module docs).
