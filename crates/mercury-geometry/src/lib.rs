@@ -13,7 +13,9 @@
 //!   `FiniteWall` and MercuryDPM's `IntersectionOfWalls`), with prisms from a list of points;
 //!   contacts with faces, edges and vertices are exact;
 //! - [`AxisymmetricIntersectionOfWalls`]: a convex [`Profile`] in the (r, z) plane revolved
-//!   about an axis (the seed's `FiniteAxisSymmetricWall`): cylinders, cones, funnels, necks.
+//!   about an axis (the seed's `FiniteAxisSymmetricWall`): cylinders, cones, funnels, necks;
+//! - [`TriangleMesh`]: triangles from CAD files (STL, OBJ), one- or two-sided, with one contact
+//!   per distinct closest point (faces, edges, vertices; no double contacts on seams).
 //!
 //! Walls move by prescription ([`WallMotion`]: free with a velocity, linear, oscillating; a
 //! constant angular velocity; an activity window), see [`Wall`]. [`Wall::surface_polygons`]
@@ -26,6 +28,7 @@
 mod axisymmetric;
 mod clip;
 mod error;
+mod mesh;
 mod motion;
 mod plane;
 mod polyhedron;
@@ -34,6 +37,7 @@ mod wall;
 pub use axisymmetric::{AxisymmetricIntersectionOfWalls, HalfPlane, Profile, RING_FACETS};
 pub use error::GeometryError;
 pub use glam::{DMat3, DQuat, DVec2, DVec3};
+pub use mesh::{MESH_COINCIDENCE, MeshScratch, TriangleMesh};
 pub use motion::WallMotion;
 pub use plane::InfiniteWall;
 pub use polyhedron::IntersectionOfWalls;

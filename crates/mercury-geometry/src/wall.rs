@@ -3,6 +3,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::axisymmetric::AxisymmetricIntersectionOfWalls;
+use crate::mesh::{MeshScratch, TriangleMesh};
 use crate::error::{GeometryError, check_finite, check_finite3};
 use crate::motion::WallMotion;
 use crate::plane::InfiniteWall;
@@ -30,6 +31,15 @@ pub enum WallShape {
     Intersection(IntersectionOfWalls),
     /// A convex profile revolved about an axis (cylinders, cones, funnels, necks).
     Axisymmetric(AxisymmetricIntersectionOfWalls),
+    /// A triangle mesh (STL / OBJ geometry): one wall whose triangles are one group, so a
+    /// particle gets one contact per distinct closest point, not one per triangle.
+    Mesh(TriangleMesh),
+}
+
+impl From<TriangleMesh> for WallShape {
+    fn from(w: TriangleMesh) -> Self {
+        Self::Mesh(w)
+    }
 }
 
 impl From<InfiniteWall> for WallShape {
@@ -58,6 +68,7 @@ impl WallShape {
             Self::Infinite(_) => "InfiniteWall",
             Self::Intersection(_) => "IntersectionOfWalls",
             Self::Axisymmetric(_) => "AxisymmetricIntersectionOfWalls",
+            Self::Mesh(_) => "TriangleMeshWall",
         }
     }
 
@@ -127,13 +138,23 @@ impl WallShape {
                 };
                 format!("revolved about {} through {}: {profile}{corners}", v(w.axis()), v(w.origin()))
             }
+            Self::Mesh(m) => {
+                let (lo, hi) = m.bounds();
+                format!(
+                    "triangle mesh of {} ({}), corners within {} .. {}",
+                    count(m.triangles().len(), "triangle"),
+                    if m.two_sided() { "two-sided" } else { "one-sided: particles on the side of the facet normals" },
+                    v(lo),
+                    v(hi)
+                )
+            }
         }
     }
 
     /// Checks that the shape has a surface (an intersection of walls needs at least one plane).
     pub fn validate(&self) -> Result<(), GeometryError> {
         match self {
-            Self::Infinite(_) | Self::Axisymmetric(_) => Ok(()),
+            Self::Infinite(_) | Self::Axisymmetric(_) | Self::Mesh(_) => Ok(()),
             Self::Intersection(w) => {
                 if w.planes().is_empty() {
                     Err(GeometryError::invalid("planes", "an intersection of walls needs at least one plane"))
@@ -152,6 +173,7 @@ impl WallShape {
             Self::Infinite(w) => w.contact(point, cutoff),
             Self::Intersection(w) => w.contact(point, cutoff),
             Self::Axisymmetric(w) => w.contact(point, cutoff),
+            Self::Mesh(w) => w.contact(point, cutoff),
         }
     }
 
@@ -166,6 +188,7 @@ impl WallShape {
             Self::Infinite(w) => w.translate(displacement),
             Self::Intersection(w) => w.translate(displacement),
             Self::Axisymmetric(w) => w.translate(displacement),
+            Self::Mesh(w) => w.translate(displacement),
         }
     }
 
@@ -175,6 +198,7 @@ impl WallShape {
             Self::Infinite(w) => w.rotate(rotation, pivot),
             Self::Intersection(w) => w.rotate(rotation, pivot),
             Self::Axisymmetric(w) => w.rotate(rotation, pivot),
+            Self::Mesh(w) => w.rotate(rotation, pivot),
         }
     }
 
@@ -184,6 +208,7 @@ impl WallShape {
             Self::Infinite(w) => w.surface_polygons(domain_min, domain_max),
             Self::Intersection(w) => w.surface_polygons(domain_min, domain_max),
             Self::Axisymmetric(w) => w.surface_polygons(domain_min, domain_max),
+            Self::Mesh(w) => w.surface_polygons(),
         }
     }
 }
@@ -415,6 +440,10 @@ impl Wall {
                         .map(|(i, h)| (format!("profile half-plane {i} axial normal component"), h.normal().y))
                 }
             }
+            WallShape::Mesh(m) => (0..m.triangles().len())
+                .map(|t| (t, m.world_normal(t).z))
+                .find(|&(_, z)| z != 0.0)
+                .map(|(t, z)| (format!("triangle {t} normal z"), z)),
         };
         let moving = match self.motion {
             WallMotion::Linear { velocity, .. } if velocity.z != 0.0 => Some(("motion velocity z", velocity.z)),
@@ -450,6 +479,24 @@ impl Wall {
             return None;
         }
         self.shape.contact(centre, radius + margin)
+    }
+
+    /// The mesh, when the wall is a triangle mesh.
+    #[inline]
+    pub fn mesh(&self) -> Option<&TriangleMesh> {
+        match &self.shape {
+            WallShape::Mesh(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// Every contact of the sphere with a triangle-mesh wall (see [`TriangleMesh::contacts`]),
+    /// into `scratch.contacts`: empty when the wall is inactive or not a mesh.
+    pub fn mesh_contacts_within(&self, centre: DVec3, radius: f64, margin: f64, scratch: &mut MeshScratch) {
+        match &self.shape {
+            WallShape::Mesh(m) if self.is_active() => m.contacts(centre, radius + margin, scratch),
+            _ => scratch.contacts.clear(),
+        }
     }
 
     /// Velocity of the wall's material at `point`: `velocity + angular_velocity x (point -
