@@ -100,8 +100,10 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
             (exceeds(rel(a, n), 1e-12) || exceeds(off, 1e-12 * pos.abs().max(1.0)))
                 .then(|| format!("wall {k}: plane n {a} . x = {} against n {n} . x = {pos}", a.dot(point)))
         };
-        if w.type_name != m.shape.name() || w.species != m.species as u64 {
-            bad.push(format!("wall {k}: {} species {} against {}", w.type_name, w.species, m.shape.name()));
+        // A mesh is an IntersectionOfWalls without planes for MercuryDPM (wall_io).
+        let expected_type = if m.mesh().is_some() { "IntersectionOfWalls" } else { m.shape.name() };
+        if w.type_name != expected_type || w.species != m.species as u64 {
+            bad.push(format!("wall {k}: {} species {} against {}", w.type_name, w.species, expected_type));
             continue;
         }
         match &m.shape {
@@ -128,6 +130,11 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
                 for ((pt, q), h) in w.planes.iter().zip(halves) {
                     let n = DVec3::new(h.normal().x, 0.0, h.normal().y);
                     bad.extend(plane(*pt, *q, n, h.position()));
+                }
+            }
+            WallShape::Mesh(_) => {
+                if !w.planes.is_empty() {
+                    bad.push(format!("wall {k}: a mesh written with {} planes, expected none", w.planes.len()));
                 }
             }
         }

@@ -78,6 +78,26 @@ impl SeenContacts {
     }
 }
 
+/// Of the stored states of one particle and one wall (`old`, in the order they were made), the
+/// one whose contact normal is closest to `normal` among those not yet `used` (a bit per state;
+/// a particle keeps at most 64 contacts with one wall). One state and one contact always match,
+/// so a particle crossing from one triangle of a mesh to the next, or over an edge, keeps its
+/// friction history; in a concave corner each contact keeps its own.
+#[inline]
+pub(crate) fn match_history(old: &[crate::neighbors::WallState], used: u64, normal: DVec3) -> Option<usize> {
+    match old.len() {
+        0 => None,
+        1 => (used & 1 == 0).then_some(0),
+        _ => old
+            .iter()
+            .enumerate()
+            .take(64)
+            .filter(|(k, _)| used & (1 << k) == 0)
+            .max_by(|a, b| a.1.normal.dot(normal).total_cmp(&b.1.normal.dot(normal)).then(b.0.cmp(&a.0)))
+            .map(|(k, _)| k),
+    }
+}
+
 impl crate::Simulation {
     /// Notes the first coincidence of each wall pair found by the pass (a warning the drivers
     /// print after the step, [`crate::Simulation::take_late_notes`]) and clears the list.

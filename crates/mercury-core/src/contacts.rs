@@ -38,6 +38,10 @@ pub struct WallContactRecord {
     pub tangential_force: DVec3,
     /// The contact's history.
     pub history: ContactHistory,
+    /// Unit normal from the particle into the wall at this contact: which contact it is when
+    /// a triangle mesh touches the particle at several points (a history follows the contact
+    /// whose normal is closest).
+    pub normal: DVec3,
 }
 
 /// Partner of a contact: another particle or a wall.

@@ -275,6 +275,9 @@ impl Simulation {
         for wf in &mut self.wall_force {
             *wf = DVec3::ZERO;
         }
+        for wt in &mut self.wall_torque {
+            *wt = DVec3::ZERO;
+        }
         let old = std::mem::take(&mut self.wall_states);
         if self.walls.is_empty() {
             return;
@@ -286,75 +289,99 @@ impl Simulation {
         let mut cursor = 0;
         // Coincident contacts (two walls, one surface) count once: crate::coincident.
         let seen = &mut self.seen_wall_contacts;
+        let scratch = &mut self.mesh_scratch;
         for i in 0..p.len() {
             if p.fixed[i] {
                 continue;
             }
             seen.clear();
             for (w, wall) in self.walls.iter().enumerate() {
-                let Some(c) = wall.contact_within(p.position[i], p.radius[i], ks.reach) else { continue };
-                if seen.coincides(w as u32, c.normal, c.distance, p.radius[i], i) {
-                    continue;
-                }
-                let overlap = p.radius[i] - c.distance;
-                let normal = -c.normal;
-                let a_i = p.radius[i] - 0.5 * overlap;
-                let contact_point = p.position[i] + c.normal * (p.radius[i] - 0.5 * overlap);
-                let wall_velocity = wall.velocity_at(contact_point);
-                let mut v_rel = vc[i] - wall_velocity;
-                // Half-step velocities advance the springs (see ContactInput::spring_velocity).
-                let mut v_spring = p.velocity[i] - wall_velocity;
-                let (w_rel, w_spring) = if ks.rotation {
-                    v_rel -= (wc[i] * a_i).cross(normal);
-                    v_spring -= (p.angular_velocity[i] * a_i).cross(normal);
-                    (wc[i], p.angular_velocity[i])
+                // A mesh may touch a particle at several points (a concave corner); any other
+                // wall at one.
+                let one;
+                let found: &[mercury_geometry::WallContact] = if wall.mesh().is_some() {
+                    wall.mesh_contacts_within(p.position[i], p.radius[i], ks.reach, scratch);
+                    &scratch.contacts
                 } else {
-                    (DVec3::ZERO, DVec3::ZERO)
-                };
-                let v_n = v_rel.dot(normal);
-                let input = ContactInput {
-                    overlap,
-                    normal,
-                    normal_velocity: v_n,
-                    tangential_velocity: v_rel - normal * v_n,
-                    angular_velocity: w_rel,
-                    spring_velocity: v_spring - normal * v_spring.dot(normal),
-                    spring_angular_velocity: w_spring,
-                    radius: p.radius[i],
-                    mass: 1.0 / p.inv_mass[i],
-                    dt: ks.dt,
-                    window: ks.window,
+                    one = wall.contact_within(p.position[i], p.radius[i], ks.reach);
+                    one.as_slice()
                 };
                 let key = (i as u32, w as u32);
                 while cursor < old.len() && (old[cursor].particle, old[cursor].wall) < key {
                     cursor += 1;
                 }
-                let mut hist = match old.get(cursor) {
-                    Some(s) if (s.particle, s.wall) == key => s.history,
-                    _ => ContactHistory::default(),
-                };
-                let law = self.species.pair(p.species[i] as usize, wall.species);
-                let out = law.compute(&input, &mut hist);
-                if out.normal_force == 0.0
-                    && out.tangential_force == DVec3::ZERO
-                    && out.torque == DVec3::ZERO
-                    && overlap <= 0.0
-                {
-                    continue;
+                let run = old[cursor..].iter().take_while(|s| (s.particle, s.wall) == key).count();
+                let mut used = 0u64;
+                for &c in found {
+                    if seen.coincides(w as u32, c.normal, c.distance, p.radius[i], i) {
+                        continue;
+                    }
+                    let overlap = p.radius[i] - c.distance;
+                    let normal = -c.normal;
+                    let a_i = p.radius[i] - 0.5 * overlap;
+                    let contact_point = p.position[i] + c.normal * (p.radius[i] - 0.5 * overlap);
+                    let wall_velocity = wall.velocity_at(contact_point);
+                    let mut v_rel = vc[i] - wall_velocity;
+                    // Half-step velocities advance the springs (see ContactInput::spring_velocity).
+                    let mut v_spring = p.velocity[i] - wall_velocity;
+                    let (w_rel, w_spring) = if ks.rotation {
+                        v_rel -= (wc[i] * a_i).cross(normal);
+                        v_spring -= (p.angular_velocity[i] * a_i).cross(normal);
+                        (wc[i], p.angular_velocity[i])
+                    } else {
+                        (DVec3::ZERO, DVec3::ZERO)
+                    };
+                    let v_n = v_rel.dot(normal);
+                    let input = ContactInput {
+                        overlap,
+                        normal,
+                        normal_velocity: v_n,
+                        tangential_velocity: v_rel - normal * v_n,
+                        angular_velocity: w_rel,
+                        spring_velocity: v_spring - normal * v_spring.dot(normal),
+                        spring_angular_velocity: w_spring,
+                        radius: p.radius[i],
+                        mass: 1.0 / p.inv_mass[i],
+                        dt: ks.dt,
+                        window: ks.window,
+                    };
+                    // The history of this particle and wall; of a mesh's several contacts, the
+                    // unused one whose normal is closest (it follows the particle across
+                    // triangles: history is per mesh, not per triangle).
+                    let pick = crate::coincident::match_history(&old[cursor..cursor + run], used, c.normal);
+                    let mut hist = match pick {
+                        Some(k) => {
+                            used |= 1 << k;
+                            old[cursor + k].history
+                        }
+                        None => ContactHistory::default(),
+                    };
+                    let law = self.species.pair(p.species[i] as usize, wall.species);
+                    let out = law.compute(&input, &mut hist);
+                    if out.normal_force == 0.0
+                        && out.tangential_force == DVec3::ZERO
+                        && out.torque == DVec3::ZERO
+                        && overlap <= 0.0
+                    {
+                        continue;
+                    }
+                    let f = normal * out.normal_force + out.tangential_force;
+                    p.force[i] += f;
+                    self.wall_force[w] -= f;
+                    // About the wall's pivot: the force at the contact point and the couple.
+                    self.wall_torque[w] -= (contact_point - wall.pivot()).cross(f) + out.torque;
+                    if ks.rotation {
+                        p.torque[i] += out.torque - normal.cross(out.tangential_force) * a_i;
+                    }
+                    states.push(WallState {
+                        particle: i as u32,
+                        wall: w as u32,
+                        normal_force: out.normal_force,
+                        tangential_force: out.tangential_force,
+                        history: hist,
+                        normal: c.normal,
+                    });
                 }
-                let f = normal * out.normal_force + out.tangential_force;
-                p.force[i] += f;
-                self.wall_force[w] -= f;
-                if ks.rotation {
-                    p.torque[i] += out.torque - normal.cross(out.tangential_force) * a_i;
-                }
-                states.push(WallState {
-                    particle: i as u32,
-                    wall: w as u32,
-                    normal_force: out.normal_force,
-                    tangential_force: out.tangential_force,
-                    history: hist,
-                });
             }
         }
         self.wall_states = states;

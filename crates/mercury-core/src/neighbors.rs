@@ -265,6 +265,8 @@ pub(crate) struct WallState {
     pub normal_force: f64,
     pub tangential_force: DVec3,
     pub history: ContactHistory,
+    /// Unit normal from the particle into the wall (which of a mesh's contacts this is).
+    pub normal: DVec3,
 }
 
 /// Which parts of [`ContactHistory`] a scene's laws use (the others are not stored).

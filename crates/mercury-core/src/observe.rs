@@ -91,7 +91,7 @@ impl Simulation {
             let wall = &self.walls[c.wall as usize];
             // Recompute the geometry; a wall moved by a hook since may no longer touch.
             // The shape's query answers at any distance (also for a wall switched off since).
-            let (overlap, normal) = match wall.shape.contact(p.position[i], f64::INFINITY) {
+            let (overlap, normal) = match wall.contact_matching(p.position[i], p.radius[i], c.normal) {
                 Some(wc) => (p.radius[i] - wc.distance, -wc.normal),
                 None => (0.0, DVec3::ZERO),
             };

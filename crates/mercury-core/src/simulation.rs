@@ -87,6 +87,10 @@ pub struct Simulation {
     pub(crate) particles: Particles,
     pub(crate) walls: Vec<Wall>,
     pub(crate) wall_force: Vec<DVec3>,
+    /// Torque on each wall about its pivot from the last force computation.
+    pub(crate) wall_torque: Vec<DVec3>,
+    /// Scratch of mesh-wall queries.
+    pub(crate) mesh_scratch: mercury_geometry::MeshScratch,
     pub(crate) periodicity: Periodicity,
     pub(crate) list: PairList,
     pub(crate) kernel_kind: crate::pairs::KernelKind,
@@ -180,6 +184,8 @@ impl Simulation {
             particles: Particles::default(),
             walls: Vec::new(),
             wall_force: Vec::new(),
+            wall_torque: Vec::new(),
+            mesh_scratch: Default::default(),
             periodicity: Periodicity::default(),
             list: PairList::default(),
             kernel_kind: crate::pairs::KernelKind::General,
@@ -585,6 +591,7 @@ impl Simulation {
         let wall = if self.initialized && wall.time() == 0.0 { wall.with_time(self.time)? } else { wall };
         self.walls.push(wall);
         self.wall_force.push(DVec3::ZERO);
+        self.wall_torque.push(DVec3::ZERO);
         self.forces_valid = false;
         Ok(self.walls.len() - 1)
     }
@@ -604,10 +611,18 @@ impl Simulation {
         &self.wall_force
     }
 
+    /// Total torque on each wall about its [`pivot`](mercury_geometry::Wall::pivot) from the
+    /// last force computation (the moment of the contact forces at their contact points plus
+    /// the contacts' couples). A restart stores it with the wall forces.
+    pub fn wall_torques(&self) -> &[DVec3] {
+        &self.wall_torque
+    }
+
     /// Removes every wall.
     pub fn clear_walls(&mut self) {
         self.walls.clear();
         self.wall_force.clear();
+        self.wall_torque.clear();
         self.wall_states.clear();
     }
 
@@ -862,6 +877,7 @@ impl Simulation {
                 normal_force: s.normal_force,
                 tangential_force: s.tangential_force,
                 history: s.history,
+                normal: s.normal,
             })
             .collect()
     }
@@ -924,6 +940,7 @@ impl Simulation {
                 normal_force: c.normal_force,
                 tangential_force: c.tangential_force,
                 history: c.history,
+                normal: c.normal,
             });
         }
         if wall_forces.len() != self.walls.len() {
@@ -933,12 +950,26 @@ impl Simulation {
         states.sort_by_key(|c| (c.particle, c.wall));
         self.pending_contacts = carried;
         self.wall_states = states;
+        self.wall_torque = vec![DVec3::ZERO; wall_forces.len()];
         self.wall_force = wall_forces;
         self.list.valid = false;
         self.restarted = true;
         self.initialized = true;
         self.restart_hook_pending = true;
         self.forces_valid = true;
+        Ok(())
+    }
+
+    /// Restores the torques on the walls (restart files; after [`Self::restore_contacts`]),
+    /// so the first record of a continued run has the torques a straight run has.
+    pub fn restore_wall_torques(&mut self, torques: Vec<DVec3>) -> Result<(), CoreError> {
+        if torques.len() != self.walls.len() {
+            return Err(CoreError::range("wall torque count", torques.len(), "one torque per wall"));
+        }
+        if !torques.iter().all(|t| mercury_geometry::is_finite_vec(*t)) {
+            return Err(CoreError::range("wall torque", "not finite", "finite components"));
+        }
+        self.wall_torque = torques;
         Ok(())
     }
 

@@ -468,7 +468,7 @@ impl Simulation {
         for c in &self.wall_states {
             let (i, w) = (c.particle as usize, c.wall as usize);
             let (Some(&x), Some(wall)) = (p.position.get(i), self.walls.get(w)) else { continue };
-            if let Some(wc) = wall.shape.contact(x, f64::INFINITY) {
+            if let Some(wc) = wall.contact_matching(x, p.radius[i], c.normal) {
                 let f = (p.radius[i] - wc.distance) / p.radius[i];
                 if f > worst.map_or(0.0, |w| w.0) {
                     worst = Some((f, i, crate::Partner::Wall(c.wall)));

@@ -499,6 +499,21 @@ impl Wall {
         }
     }
 
+    /// The geometry of a stored contact, recomputed for the sphere as it stands: for a mesh,
+    /// of the contacts within `2 radius` the one whose normal is closest to `normal` (the
+    /// contact's normal when it was made); for any other wall its one contact, at any
+    /// distance. `None` when there is none (a wall moved away by a hook).
+    pub fn contact_matching(&self, centre: DVec3, radius: f64, normal: DVec3) -> Option<WallContact> {
+        match &self.shape {
+            WallShape::Mesh(m) => {
+                let mut s = MeshScratch::default();
+                m.contacts(centre, 2.0 * radius, &mut s);
+                s.contacts.into_iter().max_by(|a, b| a.normal.dot(normal).total_cmp(&b.normal.dot(normal)))
+            }
+            shape => shape.contact(centre, f64::INFINITY),
+        }
+    }
+
     /// Velocity of the wall's material at `point`: `velocity + angular_velocity x (point -
     /// pivot)`. The relative velocity of a contact at `point` is the particle's minus this.
     #[inline]

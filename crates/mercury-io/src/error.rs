@@ -60,6 +60,14 @@ pub enum IoError {
         /// What is wrong.
         message: String,
     },
+    /// A mesh file (STL, OBJ) that cannot be read or holds a broken triangle.
+    #[error("{path}: {message}")]
+    Mesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong (naming the triangle where one is at fault).
+        message: String,
+    },
     /// The file parsed, but the values describe an invalid simulation.
     #[error("{path}: {source}")]
     Invalid {

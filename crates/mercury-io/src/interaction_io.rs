@@ -202,6 +202,9 @@ pub(crate) struct Exact {
     pub tangential_force: DVec3,
     /// Periodic image of `I` as seen from `P`.
     pub image: [i8; 3],
+    /// A mesh wall's contact: its unit normal from the particle into the wall (which of the
+    /// mesh's contacts with the particle this is).
+    pub contact_normal: Option<DVec3>,
 }
 
 /// Appends the trailing line of a contact: the exact forces, the image (if any) and the
@@ -210,6 +213,9 @@ pub(crate) fn write_exact(out: &mut String, law: &PairLaw, spin: bool, e: &Exact
     let _ = write!(out, "normalForce {} tangentialForce {}", x(e.normal_force), v3(e.tangential_force));
     if e.image != [0; 3] {
         let _ = write!(out, " image {} {} {}", e.image[0], e.image[1], e.image[2]);
+    }
+    if let Some(n) = e.contact_normal {
+        let _ = write!(out, " contactNormal {}", v3(n));
     }
     let p = parts(law, spin);
     if !p.sliding && history.sliding != DVec3::ZERO {
@@ -247,6 +253,7 @@ pub(crate) fn parse_exact(t: &mut Tokens, history: &mut ContactHistory) -> Resul
             };
         }
     }
+    let contact_normal = if t.peek() == Some("contactNormal") { Some(t.kv_vec3("contactNormal")?) } else { None };
     while let Some(key) = t.peek() {
         match key {
             "slidingSpring" => history.sliding = t.kv_vec3(key)?,
@@ -264,7 +271,7 @@ pub(crate) fn parse_exact(t: &mut Tokens, history: &mut ContactHistory) -> Resul
             }
         }
     }
-    Ok(Exact { normal_force, tangential_force, image })
+    Ok(Exact { normal_force, tangential_force, image, contact_normal })
 }
 
 #[cfg(test)]
@@ -353,7 +360,7 @@ mod tests {
     fn exact_lines_carry_what_the_body_lacks() {
         let all = laws();
         let h = ContactHistory { sliding: DVec3::new(1.0, 2.0, 3.0), max_overlap: 0.5, ..Default::default() };
-        let e = Exact { normal_force: 0.25, tangential_force: DVec3::new(0.0, -1.0, 0.0), image: [1, 0, -1] };
+        let e = Exact { normal_force: 0.25, tangential_force: DVec3::new(0.0, -1.0, 0.0), image: [1, 0, -1], contact_normal: None };
         let mut s = String::new();
         write_exact(&mut s, &all[0], false, &e, &h);
         assert_eq!(s, "normalForce 0.25 tangentialForce 0 -1 0 image 1 0 -1 slidingSpring 1 2 3 maxOverlap 0.5\n");

@@ -33,6 +33,7 @@ pub mod binary;
 pub mod cg;
 mod error;
 pub mod flows;
+pub mod mesh_file;
 pub mod formats;
 mod interaction_io;
 mod num;

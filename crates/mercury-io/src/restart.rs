@@ -452,7 +452,7 @@ pub fn write_restart_with(
     species_io::write_species(&mut o, sim.species());
     o.push_str("[walls]\n");
     for (i, w) in sim.walls().iter().enumerate() {
-        wall_io::write_wall(&mut o, i, w, sim.wall_forces()[i], sim.time());
+        wall_io::write_wall(&mut o, i, w, sim.wall_forces()[i], sim.wall_torques()[i], sim.time());
     }
     o.push_str("[particles]\n");
     o.push_str(&particle_extras);
@@ -550,7 +550,12 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
             };
             (
                 body,
-                Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: c.image },
+                Exact {
+                    normal_force: c.normal_force,
+                    tangential_force: c.tangential_force,
+                    image: c.image,
+                    contact_normal: None,
+                },
                 c.history,
             )
         } else {
@@ -565,7 +570,7 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
                 history: h,
             };
             let image = c.image.map(|s| -s);
-            (body, Exact { normal_force: c.normal_force, tangential_force: -c.tangential_force, image }, h)
+            (body, Exact { normal_force: c.normal_force, tangential_force: -c.tangential_force, image, contact_normal: None }, h)
         };
         interaction_io::write_body(o, law, spin, sim.steps(), &body);
         interaction_io::write_exact(&mut exact, law, spin, &e, &history);
@@ -576,7 +581,7 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
         let law = sim.species().pair(sp[i] as usize, wall.species);
         let spin = spin(sp[i], wall.species);
         // The normal from the wall to the particle, at any distance (as `contact_details`).
-        let (n, overlap) = match wall.shape.contact(x_[i], f64::INFINITY) {
+        let (n, overlap) = match wall.contact_matching(x_[i], r[i], c.normal) {
             Some(wc) => (-wc.normal, r[i] - wc.distance),
             None => (DVec3::ZERO, 0.0),
         };
@@ -589,7 +594,9 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
             history: c.history,
         };
         interaction_io::write_body(o, law, spin, sim.steps(), &body);
-        let e = Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3] };
+        // Which of a mesh's contacts with the particle this is.
+        let contact_normal = wall.mesh().map(|_| c.normal);
+        let e = Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3], contact_normal };
         interaction_io::write_exact(&mut exact, law, spin, &e, &c.history);
     }
     exact
@@ -1128,6 +1135,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     let mut t = lines.next_tokens("Walls")?;
     let n_walls = count(&mut t, "Walls")?;
     let mut wall_forces = Vec::with_capacity(n_walls.min(1 << 12));
+    let mut wall_torques = Vec::with_capacity(n_walls.min(1 << 12));
     let exact_walls = trailing.get("walls");
     if let Some(exact) = exact_walls
         && exact.len() != n_walls
@@ -1136,7 +1144,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
     }
     for i in 0..n_walls {
         let mut t = lines.next_tokens("wall")?;
-        let (wall, force) = match exact_walls {
+        let (wall, force, torque) = match exact_walls {
             Some(exact) => {
                 let (n, line) = exact[i];
                 body_walls.push((t.line(), t.text()));
@@ -1145,11 +1153,12 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
             }
             None => {
                 let (w, f) = wall_io::parse_wall_mdpm(&mut t, i)?;
-                (w.with_time(time).map_err(|e| t.err("wall", e.to_string()))?, f)
+                (w.with_time(time).map_err(|e| t.err("wall", e.to_string()))?, f, DVec3::ZERO)
             }
         };
         sim.add_wall(wall).map_err(|e| t.err("indSpecies", e.to_string()))?;
         wall_forces.push(force);
+        wall_torques.push(torque);
     }
 
     // Boundaries.
@@ -1304,6 +1313,7 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
         lines.skip_line();
     }
     sim.restore_contacts(pairs, walls, wall_forces).map_err(invalid)?;
+    sim.restore_wall_torques(wall_torques).map_err(invalid)?;
     if source == RestartSource::Mercury {
         // The body must be what the exact sections give.
         let p = sim.particles();
@@ -1522,7 +1532,7 @@ fn read_interaction(
                 }
             };
             let fnorm = body.force.dot(normal);
-            Exact { normal_force: fnorm, tangential_force: body.force - normal * fnorm, image }
+            Exact { normal_force: fnorm, tangential_force: body.force - normal * fnorm, image, contact_normal: None }
         }
     };
     Ok(match partner_index {
@@ -1548,6 +1558,11 @@ fn read_interaction(
             normal_force: e.normal_force,
             tangential_force: e.tangential_force,
             history,
+            // Only a mesh's contacts need it (to tell several apart); any other wall's is its
+            // one contact's.
+            normal: e.contact_normal.unwrap_or_else(|| {
+                sim.walls()[w as usize].shape.contact(x_[pi as usize], f64::INFINITY).map_or(DVec3::ZERO, |c| c.normal)
+            }),
         }),
     })
 }

@@ -402,6 +402,13 @@ pub fn wall_mesh(mesh: &mut WallMesh, index: usize, wall: &Wall, lo: DVec3, hi: 
                 mesh.push(index, cell_type, &vertices);
             }
         }
+        WallShape::Mesh(m) => {
+            if wall.is_active() {
+                for t in 0..m.triangles().len() {
+                    mesh.push(index, VTK_POLYGON, &m.world_triangle(t));
+                }
+            }
+        }
         WallShape::Intersection(_) | WallShape::Axisymmetric(_) => {
             for poly in wall.surface_polygons(lo, hi) {
                 mesh.push(index, if poly.len() == 2 { VTK_LINE } else { VTK_POLYGON }, &poly);
@@ -420,8 +427,18 @@ pub fn walls_mesh(walls: &[Wall], lo: DVec3, hi: DVec3) -> WallMesh {
     let cut = Cut { h: scale / 50.0, tol: 1e-9 * scale };
     let mut mesh = WallMesh::default();
     for (i, wall) in walls.iter().enumerate() {
-        let others: Vec<&WallShape> =
-            walls.iter().enumerate().filter(|(j, w)| *j != i && w.is_active()).map(|(_, w)| &w.shape).collect();
+        // A mesh is drawn whole (its triangles are what a CAD file gave) and cuts nothing: its
+        // signed distance is not a solid's (an open, one-sided surface has no inside).
+        if wall.mesh().is_some() {
+            wall_mesh(&mut mesh, i, wall, lo, hi);
+            continue;
+        }
+        let others: Vec<&WallShape> = walls
+            .iter()
+            .enumerate()
+            .filter(|(j, w)| *j != i && w.is_active() && w.mesh().is_none())
+            .map(|(_, w)| &w.shape)
+            .collect();
         let mut own = WallMesh::default();
         wall_mesh(&mut own, i, wall, lo, hi);
         for (t, vs) in &own.cells {

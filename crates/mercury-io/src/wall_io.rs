@@ -92,9 +92,19 @@ fn plane_text(out: &mut String, point: DVec3, normal: DVec3) {
 
 /// Appends the MercuryDPM-layout line of wall `id` with the total force on it (the restart
 /// body). MercuryDPM keeps no wall torque in mercury's sense: `torque` is written as zero.
+///
+/// A triangle mesh has no class in MercuryDPM 1.0's restart grammar (an unknown class would be
+/// read as a default `InfiniteWall`, a plane pushing particles where there is none): it is
+/// written as an `IntersectionOfWalls` without planes, which touches nothing, so the wall ids
+/// of the body stay mercury's; the triangles are in the `[walls]` section.
 pub(crate) fn write_wall_mdpm(out: &mut String, id: usize, wall: &Wall, force: DVec3) {
-    let _ = write!(out, "{} id {id} indSpecies {}", wall.shape.name(), wall.species);
+    let name = match &wall.shape {
+        WallShape::Mesh(_) => "IntersectionOfWalls",
+        shape => shape.name(),
+    };
+    let _ = write!(out, "{name} id {id} indSpecies {}", wall.species);
     let (position, orientation) = match &wall.shape {
+        WallShape::Mesh(_) => (DVec3::ZERO, [1.0, 0.0, 0.0, 0.0]),
         WallShape::Infinite(w) => (w.normal() * w.position(), normal_quaternion(w.normal())),
         WallShape::Intersection(_) => (DVec3::ZERO, [1.0, 0.0, 0.0, 0.0]),
         WallShape::Axisymmetric(w) => (w.origin(), normal_quaternion(w.axis())),
@@ -124,6 +134,7 @@ pub(crate) fn write_wall_mdpm(out: &mut String, id: usize, wall: &Wall, force: D
                 plane_text(out, DVec3::new(n.x * p, 0.0, n.y * p), DVec3::new(n.x, 0.0, n.y));
             }
         }
+        WallShape::Mesh(_) => out.push_str(" numIntersectionOfWalls 0"),
     }
     out.push('\n');
 }
@@ -247,7 +258,7 @@ pub(crate) fn parse_wall_mdpm(t: &mut Tokens, id: usize) -> Result<(Wall, DVec3)
 
 /// Appends the exact (trailing-block) line of wall `id` (with the total force on it) to
 /// `out`; `sim_time` is the restart's time, against which the wall's clock is compared.
-pub(crate) fn write_wall(out: &mut String, id: usize, wall: &Wall, force: DVec3, sim_time: f64) {
+pub(crate) fn write_wall(out: &mut String, id: usize, wall: &Wall, force: DVec3, torque: DVec3, sim_time: f64) {
     let _ = write!(out, "{} id {id} indSpecies {}", wall.shape.name(), wall.species);
     match &wall.shape {
         WallShape::Infinite(w) => {
@@ -267,8 +278,32 @@ pub(crate) fn write_wall(out: &mut String, id: usize, wall: &Wall, force: DVec3,
                 let _ = write!(out, " normal {} position {}", v2(h.normal()), x(h.position()));
             }
         }
+        WallShape::Mesh(m) => {
+            let q = m.rotation();
+            let _ = write!(
+                out,
+                " twoSided {} rotation {} {} {} {} translation {} numVertices {}",
+                u8::from(m.two_sided()),
+                x(q.x),
+                x(q.y),
+                x(q.z),
+                x(q.w),
+                v3(m.translation()),
+                m.vertices().len()
+            );
+            for v in m.vertices() {
+                let _ = write!(out, " {}", v3(*v));
+            }
+            let _ = write!(out, " numTriangles {}", m.triangles().len());
+            for t in m.triangles() {
+                let _ = write!(out, " {} {} {}", t[0], t[1], t[2]);
+            }
+        }
     }
     let _ = write!(out, " velocity {} force {}", v3(wall.velocity), v3(force));
+    if torque != DVec3::ZERO {
+        let _ = write!(out, " torque {}", v3(torque));
+    }
     if wall.angular_velocity() != DVec3::ZERO || wall.pivot() != DVec3::ZERO {
         let _ = write!(out, " angularVelocity {} pivot {}", v3(wall.angular_velocity()), v3(wall.pivot()));
     }
@@ -309,9 +344,9 @@ fn kv_vec2(t: &mut Tokens, key: &str) -> Result<DVec2, IoError> {
 }
 
 /// Parses the exact (trailing-block) line of wall `id` (the tokens of the whole line); returns
-/// the wall and the force stored with it. `sim_time` is the restart's time, the wall's clock unless the line
+/// the wall and the force and torque stored with it. `sim_time` is the restart's time, the wall's clock unless the line
 /// says otherwise.
-pub(crate) fn parse_wall(t: &mut Tokens, id: usize, sim_time: f64) -> Result<(Wall, DVec3), IoError> {
+pub(crate) fn parse_wall(t: &mut Tokens, id: usize, sim_time: f64) -> Result<(Wall, DVec3, DVec3), IoError> {
     let kind = t.word("wall type")?;
     let read_id = t.kv_u64("id")?;
     if read_id != id as u64 {
@@ -349,17 +384,48 @@ pub(crate) fn parse_wall(t: &mut Tokens, id: usize, sim_time: f64) -> Result<(Wa
             let profile = Profile::from_half_planes(lines).map_err(|e| geo(t, "numIntersectionOfWalls", e))?;
             AxisymmetricIntersectionOfWalls::new(origin, axis, profile).map_err(|e| geo(t, "axis", e))?.into()
         }
+        "TriangleMeshWall" => {
+            let two_sided = match t.kv_u64("twoSided")? {
+                0 => false,
+                1 => true,
+                k => return Err(t.err("twoSided", format!("expected 0 or 1, found {k}"))),
+            };
+            t.key("rotation")?;
+            let q = [t.f64("rotation")?, t.f64("rotation")?, t.f64("rotation")?, t.f64("rotation")?];
+            let translation = t.kv_vec3("translation")?;
+            let n = t.kv_u64("numVertices")?;
+            let mut vertices = Vec::with_capacity((n as usize).min(1 << 20));
+            for _ in 0..n {
+                vertices.push(DVec3::new(t.f64("vertex")?, t.f64("vertex")?, t.f64("vertex")?));
+            }
+            let m = t.kv_u64("numTriangles")?;
+            let mut triangles = Vec::with_capacity((m as usize).min(1 << 20));
+            for _ in 0..m {
+                let mut tri = [0u32; 3];
+                for c in &mut tri {
+                    let k = t.u64("triangle")?;
+                    *c = u32::try_from(k).map_err(|_| t.err("triangle", format!("vertex index {k} too large")))?;
+                }
+                triangles.push(tri);
+            }
+            let rotation = DQuat::from_xyzw(q[0], q[1], q[2], q[3]);
+            mercury_core::geometry::TriangleMesh::with_pose(vertices, triangles, two_sided, rotation, translation)
+                .map_err(|e| geo(t, "numTriangles", e))?
+                .into()
+        }
         other => {
             return Err(t.err(
                 "wall type",
                 format!(
-                    "expected InfiniteWall, IntersectionOfWalls or AxisymmetricIntersectionOfWalls, found '{other}'"
+                    "expected InfiniteWall, IntersectionOfWalls, AxisymmetricIntersectionOfWalls or TriangleMeshWall, \
+                     found '{other}'"
                 ),
             ));
         }
     };
     let velocity = t.kv_vec3("velocity")?;
     let force = t.kv_vec3("force")?;
+    let torque = if t.peek() == Some("torque") { t.kv_vec3("torque")? } else { DVec3::ZERO };
     let mut wall = Wall::new(shape).map_err(|e| geo(t, kind, e))?.with_species(species);
     let mut rotation = None;
     if t.peek() == Some("angularVelocity") {
@@ -397,7 +463,7 @@ pub(crate) fn parse_wall(t: &mut Tokens, id: usize, sim_time: f64) -> Result<(Wa
     wall = wall.with_motion(motion).map_err(|e| geo(t, "motion", e))?;
     // The stored velocity, exactly (a prescribed motion would recompute it at the next step).
     wall = wall.with_velocity(velocity).map_err(|e| geo(t, "velocity", e))?;
-    Ok((wall, force))
+    Ok((wall, force, torque))
 }
 
 #[cfg(test)]
@@ -413,8 +479,12 @@ mod tests {
     }
 
     fn line_of(wall: &Wall, id: usize, force: DVec3, sim_time: f64) -> String {
+        line_with_torque(wall, id, force, DVec3::ZERO, sim_time)
+    }
+
+    fn line_with_torque(wall: &Wall, id: usize, force: DVec3, torque: DVec3, sim_time: f64) -> String {
         let mut s = String::new();
-        write_wall(&mut s, id, wall, force, sim_time);
+        write_wall(&mut s, id, wall, force, torque, sim_time);
         s
     }
 
@@ -468,6 +538,21 @@ mod tests {
                 .unwrap(),
             )
             .unwrap(),
+            // A tetrahedron's surface, two-sided, not at the origin (motions then rotate it).
+            Wall::new(
+                mercury_core::geometry::TriangleMesh::new(
+                    vec![
+                        DVec3::new(0.1, 0.0, 0.0),
+                        DVec3::new(1.0, 0.1, 0.0),
+                        DVec3::new(0.0, 1.0 / 3.0, 0.0),
+                        DVec3::new(0.2, 0.2, 0.7),
+                    ],
+                    vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
+                    true,
+                )
+                .unwrap(),
+            )
+            .unwrap(),
         ]
     }
 
@@ -509,12 +594,13 @@ mod tests {
                         w.advance(1.0 / 48.0);
                     }
                     let force = DVec3::new(1.5, -2.25e-7, 0.1);
-                    let line = line_of(&w, i, force, sim_time);
-                    let (back, f) = parse_wall(&mut tokens(line.trim_end()), i, sim_time).unwrap();
-                    assert_eq!(f, force);
+                    let torque = DVec3::new(0.0, 1.0 / 3.0, -7.0);
+                    let line = line_with_torque(&w, i, force, torque, sim_time);
+                    let (back, f, tq) = parse_wall(&mut tokens(line.trim_end()), i, sim_time).unwrap();
+                    assert_eq!((f, tq), (force, torque));
                     assert_eq!(back, w, "{line}");
                     assert_eq!(back.time().to_bits(), w.time().to_bits());
-                    assert_eq!(line_of(&back, i, force, sim_time), line);
+                    assert_eq!(line_with_torque(&back, i, force, torque, sim_time), line);
                     let (mut a, mut b) = (w.clone(), back);
                     for _ in 0..5 {
                         a.advance(1e-3);
@@ -525,7 +611,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(n, 9 * 4 * 4);
+        assert_eq!(n, 10 * 4 * 4);
     }
 
     #[test]
@@ -536,7 +622,7 @@ mod tests {
             "InfiniteWall id 2 indSpecies 0 normal 0 -1 0 position -0 velocity 0 0 0 force 0 0 0\n"
         );
         let old = "InfiniteWall id 0 indSpecies 1 normal 0 0 -1 position -0 velocity 0 0 0.5 force 0 0 3.5";
-        let (w, f) = parse_wall(&mut tokens(old), 0, 1.25).unwrap();
+        let (w, f, _) = parse_wall(&mut tokens(old), 0, 1.25).unwrap();
         assert_eq!(w.species, 1);
         assert_eq!(w.velocity, DVec3::new(0.0, 0.0, 0.5));
         assert_eq!(w.time(), 1.25);
@@ -554,9 +640,9 @@ mod tests {
             Profile::open_prism(&[DVec2::new(0.05, 0.35), DVec2::new(0.025, 0.30), DVec2::new(0.05, 0.25)]).unwrap();
         let w = Wall::new(AxisymmetricIntersectionOfWalls::new(DVec3::new(0.05, 0.05, 0.0), DVec3::Z, neck).unwrap())
             .unwrap();
-        write_wall(&mut o, 1, &w, DVec3::ZERO, 0.0);
+        write_wall(&mut o, 1, &w, DVec3::ZERO, DVec3::ZERO, 0.0);
         let bottom = Wall::infinite(DVec3::NEG_Z, -0.3).unwrap().with_active_window(None, Some(0.9)).unwrap();
-        write_wall(&mut o, 2, &bottom, DVec3::ZERO, 0.0);
+        write_wall(&mut o, 2, &bottom, DVec3::ZERO, DVec3::ZERO, 0.0);
         let WallShape::Axisymmetric(a) = &w.shape else { panic!() };
         let h = a.profile().half_planes();
         // Normals into the wall: (2, -1)/sqrt(5) for the upper cone, (2, 1)/sqrt(5) below.

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use glam::{DVec2, DVec3};
+use glam::{DQuat, DVec2, DVec3};
 use mercury_core::boundaries::core_bulk_density;
 use mercury_core::contact::{
     AdhesionModel, FrictionModel, HertzViscoelastic, JkrAdhesion, LinearAdhesion, LinearPlasticViscoelastic,
@@ -1917,6 +1917,11 @@ impl<'a> Builder<'a> {
             ("profile", w.profile.is_some()),
             ("closed", w.closed.is_some()),
             ("half_planes", w.half_planes.is_some()),
+            ("file", w.file.is_some()),
+            ("scale", w.scale.is_some()),
+            ("rotate", w.rotate.is_some()),
+            ("translate", w.translate.is_some()),
+            ("two_sided", w.two_sided.is_some()),
         ];
         let keys: Vec<&str> = given.iter().map(|g| g.0).collect();
         let geo = |e: GeometryError| cx.geometry(p, &keys, e);
@@ -1941,6 +1946,11 @@ impl<'a> Builder<'a> {
                 &["origin", "axis", "profile", "closed", "half_planes"],
                 "`origin`, `axis`, and `profile = [[r, z], ...]` (optionally `closed`) or `half_planes = [{ normal, \
                  point }, ...]`",
+            ),
+            WallKind::Mesh => (
+                "kind \"mesh\"",
+                &["file", "scale", "rotate", "translate", "two_sided"],
+                "`file` (.stl or .obj) and optionally `scale`, `rotate = { axis, degrees }`, `translate`, `two_sided`",
             ),
         };
         cx.only(p, &given, allowed, kind, takes)?;
@@ -2064,6 +2074,28 @@ impl<'a> Builder<'a> {
                     let profile = profile.map_err(|e| cx.err(&p.key("profile"), e.to_string()))?;
                     AxisymmetricIntersectionOfWalls::new(o, a, profile).map_err(geo)?.into()
                 }
+            }
+            WallKind::Mesh => {
+                let file =
+                    w.file.as_ref().ok_or_else(|| cx.err(p, format!("{kind} needs `file` (it takes {takes})")))?;
+                let dir = cx.path.parent().unwrap_or(Path::new(""));
+                let path = dir.join(file);
+                let mut transform = crate::mesh_file::MeshTransform::default();
+                if let Some(sc) = w.scale {
+                    transform.scale = cx.positive(&p.key("scale"), sc)?;
+                }
+                if let Some(r) = &w.rotate {
+                    let rp = p.key("rotate");
+                    let axis = cx.nonzero(&rp.key("axis"), r.axis)?;
+                    let deg = cx.finite(&rp.key("degrees"), r.degrees)?;
+                    transform.rotate = DQuat::from_axis_angle(axis.normalize(), deg.to_radians());
+                }
+                if let Some(t) = w.translate {
+                    transform.translate = cx.vector(&p.key("translate"), t)?;
+                }
+                crate::mesh_file::read_mesh(&path, &transform, w.two_sided.unwrap_or(false))
+                    .map_err(|e| cx.err(&p.key("file"), e.to_string()))?
+                    .into()
             }
         };
         let mut wall = Wall::new(shape).map_err(geo)?;

@@ -466,6 +466,20 @@ pub enum WallKind {
     Funnel,
     /// A profile of (r, z) `points` revolved about `axis` (open chain, or `closed = true`).
     Axisymmetric,
+    /// A triangle mesh from a `file` (`.stl`, binary or ASCII, or `.obj`; relative to the scene
+    /// file), optionally `scale`d, `rotate`d about the origin and `translate`d (in that order),
+    /// one-sided (particles on the side of the facet normals) unless `two_sided = true`.
+    Mesh,
+}
+
+/// `rotate = { axis = [x, y, z], degrees = a }` of a mesh wall: a rotation about the origin.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotationDef {
+    /// The axis (any non-zero length).
+    pub axis: Vector,
+    /// The angle in degrees (right-handed about the axis).
+    pub degrees: f64,
 }
 
 /// `planes = [{ normal = ..., point = ... }, ...]` of a polyhedron.
@@ -560,6 +574,16 @@ pub struct WallDef {
     /// (normals into the wall) instead of `profile`: the solid is their intersection, which
     /// may be unbounded (a plate with a hole: r >= D/2 between two heights).
     pub half_planes: Option<Vec<HalfPlaneDef>>,
+    /// Mesh: the file (`.stl` or `.obj`), relative to the scene file's folder.
+    pub file: Option<String>,
+    /// Mesh: uniform scale of the file's coordinates (default 1; 0.001 for millimetres).
+    pub scale: Option<f64>,
+    /// Mesh: rotation about the origin, after scaling.
+    pub rotate: Option<RotationDef>,
+    /// Mesh: translation, after rotating.
+    pub translate: Option<Vector>,
+    /// Mesh: act on both sides of the triangles (default false: the facet-normal side only).
+    pub two_sided: Option<bool>,
     /// Constant velocity of a free wall.
     pub velocity: Option<Vector>,
     /// Prescribed translation.
