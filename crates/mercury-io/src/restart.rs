@@ -1279,7 +1279,8 @@ pub fn parse_restart(path: &Path, text: &str) -> Result<Restart, IoError> {
                 pairs.push(c);
             }
             Contact::Wall(c) => {
-                if !seen_walls.insert((c.particle, c.wall)) {
+                // A mesh may touch a particle at several points: each has its own normal.
+                if !seen_walls.insert((c.particle, c.wall, c.normal.to_array().map(f64::to_bits))) {
                     return Err(t.err("particleWallIds", "this interaction is listed twice"));
                 }
                 walls.push(c);
