@@ -14,7 +14,7 @@ use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::fmt::{Num, count, num, sig, vector};
 use mercury::io::scene::{BuiltScene, SceneHooks, read_scene_with};
 use mercury::io::{
-    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, VtkFormat,
+    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, WallLoadOutput, VtkFormat,
     VtkOutput, parse_scene, read_restart,
 };
 use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
@@ -251,6 +251,11 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         Some((ids, every)) => Some(TrackOutput::new(&dir, &name, ids, every)?),
         None => None,
     };
+    // Mesh walls' forces and torques (NAME.walls), every .data interval.
+    let mut wall_loads = match WallLoadOutput::mesh_walls(&sim) {
+        Some(walls) => Some(WallLoadOutput::new(&dir, &name, walls, vtk_spec.save_count)?),
+        None => None,
+    };
     let (has_profile, has_discharge) = hooks.as_ref().map_or((false, false), |h| (h.has_profile(), h.has_discharge()));
     if !quiet {
         let (n, w) = (count(sim.particles().len(), "particle"), count(sim.walls().len(), "wall"));
@@ -271,6 +276,9 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         }
         if let Some(t) = &track {
             add_file(&mut files, &track_line(t));
+        }
+        if let Some(w) = &wall_loads {
+            add_file(&mut files, &format!(".walls (mesh forces and torques) every {} steps", w.every()));
         }
         eprintln!("{name}: output: {files}");
         if sim.is_restarted() && sim.time() >= sim.time_max() {
@@ -295,6 +303,9 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         if let Some(t) = track.as_mut() {
             outputs.push(t);
         }
+        if let Some(w) = wall_loads.as_mut() {
+            outputs.push(w);
+        }
         let mut sinks = Outputs(outputs);
         let mut progress = Progress::new(&mut sinks, &sim, quiet);
         let mut announce = Announce { name: &name, quiet, inner: &mut *scene_hooks };
@@ -314,6 +325,9 @@ pub(crate) fn execute(run: SceneRun) -> anyhow::Result<Option<u8>> {
         eprintln!("{name}: {}", wrote_line(&dir, &name, files.settings(), vtk_out.is_some()));
         if let Some(t) = track {
             eprintln!("{name}: wrote {}", t.path().display());
+        }
+        if let Some(w) = &wall_loads {
+            eprintln!("{name}: wrote {}", w.path().display());
         }
     };
     let Some(hooks) = hooks else {

@@ -49,6 +49,7 @@ pub mod track;
 pub mod trajectory;
 pub mod vtk;
 mod wall_io;
+pub mod wall_loads;
 
 pub use error::IoError;
 pub use formats::{DATA_COLUMNS_2D, DATA_COLUMNS_3D, DataRecord, EneRecord};
@@ -65,6 +66,7 @@ pub use state_io::{StateReader, StateWriter};
 pub use track::{TrackOutput, read_track};
 pub use trajectory::{TrajectoryFormat, TrajectoryOutput};
 pub use vtk::{VtkFormat, VtkOutput};
+pub use wall_loads::{WallLoadOutput, read_wall_loads};
 
 /// Reads a whole text file, naming it in the error; a file that is not UTF-8 text is a format
 /// error naming the line of the first invalid byte.
