@@ -56,6 +56,7 @@ pub fn cases() -> Vec<Case> {
     all.extend(crate::output_cases::cases());
     all.extend(crate::cg_cases::cases());
     all.extend(crate::restart_cases::cases());
+    all.extend(crate::mesh_cases::cases());
     all
 }
 

@@ -35,6 +35,7 @@ pub mod fault_cases;
 pub mod flow_cases;
 pub mod fpdiff;
 pub mod lammps;
+pub mod mesh_cases;
 pub mod output_cases;
 pub mod peers;
 pub mod physics;

@@ -74,6 +74,16 @@ enum BenchCmd {
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
+    /// Cost of a triangle-mesh wall per step: a sphere bed on a meshed floor of 1e2 to 1e5
+    /// triangles against the same bed on an infinite wall.
+    Mesh {
+        /// Triangle counts (rounded to 2 m^2 for an m x m grid).
+        #[arg(long, value_delimiter = ',', default_value = "100,1000,10000,100000")]
+        triangles: Vec<usize>,
+        /// Timed steps per run.
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+    },
     /// Reduced model against the full model switched on but inert, and 2D against 3D.
     Reduced {
         /// Timed steps per run.
@@ -142,6 +152,8 @@ enum Cmd {
         #[command(subcommand)]
         which: PeersCmd,
     },
+    /// Write the generated mesh files of examples/ (examples/drum.stl).
+    MeshExamples,
     /// Regenerate the gold files in testdata/ from fresh runs.
     Bless {
         /// Cases to bless (all cases if none given).
@@ -201,6 +213,22 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Bench { which: BenchCmd::Mesh { triangles, steps } } => {
+            match xtask::mesh_cases::bench(&triangles, steps) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::MeshExamples => match xtask::mesh_cases::write_examples() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Bench { which: BenchCmd::Reduced { steps } } => match xtask::bench::reduced(steps) {
             Ok(()) => ExitCode::SUCCESS,
             Err(err) => {

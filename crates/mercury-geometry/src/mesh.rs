@@ -316,13 +316,18 @@ impl TriangleMesh {
         let mut cand = std::mem::take(&mut scratch.candidates);
         self.data.grid.candidates(p, cutoff, self.data.faces.len(), &mut cand);
         let out = &mut scratch.contacts;
-        // Faces.
-        for &t in &cand {
+        // Faces. Only triangles whose plane is within the cut-off (on the particle side, for a
+        // one-sided mesh) can have a face, edge or vertex that close: the others are dropped
+        // from the candidates (a feature shared with a dropped back-facing face fails the
+        // facing test anyway).
+        let mut near = 0;
+        for k in 0..cand.len() {
+            let t = cand[k];
             let f = &self.data.faces[t as usize];
             let s = (p - f.a[0]).dot(f.n);
-            let (dist, normal) = if s > 0.0 {
+            let (dist, normal) = if s >= 0.0 {
                 (s, -f.n)
-            } else if self.data.two_sided && s < 0.0 {
+            } else if self.data.two_sided {
                 (-s, f.n)
             } else {
                 continue;
@@ -330,11 +335,13 @@ impl TriangleMesh {
             if dist >= cutoff {
                 continue;
             }
-            if (0..3).all(|k| (p - f.a[k]).dot(f.m[k]) >= 0.0) {
+            cand[near] = t;
+            near += 1;
+            if dist > 0.0 && (0..3).all(|k| (p - f.a[k]).dot(f.m[k]) >= 0.0) {
                 out.push(WallContact { distance: dist, normal });
             }
         }
-        let faces_end = out.len();
+        cand.truncate(near);
         // Edges, each once.
         let mut feats = std::mem::take(&mut scratch.features);
         feats.clear();
@@ -395,7 +402,6 @@ impl TriangleMesh {
             }
             out.truncate(kept);
         }
-        let _ = faces_end;
         if !identity {
             for c in out.iter_mut() {
                 c.normal = self.rotation * c.normal;
