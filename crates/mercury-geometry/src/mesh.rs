@@ -72,12 +72,15 @@ const DEGENERATE_AREA: f64 = 1e-12;
 /// Largest number of grid cells per triangle.
 const CELLS_PER_TRIANGLE: usize = 4;
 
-/// Per face: the first vertex, the unit normal and the three inward edge normals
-/// `n x (b - a)` (not normalised; only their signs are used).
+/// Per face: the corners, the unit normal, the three inward edge normals `n x (b - a)` (not
+/// normalised; only their signs are used), and a bounding circle in the face's plane (centre
+/// `c`, radius `rad`) that rules out most triangles of a query with one test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Face {
     a: [DVec3; 3],
     n: DVec3,
+    c: DVec3,
+    rad: f64,
     m: [DVec3; 3],
 }
 
@@ -137,13 +140,22 @@ struct Grid {
     dims: [usize; 3],
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Per cell, the box of what it holds (its triangles' boxes cut to the cell): a flat
+    /// floor's cells are flat, so a sphere resting on it reaches the few cells below it.
+    content: Vec<(DVec3, DVec3)>,
 }
 
-/// Scratch space of mesh queries (reused so the wall pass does not allocate).
+/// Scratch space of mesh queries (reused so the wall pass does not allocate). Triangles,
+/// edges and vertices met in a query are marked with the query's number, so each is examined
+/// once without sorting (in the order the cells are visited, which is fixed).
 #[derive(Debug, Clone, Default)]
 pub struct MeshScratch {
     candidates: Vec<u32>,
     features: Vec<u32>,
+    query: u32,
+    seen_tri: Vec<u32>,
+    seen_edge: Vec<u32>,
+    seen_vertex: Vec<u32>,
     /// The contacts found by the last [`TriangleMesh::contacts`] call.
     pub contacts: Vec<WallContact>,
 }
@@ -239,7 +251,14 @@ impl TriangleMesh {
             edge_faces: Vec::new(),
             vertex_start: Vec::new(),
             vertex_faces: Vec::new(),
-            grid: Grid { lo: DVec3::ZERO, inv_h: 0.0, dims: [0; 3], start: Vec::new(), items: Vec::new() },
+            grid: Grid {
+                lo: DVec3::ZERO,
+                inv_h: 0.0,
+                dims: [0; 3],
+                start: Vec::new(),
+                items: Vec::new(),
+                content: Vec::new(),
+            },
         };
         data.derive()?;
         Ok(Self { data: Arc::new(data), rotation, translation })
@@ -313,8 +332,27 @@ impl TriangleMesh {
         scratch.contacts.clear();
         let identity = self.identity();
         let p = if identity { point } else { self.rotation.inverse() * (point - self.translation) };
+        // A new query number (marks of earlier queries, of any mesh, then differ from it).
+        scratch.query = scratch.query.wrapping_add(1);
+        if scratch.query == 0 {
+            scratch.seen_tri.iter_mut().for_each(|x| *x = 0);
+            scratch.seen_edge.iter_mut().for_each(|x| *x = 0);
+            scratch.seen_vertex.iter_mut().for_each(|x| *x = 0);
+            scratch.query = 1;
+        }
+        let q = scratch.query;
+        let d = &self.data;
+        for (v, n) in [
+            (&mut scratch.seen_tri, d.faces.len()),
+            (&mut scratch.seen_edge, d.edges.len()),
+            (&mut scratch.seen_vertex, d.vertices.len()),
+        ] {
+            if v.len() < n {
+                v.resize(n, 0);
+            }
+        }
         let mut cand = std::mem::take(&mut scratch.candidates);
-        self.data.grid.candidates(p, cutoff, self.data.faces.len(), &mut cand);
+        self.data.grid.candidates(p, cutoff, self.data.faces.len(), &mut cand, &mut scratch.seen_tri, q);
         let out = &mut scratch.contacts;
         // Faces. Only triangles whose plane is within the cut-off (on the particle side, for a
         // one-sided mesh) can have a face, edge or vertex that close: the others are dropped
@@ -335,6 +373,12 @@ impl TriangleMesh {
             if dist >= cutoff {
                 continue;
             }
+            // No point of the triangle within the cut-off: the projection of the centre is
+            // farther from the bounding circle than sqrt(cutoff^2 - s^2).
+            let reach = (cutoff * cutoff - s * s).max(0.0).sqrt() + f.rad;
+            if (p - f.n * s - f.c).length_squared() >= reach * reach {
+                continue;
+            }
             cand[near] = t;
             near += 1;
             if dist > 0.0 && (0..3).all(|k| (p - f.a[k]).dot(f.m[k]) >= 0.0) {
@@ -345,9 +389,15 @@ impl TriangleMesh {
         // Edges, each once.
         let mut feats = std::mem::take(&mut scratch.features);
         feats.clear();
-        feats.extend(cand.iter().flat_map(|&t| self.data.tri_edges[t as usize]));
-        feats.sort_unstable();
-        feats.dedup();
+        for &t in &cand {
+            for e in self.data.tri_edges[t as usize] {
+                let mark = &mut scratch.seen_edge[e as usize];
+                if *mark != q {
+                    *mark = q;
+                    feats.push(e);
+                }
+            }
+        }
         for &e in &feats {
             let edge = &self.data.edges[e as usize];
             let a = self.data.vertices[edge.v[0] as usize];
@@ -369,9 +419,15 @@ impl TriangleMesh {
         }
         // Vertices, each once.
         feats.clear();
-        feats.extend(cand.iter().flat_map(|&t| self.data.triangles[t as usize]));
-        feats.sort_unstable();
-        feats.dedup();
+        for &t in &cand {
+            for i in self.data.triangles[t as usize] {
+                let mark = &mut scratch.seen_vertex[i as usize];
+                if *mark != q {
+                    *mark = q;
+                    feats.push(i);
+                }
+            }
+        }
         for &i in &feats {
             let r = p - self.data.vertices[i as usize];
             let dist = r.length();
@@ -422,9 +478,27 @@ impl TriangleMesh {
     /// The deepest contact closer than `cutoff` (MercuryDPM's choice for a wall group; used
     /// where one distance is asked for: restart normals, insertion overlap tests, pictures).
     pub fn contact(&self, point: DVec3, cutoff: f64) -> Option<WallContact> {
-        let mut s = MeshScratch::default();
-        self.contacts(point, cutoff, &mut s);
-        s.contacts.into_iter().min_by(|a, b| a.distance.total_cmp(&b.distance))
+        self.with_contacts(point, cutoff, |c| c.iter().copied().min_by(|a, b| a.distance.total_cmp(&b.distance)))
+    }
+
+    /// Runs `f` on the contacts of the sphere at `point` (a query with a per-thread scratch,
+    /// for callers outside the wall pass).
+    pub fn with_contacts<T>(&self, point: DVec3, cutoff: f64, f: impl FnOnce(&[WallContact]) -> T) -> T {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<MeshScratch> = std::cell::RefCell::new(MeshScratch::default());
+        }
+        SCRATCH.with(|s| match s.try_borrow_mut() {
+            Ok(mut s) => {
+                self.contacts(point, cutoff, &mut s);
+                f(&s.contacts)
+            }
+            // Re-entered from `f` (never in this crate): a scratch of its own.
+            Err(_) => {
+                let mut own = MeshScratch::default();
+                self.contacts(point, cutoff, &mut own);
+                f(&own.contacts)
+            }
+        })
     }
 
     /// The world-frame triangles as polygons, wound counter-clockwise seen from the particle
@@ -469,7 +543,10 @@ impl MeshData {
             }
             let n = cross / area2;
             let m = [0, 1, 2].map(|k| n.cross(p[(k + 1) % 3] - p[k]));
-            faces.push(Face { a: p, n, m });
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            // Slightly larger than the farthest corner: the test must never drop a triangle.
+            let rad = p.iter().map(|x| (*x - c).length()).fold(0.0, f64::max) * (1.0 + 1e-12);
+            faces.push(Face { a: p, n, c, rad, m });
         }
         // Edges: (lo, hi) vertex pairs, numbered in sorted order.
         let mut all: Vec<([u32; 2], u32, u8)> = Vec::with_capacity(3 * self.triangles.len());
@@ -582,12 +659,32 @@ impl Grid {
         for c in 0..n {
             start[c + 1] += start[c];
         }
-        Self { lo, inv_h, dims, start, items: pairs.into_iter().map(|p| p.1).collect() }
+        let mut content = vec![(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); n];
+        for &(c, t) in &pairs {
+            let f = &faces[t as usize];
+            let (a, b) = (f.a[0].min(f.a[1]).min(f.a[2]), f.a[0].max(f.a[1]).max(f.a[2]));
+            let c = c as usize;
+            let idx = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
+            let cell_lo = DVec3::new(
+                lo.x + idx[0] as f64 * h,
+                lo.y + idx[1] as f64 * h,
+                lo.z + idx[2] as f64 * h,
+            );
+            // The cell's bounds grown by a hair, so rounding never cuts a triangle off.
+            let pad = 1e-9 * h;
+            let (cl, ch) = (cell_lo - DVec3::splat(pad), cell_lo + DVec3::splat(h + pad));
+            let (x0, x1) = (a.max(cl), b.min(ch));
+            let e = &mut content[c];
+            e.0 = e.0.min(x0);
+            e.1 = e.1.max(x1);
+        }
+        Self { lo, inv_h, dims, start, items: pairs.into_iter().map(|p| p.1).collect(), content }
     }
 
-    /// The triangles in the cells the box `[p - cutoff, p + cutoff]` overlaps (every triangle
-    /// when that box spans more cells than there are triangles), sorted and unique.
-    fn candidates(&self, p: DVec3, cutoff: f64, n_faces: usize, out: &mut Vec<u32>) {
+    /// The triangles in the cells the sphere `(p, cutoff)` reaches (every triangle when its
+    /// box spans more cells than there are triangles), each once (marked `q` in `seen`), in
+    /// cell order.
+    fn candidates(&self, p: DVec3, cutoff: f64, n_faces: usize, out: &mut Vec<u32>, seen: &mut [u32], q: u32) {
         out.clear();
         let dims = self.dims;
         let mut range = [(0usize, 0usize); 3];
@@ -610,15 +707,34 @@ impl Grid {
             out.extend(0..n_faces as u32);
             return;
         }
+        // Only the cells whose content the sphere of radius `cutoff` reaches: the triangles lie
+        // on a surface, so of a box of cells around a sphere much larger than the cells only
+        // those along the surface near its closest point are visited.
+        let c2 = cutoff * cutoff;
         for x in range[0].0..=range[0].1 {
             for y in range[1].0..=range[1].1 {
                 let row = (x * dims[1] + y) * dims[2];
-                let (s, e) = (self.start[row + range[2].0] as usize, self.start[row + range[2].1 + 1] as usize);
-                out.extend_from_slice(&self.items[s..e]);
+                for z in range[2].0..=range[2].1 {
+                    let cell = row + z;
+                    let (s, e) = (self.start[cell] as usize, self.start[cell + 1] as usize);
+                    if s == e {
+                        continue;
+                    }
+                    let (lo, hi) = self.content[cell];
+                    let gap = (lo - p).max(p - hi).max(DVec3::ZERO);
+                    if gap.length_squared() >= c2 {
+                        continue;
+                    }
+                    for &t in &self.items[s..e] {
+                        let mark = &mut seen[t as usize];
+                        if *mark != q {
+                            *mark = q;
+                            out.push(t);
+                        }
+                    }
+                }
             }
         }
-        out.sort_unstable();
-        out.dedup();
     }
 }
 

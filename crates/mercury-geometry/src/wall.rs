@@ -505,11 +505,9 @@ impl Wall {
     /// distance. `None` when there is none (a wall moved away by a hook).
     pub fn contact_matching(&self, centre: DVec3, radius: f64, normal: DVec3) -> Option<WallContact> {
         match &self.shape {
-            WallShape::Mesh(m) => {
-                let mut s = MeshScratch::default();
-                m.contacts(centre, 2.0 * radius, &mut s);
-                s.contacts.into_iter().max_by(|a, b| a.normal.dot(normal).total_cmp(&b.normal.dot(normal)))
-            }
+            WallShape::Mesh(m) => m.with_contacts(centre, 2.0 * radius, |c| {
+                c.iter().copied().max_by(|a, b| a.normal.dot(normal).total_cmp(&b.normal.dot(normal)))
+            }),
             shape => shape.contact(centre, f64::INFINITY),
         }
     }
