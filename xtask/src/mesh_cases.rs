@@ -196,7 +196,8 @@ pub fn bench(triangles: &[usize], steps: u64) -> anyhow::Result<()> {
         for i in 0..=m {
             for j in 0..=m {
                 let inner = |k: usize| k > 0 && k < m;
-                let (ju, jv) = (if inner(i) { 0.6 * h * rnd() } else { 0.0 }, if inner(j) { 0.6 * h * rnd() } else { 0.0 });
+                let (ju, jv) =
+                    (if inner(i) { 0.6 * h * rnd() } else { 0.0 }, if inner(j) { 0.6 * h * rnd() } else { 0.0 });
                 v.push(DVec3::new(i as f64 * h + ju, j as f64 * h + jv, 0.0));
             }
         }

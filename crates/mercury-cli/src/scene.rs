@@ -14,8 +14,8 @@ use mercury::faults::{self, Interrupt, SkipFinalOnSignal, StopOnSignal};
 use mercury::fmt::{Num, count, num, sig, vector};
 use mercury::io::scene::{BuiltScene, SceneHooks, read_scene_with};
 use mercury::io::{
-    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, WallLoadOutput, VtkFormat,
-    VtkOutput, parse_scene, read_restart,
+    FileLengths, FileOutput, FileSpec, OutputSettings, RestartExtras, Scene, TrackOutput, TrajectoryOutput, VtkFormat,
+    VtkOutput, WallLoadOutput, parse_scene, read_restart,
 };
 use mercury::{Dimension, Hooks, NoHooks, Output, Simulation};
 

@@ -313,10 +313,8 @@ fn a_sphere_rolling_over_a_convex_ridge_feels_the_closed_form_edge_contact() {
     sim.set_gravity(DVec3::new(0.0, 0.0, -G)).unwrap();
     // At rest in the normal direction (overlap m g / k), slow enough to stay on the ridge.
     let m = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-    sim.add_particle(
-        Particle::new(DVec3::new(-0.3, -0.7, R - m * G / K), R).with_velocity(DVec3::new(0.5, 0.3, 0.0)),
-    )
-    .unwrap();
+    sim.add_particle(Particle::new(DVec3::new(-0.3, -0.7, R - m * G / K), R).with_velocity(DVec3::new(0.5, 0.3, 0.0)))
+        .unwrap();
     sim.set_time_step(2e-4).unwrap();
     sim.set_time_max(1.5).unwrap();
     let weight = sim.particles().mass(0) * sim.gravity();

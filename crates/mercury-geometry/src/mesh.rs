@@ -411,7 +411,8 @@ impl TriangleMesh {
             if !(dist < cutoff && dist > 0.0) {
                 continue;
             }
-            let adj = &self.data.edge_faces[self.data.edge_start[e as usize] as usize..self.data.edge_start[e as usize + 1] as usize];
+            let adj = &self.data.edge_faces
+                [self.data.edge_start[e as usize] as usize..self.data.edge_start[e as usize + 1] as usize];
             let slack = FEATURE_SLACK * dist;
             if adj.iter().all(|&(f, m)| r.dot(m) <= slack && self.facing(f, p)) {
                 out.push(WallContact { distance: dist, normal: -r / dist });
@@ -434,7 +435,8 @@ impl TriangleMesh {
             if !(dist < cutoff && dist > 0.0) {
                 continue;
             }
-            let adj = &self.data.vertex_faces[self.data.vertex_start[i as usize] as usize..self.data.vertex_start[i as usize + 1] as usize];
+            let adj = &self.data.vertex_faces
+                [self.data.vertex_start[i as usize] as usize..self.data.vertex_start[i as usize + 1] as usize];
             let slack = FEATURE_SLACK * dist;
             if adj.iter().all(|&(f, u1, u2)| r.dot(u1) <= slack && r.dot(u2) <= slack && self.facing(f, p)) {
                 out.push(WallContact { distance: dist, normal: -r / dist });
@@ -448,9 +450,9 @@ impl TriangleMesh {
             let mut kept = 0;
             for k in 0..out.len() {
                 let c = out[k];
-                let dup = out[..kept]
-                    .iter()
-                    .any(|o| (o.distance - c.distance).abs() <= tol_d && (o.normal - c.normal).length_squared() <= tol_n2);
+                let dup = out[..kept].iter().any(|o| {
+                    (o.distance - c.distance).abs() <= tol_d && (o.normal - c.normal).length_squared() <= tol_n2
+                });
                 if !dup {
                     out[kept] = c;
                     kept += 1;
@@ -533,9 +535,11 @@ impl MeshData {
                 ));
             }
             let cross = (p[1] - p[0]).cross(p[2] - p[0]);
-            let longest = (p[1] - p[0]).length_squared().max((p[2] - p[1]).length_squared()).max((p[0] - p[2]).length_squared());
+            let longest =
+                (p[1] - p[0]).length_squared().max((p[2] - p[1]).length_squared()).max((p[0] - p[2]).length_squared());
             let area2 = cross.length();
-            if !(area2 > DEGENERATE_AREA * longest) {
+            // NaN-safe: a non-finite area is degenerate too.
+            if area2.is_nan() || area2 <= DEGENERATE_AREA * longest {
                 return Err(GeometryError::invalid(
                     format!("triangles[{t}]"),
                     format!("degenerate: corners {} are (nearly) on one line, no facet normal", fmt_points(&p)),
@@ -610,7 +614,6 @@ impl MeshData {
         self.vertex_faces = vertex_faces;
         Ok(())
     }
-
 }
 
 fn fmt_points(p: &[DVec3; 3]) -> String {
@@ -638,7 +641,8 @@ impl Grid {
         }
         let dims = [0, 1, 2].map(|a| ((extent[a] / h).ceil() as usize).max(1));
         let inv_h = 1.0 / h;
-        let cell_of = |x: DVec3| [0, 1, 2].map(|a| (((x[a] - lo[a]) * inv_h).floor().max(0.0) as usize).min(dims[a] - 1));
+        let cell_of =
+            |x: DVec3| [0, 1, 2].map(|a| (((x[a] - lo[a]) * inv_h).floor().max(0.0) as usize).min(dims[a] - 1));
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         for (t, f) in faces.iter().enumerate() {
             let (a, b) = (cell_of(f.a[0].min(f.a[1]).min(f.a[2])), cell_of(f.a[0].max(f.a[1]).max(f.a[2])));
@@ -665,11 +669,7 @@ impl Grid {
             let (a, b) = (f.a[0].min(f.a[1]).min(f.a[2]), f.a[0].max(f.a[1]).max(f.a[2]));
             let c = c as usize;
             let idx = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
-            let cell_lo = DVec3::new(
-                lo.x + idx[0] as f64 * h,
-                lo.y + idx[1] as f64 * h,
-                lo.z + idx[2] as f64 * h,
-            );
+            let cell_lo = DVec3::new(lo.x + idx[0] as f64 * h, lo.y + idx[1] as f64 * h, lo.z + idx[2] as f64 * h);
             // The cell's bounds grown by a hair, so rounding never cuts a triangle off.
             let pad = 1e-9 * h;
             let (cl, ch) = (cell_lo - DVec3::splat(pad), cell_lo + DVec3::splat(h + pad));
@@ -752,7 +752,8 @@ mod tests {
     fn face_seam_and_vertex_of_a_flat_square_give_one_contact() {
         let m = square(false);
         let mut s = MeshScratch::default();
-        for p in [DVec3::new(0.3, 0.1, 0.4), DVec3::new(0.5, 0.5, 0.4), DVec3::new(0.0, 0.0, 0.4), DVec3::new(0.7, 0.7, 0.4)]
+        for p in
+            [DVec3::new(0.3, 0.1, 0.4), DVec3::new(0.5, 0.5, 0.4), DVec3::new(0.0, 0.0, 0.4), DVec3::new(0.7, 0.7, 0.4)]
         {
             m.contacts(p, 0.5, &mut s);
             assert_eq!(s.contacts.len(), 1, "{p}: {:?}", s.contacts);
@@ -784,14 +785,7 @@ mod tests {
     #[test]
     fn a_concave_corner_gives_one_contact_per_face() {
         // Floor z = 0 (normal +z) and wall x = 0 (normal +x) meeting along the y axis.
-        let v = vec![
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::new(1.0, 1.0, 0.0),
-            DVec3::Y,
-            DVec3::Z,
-            DVec3::new(0.0, 1.0, 1.0),
-        ];
+        let v = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y, DVec3::Z, DVec3::new(0.0, 1.0, 1.0)];
         let m = TriangleMesh::new(v, vec![[0, 1, 2], [0, 2, 3], [0, 3, 5], [0, 5, 4]], false).unwrap();
         let mut s = MeshScratch::default();
         m.contacts(DVec3::new(0.2, 0.5, 0.3), 0.5, &mut s);

@@ -3,8 +3,8 @@
 use glam::{DQuat, DVec3};
 
 use crate::axisymmetric::AxisymmetricIntersectionOfWalls;
-use crate::mesh::{MeshScratch, TriangleMesh};
 use crate::error::{GeometryError, check_finite, check_finite3};
+use crate::mesh::{MeshScratch, TriangleMesh};
 use crate::motion::WallMotion;
 use crate::plane::InfiniteWall;
 use crate::polyhedron::IntersectionOfWalls;

@@ -360,7 +360,12 @@ mod tests {
     fn exact_lines_carry_what_the_body_lacks() {
         let all = laws();
         let h = ContactHistory { sliding: DVec3::new(1.0, 2.0, 3.0), max_overlap: 0.5, ..Default::default() };
-        let e = Exact { normal_force: 0.25, tangential_force: DVec3::new(0.0, -1.0, 0.0), image: [1, 0, -1], contact_normal: None };
+        let e = Exact {
+            normal_force: 0.25,
+            tangential_force: DVec3::new(0.0, -1.0, 0.0),
+            image: [1, 0, -1],
+            contact_normal: None,
+        };
         let mut s = String::new();
         write_exact(&mut s, &all[0], false, &e, &h);
         assert_eq!(s, "normalForce 0.25 tangentialForce 0 -1 0 image 1 0 -1 slidingSpring 1 2 3 maxOverlap 0.5\n");

@@ -258,11 +258,7 @@ endsolid t
         let d = dir("broken");
         let s = d.join("flat.stl");
         // Triangle 1 is a sliver: three corners on a line.
-        std::fs::write(
-            &s,
-            TETRA_ASCII.replace("vertex 0 0 1", "vertex 2 0 0").replace("vertex 1 0 0\n  vertex 2", "vertex 1 0 0\n  vertex 2"),
-        )
-        .unwrap();
+        std::fs::write(&s, TETRA_ASCII.replace("vertex 0 0 1", "vertex 2 0 0")).unwrap();
         let e = read_mesh(&s, &MeshTransform::default(), false).unwrap_err().to_string();
         assert!(e.contains("flat.stl") && e.contains("triangle 1") && e.contains("degenerate"), "{e}");
         let g = d.join("garbage.stl");

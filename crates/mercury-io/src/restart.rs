@@ -570,7 +570,16 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
                 history: h,
             };
             let image = c.image.map(|s| -s);
-            (body, Exact { normal_force: c.normal_force, tangential_force: -c.tangential_force, image, contact_normal: None }, h)
+            (
+                body,
+                Exact {
+                    normal_force: c.normal_force,
+                    tangential_force: -c.tangential_force,
+                    image,
+                    contact_normal: None,
+                },
+                h,
+            )
         };
         interaction_io::write_body(o, law, spin, sim.steps(), &body);
         interaction_io::write_exact(&mut exact, law, spin, &e, &history);
@@ -596,7 +605,8 @@ fn write_interactions(o: &mut String, sim: &Simulation, full_friction: &[usize])
         interaction_io::write_body(o, law, spin, sim.steps(), &body);
         // Which of a mesh's contacts with the particle this is.
         let contact_normal = wall.mesh().map(|_| c.normal);
-        let e = Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3], contact_normal };
+        let e =
+            Exact { normal_force: c.normal_force, tangential_force: c.tangential_force, image: [0; 3], contact_normal };
         interaction_io::write_exact(&mut exact, law, spin, &e, &c.history);
     }
     exact

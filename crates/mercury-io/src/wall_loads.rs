@@ -189,8 +189,9 @@ pub fn read_wall_loads(path: &Path) -> Result<Vec<WallLoadRow>, IoError> {
         if toks.len() != names.len() {
             return Err(err(n, "line", format!("expected {} columns, found {}", names.len(), toks.len())));
         }
-        let wall =
-            toks[1].parse::<usize>().map_err(|_| err(n, "wall", format!("expected a wall index, got '{}'", toks[1])))?;
+        let wall = toks[1]
+            .parse::<usize>()
+            .map_err(|_| err(n, "wall", format!("expected a wall index, got '{}'", toks[1])))?;
         let mut v = [0.0; 11];
         for (c, tok) in toks.iter().enumerate() {
             if c == 1 {
