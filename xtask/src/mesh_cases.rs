@@ -78,7 +78,7 @@ pub fn write_examples() -> anyhow::Result<()> {
 /// left is the change of angular momentum over the window divided by its length (a rolling
 /// bed's momentum fluctuates; shown beside the check) and the sampling error of averaging
 /// impulsive contact torques at records 0.01 s apart: tolerance 1 % of the moment (measured
-/// 0.08 %).
+/// 0.023 %).
 fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "mesh_drum";
     let mut checks = Vec::new();
