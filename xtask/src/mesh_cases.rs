@@ -9,7 +9,7 @@ use anyhow::Context;
 use mercury::DVec3;
 use mercury::check::worst;
 use mercury::io::mesh_file::{read_mesh_triangles, write_ascii_stl};
-use mercury::io::{read_data, read_wall_loads};
+use mercury::io::{read_data, read_restart, read_wall_loads};
 
 use crate::cases::Case;
 use crate::report::Check;
@@ -141,6 +141,23 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
         Check::at_most(g, "time-averaged drum torque against the bed's weight moment (relative)", rel, 0.01, "")
             .with_detail(detail),
     );
+    // The restart MercuryDPM would read: its grammar, and what it reads against mercury's
+    // state (the mesh is an IntersectionOfWalls without planes there; its contacts are
+    // interaction lines with that wall).
+    let restart = dir.join("drum.restart");
+    let text = std::fs::read_to_string(&restart).with_context(|| format!("reading {}", restart.display()))?;
+    let (view, c) = crate::restart_cases::grammar_check("drum.restart (a mesh wall)", &text);
+    checks.push(c);
+    let sim = read_restart(&restart)?.sim;
+    let bad = crate::restart_cases::compare(&view, &sim);
+    let c = Check::new(
+        g,
+        "drum.restart: what MercuryDPM reads is mercury's state",
+        format!("{} mismatches", bad.len()),
+        "0 mismatches",
+        bad.is_empty(),
+    );
+    checks.push(if bad.is_empty() { c } else { c.with_detail(bad.join("\n")) });
     // The bed is lifted off centre: at rest its weight moment would be ~0; rolling at its
     // dynamic angle of repose it is a good fraction of (bed weight 2.7 N) x (radius 0.1 m).
     checks.push(Check::at_least(g, "weight moment (the drum lifts the bed)", moment.abs(), 0.03, "N m"));

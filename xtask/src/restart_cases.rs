@@ -39,7 +39,7 @@ fn run(bin: &str, dir: &Path, args: &[&str]) -> anyhow::Result<()> {
 }
 
 /// The checker's findings on `text` as a check (none expected).
-fn grammar_check(what: &str, text: &str) -> (View, Check) {
+pub(crate) fn grammar_check(what: &str, text: &str) -> (View, Check) {
     let (view, findings) = check(text);
     let detail = findings.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n");
     let c = Check::new(
@@ -62,7 +62,7 @@ fn rel(a: DVec3, b: DVec3) -> f64 {
 /// particles `invMass 0`; every particle's force must be `m g` plus the forces of its
 /// interaction lines (`+F` on `P`, `-F` on `I`), every wall's force minus those on it, and
 /// every contact point on the line of centres at the right distance.
-fn compare(view: &View, sim: &Simulation) -> Vec<String> {
+pub(crate) fn compare(view: &View, sim: &Simulation) -> Vec<String> {
     let mut bad = Vec::new();
     let p = sim.particles();
     if view.steps != sim.steps() || view.time[1] != sim.time() || view.time[0] != sim.time_step() {
