@@ -76,9 +76,11 @@ pub fn write_examples() -> anyhow::Result<()> {
 /// `sum m_i ((x_i - axis) x g) . axis`. In a steady state the bed's angular momentum does not
 /// change on average, so the drum's torque on the bed cancels the weight's moment; what is
 /// left is the change of angular momentum over the window divided by its length (a rolling
-/// bed's momentum fluctuates; shown beside the check) and the sampling error of averaging
-/// impulsive contact torques at records 0.01 s apart: tolerance 1 % of the moment (measured
-/// 0.023 %).
+/// bed's momentum fluctuates) and the sampling error of averaging impulsive contact torques
+/// at records 0.01 s apart. Checks: the mean difference plus that change within three
+/// standard errors of the mean, and the two averages within 5 % (three standard errors of
+/// 1.6 % of the moment; measured 0.02 % to 1 % in runs differing by rounding: the bed is
+/// chaotic).
 fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "mesh_drum";
     let mut checks = Vec::new();
@@ -101,6 +103,9 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let gravity = DVec3::new(0.0, 0.0, -9.81);
     let axis = DVec3::Y;
     let (mut torque, mut moment, mut n) = (0.0, 0.0, 0usize);
+    // Per record, the drum's torque less the weight moment (their mean should vanish up to the
+    // bed's change of angular momentum over the window).
+    let mut diffs = Vec::new();
     // The bed's angular momentum about the axis at the first and last record of the window.
     let mut momentum = Vec::new();
     for rec in &data {
@@ -120,6 +125,7 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
             big_l += ((x - l.pivot).cross(v * mass) + w * (0.4 * mass * r * r)).dot(axis);
         }
         momentum.push((rec.time, big_l));
+        diffs.push(l.torque.dot(axis) - m);
         torque += l.torque.dot(axis);
         moment += m;
         n += 1;
@@ -129,16 +135,35 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let rel = (torque - moment).abs() / moment.abs();
     let ((t0, l0), (t1, l1)) = (momentum[0], momentum[momentum.len() - 1]);
     let residual = (l1 - l0) / (t1 - t0);
+    // The records are 0.01 s apart, four contact durations: taken as independent samples,
+    // the mean difference has the standard error sd / sqrt(n).
+    let mean = diffs.iter().sum::<f64>() / n as f64;
+    let sd = (diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+    let se = sd / (n as f64).sqrt();
     let detail = format!(
-        "torque {} N m, weight moment {} N m over {n} records; the bed's change of angular momentum over the \
-         window / its length: {} N m",
+        "torque {} N m, weight moment {} N m over {n} records; mean difference {} N m, its standard error {} N m; \
+         the bed's change of angular momentum over the window / its length: {} N m",
         mercury::fmt::num(torque),
         mercury::fmt::num(moment),
+        mercury::fmt::num(mean),
+        mercury::fmt::num(se),
         mercury::fmt::num(residual)
     );
     println!("mesh_drum: {detail}");
+    // Angular momentum balance of the bed: <drum torque> = <weight moment> - dL/dt, within
+    // three standard errors of the sampled mean.
     checks.push(
-        Check::at_most(g, "time-averaged drum torque against the bed's weight moment (relative)", rel, 0.01, "")
+        Check::at_most(
+            g,
+            "mean(drum torque - weight moment) + dL/dt of the bed, in standard errors",
+            (mean + residual).abs() / se,
+            3.0,
+            "",
+        )
+        .with_detail(detail.clone()),
+    );
+    checks.push(
+        Check::at_most(g, "time-averaged drum torque against the bed's weight moment (relative)", rel, 0.05, "")
             .with_detail(detail),
     );
     // The restart MercuryDPM would read: its grammar, and what it reads against mercury's

@@ -78,23 +78,66 @@ impl SeenContacts {
     }
 }
 
-/// Of the stored states of one particle and one wall (`old`, in the order they were made), the
-/// one whose contact normal is closest to `normal` among those not yet `used` (a bit per state;
-/// a particle keeps at most 64 contacts with one wall). One state and one contact always match,
-/// so a particle crossing from one triangle of a mesh to the next, or over an edge, keeps its
-/// friction history; in a concave corner each contact keeps its own.
+/// Which of the stored states of one particle and one wall (`old`, in the order they were
+/// made) each of the wall's new contacts (`found`) continues: one old and one new always
+/// match, so a particle crossing from one triangle of a mesh to the next, or over an edge,
+/// keeps its friction history; otherwise old states and new contacts are paired closest
+/// normals first (a particle on a floor that slides into a corner keeps the floor's history on
+/// the floor's contact, and the side face starts fresh). At most
+/// [`MAX_MATCHED`] contacts of one particle and wall are matched; more start fresh.
 #[inline]
-pub(crate) fn match_history(old: &[crate::neighbors::WallState], used: u64, normal: DVec3) -> Option<usize> {
-    match old.len() {
-        0 => None,
-        1 => (used & 1 == 0).then_some(0),
-        _ => old
-            .iter()
-            .enumerate()
-            .take(64)
-            .filter(|(k, _)| used & (1 << k) == 0)
-            .max_by(|a, b| a.1.normal.dot(normal).total_cmp(&b.1.normal.dot(normal)).then(b.0.cmp(&a.0)))
-            .map(|(k, _)| k),
+pub(crate) fn match_histories(old: &[crate::neighbors::WallState], found: &[mercury_geometry::WallContact]) -> Matched {
+    let mut out = Matched::default();
+    let n = found.len().min(MAX_MATCHED);
+    out.len = n as u8;
+    match (old.len(), n) {
+        (0, _) | (_, 0) => {}
+        (1, 1) => out.slot[0] = Some(0),
+        _ => {
+            // Greedy by closeness: the closest (old, new) pair of normals first, then the
+            // closest of the rest, ... (ties to the lower indices: a fixed order).
+            let n_old = old.len().min(MAX_MATCHED);
+            let mut old_used = [false; MAX_MATCHED];
+            for _ in 0..n_old.min(n) {
+                let mut best: Option<(f64, usize, usize)> = None;
+                for (o, s) in old.iter().enumerate().take(n_old) {
+                    if old_used[o] {
+                        continue;
+                    }
+                    for (j, c) in found.iter().enumerate().take(n) {
+                        if out.slot[j].is_some() {
+                            continue;
+                        }
+                        let d = c.normal.dot(s.normal);
+                        if best.is_none_or(|(b, _, _)| d > b) {
+                            best = Some((d, o, j));
+                        }
+                    }
+                }
+                let Some((_, o, j)) = best else { break };
+                old_used[o] = true;
+                out.slot[j] = Some(o as u8);
+            }
+        }
+    }
+    out
+}
+
+/// Contacts of one particle and one wall whose histories are matched.
+pub(crate) const MAX_MATCHED: usize = 16;
+
+/// The old state (index into the run) each new contact continues.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Matched {
+    slot: [Option<u8>; MAX_MATCHED],
+    len: u8,
+}
+
+impl Matched {
+    /// The old state of new contact `k` (`Some(None)` for a fresh one, `None` beyond the end).
+    #[inline]
+    pub(crate) fn get(&self, k: usize) -> Option<&Option<u8>> {
+        if k < self.len as usize { self.slot.get(k) } else { None }
     }
 }
 
@@ -122,6 +165,30 @@ impl crate::Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn histories_follow_the_closest_normal_and_one_to_one_always_matches() {
+        use mercury_geometry::WallContact;
+        let state = |n: DVec3| crate::neighbors::WallState {
+            particle: 0,
+            wall: 0,
+            normal_force: 1.0,
+            tangential_force: DVec3::ZERO,
+            history: Default::default(),
+            normal: n,
+        };
+        let c = |n: DVec3| WallContact { distance: 0.4, normal: n };
+        // From the floor into a corner: the floor's history stays on the floor's contact.
+        let m = match_histories(&[state(DVec3::NEG_Z)], &[c(DVec3::NEG_X), c(DVec3::NEG_Z)]);
+        assert_eq!((m.get(0), m.get(1), m.get(2)), (Some(&None), Some(&Some(0)), None));
+        // Out of the corner onto the side face: the side's history.
+        let m = match_histories(&[state(DVec3::NEG_Z), state(DVec3::NEG_X)], &[c(DVec3::NEG_X)]);
+        assert_eq!(m.get(0), Some(&Some(1)));
+        // Over a convex edge the normal turns a lot, but one contact keeps its history.
+        let m = match_histories(&[state(DVec3::NEG_Z)], &[c(DVec3::X)]);
+        assert_eq!(m.get(0), Some(&Some(0)));
+        assert_eq!(match_histories(&[], &[c(DVec3::X)]).get(0), Some(&None));
+    }
 
     #[test]
     fn only_equal_normals_and_distances_coincide() {

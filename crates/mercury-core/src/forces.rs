@@ -311,8 +311,9 @@ impl Simulation {
                     cursor += 1;
                 }
                 let run = old[cursor..].iter().take_while(|s| (s.particle, s.wall) == key).count();
-                let mut used = 0u64;
-                for &c in found {
+                // Which old state each contact continues (history per mesh, matched by normal).
+                let assigned = crate::coincident::match_histories(&old[cursor..cursor + run], found);
+                for (k, &c) in found.iter().enumerate() {
                     if seen.coincides(w as u32, c.normal, c.distance, p.radius[i], i) {
                         continue;
                     }
@@ -345,16 +346,11 @@ impl Simulation {
                         dt: ks.dt,
                         window: ks.window,
                     };
-                    // The history of this particle and wall; of a mesh's several contacts, the
-                    // unused one whose normal is closest (it follows the particle across
-                    // triangles: history is per mesh, not per triangle).
-                    let pick = crate::coincident::match_history(&old[cursor..cursor + run], used, c.normal);
-                    let mut hist = match pick {
-                        Some(k) => {
-                            used |= 1 << k;
-                            old[cursor + k].history
-                        }
-                        None => ContactHistory::default(),
+                    // The history of this particle and wall (of a mesh: the old state assigned
+                    // to this contact; it follows the particle across triangles).
+                    let mut hist = match assigned.get(k) {
+                        Some(&Some(o)) => old[cursor + o as usize].history,
+                        _ => ContactHistory::default(),
                     };
                     let law = self.species.pair(p.species[i] as usize, wall.species);
                     let out = law.compute(&input, &mut hist);

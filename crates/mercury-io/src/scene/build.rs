@@ -2378,7 +2378,13 @@ impl<'a> Builder<'a> {
                 for a in 0..axes {
                     x[a] = lo[a] + r + (hi[a] - lo[a] - 2.0 * r) * rng.random::<f64>();
                 }
-                if walls.iter().any(|w| w.shape.distance(x) < r) {
+                // A mesh answers within the radius through its grid (its unbounded distance
+                // visits every triangle).
+                let touches = |w: &&Wall| match w.mesh() {
+                    Some(m) => m.contact(x, r).is_some(),
+                    None => w.shape.distance(x) < r,
+                };
+                if walls.iter().any(|w| touches(&w)) {
                     continue;
                 }
                 // Periodic images of the candidate (across each periodic face).
