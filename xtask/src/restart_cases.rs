@@ -39,7 +39,7 @@ fn run(bin: &str, dir: &Path, args: &[&str]) -> anyhow::Result<()> {
 }
 
 /// The checker's findings on `text` as a check (none expected).
-fn grammar_check(what: &str, text: &str) -> (View, Check) {
+pub(crate) fn grammar_check(what: &str, text: &str) -> (View, Check) {
     let (view, findings) = check(text);
     let detail = findings.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n");
     let c = Check::new(
@@ -62,7 +62,7 @@ fn rel(a: DVec3, b: DVec3) -> f64 {
 /// particles `invMass 0`; every particle's force must be `m g` plus the forces of its
 /// interaction lines (`+F` on `P`, `-F` on `I`), every wall's force minus those on it, and
 /// every contact point on the line of centres at the right distance.
-fn compare(view: &View, sim: &Simulation) -> Vec<String> {
+pub(crate) fn compare(view: &View, sim: &Simulation) -> Vec<String> {
     let mut bad = Vec::new();
     let p = sim.particles();
     if view.steps != sim.steps() || view.time[1] != sim.time() || view.time[0] != sim.time_step() {
@@ -100,8 +100,10 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
             (exceeds(rel(a, n), 1e-12) || exceeds(off, 1e-12 * pos.abs().max(1.0)))
                 .then(|| format!("wall {k}: plane n {a} . x = {} against n {n} . x = {pos}", a.dot(point)))
         };
-        if w.type_name != m.shape.name() || w.species != m.species as u64 {
-            bad.push(format!("wall {k}: {} species {} against {}", w.type_name, w.species, m.shape.name()));
+        // A mesh is an IntersectionOfWalls without planes for MercuryDPM (wall_io).
+        let expected_type = if m.mesh().is_some() { "IntersectionOfWalls" } else { m.shape.name() };
+        if w.type_name != expected_type || w.species != m.species as u64 {
+            bad.push(format!("wall {k}: {} species {} against {}", w.type_name, w.species, expected_type));
             continue;
         }
         match &m.shape {
@@ -128,6 +130,11 @@ fn compare(view: &View, sim: &Simulation) -> Vec<String> {
                 for ((pt, q), h) in w.planes.iter().zip(halves) {
                     let n = DVec3::new(h.normal().x, 0.0, h.normal().y);
                     bad.extend(plane(*pt, *q, n, h.position()));
+                }
+            }
+            WallShape::Mesh(_) => {
+                if !w.planes.is_empty() {
+                    bad.push(format!("wall {k}: a mesh written with {} planes, expected none", w.planes.len()));
                 }
             }
         }
