@@ -104,6 +104,8 @@ pub fn fcc(o: &FccOptions) -> anyhow::Result<f64> {
     pool.install(|| -> anyhow::Result<f64> {
         let mut sim = fcc_scene(o)?;
         sim.set_reference_kernels(o.reference_kernels);
+        // Nothing reads orientations here (LAMMPS' `fix nve/sphere` keeps none either).
+        sim.set_orientation_tracking(false);
         let n = sim.particles().len();
         // Warm up (first neighbour-list build, first forces) before timing.
         sim.set_time_max(10.0 * sim.time_step())?;
