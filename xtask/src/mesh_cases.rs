@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Context;
 use mercury::DVec3;
 use mercury::check::worst;
+use mercury::io::flows::read_discharge;
 use mercury::io::mesh_file::{read_mesh_triangles, write_ascii_stl};
 use mercury::io::{read_data, read_restart, read_wall_loads};
 
@@ -17,7 +18,10 @@ use crate::util::{run_binary, workspace_root};
 
 /// The mesh cases.
 pub fn cases() -> Vec<Case> {
-    vec![Case { name: "mesh_drum", gold: false, long: false, run: mesh_drum }]
+    vec![
+        Case { name: "mesh_drum", gold: false, long: false, run: mesh_drum },
+        Case { name: "mesh_funnel", gold: false, long: false, run: mesh_funnel },
+    ]
 }
 
 /// Drum radius, length (along y, centred on the origin), number of facets around, lifter
@@ -62,12 +66,75 @@ pub fn drum_triangles() -> Vec<[DVec3; 3]> {
     t
 }
 
-/// Writes `examples/drum.stl` from [`drum_triangles`].
+/// The funnel of `examples/funnel.toml` as a mesh: silo radius, outlet radius, plate
+/// thickness, height of the silo's side, facets around.
+const FUNNEL: (f64, f64, f64, f64, usize) = (6.0, 2.5, 0.2, 25.0, 96);
+
+/// The triangle `t`, its vertex order reversed if its facet normal (right-hand order, as
+/// `TriangleMesh` takes it) points away from `towards`.
+fn facing(t: [DVec3; 3], towards: DVec3) -> [DVec3; 3] {
+    if (t[1] - t[0]).cross(t[2] - t[0]).dot(towards) < 0.0 { [t[0], t[2], t[1]] } else { t }
+}
+
+/// The silo and outlet plate of `examples/funnel.toml` (the cylinder r = 6 and the
+/// axisymmetric plate r >= 2.5, -0.2 <= z <= 0) for `examples/funnel.stl`: the silo's side
+/// (0 <= z <= 25, rows 1 high, normals towards the axis), the plate's top (z = 0, normal +z),
+/// the orifice's rim (r = 2.5, normals towards the axis) and the plate's underside (z = -0.2,
+/// normal -z), the annuli cut into rings 0.5 wide. 96 facets around: the polygon lies within
+/// R (1 - cos(pi / 96)) = 3.2e-3 of the silo's circle and 1.3e-3 of the orifice's (0.6 % and
+/// 0.3 % of a particle radius); vertices on the circles, so the orifice's area is 0.07 % short.
+pub fn funnel_triangles() -> Vec<[DVec3; 3]> {
+    let (big, small, thick, height, n) = FUNNEL;
+    let at = |k: usize, r: f64, z: f64| {
+        let phi = 2.0 * std::f64::consts::PI * (k % n) as f64 / n as f64;
+        DVec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let inwards = |k: usize| -(at(k, 1.0, 0.0) + at(k + 1, 1.0, 0.0));
+    let mut t = Vec::new();
+    // A band between (r0, z0) and (r1, z1) all around, facing `dir(k)`.
+    let mut band = |r0: f64, z0: f64, r1: f64, z1: f64, dir: &dyn Fn(usize) -> DVec3| {
+        for k in 0..n {
+            let (a, b, c, d) = (at(k, r0, z0), at(k + 1, r0, z0), at(k + 1, r1, z1), at(k, r1, z1));
+            t.push(facing([a, b, c], dir(k)));
+            t.push(facing([a, c, d], dir(k)));
+        }
+    };
+    let rows = height.round() as usize;
+    for j in 0..rows {
+        let (z0, z1) = (height * j as f64 / rows as f64, height * (j + 1) as f64 / rows as f64);
+        band(big, z0, big, z1, &inwards);
+    }
+    let rings = ((big - small) / 0.5).round() as usize;
+    for j in 0..rings {
+        let (r0, r1) =
+            (small + (big - small) * j as f64 / rings as f64, small + (big - small) * (j + 1) as f64 / rings as f64);
+        band(r0, 0.0, r1, 0.0, &|_| DVec3::Z);
+        band(r0, -thick, r1, -thick, &|_| DVec3::NEG_Z);
+    }
+    band(small, -thick, small, 0.0, &inwards);
+    t
+}
+
+/// Writes `examples/drum.stl` from [`drum_triangles`] and `examples/funnel.stl` from
+/// [`funnel_triangles`].
 pub fn write_examples() -> anyhow::Result<()> {
-    let path = workspace_root().join("examples/drum.stl");
-    write_ascii_stl(&path, "drum", &drum_triangles())?;
-    println!("wrote {}", path.display());
+    for (name, tris) in [("drum", drum_triangles()), ("funnel", funnel_triangles())] {
+        let path = workspace_root().join(format!("examples/{name}.stl"));
+        write_ascii_stl(&path, name, &tris)?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
+}
+
+/// Worst distance between the triangles of a committed STL and its generator's (infinite if
+/// their counts differ).
+fn stl_offset(path: &Path, made: &[[DVec3; 3]]) -> anyhow::Result<f64> {
+    let committed = read_mesh_triangles(path)?;
+    Ok(if committed.len() == made.len() {
+        worst(committed.iter().zip(made).flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (*p - *q).length())))
+    } else {
+        f64::INFINITY
+    })
 }
 
 /// `examples/drum.toml` for 4 s (one and a bit turns at 3 rad/s), then: the torque on the drum
@@ -85,14 +152,7 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     let g = "mesh_drum";
     let mut checks = Vec::new();
     // The committed STL is the generator's (to the f32 precision of STL coordinates).
-    let stl = workspace_root().join("examples/drum.stl");
-    let committed = read_mesh_triangles(&stl)?;
-    let made = drum_triangles();
-    let off = if committed.len() == made.len() {
-        worst(committed.iter().zip(&made).flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (*p - *q).length())))
-    } else {
-        f64::INFINITY
-    };
+    let off = stl_offset(&workspace_root().join("examples/drum.stl"), &drum_triangles())?;
     checks.push(Check::at_most(g, "examples/drum.stl is drum_triangles() (cargo xtask mesh-examples)", off, 1e-8, "m"));
     let scene = workspace_root().join("examples/drum.toml");
     let scene = scene.to_str().context("scene path is not UTF-8")?;
@@ -186,6 +246,119 @@ fn mesh_drum(dir: &Path) -> anyhow::Result<Vec<Check>> {
     // The bed is lifted off centre: at rest its weight moment would be ~0; rolling at its
     // dynamic angle of repose it is a good fraction of (bed weight 2.7 N) x (radius 0.1 m).
     checks.push(Check::at_least(g, "weight moment (the drum lifts the bed)", moment.abs(), 0.03, "N m"));
+    Ok(checks)
+}
+
+/// Particles discharged before the funnel case's window opens (the flow above the outlet
+/// forming: the rate over the first 100 was 12.0 against 14-15 after it) and at its end
+/// (the scenes stop at 1000; with 1500 particles the head above the plate is still about
+/// 4 outlet radii there).
+const FUNNEL_WINDOW: (u64, u64) = (150, 1000);
+/// Batches of the window for the rate's standard error.
+const FUNNEL_BATCHES: usize = 8;
+
+/// Mass flow rate of a discharge file over [`FUNNEL_WINDOW`] (slope of a line fitted to the
+/// discharged mass against time) and its standard error by batch means: the window cut into
+/// [`FUNNEL_BATCHES`] runs of equal particle counts, each batch's slope, the standard
+/// deviation of those over sqrt(batches). Departures are correlated over many particles (the
+/// arches above the outlet), so the least-squares error of the single fit, which takes the
+/// residuals as independent, would understate it; batches of ~100 particles, each several
+/// arch lifetimes long, are close to independent.
+fn funnel_rate(path: &Path) -> anyhow::Result<(f64, f64, f64)> {
+    let d = read_discharge(path)?;
+    let (lo, hi) = FUNNEL_WINDOW;
+    let window: Vec<(f64, f64)> =
+        d.records.iter().filter(|r| r.count >= lo && r.count <= hi).map(|r| (r.time, r.mass)).collect();
+    let last = d.records.last().map_or(0, |r| r.count);
+    anyhow::ensure!(last >= hi, "{}: only {last} particles left the silo, the window ends at {hi}", path.display());
+    let rate = crate::physics::fit_line(&window).1;
+    let b = FUNNEL_BATCHES;
+    let per = (window.len() - 1) / b;
+    let slopes: Vec<f64> = (0..b).map(|i| crate::physics::fit_line(&window[i * per..=(i + 1) * per]).1).collect();
+    let mean = slopes.iter().sum::<f64>() / b as f64;
+    let sd = (slopes.iter().map(|w| (w - mean).powi(2)).sum::<f64>() / (b - 1) as f64).sqrt();
+    let rho_b = d.meta("bulk_density").with_context(|| format!("no bulk_density in {}", path.display()))?;
+    Ok((rate, sd / (b as f64).sqrt(), rho_b))
+}
+
+/// `examples/funnel.toml` (the silo and outlet plate as a cylinder and an axisymmetric wall)
+/// and `examples/funnel_mesh.toml` (the same scene with both as the mesh `funnel.stl`): the
+/// two discharge rates over the steady window must agree within three combined standard
+/// errors. The two runs are different realisations (the insertion and every contact see a
+/// polygon instead of a circle), so their rates differ by sampling noise; with 8 batches per
+/// rate the difference over its combined error is about Student-t with ~14 degrees of
+/// freedom, |t| > 3 with probability ~1 %, while a mesh defect that matters (a leaking seam,
+/// a missing or doubled contact on the plate or the rim, a wrong normal) changes the flow by
+/// far more (a particle falling through counts as discharge; a doubled stiffness or friction
+/// on the walls changes the packing and the arches).
+fn mesh_funnel(dir: &Path) -> anyhow::Result<Vec<Check>> {
+    let g = "mesh_funnel";
+    let mut checks = Vec::new();
+    // STL stores f32: half an ulp at |x| <= 25 is 9.5e-7 per coordinate, 1.7e-6 per point.
+    let off = stl_offset(&workspace_root().join("examples/funnel.stl"), &funnel_triangles())?;
+    checks.push(Check::at_most(
+        g,
+        "examples/funnel.stl is funnel_triangles() (cargo xtask mesh-examples)",
+        off,
+        2e-6,
+        "d",
+    ));
+    // Facet orientation: every facet faces the particles (the side and the rim towards the
+    // axis, the plate's top up, its underside down).
+    let wrong = funnel_triangles()
+        .iter()
+        .filter(|t| {
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            let c = (t[0] + t[1] + t[2]) / 3.0;
+            let facing = if c.z.abs() < 1e-9 {
+                n.z > 0.0
+            } else if (c.z + FUNNEL.2).abs() < 1e-9 {
+                n.z < 0.0
+            } else {
+                n.truncate().dot(c.truncate()) < 0.0 && n.z.abs() < 1e-12 * n.length()
+            };
+            !facing
+        })
+        .count();
+    checks.push(Check::new(
+        g,
+        "funnel.stl facets facing the particles",
+        format!("{wrong} wrong"),
+        "0 wrong",
+        wrong == 0,
+    ));
+    let mut rates = Vec::new();
+    for name in ["funnel", "funnel_mesh"] {
+        let scene = workspace_root().join(format!("examples/{name}.toml"));
+        let scene = scene.to_str().context("scene path is not UTF-8")?;
+        let out = dir.join(name);
+        let out_s = out.to_str().context("output path is not UTF-8")?;
+        run_binary("mercury", &["run", scene, "--quiet", "--out", out_s], dir)?;
+        rates.push(funnel_rate(&out.join(format!("{name}.discharge")))?);
+    }
+    let ((wa, sa, ra), (wm, sm, rm)) = (rates[0], rates[1]);
+    let se = (sa * sa + sm * sm).sqrt();
+    let detail = format!(
+        "particles {}-{} of 1500, D = 5 d: analytic walls W = {} +- {}, mesh W = {} +- {} (mass per sqrt(d/g), \
+         {FUNNEL_BATCHES} batch means); difference {} ({} %), {} combined standard errors; bulk density \
+         at the opening {} and {}",
+        FUNNEL_WINDOW.0,
+        FUNNEL_WINDOW.1,
+        mercury::fmt::num(wa),
+        mercury::fmt::num(sa),
+        mercury::fmt::num(wm),
+        mercury::fmt::num(sm),
+        mercury::fmt::num(wm - wa),
+        mercury::fmt::num(100.0 * (wm - wa) / wa),
+        mercury::fmt::num((wm - wa).abs() / se),
+        mercury::fmt::num(ra),
+        mercury::fmt::num(rm),
+    );
+    println!("mesh_funnel: {detail}");
+    checks.push(
+        Check::at_most(g, "|W(mesh) - W(analytic walls)| in combined standard errors", (wm - wa).abs() / se, 3.0, "")
+            .with_detail(detail),
+    );
     Ok(checks)
 }
 
