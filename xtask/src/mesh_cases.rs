@@ -1,7 +1,9 @@
 //! Mesh-wall cases: the rotating drum with lifters of `examples/drum.toml` (its STL made by
 //! [`drum_triangles`], `cargo xtask mesh-examples` writes it), whose time-averaged torque
-//! must balance the bed's weight moment, and `cargo xtask bench mesh`, the cost of a mesh
-//! wall per step for 1e2 to 1e5 triangles.
+//! must balance the bed's weight moment; the silo of `examples/funnel_mesh.toml` (its STL
+//! made by [`funnel_triangles`]), whose discharge rate must match `examples/funnel.toml`'s
+//! analytic walls within three standard errors; and `cargo xtask bench mesh`, the cost of a
+//! mesh wall per step for 1e2 to 1e5 triangles.
 
 use std::path::Path;
 
