@@ -9,7 +9,7 @@ use std::process::Command;
 
 use anyhow::{Context, bail};
 use mercury::cg::{CgSettings, Coarse, FixedMode, Grid, KernelKind, Raw, Snapshot, evaluate_at, gauss_legendre_16};
-use mercury::check::max_from;
+use mercury::check::{max_from, nan_max};
 use mercury::core::Partner;
 use mercury::core::boundaries::rough_base;
 use mercury::core::{Hooks, NoHooks, NoOutput};
@@ -223,17 +223,19 @@ fn static_packing(dir: &Path) -> anyhow::Result<Vec<Check>> {
         bp.extend((0..f.len()).map(|k| f.point(k).z));
         let nodes = quadrature(bp, zmin, zmax);
         let raw = evaluate_at(&st, s, &z_points(&nodes, centre))?;
-        let mut worst = 0.0f64;
-        for k in 0..f.len() {
-            let z = f.point(k).z;
-            let rhs: f64 = nodes
-                .iter()
-                .zip(&raw)
-                .filter(|((zz, _), _)| *zz > z)
-                .map(|(&(_, w), r)| w * (r[DENSITY] - r[FORCE_Z]))
-                .sum();
-            worst = worst.max((f.contact_stress(k)[8] - rhs).abs());
-        }
+        let worst = max_from(
+            0.0,
+            (0..f.len()).map(|k| {
+                let z = f.point(k).z;
+                let rhs: f64 = nodes
+                    .iter()
+                    .zip(&raw)
+                    .filter(|((zz, _), _)| *zz > z)
+                    .map(|(&(_, w), r)| w * (r[DENSITY] - r[FORCE_Z]))
+                    .sum();
+                (f.contact_stress(k)[8] - rhs).abs()
+            }),
+        );
         checks.push(Check::at_most(
             g,
             format!("{} w = {width}: sigma_zz(z) = int_z (rho g - t_z), 200 points, / (W/A)", kind.name()),
@@ -364,7 +366,7 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
         let mut worst = 0.0f64;
         for (k, comp) in [(CONTACT_ZZ, 8), (CONTACT_XZ, 2)] {
             let avg = integrate(&nodes, &raw, |r| r[k]) / side;
-            worst = worst.max((avg - virial[comp]).abs() / scale);
+            worst = nan_max(worst, (avg - virial[comp]).abs() / scale);
         }
         checks.push(Check::at_most(
             g,
@@ -386,8 +388,8 @@ fn periodic_virial(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut big = 0.0f64;
     for k in 0..f.len() {
         for c in 0..mercury::cg::NRAW {
-            worst = worst.max((f.raw[k][c] - direct[k][c]).abs());
-            big = big.max(direct[k][c].abs());
+            worst = nan_max(worst, (f.raw[k][c] - direct[k][c]).abs());
+            big = nan_max(big, direct[k][c].abs());
         }
     }
     checks.push(Check::at_most(
@@ -550,7 +552,7 @@ fn chute_profile(_dir: &Path) -> anyhow::Result<Vec<Check>> {
     let mut worst = 0.0f64;
     for (k, b) in prof.bins.iter().enumerate() {
         let c = f.contact_stress(k);
-        worst = worst.max((c[8] - b.contact_stress[2][2]).abs()).max((c[2] - b.contact_stress[0][2]).abs());
+        worst = nan_max(nan_max(worst, (c[8] - b.contact_stress[2][2]).abs()), (c[2] - b.contact_stress[0][2]).abs());
     }
     let mut checks = vec![
         Check::at_least(g, "samples averaged", f.samples as f64, 2.0, ""),
@@ -669,8 +671,8 @@ fn cg_files(dir: &Path) -> anyhow::Result<Vec<Check>> {
     );
     for k in 0..lib.len() {
         for st in [&a, &b] {
-            worst = worst.max((st.rows[k][col] - lib.contact_stress(k)[8]).abs() / smax);
-            worst = worst.max((st.rows[k][dcol] - lib.density(k)).abs() / dmax);
+            worst = nan_max(worst, (st.rows[k][col] - lib.contact_stress(k)[8]).abs() / smax);
+            worst = nan_max(worst, (st.rows[k][dcol] - lib.density(k)).abs() / dmax);
         }
     }
     checks.push(Check::at_most(g, "mercury cg (.data + .fstat, and .mbin) = library fields", worst, 1e-8, "rel"));

@@ -177,8 +177,14 @@ impl TrackOutput {
 }
 
 fn row_line(r: &TrackRow) -> String {
-    let mut s = format!("{} {}", fmt_exact(r.time), r.id);
-    for v in [r.position, r.velocity, r.angular_velocity, r.force] {
+    table_line(r.time, r.id, &[r.position, r.velocity, r.angular_velocity, r.force])
+}
+
+/// One line of a keyed table (the track, the wall loads): time, the key (a particle id or a
+/// wall index), then the vectors' components, every number exact.
+pub(crate) fn table_line(time: f64, key: impl std::fmt::Display, vectors: &[DVec3]) -> String {
+    let mut s = format!("{} {key}", fmt_exact(time));
+    for v in vectors {
         for c in v.to_array() {
             s.push(' ');
             s.push_str(&fmt_exact(c));
@@ -209,6 +215,25 @@ impl Output for TrackOutput {
 /// Reads a track file written by [`TrackOutput`]; errors name the file, the line and the
 /// column.
 pub fn read_track(path: &Path) -> Result<Vec<TrackRow>, IoError> {
+    let rows = read_keyed_table::<u64>(path, TRACK_HEADER, "id", "a particle id")?;
+    Ok(rows
+        .into_iter()
+        .map(|(id, v)| {
+            let d = |i: usize| DVec3::new(v[i], v[i + 1], v[i + 2]);
+            TrackRow { time: v[0], id, position: d(2), velocity: d(5), angular_velocity: d(8), force: d(11) }
+        })
+        .collect())
+}
+
+/// Reads a keyed table under `header` (the track, the wall loads): per row the key of column
+/// 1 (of type `K`, the field `key`, described as `what` in errors) and every column as a
+/// finite number (column 1 left 0). Errors name the file, the line and the column.
+pub(crate) fn read_keyed_table<K: std::str::FromStr>(
+    path: &Path,
+    header: &str,
+    key: &str,
+    what: &str,
+) -> Result<Vec<(K, Vec<f64>)>, IoError> {
     let text = crate::read_text(path)?;
     let err = |line: usize, field: &str, message: String| IoError::Format {
         path: path.to_path_buf(),
@@ -216,28 +241,27 @@ pub fn read_track(path: &Path) -> Result<Vec<TrackRow>, IoError> {
         field: field.into(),
         message,
     };
-    let names: Vec<&str> = TRACK_HEADER.split(' ').collect();
+    let names: Vec<&str> = header.split(' ').collect();
     let mut rows = Vec::new();
-    let mut header = false;
+    let mut seen_header = false;
     for (k, line) in text.lines().enumerate() {
         let n = k + 1;
         if line.starts_with('#') || line.trim().is_empty() {
             continue;
         }
-        if !header {
-            if line.trim() != TRACK_HEADER {
-                return Err(err(n, "header", format!("expected '{TRACK_HEADER}', got '{line}'")));
+        if !seen_header {
+            if line.trim() != header {
+                return Err(err(n, "header", format!("expected '{header}', got '{line}'")));
             }
-            header = true;
+            seen_header = true;
             continue;
         }
         let toks: Vec<&str> = line.split_whitespace().collect();
         if toks.len() != names.len() {
             return Err(err(n, "line", format!("expected {} columns, found {}", names.len(), toks.len())));
         }
-        let id =
-            toks[1].parse::<u64>().map_err(|_| err(n, "id", format!("expected a particle id, got '{}'", toks[1])))?;
-        let mut v = [0.0; 14];
+        let id = toks[1].parse::<K>().map_err(|_| err(n, key, format!("expected {what}, got '{}'", toks[1])))?;
+        let mut v = vec![0.0; names.len()];
         for (c, tok) in toks.iter().enumerate() {
             if c == 1 {
                 continue;
@@ -248,11 +272,10 @@ pub fn read_track(path: &Path) -> Result<Vec<TrackRow>, IoError> {
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| err(n, names[c], format!("expected a finite number, got '{tok}'")))?;
         }
-        let d = |i: usize| DVec3::new(v[i], v[i + 1], v[i + 2]);
-        rows.push(TrackRow { time: v[0], id, position: d(2), velocity: d(5), angular_velocity: d(8), force: d(11) });
+        rows.push((id, v));
     }
-    if !header {
-        return Err(err(1, "header", format!("missing '{TRACK_HEADER}' (an empty or foreign file)")));
+    if !seen_header {
+        return Err(err(1, "header", format!("missing '{header}' (an empty or foreign file)")));
     }
     Ok(rows)
 }

@@ -17,7 +17,6 @@ use glam::DVec3;
 use mercury_core::{BoxError, Output, OutputEvent, Simulation};
 
 use crate::error::IoError;
-use crate::num::fmt_exact;
 use crate::output::write_atomic;
 
 /// Header line of a wall-loads file (after the comment line).
@@ -131,15 +130,7 @@ impl WallLoadOutput {
 }
 
 fn row_line(r: &WallLoadRow) -> String {
-    let mut s = format!("{} {}", fmt_exact(r.time), r.wall);
-    for v in [r.force, r.torque, r.pivot] {
-        for c in v.to_array() {
-            s.push(' ');
-            s.push_str(&fmt_exact(c));
-        }
-    }
-    s.push('\n');
-    s
+    crate::track::table_line(r.time, r.wall, &[r.force, r.torque, r.pivot])
 }
 
 impl Output for WallLoadOutput {
@@ -163,51 +154,12 @@ impl Output for WallLoadOutput {
 /// Reads a wall-loads file written by [`WallLoadOutput`]; errors name the file, the line and
 /// the column.
 pub fn read_wall_loads(path: &Path) -> Result<Vec<WallLoadRow>, IoError> {
-    let text = crate::read_text(path)?;
-    let err = |line: usize, field: &str, message: String| IoError::Format {
-        path: path.to_path_buf(),
-        line,
-        field: field.into(),
-        message,
-    };
-    let names: Vec<&str> = WALL_LOADS_HEADER.split(' ').collect();
-    let mut rows = Vec::new();
-    let mut header = false;
-    for (k, line) in text.lines().enumerate() {
-        let n = k + 1;
-        if line.starts_with('#') || line.trim().is_empty() {
-            continue;
-        }
-        if !header {
-            if line.trim() != WALL_LOADS_HEADER {
-                return Err(err(n, "header", format!("expected '{WALL_LOADS_HEADER}', got '{line}'")));
-            }
-            header = true;
-            continue;
-        }
-        let toks: Vec<&str> = line.split_whitespace().collect();
-        if toks.len() != names.len() {
-            return Err(err(n, "line", format!("expected {} columns, found {}", names.len(), toks.len())));
-        }
-        let wall = toks[1]
-            .parse::<usize>()
-            .map_err(|_| err(n, "wall", format!("expected a wall index, got '{}'", toks[1])))?;
-        let mut v = [0.0; 11];
-        for (c, tok) in toks.iter().enumerate() {
-            if c == 1 {
-                continue;
-            }
-            v[c] = tok
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| err(n, names[c], format!("expected a finite number, got '{tok}'")))?;
-        }
-        let d = |i: usize| DVec3::new(v[i], v[i + 1], v[i + 2]);
-        rows.push(WallLoadRow { time: v[0], wall, force: d(2), torque: d(5), pivot: d(8) });
-    }
-    if !header {
-        return Err(err(1, "header", format!("missing '{WALL_LOADS_HEADER}' (an empty or foreign file)")));
-    }
-    Ok(rows)
+    let rows = crate::track::read_keyed_table::<usize>(path, WALL_LOADS_HEADER, "wall", "a wall index")?;
+    Ok(rows
+        .into_iter()
+        .map(|(wall, v)| {
+            let d = |i: usize| DVec3::new(v[i], v[i + 1], v[i + 2]);
+            WallLoadRow { time: v[0], wall, force: d(2), torque: d(5), pivot: d(8) }
+        })
+        .collect())
 }
